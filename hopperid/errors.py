@@ -1,0 +1,42 @@
+"""Package exceptions.
+
+Every exception hopperid raises on bad input subclasses both :class:`HopperidError` and
+the matching builtin, so callers may catch either.
+"""
+
+from __future__ import annotations
+
+
+class HopperidError(Exception):
+    """Base class of all hopperid errors."""
+
+
+class ModelFileError(HopperidError, ValueError):
+    """A model file is malformed: the message names the file and the key."""
+
+
+class SetupFileError(HopperidError, ValueError):
+    """A test-setup file is malformed: the message names the file and the key."""
+
+
+class LogFormatError(HopperidError, ValueError):
+    """A log file cannot be read, or is damaged: the message names the file and the place."""
+
+
+class ParameterError(HopperidError, KeyError):
+    """An unknown or invalid model parameter name."""
+
+    def __str__(self) -> str:  # KeyError quotes its message; show it plainly
+        return str(self.args[0]) if self.args else ""
+
+
+class IdentificationError(HopperidError, ValueError):
+    """The data cannot support the identification asked for (the message says why)."""
+
+
+class UpdateError(HopperidError, ValueError):
+    """A model update cannot be set up or did not converge."""
+
+
+class PipelineFileError(HopperidError, ValueError):
+    """A pipeline file is malformed: the message names the file and the key."""
