@@ -1,0 +1,7 @@
+"""``python -m hopperid`` runs the command line."""
+
+import sys
+
+from hopperid.cli import main
+
+sys.exit(main())
