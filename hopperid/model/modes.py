@@ -1,0 +1,173 @@
+"""Modal analysis of the linear model and resonance margins to an operating band.
+
+Undamped modes solve ``C phi = omega^2 M phi``; damped modes solve the state-space
+eigenproblem of ``M q'' + B q' + C q = 0`` (natural frequency ``|lambda| / 2 pi``, damping
+ratio ``-Re(lambda) / |lambda|``). Conventions: ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from hopperid.model.lagrange import LinearModel
+
+#: The paper's operating frequency: the electromagnet at 50 rad/s [Hz].
+PAPER_OPERATING_HZ = 50.0 / (2.0 * np.pi)
+
+
+@dataclass(frozen=True)
+class Modes:
+    """Modes of a linear model, sorted by ascending undamped natural frequency.
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+    frequency_hz : ndarray, shape (n_modes,)
+        Undamped natural frequencies [Hz].
+    shapes : ndarray, shape (n_dof, n_modes)
+        Real undamped shapes, unit-normalised, largest component positive.
+    damped_frequency_hz : ndarray, shape (n_modes,)
+        ``Im(lambda) / 2 pi`` of the damped mode paired with each undamped one [Hz].
+    damped_natural_frequency_hz : ndarray, shape (n_modes,)
+        ``|lambda| / 2 pi`` [Hz].
+    damping_ratio : ndarray, shape (n_modes,)
+        ``-Re(lambda) / |lambda|``.
+    poles : ndarray, shape (n_modes,)
+        ``lambda`` with positive imaginary part [rad/s].
+    complex_shapes : ndarray, shape (n_dof, n_modes)
+        Damped shapes, unit-normalised, largest component real and positive.
+    """
+
+    coordinates: tuple[str, ...]
+    frequency_hz: np.ndarray
+    shapes: np.ndarray
+    damped_frequency_hz: np.ndarray
+    damped_natural_frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    poles: np.ndarray
+    complex_shapes: np.ndarray
+
+
+def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
+    """Unit-normalise shape columns and rotate each so its largest component is real > 0."""
+    shapes = np.asarray(shapes)
+    norms = np.linalg.norm(shapes, axis=0)
+    largest = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
+    phase = largest / np.abs(largest)
+    out = shapes / (norms * phase)
+    return out.real if np.isrealobj(shapes) else out
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion between the columns of ``a`` and ``b``, shape (na, nb)."""
+    a, b = np.atleast_2d(a.T).T, np.atleast_2d(b.T).T
+    cross = np.abs(a.conj().T @ b) ** 2
+    return cross / np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
+
+
+def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+    """All ``2n`` poles [rad/s] and displacement parts of the eigenvectors, shape (n, 2n)."""
+    n = len(lm.coordinates)
+    a = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(lm.M, lm.C), -np.linalg.solve(lm.M, lm.B)]])
+    poles, vectors = np.linalg.eig(a)
+    return poles, vectors[:n]
+
+
+def modal_analysis(lm: LinearModel) -> Modes:
+    """Undamped and damped modes of ``lm``.
+
+    Damped modes are paired with undamped ones by MAC; for light or proportional damping
+    the pairing is one to one. Only under-damped poles (``Im(lambda) > 0``) are kept.
+    """
+    omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
+    frequency_hz = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
+    shapes = normalise_shapes(phi)
+    poles, psi = state_space_poles(lm)
+    upper = poles.imag > 0
+    poles, psi = poles[upper], normalise_shapes(psi[:, upper])
+    order = _pair(shapes, psi, frequency_hz, poles)
+    poles, psi = poles[order], psi[:, order]
+    return Modes(lm.coordinates, frequency_hz, shapes, poles.imag / (2 * np.pi),
+                 np.abs(poles) / (2 * np.pi), -poles.real / np.abs(poles), poles, psi)
+
+
+def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
+          poles: np.ndarray) -> np.ndarray:
+    from scipy.optimize import linear_sum_assignment
+
+    if psi.shape[1] != shapes.shape[1]:
+        raise ValueError(f"{psi.shape[1]} under-damped modes for {shapes.shape[1]} undamped "
+                         "ones: the damping is too heavy for a modal description")
+    distance = np.abs(np.log(np.abs(poles)[None, :] / (2 * np.pi * frequency_hz[:, None])))
+    cost = (1.0 - mac(shapes, psi)) + distance
+    _, cols = linear_sum_assignment(cost)
+    return cols
+
+
+@dataclass(frozen=True)
+class Margin:
+    """Separation of one natural frequency from the operating band.
+
+    Attributes
+    ----------
+    frequency_hz : float
+    margin_hz : float
+        Distance to the nearest band edge [Hz]; 0 inside the band.
+    margin_ratio : float
+        ``margin_hz`` over the nearest band edge's frequency.
+    side : {"below", "above", "inside"}
+    clear : bool
+        ``margin_ratio >= required_ratio`` and the half-power band ``f (1 +- zeta)`` does
+        not reach the operating band.
+    statement : str
+        The plain-language verdict.
+    """
+
+    frequency_hz: float
+    damping_ratio: float
+    margin_hz: float
+    margin_ratio: float
+    side: str
+    clear: bool
+    statement: str
+
+
+def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
+                      band_hz: tuple[float, float] = (PAPER_OPERATING_HZ, PAPER_OPERATING_HZ),
+                      required_ratio: float = 0.15) -> tuple[Margin, ...]:
+    """Margins between natural frequencies and an operating frequency or band.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio : array_like, shape (n_modes,)
+        Natural frequencies [Hz] and damping ratios.
+    band_hz : (float, float)
+        Operating band [Hz]; equal edges for one operating frequency (default the paper's
+        50 rad/s = 7.96 Hz).
+    required_ratio : float
+        Separation required for a mode to count as clear, as a fraction of the nearest
+        band edge (default 15 %).
+    """
+    lo, hi = sorted(float(v) for v in band_hz)
+    if lo <= 0:
+        raise ValueError(f"operating band {band_hz} must be positive")
+    label = f"{lo:.2f} Hz" if lo == hi else f"{lo:.2f}-{hi:.2f} Hz"
+    out = []
+    for k, (f, zeta) in enumerate(zip(np.asarray(frequency_hz), np.asarray(damping_ratio))):
+        side = "below" if f < lo else "above" if f > hi else "inside"
+        edge = lo if side == "below" else hi
+        margin = 0.0 if side == "inside" else abs(f - edge)
+        ratio = margin / edge
+        reaches = f * (1 + zeta) >= lo and f * (1 - zeta) <= hi
+        clear = side != "inside" and ratio >= required_ratio and not reaches
+        verdict = "clear" if clear else "TOO CLOSE"
+        text = (f"mode {k + 1} at {f:.2f} Hz is inside the operating band {label}: RESONANCE"
+                if side == "inside" else
+                f"mode {k + 1} at {f:.2f} Hz is {margin:.2f} Hz ({100 * ratio:.1f} %) {side} "
+                f"the operating {'frequency' if lo == hi else 'band'} {label}: {verdict}")
+        out.append(Margin(float(f), float(zeta), float(margin), float(ratio), side, clear, text))
+    return tuple(out)

@@ -1,0 +1,447 @@
+"""The declarative model file: frozen dataclasses, TOML reading, validation and writing.
+
+A model file describes the multibody system of the paper (Nukeshev et al., "Forced
+vibrations of the hopper of fertilizer applying machine", Table 1): rigid bodies with their
+joints, elastic-damping elements and excitation points. Every point is given in the
+reference frame at rest, which coincides with the hopper's (body 1) frame. Body frames are
+parallel to the reference frame at rest. See ``docs/model-file.md`` for the format.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomli_w
+
+from hopperid.errors import ModelFileError
+
+AXES = ("x", "y", "z")
+JOINTS = ("free", "prismatic", "fixed")
+GROUND = "ground"
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Inertia of a rigid body about its mass centre, in body axes [kg m^2].
+
+    Products follow the paper: ``xy = ∫ x y dm``; the tensor is
+    ``[[xx, -xy, -xz], [-xy, yy, -yz], [-xz, -yz, zz]]``.
+    """
+
+    xx: float
+    yy: float
+    zz: float
+    xy: float = 0.0
+    xz: float = 0.0
+    yz: float = 0.0
+
+    def tensor(self) -> np.ndarray:
+        """Return the 3 x 3 inertia tensor [kg m^2]."""
+        return np.array(
+            [
+                [self.xx, -self.xy, -self.xz],
+                [-self.xy, self.yy, -self.yz],
+                [-self.xz, -self.yz, self.zz],
+            ]
+        )
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body and the joint that attaches it to its parent.
+
+    Attributes
+    ----------
+    name : str
+    mass_kg : float
+    inertia_kg_m2 : Inertia
+        About the mass centre, body axes.
+    mass_centre_m : tuple of 3 float
+        Mass centre in the reference frame at rest [m].
+    joint : {"free", "prismatic", "fixed"}
+        ``free``: 6 small motions (3 translations, 3 rotations) relative to the parent;
+        ``prismatic``: a slide along ``axis`` of the parent; ``fixed``: none.
+    parent : str
+        ``"ground"`` or an earlier body.
+    origin_m : tuple of 3 float
+        The body frame's origin in the reference frame at rest [m].
+    axis : str
+        Slide axis of a prismatic joint, in the parent's axes ("x", "y" or "z").
+    """
+
+    name: str
+    mass_kg: float
+    inertia_kg_m2: Inertia
+    mass_centre_m: tuple[float, float, float]
+    joint: str
+    parent: str = GROUND
+    origin_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    axis: str = "x"
+
+
+@dataclass(frozen=True)
+class Element:
+    """A linear elastic-damping element between ``body`` and ``other`` at one point.
+
+    Its deformation is the relative displacement of the two bodies' material points that
+    coincide with ``point_m`` at rest, along each axis in ``axes`` (reference axes).
+
+    Attributes
+    ----------
+    name : str
+        ``group`` or ``group.N`` (e.g. ``support.3``); parameters are addressed through it.
+    body, other : str
+        Body names; ``other`` may be ``"ground"``.
+    point_m : tuple of 3 float
+        Attachment point in the reference frame at rest [m].
+    axes : tuple of str
+        Axes the element acts along, a subset of ("x", "y", "z").
+    stiffness_n_m, damping_n_s_m : tuple of float
+        Per axis in ``axes`` [N/m], [N s/m].
+    """
+
+    name: str
+    body: str
+    other: str
+    point_m: tuple[float, float, float]
+    axes: tuple[str, ...]
+    stiffness_n_m: tuple[float, ...]
+    damping_n_s_m: tuple[float, ...]
+
+    @property
+    def group(self) -> str:
+        """The element's group: its name without a trailing ``.N``."""
+        head, _, tail = self.name.rpartition(".")
+        return head if head and tail.isdigit() else self.name
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A force along ``direction`` at ``point_m`` on ``body``, reacted on ``reaction_body``.
+
+    With a reaction body (the electromagnet between hopper and rod) the force acts on the
+    relative motion, giving the paper's generalized force on x2 (eq. 20).
+
+    Attributes
+    ----------
+    amplitude_n : float
+        Nominal amplitude [N] of the harmonic operating force.
+    frequency_hz : float
+        Nominal operating frequency [Hz].
+    """
+
+    name: str
+    body: str
+    point_m: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    reaction_body: str = GROUND
+    amplitude_n: float = 0.0
+    frequency_hz: float = 0.0
+
+
+@dataclass(frozen=True)
+class Model:
+    """A multibody model as read from a model file."""
+
+    name: str
+    bodies: tuple[Body, ...]
+    elements: tuple[Element, ...]
+    excitations: tuple[Excitation, ...] = ()
+    gravity_m_s2: float = 9.81
+    description: str = ""
+    provenance: tuple[tuple[str, str], ...] = field(default=())
+    source: str = ""
+
+    def body(self, name: str) -> Body:
+        """Return the body called ``name``."""
+        for body in self.bodies:
+            if body.name == name:
+                return body
+        raise ModelFileError(f"{self.source or self.name}: no body {name!r}; bodies: "
+                             f"{', '.join(b.name for b in self.bodies)}")
+
+    def excitation(self, name: str) -> Excitation:
+        """Return the excitation called ``name``."""
+        for exc in self.excitations:
+            if exc.name == name:
+                return exc
+        raise ModelFileError(f"{self.source or self.name}: no excitation {name!r}; "
+                             f"excitations: {', '.join(e.name for e in self.excitations)}")
+
+
+# --------------------------------------------------------------------------- reading
+
+_TOP_KEYS = {"model", "body", "element", "excitation", "provenance"}
+_MODEL_KEYS = {"name", "description", "gravity_m_s2"}
+_BODY_KEYS = {"name", "mass_kg", "inertia_kg_m2", "mass_centre_m", "joint", "parent",
+              "origin_m", "axis"}
+_INERTIA_KEYS = {"xx", "yy", "zz", "xy", "xz", "yz"}
+_ELEMENT_KEYS = {"name", "body", "other", "point_m", "stiffness_n_m", "damping_n_s_m"}
+_EXCITATION_KEYS = {"name", "body", "reaction_body", "point_m", "direction", "amplitude_n",
+                    "frequency_hz"}
+
+
+class _Where:
+    """The file and key path being read, for error messages."""
+
+    def __init__(self, source: str, path: str = "") -> None:
+        self.source, self.path = source, path
+
+    def at(self, key: str | int) -> _Where:
+        sub = f"[{key}]" if isinstance(key, int) else (f".{key}" if self.path else key)
+        return _Where(self.source, f"{self.path}{sub}")
+
+    def error(self, message: str) -> ModelFileError:
+        return ModelFileError(f"{self.source}: {self.path or 'top level'}: {message}")
+
+
+def _table(raw: Any, where: _Where, allowed: set[str], required: set[str]) -> dict:
+    if not isinstance(raw, Mapping):
+        raise where.error(f"expected a table, got {type(raw).__name__}")
+    unknown = sorted(set(raw) - allowed)
+    if unknown:
+        raise where.error(f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+    missing = sorted(required - set(raw))
+    if missing:
+        raise where.error(f"missing key {missing[0]!r}")
+    return dict(raw)
+
+
+def _number(raw: Any, where: _Where, *, minimum: float | None = None) -> float:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+        raise where.error(f"expected a finite number, got {raw!r}")
+    if minimum is not None and raw < minimum:
+        raise where.error(f"must be >= {minimum:g}, got {raw!r}")
+    return float(raw)
+
+
+def _vector(raw: Any, where: _Where) -> tuple[float, float, float]:
+    if not isinstance(raw, list) or len(raw) != 3:
+        raise where.error(f"expected a list of 3 numbers, got {raw!r}")
+    x, y, z = (_number(v, where.at(i)) for i, v in enumerate(raw))
+    return (x, y, z)
+
+
+def _name(raw: Any, where: _Where) -> str:
+    if not isinstance(raw, str) or not raw.strip():
+        raise where.error(f"expected a non-empty string, got {raw!r}")
+    return raw
+
+
+def _read_inertia(raw: Any, where: _Where) -> Inertia:
+    table = _table(raw, where, _INERTIA_KEYS, {"xx", "yy", "zz"})
+    values = {k: _number(v, where.at(k)) for k, v in table.items()}
+    inertia = Inertia(**values)
+    eigenvalues = np.linalg.eigvalsh(inertia.tensor())
+    if eigenvalues.min() <= 0.0:
+        raise where.error(f"inertia tensor is not positive definite "
+                          f"(eigenvalues {np.array2string(eigenvalues, precision=4)} kg m^2)")
+    return inertia
+
+
+def _read_body(raw: Any, where: _Where, known: list[str]) -> Body:
+    table = _table(raw, where, _BODY_KEYS, {"name", "mass_kg", "inertia_kg_m2", "joint"})
+    name = _name(table["name"], where.at("name"))
+    if name in known or name == GROUND:
+        raise where.at("name").error(f"duplicate body name {name!r}")
+    joint = table["joint"]
+    if joint not in JOINTS:
+        raise where.at("joint").error(f"unknown joint {joint!r} (one of {', '.join(JOINTS)})")
+    parent = table.get("parent", GROUND)
+    if parent != GROUND and parent not in known:
+        raise where.at("parent").error(
+            f"parent {parent!r} is not an earlier body (known: {', '.join([GROUND, *known])})")
+    axis = table.get("axis", "x")
+    if axis not in AXES:
+        raise where.at("axis").error(f"axis must be one of x, y, z, got {axis!r}")
+    mass = _number(table["mass_kg"], where.at("mass_kg"))
+    if mass <= 0.0:
+        raise where.at("mass_kg").error(f"mass must be positive, got {mass!r}")
+    origin = _vector(table.get("origin_m", [0.0, 0.0, 0.0]), where.at("origin_m"))
+    centre = _vector(table.get("mass_centre_m", list(origin)), where.at("mass_centre_m"))
+    return Body(name=name, mass_kg=mass,
+                inertia_kg_m2=_read_inertia(table["inertia_kg_m2"], where.at("inertia_kg_m2")),
+                mass_centre_m=centre, joint=joint, parent=parent, origin_m=origin, axis=axis)
+
+
+def _read_axis_values(raw: Any, where: _Where) -> dict[str, float]:
+    table = _table(raw, where, set(AXES), set())
+    if not table:
+        raise where.error("needs at least one of x, y, z")
+    return {axis: _number(table[axis], where.at(axis), minimum=0.0)
+            for axis in AXES if axis in table}
+
+
+def _read_element(raw: Any, where: _Where, bodies: list[str]) -> Element:
+    table = _table(raw, where, _ELEMENT_KEYS, {"name", "body", "point_m", "stiffness_n_m"})
+    for key in ("body", "other"):
+        name = table.get(key, GROUND)
+        if name not in bodies and not (key == "other" and name == GROUND):
+            raise where.at(key).error(
+                f"element attached to unknown body {name!r} (bodies: {', '.join(bodies)})")
+    stiffness = _read_axis_values(table["stiffness_n_m"], where.at("stiffness_n_m"))
+    damping = _read_axis_values(table.get("damping_n_s_m", dict.fromkeys(stiffness, 0.0)),
+                                where.at("damping_n_s_m"))
+    if set(damping) - set(stiffness):
+        extra = sorted(set(damping) - set(stiffness))[0]
+        raise where.at("damping_n_s_m").error(f"axis {extra!r} has damping but no stiffness")
+    axes = tuple(a for a in AXES if a in stiffness)
+    return Element(name=_name(table["name"], where.at("name")), body=table["body"],
+                   other=table.get("other", GROUND),
+                   point_m=_vector(table["point_m"], where.at("point_m")), axes=axes,
+                   stiffness_n_m=tuple(stiffness[a] for a in axes),
+                   damping_n_s_m=tuple(damping.get(a, 0.0) for a in axes))
+
+
+def _read_excitation(raw: Any, where: _Where, bodies: list[str]) -> Excitation:
+    table = _table(raw, where, _EXCITATION_KEYS, {"name", "body", "point_m", "direction"})
+    for key in ("body", "reaction_body"):
+        name = table.get(key, GROUND)
+        if name not in bodies and not (key == "reaction_body" and name == GROUND):
+            raise where.at(key).error(f"unknown body {name!r} (bodies: {', '.join(bodies)})")
+    direction = np.array(_vector(table["direction"], where.at("direction")))
+    if np.linalg.norm(direction) == 0.0:
+        raise where.at("direction").error("direction must not be zero")
+    unit = tuple(float(v) for v in direction / np.linalg.norm(direction))
+    return Excitation(name=_name(table["name"], where.at("name")), body=table["body"],
+                      point_m=_vector(table["point_m"], where.at("point_m")),
+                      direction=(unit[0], unit[1], unit[2]),
+                      reaction_body=table.get("reaction_body", GROUND),
+                      amplitude_n=_number(table.get("amplitude_n", 0.0), where.at("amplitude_n"),
+                                          minimum=0.0),
+                      frequency_hz=_number(table.get("frequency_hz", 0.0),
+                                           where.at("frequency_hz"), minimum=0.0))
+
+
+def _read_list(raw: Any, where: _Where) -> list:
+    if not isinstance(raw, list):
+        raise where.error("expected an array of tables ([[...]])")
+    return raw
+
+
+def _unique(names: list[str], where: _Where, what: str) -> None:
+    seen: set[str] = set()
+    for i, name in enumerate(names):
+        if name in seen:
+            raise where.at(i).at("name").error(f"duplicate {what} name {name!r}")
+        seen.add(name)
+
+
+def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
+    """Build and validate a :class:`Model` from a parsed model-file mapping.
+
+    Raises
+    ------
+    ModelFileError
+        On any missing, unknown or invalid key; the message names ``source`` and the key.
+    """
+    top = _Where(source)
+    table = _table(raw, top, _TOP_KEYS, {"model", "body"})
+    meta = _table(table["model"], top.at("model"), _MODEL_KEYS, {"name"})
+    bodies: list[Body] = []
+    for i, item in enumerate(_read_list(table["body"], top.at("body"))):
+        bodies.append(_read_body(item, top.at("body").at(i), [b.name for b in bodies]))
+    names = [b.name for b in bodies]
+    elements = [_read_element(item, top.at("element").at(i), names)
+                for i, item in enumerate(_read_list(table.get("element", []), top.at("element")))]
+    _unique([e.name for e in elements], top.at("element"), "element")
+    excitations = [_read_excitation(item, top.at("excitation").at(i), names) for i, item in
+                   enumerate(_read_list(table.get("excitation", []), top.at("excitation")))]
+    _unique([e.name for e in excitations], top.at("excitation"), "excitation")
+    provenance = table.get("provenance", {})
+    if not isinstance(provenance, Mapping):
+        raise top.at("provenance").error("expected a table of strings")
+    return Model(name=_name(meta["name"], top.at("model").at("name")),
+                 description=str(meta.get("description", "")),
+                 gravity_m_s2=_number(meta.get("gravity_m_s2", 9.81),
+                                      top.at("model").at("gravity_m_s2"), minimum=0.0),
+                 bodies=tuple(bodies), elements=tuple(elements), excitations=tuple(excitations),
+                 provenance=tuple((str(k), str(v)) for k, v in provenance.items()),
+                 source=source)
+
+
+def read_model(path: str | Path) -> Model:
+    """Read and validate a model file (TOML).
+
+    Parameters
+    ----------
+    path : str or Path
+        The model file.
+
+    Raises
+    ------
+    ModelFileError
+        The file is not valid TOML or a key is missing, unknown or invalid; the message
+        names the file and the key.
+    FileNotFoundError
+        The file does not exist.
+    """
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"{path}: not valid TOML: {exc}") from exc
+    return model_from_dict(raw, source=str(path))
+
+
+# --------------------------------------------------------------------------- writing
+
+def _inertia_dict(inertia: Inertia) -> dict[str, float]:
+    return {k: getattr(inertia, k) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+
+
+def _body_dict(body: Body) -> dict[str, Any]:
+    out: dict[str, Any] = {"name": body.name, "mass_kg": body.mass_kg,
+                           "inertia_kg_m2": _inertia_dict(body.inertia_kg_m2),
+                           "mass_centre_m": list(body.mass_centre_m), "joint": body.joint,
+                           "parent": body.parent, "origin_m": list(body.origin_m)}
+    if body.joint == "prismatic":
+        out["axis"] = body.axis
+    return out
+
+
+def _element_dict(element: Element) -> dict[str, Any]:
+    return {"name": element.name, "body": element.body, "other": element.other,
+            "point_m": list(element.point_m),
+            "stiffness_n_m": dict(zip(element.axes, element.stiffness_n_m)),
+            "damping_n_s_m": dict(zip(element.axes, element.damping_n_s_m))}
+
+
+def _excitation_dict(exc: Excitation) -> dict[str, Any]:
+    return {"name": exc.name, "body": exc.body, "reaction_body": exc.reaction_body,
+            "point_m": list(exc.point_m), "direction": list(exc.direction),
+            "amplitude_n": exc.amplitude_n, "frequency_hz": exc.frequency_hz}
+
+
+def model_to_dict(model: Model) -> dict[str, Any]:
+    """Return the model-file mapping of ``model`` (the inverse of :func:`model_from_dict`)."""
+    out: dict[str, Any] = {
+        "model": {"name": model.name, "description": model.description,
+                  "gravity_m_s2": model.gravity_m_s2},
+        "body": [_body_dict(b) for b in model.bodies],
+        "element": [_element_dict(e) for e in model.elements],
+        "excitation": [_excitation_dict(e) for e in model.excitations],
+    }
+    if model.provenance:
+        out["provenance"] = dict(model.provenance)
+    return out
+
+
+def write_model(model: Model, path: str | Path) -> Path:
+    """Write ``model`` as a model file (TOML) that :func:`read_model` reads back identically."""
+    path = Path(path)
+    path.write_text(tomli_w.dumps(model_to_dict(model)), encoding="utf-8")
+    return path
+
+
+def with_provenance(model: Model, **entries: str) -> Model:
+    """Return ``model`` with provenance entries added (e.g. logs, band, date of an update)."""
+    merged = dict(model.provenance)
+    merged.update({k: str(v) for k, v in entries.items()})
+    return replace(model, provenance=tuple(merged.items()))
