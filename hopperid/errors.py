@@ -40,3 +40,7 @@ class UpdateError(HopperidError, ValueError):
 
 class PipelineFileError(HopperidError, ValueError):
     """A pipeline file is malformed: the message names the file and the key."""
+
+
+class SignalError(HopperidError, ValueError):
+    """Signal arrays are malformed: the message names the argument, channel and sample."""
