@@ -123,3 +123,25 @@ def test_statespace_export_has_names_and_matches_frf(hopper):
     f = np.array([5.0, 14.0, 34.0])
     expected = frf(lm, f, q_in, outputs["s1_x"][None], kind="accelerance")[0, 0]
     np.testing.assert_allclose(sys(2j * np.pi * f), expected, rtol=1e-9)
+
+
+def test_accelerometer_reads_gravity_at_rest_and_tilt_under_rotation(hopper):
+    from hopperid.model.sensors import accelerometer_map, specific_force, specific_force_frf
+
+    _, lm, chain = hopper
+    sensor = accelerometer_map(chain, "hopper", [0.0, 0.0, 0.0], ["x", "-y", "z"])
+    q = np.zeros((7, 1))
+    np.testing.assert_allclose(specific_force(sensor, q, q)[:, 0], [0.0, 0.0, 9.81])
+    # a static pitch theta_y tilts the x axis toward the ground: f_x = -g theta_y
+    q[4, 0] = 0.01
+    np.testing.assert_allclose(specific_force(sensor, q, np.zeros_like(q))[:, 0],
+                               [-9.81 * 0.01, 0.0, 9.81])
+    q[:] = 0.0
+    q[3, 0] = 0.02  # roll theta_x: f_y = +g theta_x, read on a flipped -y axis
+    np.testing.assert_allclose(specific_force(sensor, q, np.zeros_like(q))[1, 0], -9.81 * 0.02)
+    # frequency domain: accelerance plus the tilt term times receptance
+    f = np.array([6.0, 20.0])
+    h = specific_force_frf(lm, f, np.eye(7)[:, [0]], sensor)
+    rec = frf(lm, f, np.eye(7)[:, [0]])
+    expected_x = -(2 * np.pi * f) ** 2 * rec[0, 0] - 9.81 * rec[4, 0]
+    np.testing.assert_allclose(h[0, 0], expected_x)
