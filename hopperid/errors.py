@@ -42,5 +42,9 @@ class PipelineFileError(HopperidError, ValueError):
     """A pipeline file is malformed: the message names the file and the key."""
 
 
+class StreamError(HopperidError, ValueError):
+    """A stream cannot be found or processed as asked: the message names the topic and why."""
+
+
 class SignalError(HopperidError, ValueError):
     """Signal arrays are malformed: the message names the argument, channel and sample."""

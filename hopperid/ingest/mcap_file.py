@@ -1,0 +1,146 @@
+"""Read an MCAP file (ROS 2 CDR and JSON-block channels) into a :class:`Recording`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+
+import numpy as np
+from mcap.records import Channel, Schema
+
+from hopperid.errors import LogFormatError
+from hopperid.ingest.json_mcap import decode_json
+from hopperid.ingest.recording import KNOWN_CHANNELS, Recording, Stream, make_stream
+from hopperid.ingest.recover import MessageBlock, scan_mcap
+from hopperid.ingest.ros2 import Part, decode_cdr, normalize_type
+
+#: Channel metadata key listing the channels a writer stored (comma separated); the
+#: reader keeps only those of a fixed-layout message.
+CHANNELS_KEY = "hopperid.channels"
+
+FullScale = Mapping[str, Mapping[str, float]]
+
+
+def _unsupported(n: int, why: str) -> tuple[Part, str]:
+    empty = Part(np.zeros(0, np.int64), np.zeros((0, 0)), (), (), failed=(f"{n} messages: {why}",))
+    return empty, ""
+
+
+def _decode_topic(block: MessageBlock, idx: np.ndarray, channel: Channel | None, schema: Schema | None, path: str) -> tuple[Part, str]:
+    args = (block.buffer, block.payload_start[idx], block.payload_length[idx])
+    if channel is None:
+        return _unsupported(idx.size, f"channel id {int(block.channel_id[idx[0]])} has no Channel record")
+    if channel.message_encoding == "cdr" and schema is not None and schema.encoding == "ros2msg":
+        return decode_cdr(*args, block.log_time_ns[idx], schema), normalize_type(schema.name)
+    if channel.message_encoding == "json":
+        return decode_json(*args, f"{path}, topic {channel.topic}, {block.origin}")
+    enc = schema.encoding if schema is not None else "no schema"
+    return _unsupported(idx.size, f"message encoding {channel.message_encoding!r} / schema {enc!r} is not supported")
+
+
+def _decode_block(block: MessageBlock, schemas: dict[int, Schema], channels: dict[int, Channel], path: str) -> dict[int, tuple[Part, str]]:
+    order = np.argsort(block.channel_id, kind="stable")
+    ids, first = np.unique(block.channel_id[order], return_index=True)
+    bounds = list(first) + [order.size]
+    out = {}
+    for k, cid in enumerate(ids.tolist()):
+        idx = order[bounds[k]: bounds[k + 1]]
+        channel = channels.get(cid)
+        schema = schemas.get(channel.schema_id) if channel is not None else None
+        out[cid] = _decode_topic(block, idx, channel, schema, path)
+    return out
+
+
+def _join_parts(parts: list[Part], topic: str, path: str) -> Part:
+    names = tuple(dict.fromkeys(c for p in parts for c in p.channels))
+    units = dict(u for p in parts for u in zip(p.channels, p.units))
+    values = []
+    for p in parts:
+        rows = {c: p.values[i] for i, c in enumerate(p.channels)}
+        values.append(np.stack([rows.get(c, np.full(p.stamp_ns.size, np.nan)) for c in names]) if names else np.zeros((0, p.stamp_ns.size)))
+    notes = [n for p in parts for n in p.notes]
+    if any(p.channels != names for p in parts if p.stamp_ns.size):
+        notes.append(f"{topic}: blocks carry different fields; missing ones set to nan")
+    return Part(
+        np.concatenate([p.stamp_ns for p in parts]), np.concatenate(values, axis=1),
+        names, tuple(units[c] for c in names), generic=sum(p.generic for p in parts),
+        failed=tuple(f for p in parts for f in p.failed), notes=tuple(dict.fromkeys(notes)),
+    )
+
+
+def _select(part: Part, channel: Channel) -> Part:
+    wanted = channel.metadata.get(CHANNELS_KEY)
+    if not wanted:
+        return part
+    keep = [part.channels.index(c) for c in wanted.split(",") if c in part.channels]
+    return replace(part, values=part.values[keep], channels=tuple(part.channels[i] for i in keep), units=tuple(part.units[i] for i in keep))
+
+
+def _stream(part: Part, mtype: str, channel: Channel, path: str, full_scale: FullScale | None) -> Stream:
+    enc = "json" if channel.message_encoding == "json" else "ros2"
+    fs_map = (full_scale or {}).get(channel.topic, {})
+    fs = [fs_map.get(c, np.nan) for c in part.channels]
+    return make_stream(channel.topic, mtype, enc, part.stamp_ns, part.channels, part.units, part.values, path, fs)
+
+
+def _empty_part(channel: Channel, schemas: dict[int, Schema]) -> tuple[Part, str]:
+    schema = schemas.get(channel.schema_id)
+    mtype = normalize_type(schema.name) if schema is not None and channel.message_encoding == "cdr" else ""
+    known = KNOWN_CHANNELS.get(mtype, ())
+    return Part(np.zeros(0, np.int64), np.zeros((len(known), 0)), tuple(c for c, _ in known), tuple(u for _, u in known)), mtype
+
+
+def _topic_notes(part: Part, topic: str, path: str, where: str) -> tuple[list[str], list[str]]:
+    warnings, history = [], [f"{topic}: {n}" for n in part.notes]
+    if part.failed:
+        warnings.append(f"{path}: {topic}: {len(part.failed)} message groups not decoded, left out: " + "; ".join(part.failed[:5]))
+    if part.generic and where in KNOWN_CHANNELS:
+        warnings.append(f"{path}: {topic}: {part.generic} messages did not match the fixed {where} layout; decoded with the generic decoder")
+    if part.stamp_ns.size == 0:
+        warnings.append(f"{path}: {topic}: no messages")
+    return warnings, history
+
+
+def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
+    """Read an MCAP log: ROS 2 CDR and JSON-block channels, one stream per topic.
+
+    Parameters
+    ----------
+    path : str
+    full_scale : mapping, optional
+        ``{topic: {channel: full scale}}`` for the clipping check (channel's unit).
+
+    Returns
+    -------
+    Recording
+        Samples in file order; damage is reported in ``warnings`` and ``reads``.
+
+    Raises
+    ------
+    LogFormatError
+        Not an MCAP file; damaged with nothing recoverable; a malformed JSON block.
+    """
+    path = str(path)
+    results, report, warnings, channels, schemas = scan_mcap(path, lambda b, s, c: _decode_block(b, s, c, path))
+    per_id: dict[int, list[tuple[Part, str]]] = {}
+    for res in results:
+        for cid, got in res.items():
+            per_id.setdefault(cid, []).append(got)
+    streams, history, dropped = [], [], 0
+    for cid in sorted(set(channels) | set(per_id)):
+        got = per_id.get(cid) or [_empty_part(channels[cid], schemas)]
+        channel = channels.get(cid)
+        part = _join_parts([p for p, _ in got], channel.topic if channel else f"channel {cid}", path)
+        dropped += sum(int(f.split()[0]) if f.split()[0].isdigit() else 1 for f in part.failed)
+        mtype = next((t for _, t in got if t), "")
+        if channel is None:
+            warnings.append(f"{path}: channel id {cid}: {'; '.join(part.failed)}; left out")
+            continue
+        w, h = _topic_notes(part, channel.topic, path, mtype)
+        warnings += w
+        history += h
+        s = _stream(_select(part, channel), mtype, channel, path, full_scale)
+        streams.append(s)
+        warnings += list(s.checks.warnings)
+    report = replace(report, messages_read=report.messages_read - dropped)
+    return Recording(sources=(path,), streams=tuple(streams), warnings=tuple(warnings), history=tuple(history), reads=(report,))

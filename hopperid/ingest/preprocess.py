@@ -1,0 +1,117 @@
+"""Explicit preprocessing: every function returns a new recording whose history says
+what was done. Nothing here is ever applied implicitly by a reader."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from hopperid.errors import StreamError
+from hopperid.ingest.recording import Recording, Stream, get_stream, make_stream
+
+METHODS = ("linear", "nearest", "previous")
+
+
+def _selected(recording: Recording, topics: Sequence[str] | None) -> list[str]:
+    wanted = list(recording.topics) if topics is None else list(topics)
+    for t in wanted:
+        get_stream(recording, t)  # raises naming the topics there are
+    return wanted
+
+
+def remove_mean(recording: Recording, topics: Sequence[str] | None = None) -> Recording:
+    """Subtract each channel's mean (gravity / DC) from the streams of ``topics``.
+
+    Parameters
+    ----------
+    recording : Recording
+    topics : sequence of str, optional
+        Default: every stream.
+
+    Returns
+    -------
+    Recording
+        New streams (checks recomputed); the history lists the means removed, with units.
+        Non-finite samples are ignored in the mean and stay as they are.
+    """
+    wanted = set(_selected(recording, topics))
+    streams, history = [], list(recording.history)
+    for s in recording.streams:
+        if s.topic not in wanted or s.samples == 0:
+            streams.append(s)
+            continue
+        finite = np.where(np.isfinite(s.values), s.values, np.nan)
+        mean = np.nanmean(finite, axis=1) if np.isfinite(finite).any() else np.zeros(len(s.channels))
+        mean = np.nan_to_num(mean)
+        streams.append(_restream(s, s.stamp_ns, s.values - mean[:, None]))
+        desc = ", ".join(f"{c} {m:.6g} {u}" for c, m, u in zip(s.channels, mean, s.units))
+        history.append(f"removed mean from {s.topic} (gravity/DC): {desc}")
+    return replace(recording, streams=tuple(streams), history=tuple(history))
+
+
+def _restream(s: Stream, stamp_ns: np.ndarray, values: np.ndarray) -> Stream:
+    return make_stream(s.topic, s.message_type, s.encoding, stamp_ns, s.channels, s.units, values, s.source, s.checks.full_scale)
+
+
+def _resample(s: Stream, grid_ns: np.ndarray, method: str) -> np.ndarray:
+    t = (s.stamp_ns - grid_ns[0]).astype(np.float64)
+    g = (grid_ns - grid_ns[0]).astype(np.float64)
+    if method == "linear":
+        return np.stack([np.interp(g, t, v) for v in s.values]) if len(s.channels) else np.zeros((0, g.size))
+    idx = np.searchsorted(t, g, side="right") - 1  # previous sample
+    if method == "nearest":
+        nxt = np.minimum(idx + 1, t.size - 1)
+        idx = np.where(np.abs(t[nxt] - g) < np.abs(g - t[np.maximum(idx, 0)]), nxt, idx)
+    return s.values[:, np.clip(idx, 0, t.size - 1)]
+
+
+def to_common_time_base(recording: Recording, rate_hz: float, method: str = "linear", topics: Sequence[str] | None = None) -> Recording:
+    """Put streams on one time grid, explicitly, over the span they all cover.
+
+    Parameters
+    ----------
+    recording : Recording
+    rate_hz : float
+        Rate of the common grid [Hz]; the grid starts at the latest first stamp and ends
+        at or before the earliest last stamp.
+    method : {"linear", "nearest", "previous"}
+        Interpolation between samples.
+    topics : sequence of str, optional
+        Streams to resample (default all); others are kept as they are.
+
+    Returns
+    -------
+    Recording
+        The history says, per stream, the grid, the method, how many samples before and
+        after the common span were left out, and how many gaps were interpolated over.
+
+    Raises
+    ------
+    StreamError
+        Bad rate or method, stamps not strictly increasing, or no common span.
+    """
+    if not rate_hz > 0 or method not in METHODS:
+        raise StreamError(f"{rate_hz=} must be > 0 and {method=} one of {METHODS}")
+    wanted = _selected(recording, topics)
+    chosen = [get_stream(recording, t) for t in wanted]
+    for s in chosen:
+        if s.samples < 2 or (np.diff(s.stamp_ns) <= 0).any():
+            raise StreamError(f"{s.topic}: needs >= 2 strictly increasing stamps to be resampled")
+    start, stop = max(s.stamp_ns[0] for s in chosen), min(s.stamp_ns[-1] for s in chosen)
+    if stop < start:
+        raise StreamError(f"streams {', '.join(wanted)} do not overlap in time")
+    n = int(np.floor((stop - start) * 1e-9 * rate_hz + 1e-9)) + 1
+    grid = start + np.rint(np.arange(n) * (1e9 / rate_hz)).astype(np.int64)
+    history, new = list(recording.history), {}
+    for s in chosen:
+        new[s.topic] = _restream(s, grid, _resample(s, grid, method))
+        before, after = int((s.stamp_ns < start).sum()), int((s.stamp_ns > grid[-1]).sum())
+        history.append(
+            f"resampled {s.topic} ({s.samples} samples, {s.checks.sample_rate_hz:.6g} Hz) to {n} samples at "
+            f"{rate_hz:g} Hz from {start} ns ({method}); left out {before} samples before and {after} after "
+            f"the common span; interpolated over {s.checks.gaps} missing samples in {len(s.checks.gap_locations)} gaps"
+        )
+    streams = tuple(new.get(s.topic, s) for s in recording.streams)
+    return replace(recording, streams=streams, history=tuple(history))

@@ -1,0 +1,368 @@
+"""A linear MCAP scanner that keeps every complete message before any damage.
+
+The scanner walks the top-level records from the start of the file without needing the
+summary; it decompresses each chunk, checks its CRC, and locates the message records of
+the chunk with numpy from the chunk's MessageIndex records (walking the records by hand
+only where an index is missing or does not cover the chunk). A record cut short, an
+impossible opcode or length, a chunk whose CRC does not match or that cannot be
+decompressed stop the scan or skip the chunk, and are reported with their byte offset;
+the decoders never see partial data.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from io import BytesIO
+from typing import Any
+
+import numpy as np
+from mcap.data_stream import ReadDataStream
+from mcap.records import Channel, Schema
+
+from hopperid.errors import LogFormatError
+from hopperid.ingest.recording import ReadReport
+
+MAGIC = b"\x89MCAP0\r\n"
+OPCODES = {
+    0x01: "Header", 0x02: "Footer", 0x03: "Schema", 0x04: "Channel", 0x05: "Message",
+    0x06: "Chunk", 0x07: "MessageIndex", 0x08: "ChunkIndex", 0x09: "Attachment",
+    0x0A: "AttachmentIndex", 0x0B: "Statistics", 0x0C: "Metadata", 0x0D: "MetadataIndex",
+    0x0E: "SummaryOffset", 0x0F: "DataEnd",
+}
+_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _INDEX, _STATS, _FOOTER = 0x03, 0x04, 0x05, 0x06, 0x07, 0x0B, 0x02
+
+
+class _Damaged(Exception):
+    """Internal: a record that cannot be read (message says why; ``record`` names it)."""
+
+    def __init__(self, message: str, record: str = "") -> None:
+        super().__init__(message)
+        self.record = record
+
+
+@dataclass(frozen=True)
+class MessageBlock:
+    """The message records of one chunk (or of a run of unchunked messages).
+
+    Attributes
+    ----------
+    buffer : ndarray of uint8
+        The (decompressed) bytes holding the records.
+    channel_id, log_time_ns, payload_start, payload_length : ndarray, shape (messages,)
+        Per message, in file order; ``payload_start`` indexes ``buffer``.
+    origin : str
+        e.g. ``"Chunk #3 at byte 1234"``.
+    """
+
+    buffer: np.ndarray
+    channel_id: np.ndarray
+    log_time_ns: np.ndarray
+    payload_start: np.ndarray
+    payload_length: np.ndarray
+    origin: str
+
+
+@dataclass
+class _Scan:
+    path: str
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    results: list[Any] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    messages: int = 0
+    lost: int = 0
+    damaged: bool = False
+    complete: bool = False
+    stop: tuple[int, str, str] = (-1, "", "")
+    statistics_count: int = -1
+    data_end: bool = False
+
+
+def _gather(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
+    """Bytes ``buf[pos:pos+width]`` for every position, shape (len(pos), width)."""
+    idx = np.asarray(pos, dtype=np.int64)[:, None] + np.arange(width, dtype=np.int64)
+    return buf[np.minimum(idx, buf.size - 1)] if buf.size else np.zeros(idx.shape, np.uint8)
+
+
+def gather_as(buf: np.ndarray, pos: np.ndarray, dtype: str, count: int = 1) -> np.ndarray:
+    """Values of little-endian ``dtype`` at byte positions ``pos``; shape (len(pos), count)."""
+    width = np.dtype(dtype).itemsize
+    return _gather(buf, pos, width * count).view(dtype).reshape(len(pos), count)
+
+
+def _walk(buf: bytes, start: int, stop: int) -> tuple[list[tuple[int, int, int]], str]:
+    """Records (opcode, offset, length) tiling ``buf[start:stop]``; the error text if they do not."""
+    out, pos = [], start
+    while pos < stop:
+        if pos + 9 > stop:
+            return out, f"record header cut at chunk byte {pos}"
+        op = buf[pos]
+        (length,) = struct.unpack_from("<Q", buf, pos + 1)
+        if pos + 9 + length > stop:
+            return out, f"record at chunk byte {pos} runs past the end ({length} bytes)"
+        out.append((op, pos, length))
+        pos += 9 + length
+    return out, ""
+
+
+def _register(scan: _Scan, op: int, body: bytes) -> None:
+    stream = ReadDataStream(BytesIO(body))
+    if op == _SCHEMA:
+        s = Schema.read(stream)
+        scan.schemas[s.id] = s
+    else:
+        c = Channel.read(stream)
+        scan.channels[c.id] = c
+
+
+def _messages_from_walk(scan: _Scan, buf: bytes, records: list[tuple[int, int, int]]) -> list[int]:
+    """Register schema/channel records; return the offsets of message records."""
+    offsets = []
+    for op, off, length in records:
+        if op in (_SCHEMA, _CHANNEL):
+            _register(scan, op, buf[off + 9: off + 9 + length])
+        elif op == _MESSAGE:
+            if length < 22:
+                raise _Damaged(f"message record at chunk byte {off} is too short ({length} bytes)")
+            offsets.append(off)
+    return offsets
+
+
+def _indexed_offsets(scan: _Scan, data: bytes, arr: np.ndarray, indexes: list[tuple[int, np.ndarray]]) -> np.ndarray | None:
+    """Message offsets from the chunk's indexes, checked against the bytes; None if they disagree."""
+    if not indexes:
+        return None
+    offs = np.concatenate([o for _, o in indexes]).astype(np.int64)
+    cids = np.concatenate([np.full(o.size, c, np.int64) for c, o in indexes])
+    order = np.argsort(offs, kind="stable")
+    offs, cids = offs[order], cids[order]
+    if offs.size == 0 or offs[-1] + 31 > arr.size or offs[0] < 0:
+        return None
+    lengths = gather_as(arr, offs + 1, "<u8")[:, 0].astype(np.int64)
+    ends = offs + 9 + lengths
+    if (arr[offs] != _MESSAGE).any() or (gather_as(arr, offs + 9, "<u2")[:, 0] != cids).any():
+        return None
+    if (lengths < 22).any() or ends[-1] > arr.size or (ends[:-1] > offs[1:]).any():
+        return None
+    starts = np.concatenate(([0], ends))
+    stops = np.concatenate((offs, [arr.size]))
+    extra = []
+    for a, b in zip(*(x[starts < stops] for x in (starts, stops))):  # bytes no index covers
+        records, error = _walk(data, int(a), int(b))
+        if error:
+            return None
+        extra += _messages_from_walk(scan, data, records)
+    return np.sort(np.concatenate((offs, np.asarray(extra, np.int64)))) if extra else offs
+
+
+def _decompress(body: bytes) -> tuple[bytes, bool]:
+    start, end, usize, crc = struct.unpack_from("<QQQI", body, 0)
+    (clen,) = struct.unpack_from("<I", body, 28)
+    compression = body[32: 32 + clen].decode("utf-8", errors="replace")
+    (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
+    if 40 + clen + dlen > len(body):
+        raise _Damaged(f"chunk data length {dlen} exceeds the record")
+    raw = body[40 + clen: 40 + clen + dlen]
+    try:
+        if compression == "zstd":
+            import zstandard
+
+            data = zstandard.ZstdDecompressor().decompress(raw, max_output_size=usize)
+        elif compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(raw)
+        elif compression == "":
+            data = raw
+        else:
+            raise _Damaged(f"unsupported chunk compression {compression!r}")
+    except _Damaged:
+        raise
+    except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError, ImportError
+        raise _Damaged(f"chunk cannot be decompressed ({type(exc).__name__}: {exc})") from None
+    if len(data) != usize:
+        raise _Damaged(f"chunk decompresses to {len(data)} bytes, header says {usize}")
+    if crc and zlib.crc32(data) != crc:
+        raise _Damaged(f"chunk CRC mismatch (stored {crc:#010x}, computed {zlib.crc32(data):#010x})")
+    return data, bool(crc)
+
+
+def _block(data: bytes, offsets: np.ndarray, origin: str) -> MessageBlock:
+    arr = np.frombuffer(data, dtype=np.uint8)
+    offsets = np.asarray(offsets, dtype=np.int64)
+    lengths = gather_as(arr, offsets + 1, "<u8")[:, 0].astype(np.int64)
+    return MessageBlock(
+        buffer=arr,
+        channel_id=gather_as(arr, offsets + 9, "<u2")[:, 0].astype(np.int64),
+        log_time_ns=gather_as(arr, offsets + 15, "<u8")[:, 0].astype(np.int64),
+        payload_start=offsets + 31,
+        payload_length=lengths - 22,
+        origin=origin,
+    )
+
+
+def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.ndarray]]) -> MessageBlock | None:
+    try:
+        data, has_crc = _decompress(body)
+        arr = np.frombuffer(data, dtype=np.uint8)
+        offsets = _indexed_offsets(scan, data, arr, indexes)
+        if offsets is None:
+            records, error = _walk(data, 0, len(data))
+            offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
+            if error:
+                raise _Damaged(error + f" (kept the {offsets.size} messages before it)")
+    except (_Damaged, struct.error, UnicodeDecodeError, ValueError) as exc:
+        known = sum(o.size for _, o in indexes)
+        scan.lost = scan.lost + known if (indexes and scan.lost >= 0) else -1
+        scan.damaged = True
+        scan.warnings.append(f"{scan.path}: {origin}: {exc}; skipped its {known if indexes else 'unknown number of'} messages")
+        return None
+    if not has_crc:
+        scan.warnings.append(f"{scan.path}: {origin} has no CRC: its contents could not be verified")
+    return _block(data, offsets, origin)
+
+
+def _emit(scan: _Scan, block: MessageBlock | None, decode: Callable[..., Any]) -> None:
+    if block is not None and block.channel_id.size:
+        scan.messages += int(block.channel_id.size)
+        scan.results.append(decode(block, scan.schemas, scan.channels))
+
+
+def _stop(scan: _Scan, pos: int, record: str, reason: str) -> None:
+    scan.stop = (pos, record, reason)
+
+
+def _parse_index(body: bytes) -> tuple[int, np.ndarray]:
+    cid, nbytes = struct.unpack_from("<HI", body, 0)
+    if 6 + nbytes > len(body) or nbytes % 16:
+        raise _Damaged(f"message index of {nbytes} bytes does not fit its record")
+    pairs = np.frombuffer(body, dtype="<u8", count=nbytes // 8, offset=6).reshape(-1, 2)
+    return cid, pairs[:, 1].astype(np.int64)
+
+
+@dataclass
+class _Pending:
+    """Unprocessed data: a chunk waiting for its message indexes, or loose messages."""
+
+    chunk: bytes | None = None
+    origin: str = ""
+    indexes: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    loose: bytearray = field(default_factory=bytearray)
+    loose_origin: str = ""
+
+
+def _flush(scan: _Scan, pending: _Pending, decode: Callable[..., Any]) -> None:
+    if pending.chunk is not None:
+        _emit(scan, _chunk(scan, pending.chunk, pending.origin, pending.indexes), decode)
+    if pending.loose:
+        data = bytes(pending.loose)
+        records, _ = _walk(data, 0, len(data))
+        _emit(scan, _block(data, np.asarray([r[1] for r in records], np.int64), pending.loose_origin), decode)
+    pending.chunk, pending.indexes, pending.loose = None, [], bytearray()
+
+
+def _record(scan: _Scan, pending: _Pending, op: int, pos: int, header: bytes, body: bytes, n: int) -> None:
+    """Handle one top-level record (the chunk is held until its indexes have been read)."""
+    if op == _INDEX and pending.chunk is not None:
+        pending.indexes.append(_parse_index(body))
+        return
+    if op == _MESSAGE:
+        if len(body) < 22:
+            raise _Damaged(f"message record of {len(body)} bytes is too short")
+        pending.loose_origin = pending.loose_origin if pending.loose else f"messages from byte {pos}"
+        pending.loose += header + body
+        return
+    if op in (_SCHEMA, _CHANNEL):
+        _register(scan, op, body)
+    elif op == _CHUNK:
+        pending.chunk, pending.origin = body, f"Chunk #{n} at byte {pos}"
+    elif op == _STATS:
+        (scan.statistics_count,) = struct.unpack_from("<Q", body, 0)
+
+
+def _next_header(f: Any, pos: int, size: int) -> tuple[int, int, bytes]:
+    header = f.read(9)
+    if len(header) < 9:
+        raise _Damaged(f"file ends at byte {size} without a footer", "end of file")
+    op, length = header[0], struct.unpack_from("<Q", header, 1)[0]
+    if op == 0 or 0x10 <= op < 0x80:
+        raise _Damaged(f"invalid record opcode {op:#04x} (garbage?)", f"record {op:#04x}")
+    if pos + 9 + length > size:
+        raise _Damaged(f"{OPCODES.get(op, 'record')} record of {length} bytes runs past the end of the file ({size} bytes): file cut short?", OPCODES.get(op, "record"))
+    return op, length, header
+
+
+def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> None:
+    pos, chunks, pending = 8, 0, _Pending()
+    while True:
+        name, op = "record", -1
+        try:
+            op, length, header = _next_header(f, pos, size)
+            name = OPCODES.get(op, f"record {op:#04x}")
+            body = f.read(length)
+            if op not in (_INDEX, _MESSAGE):
+                _flush(scan, pending, decode)
+            chunks += op == _CHUNK
+            _record(scan, pending, op, pos, header, body, chunks)
+        except (_Damaged, struct.error, UnicodeDecodeError, ValueError) as exc:
+            _flush(scan, pending, decode)
+            name = getattr(exc, "record", "") or name
+            _stop(scan, pos, name if name != "Chunk" else f"Chunk #{chunks + (op != _CHUNK)}", str(exc))
+            return
+        pos += 9 + length
+        scan.data_end = scan.data_end or op == 0x0F
+        if op == _FOOTER:
+            scan.complete = f.read(8) == MAGIC
+            if not scan.complete:
+                _stop(scan, pos, "Footer", "no MCAP magic after the footer")
+            return
+
+
+def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], ReadReport, list[str], dict[int, Channel], dict[int, Schema]]:
+    """Walk an MCAP file linearly, calling ``decode(block, schemas, channels)`` per chunk.
+
+    Parameters
+    ----------
+    path : str
+    decode : callable
+        Called with each :class:`MessageBlock` (in file order) and the schemas and
+        channels registered so far; its results are returned in order.
+
+    Returns
+    -------
+    results : list
+        ``decode``'s results, one per block with messages.
+    report : ReadReport
+    warnings : list of str
+    channels, schemas : dict
+        Every channel and schema record seen, by id.
+
+    Raises
+    ------
+    LogFormatError
+        The file is not MCAP, or it is damaged and no message could be recovered.
+    """
+    size = os.path.getsize(path)
+    scan = _Scan(path=str(path))
+    with open(path, "rb") as f:
+        if f.read(8) != MAGIC:
+            raise LogFormatError(f"{path}: not an MCAP file (no MCAP magic at byte 0)")
+        _walk_file(scan, f, size, decode)
+    damaged = scan.damaged or not scan.complete
+    pos, record, reason = scan.stop
+    if damaged and scan.messages == 0:
+        raise LogFormatError(f"{path}: damaged MCAP file, no message recoverable: stopped at byte {pos} ({record}): {reason}" + "".join(f"; {w}" for w in scan.warnings))
+    if pos >= 0:
+        scan.warnings.append(f"{path}: reading stopped at byte {pos} ({record}): {reason}; recovered {scan.messages} messages")
+    if scan.complete and scan.statistics_count >= 0 and scan.statistics_count != scan.messages and not scan.damaged:
+        scan.warnings.append(f"{path}: statistics record counts {scan.statistics_count} messages, {scan.messages} were read")
+    report = ReadReport(
+        source=str(path), messages_read=scan.messages, messages_recovered=scan.messages if damaged else 0,
+        complete=not damaged, stopped_at_byte=pos, stopped_at_record=record, reason=reason,
+        messages_lost=-1 if (not scan.complete and not scan.data_end) or scan.lost < 0 else scan.lost,
+    )
+    return scan.results, report, scan.warnings, scan.channels, scan.schemas
