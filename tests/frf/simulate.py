@@ -82,13 +82,14 @@ def sdof(natural_frequency_hz: float = 6.0, damping_ratio: float = 0.01, mass_kg
     )
 
 
-def three_dof(n_inputs: int = 1) -> System:
+def three_dof(n_inputs: int = 1, alpha_1_s: float = 0.2, beta_s: float = 4e-4) -> System:
     """A chain of three 1 kg masses (springs 4e3, 6e3, 5e3, 3e3 N/m to ground at both
-    ends), proportional damping; force at mass 0 (and at mass 2 for two inputs)."""
+    ends), damping ``alpha M + beta K``; force at mass 0 (and at mass 2 for two inputs).
+    Modes about 7.4, 15.0, 21.4 Hz; damping ratios 1.1-2.8 % by default."""
     k = np.array([4e3, 6e3, 5e3, 3e3])
     stiffness = np.diag(k[:-1] + k[1:]) - np.diag(k[1:-1], 1) - np.diag(k[1:-1], -1)
     mass = np.eye(3)
-    damping = 0.2 * mass + 4e-4 * stiffness
+    damping = alpha_1_s * mass + beta_s * stiffness
     load = np.zeros((3, n_inputs))
     load[0, 0] = 1.0
     if n_inputs == 2:
