@@ -17,6 +17,7 @@ from hopperid.errors import HopperidError
 #: Modules whose ``register(subparsers)`` adds sub-commands, in help order.
 COMMAND_MODULES: tuple[str, ...] = (
     "hopperid.model.cli",
+    "hopperid.ingest.cli",
 )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -51,8 +52,14 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
     """
     kind = log_kind(path)
     if kind == "mcap":
-        return read_mcap(str(path), full_scale=full_scale)
-    return read_table(str(path), full_scale=dict(full_scale or {}))
+        recording = read_mcap(str(path), full_scale=full_scale)
+    else:
+        recording = read_table(str(path), full_scale=dict(full_scale or {}))
+    for report in recording.reads:
+        if not report.complete:
+            warnings.warn(f"{report.source}: damaged or incomplete: {report.reason} at byte {report.stopped_at_byte}; "
+                          f"recovered {report.messages_recovered} messages (see Recording.warnings)", stacklevel=2)
+    return recording
 
 
 def read_logs(paths: Sequence[str | Path], *, full_scale: Mapping[str, Mapping[str, float]] | None = None) -> Recording:

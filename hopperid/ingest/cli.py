@@ -1,0 +1,98 @@
+"""``hopperid ingest LOG... [--setup SETUP.toml] [--json]``: what the logs hold and what is
+wrong with them, per stream."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import warnings
+from typing import Any
+
+from hopperid.ingest.readers import read_logs
+from hopperid.ingest.recording import Recording, Stream
+from hopperid.ingest.setup import TestSetup, full_scales, load_setup
+
+
+def setup_warnings(recording: Recording, setup: TestSetup) -> list[str]:
+    """Setup topics (and fields) missing from the logs, and log topics the setup does not name."""
+    have = {s.topic: s for s in recording.streams}
+    out = []
+    for kind, items in (("sensor", setup.sensors), ("excitation", setup.excitations)):
+        for item in items:
+            stream = have.get(item.topic)
+            if stream is None:
+                out.append(f"{kind} {item.name}: topic {item.topic} is not in the logs")
+                continue
+            missing = [f for f in item.fields if f not in stream.channels]
+            if missing:
+                out.append(f"{kind} {item.name}: topic {item.topic} has no channel {', '.join(missing)}")
+    named = set(setup.topics)
+    out += [f"topic {t} in the logs is not in the setup {setup.path}" for t in recording.topics if t not in named]
+    return out
+
+
+def _num(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def stream_summary(s: Stream) -> dict[str, Any]:
+    """The JSON summary of one stream."""
+    c = s.checks
+    return {
+        "topic": s.topic, "message_type": s.message_type, "samples": s.samples,
+        "sample_rate_hz": _num(c.sample_rate_hz), "duration_s": s.duration_s, "gaps": c.gaps,
+        "gap_locations": [{"index": g.index, "time_s": g.time_s, "missing": g.missing} for g in c.gap_locations],
+        "duplicates": c.duplicates, "backward": c.backward,
+        "nonfinite": {x.channel: x.count for x in c.nonfinite}, "clipped": {x.channel: x.count for x in c.clipped},
+        "source": s.source,
+    }
+
+
+def summary(recording: Recording, extra: list[str]) -> dict[str, Any]:
+    """The ``--json`` document."""
+    reads = [r.__dict__ for r in recording.reads]
+    return {
+        "streams": [stream_summary(s) for s in recording.streams],
+        "warnings": list(recording.warnings) + extra,
+        "read": {
+            "messages_read": sum(r.messages_read for r in recording.reads),
+            "messages_recovered": sum(r.messages_recovered for r in recording.reads),
+            "complete": all(r.complete for r in recording.reads), "files": reads,
+        },
+        "history": list(recording.history),
+    }
+
+
+def _text(doc: dict[str, Any]) -> str:
+    head = f"{'topic':<24} {'type':<32} {'samples':>8} {'rate_hz':>11} {'duration_s':>10} {'gaps':>6} {'clipped':>7} {'nonfinite':>9}"
+    lines = [head]
+    for s in doc["streams"]:
+        rate = "nan" if s["sample_rate_hz"] is None else f"{s['sample_rate_hz']:.4f}"
+        lines.append(f"{s['topic']:<24} {s['message_type']:<32} {s['samples']:>8} {rate:>11} {s['duration_s']:>10.3f} "
+                     f"{s['gaps']:>6} {sum(s['clipped'].values()):>7} {sum(s['nonfinite'].values()):>9}")
+    r = doc["read"]
+    lines.append(f"read {r['messages_read']} messages; files complete: {'yes' if r['complete'] else 'no'}"
+                 + (f"; recovered {r['messages_recovered']} from damaged files" if not r["complete"] else ""))
+    lines += [f"warning: {w}" for w in doc["warnings"]]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``hopperid ingest``; return the exit code."""
+    setup = load_setup(args.setup) if args.setup else None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the same text is in recording.warnings, printed below
+        recording = read_logs(args.logs, full_scale=full_scales(setup) if setup else None)
+    doc = summary(recording, setup_warnings(recording, setup) if setup else [])
+    print(json.dumps(doc, indent=2) if args.json else _text(doc))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``ingest`` sub-command."""
+    p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage")
+    p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP (ROS 2 CDR or JSON), CSV or Parquet files")
+    p.add_argument("--setup", metavar="SETUP.toml", help="test-setup file: check its topics against the logs")
+    p.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
+    p.set_defaults(func=run)

@@ -1,0 +1,237 @@
+"""The test-setup file (TOML): which topic is which sensor or excitation, and where.
+
+See docs/setup-file.md. Unknown keys are rejected with a message naming the key and the
+file; paths are relative to the setup file's folder. Body names and dofs are kept as
+strings: they are checked against the model later, by the stages that use the model.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hopperid.errors import SetupFileError
+
+AXES = ("x", "y", "z", "-x", "-y", "-z")
+DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
+_SENSOR_KEYS = {"name": str, "topic": str, "body": str, "position_m": list, "axes": list, "fields": list,
+                "full_scale_m_s2": float, "noise_density_m_s2_rt_hz": float, "bits": int}
+_SENSOR_REQUIRED = ("name", "topic", "body", "position_m", "axes")
+_EXCITATION_KEYS = {"name": str, "topic": str, "fields": list, "dof": str, "body": str, "point_m": list, "axes": list}
+_EXCITATION_REQUIRED = ("name", "topic", "fields")
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """An accelerometer (Imu topic).
+
+    Attributes
+    ----------
+    name, topic, body : str
+    position_m : tuple of 3 float
+        Position in the hopper frame at rest [m].
+    axes : tuple of 3 str
+        The hopper axis each sensor axis points along (``"-y"``: opposite to y).
+    fields : tuple of 3 str
+        The channels giving the sensor's x, y, z (default linear_acceleration.x/y/z).
+    full_scale_m_s2 : float
+        Range [m/s^2] used by the clipping check (nan: not declared).
+    noise_density_m_s2_rt_hz : float
+        Noise density [m/s^2/sqrt(Hz)] (nan: not declared).
+    bits : int
+        ADC resolution over +-full scale (0: not declared).
+    """
+
+    name: str
+    topic: str
+    body: str
+    position_m: tuple[float, float, float]
+    axes: tuple[str, str, str]
+    fields: tuple[str, ...] = DEFAULT_SENSOR_FIELDS
+    full_scale_m_s2: float = float("nan")
+    noise_density_m_s2_rt_hz: float = float("nan")
+    bits: int = 0
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A measured force: on a generalized coordinate (``dof``) or at a point of a body.
+
+    Attributes
+    ----------
+    name, topic : str
+    fields : tuple of str
+        The channels holding the force [N].
+    dof : str
+        Coordinate the force acts on (e.g. ``"x2"``), "" for a point force.
+    body : str
+        Body of a point force ("" for a dof force).
+    point_m : tuple of 3 float or ()
+        Point of application in the hopper frame at rest [m] (() for a dof force).
+    axes : tuple of str
+        The hopper axis of each field (point forces; default from the field suffix).
+    """
+
+    name: str
+    topic: str
+    fields: tuple[str, ...]
+    dof: str = ""
+    body: str = ""
+    point_m: tuple[float, ...] = ()
+    axes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TestSetup:
+    """A parsed test-setup file.
+
+    Attributes
+    ----------
+    path : Path
+    model : Path
+        The rig's model file, resolved against the setup file's folder.
+    sensors : tuple of Sensor
+    excitations : tuple of Excitation
+    """
+
+    __test__ = False  # not a pytest test class
+
+    path: Path
+    model: Path
+    sensors: tuple[Sensor, ...]
+    excitations: tuple[Excitation, ...]
+
+    @property
+    def topics(self) -> tuple[str, ...]:
+        """Every topic the setup names."""
+        return tuple(s.topic for s in self.sensors) + tuple(e.topic for e in self.excitations)
+
+
+def _fail(path: Path, where: str, why: str) -> SetupFileError:
+    return SetupFileError(f"{path}: {where}: {why}")
+
+
+def _typed(path: Path, where: str, value: Any, kind: type) -> Any:
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise _fail(path, where, f"must be {kind.__name__}, got {value!r}")
+    return value
+
+
+def _table(path: Path, where: str, raw: Any, keys: Mapping[str, type], required: tuple[str, ...]) -> dict[str, Any]:
+    if not isinstance(raw, dict):
+        raise _fail(path, where, "must be a table")
+    for key in raw:
+        if key not in keys:
+            raise _fail(path, f"{where}.{key}", f"unknown key (allowed: {', '.join(keys)})")
+    for key in required:
+        if key not in raw:
+            raise _fail(path, f"{where}.{key}", "missing")
+    return {k: _typed(path, f"{where}.{k}", v, keys[k]) for k, v in raw.items()}
+
+
+def _strings(path: Path, where: str, value: list, allowed: tuple[str, ...] | None = None) -> tuple[str, ...]:
+    for v in value:
+        if not isinstance(v, str) or (allowed is not None and v not in allowed):
+            raise _fail(path, where, f"{v!r} is not one of {allowed}" if allowed else f"{v!r} is not a string")
+    return tuple(value)
+
+
+def _vector(path: Path, where: str, value: list) -> tuple[float, float, float]:
+    if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise _fail(path, where, f"must be 3 numbers [m], got {value!r}")
+    return tuple(float(v) for v in value)  # type: ignore[return-value]
+
+
+def _axes(path: Path, where: str, value: list, count: int) -> tuple[str, ...]:
+    axes = _strings(path, where, value, AXES)
+    if len(axes) != count or len({a[-1] for a in axes}) != len(axes):
+        raise _fail(path, where, f"must be {count} distinct hopper axes from {AXES}, got {list(value)!r}")
+    return axes
+
+
+def _sensor(path: Path, i: int, raw: Any) -> Sensor:
+    where = f"sensor[{i}]"
+    t = _table(path, where, raw, _SENSOR_KEYS, _SENSOR_REQUIRED)
+    fields = _strings(path, f"{where}.fields", t.get("fields", list(DEFAULT_SENSOR_FIELDS)))
+    if len(fields) != 3:
+        raise _fail(path, f"{where}.fields", f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
+    for key in ("full_scale_m_s2", "bits"):
+        if key in t and not t[key] > 0:
+            raise _fail(path, f"{where}.{key}", f"must be > 0, got {t[key]!r}")
+    if t.get("noise_density_m_s2_rt_hz", 0.0) < 0:
+        raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", "must be >= 0")
+    return Sensor(
+        name=t["name"], topic=t["topic"], body=t["body"], position_m=_vector(path, f"{where}.position_m", t["position_m"]),
+        axes=_axes(path, f"{where}.axes", t["axes"], 3), fields=fields,  # type: ignore[arg-type]
+        full_scale_m_s2=t.get("full_scale_m_s2", float("nan")),
+        noise_density_m_s2_rt_hz=t.get("noise_density_m_s2_rt_hz", float("nan")), bits=t.get("bits", 0),
+    )
+
+
+def _excitation(path: Path, i: int, raw: Any) -> Excitation:
+    where = f"excitation[{i}]"
+    t = _table(path, where, raw, _EXCITATION_KEYS, _EXCITATION_REQUIRED)
+    fields = _strings(path, f"{where}.fields", t["fields"])
+    if not fields:
+        raise _fail(path, f"{where}.fields", "must name at least one channel")
+    point = "point_m" in t or "body" in t
+    if ("dof" in t) == point:
+        raise _fail(path, where, "give either dof (a force on a coordinate) or body + point_m (a force at a point), not both" if point else "give dof, or body + point_m")
+    if "dof" in t:
+        if "axes" in t:
+            raise _fail(path, f"{where}.axes", "only for point forces (body + point_m)")
+        return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"])
+    if "body" not in t or "point_m" not in t:
+        raise _fail(path, where, "a point force needs both body and point_m")
+    default = [f.rsplit(".", 1)[-1] for f in fields]
+    axes = _axes(path, f"{where}.axes", t.get("axes", default), len(fields))
+    return Excitation(name=t["name"], topic=t["topic"], fields=fields, body=t["body"], point_m=_vector(path, f"{where}.point_m", t["point_m"]), axes=axes)
+
+
+def _unique(path: Path, items: list[tuple[str, str]], what: str) -> None:
+    seen: dict[str, str] = {}
+    for where, value in items:
+        if value in seen:
+            raise _fail(path, where, f"duplicate {what} {value!r} (also in {seen[value]})")
+        seen[value] = where
+
+
+def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
+    """Validate a loaded TOML document (see :func:`load_setup`)."""
+    for key in raw:
+        if key not in ("rig", "sensor", "excitation"):
+            raise _fail(path, key, "unknown key (allowed: rig, sensor, excitation)")
+    rig = _table(path, "rig", raw.get("rig", {}), {"model": str}, ("model",))
+    sensors = [_sensor(path, i, s) for i, s in enumerate(_typed(path, "sensor", raw.get("sensor", []), list))]
+    excitations = [_excitation(path, i, e) for i, e in enumerate(_typed(path, "excitation", raw.get("excitation", []), list))]
+    named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
+    _unique(path, named, "name")
+    _unique(path, [(w.replace(".name", ".topic"), x.topic) for (w, _), x in zip(named, [*sensors, *excitations])], "topic")
+    return TestSetup(path=path, model=(path.parent / rig["model"]).resolve(), sensors=tuple(sensors), excitations=tuple(excitations))
+
+
+def load_setup(path: str | Path) -> TestSetup:
+    """Read and validate a test-setup TOML file.
+
+    Raises
+    ------
+    SetupFileError
+        Invalid TOML, an unknown or missing key, a bad value; the message names the file
+        and the key (e.g. ``sensor[1].axes``).
+    """
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SetupFileError(f"{path}: not valid TOML: {exc}") from None
+    return parse_setup(raw, path)
+
+
+def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:
+    """``{topic: {field: full scale [m/s^2]}}`` of the sensors that declare one."""
+    return {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors if s.full_scale_m_s2 == s.full_scale_m_s2}
