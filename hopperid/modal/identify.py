@@ -1,0 +1,146 @@
+"""Entry point of pLSCF identification: diagram, selection, refinement, LSFD, filters."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from hopperid.errors import IdentificationError
+from hopperid.modal._checks import band_mask, check_frf
+from hopperid.modal.lsfd import LsfdResult, lsfd
+from hopperid.modal.modes import ModeFilters, assemble_modes, bootstrap_std, noise_variance
+from hopperid.modal.plscf import plscf_diagram
+from hopperid.modal.augment import augment
+from hopperid.modal.refine import RefinedPoles, refine_poles
+from hopperid.modal.results import ModalResult, StabilizationDiagram
+from hopperid.modal.selection import PoleSelection, select_poles
+
+
+def _subset(sel: PoleSelection, keep: np.ndarray) -> PoleSelection:
+    """The selection restricted to the indices ``keep``."""
+    return dataclasses.replace(
+        sel, poles_rad_s=sel.poles_rad_s[keep], frequency_hz=sel.frequency_hz[keep],
+        frequency_std_hz=sel.frequency_std_hz[keep], damping_ratio=sel.damping_ratio[keep],
+        damping_ratio_std=sel.damping_ratio_std[keep],
+        participation=sel.participation[:, keep], n_stable=sel.n_stable[keep])
+
+
+def _fit(f: np.ndarray, H: np.ndarray, poles: np.ndarray, band_hz: tuple[float, float],
+         variance: np.ndarray | None, refine: bool) -> tuple[LsfdResult, RefinedPoles | None]:
+    """Refined fit, or plain LSFD (with a warning) when the refinement fails."""
+    if refine:
+        try:
+            ref = refine_poles(f, H, poles, band_hz=band_hz, variance=variance)
+            return ref.fit, ref
+        except IdentificationError as exc:
+            warnings.warn(f"identify: {exc}; keeping the unrefined poles", stacklevel=3)
+    return lsfd(f, H, poles, band_hz=band_hz, variance=variance), None
+
+
+def fit_selected(f: np.ndarray, H: np.ndarray, sel: PoleSelection,
+                 diagram: StabilizationDiagram, variance: np.ndarray | None, refine: bool,
+                 flt: ModeFilters):
+    """Fit, add recurring weak modes, filter, and fit the survivors again if needed.
+
+    Returns ``(modes, rejected, fit, variance_band, refined)``.
+    """
+    band_hz = diagram.band_hz
+    mask = band_mask("identify", f, band_hz)
+    fit, ref = _fit(f, H, sel.poles_rad_s, band_hz, variance, refine)
+    var_b = noise_variance(H[:, :, mask], fit,
+                           None if variance is None else variance[:, :, mask])
+    if ref is not None:
+        sel, ref = augment(f, H, diagram, sel, ref, var_b, variance, flt)
+        fit = ref.fit
+    name = diagram.method + ("+ml" if ref is not None else "")
+    modes, rejected = assemble_modes(sel, fit, var_b, flt, name)
+    if rejected and modes:
+        keep = np.array([int(np.argmin(np.abs(fit.poles_rad_s - m.pole_rad_s)))
+                         for m in modes])
+        sel = _subset(sel, keep)
+        fit, ref = _fit(f, H, sel.poles_rad_s, band_hz, variance, refine)
+        modes, again = assemble_modes(sel, fit, var_b, flt, name)
+        rejected = rejected + again
+    return modes, rejected, fit, var_b, ref is not None
+
+
+def identify_plscf(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[float, float],
+                   orders: Sequence[int] = range(2, 41), variance: np.ndarray | None = None,
+                   coherence: np.ndarray | None = None, refine: bool = True,
+                   near_hz: Sequence[float] | None = None, min_stable: int | None = None,
+                   filters: ModeFilters = ModeFilters(), n_bootstrap: int = 0,
+                   seed: int = 0, frequency_tol: float = 0.005, damping_tol: float = 0.05,
+                   mac_tol: float = 0.02) -> ModalResult:
+    """Identify modes with pLSCF, automatic pole selection, refinement and LSFD.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs ``H[output, input, frequency]``.
+    band_hz : (float, float)
+        Band to identify on [Hz].
+    orders : sequence of int
+        pLSCF model orders for the stabilization diagram.
+    variance : ndarray, shape like H, optional
+        Per-line variance of H: weights pLSCF, the refinement and LSFD, the
+        detectability filter and the bootstrap.
+    coherence : ndarray, shape like H, optional
+        Weights pLSCF when no variance is given.
+    refine : bool
+        Refine the selected poles by weighted output-error least squares (recommended:
+        pLSCF is biased on heavily damped modes at low signal-to-noise ratio).
+    near_hz : sequence of float, optional
+        Manual override of the selection: the modes nearest these frequencies [Hz].
+    min_stable : int, optional
+        Smallest cluster of stable poles reported (see :func:`select_poles`).
+    filters : ModeFilters
+        Damping, MPC, MPD, detectability and separation filters.
+    n_bootstrap : int
+        Parametric bootstrap replicates over the FRF noise (0: none).
+    seed : int
+        Seed of the bootstrap.
+    frequency_tol, damping_tol, mac_tol : float
+        Stability tolerances of the diagram [-].
+
+    Returns
+    -------
+    ModalResult
+    """
+    f, H, variance = check_frf("identify_plscf", frequency_hz, H, variance)
+    diagram = plscf_diagram(f, H, band_hz=band_hz, orders=orders, variance=variance,
+                            coherence=coherence, frequency_tol=frequency_tol,
+                            damping_tol=damping_tol, mac_tol=mac_tol)
+    settings = {"method": "plscf", "band_hz": tuple(band_hz), "orders": list(orders),
+                "refine": refine, "near_hz": near_hz, "min_stable": min_stable,
+                "filters": dataclasses.asdict(filters), "n_bootstrap": n_bootstrap,
+                "seed": seed, "weighted": variance is not None or coherence is not None}
+    return modes_from_diagram(f, H, diagram, variance=variance, refine=refine,
+                              near_hz=near_hz, min_stable=min_stable, filters=filters,
+                              n_bootstrap=n_bootstrap, seed=seed, settings=settings)
+
+
+def modes_from_diagram(f: np.ndarray, H: np.ndarray, diagram: StabilizationDiagram, *,
+                       variance: np.ndarray | None, refine: bool,
+                       near_hz: Sequence[float] | None, min_stable: int | None,
+                       filters: ModeFilters, n_bootstrap: int, seed: int,
+                       settings: dict) -> ModalResult:
+    """Select, fit, filter and bootstrap the modes of a diagram (see identify_plscf)."""
+    sel = select_poles(diagram, near_hz=near_hz, min_stable=min_stable,
+                       damping_range=filters.damping_range)
+    if sel.poles_rad_s.size == 0:
+        return ModalResult((), diagram, sel.rejected, settings)
+    modes, rejected, fit, var_b, refined = fit_selected(f, H, sel, diagram, variance,
+                                                        refine, filters)
+    if n_bootstrap > 1 and modes:
+        keep = [int(np.argmin(np.abs(fit.poles_rad_s - m.pole_rad_s))) for m in modes]
+        f_std, z_std = bootstrap_std(f, fit, var_b, n_bootstrap, seed)
+        modes = [dataclasses.replace(m, bootstrap_frequency_std_hz=float(f_std[k]),
+                                     bootstrap_damping_ratio_std=float(z_std[k]))
+                 for m, k in zip(modes, keep)]
+    return ModalResult(tuple(modes), diagram, tuple(sel.rejected) + tuple(rejected),
+                       {**settings, "refined": refined})

@@ -1,0 +1,163 @@
+"""Poly-reference least-squares complex frequency-domain estimator (pLSCF, PolyMAX).
+
+The right matrix-fraction model ``H_o(w) = N_o(z) D(z)^-1`` per output row ``H_o`` (1 x
+n_inputs) in the z-domain basis ``z = exp(i w dt)``, ``dt = 1 / (2 f_high)``, with real
+coefficients, is fitted in the linearised least-squares sense. The numerator coefficients
+are eliminated through the normal equations (per output the blocks ``R, S, T``; the
+reduced matrix ``M = sum_o (T_o - S_o^T R_o^-1 S_o)``); the denominator with its highest
+coefficient fixed to the identity gives the poles as eigenvalues of a block companion
+matrix, whose eigenvectors give the participation vectors.
+
+Because ``R, S, T`` are block-Toeplitz in the z-domain basis, the frequency sums are
+computed once for the highest order and every lower order takes its leading blocks.
+
+References
+----------
+.. [1] B. Peeters, H. Van der Auweraer, P. Guillaume, J. Leuridan, "The PolyMAX
+   frequency-domain method: a new standard for modal parameter estimation?", Shock and
+   Vibration 11 (2004) 395-409.
+.. [2] P. Guillaume, P. Verboven, S. Vanlanduit, H. Van der Auweraer, B. Peeters, "A
+   poly-reference implementation of the least-squares complex frequency-domain
+   estimator", Proc. IMAC XXI (2003).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weights
+from hopperid.modal.results import StabilizationDiagram
+from hopperid.modal.stabilization import build_diagram
+
+
+def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
+                   n_max: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted frequency sums ``sum_k w^2 g_k z_k^d`` for lags ``d = -n_max..n_max``.
+
+    Returns ``rho[o, d]`` (g = 1), ``sigma[o, j, d]`` (g = H_oj) and ``tau[o, i, j, d]``
+    (g = conj(H_oi) H_oj).
+    """
+    lags = np.arange(-n_max, n_max + 1)
+    E = np.exp(1j * np.outer(omega * dt, lags))  # (n_f, 2 n_max + 1)
+    w2 = w**2
+    n_out, n_in, _ = H.shape
+    rho = w2 @ E
+    sigma = (w2[:, None, :] * H).reshape(n_out * n_in, -1) @ E
+    prod = np.conj(H)[:, :, None, :] * H[:, None, :, :] * w2[:, None, None, :]
+    tau = prod.reshape(n_out * n_in * n_in, -1) @ E
+    return rho, sigma.reshape(n_out, n_in, -1), tau.reshape(n_out, n_in, n_in, -1)
+
+
+def _reduced_normal_matrix(sums: tuple[np.ndarray, np.ndarray, np.ndarray],
+                           order: int, n_max: int) -> np.ndarray:
+    """``M = sum_o (T_o - S_o^T R_o^-1 S_o)`` for one order, shape ((n+1)m, (n+1)m)."""
+    rho, sigma, tau = sums
+    n_out, n_in = sigma.shape[:2]
+    r = np.arange(order + 1)
+    lag = r[None, :] - r[:, None] + n_max  # [r, s] -> index of lag s - r
+    R = rho[:, lag].real  # (o, n+1, n+1)
+    S = -sigma[:, :, lag].real  # (o, j, r, s)
+    S = S.transpose(0, 2, 3, 1).reshape(n_out, order + 1, (order + 1) * n_in)
+    T = tau[:, :, :, lag].real  # (o, i, j, r, s)
+    T = T.transpose(0, 3, 1, 4, 2).reshape(n_out, (order + 1) * n_in, (order + 1) * n_in)
+    RinvS = np.linalg.solve(R, S)
+    return np.sum(T - np.swapaxes(S, 1, 2) @ RinvS, axis=0)
+
+
+def _denominator(M: np.ndarray, order: int, n_in: int) -> np.ndarray:
+    """Denominator coefficients ``alpha[r]`` (n_in x n_in), r = 0..order, alpha[order] = I."""
+    k = order * n_in
+    low = -np.linalg.lstsq(M[:k, :k], M[:k, k:], rcond=None)[0]
+    alpha = np.concatenate([low, np.eye(n_in)], axis=0)
+    return alpha.reshape(order + 1, n_in, n_in)
+
+
+def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Poles [rad/s] and participation vectors (columns) of ``det sum_r z^r alpha_r = 0``."""
+    order, n_in = alpha.shape[0] - 1, alpha.shape[1]
+    k = order * n_in
+    C = np.zeros((k, k))
+    C[:-n_in, n_in:] = np.eye(k - n_in)
+    C[-n_in:, :] = -np.concatenate([a.T for a in alpha[:-1]], axis=1)
+    z, V = np.linalg.eig(C)
+    with np.errstate(divide="ignore"):
+        poles = np.log(z.astype(complex)) / dt
+    return poles, V[:n_in, :]
+
+
+def _keep_band(poles: np.ndarray, L: np.ndarray, band_hz: tuple[float, float]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Poles with positive imaginary part whose natural frequency lies in the band."""
+    f = np.abs(poles) / (2 * np.pi)
+    keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
+    order = np.argsort(f[keep])
+    return poles[keep][order], L[:, keep][:, order]
+
+
+def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], *,
+                band_hz: tuple[float, float] | None = None,
+                variance: np.ndarray | None = None,
+                coherence: np.ndarray | None = None
+                ) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """pLSCF poles and participation vectors for each model order.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs ``H[output, input, frequency]`` (any type: receptance, mobility, accelerance).
+    orders : sequence of int
+        Polynomial orders; order ``n`` gives ``n * n_in`` poles before selection.
+    band_hz : (float, float), optional
+        Frequency band [Hz]; the whole vector if None.
+    variance : ndarray, shape like H, optional
+        Per-line variance of H; weights are ``1 / sqrt(mean over inputs)``.
+    coherence : ndarray, shape like H, optional
+        Used for the weights when no variance is given.
+
+    Returns
+    -------
+    list of (order, poles_rad_s, participation[n_in, n_poles])
+        Poles with positive imaginary part inside the band, ascending frequency.
+    """
+    f, H, variance = check_frf("plscf_poles", frequency_hz, H, variance)
+    orders = check_orders("plscf_poles", orders)
+    mask = band_mask("plscf_poles", f, band_hz)
+    band = (float(f[mask][0]), float(f[mask][-1]))
+    Hb = H[:, :, mask]
+    w = line_weights(Hb, None if variance is None else variance[:, :, mask],
+                     None if coherence is None else np.asarray(coherence)[:, :, mask])
+    dt = 1.0 / (2.0 * band[1])
+    n_max = orders[-1]
+    sums = _toeplitz_sums(2 * np.pi * f[mask], Hb, w, dt, n_max)
+    out = []
+    for n in orders:
+        alpha = _denominator(_reduced_normal_matrix(sums, n, n_max), n, H.shape[1])
+        poles, L = _keep_band(*_companion_poles(alpha, dt), band)
+        out.append((n, poles, L))
+    return out
+
+
+def plscf_diagram(frequency_hz: np.ndarray, H: np.ndarray, *,
+                  band_hz: tuple[float, float] | None = None,
+                  orders: Sequence[int] = range(2, 41),
+                  variance: np.ndarray | None = None,
+                  coherence: np.ndarray | None = None,
+                  frequency_tol: float = 0.005, damping_tol: float = 0.05,
+                  mac_tol: float = 0.02) -> StabilizationDiagram:
+    """Stabilization diagram of pLSCF poles over a range of orders.
+
+    Parameters are those of :func:`plscf_poles`, plus the stability tolerances:
+    relative frequency change ``frequency_tol`` [-], relative damping change
+    ``damping_tol`` [-], and ``1 - MAC`` of participation vectors ``mac_tol`` [-], each
+    against the nearest pole of the previous order.
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    per_order = plscf_poles(f, H, orders, band_hz=band_hz, variance=variance,
+                            coherence=coherence)
+    band = (float(f[0]), float(f[-1])) if band_hz is None else tuple(map(float, band_hz))
+    return build_diagram(per_order, band, frequency_tol=frequency_tol,
+                         damping_tol=damping_tol, mac_tol=mac_tol, method="plscf")

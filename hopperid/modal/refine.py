@@ -1,0 +1,153 @@
+"""Weighted nonlinear least-squares refinement of poles and residues on a band.
+
+Starting from pLSCF (or any) poles, the poles of the pole-residue model of
+:mod:`hopperid.modal.lsfd` are adjusted to minimise the variance-weighted output error
+``sum |(H - H_model) / std|^2`` over every output, input and line of the band: the
+maximum-likelihood estimate for circular complex Gaussian noise on ``H``. The residues
+and residual terms enter linearly and are projected out (variable projection), so only
+two real parameters per pole are iterated; the Jacobian is Kaufman's approximation.
+
+The linearised pLSCF estimate is biased for heavily damped modes at a low signal-to-noise
+ratio; this output-error fit is not.
+
+References
+----------
+.. [1] G. H. Golub, V. Pereyra, "Separable nonlinear least squares: the variable
+   projection method and its applications", Inverse Problems 19 (2003) R1-R26.
+.. [2] L. Kaufman, "A variable projection method for solving separable nonlinear least
+   squares problems", BIT 15 (1975) 49-57.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hopperid.errors import IdentificationError
+from hopperid.modal._checks import band_mask, check_frf
+from hopperid.modal.lsfd import LsfdResult, fit_at, fit_weights, real_basis, solve_real
+
+
+@dataclass(frozen=True, eq=False)
+class RefinedPoles:
+    """Outcome of :func:`refine_poles`.
+
+    Attributes
+    ----------
+    fit : LsfdResult
+        Residues, residual terms and reconstruction at the refined poles.
+    pole_std_rad_s : ndarray, shape (n_modes, 2)
+        Linearised standard deviations of ``(Re lambda, Im lambda)`` [rad/s], scaled by the
+        fitted residual variance.
+    cost_start, cost_end : float
+        Weighted cost before and after [-].
+    n_iterations : int
+        Function evaluations used.
+    """
+
+    fit: LsfdResult
+    pole_std_rad_s: np.ndarray
+    cost_start: float
+    cost_end: float
+    n_iterations: int
+
+
+class _Problem:
+    """Residual and Jacobian of the projected problem, sharing one solve per x."""
+
+    def __init__(self, omega: np.ndarray, H: np.ndarray, w: np.ndarray) -> None:
+        self.omega, self.H, self.w = omega, H, w
+        self._x: bytes | None = None
+
+    def _evaluate(self, x: np.ndarray) -> None:
+        if self._x == x.tobytes():
+            return
+        poles = x[0::2] + 1j * x[1::2]
+        self.c, self.resid, self.proj = solve_real(real_basis(self.omega, poles), self.H,
+                                                self.w)
+        self.poles, self._x = poles, x.tobytes()
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        self._evaluate(x)
+        return self.resid.ravel()
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        self._evaluate(x)
+        n = self.poles.size
+        s = 1j * self.omega[None, :]
+        a2 = 1.0 / (s - self.poles[:, None]) ** 2  # (k, f)
+        b2 = 1.0 / (s - np.conj(self.poles)[:, None]) ** 2
+        R = self.c[..., 0:2 * n:2] + 1j * self.c[..., 1:2 * n:2]  # (o, i, k)
+        Ra, Rb = R[..., None] * a2, np.conj(R)[..., None] * b2  # (o, i, k, f)
+        d = np.stack([Ra + Rb, 1j * (Ra - Rb)], axis=3)  # (o, i, k, 2, f)
+        d = d.reshape(R.shape[0], R.shape[1], 2 * n, -1) * self.w[:, :, None, :]
+        V = np.concatenate([d.real, d.imag], axis=3)  # (o, i, 2k, 2f)
+        A, G_inv = self.proj
+        coef = np.einsum("oipq,oijq->oijp", G_inv, np.einsum("oifp,oijf->oijp", A, V))
+        V = V - np.einsum("oifp,oijp->oijf", A, coef)
+        return -np.moveaxis(V, 2, 3).reshape(-1, 2 * n)
+
+
+def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarray, *,
+                 band_hz: tuple[float, float] | None = None,
+                 variance: np.ndarray | None = None, max_nfev: int = 60) -> RefinedPoles:
+    """Refine poles by weighted output-error least squares over the band.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs ``H[output, input, frequency]``.
+    poles_rad_s : ndarray, shape (n_modes,)
+        Starting poles [rad/s], positive imaginary parts.
+    band_hz : (float, float), optional
+        Band [Hz]; the whole vector if None.
+    variance : ndarray, shape like H, optional
+        Per-line variance of H (weights ``1 / sqrt(variance)``); unweighted if None.
+    max_nfev : int
+        Maximum number of residual evaluations.
+
+    Returns
+    -------
+    RefinedPoles
+
+    Raises
+    ------
+    IdentificationError
+        If the refinement leaves the band or gives an unstable pole.
+    """
+    f, H, variance = check_frf("refine_poles", frequency_hz, H, variance)
+    poles = np.atleast_1d(np.asarray(poles_rad_s, dtype=complex))
+    if poles.size == 0 or np.any(poles.imag <= 0):
+        raise IdentificationError("refine_poles: need poles with positive imaginary parts")
+    mask = band_mask("refine_poles", f, band_hz, min_lines=2 * poles.size + 4)
+    Hb = H[:, :, mask]
+    w = fit_weights(Hb, None if variance is None else variance[:, :, mask])
+    prob = _Problem(2 * np.pi * f[mask], Hb, w)
+    x0 = np.column_stack([poles.real, poles.imag]).ravel()
+    sol = least_squares(prob.residual, x0, jac=prob.jacobian, method="lm",
+                        x_scale="jac", max_nfev=max_nfev)
+    new = sol.x[0::2] + 1j * sol.x[1::2]
+    fb = f[mask]
+    if np.any(new.real >= 0) or np.any(new.imag <= 0) or \
+            np.any(np.abs(new) / (2 * np.pi) > fb[-1] * 1.2):
+        raise IdentificationError(
+            f"refine_poles: refinement diverged (poles {np.round(new, 3)} rad/s)")
+    fit = fit_at(fb, Hb, w, new)
+    return RefinedPoles(fit, _pole_std(sol), float(np.sum(prob.residual(x0) ** 2)),
+                        float(2 * sol.cost), int(sol.nfev))
+
+
+def _pole_std(sol) -> np.ndarray:
+    """Linearised std of the iterated parameters from the final Jacobian."""
+    J = sol.jac
+    dof = max(J.shape[0] - J.shape[1], 1)
+    s2 = 2 * sol.cost / dof
+    try:
+        cov = np.linalg.inv(J.T @ J) * s2
+    except np.linalg.LinAlgError:
+        return np.full((J.shape[1] // 2, 2), np.nan)
+    return np.sqrt(np.clip(np.diag(cov), 0, None)).reshape(-1, 2)
