@@ -64,10 +64,13 @@ def contiguous_bands(frequency_hz: np.ndarray, mask: np.ndarray) -> list[tuple[f
 
 
 def describe_bands(bands: list[tuple[float, float]]) -> str:
-    """Return ``"2.00-3.50 Hz, 7.00 Hz"``, listing at most :data:`MAX_BANDS_LISTED` bands."""
-    parts = [f"{a:.2f} Hz" if a == b else f"{a:.2f}-{b:.2f} Hz" for a, b in bands[:MAX_BANDS_LISTED]]
-    more = len(bands) - MAX_BANDS_LISTED
-    return ", ".join(parts) + (f" and {more} more bands" if more > 0 else "")
+    """Return ``"2.00-3.50 Hz, 7.00 Hz"``; past :data:`MAX_BANDS_LISTED` bands, the first
+    ones, how many are left out, and the last one."""
+    parts = [f"{a:.2f} Hz" if a == b else f"{a:.2f}-{b:.2f} Hz" for a, b in bands]
+    if len(parts) <= MAX_BANDS_LISTED:
+        return ", ".join(parts)
+    head = parts[: MAX_BANDS_LISTED - 1]
+    return ", ".join(head) + f", ... ({len(parts) - len(head) - 1} more bands) ..., " + parts[-1]
 
 
 def band_mask(frequency_hz: np.ndarray, frequency_range_hz: tuple[float, float] | None) -> np.ndarray:

@@ -59,9 +59,10 @@ def input_unexcited_lines(spectra: SpectralMatrices, floor_db: float = -60.0) ->
 def h1(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.ndarray:
     """H1 estimate ``H = Gyx Gxx^-1`` [output/input unit], shape ``(n_out, n_in, n_freq)``.
 
-    Unbiased by output noise; multi-input. Lines in ``unexcited`` are returned as 0.
+    Unbiased by output noise; multi-input. Lines in ``unexcited`` (default: those of
+    :func:`input_unexcited_lines`) are returned as 0.
     """
-    unexcited = np.zeros(spectra.frequency_hz.shape, bool) if unexcited is None else unexcited
+    unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     gxx = _regularised_gxx(spectra, unexcited)
     gyx = _by_line(spectra.Gyx)  # [f, out, in]
     # H Gxx = Gyx  <=>  Gxx^T H^T = Gyx^T
@@ -81,7 +82,7 @@ def h2(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
     """
     if spectra.Gxx.shape[0] != 1:
         raise IdentificationError(f"H2 needs a single input; got n_in={spectra.Gxx.shape[0]} (use H1 or Hv)")
-    unexcited = np.zeros(spectra.frequency_hz.shape, bool) if unexcited is None else unexcited
+    unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     gxy = np.conj(spectra.Gyx[:, 0, :])
     safe = np.where(np.abs(gxy) > 0, gxy, 1.0)
     h = (spectra.Gyy / safe)[:, np.newaxis, :]
@@ -96,7 +97,7 @@ def hv(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
     With equal noise on inputs and output ``[-H, 1] [x; y] = 0``, so that eigenvector is
     ``v = [-H^H; 1]`` up to scale and ``H = -conj(v_x / v_y)``.
     """
-    unexcited = np.zeros(spectra.frequency_hz.shape, bool) if unexcited is None else unexcited
+    unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     n_out, n_in, n_freq = spectra.Gyx.shape
     c = np.empty((n_out, n_freq, n_in + 1, n_in + 1), dtype=complex)
     c[:, :, :n_in, :n_in] = _by_line(spectra.Gxx)[np.newaxis]
@@ -143,7 +144,7 @@ def frf_variance(spectra: SpectralMatrices, unexcited: np.ndarray | None = None)
     Bendat & Piersol's ``var|H| / |H|^2 = (1 - g2) / (2 (n - 1) g2)``. ``inf`` where
     ``n_eff <= n_in`` (one whole record: coherence is 1 by construction) or unexcited.
     """
-    unexcited = np.zeros(spectra.frequency_hz.shape, bool) if unexcited is None else unexcited
+    unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     n_in = spectra.Gxx.shape[0]
     dof = spectra.effective_averages - n_in
     if dof <= 0:
