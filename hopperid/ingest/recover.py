@@ -80,6 +80,7 @@ class _Scan:
     stop: tuple[int, str, str] = (-1, "", "")
     statistics_count: int = -1
     data_end: bool = False
+    deferred: list[MessageBlock] = field(default_factory=list)
 
 
 def _gather(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
@@ -226,9 +227,24 @@ def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.nd
     return _block(data, offsets, origin)
 
 
+def _known(scan: _Scan, block: MessageBlock) -> bool:
+    """Every channel of the block has its Channel record (and Schema record, if any)."""
+    for cid in np.unique(block.channel_id).tolist():
+        channel = scan.channels.get(cid)
+        if channel is None or (channel.schema_id != 0 and channel.schema_id not in scan.schemas):
+            return False
+    return True
+
+
 def _emit(scan: _Scan, block: MessageBlock | None, decode: Callable[..., Any]) -> None:
-    if block is not None and block.channel_id.size:
-        scan.messages += int(block.channel_id.size)
+    """Decode a block now, or later if it uses channels not yet seen (e.g. their records
+    were in a damaged chunk: the summary at the end repeats them). Order is kept."""
+    if block is None or not block.channel_id.size:
+        return
+    scan.messages += int(block.channel_id.size)
+    if scan.deferred or not _known(scan, block):
+        scan.deferred.append(block)
+    else:
         scan.results.append(decode(block, scan.schemas, scan.channels))
 
 
@@ -352,6 +368,7 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
         if f.read(8) != MAGIC:
             raise LogFormatError(f"{path}: not an MCAP file (no MCAP magic at byte 0)")
         _walk_file(scan, f, size, decode)
+    scan.results += [decode(b, scan.schemas, scan.channels) for b in scan.deferred]
     damaged = scan.damaged or not scan.complete
     pos, record, reason = scan.stop
     if damaged and scan.messages == 0:

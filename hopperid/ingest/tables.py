@@ -88,7 +88,7 @@ def _load(path: str, enc: str) -> pd.DataFrame:
         if enc == "csv":
             header = list(pd.read_csv(path, nrows=0).columns)
             dtypes = {c: ("Int64" if c.endswith("stamp_ns") else "float64") for c in header}
-            return pd.read_csv(path, dtype=dtypes, float_precision="round_trip")
+            return pd.read_csv(path, dtype=dtypes)
         import pyarrow.parquet as pq
 
         table = pq.read_table(path)

@@ -85,3 +85,23 @@ def write_rig_file(path: str, samples: int, rate_hz: float = 1000.0, drop_fracti
             w.write_message(topic, schema, make(t, truth.values[topic][:, i], f"frame_{k}"), log_time=t, publish_time=t, sequence=i)
         w.finish()
     return truth
+
+
+def synthetic_recording(samples: int = 500, seed: int = 3, rate_hz: float = 1000.0):
+    """An in-memory recording: two Imu streams (one with accelerations only), a force
+    (wrench.force.x only) and a Float64, random values (incl. -0.0, tiny and huge ones)."""
+    from hopperid.ingest.recording import FLOAT64, IMU, KNOWN_CHANNELS, WRENCH, Recording, make_stream
+
+    rng = np.random.default_rng(seed)
+    stamps = T0_NS + np.rint(np.arange(samples) * (1e9 / rate_hz)).astype(np.int64)
+
+    def stream(topic, mtype, channels=None):
+        names = channels or [c for c, _ in KNOWN_CHANNELS[mtype]]
+        v = rng.normal(size=(len(names), samples)) * 10.0 ** rng.integers(-300, 300, size=(len(names), samples))
+        v[:, 0] = -0.0
+        return make_stream(topic, mtype, "ros2", stamps, names, [dict(KNOWN_CHANNELS[mtype])[c] for c in names], v, "memory")
+
+    return Recording(sources=("memory",), streams=(
+        stream("/rig/imu/s1", IMU), stream("/rig/imu/s2", IMU, ["linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"]),
+        stream("/rig/force", WRENCH, ["wrench.force.x"]), stream("/rig/voltage", FLOAT64),
+    ))
