@@ -1,0 +1,106 @@
+"""Why a combination of parameters is not determined, and which test would determine it.
+
+The modes a combination governs are those whose eigenvalues it changes most: for unit
+direction ``v`` in ``theta = ln p`` and mass-normalised undamped shapes ``phi_r``,
+``d(omega_r^2) / omega_r^2 = phi_r^T (dC_v - omega_r^2 dM_v) phi_r / omega_r^2`` and the
+relative change of the modal damping ``phi_r^T dB_v phi_r / phi_r^T B phi_r``. A mode is
+excited by a reference if its modal force ``|phi_r^T Q|`` is not negligible next to the
+other modes', and seen if its sensor response ``|S(omega_r) phi_r|`` is not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from hopperid.model.lagrange import LinearModel
+from hopperid.updating.problem import UpdateProblem
+
+_NEGLIGIBLE = 1e-6
+
+
+def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
+                   v: np.ndarray, share: float = 0.2) -> tuple[np.ndarray, np.ndarray,
+                                                               np.ndarray]:
+    """Modes (indices), undamped frequencies [Hz] and shapes of the modes ``v`` governs."""
+    omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
+    w = v * np.exp(theta)
+    dm, db, dc = (np.tensordot(w, d, 1) for d in (problem.dM, problem.dB, problem.dC))
+    modal = lambda a: np.einsum("ir,ij,jr->r", phi, a, phi)   # noqa: E731
+    stiff = np.abs(modal(dc) - omega2 * modal(dm)) / np.maximum(omega2, 1e-12)
+    damp = np.abs(modal(db)) / np.maximum(np.abs(modal(lm.B)), 1e-300)
+    sens = stiff + damp
+    keep = np.flatnonzero(sens >= share * sens.max()) if sens.max() > 0 else np.array([], int)
+    return keep, np.sqrt(np.clip(omega2[keep], 0, None)) / (2 * np.pi), phi[:, keep]
+
+
+def dominant_coordinates(shape: np.ndarray, coordinates: tuple[str, ...],
+                         share: float = 0.1) -> list[str]:
+    """Coordinates holding at least ``share`` of a shape's energy, largest first."""
+    energy = np.abs(shape) ** 2 / np.sum(np.abs(shape) ** 2)
+    return [coordinates[k] for k in np.argsort(-energy) if energy[k] >= share]
+
+
+def suggested_test(coordinates: list[str]) -> str:
+    """A test that excites motion in ``coordinates`` (e.g. "a hammer impact with a y
+    component")."""
+    forces = sorted({c[0] for c in coordinates if not c.startswith("theta") and c[-1] == "1"})
+    moments = sorted({c[6] for c in coordinates if c.startswith("theta_")})
+    rod = [c for c in coordinates if not c.startswith("theta") and c[-1] != "1"]
+    parts = []
+    if forces:
+        parts.append(f"a hammer impact with a {' and '.join(forces)} component")
+    if moments:
+        about = " and ".join(moments)
+        parts.append(("an impact" if not forces else "struck") +
+                     f" off the mass centre so that it gives a moment about {about}")
+    if rod:
+        parts.append(f"an excitation of the rod along its slide ({', '.join(rod)}: the "
+                     "magnet, or an impact on the rod)")
+    return ", ".join(parts) if parts else "a reference that excites the modes it governs"
+
+
+def _excited(problem: UpdateProblem, phi: np.ndarray, f_hz: np.ndarray,
+             omega2_all: np.ndarray, phi_all: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per governed mode: excited by some reference / seen in the band by some test."""
+    excited = np.zeros(phi.shape[1], bool)
+    seen = np.zeros(phi.shape[1], bool)
+    for arrays in problem.tests:
+        force_all = np.abs(phi_all.T @ arrays.Q).max(axis=0)          # per input
+        force = np.abs(phi.T @ arrays.Q)                               # (mode, in)
+        excited |= np.any(force > _NEGLIGIBLE * np.maximum(force_all, 1e-300), axis=1)
+        in_band = (f_hz >= arrays.frequency_hz[0]) & (f_hz <= arrays.frequency_hz[-1])
+        seen |= in_band
+    return excited, seen
+
+
+def explain(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray, v: np.ndarray,
+            kind: str, elements: list[str]) -> tuple[str, str]:
+    """The reason a combination ``v`` is undetermined and the test that would determine it."""
+    if kind == "model":
+        who = ", ".join(elements) if elements else "these parameters"
+        return (f"{who} act identically on the rigid bodies in every FRF (M, B and C do not "
+                "change along this combination), so no FRF test can determine it",
+                f"a test of the elements themselves, e.g. a static stiffness test of "
+                f"{who} one by one, or a force measurement under each")
+    modes, f_hz, phi = governed_modes(problem, lm, theta, v)
+    omega2_all, phi_all = scipy.linalg.eigh(lm.C, lm.M)
+    excited, seen = _excited(problem, phi, f_hz, omega2_all, phi_all)
+    coords = []
+    for k in range(phi.shape[1]):
+        coords += [c for c in dominant_coordinates(phi[:, k], lm.coordinates) if c not in coords]
+    listing = ", ".join(f"{m + 1} ({f:.2f} Hz: "
+                        f"{', '.join(dominant_coordinates(phi[:, k], lm.coordinates))})"
+                        for k, (m, f) in enumerate(zip(modes, f_hz)))
+    refs = ", ".join(a.name for a in problem.tests)
+    test = suggested_test(coords)
+    if not np.any(excited):
+        reason = f"no reference of the tests ({refs}) excites the mode(s) it governs: {listing}"
+    elif not np.any(seen):
+        reason = f"the mode(s) it governs lie outside the fitted band: {listing}"
+        test = f"a band that holds mode(s) {', '.join(str(m + 1) for m in modes)}"
+    else:
+        reason = (f"the mode(s) it governs respond too weakly in the data ({refs}) to fix "
+                  f"it: {listing}")
+        test = f"{test}, or more averages"
+    return reason, test

@@ -1,0 +1,322 @@
+"""The updating objective: weighted FRF residuals and their analytic Jacobian.
+
+For each test (one or more references measured together on one frequency grid) the model
+predicts the accelerometer readings through the same sensor model as the measurement
+(:func:`hopperid.model.sensors.specific_force_frf`):
+
+``H(omega) = S(omega) Z(omega)^-1 Q``, ``S = -omega^2 D + T``,
+``Z = C - omega^2 M + i omega B``.
+
+The residual of a line is ``(H_model - H_meas) / sigma`` (real and imaginary parts), with
+``sigma^2`` the variance of each of ``Re H`` and ``Im H`` (``FrfEstimate.H_variance``), so
+the cost is a chi-square. Parameters are log-scaled, ``theta = ln p``. Since M, B and C are
+linear in every parameter, ``dH/dp_k = -G dZ_k H_q`` with ``G = S Z^-1``,
+``H_q = Z^-1 Q`` and ``dZ_k = dC_k - omega^2 dM_k + i omega dB_k``; one batched inverse per
+frequency line serves the prediction and every column of the Jacobian.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopperid.errors import UpdateError
+from hopperid.model.lagrange import Basis, LinearModel, assemble, build_basis, \
+    parameter_derivative
+from hopperid.model.sensors import AccelerometerMap
+from hopperid.model.spec import Model
+from hopperid.updating.free import FreeParameter, free_parameters
+
+WEIGHTINGS = ("variance", "coherence")
+
+
+@dataclass(frozen=True)
+class FrfTest:
+    """Measured FRFs of one test and how to predict them.
+
+    Attributes
+    ----------
+    name : str
+        Label used in messages and reports (``"magnet"``, ``"hammer"``).
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz], ascending.
+    H : ndarray, complex, shape (n_ch, n_in, n_f)
+        Measured accelerometer FRFs [m/s^2 per N].
+    variance : ndarray, shape (n_ch, n_in, n_f)
+        Variance of each of ``Re H`` and ``Im H`` [(m/s^2 per N)^2]; ``inf`` marks a line
+        without information.
+    inputs : ndarray, shape (n, n_in)
+        Generalized-force vector of each reference [N, N m per N].
+    sensors : AccelerometerMap
+        Map of the ``n_ch`` channels.
+    coherence : ndarray, shape (n_ch, n_f), optional
+        Multiple coherence; used by the coherence weighting and the dB error.
+    n_averages : int
+        Averages behind each line (used by the coherence weighting).
+    """
+
+    name: str
+    frequency_hz: np.ndarray
+    H: np.ndarray
+    variance: np.ndarray
+    inputs: np.ndarray
+    sensors: AccelerometerMap
+    coherence: np.ndarray | None = None
+    n_averages: int = 1
+
+
+def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
+                       sensors: AccelerometerMap) -> FrfTest:
+    """Build an :class:`FrfTest` from an :class:`hopperid.frf.FrfEstimate`."""
+    return FrfTest(name, estimate.frequency_hz, estimate.H, estimate.H_variance,
+                   np.asarray(inputs, float).reshape(-1, estimate.n_inputs), sensors,
+                   estimate.coherence, int(estimate.n_averages))
+
+
+@dataclass(frozen=True)
+class LineArrays:
+    """Band-limited, precomputed arrays of one test (lines ``f`` first for batching)."""
+
+    name: str
+    frequency_hz: np.ndarray        # (n_f,)
+    omega: np.ndarray               # (n_f,)
+    H: np.ndarray                   # (n_f, n_ch, n_in)
+    weight: np.ndarray              # (n_f, n_ch, n_in) = 1 / sigma, 0 where no information
+    coherence: np.ndarray           # (n_f, n_ch, n_in) weight of the dB error in [0, 1]
+    S: np.ndarray                   # (n_f, n_ch, n) sensor map -omega^2 D + T
+    Q: np.ndarray                   # (n, n_in)
+
+
+@dataclass(frozen=True)
+class UpdateProblem:
+    """Everything the objective needs; built by :func:`build_problem`.
+
+    Attributes
+    ----------
+    model : Model
+        The starting (nominal) model.
+    basis : Basis
+    free : tuple of FreeParameter
+    tests : tuple of LineArrays
+    band_hz : (float, float)
+    weighting : str
+    regularization : float
+        Tikhonov weight on ``theta - theta_0`` (per unit log change).
+    lm0 : LinearModel
+        The starting model's matrices.
+    dM, dB, dC : ndarray, shape (n_p, n, n)
+        Exact derivatives with respect to each free parameter.
+    """
+
+    model: Model
+    basis: Basis
+    free: tuple[FreeParameter, ...]
+    tests: tuple[LineArrays, ...]
+    band_hz: tuple[float, float]
+    weighting: str
+    regularization: float
+    lm0: LinearModel
+    dM: np.ndarray
+    dB: np.ndarray
+    dC: np.ndarray
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Free parameter names, in column order."""
+        return tuple(p.name for p in self.free)
+
+    @property
+    def theta0(self) -> np.ndarray:
+        """Starting ``ln p``, shape (n_p,)."""
+        return np.log([p.initial for p in self.free])
+
+
+def _check_test(test: FrfTest, n: int) -> None:
+    f, h = np.asarray(test.frequency_hz), np.asarray(test.H)
+    n_ch = test.sensors.displacement.shape[0]
+    if h.ndim != 3 or h.shape[2] != f.size or h.shape[0] != n_ch:
+        raise UpdateError(f"test {test.name!r}: H must be [channel, input, frequency] with "
+                          f"{n_ch} channels and {f.size} lines; got {h.shape}")
+    if np.shape(test.variance) != h.shape:
+        raise UpdateError(f"test {test.name!r}: variance {np.shape(test.variance)} must "
+                          f"match H {h.shape}")
+    if np.shape(test.inputs) != (n, h.shape[1]):
+        raise UpdateError(f"test {test.name!r}: inputs {np.shape(test.inputs)} must be "
+                          f"({n}, {h.shape[1]}) generalized-force vectors")
+    if f.size and np.any(np.diff(f) <= 0):
+        raise UpdateError(f"test {test.name!r}: frequency_hz must be ascending")
+    if not np.all(np.isfinite(h)):
+        raise UpdateError(f"test {test.name!r}: H holds non-finite values")
+
+
+def _sigma2(test: FrfTest, weighting: str) -> np.ndarray:
+    h = np.asarray(test.H)
+    if weighting == "variance":
+        return np.asarray(test.variance, float)
+    if test.coherence is None:
+        raise UpdateError(f"test {test.name!r}: coherence weighting needs a coherence")
+    g2 = np.clip(np.asarray(test.coherence, float), 1e-12, 1.0)[:, None, :]
+    # random error of |H| (Bendat & Piersol): var = |H|^2 (1 - g2) / (2 n g2)
+    return np.abs(h) ** 2 * (1.0 - g2) / (2.0 * max(test.n_averages, 1) * g2)
+
+
+def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArrays:
+    f = np.asarray(test.frequency_hz, float)
+    keep = (f >= band[0]) & (f <= band[1])
+    if not np.any(keep):
+        raise UpdateError(f"band {band[0]:g}-{band[1]:g} Hz holds no line of test "
+                          f"{test.name!r} ({f.min():g}-{f.max():g} Hz)")
+    sigma2 = _sigma2(test, weighting)[..., keep]
+    if not np.all(sigma2 > 0):
+        raise UpdateError(f"test {test.name!r}: variance must be > 0 (inf for no information)")
+    weight = 1.0 / np.sqrt(sigma2)
+    h = np.asarray(test.H)[..., keep]
+    if test.coherence is not None:
+        coh = np.broadcast_to(np.asarray(test.coherence, float)[:, None, keep], h.shape)
+    else:   # a coherence-like SNR weight from the variance
+        coh = np.abs(h) ** 2 / (np.abs(h) ** 2 + 2.0 * np.where(weight > 0, sigma2, np.inf))
+    omega = 2 * np.pi * f[keep]
+    s = (-(omega ** 2)[:, None, None] * test.sensors.displacement[None]
+         + test.sensors.tilt[None])
+    return LineArrays(test.name, f[keep], omega, np.moveaxis(h, -1, 0),
+                      np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0), s,
+                      np.asarray(test.inputs, float))
+
+
+def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
+                  band_hz: tuple[float, float] | None = None, weighting: str = "variance",
+                  regularization: float = 0.0, basis: Basis | None = None) -> UpdateProblem:
+    """Validate the inputs of an update and precompute everything the objective needs.
+
+    Parameters
+    ----------
+    model : Model
+        Starting (nominal) model.
+    tests : sequence of FrfTest
+        Measured FRFs; each may have its own frequency grid and references.
+    free : sequence of str, mapping or FreeParameter
+        Free parameters (see :func:`hopperid.updating.free.free_parameters`).
+    band_hz : (float, float), optional
+        Fitted band [Hz]; every line of every test by default.
+    weighting : {"variance", "coherence"}
+        ``sigma^2`` from the FRF variance, or from the coherence (random error of ``|H|``).
+    regularization : float
+        Tikhonov weight ``alpha``: adds ``alpha (theta - theta_0)`` to the residuals.
+    basis : Basis, optional
+        :func:`build_basis` of ``model``.
+
+    Raises
+    ------
+    UpdateError
+        Malformed tests, a band outside the data, an unknown weighting.
+    ParameterError
+        Invalid free parameters.
+    """
+    if weighting not in WEIGHTINGS:
+        raise UpdateError(f"{weighting=} must be one of {', '.join(WEIGHTINGS)}")
+    if not tests:
+        raise UpdateError("no tests given: an update needs measured FRFs")
+    if regularization < 0:
+        raise UpdateError(f"{regularization=} must be >= 0")
+    params = (tuple(free) if all(isinstance(p, FreeParameter) for p in free)
+              else free_parameters(model, free))
+    basis = build_basis(model) if basis is None else basis
+    n = len(basis.chain.coordinates)
+    for test in tests:
+        _check_test(test, n)
+    if band_hz is None:
+        band_hz = (min(float(np.min(t.frequency_hz)) for t in tests),
+                   max(float(np.max(t.frequency_hz)) for t in tests))
+    band = (float(min(band_hz)), float(max(band_hz)))
+    arrays = tuple(_arrays(t, band, weighting) for t in tests)
+    derivs = [parameter_derivative(model, basis, p.name) for p in params]
+    dm, db, dc = (np.array([d[k] for d in derivs]) for k in range(3))
+    return UpdateProblem(model, basis, params, arrays, band, weighting, float(regularization),
+                         assemble(model, basis), dm, db, dc)
+
+
+def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
+    """M, B, C at ``theta = ln p`` (exact: the matrices are linear in every parameter)."""
+    dp = np.exp(theta) - np.exp(problem.theta0)
+    lm = problem.lm0
+    return LinearModel(lm.coordinates, lm.M + np.tensordot(dp, problem.dM, 1),
+                       lm.B + np.tensordot(dp, problem.dB, 1),
+                       lm.C + np.tensordot(dp, problem.dC, 1))
+
+
+def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Predicted FRFs ``H[f, ch, in]`` with ``G = S Z^-1`` and ``H_q = Z^-1 Q``."""
+    w = arrays.omega[:, None, None]
+    z = lm.C[None] - w ** 2 * lm.M[None] + 1j * w * lm.B[None]
+    zinv = np.linalg.inv(z)
+    hq = zinv @ arrays.Q
+    g = arrays.S @ zinv
+    return g @ arrays.Q, g, hq
+
+
+def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, g: np.ndarray,
+                   hq: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``dH/dtheta[f, ch, in, k] = -p_k G dZ_k H_q``."""
+    n_p, n = problem.dC.shape[:2]
+    n_f, n_in = hq.shape[0], hq.shape[2]
+    w = arrays.omega[:, None, None]
+
+    def times(d: np.ndarray) -> np.ndarray:                    # (f, k n, in)
+        return np.matmul(d.reshape(n_p * n, n)[None], hq)
+
+    x = times(problem.dC) - w ** 2 * times(problem.dM) + 1j * w * times(problem.dB)
+    x = x.reshape(n_f, n_p, n, n_in).transpose(0, 2, 3, 1).reshape(n_f, n, n_in * n_p)
+    dh = -(g @ x).reshape(n_f, g.shape[1], n_in, n_p)
+    return dh * p
+
+
+def _stack(z: np.ndarray) -> np.ndarray:
+    return np.concatenate([z.real.reshape(-1, *z.shape[3:]), z.imag.reshape(-1, *z.shape[3:])])
+
+
+def frf_residuals(problem: UpdateProblem, theta: np.ndarray,
+                  jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
+
+    Returns
+    -------
+    r : ndarray, shape (m,)
+        ``(H_model - H_meas) / sigma``, real parts then imaginary parts, test by test.
+    J : ndarray, shape (m, n_p) or None
+    """
+    lm = linear_model(problem, theta)
+    p = np.exp(theta)
+    rs, js = [], []
+    for arrays in problem.tests:
+        h, g, hq = predict(lm, arrays)
+        rs.append(_stack((arrays.weight * (h - arrays.H))[..., None])[:, 0])
+        if jacobian:
+            dh = _test_jacobian(problem, arrays, g, hq, p) * arrays.weight[..., None]
+            js.append(_stack(dh))
+    return np.concatenate(rs), (np.concatenate(js) if jacobian else None)
+
+
+def prior_residuals(problem: UpdateProblem,
+                    theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Prior and Tikhonov residuals in ``theta`` and their (constant) Jacobian."""
+    rows, r = [], []
+    n_p = len(problem.free)
+    for k, par in enumerate(problem.free):
+        if par.prior_mean is not None:
+            s = par.prior_std / par.prior_mean
+            rows.append(np.eye(n_p)[k] / s)
+            r.append((theta[k] - np.log(par.prior_mean)) / s)
+    if problem.regularization > 0:
+        rows += list(problem.regularization * np.eye(n_p))
+        r += list(problem.regularization * (theta - problem.theta0))
+    return np.array(r, float), np.array(rows, float).reshape(-1, n_p)
+
+
+def residuals(problem: UpdateProblem, theta: np.ndarray,
+              jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Every residual (FRFs, then priors and regularization) and its Jacobian."""
+    r, j = frf_residuals(problem, theta, jacobian)
+    rp, jp = prior_residuals(problem, theta)
+    return np.concatenate([r, rp]), (np.vstack([j, jp]) if jacobian else None)
