@@ -1,0 +1,175 @@
+"""Quick look: peak picking with half-power bandwidth, and Kennedy-Pancu circle fit.
+
+Both work on single-degree-of-freedom approximations around each peak: use them on
+well-separated, lightly damped modes. FRFs of any type are first converted to receptance
+(half-power) or mobility (circle fit) by powers of ``i w``.
+
+References
+----------
+.. [1] D. J. Ewins, *Modal Testing: Theory, Practice and Application*, 2nd ed., Research
+   Studies Press (2000), sections 4.3 (peak picking) and 4.4 (circle fit).
+.. [2] C. C. Kennedy, C. D. P. Pancu, "Use of vectors in vibration measurement and
+   analysis", J. Aeronaut. Sci. 14 (1947) 603-625.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.signal import find_peaks
+
+from hopperid.errors import IdentificationError
+from hopperid.modal._checks import band_mask, check_frf
+from hopperid.modal.indicators import mpc, mpd
+from hopperid.modal.results import ModalResult, ModeEstimate
+from hopperid.modal.shapes import normalise_shape
+
+_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
+
+
+def _convert(f: np.ndarray, H: np.ndarray, frf_type: str, target: int) -> np.ndarray:
+    if frf_type not in _POWER:
+        raise IdentificationError(f"frf_type={frf_type!r} must be one of {sorted(_POWER)}")
+    return H * (2j * np.pi * f) ** (target - _POWER[frf_type])
+
+
+def half_power(frequency_hz: np.ndarray, receptance: np.ndarray, peak: int
+               ) -> tuple[float, float]:
+    """Natural frequency [Hz] and damping ratio [-] from the half-power points of a peak.
+
+    ``1 / |H|^2`` of an SDOF receptance is a quadratic in ``w^2``; the peak level is taken
+    from a quadratic fit through the three lines about the peak, the half-power points
+    are interpolated linearly in ``(w^2, 1 / |H|^2)``, and the exact SDOF relations
+    give ``zeta^2 = (1 - 1 / sqrt(1 + rho^2)) / 2`` with ``rho = (w2^2 - w1^2) /
+    (w2^2 + w1^2)`` and ``w_n^2 = (w1^2 + w2^2) / (2 (1 - 2 zeta^2))``.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    receptance : ndarray, shape (n_f,)
+        One FRF (receptance, or a power sum of receptances).
+    peak : int
+        Index of the peak line.
+    """
+    u = (2 * np.pi * np.asarray(frequency_hz)) ** 2
+    g = 1.0 / np.abs(np.asarray(receptance)) ** 2
+    if not 0 < peak < u.size - 1:
+        raise IdentificationError(f"half_power: peak={peak} must be an interior line")
+    c = np.polyfit(u[peak - 1:peak + 2] - u[peak], g[peak - 1:peak + 2], 2)
+    g_min = c[2] - c[1] ** 2 / (4 * c[0]) if c[0] > 0 else g[peak]
+    level = 2.0 * min(g_min, g[peak])
+    lo = peak - np.argmax(g[peak::-1] >= level)
+    hi = peak + np.argmax(g[peak:] >= level)
+    if g[lo] < level or g[hi] < level or lo == peak or hi == peak:
+        raise IdentificationError(f"half_power: peak at {frequency_hz[peak]:.3f} Hz has "
+                                  "no half-power points inside the data")
+    u1 = np.interp(level, [g[lo + 1], g[lo]], [u[lo + 1], u[lo]])
+    u2 = np.interp(level, [g[hi - 1], g[hi]], [u[hi - 1], u[hi]])
+    rho = (u2 - u1) / (u2 + u1)
+    zeta = np.sqrt((1 - 1 / np.sqrt(1 + rho**2)) / 2)
+    wn = np.sqrt((u1 + u2) / (2 * (1 - 2 * zeta**2)))
+    return float(wn / (2 * np.pi)), float(zeta)
+
+
+def circle_fit(frequency_hz: np.ndarray, mobility: np.ndarray
+               ) -> tuple[float, float, complex, float]:
+    """Kennedy-Pancu circle fit of the mobility lines around one resonance.
+
+    The circle is fitted algebraically (Kasa); the angle of each line about the centre
+    follows ``theta(w) = theta0 - 2 arctan((w^2 - w_n^2) / (2 zeta w_n w))`` for viscous
+    damping, fitted by least squares for ``w_n`` and ``zeta``.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n,)
+        Lines around the resonance [Hz] (n >= 5).
+    mobility : ndarray, shape (n,)
+        Mobility FRF on those lines.
+
+    Returns
+    -------
+    frequency_hz, damping_ratio, centre, radius
+        Natural frequency [Hz], damping ratio [-], circle centre and radius (H units).
+    """
+    w = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
+    y = np.asarray(mobility, dtype=complex)
+    if y.size < 5:
+        raise IdentificationError(f"circle_fit: need >= 5 lines, got {y.size}")
+    A = np.column_stack([y.real, y.imag, np.ones(y.size)])
+    sol = np.linalg.lstsq(A, -(np.abs(y) ** 2), rcond=None)[0]
+    centre = complex(-sol[0] / 2, -sol[1] / 2)
+    radius = float(np.sqrt(max(abs(centre) ** 2 - sol[2], 0.0)))
+    theta = np.unwrap(np.angle(y - centre))
+    k = int(np.argmax(np.abs(np.gradient(theta, w**2))))
+    x0 = [theta[k], w[k], 0.02]
+
+    def resid(p: np.ndarray) -> np.ndarray:
+        return theta - (p[0] - 2 * np.arctan((w**2 - p[1] ** 2) / (2 * p[2] * p[1] * w)))
+
+    p = least_squares(resid, x0, bounds=([-np.inf, w[0], 1e-5], [np.inf, w[-1], 0.5])).x
+    return float(p[1] / (2 * np.pi)), float(p[2]), centre, radius
+
+
+def _peaks(f: np.ndarray, R: np.ndarray, prominence: float) -> np.ndarray:
+    """Peak lines of the summed receptance power (a mode indicator)."""
+    power = np.sum(np.abs(R) ** 2, axis=(0, 1))
+    idx, _ = find_peaks(np.log(power), prominence=prominence)
+    return idx
+
+
+def identify_peaks(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[float, float],
+                   frf_type: str = "receptance", method: str = "half_power",
+                   prominence: float = 1.0, circle_lines: int = 9) -> ModalResult:
+    """Quick-look modes by peak picking (half-power bandwidth) or circle fit.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs ``H[output, input, frequency]`` of type ``frf_type``.
+    band_hz : (float, float)
+        Band [Hz].
+    frf_type : {"receptance", "mobility", "accelerance"}
+        Type of H.
+    method : {"half_power", "circle"}
+        SDOF estimator of frequency and damping.
+    prominence : float
+        Prominence of a peak in the natural log of the summed receptance power [-].
+    circle_lines : int
+        Lines on each side of the peak used by the circle fit.
+
+    Returns
+    -------
+    ModalResult
+        Shapes are the FRF columns (reference of largest response) at the peak line.
+    """
+    f, H, _ = check_frf("identify_peaks", frequency_hz, H)
+    if method not in ("half_power", "circle"):
+        raise IdentificationError(f"identify_peaks: method={method!r} must be "
+                                  "'half_power' or 'circle'")
+    mask = band_mask("identify_peaks", f, band_hz)
+    f, H = f[mask], H[:, :, mask]
+    R = _convert(f, H, frf_type, 0)
+    modes = []
+    for k in _peaks(f, R, prominence):
+        power = np.sqrt(np.sum(np.abs(R) ** 2, axis=(0, 1)))
+        if method == "half_power":
+            fn, zeta = half_power(f, power, int(k))
+        else:
+            ref = int(np.argmax(np.sum(np.abs(R[:, :, k]) ** 2, axis=0)))
+            o = int(np.argmax(np.abs(R[:, ref, k])))
+            sl = slice(max(k - circle_lines, 0), k + circle_lines + 1)
+            Y = _convert(f[sl], R[o, ref, sl], "receptance", 1)
+            fn, zeta = circle_fit(f[sl], Y)[:2]
+        ref = int(np.argmax(np.sum(np.abs(R[:, :, k]) ** 2, axis=0)))
+        shape, _ = normalise_shape(R[:, ref, k])
+        top = int(np.argmax(np.abs(shape)))
+        part = R[top, :, k] / shape[top]  # FRF row at the peak, scaled to the shape
+        modes.append(ModeEstimate(fn, zeta, float("nan"), float("nan"), float(mpc(shape)),
+                                  float(mpd(shape)), shape, part,
+                                  "peak" if method == "half_power" else "circle", 1))
+    settings = {"method": method, "band_hz": tuple(band_hz), "frf_type": frf_type,
+                "prominence": prominence}
+    return ModalResult(tuple(modes), None, (), settings)
