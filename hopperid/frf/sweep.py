@@ -41,6 +41,8 @@ from hopperid.frf.spectra import SpectralMatrices, cross_spectral_matrices, powe
 
 #: Length of the moving RMS used to judge silence and decay [s].
 ENVELOPE_S = 0.1
+#: An input is silent where its moving RMS is below this fraction of its peak [-].
+SILENCE_FRACTION = 0.05
 
 
 def _moving_rms(signals: np.ndarray, n: int) -> np.ndarray:
@@ -70,7 +72,7 @@ def check_decay(
     return ringing
 
 
-def silent_tail_start(inputs: np.ndarray, sample_rate_hz: float, silence_fraction: float = 0.01) -> int:
+def silent_tail_start(inputs: np.ndarray, sample_rate_hz: float, silence_fraction: float = SILENCE_FRACTION) -> int:
     """First sample after which every input's 0.1 s RMS stays below ``silence_fraction``
     of its peak (the end of the excitation); the record length if the input never stops."""
     n = max(int(round(ENVELOPE_S * sample_rate_hz)), 1)
