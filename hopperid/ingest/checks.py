@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.errors import StreamError
+
 #: Minimum length of a flat run at a channel's extreme value counted as clipping when no
 #: full scale is declared.
 MIN_CLIP_RUN = 3
@@ -202,7 +204,7 @@ def check_stream(
     stamp_ns = np.asarray(stamp_ns, dtype=np.int64)
     fs = tuple(float(f) for f in full_scale) if full_scale is not None else (float("nan"),) * len(channels)
     if len(fs) != len(channels):
-        raise ValueError(f"{topic}: {len(fs)} full-scale values for {len(channels)} channels")
+        raise StreamError(f"{topic}: {len(fs)} full-scale values for {len(channels)} channels")
     rate, periods = estimate_rate(stamp_ns)
     d = np.diff(stamp_ns)
     dup, back = np.flatnonzero(d == 0) + 1, np.flatnonzero(d < 0) + 1
