@@ -1,0 +1,166 @@
+"""The virtual DAQ chain: noise, anti-alias filter and decimation, clipping, quantization,
+dropped messages and clock offsets.
+
+What a sample goes through, in order (every channel, force sensors included, so that
+FRFs between any two channels see the same filter and stay unbiased):
+
+1. the true signal on the oversampled grid (``oversample`` x the output rate);
+2. plus white Gaussian sensor noise of density ``noise_density`` [unit/sqrt(Hz)]
+   (per-sample standard deviation ``noise_density * sqrt(fs_high / 2)``);
+3. a linear-phase (symmetric) Kaiser-window FIR low-pass, passband to 0.4 x the output
+   rate, stopband from 0.5 x (``attenuation_db`` down), evaluated only at the output
+   samples (polyphase decimation, :func:`scipy.signal.upfirdn`). It is causal, like a DAQ's
+   decimation filter; its group delay of ``(taps - 1) / 2`` fast samples is a whole number
+   of output samples and is compensated by the stamps, as a DAQ does (the rig simulates
+   that long before the first and after the last stamp);
+4. clipping at +-full scale and rounding to the LSB ``2 full_scale / 2^bits`` (codes
+   ``-2^(bits-1) .. +2^(bits-1)``, so a clipped sample reads exactly +-full scale and the
+   ingest checks, given the full scale, count it);
+5. messages dropped at random (interior samples only, so every drop leaves a gap in the
+   stamps) and a constant clock offset per stream.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+G_M_S2 = 9.80665
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """The DAQ settings of one kind of channel.
+
+    Attributes
+    ----------
+    noise_density : float
+        White noise density [unit/sqrt(Hz)] (m/s^2, rad/s or N per sqrt(Hz)).
+    full_scale : float
+        Range +-full scale [unit].
+    bits : int
+        ADC resolution; 0 leaves the values unquantized (and unclipped).
+    """
+
+    noise_density: float
+    full_scale: float
+    bits: int
+
+    def __post_init__(self) -> None:
+        if self.noise_density < 0 or self.full_scale <= 0 or self.bits < 0:
+            raise ValueError(f"{self}: noise_density must be >= 0, full_scale > 0, bits >= 0")
+
+    @property
+    def lsb(self) -> float:
+        """Quantization step [unit] (0 when unquantized)."""
+        return 2.0 * self.full_scale / 2 ** self.bits if self.bits else 0.0
+
+
+#: Defaults: a MEMS accelerometer (+-16 g, 16 bit, 300 ug/sqrt(Hz)), its gyro
+#: (+-2000 deg/s, 16 bit, 0.005 deg/s/sqrt(Hz)) and a 24-bit force channel (+-1 kN,
+#: 0.5 mN/sqrt(Hz)).
+ACCELEROMETER = ChannelSpec(300e-6, 16 * G_M_S2, 16)
+GYRO = ChannelSpec(np.deg2rad(0.005), np.deg2rad(2000.0), 16)
+FORCE = ChannelSpec(5e-4, 1000.0, 24)
+NOISELESS = ChannelSpec(0.0, 1e9, 0)
+
+
+@dataclass(frozen=True)
+class AntiAlias:
+    """The decimation filter.
+
+    Attributes
+    ----------
+    taps : ndarray, shape (2 delay + 1,)
+        Symmetric FIR coefficients (unit DC gain).
+    oversample : int
+        Fast samples per output sample.
+    delay : int
+        Group delay [fast samples], a multiple of ``oversample``.
+    """
+
+    taps: np.ndarray
+    oversample: int
+    delay: int
+
+
+def anti_alias_filter(oversample: int, attenuation_db: float = 100.0,
+                      passband: float = 0.4, stopband: float = 0.5) -> AntiAlias:
+    """Design the linear-phase decimation low-pass for ``oversample`` x decimation.
+
+    Parameters
+    ----------
+    oversample : int
+        Decimation factor (>= 1; 1 gives a pass-through filter of one tap).
+    attenuation_db : float
+        Stopband attenuation [dB].
+    passband, stopband : float
+        Edges as fractions of the output rate.
+    """
+    if oversample < 1:
+        raise ValueError(f"{oversample=} must be >= 1")
+    if oversample == 1:
+        return AntiAlias(np.ones(1), 1, 0)
+    nyquist_fast = 0.5 * oversample          # in units of the output rate
+    numtaps, beta = scipy.signal.kaiserord(attenuation_db, (stopband - passband) / nyquist_fast)
+    delay = int(np.ceil((numtaps - 1) / 2 / oversample)) * oversample
+    taps = scipy.signal.firwin(2 * delay + 1, 0.5 * (passband + stopband) / nyquist_fast,
+                               window=("kaiser", beta))
+    return AntiAlias(taps / taps.sum(), oversample, delay)
+
+
+def fast_sample_count(n_out: int, aa: AntiAlias) -> int:
+    """Fast samples needed for ``n_out`` output samples (delay before and after)."""
+    return (n_out - 1) * aa.oversample + 2 * aa.delay + 1
+
+
+def decimate(fast: np.ndarray, aa: AntiAlias, n_out: int) -> np.ndarray:
+    """Filter and decimate ``fast[channel, fast_sample]`` to ``(channel, n_out)``.
+
+    Fast sample ``i`` is at time ``(i - delay) / fs_fast``; output sample ``k`` is the
+    filter output centred on time ``k / fs_out``.
+    """
+    x = np.atleast_2d(fast)
+    if x.shape[1] != fast_sample_count(n_out, aa):
+        raise ValueError(f"{x.shape[1]} fast samples; {fast_sample_count(n_out, aa)} needed")
+    y = scipy.signal.upfirdn(aa.taps, x, up=1, down=aa.oversample, axis=1)
+    first = 2 * aa.delay // aa.oversample
+    return y[:, first:first + n_out]
+
+
+def add_noise(fast: np.ndarray, noise_density: np.ndarray, fast_rate_hz: float,
+              rng: np.random.Generator) -> np.ndarray:
+    """``fast`` plus white noise of ``noise_density[channel]`` [unit/sqrt(Hz)]."""
+    sigma = np.asarray(noise_density, float) * np.sqrt(fast_rate_hz / 2.0)
+    if not np.any(sigma):
+        return np.array(fast, dtype=float)
+    return fast + sigma[:, None] * rng.standard_normal(fast.shape)
+
+
+def quantize(values: np.ndarray, full_scale: np.ndarray, bits: np.ndarray) -> np.ndarray:
+    """Clip to +-full scale and round to the LSB, per channel (bits 0: unchanged)."""
+    out = np.array(values, dtype=float)
+    for c, (fs, b) in enumerate(zip(np.broadcast_to(full_scale, len(out)),
+                                     np.broadcast_to(bits, len(out)))):
+        if b:
+            lsb = 2.0 * fs / 2 ** int(b)
+            out[c] = np.rint(np.clip(out[c], -fs, fs) / lsb) * lsb
+    return out
+
+
+def drop_indices(samples: int, fraction: float, rng: np.random.Generator) -> np.ndarray:
+    """Sorted indices of ``round(fraction * samples)`` interior samples to drop."""
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f"drop fraction {fraction=} must be in [0, 1)")
+    count = int(round(fraction * samples))
+    if count == 0 or samples < 3:
+        return np.zeros(0, dtype=np.int64)
+    return np.sort(rng.choice(np.arange(1, samples - 1), size=min(count, samples - 2),
+                              replace=False)).astype(np.int64)
+
+
+def stamps_ns(samples: int, rate_hz: float, start_ns: int, offset_s: float = 0.0) -> np.ndarray:
+    """Nominal stamps [ns]: ``start + round(k 1e9 / rate + offset 1e9)``."""
+    return start_ns + np.rint(np.arange(samples) * (1e9 / rate_hz) + offset_s * 1e9).astype(np.int64)
