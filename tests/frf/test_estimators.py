@@ -52,9 +52,10 @@ def periodic_spectra(x, y):
 
 
 def error_ratio(estimate, truth, band):
-    """Mean squared error over mean predicted complex variance (2 H_variance): 1 if honest."""
+    """Mean over lines of ``|dH|^2 / (2 H_variance)``: 1 if the variance is honest (a
+    ratio of means would hang on the few lines of largest variance)."""
     err = np.abs(estimate.H[..., band] - truth[..., band]) ** 2
-    return float(np.mean(err) / np.mean(2 * estimate.H_variance[..., band]))
+    return float(np.mean(err / (2 * estimate.H_variance[..., band])))
 
 
 def test_h1_random_matches_truth_within_variance(random_test):

@@ -94,8 +94,9 @@ def test_repeated_sweeps_average_synchronously():
     estimate = estimate_frf_sweep(x, y, FS, n_sweeps=6, frequency_range_hz=BAND, min_coherence=0.0)
     truth = system.frf_discrete(estimate.frequency_hz, FS)
     assert estimate.n_averages == 6 and estimate.settings["variance_from"] == "coherence"
-    ratio = np.mean(np.abs(estimate.H - truth) ** 2) / np.mean(2 * estimate.H_variance)
-    assert 0.8 < ratio < 1.25
+    ratio = np.mean(np.abs(estimate.H - truth) ** 2 / (2 * estimate.H_variance))
+    # 5 degrees of freedom in each variance: E[1 / chi2_10 * 10] = 10 / 8
+    assert 0.95 < ratio < 1.5
 
 
 def test_record_ending_before_decay_warns():
