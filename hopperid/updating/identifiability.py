@@ -129,7 +129,7 @@ def sparse_combinations(basis: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     """Rows spanning the columns of ``basis`` with as few parameters each as possible.
 
     A reduced row echelon form of ``basis.T`` with column pivoting; each row is scaled to a
-    largest coefficient of +1. Shape (d, n_p).
+    largest magnitude of 1, its first coefficient positive. Shape (d, n_p).
     """
     rows = basis.T.copy()
     d = rows.shape[0]
@@ -146,8 +146,9 @@ def sparse_combinations(basis: np.ndarray, tol: float = 1e-6) -> np.ndarray:
                 rows[k] -= rows[k, col] * rows[r]
         used.append(col)
     rows[np.abs(rows) < tol] = 0.0
-    big = rows[np.arange(d), np.argmax(np.abs(rows), axis=1)]
-    return rows / big[:, None]
+    big = np.abs(rows).max(axis=1)
+    first = rows[np.arange(d), np.argmax(rows != 0.0, axis=1)]
+    return rows * (np.sign(first) / big)[:, None]
 
 
 def label(names: tuple[str, ...], coefficients: np.ndarray) -> str:
