@@ -105,7 +105,8 @@ class UpdateResult:
     verdict: str
 
 
-def _failure(problem: UpdateProblem, out: FitOutcome) -> str | None:
+def _failure(problem: UpdateProblem, out: FitOutcome,
+             max_residual_variance: float) -> str | None:
     """Why the fit is not to be trusted, or None."""
     if not np.all(np.isfinite(out.theta)) or not np.isfinite(out.cost):
         return "the fit diverged to non-finite values"
@@ -119,6 +120,10 @@ def _failure(problem: UpdateProblem, out: FitOutcome) -> str | None:
     if at:
         return (f"the fit diverged: {', '.join(at)} ran to its bound; the model cannot "
                 "explain the data with these free parameters")
+    if out.residual_variance > max_residual_variance:
+        return (f"the updated model does not explain the data: residual variance "
+                f"s^2 = {out.residual_variance:.3g} > {max_residual_variance:g} (noise-"
+                "normalised residuals give about 1)")
     return None
 
 
@@ -176,7 +181,7 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
                  operating_band_hz: tuple[float, float] = (PAPER_OPERATING_HZ,
                                                            PAPER_OPERATING_HZ),
                  required_margin: float = 0.15, max_evaluations: int = 100,
-                 on_failure: str = "flag", logs: Sequence[str] = (),
+                 max_residual_variance: float = 100.0, on_failure: str = "flag", logs: Sequence[str] = (),
                  date: str | None = None) -> UpdateResult:
     """Update the stiffness, damping (and any named) parameters of ``model`` to FRFs.
 
@@ -200,6 +205,9 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
     required_margin : float
         Required separation as a fraction of the nearest band edge.
     max_evaluations : int
+    max_residual_variance : float
+        A fit whose residual variance ``s^2`` exceeds this is a failure: the model cannot
+        explain the data to anything like the noise (1 for a perfect model).
     on_failure : {"flag", "raise"}
         A failed or diverged fit returns a result with ``converged=False`` and the nominal
         model (and a warning), or raises :class:`UpdateError`.
@@ -212,7 +220,7 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
         raise UpdateError(f"{on_failure=} must be 'flag' or 'raise'")
     problem = build_problem(model, tests, free, band_hz, weighting, regularization)
     out = fit(problem, max_evaluations)
-    failed = _failure(problem, out)
+    failed = _failure(problem, out, max_residual_variance)
     if failed and on_failure == "raise":
         raise UpdateError(f"{failed}; the nominal model is kept")
     if failed:

@@ -1,0 +1,119 @@
+"""The objective, its analytic Jacobian and the input checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hopperid.errors import ParameterError, UpdateError
+from hopperid.model import assemble, set_parameters
+from hopperid.model.sensors import specific_force_frf
+from hopperid.updating import build_problem, free_parameters, frf_residuals, residuals, \
+    update_model
+from hopperid.updating.problem import linear_model, predict
+from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
+
+FREE = [*TRUE_SHARED, "hopper.m", "hopper.J_yy", "support.3.b_x"]
+
+
+@pytest.fixture(scope="module")
+def tests_small():
+    rng = np.random.default_rng(3)
+    f = np.arange(3.0, 30.0, 0.25)
+    model = true_model()
+    return [measured(model, "magnet", rng, f), measured(model, "hammer", rng, f[::2])]
+
+
+def test_jacobian_matches_central_differences(tests_small):
+    free = [n for n in FREE if n != "support.b_x"]
+    problem = build_problem(nominal_model(), tests_small, free)
+    theta = problem.theta0 + 0.05 * np.sin(np.arange(len(free)))
+    _, jac = residuals(problem, theta)
+    for k in range(len(free)):
+        step = np.zeros_like(theta)
+        step[k] = 1e-6
+        fd = (residuals(problem, theta + step, False)[0]
+              - residuals(problem, theta - step, False)[0]) / 2e-6
+        assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), free[k]
+
+
+def test_prediction_is_the_model_sensor_frf(tests_small):
+    problem = build_problem(nominal_model(), tests_small, ["support.c_x", "rod.b"])
+    theta = np.log([31e3, 2.0])
+    lm = assemble(set_parameters(nominal_model(), {"support.c_x": 31e3, "rod.b": 2.0}))
+    for test, arrays in zip(tests_small, problem.tests):
+        expected = specific_force_frf(lm, test.frequency_hz, test.inputs, test.sensors)
+        got = predict(linear_model(problem, theta), arrays)[0]
+        np.testing.assert_allclose(np.moveaxis(got, 0, -1), expected, rtol=1e-9,
+                                   atol=1e-12 * np.abs(expected).max())
+
+
+def test_residuals_at_truth_are_unit_normal(tests_small):
+    problem = build_problem(nominal_model(), tests_small, list(TRUE_SHARED))
+    r, _ = frf_residuals(problem, np.log(list(TRUE_SHARED.values())), jacobian=False)
+    assert abs(np.mean(r ** 2) - 1.0) < 0.05
+
+
+def test_unknown_parameter_lists_valid_names():
+    with pytest.raises(ParameterError, match=r"unknown parameter 'support\.c_q'.*support\.c_x"):
+        free_parameters(nominal_model(), ["support.c_q"])
+
+
+def test_bounds_must_hold_the_start():
+    with pytest.raises(ParameterError, match=r"'rod\.c': bounds \[6000, 9000\].*5000"):
+        free_parameters(nominal_model(), [{"name": "rod.c", "lower": 6e3, "upper": 9e3}])
+
+
+def test_overlapping_and_duplicate_parameters():
+    with pytest.raises(ParameterError, match=r"'support\.3\.c_z' overlaps 'support\.c_z'"):
+        free_parameters(nominal_model(), ["support.c_z", "support.3.c_z"])
+    with pytest.raises(ParameterError, match=r"'rod\.b' is listed twice"):
+        free_parameters(nominal_model(), ["rod.b", "rod.b"])
+
+
+def test_zero_start_cannot_be_log_scaled():
+    with pytest.raises(ParameterError, match=r"'hopper\.J_xy' starts at 0"):
+        free_parameters(nominal_model(), ["hopper.J_xy"])
+
+
+def test_band_outside_the_data(tests_small):
+    with pytest.raises(UpdateError, match=r"band 50-60 Hz holds no line of test 'magnet'"):
+        build_problem(nominal_model(), tests_small, ["rod.c"], band_hz=(50.0, 60.0))
+
+
+def test_malformed_test_rejected(tests_small):
+    from dataclasses import replace
+
+    bad = replace(tests_small[0], variance=tests_small[0].variance[:, :, :-1])
+    with pytest.raises(UpdateError, match=r"test 'magnet': variance .* must match H"):
+        build_problem(nominal_model(), [bad], ["rod.c"])
+
+
+def _miscalibrated(tests_small, factor):
+    """A calibration error of ``factor`` on every channel: no stiffness can explain it."""
+    from dataclasses import replace
+
+    return [replace(t, H=factor * t.H, variance=factor ** 2 * t.variance) for t in tests_small]
+
+
+def test_diverging_fit_is_flagged_and_keeps_nominal(tests_small):
+    free = ["support.c_z", "support.c_x", "rod.c"]
+    with pytest.warns(UserWarning, match="nominal model is kept"):
+        result = update_model(nominal_model(), _miscalibrated(tests_small, 1 / 30), free)
+    assert not result.converged
+    assert "ran to its bound" in result.message and "FAILED" in result.verdict
+    assert result.model == nominal_model()
+
+
+def test_misfit_raises_on_request(tests_small):
+    free = ["rod.c", "support.c_z"]
+    with pytest.raises(UpdateError, match=r"does not explain the data: residual variance "
+                       r"s\^2 = .* > 100.*nominal model is kept"):
+        update_model(nominal_model(), _miscalibrated(tests_small, 30.0), free, on_failure="raise")
+
+
+def test_exhausted_evaluations_are_a_failure(tests_small):
+    with pytest.warns(UserWarning, match="did not converge"):
+        result = update_model(nominal_model(), tests_small, list(TRUE_SHARED),
+                              max_evaluations=2)
+    assert not result.converged and result.model == nominal_model()
