@@ -22,7 +22,9 @@ FS, SECONDS, N_IN, N_OUT, NPERSEG = 1000.0, 60.0, 2, 18, 4096
 
 def scipy_broadcast(x, y):
     kwargs = dict(fs=FS, window="hann", nperseg=NPERSEG, noverlap=NPERSEG // 2)
-    _, gxx = scipy.signal.csd(x[np.newaxis], x[:, np.newaxis], **kwargs)  # [i, j] = E[X_i conj(X_j)]
+    _, gxx = scipy.signal.csd(
+        x[np.newaxis], x[:, np.newaxis], **kwargs
+    )  # [i, j] = E[X_i conj(X_j)]
     _, gyx = scipy.signal.csd(x[np.newaxis], y[:, np.newaxis], **kwargs)
     _, gyy = scipy.signal.welch(y, **kwargs)
     return gxx, gyx, gyy
@@ -30,8 +32,12 @@ def scipy_broadcast(x, y):
 
 def scipy_pairs(x, y):
     kwargs = dict(fs=FS, window="hann", nperseg=NPERSEG, noverlap=NPERSEG // 2)
-    gxx = np.array([[scipy.signal.csd(x[j], x[i], **kwargs)[1] for j in range(N_IN)] for i in range(N_IN)])
-    gyx = np.array([[scipy.signal.csd(x[i], y[o], **kwargs)[1] for i in range(N_IN)] for o in range(N_OUT)])
+    gxx = np.array(
+        [[scipy.signal.csd(x[j], x[i], **kwargs)[1] for j in range(N_IN)] for i in range(N_IN)]
+    )
+    gyx = np.array(
+        [[scipy.signal.csd(x[i], y[o], **kwargs)[1] for i in range(N_IN)] for o in range(N_OUT)]
+    )
     gyy = np.array([scipy.signal.welch(y[o], **kwargs)[1] for o in range(N_OUT)])
     return gxx, gyx, gyy
 
@@ -51,16 +57,23 @@ def main() -> None:
     x = rng.standard_normal((N_IN, n))
     y = rng.standard_normal((N_OUT, N_IN)) @ x + 0.1 * rng.standard_normal((N_OUT, n))
     ours = core(x, y)
-    print(f"data: {N_IN} inputs x {N_OUT} outputs x {SECONDS:g} s at {FS:g} Hz, Hann, nperseg={NPERSEG}, 50 % overlap")
+    print(
+        f"data: {N_IN} inputs x {N_OUT} outputs x {SECONDS:g} s at {FS:g} Hz, Hann, nperseg={NPERSEG}, 50 % overlap"
+    )
     t_core = best_of(core, x, y)
-    for name, function in (("scipy.signal.csd broadcast", scipy_broadcast), ("scipy.signal.csd pair by pair", scipy_pairs)):
+    for name, function in (
+        ("scipy.signal.csd broadcast", scipy_broadcast),
+        ("scipy.signal.csd pair by pair", scipy_pairs),
+    ):
         reference = function(x, y)
         worst = max(
             float(np.max(np.abs(a - b)) / np.max(np.abs(b))) for a, b in zip(ours, reference)
         )
         t_ref = best_of(function, x, y)
-        print(f"{name:32s} {t_ref * 1e3:8.1f} ms   core {t_core * 1e3:7.1f} ms   "
-              f"ratio scipy/core {t_ref / t_core:5.2f}   max rel. difference {worst:.1e}")
+        print(
+            f"{name:32s} {t_ref * 1e3:8.1f} ms   core {t_core * 1e3:7.1f} ms   "
+            f"ratio scipy/core {t_ref / t_core:5.2f}   max rel. difference {worst:.1e}"
+        )
 
 
 if __name__ == "__main__":

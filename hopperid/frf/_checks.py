@@ -6,6 +6,8 @@ says what is wrong.
 
 from __future__ import annotations
 
+import os
+import sys
 import warnings
 
 import numpy as np
@@ -14,6 +16,17 @@ from hopperid.errors import IdentificationError, SignalError
 
 #: How many bands a warning or error message lists before it says "and N more".
 MAX_BANDS_LISTED = 4
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def warn(message: str) -> None:
+    """``warnings.warn`` pointing at the first caller outside ``hopperid/frf``, however
+    deep inside the stage the warning arises (the stacklevel rule, made exact)."""
+    frame, level = sys._getframe(0), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _PACKAGE_DIR:
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, stacklevel=level)
 
 
 def as_signals(values: np.ndarray, name: str) -> np.ndarray:
@@ -60,7 +73,10 @@ def contiguous_bands(frequency_hz: np.ndarray, mask: np.ndarray) -> list[tuple[f
     """Return ``[(f_start, f_stop), ...]`` [Hz] of the runs of ``True`` in ``mask``."""
     padded = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
     edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    return [(float(frequency_hz[a]), float(frequency_hz[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+    return [
+        (float(frequency_hz[a]), float(frequency_hz[b - 1]))
+        for a, b in zip(edges[::2], edges[1::2])
+    ]
 
 
 def describe_bands(bands: list[tuple[float, float]]) -> str:
@@ -73,7 +89,9 @@ def describe_bands(bands: list[tuple[float, float]]) -> str:
     return ", ".join(head) + f", ... ({len(parts) - len(head) - 1} more bands) ..., " + parts[-1]
 
 
-def band_mask(frequency_hz: np.ndarray, frequency_range_hz: tuple[float, float] | None) -> np.ndarray:
+def band_mask(
+    frequency_hz: np.ndarray, frequency_range_hz: tuple[float, float] | None
+) -> np.ndarray:
     """Return the lines inside ``frequency_range_hz`` (all lines when it is ``None``)."""
     if frequency_range_hz is None:
         return np.ones(frequency_hz.shape, dtype=bool)
@@ -107,11 +125,10 @@ def check_excitation(
                 f"frequency_range_hz={frequency_range_hz}"
             )
         return
-    warnings.warn(
+    warn(
         f"no excitation energy (input power below {floor_db} dB of its peak) in "
         f"{describe_bands(contiguous_bands(frequency_hz, unexcited))}; H there is set to 0 "
-        "with infinite H_variance",
-        stacklevel=3,
+        "with infinite H_variance"
     )
 
 
@@ -122,8 +139,7 @@ def warn_low_coherence(
     for output, gamma2 in enumerate(coherence):
         low = excited & (gamma2 < min_coherence)
         if low.any():
-            warnings.warn(
+            warn(
                 f"outputs[{output}]: coherence below {min_coherence} on {int(low.sum())} "
-                f"lines, at {describe_bands(contiguous_bands(frequency_hz, low))}",
-                stacklevel=3,
+                f"lines, at {describe_bands(contiguous_bands(frequency_hz, low))}"
             )

@@ -81,7 +81,9 @@ def h2(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
         With more than one input (H2 is not defined for several inputs).
     """
     if spectra.Gxx.shape[0] != 1:
-        raise IdentificationError(f"H2 needs a single input; got n_in={spectra.Gxx.shape[0]} (use H1 or Hv)")
+        raise IdentificationError(
+            f"H2 needs a single input; got n_in={spectra.Gxx.shape[0]} (use H1 or Hv)"
+        )
     unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     gxy = np.conj(spectra.Gyx[:, 0, :])
     safe = np.where(np.abs(gxy) > 0, gxy, 1.0)
@@ -123,7 +125,9 @@ def ordinary_coherence(spectra: SpectralMatrices) -> np.ndarray:
     return np.clip(np.nan_to_num(gamma2, nan=0.0), 0.0, 1.0)
 
 
-def multiple_coherence(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.ndarray:
+def multiple_coherence(
+    spectra: SpectralMatrices, unexcited: np.ndarray | None = None
+) -> np.ndarray:
     """Multiple coherence ``Gyx Gxx^-1 Gxy / Gyy`` of each output [-], shape ``(n_out, n_freq)``.
 
     Equal to the ordinary coherence for one input; 0 on ``unexcited`` lines.
@@ -196,7 +200,9 @@ def frf_from_spectra(
     coherence = multiple_coherence(spectra, unexcited)
     variance = frf_variance(spectra, unexcited)
     keep = band_mask(spectra.frequency_hz, frequency_range_hz)
-    warn_low_coherence(spectra.frequency_hz[keep], coherence[:, keep], ~unexcited[keep], min_coherence)
+    warn_low_coherence(
+        spectra.frequency_hz[keep], coherence[:, keep], ~unexcited[keep], min_coherence
+    )
     recorded = dict(spectra.settings) | dict(settings or {})
     recorded |= dict(
         frequency_range_hz=frequency_range_hz,
@@ -261,6 +267,12 @@ def estimate_frf_random(
     n = np.shape(inputs)[-1]
     nperseg = max(n // 8, 1) if nperseg is None else nperseg
     spectra = cross_spectral_matrices(
-        inputs, outputs, sample_rate_hz, nperseg=nperseg, noverlap=noverlap, window=window, detrend=detrend
+        inputs,
+        outputs,
+        sample_rate_hz,
+        nperseg=nperseg,
+        noverlap=noverlap,
+        window=window,
+        detrend=detrend,
     )
     return frf_from_spectra(spectra, estimator, settings=dict(excitation="random"), **options)

@@ -17,14 +17,13 @@ dropped and a warning gives their count and sample indices.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from hopperid.errors import IdentificationError, SignalError
-from hopperid.frf._checks import as_input_output
+from hopperid.frf._checks import as_input_output, warn
 from hopperid.frf.estimators import frf_from_spectra
 from hopperid.frf.result import FrfEstimate
 from hopperid.frf.spectra import SegmentSpectra, average_spectral_matrices, density_scale
@@ -117,7 +116,9 @@ def detect_impacts(
     triggers_arr, doubles_arr = np.asarray(triggers, dtype=int), np.asarray(doubles, dtype=bool)
     starts = triggers_arr - n_pre
     fits = (starts >= 0) & (starts + n_window <= force.size)
-    return ImpactDetection(triggers_arr[fits], starts[fits], doubles_arr[fits], int((~fits).sum()), level)
+    return ImpactDetection(
+        triggers_arr[fits], starts[fits], doubles_arr[fits], int((~fits).sum()), level
+    )
 
 
 def force_window(n_samples: int, n_flat: int, n_taper: int) -> np.ndarray:
@@ -130,7 +131,9 @@ def force_window(n_samples: int, n_flat: int, n_taper: int) -> np.ndarray:
     return window
 
 
-def exponential_window(n_samples: int, sample_rate_hz: float, tau_s: float, n_pre: int) -> np.ndarray:
+def exponential_window(
+    n_samples: int, sample_rate_hz: float, tau_s: float, n_pre: int
+) -> np.ndarray:
     """``exp(-(t - t_trigger) / tau)`` over a segment whose trigger is sample ``n_pre``."""
     t = (np.arange(n_samples) - n_pre) / sample_rate_hz
     return np.exp(-t / tau_s)
@@ -160,7 +163,9 @@ def correct_exponential_window_poles(poles: np.ndarray, tau_s: float) -> np.ndar
     return np.asarray(poles, dtype=complex) + 1.0 / tau_s
 
 
-def _select_impacts(detection: ImpactDetection, double_hits: str) -> tuple[np.ndarray, dict[str, Any]]:
+def _select_impacts(
+    detection: ImpactDetection, double_hits: str
+) -> tuple[np.ndarray, dict[str, Any]]:
     """Apply the double-hit policy; return the kept segment starts and the counts."""
     if double_hits not in DOUBLE_HIT_POLICIES:
         raise IdentificationError(f"{double_hits=} must be one of {DOUBLE_HIT_POLICIES}")
@@ -171,8 +176,12 @@ def _select_impacts(detection: ImpactDetection, double_hits: str) -> tuple[np.nd
         if double_hits == "error":
             raise IdentificationError(message)
         action = "dropped" if double_hits == "drop" else "kept"
-        warnings.warn(f"{message}; {action} (double_hits={double_hits!r})", stacklevel=3)
-    keep = ~detection.double_hit if double_hits == "drop" else np.ones(detection.double_hit.shape, bool)
+        warn(f"{message}; {action} (double_hits={double_hits!r})")
+    keep = (
+        ~detection.double_hit
+        if double_hits == "drop"
+        else np.ones(detection.double_hit.shape, bool)
+    )
     counts = dict(
         n_impacts_detected=int(detection.trigger_samples.size + detection.n_truncated),
         n_impacts_truncated=detection.n_truncated,
@@ -184,7 +193,11 @@ def _select_impacts(detection: ImpactDetection, double_hits: str) -> tuple[np.nd
 
 
 def _impact_segments(
-    x: np.ndarray, y: np.ndarray, starts: np.ndarray, windows: tuple[np.ndarray, np.ndarray], sample_rate_hz: float
+    x: np.ndarray,
+    y: np.ndarray,
+    starts: np.ndarray,
+    windows: tuple[np.ndarray, np.ndarray],
+    sample_rate_hz: float,
 ) -> tuple[SegmentSpectra, SegmentSpectra]:
     """Windowed FFTs of the impact segments, one density scale for both sides."""
     input_window, output_window = windows
@@ -200,13 +213,41 @@ def _impact_segments(
     )
 
 
-def _pulse_end_s(force: np.ndarray, triggers: np.ndarray, level: float, sample_rate_hz: float) -> float:
-    """Longest time [s] from a trigger until the force stays below the trigger level."""
+def _pulse_end_s(
+    force: np.ndarray, triggers: np.ndarray, level: float, sample_rate_hz: float
+) -> float:
+    """Longest time [s] from a trigger until the force first falls below the trigger level."""
     longest = 0
     for trigger in triggers:
         below = np.flatnonzero(np.abs(force[trigger:]) < level)
         longest = max(longest, int(below[0]) if below.size else force.size - trigger)
     return longest / sample_rate_hz
+
+
+def _impact_windows(
+    force: np.ndarray,
+    starts: np.ndarray,
+    detection: ImpactDetection,
+    sample_rate_hz: float,
+    timing: tuple[float, float, float | None],
+    exponential: tuple[float | None, float],
+) -> tuple[tuple[np.ndarray, np.ndarray], float, float]:
+    """``((input window, output window), force_window_s, tau_s)`` for the segments.
+
+    ``timing`` is ``(window_s, pre_trigger_s, force_window_s or None)`` and
+    ``exponential`` is ``(tau_s or None, end fraction)``.
+    """
+    window_s, pre_trigger_s, force_window_s = timing
+    tau_s, end_fraction = exponential
+    n, n_pre = int(round(window_s * sample_rate_hz)), int(round(pre_trigger_s * sample_rate_hz))
+    if force_window_s is None:
+        pulse_s = _pulse_end_s(force, starts + n_pre, detection.trigger_level, sample_rate_hz)
+        force_window_s = max(2 * pulse_s, 5 / sample_rate_hz)
+    n_flat = n_pre + int(round(force_window_s * sample_rate_hz))
+    if tau_s is None:
+        tau_s = (n - n_pre) / sample_rate_hz / math.log(1.0 / end_fraction)
+    decay = exponential_window(n, sample_rate_hz, tau_s, n_pre)
+    return (force_window(n, n_flat, max(n_flat // 5, 1)) * decay, decay), force_window_s, tau_s
 
 
 def estimate_frf_impact(
@@ -239,8 +280,8 @@ def estimate_frf_impact(
         As :func:`detect_impacts`.
     force_window_s : float, optional
         Length of the force window's flat part after the trigger [s]; default twice the
-        longest pulse (time above the trigger level), at least 5 samples. A taper of a
-        fifth of that follows.
+        longest pulse (time above the trigger level), at least 5 samples. A half-cosine
+        taper a fifth as long as pre-trigger plus flat part follows.
     exponential_end_fraction : float
         The exponential window's value at the segment end, which sets
         ``tau = (window_s - pre_trigger_s) / ln(1 / fraction)``; ignored if ``tau_s``.
@@ -261,28 +302,36 @@ def estimate_frf_impact(
     if x.shape[0] != 1:
         raise IdentificationError(f"a hammer test has one force input; got n_in={x.shape[0]}")
     detection = detect_impacts(
-        x[0], sample_rate_hz, window_s=window_s, pre_trigger_s=pre_trigger_s, trigger_fraction=trigger_fraction
+        x[0],
+        sample_rate_hz,
+        window_s=window_s,
+        pre_trigger_s=pre_trigger_s,
+        trigger_fraction=trigger_fraction,
     )
     starts, counts = _select_impacts(detection, double_hits)
     if starts.size == 0:
         raise IdentificationError(f"no usable impact in the force record ({counts})")
-    n, n_pre = int(round(window_s * sample_rate_hz)), int(round(pre_trigger_s * sample_rate_hz))
-    if force_window_s is None:
-        force_window_s = max(2 * _pulse_end_s(x[0], starts + n_pre, detection.trigger_level, sample_rate_hz), 5 / sample_rate_hz)
-    n_flat = n_pre + int(round(force_window_s * sample_rate_hz))
-    if tau_s is None:
-        tau_s = (n - n_pre) / sample_rate_hz / math.log(1.0 / exponential_end_fraction)
-    exponential = exponential_window(n, sample_rate_hz, tau_s, n_pre)
-    windows = (force_window(n, n_flat, max(n_flat // 5, 1)) * exponential, exponential)
+    timing = (window_s, pre_trigger_s, force_window_s)
+    exponential = (tau_s, exponential_end_fraction)
+    windows, force_window_s, tau_s = _impact_windows(
+        x[0], starts, detection, sample_rate_hz, timing, exponential
+    )
     sx, sy = _impact_segments(x, y, starts, windows, sample_rate_hz)
     settings = counts | dict(
-        excitation="hammer", window_s=window_s, pre_trigger_s=pre_trigger_s, trigger_fraction=trigger_fraction,
-        trigger_level_n=detection.trigger_level, force_window_s=force_window_s, double_hits=double_hits,
+        excitation="hammer",
+        window_s=window_s,
+        pre_trigger_s=pre_trigger_s,
+        trigger_fraction=trigger_fraction,
+        trigger_level_n=detection.trigger_level,
+        force_window_s=force_window_s,
+        double_hits=double_hits,
         segment_starts=tuple(int(s) for s in starts),
     )
     if starts.size == 1:
-        warnings.warn("only 1 impact used: coherence is 1 by construction and H_variance is inf", stacklevel=2)
-    spectra = average_spectral_matrices(sx, sy, window_name="force+exponential", settings=dict(nperseg=n))
+        warn("only 1 impact used: coherence is 1 by construction and H_variance is inf")
+    nperseg = dict(nperseg=windows[0].size)
+    spectra = average_spectral_matrices(sx, sy, window_name="force+exponential", settings=nperseg)
     tau = float(tau_s) if math.isfinite(tau_s) else None
-    return frf_from_spectra(spectra, "H1", settings=settings, exponential_window_tau_s=tau, **options)
-
+    return frf_from_spectra(
+        spectra, "H1", settings=settings, exponential_window_tau_s=tau, **options
+    )

@@ -10,7 +10,9 @@ from hopperid.errors import IdentificationError
 from hopperid.frf.result import FrfEstimate
 
 
-def _interpolate(estimate: FrfEstimate, frequency_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _interpolate(
+    estimate: FrfEstimate, frequency_hz: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(H, H_variance, coherence)`` of ``estimate`` linearly interpolated onto the grid
     (real and imaginary parts of ``H`` separately)."""
     f = estimate.frequency_hz
@@ -22,7 +24,9 @@ def _interpolate(estimate: FrfEstimate, frequency_hz: np.ndarray) -> tuple[np.nd
 
     def along(values: np.ndarray) -> np.ndarray:
         flat = values.reshape(-1, f.size)
-        return np.stack([np.interp(frequency_hz, f, row) for row in flat]).reshape(values.shape[:-1] + (frequency_hz.size,))
+        return np.stack([np.interp(frequency_hz, f, row) for row in flat]).reshape(
+            values.shape[:-1] + (frequency_hz.size,)
+        )
 
     h = along(estimate.H.real) + 1j * along(estimate.H.imag)
     return h, along(estimate.H_variance), along(estimate.coherence)
@@ -68,7 +72,9 @@ def merge_references(
     if frequency_hz is None:
         grid = estimates[0].frequency_hz
         for k, e in enumerate(estimates):
-            if e.frequency_hz.shape != grid.shape or not np.allclose(e.frequency_hz, grid, rtol=1e-12, atol=0.0):
+            if e.frequency_hz.shape != grid.shape or not np.allclose(
+                e.frequency_hz, grid, rtol=1e-12, atol=0.0
+            ):
                 raise IdentificationError(
                     f"reference {k} has a different frequency grid ({e.frequency_hz.size} lines, "
                     f"{e.frequency_hz[0]}-{e.frequency_hz[-1]} Hz) from reference 0 ({grid.size} lines, "
@@ -79,7 +85,9 @@ def merge_references(
         grid = np.asarray(frequency_hz, dtype=float)
         parts = [_interpolate(e, grid) for e in estimates]
     settings = dict(
-        references=tuple(dict(e.settings) | dict(estimator=e.estimator, window=e.window) for e in estimates),
+        references=tuple(
+            dict(e.settings) | dict(estimator=e.estimator, window=e.window) for e in estimates
+        ),
         interpolated=frequency_hz is not None,
         coherence="minimum over references",
     )

@@ -74,7 +74,12 @@ class FrfEstimate:
                 f"coherence {coherence.shape} must be {(h.shape[0], f.size)} and "
                 f"H_variance {variance.shape} must be {h.shape}"
             )
-        for name, value in (("frequency_hz", f), ("H", h), ("coherence", coherence), ("H_variance", variance)):
+        for name, value in (
+            ("frequency_hz", f),
+            ("H", h),
+            ("coherence", coherence),
+            ("H_variance", variance),
+        ):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "settings", MappingProxyType(dict(self.settings)))
 

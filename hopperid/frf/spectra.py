@@ -199,7 +199,10 @@ def average_spectral_matrices(
     (the hammer test uses a force window on inputs and an exponential one on outputs), but
     both sides must carry the same density scale, so that ``Gyx / Gxx`` stays ``Y / X``.
     """
-    if inputs.ffts.shape[0] != outputs.ffts.shape[0] or inputs.ffts.shape[2] != outputs.ffts.shape[2]:
+    if (
+        inputs.ffts.shape[0] != outputs.ffts.shape[0]
+        or inputs.ffts.shape[2] != outputs.ffts.shape[2]
+    ):
         raise SignalError(
             f"input segments {inputs.ffts.shape} and output segments {outputs.ffts.shape} "
             "must share the segment count and the frequency lines"
@@ -277,7 +280,13 @@ def whole_record_spectra(
     """
     x, _ = as_input_output(inputs, outputs, sample_rate_hz)
     return cross_spectral_matrices(
-        inputs, outputs, sample_rate_hz, nperseg=x.shape[1], noverlap=0, window="boxcar", detrend=detrend
+        inputs,
+        outputs,
+        sample_rate_hz,
+        nperseg=x.shape[1],
+        noverlap=0,
+        window="boxcar",
+        detrend=detrend,
     )
 
 

@@ -88,7 +88,9 @@ def _block_frequencies(x: np.ndarray, sample_rate_hz: float, n_block: int) -> np
     blocks = x[: x.size // n_block * n_block].reshape(-1, n_block)
     rms = np.sqrt(np.mean(blocks**2, axis=1))
     n_fft = 8 * n_block
-    spectrum = np.abs(np.fft.rfft((blocks - blocks.mean(axis=1, keepdims=True)) * np.hanning(n_block), n_fft))
+    spectrum = np.abs(
+        np.fft.rfft((blocks - blocks.mean(axis=1, keepdims=True)) * np.hanning(n_block), n_fft)
+    )
     k = np.clip(np.argmax(spectrum, axis=1), 1, spectrum.shape[1] - 2)
     a, b, c = (np.log(spectrum[np.arange(k.size), k + d] + 1e-300) for d in (-1, 0, 1))
     offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1.0, a - 2 * b + c)
@@ -96,7 +98,9 @@ def _block_frequencies(x: np.ndarray, sample_rate_hz: float, n_block: int) -> np
     return np.where(rms > 0.01 * rms.max(), frequency, np.nan)
 
 
-def _refine_frequency(x: np.ndarray, sample_rate_hz: float, guess_hz: float, half_width_hz: float) -> float:
+def _refine_frequency(
+    x: np.ndarray, sample_rate_hz: float, guess_hz: float, half_width_hz: float
+) -> float:
     """The frequency [Hz] within ``guess +- half_width`` whose sine fit leaves the least residual."""
     result = scipy.optimize.minimize_scalar(
         lambda f: float(harmonic_fit(x[np.newaxis], sample_rate_hz, f).residual_variance[0]),
@@ -142,24 +146,39 @@ def detect_steps(
     frequency = _block_frequencies(x, sample_rate_hz, n_block)
     groups: list[list[int]] = []
     for k, f in enumerate(frequency):
-        if np.isfinite(f) and groups and abs(f - np.mean(frequency[groups[-1]])) <= relative_tolerance * f:
+        if (
+            np.isfinite(f)
+            and groups
+            and abs(f - np.mean(frequency[groups[-1]])) <= relative_tolerance * f
+        ):
             groups[-1].append(k)
         elif np.isfinite(f):
             groups.append([k])
     steps = [g for g in groups if len(g) >= min_blocks]
     if not steps:
-        raise IdentificationError(f"no step of {min_blocks} or more {block_s} s blocks found in the input")
+        raise IdentificationError(
+            f"no step of {min_blocks} or more {block_s} s blocks found in the input"
+        )
     starts = np.array([g[0] * n_block for g in steps])
     stops = np.array([(g[-1] + 1) * n_block for g in steps])
     refined = [
-        _refine_frequency(x[s + n_block : e], sample_rate_hz, float(np.mean(frequency[g])), sample_rate_hz / n_block)
+        _refine_frequency(
+            x[s + n_block : e],
+            sample_rate_hz,
+            float(np.mean(frequency[g])),
+            sample_rate_hz / n_block,
+        )
         for g, s, e in zip(steps, starts, stops)
     ]
     return StepSchedule(np.asarray(refined), starts, stops)
 
 
 def _fit_step(
-    x: np.ndarray, y: np.ndarray, sample_rate_hz: float, step: tuple[float, int, int], settle: tuple[float, float]
+    x: np.ndarray,
+    y: np.ndarray,
+    sample_rate_hz: float,
+    step: tuple[float, int, int],
+    settle: tuple[float, float],
 ) -> tuple[HarmonicFit, HarmonicFit, dict[str, Any]]:
     """Fit input and outputs over the integer cycles of one step after settling."""
     frequency, start, stop = step
@@ -174,9 +193,18 @@ def _fit_step(
         )
     first, n_fit = start + n_settle, int(np.floor(cycles * period + 1e-6))
     part = slice(first, first + n_fit)
-    record = dict(settling_samples=n_settle, settling_cycles=n_settle / period, fitted_cycles=cycles,
-                  fitted_samples=n_fit, unused_samples=stop - start - n_settle - n_fit)
-    return harmonic_fit(x[:, part], sample_rate_hz, frequency), harmonic_fit(y[:, part], sample_rate_hz, frequency), record
+    record = dict(
+        settling_samples=n_settle,
+        settling_cycles=n_settle / period,
+        fitted_cycles=cycles,
+        fitted_samples=n_fit,
+        unused_samples=stop - start - n_settle - n_fit,
+    )
+    return (
+        harmonic_fit(x[:, part], sample_rate_hz, frequency),
+        harmonic_fit(y[:, part], sample_rate_hz, frequency),
+        record,
+    )
 
 
 def _check_schedule(schedule: StepSchedule, n_samples: int) -> None:
@@ -231,7 +259,14 @@ def estimate_frf_stepped_sine(
     schedule = schedule if given else detect_steps(x[0], sample_rate_hz, **detection)
     _check_schedule(schedule, x.shape[1])
     order = np.argsort(schedule.frequency_hz)
-    steps = [(float(schedule.frequency_hz[k]), int(schedule.start_samples[k]), int(schedule.stop_samples[k])) for k in order]
+    steps = [
+        (
+            float(schedule.frequency_hz[k]),
+            int(schedule.start_samples[k]),
+            int(schedule.stop_samples[k]),
+        )
+        for k in order
+    ]
     fits = [_fit_step(x, y, sample_rate_hz, step, (settle_cycles, settle_s)) for step in steps]
     a_x = np.array([fx.amplitude[0] for fx, _, _ in fits])
     var_x = np.array([fx.amplitude_variance[0] for fx, _, _ in fits])
@@ -240,16 +275,33 @@ def estimate_frf_stepped_sine(
     silent = np.abs(a_x) ** 2 <= var_x
     frequency_hz = np.array([s[0] for s in steps])
     if silent.any():
-        raise IdentificationError(f"no excitation above the noise at the steps {frequency_hz[silent]} Hz")
+        raise IdentificationError(
+            f"no excitation above the noise at the steps {frequency_hz[silent]} Hz"
+        )
     h = a_y / a_x
     noise = var_y + np.abs(h) ** 2 * var_x
     coherence = np.abs(a_y) ** 2 / (np.abs(a_y) ** 2 + noise)
     warn_low_coherence(frequency_hz, coherence, np.ones(frequency_hz.size, bool), min_coherence)
-    records = tuple(dict(frequency_hz=s[0], start_sample=s[1], stop_sample=s[2]) | r for s, (_, _, r) in zip(steps, fits))
-    settings = dict(excitation="stepped-sine", settle_cycles=settle_cycles, settle_s=settle_s,
-                    schedule="given" if given else "detected",
-                    detection=detection, min_coherence=min_coherence, steps=records)
+    records = tuple(
+        dict(frequency_hz=s[0], start_sample=s[1], stop_sample=s[2]) | r
+        for s, (_, _, r) in zip(steps, fits)
+    )
+    settings = dict(
+        excitation="stepped-sine",
+        settle_cycles=settle_cycles,
+        settle_s=settle_s,
+        schedule="given" if given else "detected",
+        detection=detection,
+        min_coherence=min_coherence,
+        steps=records,
+    )
     return FrfEstimate(
-        frequency_hz, h[:, np.newaxis, :], coherence, min(r["fitted_cycles"] for r in records),
-        (noise / (2.0 * np.abs(a_x) ** 2))[:, np.newaxis, :], "stepped-sine", "boxcar", settings,
+        frequency_hz,
+        h[:, np.newaxis, :],
+        coherence,
+        min(r["fitted_cycles"] for r in records),
+        (noise / (2.0 * np.abs(a_x) ** 2))[:, np.newaxis, :],
+        "stepped-sine",
+        "boxcar",
+        settings,
     )

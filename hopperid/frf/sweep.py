@@ -28,16 +28,27 @@ is still exciting there: the estimate then carries leakage.
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
 import numpy as np
 
 from hopperid.errors import IdentificationError
-from hopperid.frf._checks import as_input_output, as_signals, band_mask, check_excitation, warn_low_coherence
+from hopperid.frf._checks import (
+    as_input_output,
+    as_signals,
+    band_mask,
+    check_excitation,
+    warn,
+    warn_low_coherence,
+)
 from hopperid.frf.estimators import frf_from_spectra, h1, input_unexcited_lines
 from hopperid.frf.result import FrfEstimate
-from hopperid.frf.spectra import SpectralMatrices, cross_spectral_matrices, power_spectral_density, whole_record_spectra
+from hopperid.frf.spectra import (
+    SpectralMatrices,
+    cross_spectral_matrices,
+    power_spectral_density,
+    whole_record_spectra,
+)
 
 #: Length of the moving RMS used to judge silence and decay [s].
 ENVELOPE_S = 0.1
@@ -48,31 +59,43 @@ SILENCE_FRACTION = 0.05
 def _moving_rms(signals: np.ndarray, n: int) -> np.ndarray:
     """RMS over consecutive blocks of ``n`` samples, ``[channel, block]``."""
     blocks = signals.shape[1] // n
-    return np.sqrt(np.mean(signals[:, : blocks * n].reshape(signals.shape[0], blocks, n) ** 2, axis=2))
+    return np.sqrt(
+        np.mean(signals[:, : blocks * n].reshape(signals.shape[0], blocks, n) ** 2, axis=2)
+    )
 
 
 def check_decay(
     signals: np.ndarray, sample_rate_hz: float, name: str, decay_tolerance: float
 ) -> list[int]:
-    """Warn for each channel whose RMS over the last 0.1 s exceeds ``decay_tolerance`` of
-    its largest 0.1 s RMS; return those channel indices."""
+    """Warn for each channel still ringing or loud at the end of the record; return them.
+
+    A channel is flagged when the RMS of its last 0.1 s exceeds ``decay_tolerance`` of its
+    largest 0.1 s RMS and, in addition, either is still decaying (the first half of the
+    last second is more than 10 % louder than the second half) or exceeds
+    :data:`SILENCE_FRACTION` of the peak. A stationary noise floor above the tolerance is
+    thus not taken for ringing.
+    """
     n = max(int(round(ENVELOPE_S * sample_rate_hz)), 1)
     envelope = _moving_rms(signals, n)
-    if envelope.shape[1] < 2:
+    if envelope.shape[1] < 4:
         return []
     ratio = envelope[:, -1] / np.maximum(envelope.max(axis=1), np.finfo(float).tiny)
-    ringing = [int(c) for c in np.flatnonzero(ratio > decay_tolerance)]
-    for channel in ringing:
-        warnings.warn(
-            f"{name}[{channel}]: RMS over the last {ENVELOPE_S} s is {100 * ratio[channel]:.2g} % of "
-            f"its peak (> {100 * decay_tolerance:.2g} %): a sweep record must end in silence, "
-            "after the response has decayed; the estimate carries leakage",
-            stacklevel=3,
+    last = envelope[:, -max(int(round(1.0 / ENVELOPE_S)) // 2 * 2, 2) :]
+    half = last.shape[1] // 2
+    decaying = np.mean(last[:, :half], axis=1) > 1.1 * np.mean(last[:, half:], axis=1)
+    flagged = (ratio > decay_tolerance) & (decaying | (ratio > SILENCE_FRACTION))
+    for channel in np.flatnonzero(flagged):
+        warn(
+            f"{name}[{channel}]: RMS over the last {ENVELOPE_S} s is {100 * ratio[channel]:.2g} % "
+            f"of its peak (> {100 * decay_tolerance:.2g} %): a sweep record must end in "
+            "silence, after the response has decayed; the estimate carries leakage"
         )
-    return ringing
+    return [int(c) for c in np.flatnonzero(flagged)]
 
 
-def silent_tail_start(inputs: np.ndarray, sample_rate_hz: float, silence_fraction: float = SILENCE_FRACTION) -> int:
+def silent_tail_start(
+    inputs: np.ndarray, sample_rate_hz: float, silence_fraction: float = SILENCE_FRACTION
+) -> int:
     """First sample after which every input's 0.1 s RMS stays below ``silence_fraction``
     of its peak (the end of the excitation); the record length if the input never stops."""
     n = max(int(round(ENVELOPE_S * sample_rate_hz)), 1)
@@ -93,7 +116,11 @@ def _noise_record(
     """Return the noise-only input and output records and how they were chosen."""
     if noise_outputs is not None:
         ny = as_signals(noise_outputs, "noise_outputs")
-        nx = np.zeros((x.shape[0], ny.shape[1])) if noise_inputs is None else as_signals(noise_inputs, "noise_inputs")
+        nx = (
+            np.zeros((x.shape[0], ny.shape[1]))
+            if noise_inputs is None
+            else as_signals(noise_inputs, "noise_inputs")
+        )
         return nx, ny, dict(noise_source="separate record", noise_samples=ny.shape[1])
     if noise_tail_s is None:
         start = silent_tail_start(x, sample_rate_hz)
@@ -108,10 +135,16 @@ def _noise_record(
             f"the noise stretch ({source}) has {n_noise} samples, fewer than 1 s: record more "
             "silence after the sweep, or give noise_tail_s or noise_outputs"
         )
-    return x[:, start:], y[:, start:], dict(noise_source=source, noise_start_sample=start, noise_samples=n_noise)
+    return (
+        x[:, start:],
+        y[:, start:],
+        dict(noise_source=source, noise_start_sample=start, noise_samples=n_noise),
+    )
 
 
-def _noise_spectra(noise: np.ndarray, sample_rate_hz: float, frequency_hz: np.ndarray) -> np.ndarray:
+def _noise_spectra(
+    noise: np.ndarray, sample_rate_hz: float, frequency_hz: np.ndarray
+) -> np.ndarray:
     """Welch (Hann, 1 s segments) noise PSD, linearly interpolated onto ``frequency_hz``."""
     nperseg = min(noise.shape[1], int(sample_rate_hz))
     f, psd = power_spectral_density(noise, sample_rate_hz, nperseg=nperseg, detrend="constant")
@@ -119,7 +152,11 @@ def _noise_spectra(noise: np.ndarray, sample_rate_hz: float, frequency_hz: np.nd
 
 
 def _whole_record_variance(
-    spectra: SpectralMatrices, h: np.ndarray, snn_x: np.ndarray, snn_y: np.ndarray, unexcited: np.ndarray
+    spectra: SpectralMatrices,
+    h: np.ndarray,
+    snn_x: np.ndarray,
+    snn_y: np.ndarray,
+    unexcited: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(H_variance, coherence)`` of a single-input ratio estimate from noise spectra."""
     gxx = np.real(spectra.Gxx[0, 0])
@@ -134,7 +171,11 @@ def _whole_record_variance(
 
 
 def _single_sweep(
-    x: np.ndarray, y: np.ndarray, sample_rate_hz: float, noise: dict[str, Any], options: dict[str, Any]
+    x: np.ndarray,
+    y: np.ndarray,
+    sample_rate_hz: float,
+    noise: dict[str, Any],
+    options: dict[str, Any],
 ) -> FrfEstimate:
     """Whole-record ``Y / X`` with a noise-based variance (one input)."""
     if x.shape[0] != 1:
@@ -152,14 +193,30 @@ def _single_sweep(
     snn_y = _noise_spectra(ny, sample_rate_hz, spectra.frequency_hz)
     variance, coherence = _whole_record_variance(spectra, h, snn_x, snn_y, unexcited)
     keep = band_mask(spectra.frequency_hz, band)
-    warn_low_coherence(spectra.frequency_hz[keep], coherence[:, keep], ~unexcited[keep], options["min_coherence"])
-    settings = dict(spectra.settings) | chosen | options | dict(
-        excitation="chirp", n_sweeps=1, n_lines_outside_range=int((~keep).sum()),
-        n_lines_unexcited=int(unexcited[keep].sum()), variance_from="noise spectra",
+    warn_low_coherence(
+        spectra.frequency_hz[keep], coherence[:, keep], ~unexcited[keep], options["min_coherence"]
+    )
+    settings = (
+        dict(spectra.settings)
+        | chosen
+        | options
+        | dict(
+            excitation="chirp",
+            n_sweeps=1,
+            n_lines_outside_range=int((~keep).sum()),
+            n_lines_unexcited=int(unexcited[keep].sum()),
+            variance_from="noise spectra",
+        )
     )
     return FrfEstimate(
-        spectra.frequency_hz[keep], h[..., keep], coherence[:, keep], 1, variance[..., keep],
-        "whole-record", "boxcar", settings,
+        spectra.frequency_hz[keep],
+        h[..., keep],
+        coherence[:, keep],
+        1,
+        variance[..., keep],
+        "whole-record",
+        "boxcar",
+        settings,
     )
 
 
@@ -196,8 +253,9 @@ def estimate_frf_sweep(
     noise_inputs, noise_outputs : array_like, optional
         A separate noise-only record (exciter off), used instead of the tail.
     decay_tolerance : float
-        Largest end-of-record RMS, as a fraction of the peak RMS, before a leakage
-        warning [-].
+        Largest end-of-record output RMS, as a fraction of the peak RMS, before a leakage
+        warning if the output is still decaying there (see :func:`check_decay`) [-]. The
+        inputs must end below :data:`SILENCE_FRACTION` of their peak.
     frequency_range_hz, excitation_floor_db, min_coherence
         As :func:`~hopperid.frf.estimators.frf_from_spectra`.
 
@@ -210,18 +268,29 @@ def estimate_frf_sweep(
     if not (isinstance(n_sweeps, (int, np.integer)) and n_sweeps >= 1):
         raise IdentificationError(f"{n_sweeps=} must be a positive integer")
     options = dict(
-        frequency_range_hz=frequency_range_hz, excitation_floor_db=excitation_floor_db, min_coherence=min_coherence
+        frequency_range_hz=frequency_range_hz,
+        excitation_floor_db=excitation_floor_db,
+        min_coherence=min_coherence,
     )
     if n_sweeps == 1:
         check_decay(y, sample_rate_hz, "outputs", decay_tolerance)
-        check_decay(x, sample_rate_hz, "inputs", decay_tolerance)
-        noise = dict(noise_tail_s=noise_tail_s, noise_inputs=noise_inputs, noise_outputs=noise_outputs)
-        return _single_sweep(x, y, sample_rate_hz, noise, options | dict(decay_tolerance=decay_tolerance))
+        check_decay(x, sample_rate_hz, "inputs", SILENCE_FRACTION)
+        noise = dict(
+            noise_tail_s=noise_tail_s, noise_inputs=noise_inputs, noise_outputs=noise_outputs
+        )
+        return _single_sweep(
+            x, y, sample_rate_hz, noise, options | dict(decay_tolerance=decay_tolerance)
+        )
     return _synchronous_sweeps(x, y, sample_rate_hz, n_sweeps, decay_tolerance, options)
 
 
 def _synchronous_sweeps(
-    x: np.ndarray, y: np.ndarray, sample_rate_hz: float, n_sweeps: int, decay_tolerance: float, options: dict
+    x: np.ndarray,
+    y: np.ndarray,
+    sample_rate_hz: float,
+    n_sweeps: int,
+    decay_tolerance: float,
+    options: dict,
 ) -> FrfEstimate:
     """Average ``n_sweeps`` equal sub-records (boxcar, no overlap) into an H1 estimate."""
     nperseg = x.shape[1] // n_sweeps
@@ -230,6 +299,13 @@ def _synchronous_sweeps(
     for k in range(n_sweeps):
         part = slice(k * nperseg, (k + 1) * nperseg)
         check_decay(y[:, part], sample_rate_hz, f"outputs (sweep {k})", decay_tolerance)
-    spectra = cross_spectral_matrices(x, y, sample_rate_hz, nperseg=nperseg, noverlap=0, window="boxcar", detrend=False)
-    extra = dict(excitation="chirp", n_sweeps=n_sweeps, decay_tolerance=decay_tolerance, variance_from="coherence")
+    spectra = cross_spectral_matrices(
+        x, y, sample_rate_hz, nperseg=nperseg, noverlap=0, window="boxcar", detrend=False
+    )
+    extra = dict(
+        excitation="chirp",
+        n_sweeps=n_sweeps,
+        decay_tolerance=decay_tolerance,
+        variance_from="coherence",
+    )
     return frf_from_spectra(spectra, "H1", settings=extra, **options)

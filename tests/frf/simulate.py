@@ -29,13 +29,20 @@ class System:
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = self.mass_kg.shape[0]
         m_inv = np.linalg.inv(self.mass_kg)
-        a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ self.stiffness_n_m, -m_inv @ self.damping_n_s_m]])
+        a = np.block(
+            [
+                [np.zeros((n, n)), np.eye(n)],
+                [-m_inv @ self.stiffness_n_m, -m_inv @ self.damping_n_s_m],
+            ]
+        )
         b = np.vstack([np.zeros_like(self.load), m_inv @ self.load])
         c = np.hstack([np.eye(n), np.zeros((n, n))])
         return a, b, c, np.zeros((n, self.load.shape[1]))
 
     def discrete(self, sample_rate_hz: float):
-        return scipy.signal.cont2discrete(self.state_space(), 1.0 / sample_rate_hz, method="foh")[:4]
+        return scipy.signal.cont2discrete(self.state_space(), 1.0 / sample_rate_hz, method="foh")[
+            :4
+        ]
 
     def simulate(self, inputs: np.ndarray, sample_rate_hz: float) -> np.ndarray:
         """Displacements ``[dof, sample]`` [m] for ``inputs[input, sample]`` [N], from rest."""
@@ -60,7 +67,13 @@ class System:
         """Receptance ``(C - omega^2 M + i omega B)^-1 P`` [m/N], ``[output, input, f]``."""
         omega = 2 * np.pi * np.asarray(frequency_hz)
         return np.stack(
-            [np.linalg.solve(self.stiffness_n_m - w**2 * self.mass_kg + 1j * w * self.damping_n_s_m, self.load) for w in omega],
+            [
+                np.linalg.solve(
+                    self.stiffness_n_m - w**2 * self.mass_kg + 1j * w * self.damping_n_s_m,
+                    self.load,
+                )
+                for w in omega
+            ],
             axis=-1,
         )
 
@@ -71,7 +84,9 @@ class System:
         return lam[np.argsort(np.abs(lam))]
 
 
-def sdof(natural_frequency_hz: float = 6.0, damping_ratio: float = 0.01, mass_kg: float = 1.0) -> System:
+def sdof(
+    natural_frequency_hz: float = 6.0, damping_ratio: float = 0.01, mass_kg: float = 1.0
+) -> System:
     """One mass on a spring and dashpot, force input, displacement output."""
     omega = 2 * np.pi * natural_frequency_hz
     return System(
@@ -104,8 +119,14 @@ def half_power_damping(frequency_hz: np.ndarray, magnitude: np.ndarray) -> tuple
     level = magnitude[k] / np.sqrt(2.0)
     left = k - int(np.argmax(magnitude[k::-1] < level))
     right = k + int(np.argmax(magnitude[k:] < level))
-    f1 = np.interp(level, [magnitude[left], magnitude[left + 1]], [frequency_hz[left], frequency_hz[left + 1]])
-    f2 = np.interp(level, [magnitude[right], magnitude[right - 1]], [frequency_hz[right], frequency_hz[right - 1]])
+    f1 = np.interp(
+        level, [magnitude[left], magnitude[left + 1]], [frequency_hz[left], frequency_hz[left + 1]]
+    )
+    f2 = np.interp(
+        level,
+        [magnitude[right], magnitude[right - 1]],
+        [frequency_hz[right], frequency_hz[right - 1]],
+    )
     peak = parabolic_peak(frequency_hz, magnitude)
     return peak, (f2**2 - f1**2) / (4.0 * peak**2)
 

@@ -48,7 +48,9 @@ def periodic_test():
 
 
 def periodic_spectra(x, y):
-    return cross_spectral_matrices(x, y, FS, nperseg=PERIOD, noverlap=0, window="boxcar", detrend=False)
+    return cross_spectral_matrices(
+        x, y, FS, nperseg=PERIOD, noverlap=0, window="boxcar", detrend=False
+    )
 
 
 def error_ratio(estimate, truth, band):
@@ -98,7 +100,11 @@ def test_coherence_is_one_without_noise_and_follows_theory_with_noise(periodic_t
     n = noisy.n_averages
     # Bendat & Piersol: bias ~ (1 - g2)^2 / n, standard deviation ~ sqrt(2 g2 / n) (1 - g2)
     bias = (1 - theory) ** 2 / n
-    strong = (theory > 0.3) & (np.arange(theory.shape[1]) > 0) & (np.arange(theory.shape[1]) < PERIOD // 2)
+    strong = (
+        (theory > 0.3)
+        & (np.arange(theory.shape[1]) > 0)
+        & (np.arange(theory.shape[1]) < PERIOD // 2)
+    )
     spread = np.sqrt(2 * theory / n) * (1 - theory)
     assert np.all(np.abs(gamma2 - theory - bias)[strong] < 5 * spread[strong] + 1e-9)
     assert np.mean(gamma2[:, lines]) < 0.99
@@ -133,7 +139,9 @@ def test_h1_biased_low_by_input_noise_h2_not(random_test):
 def test_hv_lies_between_h1_and_h2_and_equals_them_without_noise(random_test, periodic_test):
     _, x, y, y_noisy, _ = random_test
     rng = np.random.default_rng(4)
-    spectra = cross_spectral_matrices(x + 0.2 * rng.standard_normal(x.shape), y_noisy, FS, nperseg=NPERSEG)
+    spectra = cross_spectral_matrices(
+        x + 0.2 * rng.standard_normal(x.shape), y_noisy, FS, nperseg=NPERSEG
+    )
     a, b, c = (np.abs(f(spectra))[..., 1:-1] for f in (h1, hv, h2))
     assert np.all(a <= b * (1 + 1e-9)) and np.all(b <= c * (1 + 1e-9))
     _, x, y = periodic_test
@@ -150,8 +158,12 @@ def test_multi_input_hv_is_unbiased_for_equal_noise():
     y = system.simulate(x, FS) * 1e3  # outputs in mm so |H| ~ 1 near the modes
     sigma = 0.05
     estimate = estimate_frf_random(
-        x + sigma * rng.standard_normal(x.shape), y + sigma * rng.standard_normal(y.shape), FS,
-        nperseg=NPERSEG, estimator="Hv", frequency_range_hz=(5.0, 25.0),
+        x + sigma * rng.standard_normal(x.shape),
+        y + sigma * rng.standard_normal(y.shape),
+        FS,
+        nperseg=NPERSEG,
+        estimator="Hv",
+        frequency_range_hz=(5.0, 25.0),
     )
     truth = 1e3 * system.frf_discrete(estimate.frequency_hz, FS)
     assert np.median(np.abs(estimate.H / truth)) == pytest.approx(1.0, abs=0.01)
@@ -168,7 +180,10 @@ def test_unexcited_band_warns_or_raises(random_test):
     unexcited = np.isinf(estimate.H_variance[0, 0])
     assert unexcited.any() and np.all(estimate.H[:, :, unexcited] == 0)
     assert np.all(estimate.frequency_hz[unexcited] > 30)
-    with pytest.raises(IdentificationError, match=r"no excitation energy .* inside frequency_range_hz=\(2.0, 120.0\)"):
+    with pytest.raises(
+        IdentificationError,
+        match=r"no excitation energy .* inside frequency_range_hz=\(2.0, 120.0\)",
+    ):
         estimate_frf_random(x, y, FS, nperseg=NPERSEG, frequency_range_hz=(2.0, 120.0))
 
 
@@ -184,5 +199,7 @@ def test_h2_rejects_several_inputs_and_unknown_estimator(random_test):
     _, x, y, _, _ = random_test
     with pytest.raises(IdentificationError, match="H2 needs a single input; got n_in=2"):
         estimate_frf_random(np.vstack([x, x[:, ::-1]]), y, FS, nperseg=NPERSEG, estimator="H2")
-    with pytest.raises(IdentificationError, match=r"estimator='H3' must be one of \('H1', 'H2', 'Hv'\)"):
+    with pytest.raises(
+        IdentificationError, match=r"estimator='H3' must be one of \('H1', 'H2', 'Hv'\)"
+    ):
         estimate_frf_random(x, y, FS, nperseg=NPERSEG, estimator="H3")

@@ -71,9 +71,20 @@ def test_impact_h1_matches_the_shifted_frf_within_variance():
     x, _ = hammer_record(rng, n_impacts=12, spacing_s=3.0)
     y = system.simulate(x, FS)
     y = y + 0.002 * np.std(y, axis=1, keepdims=True) * rng.standard_normal(y.shape)
-    estimate = estimate_frf_impact(x, y, FS, window_s=2.5, frequency_range_hz=(2.0, 40.0), min_coherence=0.0)
+    estimate = estimate_frf_impact(
+        x, y, FS, window_s=2.5, frequency_range_hz=(2.0, 40.0), min_coherence=0.0
+    )
     s = 2j * np.pi * estimate.frequency_hz + 1 / estimate.exponential_window_tau_s
-    shifted = np.stack([np.linalg.solve(system.stiffness_n_m + sk * system.damping_n_s_m + sk**2 * system.mass_kg, system.load) for sk in s], axis=-1)
+    shifted = np.stack(
+        [
+            np.linalg.solve(
+                system.stiffness_n_m + sk * system.damping_n_s_m + sk**2 * system.mass_kg,
+                system.load,
+            )
+            for sk in s
+        ],
+        axis=-1,
+    )
     # the discrete hold and the 5 ms pulse make this a few-per-mille comparison
     np.testing.assert_allclose(estimate.H, shifted, rtol=0.01, atol=0.01 * np.abs(shifted).max())
 
@@ -83,7 +94,9 @@ def test_double_hit_policies(sdof_hammer):
     with pytest.raises(IdentificationError, match=r"1 double hit\(s\) at trigger samples"):
         estimate_frf_impact(x, y, FS, window_s=WINDOW_S, double_hits="error")
     with pytest.warns(UserWarning, match="kept"):
-        kept = estimate_frf_impact(x, y, FS, window_s=WINDOW_S, double_hits="keep", min_coherence=0.0)
+        kept = estimate_frf_impact(
+            x, y, FS, window_s=WINDOW_S, double_hits="keep", min_coherence=0.0
+        )
     assert kept.n_averages == 10 and kept.settings["n_impacts_used"] == 10
 
 
@@ -91,7 +104,9 @@ def test_truncated_impacts_are_counted(sdof_hammer):
     _, x, y, _ = sdof_hammer
     cut = int(48.0 * FS)  # the last impact, at about 46 s, has no room for 4 s
     with pytest.warns(UserWarning, match="double hit"):
-        estimate = estimate_frf_impact(x[:, :cut], y[:, :cut], FS, window_s=WINDOW_S, min_coherence=0.0)
+        estimate = estimate_frf_impact(
+            x[:, :cut], y[:, :cut], FS, window_s=WINDOW_S, min_coherence=0.0
+        )
     assert estimate.settings["n_impacts_truncated"] == 1
     assert estimate.settings["n_impacts_detected"] == 10
     assert estimate.settings["n_impacts_used"] == 8

@@ -24,7 +24,11 @@ def two_tests():
         force[reference] = rng.standard_normal(N)
         y = system.simulate(force, FS)
         y = y + 0.02 * np.std(y, axis=1, keepdims=True) * rng.standard_normal(y.shape)
-        estimates.append(estimate_frf_random(force[reference : reference + 1], y, FS, nperseg=8192, min_coherence=0.0))
+        estimates.append(
+            estimate_frf_random(
+                force[reference : reference + 1], y, FS, nperseg=8192, min_coherence=0.0
+            )
+        )
     return system, estimates
 
 
@@ -36,7 +40,9 @@ def test_merged_references_match_the_two_input_frf(two_tests):
     truth = system.frf_discrete(merged.frequency_hz, FS)
     ratio = np.mean(np.abs(merged.H - truth)[..., band] ** 2 / (2 * merged.H_variance[..., band]))
     assert 0.85 < ratio < 1.2
-    np.testing.assert_array_equal(merged.coherence, np.minimum(estimates[0].coherence, estimates[1].coherence))
+    np.testing.assert_array_equal(
+        merged.coherence, np.minimum(estimates[0].coherence, estimates[1].coherence)
+    )
     assert merged.settings["interpolated"] is False and len(merged.settings["references"]) == 2
     assert merged.estimator == "H1+H1"
 
@@ -47,7 +53,9 @@ def test_merge_refuses_different_grids_unless_told_to_interpolate(two_tests):
     force = rng.standard_normal((1, N))
     y = system.simulate(np.vstack([force, np.zeros_like(force)]), FS)
     coarse = estimate_frf_random(force, y, FS, nperseg=4096, min_coherence=0.0)
-    with pytest.raises(IdentificationError, match="reference 1 has a different frequency grid .* pass frequency_hz"):
+    with pytest.raises(
+        IdentificationError, match="reference 1 has a different frequency grid .* pass frequency_hz"
+    ):
         merge_references([estimates[1], coarse])
     grid = np.linspace(2.0, 40.0, 200)
     merged = merge_references([estimates[1], coarse], frequency_hz=grid)
@@ -89,5 +97,13 @@ def test_frf_estimate_is_frozen_and_checks_shapes(two_tests):
     with pytest.raises(TypeError):
         estimate.settings["nperseg"] = 1
     with pytest.raises(SignalError, match=r"H must be \[output, input, frequency\] with 3 lines"):
-        FrfEstimate(np.arange(3.0), np.zeros((2, 1, 4)), np.zeros((2, 3)), 1, np.zeros((2, 1, 4)), "H1", "hann")
+        FrfEstimate(
+            np.arange(3.0),
+            np.zeros((2, 1, 4)),
+            np.zeros((2, 3)),
+            1,
+            np.zeros((2, 1, 4)),
+            "H1",
+            "hann",
+        )
     assert estimate.exponential_window_tau_s is None

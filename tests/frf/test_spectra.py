@@ -21,7 +21,9 @@ FS = 1000.0
 def records():
     rng = np.random.default_rng(11)
     x = rng.standard_normal((2, 20000))
-    y = np.vstack([x[0] + 0.5 * rng.standard_normal(20000), np.roll(x[1], 3), rng.standard_normal(20000)])
+    y = np.vstack(
+        [x[0] + 0.5 * rng.standard_normal(20000), np.roll(x[1], 3), rng.standard_normal(20000)]
+    )
     return x, y
 
 
@@ -38,7 +40,9 @@ def test_whole_record_parseval_is_exact(records):
 def test_sine_of_amplitude_a_has_power_a2_over_2(window):
     amplitude, f0, nperseg = 3.0, 125.0, 1000  # f0 on a line: 1 Hz spacing
     t = np.arange(40000) / FS
-    f, psd = power_spectral_density(amplitude * np.sin(2 * np.pi * f0 * t), FS, nperseg=nperseg, window=window)
+    f, psd = power_spectral_density(
+        amplitude * np.sin(2 * np.pi * f0 * t), FS, nperseg=nperseg, window=window
+    )
     df = f[1] - f[0]
     k = int(np.argmin(np.abs(f - f0)))
     power = np.sum(psd[0, k - 3 : k + 4]) * df
@@ -49,14 +53,22 @@ def test_sine_of_amplitude_a_has_power_a2_over_2(window):
 
 def test_agrees_with_scipy_csd_and_welch(records):
     x, y = records
-    spectra = cross_spectral_matrices(x, y, FS, nperseg=1024, noverlap=256, window="hamming", detrend="linear")
+    spectra = cross_spectral_matrices(
+        x, y, FS, nperseg=1024, noverlap=256, window="hamming", detrend="linear"
+    )
     for o in range(3):
         for i in range(2):
-            _, reference = scipy.signal.csd(x[i], y[o], FS, window="hamming", nperseg=1024, noverlap=256, detrend="linear")
+            _, reference = scipy.signal.csd(
+                x[i], y[o], FS, window="hamming", nperseg=1024, noverlap=256, detrend="linear"
+            )
             np.testing.assert_allclose(spectra.Gyx[o, i], reference, rtol=1e-10, atol=1e-14)
-    _, welch = scipy.signal.welch(y, FS, nperseg=1024, noverlap=256, window="hamming", detrend="linear")
+    _, welch = scipy.signal.welch(
+        y, FS, nperseg=1024, noverlap=256, window="hamming", detrend="linear"
+    )
     np.testing.assert_allclose(spectra.Gyy, welch, rtol=1e-10)
-    _, gxx01 = scipy.signal.csd(x[1], x[0], FS, window="hamming", nperseg=1024, noverlap=256, detrend="linear")
+    _, gxx01 = scipy.signal.csd(
+        x[1], x[0], FS, window="hamming", nperseg=1024, noverlap=256, detrend="linear"
+    )
     np.testing.assert_allclose(spectra.Gxx[0, 1], gxx01, rtol=1e-10, atol=1e-14)
 
 

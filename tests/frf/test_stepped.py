@@ -23,7 +23,9 @@ def stepped_test():
     x = np.concatenate([2.0 * np.sin(2 * np.pi * f * t + 0.3) for f in STEPS_HZ])[np.newaxis]
     y = system.simulate(x, FS)
     sigma = 0.01 * np.std(y, axis=1, keepdims=True)
-    schedule = StepSchedule(STEPS_HZ, np.arange(STEPS_HZ.size) * n, np.arange(1, STEPS_HZ.size + 1) * n)
+    schedule = StepSchedule(
+        STEPS_HZ, np.arange(STEPS_HZ.size) * n, np.arange(1, STEPS_HZ.size + 1) * n
+    )
     return system, x, y + sigma * rng.standard_normal(y.shape), schedule, y
 
 
@@ -72,15 +74,21 @@ def test_detected_schedule_matches_the_given_one(stepped_test):
     system, x, y, _, _ = stepped_test
     detected = detect_steps(x[0], FS)
     np.testing.assert_allclose(detected.frequency_hz, STEPS_HZ, rtol=1e-6)
-    np.testing.assert_array_equal(detected.start_samples, np.arange(STEPS_HZ.size) * int(DWELL_S * FS))
+    np.testing.assert_array_equal(
+        detected.start_samples, np.arange(STEPS_HZ.size) * int(DWELL_S * FS)
+    )
     estimate = estimate_frf_stepped_sine(x, y, FS, settle_s=3.0)
-    np.testing.assert_allclose(np.abs(estimate.H), np.abs(system.frf_discrete(STEPS_HZ, FS)), rtol=1e-2)
+    np.testing.assert_allclose(
+        np.abs(estimate.H), np.abs(system.frf_discrete(STEPS_HZ, FS)), rtol=1e-2
+    )
     assert estimate.settings["schedule"] == "detected"
 
 
 def test_stepped_validation(stepped_test):
     _, x, y, schedule, _ = stepped_test
-    with pytest.raises(IdentificationError, match=r"the step at 5 Hz \(samples 0-6000\) is too short"):
+    with pytest.raises(
+        IdentificationError, match=r"the step at 5 Hz \(samples 0-6000\) is too short"
+    ):
         estimate_frf_stepped_sine(x, y, FS, schedule=schedule, settle_s=6.0)
     repeated = StepSchedule(np.array([5.0, 5.0]), np.array([0, 6000]), np.array([6000, 12000]))
     with pytest.raises(IdentificationError, match="repeats a frequency"):

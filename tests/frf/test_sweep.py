@@ -1,6 +1,8 @@
 """Chirp records: the whole-record ratio recovers a lightly damped SDOF (6 Hz, 1 %), a
 Hann-Welch estimate of the same record does not, and the noise-based variance is honest."""
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.signal
@@ -79,7 +81,13 @@ def test_noise_from_a_separate_record_gives_the_same_variance(noisy_three_dof_ch
     tail = estimate_frf_sweep(x, y, FS, frequency_range_hz=BAND, min_coherence=0.0)
     start = tail.settings["noise_start_sample"]
     separate = estimate_frf_sweep(
-        x, y, FS, frequency_range_hz=BAND, min_coherence=0.0, noise_inputs=x[:, start:], noise_outputs=y[:, start:]
+        x,
+        y,
+        FS,
+        frequency_range_hz=BAND,
+        min_coherence=0.0,
+        noise_inputs=x[:, start:],
+        noise_outputs=y[:, start:],
     )
     np.testing.assert_allclose(separate.H_variance, tail.H_variance)
     assert separate.settings["noise_source"] == "separate record"
@@ -102,8 +110,25 @@ def test_repeated_sweeps_average_synchronously():
 def test_record_ending_before_decay_warns():
     system = sdof(40.0, 0.01)  # rings for 1 / (zeta omega) = 0.4 s after the sweep stops at 45 Hz
     x = chirp_record(silence_s=0.3)
-    with pytest.warns(UserWarning, match=r"outputs\[0\]: RMS over the last 0.1 s is .* must end in silence"):
+    with pytest.warns(
+        UserWarning, match=r"outputs\[0\]: RMS over the last 0.1 s is .* must end in silence"
+    ):
         estimate_frf_sweep(x, system.simulate(x, FS), FS, noise_outputs=np.zeros((1, 2000)))
+
+
+def test_input_still_exciting_at_the_end_warns(sdof_chirp):
+    system, x, y = sdof_chirp
+    cut = int(50 * FS)  # inside the sweep
+    with pytest.warns(UserWarning, match=r"inputs\[0\]: RMS over the last 0.1 s is .* must end in silence"):
+        estimate_frf_sweep(x[:, :cut], y[:, :cut], FS, noise_outputs=np.zeros((1, 2000)))
+
+
+def test_stationary_noise_floor_is_not_taken_for_ringing(noisy_three_dof_chirp):
+    _, x, y = noisy_three_dof_chirp
+    loud_noise = y + 0.05 * np.std(y, axis=1, keepdims=True) * np.random.default_rng(1).standard_normal(y.shape)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*must end in silence")
+        estimate_frf_sweep(x, loud_noise, FS, frequency_range_hz=BAND, min_coherence=0.0)
 
 
 def test_sweep_validation(sdof_chirp):
@@ -116,5 +141,8 @@ def test_sweep_validation(sdof_chirp):
     with pytest.raises(IdentificationError, match="n_sweeps=0 must be a positive integer"):
         estimate_frf_sweep(x, y, FS, n_sweeps=0)
     # the abrupt start and stop of the sweep splatter to -40 dB up to Nyquist
-    with pytest.raises(IdentificationError, match=r"below -30.0 dB .* in 4[5-9].*inside frequency_range_hz=\(3.0, 60.0\)"):
+    with pytest.raises(
+        IdentificationError,
+        match=r"below -30.0 dB .* in 4[5-9].*inside frequency_range_hz=\(3.0, 60.0\)",
+    ):
         estimate_frf_sweep(x, y, FS, frequency_range_hz=(3.0, 60.0), excitation_floor_db=-30.0)
