@@ -49,6 +49,7 @@ from hopperid.ingest.recording import IMU, KNOWN_CHANNELS, WRENCH, Recording, St
 from hopperid.ingest.setup import Excitation, Sensor, TestSetup
 from hopperid.model import assemble, build_chain, get_parameter, modal_analysis, set_parameters, simulate
 from hopperid.model.kinematics import Chain, angular_jacobian, point_jacobian
+from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import decompose
 from hopperid.model.sensors import accelerometer_map, specific_force
 from hopperid.model.spec import Model
@@ -165,6 +166,27 @@ def _true_model(model: Model, true_parameters: Mapping[str, float]) -> tuple[Mod
 
 # ------------------------------------------------------------------ the excitation
 
+#: 3-tap FIR taking samples of a force to its first-order-hold interpolant's band-limited
+#: samples: ``(10 + 2 cos(w h)) / 12 = sinc^2(f h) + O((w h)^4)``.
+_FOH_TAPS = np.array([1.0, 10.0, 1.0]) / 12.0
+
+
+def foh_measured(force: np.ndarray) -> np.ndarray:
+    """What a force sensor measures of a force applied as the linear interpolant of ``force``.
+
+    The model's simulation applies the force linear between fast samples; that piecewise-
+    linear signal's spectrum is the samples' times ``sinc^2(f h)`` (0.5 % down at 0.04 x the
+    fast rate). A DAQ samples the continuous force band-limited, so the logged force is the
+    samples through :data:`_FOH_TAPS` (``force[channel, fast_sample]``, zero outside). The
+    accelerometers' direct term ``D M^-1 Q u`` (the mass line) gets the same treatment
+    (:func:`_imu_fast`); their other terms are smooth and sampled exactly. The FRF of the
+    logged responses to the logged force is then the model's to ``O((omega h)^3)``.
+    """
+    f = np.atleast_2d(force)
+    padded = np.pad(f, ((0, 0), (1, 1)))
+    return _FOH_TAPS[0] * (padded[:, :-2] + padded[:, 2:]) + _FOH_TAPS[1] * padded[:, 1:-1]
+
+
 def _magnet_drive(exc: Excitation, coordinates: tuple[str, ...], force: np.ndarray,
                   info: dict[str, Any]) -> _Drive:
     if exc.dof not in coordinates:
@@ -173,7 +195,7 @@ def _magnet_drive(exc: Excitation, coordinates: tuple[str, ...], force: np.ndarr
     if len(exc.fields) != 1:
         raise SetupFileError(f"excitation {exc.name!r}: a dof force logs one field, got {list(exc.fields)}")
     inputs = np.eye(len(coordinates))[:, [coordinates.index(exc.dof)]]
-    return _Drive(exc, force[None], inputs, force[None], {**info, "generalized_force": inputs[:, 0]})
+    return _Drive(exc, force[None], inputs, foh_measured(force), {**info, "generalized_force": inputs[:, 0]})
 
 
 def _hammer_drive(exc: Excitation, chain: Chain, force: np.ndarray, direction: np.ndarray,
@@ -184,7 +206,7 @@ def _hammer_drive(exc: Excitation, chain: Chain, force: np.ndarray, direction: n
         raise SetupFileError(f"excitation {exc.name!r}: hammer direction {unit.round(3).tolist()} is not "
                              f"measured by its fields along {list(exc.axes)}")
     q = point_jacobian(chain, exc.body, np.asarray(exc.point_m)).T @ unit
-    logged = (field_axes @ unit)[:, None] * force[None]
+    logged = (field_axes @ unit)[:, None] * foh_measured(force)
     return _Drive(exc, force[None], q[:, None], logged,
                   {**info, "direction": unit, "generalized_force": q})
 
@@ -242,13 +264,19 @@ def _imu_layout(sensor: Sensor) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(sensor.fields) + gyro, ("m/s^2",) * 3 + ("rad/s",) * 3
 
 
-def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp) -> np.ndarray:
+def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp, direct: np.ndarray) -> np.ndarray:
+    """Specific force and angular velocity on the fast grid, ``(6, n_fast)``.
+
+    ``direct[n, n_fast]`` is ``M^-1 Q (T u - u)``: the band-limiting of the force's
+    first-order hold on the accelerometers' direct term (see :func:`foh_measured`).
+    """
     if sensor.body not in chain.body_names:
         raise SetupFileError(f"sensor {sensor.name!r}: body {sensor.body!r} is not in the model "
                              f"({', '.join(chain.body_names)})")
     amap = accelerometer_map(chain, sensor.body, sensor.position_m, sensor.axes, gravity)
     gyro = _axis_rows(angular_jacobian(chain, sensor.body), sensor.axes)
-    return np.vstack([specific_force(amap, resp.q, resp.qdd), gyro @ resp.qd])
+    accel = specific_force(amap, resp.q, resp.qdd) + amap.displacement @ direct
+    return np.vstack([accel, gyro @ resp.qd])
 
 
 def _acquire(topic: str, kind: str, mtype: str, channels: tuple[str, ...], units: tuple[str, ...],
@@ -311,12 +339,13 @@ def _context(duration_s: float, rate_hz: float, band_hz: tuple[float, float], se
             "noise_rng": np.random.default_rng(noise_seq), "drop_rng": np.random.default_rng(drop_seq)}
 
 
-def _streams(setup: TestSetup, drive: _Drive, chain: Chain, model: Model, resp,
+def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, model: Model, resp,
              ctx: dict[str, Any], opt: RigOptions) -> tuple[list[Stream], list[StreamTruth]]:
     streams, truths = [], []
+    direct = np.linalg.solve(lm.M, drive.inputs @ (foh_measured(drive.force) - drive.force))
     for sensor in setup.sensors:
         channels, units = _imu_layout(sensor)
-        fast = _imu_fast(sensor, chain, model.gravity_m_s2, resp)
+        fast = _imu_fast(sensor, chain, model.gravity_m_s2, resp, direct)
         specs = [_accel_spec(sensor, opt)] * 3 + [NOISELESS if opt.ideal else opt.gyro] * 3
         s, tr = _acquire(sensor.topic, "imu", IMU, channels, units, fast, specs, ctx)
         streams.append(s)
@@ -378,7 +407,7 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     t = (np.arange(fast_sample_count(ctx["n_out"], aa)) - aa.delay) / ctx["fast_hz"]
     drive = _drive(test, setup, excitation, chain, true_model, t, ctx, options)
     resp = simulate(lm, t, drive.force, drive.inputs)
-    streams, truths = _streams(setup, drive, chain, true_model, resp, ctx, options)
+    streams, truths = _streams(setup, drive, lm, chain, true_model, resp, ctx, options)
     settings = {"duration_s": duration_s, "rate_hz": rate_hz, "band_hz": band_hz,
                 "drop_fraction": drop_fraction, "samples": ctx["n_out"],
                 "options": _plain_options(options), "anti_alias": {
