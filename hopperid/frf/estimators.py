@@ -61,6 +61,13 @@ def h1(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
 
     Unbiased by output noise; multi-input. Lines in ``unexcited`` (default: those of
     :func:`input_unexcited_lines`) are returned as 0.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    unexcited : ndarray of bool, shape (n_freq,), optional
+        Lines without excitation; default :func:`input_unexcited_lines`.
     """
     unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     gxx = _regularised_gxx(spectra, unexcited)
@@ -74,6 +81,13 @@ def h1(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
 
 def h2(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.ndarray:
     """H2 estimate ``H = Gyy / Gxy`` for a single input; unbiased by input noise.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    unexcited : ndarray of bool, shape (n_freq,), optional
+        Lines without excitation; default :func:`input_unexcited_lines`.
 
     Raises
     ------
@@ -98,6 +112,13 @@ def hv(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
 
     With equal noise on inputs and output ``[-H, 1] [x; y] = 0``, so that eigenvector is
     ``v = [-H^H; 1]`` up to scale and ``H = -conj(v_x / v_y)``.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    unexcited : ndarray of bool, shape (n_freq,), optional
+        Lines without excitation; default :func:`input_unexcited_lines`.
     """
     unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     n_out, n_in, n_freq = spectra.Gyx.shape
@@ -117,7 +138,13 @@ def hv(spectra: SpectralMatrices, unexcited: np.ndarray | None = None) -> np.nda
 
 
 def ordinary_coherence(spectra: SpectralMatrices) -> np.ndarray:
-    """Ordinary coherence ``|Gyx|^2 / (Gxx Gyy)`` [-], shape ``(n_out, n_in, n_freq)``."""
+    """Ordinary coherence ``|Gyx|^2 / (Gxx Gyy)`` [-], shape ``(n_out, n_in, n_freq)``.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    """
     gxx = np.real(np.diagonal(spectra.Gxx, axis1=0, axis2=1)).T  # [in, f]
     denominator = gxx[np.newaxis] * spectra.Gyy[:, np.newaxis]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -131,6 +158,13 @@ def multiple_coherence(
     """Multiple coherence ``Gyx Gxx^-1 Gxy / Gyy`` of each output [-], shape ``(n_out, n_freq)``.
 
     Equal to the ordinary coherence for one input; 0 on ``unexcited`` lines.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    unexcited : ndarray of bool, shape (n_freq,), optional
+        Lines without excitation; default :func:`input_unexcited_lines`.
     """
     h = h1(spectra, unexcited)
     explained = np.real(np.einsum("oif,oif->of", h, spectra.Gyx.conj()))
@@ -147,6 +181,13 @@ def frf_variance(spectra: SpectralMatrices, unexcited: np.ndarray | None = None)
     covariance of ``H`` with the residual's degrees of freedom. For one input it is
     Bendat & Piersol's ``var|H| / |H|^2 = (1 - g2) / (2 (n - 1) g2)``. ``inf`` where
     ``n_eff <= n_in`` (one whole record: coherence is 1 by construction) or unexcited.
+
+    Parameters
+    ----------
+    spectra : SpectralMatrices
+        Averaged spectral matrices from :mod:`hopperid.frf.spectra`.
+    unexcited : ndarray of bool, shape (n_freq,), optional
+        Lines without excitation; default :func:`input_unexcited_lines`.
     """
     unexcited = input_unexcited_lines(spectra) if unexcited is None else unexcited
     n_in = spectra.Gxx.shape[0]

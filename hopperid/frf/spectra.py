@@ -277,6 +277,17 @@ def whole_record_spectra(
 
     The same core as :func:`cross_spectral_matrices`; ``Gyx / Gxx`` is then the plain FFT
     ratio ``Y / X``. Line spacing is ``sample_rate_hz / n_samples``.
+
+    Parameters
+    ----------
+    inputs : array_like, shape (n_in, n_samples)
+        Input records [input unit].
+    outputs : array_like, shape (n_out, n_samples)
+        Output records [output unit].
+    sample_rate_hz : float
+        Sampling rate [Hz].
+    detrend : {"constant", "linear", False}
+        Detrending of the record; default none (a transient keeps its mean).
     """
     x, _ = as_input_output(inputs, outputs, sample_rate_hz)
     return cross_spectral_matrices(
@@ -295,8 +306,18 @@ def cross_spectral_density(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cross spectral density ``E[Y conj(X)]`` of two 1-D records, as ``scipy.signal.csd``.
 
-    Returns ``(frequency_hz [Hz], Gyx [unit_x unit_y / Hz])``; ``welch`` keywords go to
-    :func:`cross_spectral_matrices`.
+    Parameters
+    ----------
+    x, y : array_like, shape (n_samples,)
+        Records [unit_x], [unit_y].
+    sample_rate_hz : float
+        Sampling rate [Hz].
+    **welch
+        ``nperseg``, ``noverlap``, ``window``, ``detrend`` of :func:`cross_spectral_matrices`.
+
+    Returns
+    -------
+    (frequency_hz, Gyx) : (ndarray [Hz], ndarray [unit_x unit_y / Hz])
     """
     spectra = cross_spectral_matrices(np.ravel(x), np.ravel(y), sample_rate_hz, **welch)
     return spectra.frequency_hz, spectra.Gyx[0, 0]
@@ -307,8 +328,20 @@ def power_spectral_density(
 ) -> tuple[np.ndarray, np.ndarray]:
     """One-sided power spectral densities of ``x[channel, sample]``, as ``scipy.signal.welch``.
 
-    Returns ``(frequency_hz [Hz], Gxx [channel, frequency] [unit^2/Hz])``: the core's
-    output autospectra with the record as both input and output.
+    The core's output autospectra with the record as both input and output.
+
+    Parameters
+    ----------
+    x : array_like, shape (n_channels, n_samples)
+        Records [unit].
+    sample_rate_hz : float
+        Sampling rate [Hz].
+    **welch
+        ``nperseg``, ``noverlap``, ``window``, ``detrend`` of :func:`cross_spectral_matrices`.
+
+    Returns
+    -------
+    (frequency_hz, Gxx) : (ndarray [Hz], ndarray [channel, frequency] [unit^2/Hz])
     """
     signals = as_signals(x, "x")
     spectra = cross_spectral_matrices(signals[:1], signals, sample_rate_hz, **welch)
