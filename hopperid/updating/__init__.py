@@ -15,7 +15,8 @@ from hopperid.updating.problem import FrfTest, UpdateProblem, build_problem, \
     frf_residuals, frf_test_from_estimate, residuals
 from hopperid.updating.report import ModeChange, frf_error_db
 from hopperid.updating.uncertainty import Uncertainty, parameter_uncertainty
-from hopperid.updating.update import ParameterEstimate, UpdateResult, update_from_frfs, \
+from hopperid.updating.update import ParameterEstimate, UpdateResult, result_json, \
+    update_from_frfs, \
     update_model, write_updated_model
 
 __all__ = [
@@ -23,5 +24,5 @@ __all__ = [
     "Iterate", "ModeChange", "ParameterEstimate", "Uncertainty", "UpdateProblem",
     "UpdateResult", "assess_identifiability", "build_problem", "fit", "free_parameters",
     "frf_error_db", "frf_residuals", "frf_test_from_estimate", "parameter_uncertainty",
-    "residuals", "update_from_frfs", "update_model", "write_updated_model",
+    "residuals", "result_json", "update_from_frfs", "update_model", "write_updated_model",
 ]

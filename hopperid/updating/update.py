@@ -260,3 +260,36 @@ def update_from_frfs(model: Model, estimates: Mapping[str, object],
 def write_updated_model(result: UpdateResult, path: str | Path) -> None:
     """Write the result's model (with its provenance) to a model file."""
     write_model(result.model, path)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def result_json(result: UpdateResult) -> dict:
+    """The ``hopperid update --json`` document of a result (JSON-ready; ``null`` std for an
+    undetermined parameter)."""
+    ident = result.identifiability
+    return {
+        "converged": result.converged, "message": result.message,
+        "parameters": {n: {"value": e.value, "std": _finite(e.std), "initial": e.initial,
+                           "determined": e.determined}
+                       for n, e in result.parameters.items()},
+        "identifiability": {
+            "statement": ident.statement,
+            "undetermined": [{"label": c.label, "parameters": list(c.parameters),
+                              "coefficients": list(c.coefficients), "kind": c.kind,
+                              "relative_std": _finite(c.relative_std), "reason": c.reason,
+                              "remedy": c.remedy} for c in ident.undetermined],
+            "criterion": {"rtol": ident.rtol, "max_relative_std": ident.max_relative_std}},
+        "frf_error_db": {"before": dict(result.frf_error_db_before),
+                         "after": dict(result.frf_error_db_after)},
+        "modes": [{"index": m.index, "frequency_before_hz": m.frequency_before_hz,
+                   "frequency_hz": m.frequency_after_hz, "damping_before": m.damping_before,
+                   "damping_ratio": m.damping_after, "mac": m.mac, "clear": g.clear,
+                   "margin_hz": g.margin_hz, "statement": g.statement}
+                  for m, g in zip(result.modes, result.margins)],
+        "history": [{"evaluation": it.evaluation, "cost": it.cost, "accepted": it.accepted,
+                     "parameters": dict(it.parameters)} for it in result.history],
+        "verdict": result.verdict,
+    }

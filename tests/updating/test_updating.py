@@ -145,3 +145,32 @@ def test_soft_support_undetermined_named(soft_support):
         assert c.kind == "model" and "no FRF test can determine" in c.reason
         assert c.label == f"{c.parameters[0]} - {c.parameters[1]}"
         assert c.statement in result.identifiability.statement
+
+
+def test_json_document(shared_result):
+    import json
+
+    from hopperid.updating import result_json
+
+    doc = json.loads(json.dumps(result_json(shared_result)))
+    assert set(doc["parameters"]) == set(TRUE_SHARED)
+    assert doc["parameters"]["rod.c"]["value"] == pytest.approx(
+        shared_result.parameters["rod.c"].value)
+    assert doc["frf_error_db"]["after"]["all"] < doc["frf_error_db"]["before"]["all"]
+    assert len(doc["modes"]) == 7 and doc["identifiability"]["undetermined"] == []
+
+
+def test_update_from_frf_estimates(shared_tests):
+    from hopperid.frf import FrfEstimate
+    from hopperid.updating import update_from_frfs
+
+    estimates = {t.name: FrfEstimate(t.frequency_hz, t.H, np.ones((18, t.H.shape[2])), 1,
+                                     t.variance, "H1", "hann") for t in shared_tests}
+    inputs = {t.name: t.inputs for t in shared_tests}
+    result = update_from_frfs(nominal_model(), estimates, inputs, shared_tests[0].sensors,
+                              ["rod.c", "rod.b"], band_hz=(4.0, 20.0))
+    direct = update_model(nominal_model(), shared_tests, ["rod.c", "rod.b"], band_hz=(4.0, 20.0))
+    assert result.converged and result.band_hz == (4.0, 20.0)
+    for name in ("rod.c", "rod.b"):   # the same update as on the arrays
+        assert result.parameters[name].value == pytest.approx(direct.parameters[name].value,
+                                                              rel=1e-9)
