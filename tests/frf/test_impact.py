@@ -89,6 +89,34 @@ def test_impact_h1_matches_the_shifted_frf_within_variance():
     np.testing.assert_allclose(estimate.H, shifted, rtol=0.01, atol=0.01 * np.abs(shifted).max())
 
 
+def shifted_discrete_frf(system, frequency_hz, tau_s):
+    """Exact FRF of the simulated samples times ``r^k``, ``r = exp(-1 / (tau fs))``: the
+    windowed state obeys ``x[k+1] = r A x[k] + r B u[k]``, so ``C (zI - rA)^-1 rB + D``."""
+    a, b, c, d = system.discrete(FS)
+    r = np.exp(-1.0 / (tau_s * FS))
+    z = np.exp(2j * np.pi * frequency_hz / FS)
+    return np.stack([c @ np.linalg.solve(zk * np.eye(a.shape[0]) - r * a, r * b) + d for zk in z], -1)
+
+
+def test_impact_variance_is_honest_against_the_exact_windowed_frf():
+    rng = np.random.default_rng(5)
+    system = three_dof(alpha_1_s=2.0, beta_s=2e-3)
+    x, _ = hammer_record(rng, n_impacts=12, spacing_s=3.0)
+    y = system.simulate(x, FS)
+    options = dict(window_s=2.5, frequency_range_hz=(2.0, 40.0), min_coherence=0.0)
+    clean = estimate_frf_impact(x, y, FS, **options)
+    truth = shifted_discrete_frf(system, clean.frequency_hz, clean.exponential_window_tau_s)
+    # left: the windowed response is cut at 1 % of its level at the segment end
+    assert np.max(np.abs(clean.H - truth)) < 1e-3 * np.max(np.abs(truth))
+    noisy = estimate_frf_impact(
+        x, y + 0.01 * np.std(y, axis=1, keepdims=True) * rng.standard_normal(y.shape), FS, **options
+    )
+    ratio = np.mean(np.abs(noisy.H - truth) ** 2 / (2 * noisy.H_variance))
+    # 11 degrees of freedom per variance, and errors correlated over neighbouring lines:
+    # over seeds 0-5 this ratio ranged 0.9-1.15
+    assert 0.7 < ratio < 1.5
+
+
 def test_double_hit_policies(sdof_hammer):
     _, x, y, _ = sdof_hammer
     with pytest.raises(IdentificationError, match=r"1 double hit\(s\) at trigger samples"):
