@@ -52,6 +52,13 @@ def _decode_block(block: MessageBlock, schemas: dict[int, Schema], channels: dic
 
 
 def _join_parts(parts: list[Part], topic: str, path: str) -> Part:
+    if all(p.channels == parts[0].channels for p in parts):
+        first = parts[0]
+        return Part(
+            np.concatenate([p.stamp_ns for p in parts]), np.concatenate([p.values for p in parts], axis=1),
+            first.channels, first.units, generic=sum(p.generic for p in parts),
+            failed=tuple(f for p in parts for f in p.failed), notes=tuple(dict.fromkeys(n for p in parts for n in p.notes)),
+        )
     names = tuple(dict.fromkeys(c for p in parts for c in p.channels))
     units = dict(u for p in parts for u in zip(p.channels, p.units))
     values = []

@@ -33,6 +33,8 @@ OPCODES = {
     0x0A: "AttachmentIndex", 0x0B: "Statistics", 0x0C: "Metadata", 0x0D: "MetadataIndex",
     0x0E: "SummaryOffset", 0x0F: "DataEnd",
 }
+#: Decompressed bytes decoded at once (several chunks joined).
+BATCH_BYTES = 2 * 2**20
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _INDEX, _STATS, _FOOTER = 0x03, 0x04, 0x05, 0x06, 0x07, 0x0B, 0x02
 
 
@@ -81,18 +83,34 @@ class _Scan:
     statistics_count: int = -1
     data_end: bool = False
     deferred: list[MessageBlock] = field(default_factory=list)
+    queued: list[MessageBlock] = field(default_factory=list)
 
 
-def _gather(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
-    """Bytes ``buf[pos:pos+width]`` for every position, shape (len(pos), width)."""
+def _gather_bytes(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
+    """Bytes ``buf[pos:pos+width]`` per position, (len(pos), width); out-of-range bytes read as the last byte."""
     idx = np.asarray(pos, dtype=np.int64)[:, None] + np.arange(width, dtype=np.int64)
-    return buf[np.minimum(idx, buf.size - 1)] if buf.size else np.zeros(idx.shape, np.uint8)
+    return buf[np.clip(idx, 0, buf.size - 1)] if buf.size else np.zeros(idx.shape, np.uint8)
 
 
 def gather_as(buf: np.ndarray, pos: np.ndarray, dtype: str, count: int = 1) -> np.ndarray:
-    """Values of little-endian ``dtype`` at byte positions ``pos``; shape (len(pos), count)."""
-    width = np.dtype(dtype).itemsize
-    return _gather(buf, pos, width * count).view(dtype).reshape(len(pos), count)
+    """``count`` consecutive little-endian ``dtype`` values at each byte position ``pos``.
+
+    Gathers rows of a strided window view of the buffer (one fancy-indexing step per
+    position, whatever the alignment); positions out of range read clipped bytes.
+
+    Returns
+    -------
+    ndarray, shape (len(pos), count)
+    """
+    dt = np.dtype(dtype)
+    width = dt.itemsize * count
+    pos = np.asarray(pos, dtype=np.int64)
+    if pos.size == 0:
+        return np.zeros((0, count), dt)
+    if pos.min() < 0 or pos.max() + width > buf.size:
+        return _gather_bytes(buf, pos, width).view(dt).reshape(pos.size, count)
+    windows = np.lib.stride_tricks.as_strided(buf, shape=(buf.size - width + 1, width), strides=(1, 1), writeable=False)
+    return windows[pos].view(dt)
 
 
 def _walk(buf: bytes, start: int, stop: int) -> tuple[list[tuple[int, int, int]], str]:
@@ -236,16 +254,41 @@ def _known(scan: _Scan, block: MessageBlock) -> bool:
     return True
 
 
-def _emit(scan: _Scan, block: MessageBlock | None, decode: Callable[..., Any]) -> None:
-    """Decode a block now, or later if it uses channels not yet seen (e.g. their records
-    were in a damaged chunk: the summary at the end repeats them). Order is kept."""
-    if block is None or not block.channel_id.size:
+def _merge(blocks: list[MessageBlock]) -> MessageBlock:
+    """One block of several (their buffers joined, payload offsets shifted)."""
+    if len(blocks) == 1:
+        return blocks[0]
+    shift = np.cumsum([0] + [b.buffer.size for b in blocks[:-1]])
+    return MessageBlock(
+        buffer=np.concatenate([b.buffer for b in blocks]),
+        channel_id=np.concatenate([b.channel_id for b in blocks]),
+        log_time_ns=np.concatenate([b.log_time_ns for b in blocks]),
+        payload_start=np.concatenate([b.payload_start + k for b, k in zip(blocks, shift)]),
+        payload_length=np.concatenate([b.payload_length for b in blocks]),
+        origin=f"{blocks[0].origin} to {blocks[-1].origin}",
+    )
+
+
+def _release(scan: _Scan, decode: Callable[..., Any]) -> None:
+    """Decode the queued blocks as one, now, or later if they use channels not yet seen
+    (e.g. declared in a damaged chunk: the summary at the end repeats them). Order is kept."""
+    if not scan.queued:
         return
-    scan.messages += int(block.channel_id.size)
+    block, scan.queued = _merge(scan.queued), []
     if scan.deferred or not _known(scan, block):
         scan.deferred.append(block)
     else:
         scan.results.append(decode(block, scan.schemas, scan.channels))
+
+
+def _emit(scan: _Scan, block: MessageBlock | None, decode: Callable[..., Any]) -> None:
+    """Queue a block; decode the queue once it holds ``BATCH_BYTES`` (fewer, larger numpy steps)."""
+    if block is None or not block.channel_id.size:
+        return
+    scan.messages += int(block.channel_id.size)
+    scan.queued.append(block)
+    if sum(b.buffer.size for b in scan.queued) >= BATCH_BYTES:
+        _release(scan, decode)
 
 
 def _stop(scan: _Scan, pos: int, record: str, reason: str) -> None:
@@ -368,6 +411,7 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
         if f.read(8) != MAGIC:
             raise LogFormatError(f"{path}: not an MCAP file (no MCAP magic at byte 0)")
         _walk_file(scan, f, size, decode)
+    _release(scan, decode)
     scan.results += [decode(b, scan.schemas, scan.channels) for b in scan.deferred]
     damaged = scan.damaged or not scan.complete
     pos, record, reason = scan.stop

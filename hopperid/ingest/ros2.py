@@ -68,9 +68,20 @@ def _fixed(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time: np.
     stamp = sec * 1_000_000_000 + head[:, 1]
     base = start + 4 + np.where(ok, align, 0)
     values = np.empty((len(fields), start.size), dtype=np.float64)
-    for c, (_, off) in enumerate(fields):
-        values[c] = gather_as(buf, base + off, "<f8")[:, 0]
+    for c0, c1, off in _runs(fields):  # consecutive float64 fields in one gather
+        values[c0:c1] = gather_as(buf, base + off, "<f8", c1 - c0).T
     return ok, stamp, values
+
+
+def _runs(fields: tuple[tuple[str, int], ...]) -> list[tuple[int, int, int]]:
+    """Group fields at consecutive 8-byte offsets: [(first channel, end channel, offset)]."""
+    runs: list[tuple[int, int, int]] = []
+    for c, (_, off) in enumerate(fields):
+        if runs and runs[-1][2] + 8 * (c - runs[-1][0]) == off:
+            runs[-1] = (runs[-1][0], c + 1, runs[-1][2])
+        else:
+            runs.append((c, c + 1, off))
+    return runs
 
 
 def _get(obj: Any, path: str) -> float:

@@ -1,0 +1,115 @@
+"""Ingest benchmark: hopperid's MCAP reader against mcap_ros2's generic reader.
+
+    python benchmarks/bench_ingest.py [--samples 60000]
+
+Writes 6 Imu + 1 WrenchStamped topics at 1 kHz (60 s: 420,000 messages) with
+``mcap_ros2.writer``, then, in this one process, times ``hopperid.ingest.read_log`` (best
+of 3) and ``mcap_ros2.reader.read_ros2_messages`` (one pass, collecting the same six
+channels and the stamps), checks that both give the same values, and measures the peak
+memory of ``read_log`` (tracemalloc, and the RSS of a fresh process) against the size
+of the decoded arrays.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mcap_ros2.reader import read_ros2_messages  # noqa: E402
+
+from hopperid.ingest import read_log, write_log  # noqa: E402
+from tests.ingest.rig_files import write_rig_file  # noqa: E402
+
+# VmHWM (peak RSS of this process image), not ru_maxrss: a child's ru_maxrss starts at its
+# parent's RSS on Linux.
+_RSS = """
+import sys
+from hopperid.ingest import read_log
+def hwm():
+    return next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM"))
+before = hwm()
+if sys.argv[2] == "read":
+    rec = read_log(sys.argv[1])
+print(hwm() - before)
+"""
+
+
+def _baseline(path: Path) -> tuple[float, dict[str, np.ndarray]]:
+    t = time.perf_counter()
+    out: dict[str, list] = {}
+    for m in read_ros2_messages(str(path)):
+        msg = m.ros_msg
+        if hasattr(msg, "linear_acceleration"):
+            a, w = msg.linear_acceleration, msg.angular_velocity
+            row = (a.x, a.y, a.z, w.x, w.y, w.z)
+        else:
+            f, q = msg.wrench.force, msg.wrench.torque
+            row = (f.x, f.y, f.z, q.x, q.y, q.z)
+        out.setdefault(m.channel.topic, []).append(row)
+    return time.perf_counter() - t, {k: np.array(v).T for k, v in out.items()}
+
+
+def _best_of(n: int, path: Path) -> tuple[float, object]:
+    best, rec = float("inf"), None
+    for _ in range(n):
+        t = time.perf_counter()
+        rec = read_log(path)
+        best = min(best, time.perf_counter() - t)
+    return best, rec
+
+
+def _rss_kib(path: Path, what: str) -> int:
+    out = subprocess.run([sys.executable, "-c", _RSS, str(path), what], capture_output=True, text=True, check=True, cwd=ROOT)
+    return int(out.stdout.strip())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=60_000, help="samples per topic (60,000: 60 s at 1 kHz)")
+    args = parser.parse_args()
+    tmp = Path(tempfile.mkdtemp())
+    path = tmp / "rig.mcap"
+    t = time.perf_counter()
+    truth = write_rig_file(str(path), samples=args.samples, seed=1)
+    t_write_generic = time.perf_counter() - t
+    n = truth.messages
+    print(f"file: {n} messages, {path.stat().st_size / 1e6:.1f} MB; written by mcap_ros2.writer in {t_write_generic:.1f} s")
+
+    t_ours, rec = _best_of(3, path)
+    t_base, base = _baseline(path)
+    for s in rec.streams:
+        assert np.array_equal(s.values, base[s.topic]) and np.array_equal(s.values, truth.values[s.topic]), s.topic
+    print(f"hopperid read_log:             {t_ours:7.3f} s  {n / t_ours / 1e6:6.3f} M messages/s (best of 3)")
+    print(f"mcap_ros2 read_ros2_messages:  {t_base:7.3f} s  {n / t_base / 1e6:6.3f} M messages/s")
+    print(f"speed-up: {t_base / t_ours:.1f}x (target >= 20x, goal >= 40x)")
+
+    arrays = sum(s.values.nbytes + s.stamp_ns.nbytes + s.time_s.nbytes for s in rec.streams)
+    tracemalloc.start()
+    read_log(path)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = (_rss_kib(path, "read") - _rss_kib(path, "none")) * 1024
+    print(f"decoded arrays {arrays / 1e6:.1f} MB; peak traced {peak / 1e6:.1f} MB = {peak / arrays:.2f}x; "
+          f"peak RSS growth {rss / 1e6:.1f} MB = {rss / arrays:.2f}x (target <= 3x)")
+
+    own = tmp / "own.mcap"
+    t = time.perf_counter()
+    write_log(rec, own)
+    t_own = time.perf_counter() - t
+    back = read_log(own)
+    assert all(np.array_equal(a.values, b.values) and np.array_equal(a.stamp_ns, b.stamp_ns) for a, b in zip(rec.streams, back.streams))
+    print(f"hopperid write_log (ROS 2 MCAP): {t_own:.2f} s, {t_write_generic / t_own:.1f}x faster than mcap_ros2.writer; read back identical")
+
+
+if __name__ == "__main__":
+    main()
