@@ -1,0 +1,125 @@
+"""``hopperid run PIPELINE.toml [--out DIR] [--no-cache] [--json]`` and
+``hopperid campaign PIPELINE.toml [--serial] [--scheduler ADDRESS] [--workers N]``
+(also ``hopperid run --campaign``).
+
+Progress goes to stderr; stdout carries the plain summary, or the JSON document with
+``--json``. Exit codes: 0 success, 1 a campaign finished with failed tests, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from typing import Any
+
+from hopperid.pipeline.campaign import CampaignOutcome, run_campaign
+from hopperid.pipeline.progress import SILENT, StderrProgress
+from hopperid.pipeline.results import jsonable
+from hopperid.pipeline.run import RunOutcome, run
+
+
+def _num(value: Any, spec: str = ".4g") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def _modes_lines(doc: dict[str, Any]) -> list[str]:
+    lines = [f"modes ({len(doc.get('modes', []))}):"]
+    for i, m in enumerate(doc.get("modes", []), start=1):
+        lines.append(
+            f"  {i}: f = {_num(m.get('frequency_hz'))} ± {_num(m.get('frequency_std_hz'), '.2g')} Hz, "
+            f"zeta = {_num(m.get('damping_ratio'), '.3g')} ± {_num(m.get('damping_ratio_std'), '.2g')}, "
+            f"MAC {_num(m.get('mac'), '.3f')} to model mode {m.get('model_mode', '-')}")
+    return lines
+
+
+def run_summary(outcome: RunOutcome) -> str:
+    """The plain-text summary of one run."""
+    doc = outcome.result.document
+    lines = [f"{doc.get('pipeline', {}).get('name', '')}: results in {outcome.out_dir} "
+             f"({'cache used' if outcome.cache_hit else 'computed; cache ' + ('stored' if outcome.cache_key else 'off')})"]
+    lines += _modes_lines(doc)
+    params = (doc.get("update") or {}).get("parameters", {})
+    lines.append(f"updated parameters ({len(params)}):")
+    lines += [f"  {k} = {_num(p.get('value'))} ± {_num(p.get('std'), '.2g')} "
+              f"(initial {_num(p.get('initial'))})" for k, p in params.items()]
+    lines.append("margins:")
+    lines += [f"  {_num(m.get('frequency_hz'))} Hz: margin {_num(m.get('margin_hz'), '.3g')} Hz "
+              f"(ratio {_num(m.get('margin_ratio'), '.3f')}), {'clear' if m.get('clear') else 'NOT CLEAR'}"
+              for m in doc.get("margins", [])]
+    lines += [f"warning: {w}" for w in outcome.warnings]
+    lines.append(f"verdict: {doc.get('verdict', '-')}")
+    return "\n".join(lines)
+
+
+def campaign_summary(outcome: CampaignOutcome) -> str:
+    """The plain-text summary of a campaign."""
+    n, failed = len(outcome.records), outcome.failed
+    hits = sum(r.cache_hit for r in outcome.records)
+    lines = [f"campaign: {n} tests on {outcome.mode} in {outcome.seconds:.1f} s, "
+             f"{n - len(failed)} ok, {len(failed)} failed, {hits} from the cache"]
+    lines += [f"  FAILED {r.name} ({', '.join(r.logs) or 'no logs'}): {r.error}" for r in failed]
+    lines += [f"  {r.name}: {(r.document or {}).get('verdict', '-')}"
+              for r in outcome.records if r.status == "ok"]
+    flagged = [t for t in outcome.trends if t.flagged]
+    lines.append(f"trends flagged: {len(flagged)}")
+    lines += [f"  {t.statement}" for t in flagged]
+    lines.append(f"table: {outcome.files['table']}; report: {outcome.files['report']}")
+    return "\n".join(lines)
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("pipeline", help="pipeline TOML file (docs/pipeline-file.md)")
+    p.add_argument("--out", help="output folder (default: [pipeline] out)")
+    p.add_argument("--no-cache", action="store_true", help="recompute, ignoring cached results")
+    p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--serial", action="store_true", help="campaign: run the tests in this process")
+    p.add_argument("--scheduler", help="campaign: Dask scheduler address (default: local cluster)")
+    p.add_argument("--workers", type=int, help="campaign: local cluster workers")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``run`` and ``campaign``."""
+    p = subparsers.add_parser("run", help="run a pipeline file on one test (or --campaign)")
+    _add_common(p)
+    p.add_argument("--campaign", action="store_true", help="run the file's [campaign] on Dask")
+    p.set_defaults(func=_main)
+    c = subparsers.add_parser("campaign", help="run a pipeline file's [campaign] on Dask")
+    _add_common(c)
+    c.set_defaults(func=_main, campaign=True)
+
+
+def _emit_caught(caught: list[warnings.WarningMessage], known: tuple[str, ...]) -> None:
+    for w in caught:
+        if str(w.message) not in known:
+            print(f"warning: {w.message}", file=sys.stderr)
+
+
+def _main(args: argparse.Namespace) -> int:
+    progress = SILENT if args.quiet else StderrProgress(prefix=f"hopperid {args.command}: ")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if args.campaign:
+            outcome = run_campaign(args.pipeline, args.out, serial=args.serial,
+                                   scheduler=args.scheduler, workers=args.workers,
+                                   use_cache=not args.no_cache, progress=progress)
+            known = tuple(w for r in outcome.records for w in r.warnings)
+        else:
+            outcome = run(args.pipeline, args.out, use_cache=not args.no_cache, progress=progress)
+            known = outcome.warnings
+    _emit_caught(caught, known)
+    if isinstance(outcome, CampaignOutcome):
+        if args.json:
+            print(json.dumps(json.loads(outcome.files["summary"].read_text()), indent=2))
+        else:
+            print(campaign_summary(outcome))
+        return 1 if outcome.failed else 0
+    if args.json:
+        print(json.dumps(jsonable({"out_dir": outcome.out_dir, "cache_hit": outcome.cache_hit,
+                                   "files": outcome.files, "warnings": outcome.warnings,
+                                   "results": outcome.result.document}), indent=2))
+    else:
+        print(run_summary(outcome))
+    return 0

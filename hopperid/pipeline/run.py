@@ -1,0 +1,247 @@
+"""``hopperid.run``: one test from a pipeline file to its output folder.
+
+settings -> resolve the log globs -> cache -> ``process_test(settings, logs)`` -> results
+files, report with plots, review recording. The science is in the stages
+(``hopperid.pipeline.stages.process_test``); this module only orchestrates.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from hopperid.errors import HopperidError, PipelineFileError
+from hopperid.pipeline.cache import cache_key, load_cached, store_cached
+from hopperid.pipeline.progress import SILENT, Progress
+from hopperid.pipeline.results import TestResult, check_result, write_results
+from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_logs
+
+#: ``process_test(settings, logs) -> TestResult``: the stages of one test.
+ProcessTest = Callable[[PipelineSettings, list[Path]], TestResult]
+CACHE_DIR = ".cache"
+#: Records which cache key the files in an output folder were written from.
+OUTPUTS_MARKER = ".outputs.json"
+
+
+class StagesUnavailableError(HopperidError, RuntimeError):
+    """``hopperid.pipeline.stages.process_test`` cannot be imported."""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one run produced.
+
+    Attributes
+    ----------
+    result : TestResult
+    out_dir : Path
+    files : dict of str to Path
+        ``document``, ``modes``, ``arrays``, ``model`` (when updated), ``report``,
+        ``plot.<name>`` per PNG, ``review`` (when written).
+    cache_hit : bool
+        The result came from the cache.
+    cache_key : str
+    logs : tuple of Path
+    warnings : tuple of str
+        The result's warnings, then the pipeline's (review skipped, not cached, ...).
+    """
+
+    result: TestResult
+    out_dir: Path
+    files: dict[str, Path]
+    cache_hit: bool
+    cache_key: str
+    logs: tuple[Path, ...]
+    warnings: tuple[str, ...]
+
+
+def default_process() -> ProcessTest:
+    """The lead's ``hopperid.pipeline.stages.process_test``.
+
+    Raises
+    ------
+    StagesUnavailableError
+        The stages module is not there (yet).
+    """
+    try:
+        module = importlib.import_module("hopperid.pipeline.stages")
+    except ImportError as exc:
+        raise StagesUnavailableError(f"the pipeline stages are not available: {exc}") from exc
+    return module.process_test
+
+
+def _warn(notes: list[str], text: str) -> None:
+    notes.append(text)
+    warnings.warn(text, stacklevel=3)
+
+
+def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTest,
+            cache_dir: Path | None, progress: Progress = SILENT,
+            notes: list[str] | None = None) -> tuple[TestResult, bool, str]:
+    """The test's result, from the cache when ``cache_dir`` holds it.
+
+    Returns
+    -------
+    result : TestResult
+    cache_hit : bool
+    key : str
+        The cache key ("" when ``cache_dir`` is None: no caching).
+    """
+    key = ""
+    if cache_dir is not None:
+        with progress.step("hashing inputs"):
+            key = cache_key(settings, logs)
+        cached = load_cached(cache_dir, key)
+        if cached is not None:
+            progress.note(f"cache hit: {key[:12]}")
+            return cached, True, key
+    with progress.step(f"processing {len(logs)} log(s)"):
+        result = process(settings, list(logs))
+    check_result(result)
+    if cache_dir is not None and store_cached(cache_dir, key, result) is None and notes is not None:
+        notes.append("result not cached: it cannot be pickled")
+    return result, False, key
+
+
+def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path | None:
+    """Write ``review.rrd`` with ``hopperid.review.write_review``; skip with a warning if absent."""
+    try:
+        from hopperid.review import write_review  # type: ignore[attr-defined]
+    except ImportError as exc:
+        _warn(notes, f"review.rrd not written: hopperid.review.write_review is not available ({exc})")
+        return None
+    if result.review_inputs is None:
+        _warn(notes, "review.rrd not written: the result carries no review inputs")
+        return None
+    try:
+        write_review(result.review_inputs, path)
+    except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
+        _warn(notes, f"review.rrd not written: {type(exc).__name__}: {exc}")
+        return None
+    return path
+
+
+def previous_outputs(out_dir: Path, key: str) -> dict[str, Path] | None:
+    """The files an earlier run with the same cache ``key`` wrote, if all still exist."""
+    marker = out_dir / OUTPUTS_MARKER
+    try:
+        raw = json.loads(marker.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    files = {name: out_dir / rel for name, rel in raw.get("files", {}).items()}
+    if raw.get("key") != key or not key or not all(p.is_file() for p in files.values()):
+        return None
+    return files
+
+
+def _mark_outputs(out_dir: Path, key: str, files: dict[str, Path]) -> None:
+    rel = {name: str(p.relative_to(out_dir)) for name, p in files.items()}
+    (out_dir / OUTPUTS_MARKER).write_text(json.dumps({"key": key, "files": rel}, indent=1))
+
+
+def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
+                  cache_hit: bool, progress: Progress = SILENT,
+                  notes: list[str] | None = None) -> dict[str, Path]:
+    """Write the results files, the report with its plots and (if enabled) review.rrd."""
+    from hopperid.pipeline.report import write_report  # matplotlib only when reporting
+
+    notes = [] if notes is None else notes
+    with progress.step("writing results"):
+        files = write_results(result, out_dir)
+    with progress.step("writing report and plots"):
+        report, plots = write_report(result, settings, out_dir, cache_hit=cache_hit)
+    files["report"] = report
+    files.update({f"plot.{p.stem}": p for p in plots})
+    if settings.review.enabled:
+        with progress.step("writing review.rrd"):
+            review = write_review_file(result, out_dir / "review.rrd", notes)
+        if review is not None:
+            files["review"] = review
+    return files
+
+
+def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Path, *,
+             process: ProcessTest | None = None, cache_dir: Path | None = None,
+             progress: Progress = SILENT) -> RunOutcome:
+    """Process one test's ``logs`` and write everything into ``out_dir``.
+
+    Parameters
+    ----------
+    settings : PipelineSettings
+    logs : sequence of Path
+        One test's log files.
+    out_dir : str or Path
+    process : callable, optional
+        ``process_test(settings, logs) -> TestResult``; default :func:`default_process`.
+    cache_dir : Path, optional
+        Where cached results live; None disables the cache.
+    progress : Progress
+    """
+    out = Path(out_dir)
+    notes: list[str] = []
+    process = process or default_process()
+    result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
+    files = previous_outputs(out, key) if hit else None
+    if files is None:
+        files = write_outputs(result, settings, out, hit, progress, notes)
+        _mark_outputs(out, key, files)
+    else:
+        progress.note(f"outputs in {out} are up to date")
+        if settings.review.enabled and "review" not in files:
+            review = write_review_file(result, out / "review.rrd", notes)
+            files.update({"review": review} if review else {})
+    return RunOutcome(result, out, files, hit, key, tuple(logs),
+                      (*result.warnings, *notes))
+
+
+def output_dir(settings: PipelineSettings, out: str | Path | None) -> Path:
+    """``out`` if given, else ``[pipeline] out``.
+
+    Raises
+    ------
+    PipelineFileError
+        Neither is given.
+    """
+    if out is not None:
+        return Path(out)
+    if settings.pipeline.out is None:
+        raise PipelineFileError(f"{settings.path}: pipeline.out: missing and no --out given")
+    return settings.pipeline.out
+
+
+def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: bool = True,
+        process: ProcessTest | None = None, progress: Progress = SILENT) -> RunOutcome:
+    """Run a pipeline file on its one test (``hopperid run PIPELINE``).
+
+    Parameters
+    ----------
+    pipeline_path : str or Path
+        The pipeline TOML file (docs/pipeline-file.md).
+    out : str or Path, optional
+        Output folder; default the file's ``[pipeline] out``.
+    use_cache : bool
+        Reuse a cached result keyed by the inputs' content (``OUT/.cache``).
+    process : callable, optional
+        ``process_test(settings, logs) -> TestResult``; default the pipeline stages.
+    progress : Progress
+        Step reporting (silent by default).
+
+    Returns
+    -------
+    RunOutcome
+
+    Raises
+    ------
+    PipelineFileError
+        A malformed pipeline file, or a log glob that matches nothing.
+    """
+    settings = load_pipeline(pipeline_path)
+    out_dir = output_dir(settings, out)
+    logs = resolve_logs(settings)
+    cache_dir = out_dir / CACHE_DIR if use_cache else None
+    return run_test(settings, logs, out_dir, process=process, cache_dir=cache_dir,
+                    progress=progress)
