@@ -97,10 +97,15 @@ def _empty_part(channel: Channel, schemas: dict[int, Schema]) -> tuple[Part, str
     return Part(np.zeros(0, np.int64), np.zeros((len(known), 0)), tuple(c for c, _ in known), tuple(u for _, u in known)), mtype
 
 
+def _failed_count(failed: tuple[str, ...]) -> int:
+    """Messages behind failure notes: ``"N messages: why"`` counts N, ``"message i (why)"`` one."""
+    return sum(int(f.split()[0]) if f.split()[0].isdigit() else 1 for f in failed)
+
+
 def _topic_notes(part: Part, topic: str, path: str, where: str) -> tuple[list[str], list[str]]:
     warnings, history = [], [f"{topic}: {n}" for n in part.notes]
     if part.failed:
-        warnings.append(f"{path}: {topic}: {len(part.failed)} message groups not decoded, left out: " + "; ".join(part.failed[:5]))
+        warnings.append(f"{path}: {topic}: {_failed_count(part.failed)} messages not decoded, left out: " + "; ".join(part.failed[:5]))
     if part.generic and where in KNOWN_CHANNELS:
         warnings.append(f"{path}: {topic}: {part.generic} messages did not match the fixed {where} layout; decoded with the generic decoder")
     if part.stamp_ns.size == 0:
@@ -138,7 +143,7 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
         got = per_id.get(cid) or [_empty_part(channels[cid], schemas)]
         channel = channels.get(cid)
         part = _join_parts([p for p, _ in got], channel.topic if channel else f"channel {cid}", path)
-        dropped += sum(int(f.split()[0]) if f.split()[0].isdigit() else 1 for f in part.failed)
+        dropped += _failed_count(part.failed)
         mtype = next((t for _, t in got if t), "")
         if channel is None:
             warnings.append(f"{path}: channel id {cid}: {'; '.join(part.failed)}; left out")

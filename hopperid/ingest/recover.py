@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
 from mcap.records import Channel, Schema
 
 from hopperid.errors import LogFormatError
@@ -234,7 +235,7 @@ def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.nd
             offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
             if error:
                 raise _Damaged(error + f" (kept the {offsets.size} messages before it)")
-    except (_Damaged, struct.error, UnicodeDecodeError, ValueError) as exc:
+    except (_Damaged, McapError, struct.error, UnicodeDecodeError, ValueError) as exc:
         known = sum(o.size for _, o in indexes)
         scan.lost = scan.lost + known if (indexes and scan.lost >= 0) else -1
         scan.damaged = True
@@ -367,7 +368,7 @@ def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> No
                 _flush(scan, pending, decode)
             chunks += op == _CHUNK
             _record(scan, pending, op, pos, header, body, chunks)
-        except (_Damaged, struct.error, UnicodeDecodeError, ValueError) as exc:
+        except (_Damaged, McapError, struct.error, UnicodeDecodeError, ValueError) as exc:
             _flush(scan, pending, decode)
             name = getattr(exc, "record", "") or name
             _stop(scan, pos, name if name != "Chunk" else f"Chunk #{chunks + (op != _CHUNK)}", str(exc))

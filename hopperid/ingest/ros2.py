@@ -110,8 +110,11 @@ def _stamp(obj: Any, log_time: int) -> int:
 
 def _decode_each(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time: np.ndarray, schema: Schema, channels: Sequence[str] | None) -> tuple[list[int], list[int], list[dict[str, float]], list[str]]:
     """Decode payloads one by one: (indices decoded, stamps, field rows, failures)."""
-    decoder = DecoderFactory().decoder_for("cdr", schema)
     kept, stamps, rows, failed = [], [], [], []
+    try:
+        decoder = DecoderFactory().decoder_for("cdr", schema)
+    except Exception as exc:  # a schema text mcap_ros2 cannot parse
+        return kept, stamps, rows, [f"{start.size} messages: schema {schema.name!r} cannot be parsed ({type(exc).__name__}: {exc})"]
     for i, (a, n, t) in enumerate(zip(start.tolist(), length.tolist(), log_time.tolist())):
         try:
             obj = decoder(buf[a: a + n].tobytes())
@@ -165,7 +168,7 @@ def decode_cdr(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time:
     sel = bad[np.asarray(kept, dtype=np.int64)]
     stamp, values, ok = stamp.copy(), values.copy(), ok.copy()
     stamp[sel], values[:, sel], ok[sel] = stamps, _rows_to_values(rows, names), True
-    failed = [f"message {bad[int(f.split()[1])]} {f.split(' ', 2)[2]}" for f in failed]
+    failed = [f"message {bad[int(f.split()[1])]} {f.split(' ', 2)[2]}" if f.startswith("message ") else f for f in failed]
     return Part(stamp[ok], values[:, ok], names, units, generic=len(kept), failed=tuple(failed))
 
 

@@ -110,3 +110,10 @@ def test_full_size_file_420k_messages(tmp_path):
         assert s.checks.gaps == truth.dropped[s.topic] == 60
         assert abs(s.checks.sample_rate_hz - 1000.0) < 0.01
         np.testing.assert_array_equal(s.values, truth.values[s.topic])
+
+
+def test_unparseable_schema_is_counted_not_raised(tmp_path):
+    _write_raw(tmp_path / "x.mcap", "demo_msgs/msg/X", "flt64 %% data\n", [b"\0\1\0\0" + b"\0" * 8] * 3, [1, 2, 3])
+    rec = read_log(tmp_path / "x.mcap")
+    assert rec.reads[0].messages_read == 0 and get_stream(rec, "/t").samples == 0
+    assert any("3 messages not decoded" in w and "cannot be parsed" in w for w in rec.warnings)
