@@ -18,6 +18,7 @@ from hopperid.errors import HopperidError
 COMMAND_MODULES: tuple[str, ...] = (
     "hopperid.model.cli",
     "hopperid.ingest.cli",
+    "hopperid.pipeline.cli",
     "hopperid.rig.cli",
 )
 
