@@ -1,0 +1,60 @@
+"""Entity paths and timeline names of the review recording (one place, used by tests too).
+
+Timelines
+---------
+``time``
+    Raw signals, a duration timeline: seconds since each log's first sample.
+``iteration``
+    Model update, a sequence timeline: 0 is the initial model.
+``mode_phase``
+    Mode animations, a sequence timeline: frame ``k`` of ``n`` is the phase ``2 pi k / n``.
+
+FRFs, the stabilization diagram, the modal table, the MAC and the update's cost and
+parameters are static (they show on every timeline): FRFs and histories are bar charts
+whose abscissa is the frequency [Hz] or the iteration, so their axes read in those units.
+"""
+
+from __future__ import annotations
+
+import re
+
+TIME = "time"
+ITERATION = "iteration"
+MODE_PHASE = "mode_phase"
+
+#: Curves of one FRF pair, in drawing order.
+FRF_CURVES = ("measured", "model_initial", "model_updated")
+
+
+def slug(name: str) -> str:
+    """An entity-path part for a free-form name: runs of characters other than letters,
+    digits, ``.``, ``-`` and ``_`` become ``_``; leading/trailing ``_`` are dropped."""
+    out = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_")
+    return out or "_"
+
+
+def split_channel(channel: str) -> tuple[str, str]:
+    """``"linear_acceleration.x"`` -> ``("linear_acceleration", "x")``; ``"data"`` -> ``("data", "data")``."""
+    head, _, tail = channel.rpartition(".")
+    return (head, tail) if head else (channel, channel)
+
+
+def stream_path(log: str, topic: str) -> str:
+    """Entity of one stream."""
+    return f"signals/{slug(log)}/{slug(topic)}"
+
+
+def channel_path(log: str, topic: str, channel: str) -> str:
+    """Entity of one channel's samples (grouped by quantity: one plot per group)."""
+    group, leaf = split_channel(channel)
+    return f"{stream_path(log, topic)}/{slug(group)}/{slug(leaf)}"
+
+
+def pair_path(output: str, input_: str) -> str:
+    """Entity of one FRF pair (output channel, excitation)."""
+    return f"frf/{slug(output)}/{slug(input_)}"
+
+
+def mode_path(k: int, label: str) -> str:
+    """Entity of mode ``k`` (0-based) drawn with the ``label`` ("model"/"measured") shapes."""
+    return f"modes/mode_{k + 1}/{slug(label)}"

@@ -1,0 +1,31 @@
+// Open a rerun web viewer URL in headless Debian chromium and save a screenshot.
+// Usage: node screenshot.mjs URL OUT.png [WAIT_MS] [WIDTH] [HEIGHT]
+// Requests to hosts other than 127.0.0.1 / localhost are aborted.
+import { createRequire } from "node:module";
+import path from "node:path";
+
+const require = createRequire(import.meta.url);
+const dir = process.env.HOPPERID_PLAYWRIGHT_DIR;
+const { chromium } = require(dir ? path.join(dir, "node_modules", "playwright-core") : "playwright-core");
+
+const [url, out, waitMs = "8000", width = "1600", height = "1000"] = process.argv.slice(2);
+const userDataDir = process.env.HOPPERID_CHROMIUM_PROFILE;
+const context = await chromium.launchPersistentContext(userDataDir, {
+  executablePath: process.env.HOPPERID_CHROMIUM || "/usr/bin/chromium",
+  headless: true,
+  viewport: { width: Number(width), height: Number(height) },
+  args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+         "--disable-background-networking", "--disable-component-update", "--no-first-run"],
+});
+await context.route("**/*", (route) => {
+  const host = new URL(route.request().url()).hostname;
+  return host === "127.0.0.1" || host === "localhost" ? route.continue() : route.abort();
+});
+const page = context.pages()[0] || (await context.newPage());
+const errors = [];
+page.on("pageerror", (e) => errors.push(String(e)));
+await page.goto(url, { waitUntil: "load", timeout: 30000 });
+await page.waitForTimeout(Number(waitMs));
+await page.screenshot({ path: out });
+await context.close();
+if (errors.length) console.error(errors.join("\n"));
