@@ -20,6 +20,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hopperid.ingest.cli",
     "hopperid.pipeline.cli",
     "hopperid.rig.cli",
+    "hopperid.review.cli",
 )
 
 
