@@ -20,6 +20,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hopperid.ingest.cli",
     "hopperid.pipeline.cli",
     "hopperid.rig.cli",
+    "hopperid.pipeline.identify_cli",
+    "hopperid.pipeline.update_cli",
     "hopperid.review.cli",
 )
 

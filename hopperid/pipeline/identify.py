@@ -1,0 +1,433 @@
+"""Logs -> FRFs -> modes, mapped onto the model's coordinates and paired with its modes.
+
+Each test (a sweep log, a hammer log, ...) gets the FRF estimator that suits its
+excitation and its own modal identification; the modes of several tests are then merged
+(paired by frequency and shape, each taken from the test that determines it best) and
+paired with the model's modes by MAC. Model modes that no test excites are reported as
+not observed, with the reason; nothing is invented.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hopperid.errors import IdentificationError
+from hopperid.frf import FrfEstimate, estimate_frf
+from hopperid.frf.impact import correct_exponential_window_poles, detect_impacts
+from hopperid.ingest import TestSetup, read_log
+from hopperid.modal.era import identify_era
+from hopperid.modal.identify import identify_plscf
+from hopperid.modal.indicators import pair_modes
+from hopperid.modal.peak import identify_peaks
+from hopperid.modal.results import ModalResult, ModeEstimate, pole_from_modal
+from hopperid.modal.shapes import shapes_to_coordinates
+from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
+from hopperid.pipeline.measurement import Measurement, measurement_from_recording
+
+EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
+METHODS = ("plscf", "era", "peak")
+
+
+@dataclass(frozen=True)
+class TestIdentification:
+    """One test: its signals, FRF estimate and modal identification."""
+
+    __test__ = False
+
+    measurement: Measurement
+    excitation: str
+    frf: FrfEstimate
+    modal: ModalResult
+    coordinate_shapes: np.ndarray | None
+    warnings: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class IdentifiedMode:
+    """A mode merged over the tests that found it.
+
+    Attributes
+    ----------
+    frequency_hz : float
+        Undamped natural frequency ``|lambda| / 2 pi`` [Hz].
+    damping_ratio : float
+    frequency_std_hz, damping_ratio_std : float
+        Spread over stable orders (and over tests when several found it) [Hz], [-].
+    mpc, mpd : float
+        Of the sensor shape [-], [deg].
+    shape : ndarray, shape (n_dof,) or None
+        Real shape on the model coordinates (None if the sensors cannot resolve them).
+    model_mode : int or None
+        Index of the paired model mode (ascending frequency), None when unpaired.
+    mac : float
+        MAC with that model mode (nan when unpaired).
+    tests : tuple of int
+        Tests that found the mode; its values come from ``tests[0]``.
+    """
+
+    frequency_hz: float
+    damping_ratio: float
+    frequency_std_hz: float
+    damping_ratio_std: float
+    mpc: float
+    mpd: float
+    shape: np.ndarray | None
+    model_mode: int | None
+    mac: float
+    tests: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Every test's identification, the merged modes and the comparison with the model."""
+
+    tests: tuple[TestIdentification, ...]
+    modes: tuple[IdentifiedMode, ...]
+    not_observed: tuple[dict, ...]
+    model_modes: Modes
+    mac: np.ndarray
+    method: str
+    band_hz: tuple[float, float]
+    warnings: tuple[str, ...]
+
+
+# ------------------------------------------------------------------ excitation and FRF
+
+def _peak_frequencies(blocks: np.ndarray, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dominant frequency [Hz] of each block (parabolic interpolation) and its power share."""
+    n = blocks.shape[1]
+    spectra = np.abs(np.fft.rfft(blocks * np.hanning(n), axis=1)) ** 2
+    k = np.clip(np.argmax(spectra[:, 1:-1], axis=1) + 1, 1, spectra.shape[1] - 2)
+    rows = np.arange(len(k))
+    a, b, c = (np.log(spectra[rows, k + d] + 1e-300) for d in (-1, 0, 1))
+    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1e-300, a - 2 * b + c)
+    share = spectra.max(1) / np.maximum(spectra.sum(1), 1e-300)
+    return (k + offset) * sample_rate_hz / n, share
+
+
+def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
+    """Guess the test type from the reference force: hammer, stepped-sine, chirp or random.
+
+    Impacts are short: under 2 % of the samples exceed a tenth of the peak. A sine-based
+    test has one dominant line per 2 s block; that line is piecewise constant for a
+    stepped sine (most block-to-block changes are tiny next to the jumps between steps)
+    and moves steadily for a chirp. Anything else is random.
+    """
+    x = np.asarray(force, dtype=float) - np.mean(force)
+    peak = np.max(np.abs(x))
+    if peak == 0:
+        raise IdentificationError("the excitation force is zero everywhere")
+    if np.mean(np.abs(x) > 0.1 * peak) < 0.02:
+        return "hammer"
+    n = max(int(2.0 * sample_rate_hz), 64)
+    blocks = x[: len(x) // n * n].reshape(-1, n)
+    power = np.sum(blocks ** 2, axis=1)
+    active = blocks[power > 0.1 * power.max()]
+    lines, share = _peak_frequencies(active, sample_rate_hz)
+    if len(active) < 3 or np.median(share) < 0.2:
+        return "random"
+    steps = np.abs(np.diff(lines))
+    flat = np.mean(steps < 0.1 * steps.max()) if steps.max() > 0 else 1.0
+    return "stepped-sine" if flat > 0.5 else "chirp"
+
+
+def _impact_window_s(force: np.ndarray, sample_rate_hz: float, longest_s: float = 20.0) -> float:
+    hits = detect_impacts(force, sample_rate_hz, window_s=0.2, pre_trigger_s=0.01).trigger_samples
+    if len(hits) < 2:
+        return min(longest_s, (len(force) - (hits[0] if len(hits) else 0)) / sample_rate_hz - 0.02)
+    return float(min(longest_s, 0.95 * np.min(np.diff(hits)) / sample_rate_hz))
+
+
+def decayed_within(m: Measurement, window_s: float, level: float = 0.05) -> bool:
+    """Whether the responses to every impact decay within ``window_s`` to ``level``.
+
+    Compares, per channel, the RMS over the last 0.5 s of each impact's window with the
+    RMS over the first 0.5 s after the trigger; channels that barely respond (below a
+    tenth of the strongest) are left out.
+    """
+    fs = m.sample_rate_hz
+    hits = detect_impacts(m.inputs[0], fs, window_s=window_s, pre_trigger_s=0.01).trigger_samples
+    n_half, n_win = int(0.5 * fs), int(window_s * fs)
+    ratios = []
+    for hit in hits:
+        early = np.sqrt(np.mean(m.outputs[:, hit:hit + n_half] ** 2, axis=1))
+        late = np.sqrt(np.mean(m.outputs[:, hit + n_win - n_half:hit + n_win] ** 2, axis=1))
+        strong = early > 0.1 * early.max()
+        ratios.append(np.max(late[strong] / early[strong]))
+    return bool(ratios) and float(np.median(ratios)) < level
+
+
+def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, float]) -> FrfEstimate:
+    """The FRF estimate that suits the test: whole-record for sweeps, impacts for hammers.
+
+    Hammer tests get no exponential window when the responses decay within the impact
+    window (then the FRF is that of the structure itself, comparable with a sweep's);
+    otherwise the estimator's exponential window, whose damping the modal step removes.
+    """
+    options: dict = {"frequency_range_hz": band_hz}
+    if excitation == "hammer":
+        options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
+        if decayed_within(m, options["window_s"]):
+            options["tau_s"] = np.inf
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        estimate = estimate_frf(m.inputs, m.outputs, m.sample_rate_hz, excitation, **options)
+    for text in summarize_warnings([str(w.message) for w in caught], m.channel_names):
+        warnings.warn(f"{', '.join(m.sources)}: {text}", stacklevel=2)
+    return estimate
+
+
+def summarize_warnings(messages: Sequence[str], channels: Sequence[str]) -> list[str]:
+    """Name channels instead of ``outputs[k]`` and fold warnings repeated over channels."""
+    import re
+
+    folded: dict[str, list[str]] = {}
+    for text in messages:
+        match = re.match(r"outputs\[(\d+)\]: (.*)", text)
+        if not match:
+            folded.setdefault(text, [])
+            continue
+        k, rest = int(match.group(1)), match.group(2)
+        key = re.sub(r"[\d.]+( %)?", "#", rest).split(",")[0]
+        folded.setdefault(key, []).append(f"{channels[k]}: {rest}")
+    out = []
+    for key, items in folded.items():
+        if not items:
+            out.append(key)
+        elif len(items) <= 2:
+            out += items
+        else:
+            names = ", ".join(i.split(":")[0] for i in items)
+            out.append(f"{len(items)} channels ({names}): {items[0].split(': ', 1)[1]} (first shown)")
+    return out
+
+
+# ------------------------------------------------------------------ modal identification
+
+def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
+    if tau_s is None or not np.isfinite(tau_s):
+        return mode
+    pole = correct_exponential_window_poles(
+        np.array([pole_from_modal(mode.frequency_hz, mode.damping_ratio)]), tau_s)[0]
+    return dataclasses.replace(mode, frequency_hz=float(abs(pole) / (2 * np.pi)),
+                               damping_ratio=float(-pole.real / abs(pole)))
+
+
+def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float],
+                 orders: Sequence[int]) -> ModalResult:
+    """Modes of one FRF estimate, with the exponential window's damping removed."""
+    if method == "plscf":
+        result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
+                                orders=orders, variance=estimate.H_variance)
+    elif method == "era":
+        result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
+    elif method == "peak":
+        result = identify_peaks(estimate.frequency_hz, estimate.H, band_hz=band_hz,
+                                frf_type="accelerance")
+    else:
+        raise IdentificationError(f"{method=} must be one of {', '.join(METHODS)}")
+    tau = estimate.exponential_window_tau_s
+    modes = tuple(_correct_window(m, tau) for m in result.modes)
+    return dataclasses.replace(result, modes=modes)
+
+
+def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[str]) -> np.ndarray:
+    """Shapes of the identified modes on the model coordinates, ``shape[dof, mode]`` (real).
+
+    An accelerometer reads ``(-omega^2 D + T) q``, so near mode r its shape is
+    ``(D - T / omega_r^2) phi_r``; each mode is mapped through that matrix by least squares.
+    """
+    out = []
+    for mode in modal.modes:
+        omega2 = (2 * np.pi * mode.frequency_hz) ** 2
+        t_map = m.sensors.displacement - m.sensors.tilt / omega2
+        q = shapes_to_coordinates(mode.shape, t_map, coordinates, coordinates)[:, 0]
+        q = q / q[np.argmax(np.abs(q))]
+        out.append(q.real / np.linalg.norm(q.real))
+    return np.array(out).T if out else np.zeros((len(coordinates), 0))
+
+
+def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
+                  band_hz: tuple[float, float] = (2.0, 45.0), orders: Sequence[int] = range(2, 41),
+                  excitation: str = "auto") -> TestIdentification:
+    """FRF estimate, modes and coordinate shapes of one test."""
+    kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
+    if kind not in EXCITATIONS:
+        raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")
+    notes: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        estimate = estimate_test_frf(m, kind, band_hz)
+        modal = identify_frf(estimate, method, band_hz, orders)
+    notes += [str(w.message) for w in caught]
+    try:
+        shapes = coordinate_shapes(modal, m, coordinates)
+    except IdentificationError as exc:
+        notes.append(f"{', '.join(m.sources)}: mode shapes not mapped onto the model: {exc}")
+        shapes = None
+    return TestIdentification(m, kind, estimate, modal, shapes, tuple(notes))
+
+
+def _candidates(tests: Sequence[TestIdentification]) -> list[tuple[int, int]]:
+    """(test, mode) pairs, best-determined first (smallest relative damping spread)."""
+    pairs = [(t, k) for t, test in enumerate(tests) for k in range(len(test.modal.modes))]
+
+    def spread(pair: tuple[int, int]) -> float:
+        mode = tests[pair[0]].modal.modes[pair[1]]
+        rel = mode.damping_ratio_std / max(mode.damping_ratio, 1e-9)
+        return rel if np.isfinite(rel) else np.inf
+
+    return sorted(pairs, key=spread)
+
+
+def merge_tests(tests: Sequence[TestIdentification], frequency_tol: float = 0.02,
+                min_mac: float = 0.8) -> list[IdentifiedMode]:
+    """Merge the modes of several tests: the same mode (frequency within ``frequency_tol``
+    and, where shapes are known, MAC >= ``min_mac``) is reported once, from the test that
+    determines it best (smallest relative spread of its damping over stable orders)."""
+    merged: list[list[tuple[int, int]]] = []
+    for t, k in _candidates(tests):
+        mode = tests[t].modal.modes[k]
+        for group in merged:
+            lead = tests[group[0][0]].modal.modes[group[0][1]]
+            close = abs(mode.frequency_hz / lead.frequency_hz - 1) < frequency_tol
+            if close and t not in [g[0] for g in group] and _same_shape(tests, group[0], (t, k), min_mac):
+                group.append((t, k))
+                break
+        else:
+            merged.append([(t, k)])
+    out = [_merged_mode(tests, group) for group in merged]
+    return sorted(out, key=lambda m: m.frequency_hz)
+
+
+def _same_shape(tests, a: tuple[int, int], b: tuple[int, int], min_mac: float) -> bool:
+    from hopperid.model import mac
+
+    sa, sb = tests[a[0]].coordinate_shapes, tests[b[0]].coordinate_shapes
+    if sa is None or sb is None:
+        return True
+    return float(mac(sa[:, [a[1]]], sb[:, [b[1]]])[0, 0]) >= min_mac
+
+
+def _merged_mode(tests, group: list[tuple[int, int]]) -> IdentifiedMode:
+    t, k = group[0]
+    mode = tests[t].modal.modes[k]
+    shapes = tests[t].coordinate_shapes
+    others = [tests[u].modal.modes[j] for u, j in group]
+    f_spread = np.std([o.frequency_hz for o in others]) if len(others) > 1 else 0.0
+    z_spread = np.std([o.damping_ratio for o in others]) if len(others) > 1 else 0.0
+    return IdentifiedMode(
+        mode.frequency_hz, mode.damping_ratio,
+        float(np.hypot(np.nan_to_num(mode.frequency_std_hz), f_spread)),
+        float(np.hypot(np.nan_to_num(mode.damping_ratio_std), z_spread)),
+        mode.mpc, mode.mpd, None if shapes is None else shapes[:, k], None, float("nan"),
+        tuple(u for u, _ in group))
+
+
+def _excited(model_modes: Modes, tests: Sequence[TestIdentification], k: int) -> list[str]:
+    """Names of the references that excite model mode k (relative participation > 1e-3)."""
+    names = []
+    for test in tests:
+        q = test.measurement.input_vectors
+        part = np.abs(model_modes.shapes.T @ q)             # (mode, input)
+        rel = part / np.maximum(part.max(axis=0, keepdims=True), 1e-300)
+        names += [n for n, r in zip(test.measurement.input_names, rel[k]) if r > 1e-3]
+    return sorted(set(names))
+
+
+def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
+                    tests: Sequence[TestIdentification], min_mac: float = 0.5):
+    """Pair merged modes with model modes by MAC; explain the model modes not observed."""
+    from hopperid.model import mac
+
+    with_shape = [i for i, m in enumerate(modes) if m.shape is not None]
+    mac_matrix = np.full((len(modes), len(model_modes.frequency_hz)), np.nan)
+    paired = list(modes)
+    observed: set[int] = set()
+    if with_shape:
+        shapes = np.column_stack([modes[i].shape for i in with_shape])
+        mac_matrix[with_shape] = mac(shapes, model_modes.shapes)
+        pairing = pair_modes(shapes, model_modes.shapes, min_mac=min_mac)
+        for row, ref, value in zip(pairing.identified, pairing.reference, pairing.mac):
+            i = with_shape[row]
+            paired[i] = dataclasses.replace(modes[i], model_mode=int(ref), mac=float(value))
+            observed.add(int(ref))
+    not_observed = []
+    for k in range(len(model_modes.frequency_hz)):
+        if k in observed:
+            continue
+        excited = _excited(model_modes, tests, k)
+        reason = (f"not excited by {', '.join(sorted({n for t in tests for n in t.measurement.input_names}))}"
+                  if not excited else
+                  f"excited by {', '.join(excited)} but not identified (too weak against the noise, "
+                  "or not separated)")
+        not_observed.append({"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]),
+                             "reason": reason})
+    return paired, tuple(not_observed), mac_matrix
+
+
+def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
+                  method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
+                  orders: Sequence[int] = range(2, 41), time_base: str = "strict",
+                  excitation: str = "auto") -> Identification:
+    """Identify the modes of a set of test logs (each log is one test).
+
+    Parameters
+    ----------
+    logs : sequence of path
+    setup : TestSetup
+    model : Model
+        The model whose modes the identified ones are paired with.
+    method : {"plscf", "era", "peak"}
+    band_hz : (float, float)
+        Identification band [Hz].
+    orders : sequence of int
+        Model orders of the stabilization diagram.
+    time_base : {"strict", "interpolate"}
+        See :func:`~hopperid.pipeline.measurement.measurement_from_recording`.
+    excitation : str
+        "auto" (classified from the force) or one of ``EXCITATIONS``.
+    """
+    basis = build_basis(model)
+    model_modes = modal_analysis(assemble(model, basis))
+    tests = []
+    for log in logs:
+        m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
+        tests.append(identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
+                                   orders=orders, excitation=excitation))
+    merged = merge_tests(tests)
+    paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests)
+    notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
+    return Identification(tuple(tests), tuple(paired), not_observed, model_modes, mac_matrix,
+                          method, tuple(band_hz), notes)
+
+
+def identification_document(result: Identification) -> dict:
+    """The JSON document of ``hopperid identify --json``."""
+    coords = result.model_modes.coordinates
+    return {
+        "method": result.method, "band_hz": list(result.band_hz),
+        "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+                   "frequency_std_hz": m.frequency_std_hz, "damping_ratio_std": m.damping_ratio_std,
+                   "mpc": m.mpc, "mpd_deg": m.mpd,
+                   "shape": None if m.shape is None else dict(zip(coords, map(float, m.shape))),
+                   "model_mode": m.model_mode,
+                   "model_frequency_hz": None if m.model_mode is None else
+                   float(result.model_modes.frequency_hz[m.model_mode]),
+                   "mac": None if np.isnan(m.mac) else m.mac,
+                   "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}
+                  for m in result.modes],
+        "not_observed": list(result.not_observed),
+        "tests": [{"log": list(t.measurement.sources), "excitation": t.excitation,
+                   "inputs": list(t.measurement.input_names), "estimator": t.frf.estimator,
+                   "n_averages": t.frf.n_averages, "modes_found": len(t.modal.modes),
+                   "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
+                                for r in t.modal.rejected]} for t in result.tests],
+        "warnings": list(result.warnings),
+    }

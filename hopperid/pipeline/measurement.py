@@ -1,0 +1,215 @@
+"""From a recording and its test setup to aligned input/output arrays and sensor models.
+
+This is the seam between ingest and the later stages: it picks the setup's channels out
+of a :class:`~hopperid.ingest.Recording`, checks that they share one time base (or puts
+them on one, explicitly and recorded), and pairs them with the model-side maps that
+predict them (accelerometer maps, generalized-force vectors of the excitations).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopperid.errors import SetupFileError, StreamError
+from hopperid.ingest import Recording, TestSetup, get_stream, remove_mean, to_common_time_base
+from hopperid.ingest.setup import Excitation as SetupExcitation
+from hopperid.model import Model
+from hopperid.model.kinematics import Chain
+from hopperid.model.lagrange import generalized_force
+from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
+
+TIME_BASES = ("strict", "interpolate")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One test's signals on one time base, with the model maps that predict them.
+
+    Attributes
+    ----------
+    sources : tuple of str
+        Log files.
+    sample_rate_hz : float
+    time_s : ndarray, shape (n_t,)
+        Common sample times [s].
+    inputs : ndarray, shape (n_in, n_t)
+        Reference forces [N].
+    input_names : tuple of str
+        e.g. ``("magnet",)`` or ``("hammer",)``.
+    input_vectors : ndarray, shape (n_dof, n_in)
+        Generalized force of 1 N of each reference.
+    outputs : ndarray, shape (n_channels, n_t)
+        Accelerometer channels with their means removed [m/s^2].
+    channel_names : tuple of str
+        ``"<sensor>.<x|y|z>"`` in sensor axes.
+    sensors : AccelerometerMap
+        Model map of every channel.
+    history : tuple of str
+        What was done to the data (mean removal, time base, force direction).
+    warnings : tuple of str
+    """
+
+    sources: tuple[str, ...]
+    sample_rate_hz: float
+    time_s: np.ndarray
+    inputs: np.ndarray
+    input_names: tuple[str, ...]
+    input_vectors: np.ndarray
+    outputs: np.ndarray
+    channel_names: tuple[str, ...]
+    sensors: AccelerometerMap
+    history: tuple[str, ...]
+    warnings: tuple[str, ...]
+
+
+def channel_names(setup: TestSetup) -> tuple[str, ...]:
+    """Names of the accelerometer channels, ``"<sensor>.<x|y|z>"`` in sensor axes."""
+    return tuple(f"{s.name}.{'xyz'[k]}" for s in setup.sensors for k in range(len(s.fields)))
+
+
+def sensor_map(setup: TestSetup, model: Model, chain: Chain) -> AccelerometerMap:
+    """The model map of every accelerometer channel of ``setup``."""
+    bodies = {b.name for b in model.bodies}
+    for s in setup.sensors:
+        if s.body not in bodies:
+            raise SetupFileError(f"{setup.path}: sensor {s.name!r}: body {s.body!r} is not in "
+                                 f"the model ({', '.join(sorted(bodies))})")
+    return stack_maps([accelerometer_map(chain, s.body, s.position_m, s.axes, model.gravity_m_s2)
+                       for s in setup.sensors])
+
+
+def _field_axes(exc: SetupExcitation) -> tuple[str, ...]:
+    return exc.axes or tuple(f.rsplit(".", 1)[-1] for f in exc.fields)
+
+
+def _direction(force: np.ndarray, exc: SetupExcitation) -> tuple[np.ndarray, np.ndarray, str]:
+    """Principal direction of a force vector's record and the force along it."""
+    axes = _field_axes(exc)
+    vectors = np.zeros((3, force.shape[0]))
+    for k, axis in enumerate(axes):
+        sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis)
+        vectors["xyz".index(name), k] = sign
+    hopper_axes = vectors @ force                                   # (3, n_t)
+    u, s, _ = np.linalg.svd(hopper_axes, full_matrices=False)
+    d = u[:, 0] * np.sign(u[np.argmax(np.abs(u[:, 0])), 0])
+    spread = s[1] / s[0] if s[0] > 0 else 0.0
+    note = (f"{exc.name}: force direction ({d[0]:+.3f}, {d[1]:+.3f}, {d[2]:+.3f}) in hopper axes "
+            f"from the principal direction of {exc.topic} ({100 * spread:.2f} % off-axis)")
+    return d, d @ hopper_axes, note
+
+
+def excitation_input(exc: SetupExcitation, force: np.ndarray, model: Model,
+                     chain: Chain) -> tuple[np.ndarray, np.ndarray, str]:
+    """Reference signal [N], its generalized-force vector and a note, for one excitation.
+
+    A ``dof`` excitation (the magnet on x2) is a unit force on that coordinate; a point
+    force vector (a hammer) becomes one reference along its principal direction.
+    """
+    if exc.dof:
+        if exc.dof not in chain.coordinates:
+            raise SetupFileError(f"excitation {exc.name!r}: dof {exc.dof!r} is not a model "
+                                 f"coordinate ({', '.join(chain.coordinates)})")
+        if force.shape[0] != 1:
+            raise SetupFileError(f"excitation {exc.name!r}: a dof force takes one field, "
+                                 f"got {force.shape[0]}")
+        return force[0], np.eye(len(chain.coordinates))[chain.coordinates.index(exc.dof)], ""
+    if exc.body not in {b.name for b in model.bodies}:
+        raise SetupFileError(f"excitation {exc.name!r}: body {exc.body!r} is not in the model")
+    direction, signal, note = _direction(force, exc)
+    return signal, generalized_force(chain, exc.body, np.asarray(exc.point_m), direction), note
+
+
+def _check_time_base(recording: Recording, topics: list[str]) -> str:
+    """Return "" when every stream shares one set of stamps, else why not."""
+    streams = [get_stream(recording, t) for t in topics]
+    first = streams[0]
+    for s in streams:
+        if s.checks.gaps:
+            return (f"{s.topic} has {s.checks.gaps} missing samples in "
+                    f"{len(s.checks.gap_locations)} gaps")
+        if s.checks.duplicates or s.checks.backward:
+            return (f"{s.topic} has {s.checks.duplicates} duplicate and {s.checks.backward} "
+                    "backward stamps")
+        if s.samples != first.samples or not np.array_equal(s.stamp_ns, first.stamp_ns):
+            offset = (s.stamp_ns[0] - first.stamp_ns[0]) * 1e-9 if s.samples else float("nan")
+            return (f"{s.topic} ({s.samples} samples, starting {offset:+.6f} s) does not share "
+                    f"the stamps of {first.topic} ({first.samples} samples)")
+    return ""
+
+
+def present_excitations(recording: Recording, setup: TestSetup) -> tuple[SetupExcitation, ...]:
+    """The setup's excitations whose topics the recording holds (a sweep has no hammer)."""
+    found = tuple(e for e in setup.excitations if e.topic in recording.topics)
+    if not found:
+        listed = ", ".join(f"{e.name} ({e.topic})" for e in setup.excitations)
+        raise StreamError(f"no excitation stream in {', '.join(recording.sources)}: none of the "
+                          f"setup's excitations {listed} is there; topics: "
+                          f"{', '.join(recording.topics)}")
+    return found
+
+
+def _aligned(recording: Recording, topics: list[str], time_base: str) -> tuple[Recording, str]:
+    if time_base not in TIME_BASES:
+        raise ValueError(f"{time_base=} must be one of {TIME_BASES}")
+    problem = _check_time_base(recording, topics)
+    if not problem:
+        return recording, ""
+    if time_base == "strict":
+        raise StreamError(f"{', '.join(recording.sources)}: streams are not on one time base: "
+                          f"{problem}; use time_base='interpolate' to put them on one grid "
+                          "(linear interpolation, recorded)")
+    rate = get_stream(recording, topics[0]).checks.sample_rate_hz
+    return to_common_time_base(recording, rate, "linear", topics), f"time base: {problem}"
+
+
+def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
+    stream = get_stream(recording, topic)
+    missing = [f for f in fields if f not in stream.channels]
+    if missing:
+        raise StreamError(f"{topic}: no channel {missing[0]!r}; channels: "
+                          f"{', '.join(stream.channels)}")
+    return stream.values[[stream.channels.index(f) for f in fields]]
+
+
+def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
+                               chain: Chain, time_base: str = "strict") -> Measurement:
+    """Aligned signals of one test and the maps that predict them.
+
+    Parameters
+    ----------
+    recording : Recording
+        One test (one or more files of it).
+    setup : TestSetup
+    model : Model
+    chain : Chain
+        ``build_basis(model).chain``.
+    time_base : {"strict", "interpolate"}
+        ``"strict"`` refuses streams that do not share their stamps (gaps, offsets, other
+        rates); ``"interpolate"`` puts them on the first sensor's rate by linear
+        interpolation over the span they all cover, and records it.
+
+    Raises
+    ------
+    StreamError
+        A sensor or excitation topic or field is missing, or the time bases differ.
+    """
+    excitations = present_excitations(recording, setup)
+    topics = [s.topic for s in setup.sensors] + [e.topic for e in excitations]
+    recording, note = _aligned(recording, topics, time_base)
+    recording = remove_mean(recording, [s.topic for s in setup.sensors])
+    outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
+    signals, vectors, notes = [], [], [note] if note else []
+    for exc in excitations:
+        signal, vector, text = excitation_input(
+            exc, _stack_fields(recording, exc.topic, exc.fields), model, chain)
+        signals.append(signal)
+        vectors.append(vector)
+        notes += [text] if text else []
+    stream = get_stream(recording, setup.sensors[0].topic)
+    return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
+                       np.vstack(signals), tuple(e.name for e in excitations),
+                       np.column_stack(vectors), outputs, channel_names(setup),
+                       sensor_map(setup, model, chain), (*recording.history, *notes),
+                       recording.warnings)
