@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 from mcap.records import Channel, Schema
 
-from hopperid.errors import LogFormatError
 from hopperid.ingest.json_mcap import decode_json
 from hopperid.ingest.recording import KNOWN_CHANNELS, Recording, Stream, make_stream
 from hopperid.ingest.recover import MessageBlock, scan_mcap

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from hopperid.errors import LogFormatError
 from hopperid.ingest.recording import KNOWN_CHANNELS, ReadReport, Recording, Stream, make_stream
@@ -89,10 +91,8 @@ def _load(path: str, enc: str) -> pd.DataFrame:
             header = list(pd.read_csv(path, nrows=0).columns)
             dtypes = {c: ("Int64" if c.endswith("stamp_ns") else "float64") for c in header}
             return pd.read_csv(path, dtype=dtypes)
-        import pyarrow.parquet as pq
-
-        table = pq.read_table(path)
-        return table.to_pandas(types_mapper={__import__("pyarrow").int64(): pd.Int64Dtype()}.get)
+        # int64 columns as nullable Int64: padded stamp cells must not turn stamps into floats
+        return pq.read_table(path).to_pandas(types_mapper={pa.int64(): pd.Int64Dtype()}.get)
     except (ValueError, TypeError, OSError, pd.errors.ParserError) as exc:
         if isinstance(exc, (FileNotFoundError, IsADirectoryError, PermissionError)):
             raise
