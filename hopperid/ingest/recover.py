@@ -85,6 +85,7 @@ class _Scan:
     data_end: bool = False
     deferred: list[MessageBlock] = field(default_factory=list)
     queued: list[MessageBlock] = field(default_factory=list)
+    unchecked: int = 0
 
 
 def _gather_bytes(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
@@ -234,15 +235,14 @@ def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.nd
             records, error = _walk(data, 0, len(data))
             offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
             if error:
-                raise _Damaged(error + f" (kept the {offsets.size} messages before it)")
+                raise _Damaged(f"chunk records do not tile the chunk: {error}")
     except (_Damaged, McapError, struct.error, UnicodeDecodeError, ValueError) as exc:
         known = sum(o.size for _, o in indexes)
         scan.lost = scan.lost + known if (indexes and scan.lost >= 0) else -1
         scan.damaged = True
         scan.warnings.append(f"{scan.path}: {origin}: {exc}; skipped its {known if indexes else 'unknown number of'} messages")
         return None
-    if not has_crc:
-        scan.warnings.append(f"{scan.path}: {origin} has no CRC: its contents could not be verified")
+    scan.unchecked += not has_crc
     return _block(data, offsets, origin)
 
 
@@ -415,6 +415,8 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
     _release(scan, decode)
     scan.results += [decode(b, scan.schemas, scan.channels) for b in scan.deferred]
     damaged = scan.damaged or not scan.complete
+    if scan.unchecked:
+        scan.warnings.append(f"{path}: {scan.unchecked} chunks have no CRC: their contents could not be verified")
     pos, record, reason = scan.stop
     if damaged and scan.messages == 0:
         raise LogFormatError(f"{path}: damaged MCAP file, no message recoverable: stopped at byte {pos} ({record}): {reason}" + "".join(f"; {w}" for w in scan.warnings))
