@@ -40,9 +40,9 @@ def test_accelerometers_keep_gravity(rig):
     assert abs(np.mean(s.values[2]) - 9.81) < 0.1  # specific force: +9.81 m/s^2 up at rest
 
 
-def _write_raw(path, schema_name, schema_text, payloads, stamps, index_types=IndexType.ALL):
+def _write_raw(path, schema_name, schema_text, payloads, stamps, index_types=IndexType.ALL, crcs=True):
     with open(path, "wb") as f:
-        w = Writer(f, index_types=index_types, chunk_size=4096)
+        w = Writer(f, index_types=index_types, chunk_size=4096, enable_crcs=crcs)
         w.start(profile="ros2")
         sid = w.register_schema(schema_name, "ros2msg", schema_text.encode())
         cid = w.register_channel("/t", "cdr", sid)
@@ -69,8 +69,10 @@ def test_missing_message_indexes_fall_back_to_walking_the_chunk(tmp_path):
     stamps = 10**18 + np.arange(500) * 10**6
     values = np.arange(500.0)[None, :]
     rows = encode_cdr("std_msgs/msg/Float64", stamps, ["data"], values, "")
-    _write_raw(tmp_path / "x.mcap", "std_msgs/msg/Float64", "float64 data\n", [r.tobytes() for r in rows], stamps, IndexType.NONE)
-    s = get_stream(read_log(tmp_path / "x.mcap"), "/t")
+    _write_raw(tmp_path / "x.mcap", "std_msgs/msg/Float64", "float64 data\n", [r.tobytes() for r in rows], stamps, IndexType.NONE, crcs=False)
+    rec = read_log(tmp_path / "x.mcap")
+    s = get_stream(rec, "/t")
+    assert any("chunks have no CRC" in w for w in rec.warnings)
     np.testing.assert_array_equal(s.values, values)
     np.testing.assert_array_equal(s.stamp_ns, stamps)  # Float64 has no header: log times
 
