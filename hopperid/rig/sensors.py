@@ -59,10 +59,10 @@ class ChannelSpec:
 
 
 #: Defaults: a MEMS accelerometer (+-16 g, 16 bit, 300 ug/sqrt(Hz)), its gyro
-#: (+-2000 deg/s, 16 bit, 0.005 deg/s/sqrt(Hz)) and a 24-bit force channel (+-1 kN,
+#: (+-500 deg/s, 16 bit, 0.005 deg/s/sqrt(Hz)) and a 24-bit force channel (+-1 kN,
 #: 0.5 mN/sqrt(Hz)).
 ACCELEROMETER = ChannelSpec(300e-6, 16 * G_M_S2, 16)
-GYRO = ChannelSpec(np.deg2rad(0.005), np.deg2rad(2000.0), 16)
+GYRO = ChannelSpec(np.deg2rad(0.005), np.deg2rad(500.0), 16)
 FORCE = ChannelSpec(5e-4, 1000.0, 24)
 NOISELESS = ChannelSpec(0.0, 1e9, 0)
 

@@ -1,0 +1,42 @@
+"""``hopperid simulate``: the bundled campaign is what its command rebuilds, byte for byte."""
+
+import json
+
+import pytest
+
+from hopperid.cli import main
+from hopperid.rig import read_truth
+from tests.rig.conftest import DATA
+
+def _generator():
+    """The generator script's module namespace (it is a script, not a package module)."""
+    path = DATA / "make_sample_data.py"
+    namespace: dict = {"__file__": str(path), "__name__": "make_sample_data"}
+    exec(compile(path.read_text(), str(path), "exec"), namespace)
+    return namespace
+
+
+def test_bundled_chirp_is_rebuilt_byte_identical(tmp_path, monkeypatch):
+    gen = _generator()
+    monkeypatch.chdir(DATA.parent)
+    args = [a if a != "data/logs/chirp.mcap" else str(tmp_path / "chirp.mcap") for a in gen["RUNS"]["chirp"]]
+    assert main(["simulate", *gen["COMMON"], *args]) == 0
+    assert (tmp_path / "chirp.mcap").read_bytes() == (DATA / "logs" / "chirp.mcap").read_bytes()
+    truth = read_truth(tmp_path / "chirp.mcap")
+    bundled = json.loads((DATA / "logs" / "chirp.truth.json").read_text())
+    assert truth.frequency_hz == tuple(bundled["frequency_hz"]) and truth.seed == 1
+    assert truth.true_parameters["rod.b"] == 1.5 and truth.nominal_parameters["rod.b"] == 1.0
+
+
+def test_bad_true_parameter_names_the_valid_ones(tmp_path, capsys):
+    code = main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
+                 "--true", "support.9.c_z=1", "--duration-s", "5", "--rate-hz", "100", "--band", "2,30",
+                 "--out", str(tmp_path / "x.mcap")])
+    assert code == 2
+    assert "unknown parameter 'support.9.c_z'" in capsys.readouterr().err
+
+
+def test_malformed_assignment_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="NAME=VALUE"):
+        main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
+              "--true", "rod.b", "--out", str(tmp_path / "x.mcap")])
