@@ -16,7 +16,18 @@ _PARQUET_MAGIC = b"PAR1"
 
 
 def log_kind(path: str | Path) -> str:
-    """``"mcap"``, ``"parquet"`` or ``"csv"``, from the first bytes, else the extension."""
+    """Tell a log's format: ``"mcap"``, ``"parquet"`` or ``"csv"``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Judged by its first bytes (MCAP / Parquet magic), else its extension.
+
+    Raises
+    ------
+    LogFormatError
+        None of the three.
+    """
     with open(path, "rb") as f:
         head = f.read(8)
     if head.startswith(MAGIC[:5]):  # b"\x89MCAP", any version
@@ -63,5 +74,12 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
 
 
 def read_logs(paths: Sequence[str | Path], *, full_scale: Mapping[str, Mapping[str, float]] | None = None) -> Recording:
-    """Read several logs and merge them (see :func:`merge_recordings`)."""
+    """Read several logs and merge them (see :func:`merge_recordings`).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+    full_scale : mapping, optional
+        As for :func:`read_log`.
+    """
     return merge_recordings([read_log(p, full_scale=full_scale) for p in paths])

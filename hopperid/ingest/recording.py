@@ -112,11 +112,21 @@ def make_stream(
 
     Parameters
     ----------
+    topic, message_type, encoding : str
+        See :class:`Stream`.
     stamp_ns : ndarray of int64, shape (samples,)
         Stamps [ns].
+    channels, units : sequence of str
+        One name and one unit per channel.
     values : ndarray of float64, shape (channels, samples)
+    source : str
+        File the samples come from.
     full_scale : sequence of float, optional
         Declared full scale per channel (nan: none), used by the clipping check.
+
+    Returns
+    -------
+    Stream
     """
     stamp_ns = np.asarray(stamp_ns, dtype=np.int64)
     values = np.asarray(values, dtype=np.float64).reshape(len(channels), stamp_ns.shape[0])
@@ -129,7 +139,14 @@ def make_stream(
 
 
 def recheck(stream: Stream, full_scale: Sequence[float] | None = None) -> Stream:
-    """Return ``stream`` with its checks recomputed (e.g. with a declared full scale)."""
+    """Return ``stream`` with its checks recomputed.
+
+    Parameters
+    ----------
+    stream : Stream
+    full_scale : sequence of float, optional
+        Declared full scale per channel (nan: none); default the stream's current one.
+    """
     fs = stream.checks.full_scale if full_scale is None else full_scale
     return replace(stream, checks=check_stream(stream.topic, stream.stamp_ns, stream.values, stream.channels, fs))
 
@@ -197,7 +214,18 @@ class Recording:
 
 
 def get_stream(recording: Recording, topic: str) -> Stream:
-    """Return the stream of ``topic``; raise :class:`StreamError` listing the topics there are."""
+    """Return the stream of ``topic``.
+
+    Parameters
+    ----------
+    recording : Recording
+    topic : str
+
+    Raises
+    ------
+    StreamError
+        No such topic; the message lists the topics there are.
+    """
     for s in recording.streams:
         if s.topic == topic:
             return s
@@ -226,6 +254,17 @@ def _join(parts: Sequence[Stream]) -> tuple[Stream, str]:
 def merge_recordings(recordings: Sequence[Recording]) -> Recording:
     """Merge recordings of several files into one.
 
+    Parameters
+    ----------
+    recordings : sequence of Recording
+
+    Returns
+    -------
+    Recording
+        Sources, warnings, history and read reports of all, in order.
+
+    Notes
+    -----
     A topic found in several files is joined in the order given (for split logs), which
     is recorded in the history; its checks are recomputed, so overlapping or out-of-order
     files show up as backward stamps. Streams must agree on type, channels and units.

@@ -142,6 +142,7 @@ def decode_generic(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_t
     Every numeric leaf field (the header excepted) becomes a channel named by its dotted
     path (``a.b[i]``), in first-seen order; a field missing from some messages is nan
     there. Stamps are the header stamps, else the log times [ns]. Units are unknown ("").
+    Arguments as for :func:`decode_cdr`.
     """
     _, stamps, rows, failed = _decode_each(buf, start, length, log_time, schema, None)
     names = tuple(dict.fromkeys(k for r in rows for k in r))
@@ -154,6 +155,21 @@ def decode_cdr(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time:
     Fixed-layout types are decoded with numpy; payloads that do not match the layout
     (another encapsulation, an unexpected length) go to the generic decoder, as do all
     other types. Messages no decoder can read are left out and listed in ``failed``.
+
+    Parameters
+    ----------
+    buf : ndarray of uint8
+        Bytes holding the payloads.
+    start, length : ndarray of int64, shape (messages,)
+        Payload offsets into ``buf`` and lengths [bytes].
+    log_time : ndarray of int64, shape (messages,)
+        MCAP log times [ns] (the stamps of messages without a header).
+    schema : mcap.records.Schema
+        The ros2msg schema of the topic.
+
+    Returns
+    -------
+    Part
     """
     mtype = normalize_type(schema.name)
     if mtype not in KNOWN_CHANNELS:
@@ -191,6 +207,17 @@ def encode_cdr(message_type: str, stamp_ns: np.ndarray, channels: Sequence[str],
 
     Channels the stream lacks are written as 0.0 (Imu orientation: the identity
     quaternion with orientation_covariance[0] = -1, "no estimate", as ROS asks).
+
+    Parameters
+    ----------
+    message_type : str
+        Imu, WrenchStamped or Float64.
+    stamp_ns : ndarray of int64, shape (samples,)
+        Header stamps [ns].
+    channels : sequence of str
+        Fields of the message type, one per row of ``values``.
+    values : ndarray, shape (channels, samples)
+    frame_id : str
 
     Returns
     -------

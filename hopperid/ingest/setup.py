@@ -202,7 +202,15 @@ def _unique(path: Path, items: list[tuple[str, str]], what: str) -> None:
 
 
 def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
-    """Validate a loaded TOML document (see :func:`load_setup`)."""
+    """Validate a loaded TOML document (see :func:`load_setup`).
+
+    Parameters
+    ----------
+    raw : mapping
+        The document as ``tomllib`` returns it.
+    path : Path
+        The file it came from: named in errors; ``rig.model`` is resolved against its folder.
+    """
     for key in raw:
         if key not in ("rig", "sensor", "excitation"):
             raise _fail(path, key, "unknown key (allowed: rig, sensor, excitation)")
@@ -217,6 +225,14 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
 
 def load_setup(path: str | Path) -> TestSetup:
     """Read and validate a test-setup TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    TestSetup
 
     Raises
     ------
@@ -233,5 +249,15 @@ def load_setup(path: str | Path) -> TestSetup:
 
 
 def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:
-    """``{topic: {field: full scale [m/s^2]}}`` of the sensors that declare one."""
+    """Full scales for :func:`hopperid.ingest.read_log`'s clipping check.
+
+    Parameters
+    ----------
+    setup : TestSetup
+
+    Returns
+    -------
+    dict
+        ``{topic: {field: full scale [m/s^2]}}`` for the sensors that declare one.
+    """
     return {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors if s.full_scale_m_s2 == s.full_scale_m_s2}

@@ -102,6 +102,12 @@ def _load(path: str, enc: str) -> pd.DataFrame:
 def read_table(path: str, *, full_scale: dict | None = None) -> Recording:
     """Read a CSV (``.csv``) or Parquet table into a recording (column grammar above).
 
+    Parameters
+    ----------
+    path : str
+    full_scale : dict, optional
+        ``{topic: {channel: full scale}}`` for the clipping check.
+
     Raises
     ------
     LogFormatError
@@ -123,8 +129,18 @@ def read_table(path: str, *, full_scale: dict | None = None) -> Recording:
 
 
 def recording_to_frame(recording: Recording) -> pd.DataFrame:
-    """One table for all streams: a shared ``stamp_ns`` column when all stamps agree,
-    else one ``TOPIC:stamp_ns`` column per topic; shorter topics padded with empty cells."""
+    """One table for all streams of ``recording``.
+
+    Parameters
+    ----------
+    recording : Recording
+
+    Returns
+    -------
+    DataFrame
+        A shared ``stamp_ns`` column when all stamps agree, else one ``TOPIC:stamp_ns``
+        column per topic (nullable Int64); shorter topics padded with empty cells.
+    """
     streams = recording.streams
     n = max((s.samples for s in streams), default=0)
     shared = len(streams) > 0 and all(np.array_equal(s.stamp_ns, streams[0].stamp_ns) for s in streams)
@@ -141,7 +157,15 @@ def recording_to_frame(recording: Recording) -> pd.DataFrame:
 
 
 def write_table(recording: Recording, path: str | Path, fmt: str) -> None:
-    """Write a recording as CSV (floats as ``%.17g``: lossless) or Parquet."""
+    """Write a recording as a table.
+
+    Parameters
+    ----------
+    recording : Recording
+    path : str or Path
+    fmt : {"csv", "parquet"}
+        CSV floats are written as ``%.17g`` (lossless).
+    """
     frame = recording_to_frame(recording)
     if fmt == "csv":
         frame.to_csv(path, index=False, float_format="%.17g")

@@ -62,6 +62,19 @@ def write_ros2_mcap(recording: Recording, path: str | Path, *, chunk_size: int =
     Header stamps and log times are the stream's ``stamp_ns``; the frame_id is the last
     part of the topic. Channels a stream lacks are written as 0.0 and the channels it has
     are listed in the channel metadata (``hopperid.channels``) so the reader returns them only.
+
+    Parameters
+    ----------
+    recording : Recording
+        Streams of type Imu, WrenchStamped or Float64, stamps >= 0 [ns].
+    path : str or Path
+    chunk_size : int
+        Uncompressed chunk size [bytes] (zstd).
+
+    Raises
+    ------
+    StreamError
+        Another message type, negative stamps, or a channel the type does not have.
     """
     with open(path, "wb") as f:
         writer = Writer(f, chunk_size=chunk_size, compression=CompressionType.ZSTD)
@@ -88,6 +101,15 @@ def write_json_mcap(recording: Recording, path: str | Path, *, block_samples: in
 
     Stamps are written exactly (``stamps_ns``); floats as shortest round-trip text, so
     values read back bit-identical (NaN and inf as the JSON extensions NaN / Infinity).
+
+    Parameters
+    ----------
+    recording : Recording
+    path : str or Path
+    block_samples : int
+        Samples per JSON message.
+    chunk_size : int
+        Uncompressed chunk size [bytes] (zstd).
     """
     if block_samples < 1:
         raise ValueError(f"{block_samples=} must be >= 1")
