@@ -109,3 +109,16 @@ def test_a_sweep_log_has_no_hammer_stream(model, setup):
     rec, truth = _short(model, setup)
     assert "/rig/hammer" not in rec.topics and "/rig/force" in rec.topics
     assert truth.excitation["name"] == "magnet"
+
+
+def test_hammer_direction_excites_every_mode(model, setup):
+    from hopperid.model import assemble, modal_analysis
+
+    rec, truth = _short(model, setup, "hammer", duration_s=15.0)
+    shapes = modal_analysis(assemble(model)).shapes
+    q = np.asarray(truth.excitation["generalized_force"])
+    assert np.all(np.abs(shapes.T @ q) > 1e-3)
+    # the logged force vector is the applied one: along the direction, peak near the nominal
+    force = get_stream(rec, "/rig/hammer").values
+    k = np.argmax(np.linalg.norm(force, axis=0))
+    np.testing.assert_allclose(force[:, k] / np.linalg.norm(force[:, k]), truth.excitation["direction"], atol=1e-6)
