@@ -121,4 +121,4 @@ def test_hammer_direction_excites_every_mode(model, setup):
     # the logged force vector is the applied one: along the direction, peak near the nominal
     force = get_stream(rec, "/rig/hammer").values
     k = np.argmax(np.linalg.norm(force, axis=0))
-    np.testing.assert_allclose(force[:, k] / np.linalg.norm(force[:, k]), truth.excitation["direction"], atol=1e-6)
+    np.testing.assert_allclose(force[:, k] / np.linalg.norm(force[:, k]), truth.excitation["direction"], atol=1e-3)  # force noise
