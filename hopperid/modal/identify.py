@@ -56,13 +56,15 @@ def fit_selected(f: np.ndarray, H: np.ndarray, sel: PoleSelection,
         sel, ref = augment(f, H, diagram, sel, ref, var_b, variance, flt)
         fit = ref.fit
     name = diagram.method + ("+ml" if ref is not None else "")
-    modes, rejected = assemble_modes(sel, fit, var_b, flt, name)
+    modes, rejected = assemble_modes(sel, fit, var_b, flt, name,
+                                     None if ref is None else ref.pole_std_rad_s)
     if rejected and modes:
         keep = np.array([int(np.argmin(np.abs(fit.poles_rad_s - m.pole_rad_s)))
                          for m in modes])
         sel = _subset(sel, keep)
         fit, ref = _fit(f, H, sel.poles_rad_s, band_hz, variance, refine)
-        modes, again = assemble_modes(sel, fit, var_b, flt, name)
+        modes, again = assemble_modes(sel, fit, var_b, flt, name,
+                                      None if ref is None else ref.pole_std_rad_s)
         rejected = rejected + again
     return modes, rejected, fit, var_b, ref is not None
 

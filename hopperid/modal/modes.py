@@ -9,7 +9,8 @@ import numpy as np
 from hopperid.modal.indicators import mpc, mpd
 from hopperid.modal.lsfd import LsfdResult
 from hopperid.modal.refine import refine_poles
-from hopperid.modal.results import (ModeEstimate, RejectedCandidate, pole_damping_ratio,
+from hopperid.modal.results import (ModeEstimate, RejectedCandidate, modal_std,
+                                    pole_damping_ratio,
                                     pole_frequency_hz)
 from hopperid.modal.selection import PoleSelection
 from hopperid.modal.shapes import shape_from_residue
@@ -78,12 +79,19 @@ def _reason(z: float, c: float, d: float, det: float, flt: ModeFilters) -> str |
 
 
 def assemble_modes(sel: PoleSelection, fit: LsfdResult, variance_band: np.ndarray,
-                   flt: ModeFilters, method: str
+                   flt: ModeFilters, method: str, pole_std_rad_s: np.ndarray | None = None
                    ) -> tuple[list[ModeEstimate], list[RejectedCandidate]]:
-    """Modes from selected poles and their fit; failing candidates with reasons."""
+    """Modes from selected poles and their fit; failing candidates with reasons.
+
+    ``pole_std_rad_s`` (n_poles, 2), from the refinement, gives each mode's
+    ``fit_frequency_std_hz`` and ``fit_damping_ratio_std``.
+    """
     modes, rejected = [], []
     f_all = pole_frequency_hz(fit.poles_rad_s)
     z_all = pole_damping_ratio(fit.poles_rad_s)
+    nan = np.full(f_all.shape, np.nan)
+    f_fit, z_fit = (nan, nan) if pole_std_rad_s is None else modal_std(fit.poles_rad_s,
+                                                                       pole_std_rad_s)
     for k in range(fit.poles_rad_s.size):
         shape, part = shape_from_residue(fit.residues[:, :, k])
         c, d = float(mpc(shape)), float(mpd(shape))
@@ -100,7 +108,9 @@ def assemble_modes(sel: PoleSelection, fit: LsfdResult, variance_band: np.ndarra
         modes.append(ModeEstimate(float(f_all[k]), float(z_all[k]),
                                   float(sel.frequency_std_hz[k]),
                                   float(sel.damping_ratio_std[k]), c, d, shape, part,
-                                  method, int(sel.n_stable[k])))
+                                  method, int(sel.n_stable[k]),
+                                  fit_frequency_std_hz=float(f_fit[k]),
+                                  fit_damping_ratio_std=float(z_fit[k])))
     return modes, rejected
 
 

@@ -25,6 +25,18 @@ def pole_damping_ratio(poles_rad_s: np.ndarray) -> np.ndarray:
     return -poles.real / np.abs(poles)
 
 
+def modal_std(poles_rad_s: np.ndarray, pole_std_rad_s: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Standard deviations of natural frequency [Hz] and damping ratio [-] from those of
+    ``(Re lambda, Im lambda)`` [rad/s], shape (n, 2), to first order (independent parts)."""
+    p = np.asarray(poles_rad_s, dtype=complex)
+    sr, si = np.asarray(pole_std_rad_s, dtype=float).T
+    r = np.abs(p)
+    f_std = np.hypot(p.real * sr, p.imag * si) / r / (2 * np.pi)
+    z_std = np.hypot(p.imag ** 2 * sr, p.real * p.imag * si) / r ** 3
+    return f_std, z_std
+
+
 def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.ndarray:
     """Pole [rad/s] of natural frequency [Hz] and damping ratio [-] (positive imaginary part)."""
     omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
@@ -125,6 +137,9 @@ class ModeEstimate:
     bootstrap_frequency_std_hz, bootstrap_damping_ratio_std : float
         Standard deviation over a parametric bootstrap of the FRF noise [Hz], [-];
         NaN when no bootstrap was run.
+    fit_frequency_std_hz, fit_damping_ratio_std : float
+        Linearised standard deviation of the refined estimate (from the weighted
+        least-squares refinement) [Hz], [-]; NaN when the poles were not refined.
     mpc : float
         Modal phase collinearity of the shape [-] (1 for a real mode).
     mpd : float
@@ -151,6 +166,8 @@ class ModeEstimate:
     n_stable: int
     bootstrap_frequency_std_hz: float = float("nan")
     bootstrap_damping_ratio_std: float = float("nan")
+    fit_frequency_std_hz: float = float("nan")
+    fit_damping_ratio_std: float = float("nan")
 
     @property
     def pole_rad_s(self) -> complex:

@@ -58,7 +58,10 @@ class IdentifiedMode:
         Undamped natural frequency ``|lambda| / 2 pi`` [Hz].
     damping_ratio : float
     frequency_std_hz, damping_ratio_std : float
-        Spread over stable orders (and over tests when several found it) [Hz], [-].
+        Standard deviations of the reported values (the refined fit's, see
+        :func:`estimate_std`) [Hz], [-].
+    order_spread_hz, order_spread_damping : float
+        Spread over the stable orders of the stabilization diagram [Hz], [-].
     mpc, mpd : float
         Of the sensor shape [-], [deg].
     shape : ndarray, shape (n_dof,) or None
@@ -69,18 +72,23 @@ class IdentifiedMode:
         MAC with that model mode (nan when unpaired).
     tests : tuple of int
         Tests that found the mode; its values come from ``tests[0]``.
+    test_frequencies_hz : tuple of float
+        The frequency each of those tests found [Hz].
     """
 
     frequency_hz: float
     damping_ratio: float
     frequency_std_hz: float
     damping_ratio_std: float
+    order_spread_hz: float
+    order_spread_damping: float
     mpc: float
     mpd: float
     shape: np.ndarray | None
     model_mode: int | None
     mac: float
     tests: tuple[int, ...]
+    test_frequencies_hz: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -90,6 +98,7 @@ class Identification:
     tests: tuple[TestIdentification, ...]
     modes: tuple[IdentifiedMode, ...]
     not_observed: tuple[dict, ...]
+    not_resolved: tuple[dict, ...]
     model_modes: Modes
     mac: np.ndarray
     method: str
@@ -223,8 +232,9 @@ def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float
                  orders: Sequence[int]) -> ModalResult:
     """Modes of one FRF estimate, with the exponential window's damping removed."""
     if method == "plscf":
+        # H_variance is that of each of Re H and Im H; the modal stage takes E|dH|^2
         result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
-                                orders=orders, variance=estimate.H_variance)
+                                orders=orders, variance=2 * estimate.H_variance)
     elif method == "era":
         result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
     elif method == "peak":
@@ -237,19 +247,37 @@ def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float
     return dataclasses.replace(result, modes=modes)
 
 
+def resolvable(t_map: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """Mask of the coordinates that a sensor map ``t_map[channel, dof]`` resolves."""
+    _, sv, vh = np.linalg.svd(t_map)
+    rank = int(np.sum(sv > max(t_map.shape) * np.finfo(float).eps * sv[0] * 1e3))
+    return np.sum(vh[rank:] ** 2, axis=0) <= tol
+
+
 def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[str]) -> np.ndarray:
     """Shapes of the identified modes on the model coordinates, ``shape[dof, mode]`` (real).
 
     An accelerometer reads ``(-omega^2 D + T) q``, so near mode r its shape is
     ``(D - T / omega_r^2) phi_r``; each mode is mapped through that matrix by least squares.
+    Coordinates the sensors cannot resolve are NaN (a warning names them).
     """
     out = []
     for mode in modal.modes:
         omega2 = (2 * np.pi * mode.frequency_hz) ** 2
         t_map = m.sensors.displacement - m.sensors.tilt / omega2
-        q = shapes_to_coordinates(mode.shape, t_map, coordinates, coordinates)[:, 0]
-        q = q / q[np.argmax(np.abs(q))]
-        out.append(q.real / np.linalg.norm(q.real))
+        ok = resolvable(t_map)
+        if not ok.any():
+            raise IdentificationError("the sensors resolve none of the model coordinates")
+        asked = [c for c, good in zip(coordinates, ok) if good]
+        q = np.full(len(coordinates), np.nan)
+        part = shapes_to_coordinates(mode.shape, t_map, asked, coordinates)[:, 0]
+        part = part / part[np.argmax(np.abs(part))]
+        q[ok] = part.real / np.linalg.norm(part.real)
+        out.append(q)
+    missing = [c for c, good in zip(coordinates, resolvable(m.sensors.displacement)) if not good]
+    if missing:
+        warnings.warn(f"{', '.join(m.sources)}: the sensors cannot resolve {', '.join(missing)}: "
+                      "those shape entries are left out (NaN)", stacklevel=2)
     return np.array(out).T if out else np.zeros((len(coordinates), 0))
 
 
@@ -274,25 +302,85 @@ def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "
     return TestIdentification(m, kind, estimate, modal, shapes, tuple(notes))
 
 
+def estimate_std(mode: ModeEstimate) -> tuple[float, float]:
+    """Standard deviations [Hz], [-] of a mode's reported values: those of the refined fit
+    when the poles were refined, else the spread over stable orders."""
+    if np.isfinite(mode.fit_frequency_std_hz):
+        return mode.fit_frequency_std_hz, mode.fit_damping_ratio_std
+    return mode.frequency_std_hz, mode.damping_ratio_std
+
+
+@dataclass(frozen=True)
+class QualityGate:
+    """Limits beyond which an identified mode is reported as not resolved.
+
+    Attributes
+    ----------
+    max_frequency_std : float
+        Largest relative spread of the frequency over stable orders [-].
+    max_damping_std : float
+        Largest relative spread of the damping ratio [-].
+    min_mpc : float
+        Smallest modal phase collinearity of the shape [-].
+    """
+
+    max_frequency_std: float = 0.005
+    max_damping_std: float = 0.3
+    min_mpc: float = 0.8
+
+    def reason(self, mode: ModeEstimate) -> str:
+        """Why ``mode`` is not resolved ("" if it is)."""
+        f_std, z_std = estimate_std(mode)
+        df = f_std / mode.frequency_hz
+        dz = z_std / max(mode.damping_ratio, 1e-12)
+        why = []
+        if df > self.max_frequency_std:
+            why.append(f"frequency spread {100 * df:.2f} % > {100 * self.max_frequency_std:g} %")
+        if dz > self.max_damping_std:
+            why.append(f"damping spread {100 * dz:.0f} % > {100 * self.max_damping_std:g} %")
+        if mode.mpc < self.min_mpc:
+            why.append(f"MPC {mode.mpc:.2f} < {self.min_mpc:g}")
+        return "; ".join(why)
+
+
+def resolved_modes(tests: Sequence[TestIdentification], gate: QualityGate
+                   ) -> tuple[set[tuple[int, int]], list[dict]]:
+    """Split every test's modes into resolved ones and a list of unresolved candidates."""
+    keep, unresolved = set(), []
+    for t, test in enumerate(tests):
+        for k, mode in enumerate(test.modal.modes):
+            why = gate.reason(mode)
+            if why:
+                unresolved.append({"frequency_hz": mode.frequency_hz,
+                                   "damping_ratio": mode.damping_ratio,
+                                   "log": test.measurement.sources[0], "reason": why})
+            else:
+                keep.add((t, k))
+    return keep, unresolved
+
+
 def _candidates(tests: Sequence[TestIdentification]) -> list[tuple[int, int]]:
     """(test, mode) pairs, best-determined first (smallest relative damping spread)."""
     pairs = [(t, k) for t, test in enumerate(tests) for k in range(len(test.modal.modes))]
 
     def spread(pair: tuple[int, int]) -> float:
         mode = tests[pair[0]].modal.modes[pair[1]]
-        rel = mode.damping_ratio_std / max(mode.damping_ratio, 1e-9)
+        rel = estimate_std(mode)[1] / max(mode.damping_ratio, 1e-9)
         return rel if np.isfinite(rel) else np.inf
 
     return sorted(pairs, key=spread)
 
 
 def merge_tests(tests: Sequence[TestIdentification], frequency_tol: float = 0.02,
-                min_mac: float = 0.8) -> list[IdentifiedMode]:
+                min_mac: float = 0.8, keep: set[tuple[int, int]] | None = None
+                ) -> list[IdentifiedMode]:
     """Merge the modes of several tests: the same mode (frequency within ``frequency_tol``
     and, where shapes are known, MAC >= ``min_mac``) is reported once, from the test that
     determines it best (smallest relative spread of its damping over stable orders)."""
     merged: list[list[tuple[int, int]]] = []
     for t, k in _candidates(tests):
+        if keep is not None and (t, k) not in keep:
+            continue
         mode = tests[t].modal.modes[k]
         for group in merged:
             lead = tests[group[0][0]].modal.modes[group[0][1]]
@@ -312,7 +400,8 @@ def _same_shape(tests, a: tuple[int, int], b: tuple[int, int], min_mac: float) -
     sa, sb = tests[a[0]].coordinate_shapes, tests[b[0]].coordinate_shapes
     if sa is None or sb is None:
         return True
-    return float(mac(sa[:, [a[1]]], sb[:, [b[1]]])[0, 0]) >= min_mac
+    rows = np.isfinite(sa[:, a[1]]) & np.isfinite(sb[:, b[1]])
+    return float(mac(sa[rows][:, [a[1]]], sb[rows][:, [b[1]]])[0, 0]) >= min_mac
 
 
 def _merged_mode(tests, group: list[tuple[int, int]]) -> IdentifiedMode:
@@ -320,14 +409,12 @@ def _merged_mode(tests, group: list[tuple[int, int]]) -> IdentifiedMode:
     mode = tests[t].modal.modes[k]
     shapes = tests[t].coordinate_shapes
     others = [tests[u].modal.modes[j] for u, j in group]
-    f_spread = np.std([o.frequency_hz for o in others]) if len(others) > 1 else 0.0
-    z_spread = np.std([o.damping_ratio for o in others]) if len(others) > 1 else 0.0
+    f_std, z_std = estimate_std(mode)
     return IdentifiedMode(
-        mode.frequency_hz, mode.damping_ratio,
-        float(np.hypot(np.nan_to_num(mode.frequency_std_hz), f_spread)),
-        float(np.hypot(np.nan_to_num(mode.damping_ratio_std), z_spread)),
+        mode.frequency_hz, mode.damping_ratio, float(f_std), float(z_std),
+        float(mode.frequency_std_hz), float(mode.damping_ratio_std),
         mode.mpc, mode.mpd, None if shapes is None else shapes[:, k], None, float("nan"),
-        tuple(u for u, _ in group))
+        tuple(u for u, _ in group), tuple(tests[u].modal.modes[j].frequency_hz for u, j in group))
 
 
 def _excited(model_modes: Modes, tests: Sequence[TestIdentification], k: int) -> list[str]:
@@ -342,7 +429,8 @@ def _excited(model_modes: Modes, tests: Sequence[TestIdentification], k: int) ->
 
 
 def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
-                    tests: Sequence[TestIdentification], min_mac: float = 0.5):
+                    tests: Sequence[TestIdentification], unresolved: Sequence[dict] = (),
+                    min_mac: float = 0.5):
     """Pair merged modes with model modes by MAC; explain the model modes not observed."""
     from hopperid.model import mac
 
@@ -352,8 +440,10 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
     observed: set[int] = set()
     if with_shape:
         shapes = np.column_stack([modes[i].shape for i in with_shape])
-        mac_matrix[with_shape] = mac(shapes, model_modes.shapes)
-        pairing = pair_modes(shapes, model_modes.shapes, min_mac=min_mac)
+        rows = np.all(np.isfinite(shapes), axis=1)       # coordinates every test resolves
+        shapes, reference = shapes[rows], model_modes.shapes[rows]
+        mac_matrix[with_shape] = mac(shapes, reference)
+        pairing = pair_modes(shapes, reference, min_mac=min_mac)
         for row, ref, value in zip(pairing.identified, pairing.reference, pairing.mac):
             i = with_shape[row]
             paired[i] = dataclasses.replace(modes[i], model_mode=int(ref), mac=float(value))
@@ -363,10 +453,17 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
         if k in observed:
             continue
         excited = _excited(model_modes, tests, k)
-        reason = (f"not excited by {', '.join(sorted({n for t in tests for n in t.measurement.input_names}))}"
-                  if not excited else
-                  f"excited by {', '.join(excited)} but not identified (too weak against the noise, "
-                  "or not separated)")
+        f_k = model_modes.frequency_hz[k]
+        near = [u for u in unresolved if abs(u["frequency_hz"] / f_k - 1) < 0.15]
+        all_refs = ", ".join(sorted({n for t in tests for n in t.measurement.input_names}))
+        if not excited:
+            reason = f"not excited by {all_refs}"
+        elif near:
+            reason = (f"excited by {', '.join(excited)} but not resolved: candidate at "
+                      f"{near[0]['frequency_hz']:.2f} Hz in {near[0]['log']}: {near[0]['reason']}")
+        else:
+            reason = (f"excited by {', '.join(excited)} but not identified (too weak against "
+                      "the noise, or not separated)")
         not_observed.append({"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]),
                              "reason": reason})
     return paired, tuple(not_observed), mac_matrix
@@ -375,7 +472,8 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
 def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
                   method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
                   orders: Sequence[int] = range(2, 41), time_base: str = "strict",
-                  excitation: str = "auto") -> Identification:
+                  excitation: str = "auto", gate: QualityGate = QualityGate()
+                  ) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
 
     Parameters
@@ -393,6 +491,8 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         See :func:`~hopperid.pipeline.measurement.measurement_from_recording`.
     excitation : str
         "auto" (classified from the force) or one of ``EXCITATIONS``.
+    gate : QualityGate
+        Modes more uncertain than this are reported as not resolved, with the reason.
     """
     basis = build_basis(model)
     model_modes = modal_analysis(assemble(model, basis))
@@ -401,11 +501,12 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
         tests.append(identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
                                    orders=orders, excitation=excitation))
-    merged = merge_tests(tests)
-    paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests)
+    keep, unresolved = resolved_modes(tests, gate)
+    merged = merge_tests(tests, keep=keep)
+    paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests, unresolved)
     notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
-    return Identification(tuple(tests), tuple(paired), not_observed, model_modes, mac_matrix,
-                          method, tuple(band_hz), notes)
+    return Identification(tuple(tests), tuple(paired), not_observed, tuple(unresolved),
+                          model_modes, mac_matrix, method, tuple(band_hz), notes)
 
 
 def identification_document(result: Identification) -> dict:
@@ -415,8 +516,11 @@ def identification_document(result: Identification) -> dict:
         "method": result.method, "band_hz": list(result.band_hz),
         "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
                    "frequency_std_hz": m.frequency_std_hz, "damping_ratio_std": m.damping_ratio_std,
+                   "order_spread_hz": m.order_spread_hz,
+                   "order_spread_damping": m.order_spread_damping,
                    "mpc": m.mpc, "mpd_deg": m.mpd,
-                   "shape": None if m.shape is None else dict(zip(coords, map(float, m.shape))),
+                   "shape": None if m.shape is None else
+                   {c: (float(v) if np.isfinite(v) else None) for c, v in zip(coords, m.shape)},
                    "model_mode": m.model_mode,
                    "model_frequency_hz": None if m.model_mode is None else
                    float(result.model_modes.frequency_hz[m.model_mode]),
@@ -424,6 +528,7 @@ def identification_document(result: Identification) -> dict:
                    "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}
                   for m in result.modes],
         "not_observed": list(result.not_observed),
+        "not_resolved": list(result.not_resolved),
         "tests": [{"log": list(t.measurement.sources), "excitation": t.excitation,
                    "inputs": list(t.measurement.input_names), "estimator": t.frf.estimator,
                    "n_averages": t.frf.n_averages, "modes_found": len(t.modal.modes),

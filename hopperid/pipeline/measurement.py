@@ -8,12 +8,15 @@ predict them (accelerometer maps, generalized-force vectors of the excitations).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from hopperid.errors import SetupFileError, StreamError
-from hopperid.ingest import Recording, TestSetup, get_stream, remove_mean, to_common_time_base
+from hopperid.ingest import Recording, TestSetup, full_scales, get_stream, remove_mean, \
+    to_common_time_base
+from hopperid.ingest.recording import recheck
 from hopperid.ingest.setup import Excitation as SetupExcitation
 from hopperid.model import Model
 from hopperid.model.kinematics import Chain
@@ -173,8 +176,38 @@ def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> 
     return stream.values[[stream.channels.index(f) for f in fields]]
 
 
+def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
+    """Recheck sensor streams against the full scale their setup entry declares."""
+    declared = full_scales(setup)
+    streams = []
+    for stream in recording.streams:
+        scale = declared.get(stream.topic)
+        if scale is None:
+            streams.append(stream)
+            continue
+        per_channel = [scale.get(c, float("nan")) for c in stream.channels]
+        streams.append(recheck(stream, per_channel))
+    return dataclasses.replace(recording, streams=tuple(streams))
+
+
+def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
+    """``{channel name: description}`` of accelerometer channels with clipped samples."""
+    out = {}
+    for sensor in setup.sensors:
+        stream = get_stream(recording, sensor.topic)
+        counts = {c.channel: c for c in stream.checks.clipped}
+        for k, field in enumerate(sensor.fields):
+            count = counts.get(field)
+            if count is not None and count.count:
+                out[f"{sensor.name}.{'xyz'[k]}"] = (f"{count.count} clipped samples in "
+                                                   f"{sensor.topic} {field} (first at sample "
+                                                   f"{count.first_index})")
+    return out
+
+
 def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
-                               chain: Chain, time_base: str = "strict") -> Measurement:
+                               chain: Chain, time_base: str = "strict",
+                               drop_clipped: bool = True) -> Measurement:
     """Aligned signals of one test and the maps that predict them.
 
     Parameters
@@ -189,17 +222,29 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         ``"strict"`` refuses streams that do not share their stamps (gaps, offsets, other
         rates); ``"interpolate"`` puts them on the first sensor's rate by linear
         interpolation over the span they all cover, and records it.
+    drop_clipped : bool
+        Leave accelerometer channels with clipped samples out of the measurement (a
+        clipped channel is not a linear response); each is named in the warnings and the
+        history. The recording itself keeps them.
 
     Raises
     ------
     StreamError
-        A sensor or excitation topic or field is missing, or the time bases differ.
+        A sensor or excitation topic or field is missing, the time bases differ, or every
+        channel is clipped.
     """
     excitations = present_excitations(recording, setup)
     topics = [s.topic for s in setup.sensors] + [e.topic for e in excitations]
-    recording, note = _aligned(recording, topics, time_base)
+    recording, note = _aligned(_declared_full_scale(recording, setup), topics, time_base)
+    clipped = clipped_channels(recording, setup) if drop_clipped else {}
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
+    names = channel_names(setup)
+    keep = [k for k, name in enumerate(names) if name not in clipped]
+    if not keep:
+        raise StreamError(f"{', '.join(recording.sources)}: every accelerometer channel is "
+                          "clipped; nothing linear is left to analyse")
+    dropped = [f"left out clipped channel {name}: {why}" for name, why in clipped.items()]
     signals, vectors, notes = [], [], [note] if note else []
     for exc in excitations:
         signal, vector, text = excitation_input(
@@ -208,8 +253,10 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         vectors.append(vector)
         notes += [text] if text else []
     stream = get_stream(recording, setup.sensors[0].topic)
+    full = sensor_map(setup, model, chain)
+    sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
                        np.vstack(signals), tuple(e.name for e in excitations),
-                       np.column_stack(vectors), outputs, channel_names(setup),
-                       sensor_map(setup, model, chain), (*recording.history, *notes),
-                       recording.warnings)
+                       np.column_stack(vectors), outputs[keep],
+                       tuple(names[k] for k in keep), sensors,
+                       (*recording.history, *notes, *dropped), (*recording.warnings, *dropped))
