@@ -59,13 +59,13 @@ def _baseline(path: Path) -> tuple[float, dict[str, np.ndarray]]:
     return time.perf_counter() - t, {k: np.array(v).T for k, v in out.items()}
 
 
-def _best_of(n: int, path: Path) -> tuple[float, object]:
-    best, rec = float("inf"), None
+def _times(n: int, path: Path) -> tuple[list[float], object]:
+    times, rec = [], None
     for _ in range(n):
         t = time.perf_counter()
         rec = read_log(path)
-        best = min(best, time.perf_counter() - t)
-    return best, rec
+        times.append(time.perf_counter() - t)
+    return times, rec
 
 
 def _rss_kib(path: Path, what: str) -> int:
@@ -85,13 +85,16 @@ def main() -> None:
     n = truth.messages
     print(f"file: {n} messages, {path.stat().st_size / 1e6:.1f} MB; written by mcap_ros2.writer in {t_write_generic:.1f} s")
 
-    t_ours, rec = _best_of(3, path)
-    t_base, base = _baseline(path)
+    times, rec = _times(3, path)
+    t_ours = min(times)
+    (t_base, base), (t_base2, _) = _baseline(path), _baseline(path)
+    t_base = min(t_base, t_base2)
     for s in rec.streams:
         assert np.array_equal(s.values, base[s.topic]) and np.array_equal(s.values, truth.values[s.topic]), s.topic
-    print(f"hopperid read_log:             {t_ours:7.3f} s  {n / t_ours / 1e6:6.3f} M messages/s (best of 3)")
-    print(f"mcap_ros2 read_ros2_messages:  {t_base:7.3f} s  {n / t_base / 1e6:6.3f} M messages/s")
-    print(f"speed-up: {t_base / t_ours:.1f}x (target >= 20x, goal >= 40x)")
+    print(f"hopperid read_log:             {t_ours:7.3f} s  {n / t_ours / 1e6:6.3f} M messages/s "
+          f"(best of 3; first {times[0]:.3f} s)")
+    print(f"mcap_ros2 read_ros2_messages:  {t_base:7.3f} s  {n / t_base / 1e6:6.3f} M messages/s (best of 2)")
+    print(f"speed-up: {t_base / t_ours:.1f}x best vs best, {t_base / times[0]:.1f}x first pass (target >= 20x, goal >= 40x)")
 
     arrays = sum(s.values.nbytes + s.stamp_ns.nbytes + s.time_s.nbytes for s in rec.streams)
     tracemalloc.start()
