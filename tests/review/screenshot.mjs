@@ -1,5 +1,6 @@
 // Open a rerun web viewer URL in headless Debian chromium and save a screenshot.
-// Usage: node screenshot.mjs URL OUT.png [WAIT_MS] [WIDTH] [HEIGHT]
+// Usage: node screenshot.mjs URL OUT.png [WAIT_MS] [WIDTH] [HEIGHT] [COUNT] [INTERVAL_MS]
+// With COUNT > 1, writes OUT-0.png, OUT-1.png, ... every INTERVAL_MS after WAIT_MS.
 // Requests to hosts other than 127.0.0.1 / localhost are aborted.
 import { createRequire } from "node:module";
 import path from "node:path";
@@ -8,7 +9,7 @@ const require = createRequire(import.meta.url);
 const dir = process.env.HOPPERID_PLAYWRIGHT_DIR;
 const { chromium } = require(dir ? path.join(dir, "node_modules", "playwright-core") : "playwright-core");
 
-const [url, out, waitMs = "8000", width = "1600", height = "1000"] = process.argv.slice(2);
+const [url, out, waitMs = "8000", width = "1600", height = "1000", count = "1", intervalMs = "3000"] = process.argv.slice(2);
 const userDataDir = process.env.HOPPERID_CHROMIUM_PROFILE;
 const context = await chromium.launchPersistentContext(userDataDir, {
   executablePath: process.env.HOPPERID_CHROMIUM || "/usr/bin/chromium",
@@ -26,6 +27,12 @@ const errors = [];
 page.on("pageerror", (e) => errors.push(String(e)));
 await page.goto(url, { waitUntil: "load", timeout: 30000 });
 await page.waitForTimeout(Number(waitMs));
-await page.screenshot({ path: out });
+for (let k = 0; k < Number(count); k++) {
+  if (k) await page.waitForTimeout(Number(intervalMs));
+  const name = Number(count) > 1 ? out.replace(/\.png$/, `-${k}.png`) : out;
+  await page.screenshot({ path: name + ".part", type: "png" });
+  const fs = await import("node:fs");
+  fs.renameSync(name + ".part", name);
+}
 await context.close();
 if (errors.length) console.error(errors.join("\n"));
