@@ -155,3 +155,14 @@ def test_garbage_appended_after_chunks_keeps_everything_before(tmp_path, small):
     _, rec = _read(tmp_path, data[:cut] + b"\x00" * 100)
     assert _got(rec) == _expected(chunks, lambda k: k <= 2)
     assert "invalid record opcode 0x00" in rec.reads[0].reason and rec.reads[0].stopped_at_byte == cut or rec.reads[0].stopped_at_byte > cut
+
+
+def test_read_log_warns_once_about_a_damaged_file(tmp_path):
+    from hopperid.ingest import read_log
+
+    data, chunks = _small()
+    path = tmp_path / "cut.mcap"
+    path.write_bytes(data[: chunks[3][1] + 5])
+    with pytest.warns(UserWarning, match=r"cut\.mcap: damaged or incomplete: .* at byte \d+; recovered \d+ messages"):
+        rec = read_log(path)
+    assert rec.reads[0].messages_recovered == sum(len(v) for v in _expected(chunks, lambda k: k <= 3).values())

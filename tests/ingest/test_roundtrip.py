@@ -88,3 +88,38 @@ def test_own_mcap_is_read_by_rerun(tmp_path):
 def test_write_log_rejects_unknown_format(tmp_path):
     with pytest.raises(ValueError, match="cannot tell the format"):
         write_log(synthetic_recording(samples=5), tmp_path / "log.bin")
+
+
+@pytest.mark.parametrize("fmt,ext", FORMATS)
+def test_streams_of_different_rates_and_lengths_share_a_file(tmp_path, fmt, ext):
+    from hopperid.ingest import Recording, make_stream
+
+    a = make_stream("/rig/imu/s1", "sensor_msgs/msg/Imu", "ros2", 10**9 + np.arange(30) * 10**6,
+                    ["linear_acceleration.z"], ["m/s^2"], np.linspace(9.0, 10.0, 30)[None, :], "m")
+    b = make_stream("/rig/force", "geometry_msgs/msg/WrenchStamped", "ros2", 10**9 + 5 + np.arange(7) * 4 * 10**6,
+                    ["wrench.force.x"], ["N"], np.arange(7.0)[None, :], "m")
+    write_log(Recording(sources=("m",), streams=(a, b)), tmp_path / f"log.{ext}", format=fmt)
+    back = read_log(tmp_path / f"log.{ext}")
+    for s in (a, b):
+        got = get_stream(back, s.topic)
+        np.testing.assert_array_equal(got.stamp_ns, s.stamp_ns)
+        np.testing.assert_array_equal(got.values, s.values)
+
+
+def test_split_logs_merge_into_one_stream_with_history(tmp_path):
+    from hopperid.ingest import read_logs
+
+    rec = synthetic_recording(samples=100)
+    first, second = (type(rec)(sources=rec.sources, streams=tuple(
+        type(s)(**{**s.__dict__, "stamp_ns": s.stamp_ns[sl], "time_s": s.time_s[sl], "values": s.values[:, sl]})
+        for s in rec.streams)) for sl in (slice(0, 60), slice(60, 100)))
+    write_log(first, tmp_path / "a.mcap")
+    write_log(second, tmp_path / "b.mcap")
+    merged = read_logs([tmp_path / "a.mcap", tmp_path / "b.mcap"])
+    for s in rec.streams:
+        got = get_stream(merged, s.topic)
+        np.testing.assert_array_equal(got.stamp_ns, s.stamp_ns)
+        np.testing.assert_array_equal(_bits(got.values), _bits(s.values))
+        assert got.checks.gaps == 0 and got.checks.backward == 0
+    assert any(h.startswith("joined /rig/imu/s1 from") and "(60 samples)" in h for h in merged.history)
+    assert len(merged.reads) == 2
