@@ -131,7 +131,8 @@ def _unique_names(specs: list[TestSpec]) -> list[TestSpec]:
 
 
 def process_one(settings: PipelineSettings, spec: TestSpec, out_root: Path,
-                cache_dir: Path | None, process: ProcessTest | None) -> TestRecord:
+                cache_dir: Path | None, process: ProcessTest | None,
+                plots: bool = True) -> TestRecord:
     """Run one campaign test; any exception becomes a failed :class:`TestRecord`."""
     start = time.perf_counter()
     out = out_root / "tests" / spec.name
@@ -140,7 +141,8 @@ def process_one(settings: PipelineSettings, spec: TestSpec, out_root: Path,
         return TestRecord(spec.name, spec.order, logs, "failed", spec.error, str(out), False,
                           0.0, None)
     try:
-        outcome = run_test(settings, spec.logs, out, process=process, cache_dir=cache_dir)
+        outcome = run_test(settings, spec.logs, out, process=process, cache_dir=cache_dir,
+                           plots=plots)
     except Exception as exc:  # one broken test must not stop the campaign  # noqa: BLE001
         error = f"{type(exc).__name__}: {exc}"
         tb = traceback.format_exc(limit=-3)
@@ -196,7 +198,7 @@ def _run_dask(args: tuple, specs: Sequence[TestSpec], scheduler: str, workers: i
 def run_campaign(pipeline_path: str | Path, out: str | Path | None = None, *,
                  serial: bool = False, scheduler: str | None = None, workers: int | None = None,
                  use_cache: bool = True, process: ProcessTest | None = None,
-                 progress: Progress = SILENT) -> CampaignOutcome:
+                 progress: Progress = SILENT, plots: bool = True) -> CampaignOutcome:
     """Run a pipeline file's ``[campaign]`` (``hopperid run --campaign PIPELINE``).
 
     Parameters
@@ -216,17 +218,24 @@ def run_campaign(pipeline_path: str | Path, out: str | Path | None = None, *,
     process : callable, optional
         ``process_test(settings, logs) -> TestResult``, importable by the workers.
     progress : Progress
+    plots : bool
+        Draw each test's PNG plots (the campaign's trend plots are always drawn).
 
     Returns
     -------
     CampaignOutcome
+
+    Notes
+    -----
+    A local cluster starts worker processes by spawning: call this from under
+    ``if __name__ == "__main__":`` in a script.
     """
     start = time.perf_counter()
     settings = load_pipeline(pipeline_path)
     out_dir = output_dir(settings, out)
     specs = resolve_tests(settings)
     cache_dir = out_dir / CACHE_DIR if use_cache else None
-    args = (settings, out_dir, cache_dir, process)
+    args = (settings, out_dir, cache_dir, process, plots)
     camp = settings.campaign
     if serial:
         records, mode = _run_serial(args, specs, progress), "serial"

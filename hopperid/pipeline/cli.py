@@ -75,6 +75,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-cache", action="store_true", help="recompute, ignoring cached results")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--no-plots", action="store_true", help="report.md without the PNG plots")
     p.add_argument("--serial", action="store_true", help="campaign: run the tests in this process")
     p.add_argument("--scheduler", help="campaign: Dask scheduler address (default: local cluster)")
     p.add_argument("--workers", type=int, help="campaign: local cluster workers")
@@ -104,10 +105,12 @@ def _main(args: argparse.Namespace) -> int:
         if args.campaign:
             outcome = run_campaign(args.pipeline, args.out, serial=args.serial,
                                    scheduler=args.scheduler, workers=args.workers,
-                                   use_cache=not args.no_cache, progress=progress)
+                                   use_cache=not args.no_cache, progress=progress,
+                                   plots=not args.no_plots)
             known = tuple(w for r in outcome.records for w in r.warnings)
         else:
-            outcome = run(args.pipeline, args.out, use_cache=not args.no_cache, progress=progress)
+            outcome = run(args.pipeline, args.out, use_cache=not args.no_cache, progress=progress,
+                          plots=not args.no_plots)
             known = outcome.warnings
     _emit_caught(caught, known)
     if isinstance(outcome, CampaignOutcome):

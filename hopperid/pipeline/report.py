@@ -151,7 +151,7 @@ def plot_margins(margins: list[dict], settings: PipelineSettings, path: Path) ->
     ax.set_ylim(0, 1.35)
     ax.set_yticks([])
     ax.set_xlabel("frequency [Hz]")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="lower right")
     ax.set_title("resonance margins (green: clear, red: not clear)")
     return _save(fig, path)
 
@@ -250,18 +250,18 @@ def report_markdown(result: TestResult, settings: PipelineSettings, plots: list[
              f"**Verdict:** {doc.get('verdict', '-')}", ""]
     for section in (_inputs_md(doc), _modes_md(doc), _update_md(doc), _margins_md(doc, settings)):
         lines += section + [""]
-    lines += ["## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
+    lines += ["## Plots", ""] + ([f"![{p.stem}]({p.name})" for p in plots] or ["Not drawn."]) + [""]
     warn = [*doc.get("warnings", []), *(w for w in result.warnings if w not in doc.get("warnings", []))]
     lines += ["## Warnings", ""] + ([f"- {w}" for w in warn] or ["None."])
     return "\n".join(lines) + "\n"
 
 
 def write_report(result: TestResult, settings: PipelineSettings, out_dir: str | Path, *,
-                 cache_hit: bool = False) -> tuple[Path, list[Path]]:
-    """Draw the plots and write report.md into ``out_dir``; return (report, plots)."""
+                 cache_hit: bool = False, plots: bool = True) -> tuple[Path, list[Path]]:
+    """Draw the plots (if ``plots``) and write report.md into ``out_dir``; return (report, PNGs)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    plots = make_plots(result, settings, out)
+    plots = make_plots(result, settings, out) if plots else []
     report = out / "report.md"
     report.write_text(report_markdown(result, settings, plots, cache_hit), encoding="utf-8")
     return report, plots

@@ -125,8 +125,9 @@ def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path 
     return path
 
 
-def previous_outputs(out_dir: Path, key: str) -> dict[str, Path] | None:
-    """The files an earlier run with the same cache ``key`` wrote, if all still exist."""
+def previous_outputs(out_dir: Path, key: str, plots: bool = True) -> dict[str, Path] | None:
+    """The files an earlier run with the same cache ``key`` wrote, if all still exist
+    (and it drew the plots, when ``plots``)."""
     marker = out_dir / OUTPUTS_MARKER
     try:
         raw = json.loads(marker.read_text(encoding="utf-8"))
@@ -135,27 +136,30 @@ def previous_outputs(out_dir: Path, key: str) -> dict[str, Path] | None:
     files = {name: out_dir / rel for name, rel in raw.get("files", {}).items()}
     if raw.get("key") != key or not key or not all(p.is_file() for p in files.values()):
         return None
+    if plots and not raw.get("plots", False):
+        return None
     return files
 
 
-def _mark_outputs(out_dir: Path, key: str, files: dict[str, Path]) -> None:
+def _mark_outputs(out_dir: Path, key: str, files: dict[str, Path], plots: bool) -> None:
     rel = {name: str(p.relative_to(out_dir)) for name, p in files.items()}
-    (out_dir / OUTPUTS_MARKER).write_text(json.dumps({"key": key, "files": rel}, indent=1))
+    text = json.dumps({"key": key, "plots": plots, "files": rel}, indent=1)
+    (out_dir / OUTPUTS_MARKER).write_text(text)
 
 
 def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
                   cache_hit: bool, progress: Progress = SILENT,
-                  notes: list[str] | None = None) -> dict[str, Path]:
+                  notes: list[str] | None = None, plots: bool = True) -> dict[str, Path]:
     """Write the results files, the report with its plots and (if enabled) review.rrd."""
     from hopperid.pipeline.report import write_report  # matplotlib only when reporting
 
     notes = [] if notes is None else notes
     with progress.step("writing results"):
         files = write_results(result, out_dir)
-    with progress.step("writing report and plots"):
-        report, plots = write_report(result, settings, out_dir, cache_hit=cache_hit)
+    with progress.step("writing report and plots" if plots else "writing report"):
+        report, pngs = write_report(result, settings, out_dir, cache_hit=cache_hit, plots=plots)
     files["report"] = report
-    files.update({f"plot.{p.stem}": p for p in plots})
+    files.update({f"plot.{p.stem}": p for p in pngs})
     if settings.review.enabled:
         with progress.step("writing review.rrd"):
             review = write_review_file(result, out_dir / "review.rrd", notes)
@@ -166,7 +170,7 @@ def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
 
 def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Path, *,
              process: ProcessTest | None = None, cache_dir: Path | None = None,
-             progress: Progress = SILENT) -> RunOutcome:
+             progress: Progress = SILENT, plots: bool = True) -> RunOutcome:
     """Process one test's ``logs`` and write everything into ``out_dir``.
 
     Parameters
@@ -180,15 +184,17 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     cache_dir : Path, optional
         Where cached results live; None disables the cache.
     progress : Progress
+    plots : bool
+        Draw the PNG plots (False: report.md without them, much faster).
     """
     out = Path(out_dir)
     notes: list[str] = []
     process = process or default_process()
     result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
-    files = previous_outputs(out, key) if hit else None
+    files = previous_outputs(out, key, plots) if hit else None
     if files is None:
-        files = write_outputs(result, settings, out, hit, progress, notes)
-        _mark_outputs(out, key, files)
+        files = write_outputs(result, settings, out, hit, progress, notes, plots)
+        _mark_outputs(out, key, files, plots)
     else:
         progress.note(f"outputs in {out} are up to date")
         if settings.review.enabled and "review" not in files:
@@ -214,7 +220,8 @@ def output_dir(settings: PipelineSettings, out: str | Path | None) -> Path:
 
 
 def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: bool = True,
-        process: ProcessTest | None = None, progress: Progress = SILENT) -> RunOutcome:
+        process: ProcessTest | None = None, progress: Progress = SILENT,
+        plots: bool = True) -> RunOutcome:
     """Run a pipeline file on its one test (``hopperid run PIPELINE``).
 
     Parameters
@@ -229,6 +236,8 @@ def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: 
         ``process_test(settings, logs) -> TestResult``; default the pipeline stages.
     progress : Progress
         Step reporting (silent by default).
+    plots : bool
+        Draw the PNG plots of the report.
 
     Returns
     -------
@@ -244,4 +253,4 @@ def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: 
     logs = resolve_logs(settings)
     cache_dir = out_dir / CACHE_DIR if use_cache else None
     return run_test(settings, logs, out_dir, process=process, cache_dir=cache_dir,
-                    progress=progress)
+                    progress=progress, plots=plots)

@@ -36,7 +36,7 @@ def test_every_output_written_and_round_trips(project):
 
 
 def test_modes_csv_matches_the_document(project):
-    outcome = run(project, process=process_test)
+    outcome = run(project, process=process_test, plots=False)
     table = pd.read_csv(outcome.files["modes"])
     modes = outcome.result.document["modes"]
     assert len(table) == len(modes)
@@ -48,6 +48,8 @@ def test_modes_csv_matches_the_document(project):
 
 def test_report_references_pngs_that_exist(project):
     outcome = run(project, process=process_test)
+    again = run(project, process=process_test)
+    assert again.cache_hit and again.files == outcome.files     # outputs reused, not redrawn
     text = outcome.files["report"].read_text()
     linked = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert set(linked) == {"frf_sweep.png", "stabilization.png", "mode_shapes.png", "margins.png"}
@@ -64,24 +66,31 @@ def test_cache_hit_on_rerun_and_miss_after_log_change(project):
         calls.append(logs)
         return process_test(settings, logs)
 
-    first = run(project, process=counted)
-    second = run(project, process=counted)
+    first = run(project, process=counted, plots=False)
+    second = run(project, process=counted, plots=False)
     assert (first.cache_hit, second.cache_hit, len(calls)) == (False, True, 1)
     assert second.cache_key == first.cache_key
     assert second.result.document == first.result.document
     write_fake_log(project.parent / "logs" / "hammer.json", 1.0, 99)
-    third = run(project, process=counted)
+    third = run(project, process=counted, plots=False)
     assert not third.cache_hit and len(calls) == 2 and third.cache_key != first.cache_key
-    fourth = run(project, use_cache=False, process=counted)
+    fourth = run(project, use_cache=False, process=counted, plots=False)
     assert not fourth.cache_hit and len(calls) == 3
 
 
+def test_rerun_with_plots_after_a_run_without_draws_them(project):
+    run(project, process=process_test, plots=False)
+    second = run(project, process=process_test)
+    assert second.cache_hit and (second.out_dir / "margins.png").is_file()
+    assert "plot.margins" in second.files
+
+
 def test_cache_misses_when_a_setting_or_the_model_changes(project):
-    first = run(project, process=process_test)
+    first = run(project, process=process_test, plots=False)
     project.write_text(project.read_text().replace("required_ratio = 0.15", "required_ratio = 0.2"))
-    assert run(project, process=process_test).cache_key != first.cache_key
+    assert run(project, process=process_test, plots=False).cache_key != first.cache_key
     (project.parent / "model.toml").write_text("[model]\nname = 'changed'\n")
-    assert not run(project, process=process_test).cache_hit
+    assert not run(project, process=process_test, plots=False).cache_hit
 
 
 def test_out_overrides_and_review_written_when_available(project, tmp_path, monkeypatch):
@@ -90,7 +99,7 @@ def test_out_overrides_and_review_written_when_available(project, tmp_path, monk
     fake.write_review = lambda inputs, path: (written.append(inputs), Path(path).write_bytes(b"rrd"))
     monkeypatch.setitem(sys.modules, "hopperid.review", fake)
     project.write_text(project.read_text().replace("enabled = false", "enabled = true"))
-    outcome = run(project, tmp_path / "elsewhere", process=process_test)
+    outcome = run(project, tmp_path / "elsewhere", process=process_test, plots=False)
     assert outcome.files["review"] == tmp_path / "elsewhere" / "review.rrd"
     assert written == [outcome.result.review_inputs]
 
@@ -99,7 +108,7 @@ def test_review_unavailable_is_a_warning_not_a_failure(project, monkeypatch):
     monkeypatch.setitem(sys.modules, "hopperid.review", types.ModuleType("hopperid.review"))
     project.write_text(project.read_text().replace("enabled = false", "enabled = true"))
     with pytest.warns(UserWarning, match="review.rrd not written"):
-        outcome = run(project, process=process_test)
+        outcome = run(project, process=process_test, plots=False)
     assert "review" not in outcome.files and (outcome.out_dir / "results.json").exists()
 
 
@@ -111,13 +120,13 @@ def test_missing_stages_is_a_clear_error(project, monkeypatch):
 
 def test_cli_summary_json_and_cache(project, monkeypatch, capsys):
     monkeypatch.setattr(run_module, "default_process", lambda: process_test)
-    assert main(["run", str(project)]) == 0
+    assert main(["run", str(project), "--no-plots"]) == 0
     out, err = capsys.readouterr()
     assert "processing 2 log(s)" in err
     assert "computed; cache stored" in out and "verdict: clear" in out
     assert re.search(r"1: f = 6\.\d+ ± 0\.01 Hz, zeta = 0\.0\d+ ± 0\.001, MAC 0\.950", out)
     assert "support.c_x = 2.0" in out
-    assert main(["run", str(project), "--json", "--quiet"]) == 0
+    assert main(["run", str(project), "--json", "--quiet", "--no-plots"]) == 0
     out, err = capsys.readouterr()
     doc = json.loads(out)
     assert doc["cache_hit"] is True and doc["results"]["verdict"] == "clear" and err == ""
