@@ -64,7 +64,8 @@ class Truth:
     nominal_parameters : dict of str -> float
         Their values in the model file.
     frequency_hz, damping_ratio : tuple of float
-        Modes of the true model (ascending).
+        Modes of the true model: natural frequencies ``|lambda| / 2 pi`` [Hz] (what
+        hopperid identifies) and damping ratios, in the order of the undamped modes.
     settings : dict
         Every rig setting used (rate, duration, oversampling, filter, amplitudes, ...).
     excitation : dict
