@@ -25,8 +25,8 @@ def _pair_view(base: str, name: str) -> rrb.Vertical:
 
 def frf_tab(inputs: ReviewInputs) -> rrb.Tabs:
     """One tab per (output, excitation): magnitude, phase, coherence."""
-    frf = inputs.frf
-    views = [_pair_view(pair_path(o, i), f"{o} / {i}") for o in frf.outputs for i in frf.inputs]
+    views = [_pair_view(pair_path(o, i), f"{o} / {i}")
+             for frf in inputs.frfs for o in frf.outputs for i in frf.inputs]
     return rrb.Tabs(*views, name="FRF (static)")
 
 
@@ -63,12 +63,11 @@ def update_tab(inputs: ReviewInputs) -> rrb.Vertical:
         rrb.BarChartView(origin="update/parameters", name="parameter / initial vs iteration"),
         rrb.TextDocumentView(origin="update/table", name="values"))
     parts: list[rrb.Container | rrb.View] = [top]
-    if update.model_frf is not None and inputs.frf is not None:
-        frf = inputs.frf
+    if update.model_frf is not None and inputs.frfs:
         parts.append(rrb.Tabs(*[
             rrb.BarChartView(origin=f"update/frf/{pair_path(o, i).removeprefix('frf/')}",
                              name=f"{o} / {i}: magnitude [dB] at the iteration (timeline {ITERATION})")
-            for o in frf.outputs for i in frf.inputs]))
+            for frf in inputs.frfs for o in frf.outputs for i in frf.inputs]))
     return rrb.Vertical(*parts, name="Update")
 
 
@@ -81,8 +80,8 @@ def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
     right: list[rrb.Container | rrb.View] = []
     if inputs.geometry is not None:
         right.append(rrb.Spatial3DView(origin="geometry", name="rig at rest"))
-    if inputs.frf is not None:
-        o, i = inputs.frf.outputs[0], inputs.frf.inputs[0]
+    if inputs.frfs:
+        o, i = inputs.frfs[0].outputs[0], inputs.frfs[0].inputs[0]
         right.append(rrb.BarChartView(origin=f"{pair_path(o, i)}/magnitude", name=f"{o} / {i} [dB] vs [Hz]"))
     return rrb.Horizontal(rrb.Vertical(*left), *([rrb.Vertical(*right)] if right else []), name="Overview")
 
@@ -90,7 +89,7 @@ def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
 def review_blueprint(inputs: ReviewInputs) -> rrb.Blueprint:
     """The default blueprint for ``inputs``: an overview tab first, then one tab per stage."""
     tabs: list[rrb.Container] = [overview_tab(inputs)]
-    if inputs.frf is not None:
+    if inputs.frfs:
         tabs.append(frf_tab(inputs))
     if inputs.stabilization is not None:
         tabs.append(rrb.Spatial2DView(origin="stabilization", name="Stabilization (order vs frequency [Hz])"))

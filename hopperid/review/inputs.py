@@ -271,22 +271,24 @@ class UpdateHistory:
     parameters : ndarray, shape (n_iterations, n_parameters)
         Parameter values [their SI units].
     cost : ndarray, shape (n_iterations,)
-    model_frf : ndarray, complex, shape (n_iterations, n_out, n_in, n_f), or None
-        The model FRF at each iteration, on ``FrfReview.frequency_hz``.
+    model_frf : tuple of ndarray, complex, shape (n_iterations, n_out, n_in, n_f), or None
+        The model FRF at each iteration, one array per ``ReviewInputs.frfs`` entry, on
+        its ``frequency_hz``.
     """
 
     parameter_names: tuple[str, ...]
     parameters: np.ndarray
     cost: np.ndarray
-    model_frf: np.ndarray | None = None
+    model_frf: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cost", _array(self.cost).reshape(-1))
         n = self.cost.size
         object.__setattr__(self, "parameters", _array(self.parameters).reshape(n, len(self.parameter_names)))
         if self.model_frf is not None:
-            object.__setattr__(self, "model_frf", _array(self.model_frf, complex))
-            _check(self.model_frf.ndim == 4 and self.model_frf.shape[0] == n, "update model_frf != (iterations, out, in, f)")
+            object.__setattr__(self, "model_frf", tuple(_array(h, complex) for h in self.model_frf))
+            for h in self.model_frf:
+                _check(h.ndim == 4 and h.shape[0] == n, "update model_frf != (iterations, out, in, f)")
 
     @property
     def iterations(self) -> int:
@@ -302,7 +304,9 @@ class ReviewInputs:
     ----------
     title : str
     streams : tuple of StreamTrace
-    frf : FrfReview or None
+    frfs : tuple of FrfReview
+        One per test (e.g. the sweep's magnet FRFs and the hammer's); input names must
+        differ between them.
     stabilization : StabilizationReview or None
     modal : ModalReview or None
     geometry : Geometry or None
@@ -315,7 +319,7 @@ class ReviewInputs:
 
     title: str = "hopperid review"
     streams: tuple[StreamTrace, ...] = ()
-    frf: FrfReview | None = None
+    frfs: tuple[FrfReview, ...] = ()
     stabilization: StabilizationReview | None = None
     modal: ModalReview | None = None
     geometry: Geometry | None = None
@@ -324,7 +328,11 @@ class ReviewInputs:
     notes: str = ""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "frfs", tuple(self.frfs))
+        names = [i for frf in self.frfs for i in frf.inputs]
+        _check(len(names) == len(set(names)), f"FRF input names repeat across tests: {names}")
         if self.update is not None and self.update.model_frf is not None:
-            _check(self.frf is not None and self.update.model_frf.shape[1:] == self.frf.measured.shape,
-                   "update model_frf needs an FrfReview of the same (out, in, f) shape")
+            _check(len(self.update.model_frf) == len(self.frfs) and all(
+                h.shape[1:] == frf.measured.shape for h, frf in zip(self.update.model_frf, self.frfs)),
+                "update model_frf needs one array per FrfReview, of its (out, in, f) shape")
         _check(not self.shapes or self.geometry is not None, "shape animations need a Geometry")

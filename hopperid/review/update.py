@@ -33,10 +33,9 @@ def log_history(rec: rr.RecordingStream, update: UpdateHistory) -> None:
            recording=rec)
 
 
-def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview) -> None:
+def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview,
+                   model_frf: np.ndarray) -> None:
     """Per pair: the measured magnitude (static) and the model's at each iteration."""
-    if update.model_frf is None:
-        return
     f = frf.frequency_hz
     for o, out in enumerate(frf.outputs):
         for i, inp in enumerate(frf.inputs):
@@ -45,13 +44,14 @@ def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfRevie
                    recording=rec)
             for it in range(update.iterations):
                 rec.set_time(ITERATION, sequence=it)
-                rr.log(f"{base}/model", bar(magnitude_db(update.model_frf[it, o, i]), f, COLOURS["model_updated"]),
+                rr.log(f"{base}/model", bar(magnitude_db(model_frf[it, o, i]), f, COLOURS["model_updated"]),
                        recording=rec)
     rec.reset_time()
 
 
-def log_update(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview | None) -> None:
+def log_update(rec: rr.RecordingStream, update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> None:
     """The whole update history."""
     log_history(rec, update)
-    if frf is not None:
-        log_converging(rec, update, frf)
+    if update.model_frf is not None:
+        for frf, model_frf in zip(frfs, update.model_frf):
+            log_converging(rec, update, frf, model_frf)

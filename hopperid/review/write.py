@@ -42,8 +42,8 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     rr.log("overview", rr.TextDocument(overview_text(inputs), media_type="text/markdown"), static=True, recording=rec)
     for trace in inputs.streams:
         log_stream(rec, trace)
-    if inputs.frf is not None:
-        log_frfs(rec, inputs.frf)
+    for frf in inputs.frfs:
+        log_frfs(rec, frf)
     if inputs.stabilization is not None:
         log_stabilization(rec, inputs.stabilization)
     if inputs.modal is not None:
@@ -53,7 +53,7 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
         for shapes in inputs.shapes:
             log_shapes(rec, inputs.geometry, shapes)
     if inputs.update is not None:
-        log_update(rec, inputs.update, inputs.frf)
+        log_update(rec, inputs.update, inputs.frfs)
 
 
 def write_review(inputs: ReviewInputs, path: str | Path) -> Path:

@@ -68,8 +68,8 @@ def review(seed: int = 0, iterations: int = 4) -> ReviewInputs:
     anims = (shape_animation(model, geometry, "model", fr, modes.shapes, modes.coordinates, frames=12),
              shape_animation(model, geometry, "measured", fr[:5] * 1.01, measured_shapes, modes.coordinates, frames=12))
     update = UpdateHistory(parameter_names=(PARAMETER,), parameters=np.array(history)[:, None],
-                           cost=np.geomspace(1.0, 1e-3, iterations), model_frf=h_hist)
+                           cost=np.geomspace(1.0, 1e-3, iterations), model_frf=(h_hist,))
     frf_review = FrfReview(frequency_hz=f, measured=measured, coherence=coherence, outputs=names, inputs=("magnet",),
                            unit="m/(N s^2)", model_initial=h_hist[0], model_updated=h_hist[-1])
-    return ReviewInputs(title="synthetic review", streams=streams(seed), frf=frf_review, stabilization=stab,
+    return ReviewInputs(title="synthetic review", streams=streams(seed), frfs=(frf_review,), stabilization=stab,
                         modal=modal, geometry=geometry, shapes=anims, update=update, notes="Synthetic data.")

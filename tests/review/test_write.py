@@ -45,7 +45,7 @@ def test_gaps_and_clipping_are_marked_where_they_are(written):
 
 def test_one_frf_per_channel_and_excitation_with_every_curve(written):
     inputs, ents = written
-    frf = inputs.frf
+    frf = inputs.frfs[0]
     pairs = {k.split("/")[1] + "/" + k.split("/")[2] for k in ents if k.startswith("frf/")}
     assert len(pairs) == len(frf.outputs) * len(frf.inputs)
     for o, out in enumerate(frf.outputs):
@@ -88,11 +88,11 @@ def test_animations_move_the_hopper_by_the_shape(written):
 
 def test_one_step_per_update_iteration(written):
     inputs, ents = written
-    update, frf = inputs.update, inputs.frf
+    update, frf = inputs.update, inputs.frfs[0]
     rows = ents[f"update/frf/{pair_path(frf.outputs[2], frf.inputs[0]).removeprefix('frf/')}/model"]
     np.testing.assert_array_equal(index(rows, "iteration"), np.arange(update.iterations))
     for it, bar in enumerate(column(rows, "BarChart:values")):
-        np.testing.assert_allclose(tensor(bar), magnitude_db(update.model_frf[it, 2, 0]))
+        np.testing.assert_allclose(tensor(bar), magnitude_db(update.model_frf[0][it, 2, 0]))
     np.testing.assert_allclose(tensor(column(ents["update/cost"], "BarChart:values")[0]), update.cost)
     rel = tensor(column(ents[f"update/parameters/{slug(update.parameter_names[0])}"], "BarChart:values")[0])
     np.testing.assert_allclose(rel, update.parameters[:, 0] / update.parameters[0, 0])
