@@ -20,7 +20,7 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.impact import correct_exponential_window_poles, detect_impacts
-from hopperid.ingest import TestSetup, read_log
+from hopperid.ingest import Recording, TestSetup, read_log
 from hopperid.modal.era import identify_era
 from hopperid.modal.identify import identify_plscf
 from hopperid.modal.indicators import pair_modes
@@ -469,16 +469,26 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
     return paired, tuple(not_observed), mac_matrix
 
 
-def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
-                  method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
-                  orders: Sequence[int] = range(2, 41), time_base: str = "strict",
-                  excitation: str = "auto", gate: QualityGate = QualityGate()
+def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, **options
                   ) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
 
+    Reads each log (:func:`hopperid.ingest.read_log`) and calls
+    :func:`identify_recordings`, whose keyword options it takes.
+    """
+    return identify_recordings([read_log(log) for log in logs], setup, model, **options)
+
+
+def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,
+                        method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
+                        orders: Sequence[int] = range(2, 41), time_base: str = "strict",
+                        excitation: str = "auto", gate: QualityGate = QualityGate()
+                        ) -> Identification:
+    """Identify the modes of a set of tests (one recording each).
+
     Parameters
     ----------
-    logs : sequence of path
+    recordings : sequence of Recording
     setup : TestSetup
     model : Model
         The model whose modes the identified ones are paired with.
@@ -497,8 +507,8 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
     basis = build_basis(model)
     model_modes = modal_analysis(assemble(model, basis))
     tests = []
-    for log in logs:
-        m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
+    for recording in recordings:
+        m = measurement_from_recording(recording, setup, model, basis.chain, time_base)
         tests.append(identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
                                    orders=orders, excitation=excitation))
     keep, unresolved = resolved_modes(tests, gate)

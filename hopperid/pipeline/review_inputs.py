@@ -1,0 +1,118 @@
+"""The review's plain-data inputs, built from one test's stage results.
+
+The values come from the same arrays and documents the pipeline writes (arrays.npz,
+results.json), so the recording shows exactly what the files hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from hopperid.ingest import Recording
+from hopperid.model import Model, assemble, build_basis, modal_analysis, set_parameters
+from hopperid.model.sensors import specific_force_frf
+from hopperid.pipeline.identify import Identification
+from hopperid.pipeline.settings import PipelineSettings
+from hopperid.updating.update import UpdateResult
+
+
+def _frf_reviews(arrays: dict[str, np.ndarray], frfs: list[dict[str, Any]]):
+    from hopperid.review.inputs import FrfReview
+
+    out = []
+    for info in frfs:
+        key = f"frf.{info['key']}"
+        h = arrays[f"{key}.H"]
+        coherence = np.repeat(arrays[f"{key}.coherence"][:, None, :], h.shape[1], axis=1)
+        out.append(FrfReview(arrays[f"{key}.frequency_hz"], h, coherence,
+                             tuple(info["channels"]), tuple(info["inputs"]), info["unit"],
+                             arrays.get(f"{key}.model_initial"),
+                             arrays.get(f"{key}.model_updated")))
+    return tuple(out)
+
+
+def _stabilization(identification: Identification):
+    from hopperid.review.inputs import StabilizationReview
+
+    tests = [t for t in identification.tests if t.modal.diagram is not None]
+    if not tests:
+        return None
+    best = max(tests, key=lambda t: len(t.modal.modes))
+    orders = best.modal.diagram.orders
+    return StabilizationReview(np.array([o.order for o in orders]),
+                               tuple(np.asarray(o.frequency_hz) for o in orders),
+                               tuple(np.asarray(o.damping_ratio) for o in orders),
+                               tuple(np.asarray(o.stable) for o in orders),
+                               np.array([m.frequency_hz for m in best.modal.modes]))
+
+
+def _modal(identification: Identification):
+    from hopperid.review.inputs import ModalReview
+
+    modes = identification.modes
+    return ModalReview(np.array([m.frequency_hz for m in modes]),
+                       np.array([m.damping_ratio for m in modes]),
+                       np.array([m.frequency_std_hz for m in modes]),
+                       np.array([m.damping_ratio_std for m in modes]),
+                       np.array([m.mpc for m in modes]),
+                       np.array([-1 if m.model_mode is None else m.model_mode for m in modes]),
+                       np.nan_to_num(identification.mac.reshape(len(modes), -1)),
+                       identification.model_modes.damped_natural_frequency_hz)
+
+
+def _shapes(model: Model, geometry, identification: Identification):
+    from hopperid.review.build import shape_animation
+
+    modes = identification.model_modes
+    animations = [shape_animation(model, geometry, "model", modes.damped_natural_frequency_hz,
+                                  modes.shapes, modes.coordinates)]
+    measured = [m for m in identification.modes if m.shape is not None]
+    if measured:
+        # coordinates the sensors do not resolve (NaN) are drawn at rest
+        shapes = np.column_stack([np.nan_to_num(m.shape) for m in measured])
+        animations.append(shape_animation(model, geometry, "measured",
+                                          np.array([m.frequency_hz for m in measured]),
+                                          shapes, modes.coordinates))
+    return tuple(animations)
+
+
+def _update_history(update: UpdateResult, model: Model, identification: Identification):
+    from hopperid.review.inputs import UpdateHistory
+
+    names = tuple(update.parameters)
+    params = np.array([[it.parameters[n] for n in names] for it in update.history])
+    basis = build_basis(model)
+    model_frf = []
+    for test in identification.tests:
+        m, f = test.measurement, test.frf.frequency_hz
+        model_frf.append(np.array([
+            specific_force_frf(assemble(set_parameters(model, dict(zip(names, row))), basis), f,
+                               m.input_vectors, m.sensors) for row in params]))
+    return UpdateHistory(names, params, np.array([it.cost for it in update.history]),
+                         tuple(model_frf))
+
+
+def review_inputs(settings: PipelineSettings, recordings: Sequence[Recording],
+                  identification: Identification, model: Model, update: UpdateResult | None,
+                  arrays: dict[str, np.ndarray], frfs: list[dict[str, Any]]):
+    """Build the :class:`hopperid.review.inputs.ReviewInputs` of one test."""
+    from hopperid.ingest import load_setup
+    from hopperid.review.build import model_geometry, recording_traces
+    from hopperid.review.inputs import ReviewInputs
+
+    setup = load_setup(settings.pipeline.setup)
+    geometry = model_geometry(model, [s.name for s in setup.sensors],
+                              np.array([s.position_m for s in setup.sensors]))
+    streams = tuple(t for r in recordings for t in recording_traces(r))
+    notes = [f"pipeline `{settings.pipeline.name}` ({settings.path})", "",
+             *[f"- warning: {w}" for w in identification.warnings[:20]]]
+    return ReviewInputs(
+        title=f"hopperid review: {settings.pipeline.name}", streams=streams,
+        frfs=_frf_reviews(arrays, frfs), stabilization=_stabilization(identification),
+        modal=_modal(identification) if identification.modes else None, geometry=geometry,
+        shapes=_shapes(model, geometry, identification),
+        update=None if update is None else _update_history(update, model, identification),
+        notes="\n".join(notes))

@@ -1,0 +1,227 @@
+"""The stages of one test, as the pipeline runs them: ingest -> FRF -> identify -> update.
+
+:func:`process_test` returns a :class:`~hopperid.pipeline.results.TestResult`: the results
+document (schema in ``docs/pipeline-file.md``), the arrays behind the plots, the updated
+model file and the review inputs. The review recording is written by the pipeline from
+those inputs; no stage imports rerun.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from collections.abc import Sequence
+from datetime import datetime, timezone
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopperid.errors import UpdateError
+from hopperid.ingest import Recording, TestSetup, load_setup, read_log
+from hopperid.model import Model, assemble, build_basis, modal_analysis, read_model, \
+    resonance_margins
+from hopperid.model.sensors import specific_force_frf
+from hopperid.model.spec import model_to_dict
+from hopperid.pipeline.identify import Identification, identification_document, \
+    identify_recordings
+from hopperid.pipeline.results import TestResult, jsonable
+from hopperid.pipeline.settings import PipelineSettings
+from hopperid.pipeline.update import update_from_identification
+from hopperid.updating.update import UpdateResult, result_json
+
+
+def _version() -> str:
+    try:
+        return version("hopperid")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
+
+
+def sha256(path: str | Path) -> str:
+    """Hex SHA-256 of a file's content."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def stream_summary(recording: Recording) -> list[dict[str, Any]]:
+    """Per stream: topic, samples, rate, gaps, clipped and non-finite counts."""
+    return [{"topic": s.topic, "message_type": s.message_type, "samples": s.samples,
+             "sample_rate_hz": s.checks.sample_rate_hz, "gaps": s.checks.gaps,
+             "clipped": s.checks.total_clipped, "nonfinite": s.checks.total_nonfinite}
+            for s in recording.streams]
+
+
+def frf_arrays(identification: Identification, nominal: Model, updated: Model | None
+               ) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]]:
+    """Measured FRFs and the model's (initial and updated) per test, and their index."""
+    basis = build_basis(nominal)
+    models = {"model_initial": assemble(nominal, basis)}
+    if updated is not None:
+        models["model_updated"] = assemble(updated, basis)
+    arrays, index = {}, []
+    for k, test in enumerate(identification.tests):
+        m, est = test.measurement, test.frf
+        key = f"frf.{k}"
+        arrays[f"{key}.frequency_hz"] = np.asarray(est.frequency_hz)
+        arrays[f"{key}.H"] = np.asarray(est.H)
+        arrays[f"{key}.coherence"] = np.asarray(est.coherence)
+        arrays[f"{key}.H_variance"] = np.asarray(est.H_variance)
+        for name, lm in models.items():
+            arrays[f"{key}.{name}"] = specific_force_frf(lm, est.frequency_hz, m.input_vectors,
+                                                         m.sensors)
+        index.append({"key": str(k), "log": m.sources[0], "inputs": list(m.input_names),
+                      "channels": list(m.channel_names), "estimator": est.estimator,
+                      "excitation": test.excitation, "unit": "m/(N s^2)"})
+    return arrays, index
+
+
+def stabilization_arrays(identification: Identification) -> dict[str, np.ndarray]:
+    """Every test's stabilization diagram, one row per pole (``stabilization.test`` says
+    which test)."""
+    rows: dict[str, list] = {"test": [], "order": [], "frequency_hz": [], "damping_ratio": [],
+                             "stable": []}
+    for k, test in enumerate(identification.tests):
+        diagram = test.modal.diagram
+        if diagram is None:
+            continue
+        for order in diagram.orders:
+            n = len(order.frequency_hz)
+            rows["test"] += [k] * n
+            rows["order"] += [order.order] * n
+            rows["frequency_hz"] += list(order.frequency_hz)
+            rows["damping_ratio"] += list(order.damping_ratio)
+            rows["stable"] += list(order.stable)
+    return {f"stabilization.{name}": np.asarray(values) for name, values in rows.items()}
+
+
+def _model_modes(model: Model) -> list[dict[str, float]]:
+    modes = modal_analysis(assemble(model))
+    return [{"frequency_hz": float(f), "damping_ratio": float(z),
+             "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
+            for k, (f, z) in enumerate(zip(modes.damped_natural_frequency_hz,
+                                           modes.damping_ratio))]
+
+
+def _margins(model: Model, settings: PipelineSettings) -> list[dict[str, Any]]:
+    modes = modal_analysis(assemble(model))
+    margins = resonance_margins(modes.damped_natural_frequency_hz, modes.damping_ratio,
+                                settings.margins.band_hz, settings.margins.required_ratio)
+    return [{"frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
+             "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
+             "clear": g.clear, "statement": g.statement} for g in margins]
+
+
+def run_update(identification: Identification, model: Model, settings: PipelineSettings
+               ) -> tuple[UpdateResult | None, str]:
+    """The update step; ``(None, why)`` when it cannot run (the nominal model is kept)."""
+    if not settings.update.free:
+        return None, "no free parameters: the model was not updated"
+    try:
+        result = update_from_identification(
+            identification, model, settings.update.free, band_hz=settings.update.band_hz,
+            operating_band_hz=settings.margins.band_hz,
+            required_margin=settings.margins.required_ratio,
+            regularization=settings.update.regularization)
+    except UpdateError as exc:
+        return None, f"model not updated: {exc}"
+    return result, ""
+
+
+def _verdict(identification: Identification, update: UpdateResult | None, note: str,
+             margins: list[dict[str, Any]]) -> str:
+    found = f"{len(identification.modes)} modes identified"
+    missing = f", {len(identification.not_observed)} model modes not observed" \
+        if identification.not_observed else ""
+    clear = all(m["clear"] for m in margins)
+    band = "clear of resonance" if clear else "NOT clear of resonance"
+    if update is None:
+        return f"{found}{missing}. {note}. With the nominal model the operating band is {band}."
+    return f"{found}{missing}. {update.verdict}"
+
+
+def results_document(settings: PipelineSettings, logs: Sequence[Path],
+                     recordings: Sequence[Recording], setup: TestSetup, model_path: Path,
+                     identification: Identification, update: UpdateResult | None,
+                     note: str, frfs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The results.json document of one test."""
+    final = update.model if update is not None else None
+    ident = identification_document(identification)
+    margins = _margins(final if final is not None else identification_model(settings, setup),
+                       settings)
+    update_doc = None if update is None else result_json(update)
+    if update_doc is not None:
+        update_doc["iterations"] = [{"iteration": h["evaluation"], "cost": h["cost"],
+                                     "parameters": h["parameters"]} for h in update_doc["history"]]
+    doc = {
+        "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
+                     "hopperid_version": _version(),
+                     "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
+        "inputs": {"logs": [{"path": str(p), "sha256": sha256(p), "streams": stream_summary(r),
+                             "read": {"complete": r.reads[0].complete if r.reads else True,
+                                      "messages_read": sum(x.messages_read for x in r.reads)}}
+                            for p, r in zip(logs, recordings)],
+                   "setup": str(setup.path), "model": str(model_path)},
+        "identify": {k: ident[k] for k in ("method", "band_hz", "tests")},
+        "modes": ident["modes"], "not_observed": ident["not_observed"],
+        "not_resolved": ident["not_resolved"], "update": update_doc,
+        "update_note": note,
+        "model_modes": {"before": _model_modes(identification_model(settings, setup)),
+                        "after": _model_modes(final) if final is not None else None},
+        "margins": margins, "frfs": frfs,
+        "warnings": ident["warnings"],
+    }
+    doc["verdict"] = _verdict(identification, update, note, margins)
+    return jsonable(doc)
+
+
+def identification_model(settings: PipelineSettings, setup: TestSetup) -> Model:
+    """The starting model: the pipeline's, else the setup's [rig] model."""
+    return read_model(settings.pipeline.model or setup.model)
+
+
+def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
+    """Run ingest, FRF, identification and update on the logs of one test.
+
+    Parameters
+    ----------
+    settings : PipelineSettings
+    logs : list of Path
+        The test's logs (e.g. a sweep and a hammer log); each is identified on its own and
+        the modes are merged.
+
+    Returns
+    -------
+    TestResult
+    """
+    setup = load_setup(settings.pipeline.setup)
+    model_path = Path(settings.pipeline.model or setup.model)
+    model = read_model(model_path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        recordings = [read_log(p) for p in logs]
+        lo, hi = settings.identify.orders
+        identification = identify_recordings(
+            recordings, setup, model, method=settings.identify.method,
+            band_hz=settings.frf.band_hz, orders=range(lo, hi + 1),
+            time_base=settings.ingest.time_base)
+        update, note = run_update(identification, model, settings)
+    final = update.model if update is not None and update.converged else None
+    arrays, frfs = frf_arrays(identification, model, final)
+    arrays.update(stabilization_arrays(identification))
+    document = results_document(settings, logs, recordings, setup, model_path, identification,
+                                update, note, frfs)
+    from hopperid.pipeline.review_inputs import review_inputs
+
+    review = review_inputs(settings, recordings, identification, model, update, arrays, frfs)
+    toml = ""
+    if final is not None:
+        import tomli_w
+
+        toml = tomli_w.dumps(model_to_dict(final))
+    notes = tuple(dict.fromkeys([*document["warnings"], *(str(w.message) for w in caught)]))
+    return TestResult(document, arrays, toml, review, notes)
