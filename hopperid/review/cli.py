@@ -14,13 +14,31 @@ from hopperid.review.write import write_review
 
 
 def review_result_dir(path: Path) -> ReviewInputs:
-    """The review of a pipeline result folder (``results.json`` etc.).
+    """The review of a pipeline result folder: the review inputs of the run that wrote it.
 
-    Hook for the pipeline's lead: read what the pipeline wrote and build every part of
-    :class:`ReviewInputs` (see :mod:`hopperid.review.build`). Not implemented yet.
+    ``hopperid run`` records the cache key of the files it wrote (``.outputs.json``) and
+    keeps the whole result, review inputs included, in ``.cache/<key>.pkl``.
+
+    Raises
+    ------
+    PipelineFileError
+        The folder holds no pipeline result, or its cached result is gone.
     """
-    raise PipelineFileError(f"{path}: reviewing a result folder is not implemented yet; "
-                            "pass log files to review raw signals")
+    import json
+
+    from hopperid.pipeline.cache import load_cached
+    from hopperid.pipeline.run import CACHE_DIR, OUTPUTS_MARKER
+
+    marker = path / OUTPUTS_MARKER
+    if not marker.is_file():
+        raise PipelineFileError(f"{path}: no pipeline result here (no {OUTPUTS_MARKER}); run "
+                                "`hopperid run PIPELINE.toml --out DIR` first, or pass log files")
+    key = json.loads(marker.read_text(encoding="utf-8")).get("key", "")
+    result = load_cached(path / CACHE_DIR, key) if key else None
+    if result is None or result.review_inputs is None:
+        raise PipelineFileError(f"{path}: the result's review inputs are not cached "
+                                f"({CACHE_DIR}/{key or '?'}.pkl); re-run the pipeline")
+    return result.review_inputs
 
 
 def review_logs(paths: list[Path]) -> ReviewInputs:
