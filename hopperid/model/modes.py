@@ -61,11 +61,30 @@ def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
     return out.real if np.isrealobj(shapes) else out
 
 
-def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion between the columns of ``a`` and ``b``, shape (na, nb)."""
-    a, b = np.atleast_2d(a.T).T, np.atleast_2d(b.T).T
-    cross = np.abs(a.conj().T @ b) ** 2
-    return cross / np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
+def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion matrix ``MAC[a, b]`` [-] between shape columns.
+
+    Parameters
+    ----------
+    phi_a : ndarray, shape (n_dof,) or (n_dof, n_a)
+        Shapes (columns, complex or real).
+    phi_b : ndarray, shape (n_dof,) or (n_dof, n_b)
+        Shapes (columns) at the same DOFs.
+
+    Returns
+    -------
+    ndarray, shape (n_a, n_b)
+        ``|a^H b|^2 / ((a^H a)(b^H b))``: 1 for collinear shapes, 0 against a zero shape.
+    """
+    a = np.asarray(phi_a, dtype=complex)
+    b = np.asarray(phi_b, dtype=complex)
+    a = a[:, None] if a.ndim == 1 else a
+    b = b[:, None] if b.ndim == 1 else b
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"mac: shapes have {a.shape[0]} and {b.shape[0]} DOFs")
+    num = np.abs(a.conj().T @ b) ** 2
+    den = np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
+    return num / np.where(den > 0, den, np.inf)
 
 
 def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
