@@ -24,13 +24,17 @@ def _num(value: Any, spec: str = ".4g") -> str:
     return "-" if value is None else format(value, spec)
 
 
+def _mode_number(model_mode: Any) -> str:
+    return str(model_mode + 1) if isinstance(model_mode, int) else "-"
+
+
 def _modes_lines(doc: dict[str, Any]) -> list[str]:
     lines = [f"modes ({len(doc.get('modes', []))}):"]
     for i, m in enumerate(doc.get("modes", []), start=1):
         lines.append(
             f"  {i}: f = {_num(m.get('frequency_hz'))} ± {_num(m.get('frequency_std_hz'), '.2g')} Hz, "
             f"zeta = {_num(m.get('damping_ratio'), '.3g')} ± {_num(m.get('damping_ratio_std'), '.2g')}, "
-            f"MAC {_num(m.get('mac'), '.3f')} to model mode {m.get('model_mode', '-')}")
+            f"MAC {_num(m.get('mac'), '.3f')} to model mode {_mode_number(m.get('model_mode'))}")
     return lines
 
 

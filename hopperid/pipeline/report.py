@@ -33,6 +33,11 @@ def _fmt(value: Any, spec: str = ".4g") -> str:
     return str(value)
 
 
+def _human(model_mode: Any) -> str:
+    """A 0-based ``model_mode`` index as the 1-based mode number people read."""
+    return str(model_mode + 1) if isinstance(model_mode, int) else "-"
+
+
 def _pm(value: Any, std: Any, spec: str = ".4g") -> str:
     return _fmt(value, spec) if std is None else f"{_fmt(value, spec)} ± {_fmt(std, '.2g')}"
 
@@ -55,9 +60,11 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
     n_ch, n_in = h.shape[0], h.shape[1]
     channels = info.get("channels") or [f"ch{c}" for c in range(n_ch)]
     inputs = info.get("inputs") or [f"in{i}" for i in range(n_in)]
-    fig = Figure(figsize=(5 * n_in + 4, 1.7 * n_ch + 1))
+    height = 1.7 * n_ch + 1.2
+    fig = Figure(figsize=(5 * n_in + 4, height))
     axes = fig.subplots(n_ch, 2 * n_in, squeeze=False, sharex=True)
-    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.1, top=0.9, wspace=0.3, hspace=0.15)
+    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.6 / height, top=1 - 0.6 / height,
+                        wspace=0.3, hspace=0.15)
     for c in range(n_ch):
         for i in range(n_in):
             mag, ph = axes[c, 2 * i], axes[c, 2 * i + 1]
@@ -98,8 +105,8 @@ def plot_stabilization(arrays: dict[str, np.ndarray], modes: list[dict], path: P
 def _model_shape(document: dict[str, Any], mode: dict[str, Any]) -> dict[str, float] | None:
     after = document.get("model_modes", {}).get("after", [])
     n = mode.get("model_mode")
-    if isinstance(n, int) and 1 <= n <= len(after):
-        return after[n - 1].get("shape")
+    if isinstance(n, int) and 0 <= n < len(after):
+        return after[n].get("shape")
     return None
 
 
@@ -121,7 +128,7 @@ def plot_shapes(document: dict[str, Any], path: Path) -> Path:
         if model:
             m = np.array([model.get(n, np.nan) for n in names], dtype=float)
             m = m * (np.sign(np.nansum(m * measured)) or 1.0)
-            ax.bar(x + 0.2, m, 0.4, label=f"model mode {mode['model_mode']}")
+            ax.bar(x + 0.2, m, 0.4, label=f"model mode {mode['model_mode'] + 1}")
         ax.set_xticks(x, names, fontsize=7, rotation=45)
         ax.set_title(f"{_fmt(mode.get('frequency_hz'))} Hz, MAC {_fmt(mode.get('mac'), '.3f')}",
                      fontsize=9)
@@ -180,14 +187,14 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 def _modes_md(doc: dict[str, Any]) -> list[str]:
     rows = [[str(i), _pm(m.get("frequency_hz"), m.get("frequency_std_hz")),
              _pm(m.get("damping_ratio"), m.get("damping_ratio_std"), ".3g"),
-             _fmt(m.get("mpc"), ".3f"), _fmt(m.get("mac"), ".3f"), _fmt(m.get("model_mode"))]
+             _fmt(m.get("mpc"), ".3f"), _fmt(m.get("mac"), ".3f"), _human(m.get("model_mode"))]
             for i, m in enumerate(doc.get("modes", []), start=1)]
     lines = ["## Identified modes", ""]
     lines += _table(["#", "f [Hz]", "ζ", "MPC", "MAC", "model mode"], rows)
     missing = doc.get("not_observed", [])
     if missing:
         lines += ["", "Not observed: " + "; ".join(
-            f"model mode {_fmt(m.get('model_mode'))} ({_fmt(m.get('frequency_hz'))} Hz): "
+            f"model mode {_human(m.get('model_mode'))} ({_fmt(m.get('frequency_hz'))} Hz): "
             f"{m.get('reason', '')}" for m in missing)]
     return lines
 

@@ -80,4 +80,6 @@ def test_bundled_pipeline_file_parses():
     s = load_pipeline(REPO / "pipelines" / "scaled_hopper.toml")
     assert s.pipeline.setup == REPO / "data" / "setup.toml"
     assert s.pipeline.model == REPO / "data" / "models" / "scaled_hopper.toml"
-    assert s.update.free[0] == "support.c_x" and s.campaign is not None
+    assert s.update.free[0] == "support.c_x" and s.review.enabled
+    if (REPO / "data" / "logs" / "chirp.mcap").exists():
+        assert [p.name for p in resolve_logs(s)] == ["chirp.mcap", "hammer.mcap"]

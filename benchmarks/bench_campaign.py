@@ -1,0 +1,59 @@
+"""Campaign of N stand-in tests: Dask local cluster (2 workers) vs serial.
+
+Run: ``python benchmarks/bench_campaign.py [--tests 50] [--work 20] [--no-plots]``
+
+Each test is the stand-in ``process_test`` of tests/pipeline/standin.py (a seeded 7-mode
+system; ``--work`` adds that many 120x120 eigenvalue solves as CPU load) plus writing its
+results files, report.md and (unless ``--no-plots``) its four PNG plots. One log is broken
+on purpose. Prints the wall times, the speed ratio, and whether the two runs agree (the
+table and every test's document but its creation time, and arrays).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from hopperid.pipeline.campaign import run_campaign  # noqa: E402
+from tests.pipeline.conftest import write_campaign  # noqa: E402
+from tests.pipeline.standin import process_test  # noqa: E402
+from tests.pipeline.test_campaign import assert_same_campaign  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tests", type=int, default=50)
+    parser.add_argument("--work", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        scales = [0.995 ** i for i in range(args.tests)]
+        path = write_campaign(root, scales, broken=args.tests // 3, work=args.work)
+        kw = dict(use_cache=False, process=process_test, plots=not args.no_plots)
+        t0 = time.perf_counter()
+        dask = run_campaign(path, root / "dask", workers=args.workers, **kw)
+        t1 = time.perf_counter()
+        serial = run_campaign(path, root / "serial", serial=True, **kw)
+        t2 = time.perf_counter()
+        assert_same_campaign(dask, serial)
+    per_test = sum(r.seconds for r in serial.records) / len(serial.records)
+    print(f"{args.tests} tests (work={args.work}, plots={not args.no_plots}), "
+          f"{per_test:.2f} s per test serially")
+    print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t1 - t0:.1f} s")
+    print(f"serial: {t2 - t1:.1f} s")
+    print(f"speed ratio serial/dask: {(t2 - t1) / (t1 - t0):.2f}")
+    print(f"failed: {[r.name for r in dask.failed]}; results identical: yes")
+
+
+if __name__ == "__main__":
+    main()
