@@ -288,13 +288,22 @@ def _rows(doc: dict[str, Any]) -> list[tuple[str, str, str, float]]:
     for name, p in (doc.get("update") or {}).get("parameters", {}).items():
         rows += [("parameter", name, q, p.get(q)) for q in ("value", "std", "initial")]
     err = (doc.get("update") or {}).get("frf_error_db", {})
-    rows += [("update", "frf_error_db", q, err.get(q)) for q in ("before", "after") if q in err]
+    for q in (q for q in ("before", "after") if q in err):
+        value = err[q]
+        parts = value if isinstance(value, dict) else {"all": value}   # per FRF and "all"
+        rows += [("update", "frf_error_db" if k == "all" else f"frf_error_db:{k}", q, v)
+                 for k, v in parts.items()]
     for k, m in enumerate(doc.get("model_modes", {}).get("after", []), start=1):
         rows += [("model_mode", f"mode{k}", q, m.get(q)) for q in ("frequency_hz", "damping_ratio")]
     for k, m in enumerate(doc.get("margins", []), start=1):
         rows += [("margin", f"mode{k}", q, m.get(q))
                  for q in ("frequency_hz", "margin_hz", "margin_ratio", "clear")]
     return rows
+
+
+def _number(value: Any) -> float:
+    """A table value: numbers and booleans as float, anything else (None, text) as NaN."""
+    return float(value) if isinstance(value, (int, float, np.number, np.bool_)) else np.nan
 
 
 def campaign_table(records: Sequence[TestRecord]) -> pd.DataFrame:
@@ -311,7 +320,6 @@ def campaign_table(records: Sequence[TestRecord]) -> pd.DataFrame:
         rows.append((*head, "test", "", "n_modes",
                      float(len(doc.get("modes", []))) if r.document else np.nan,
                      str(doc.get("verdict", ""))))
-        rows += [(*head, k, i, q, np.nan if v is None else float(v), "")
-                 for k, i, q, v in _rows(doc)]
+        rows += [(*head, k, i, q, _number(v), "") for k, i, q, v in _rows(doc)]
     table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
     return table.astype({"order": "int64", "value": "float64"})

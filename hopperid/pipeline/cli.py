@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 import warnings
 from typing import Any
 
@@ -64,7 +65,7 @@ def campaign_summary(outcome: CampaignOutcome) -> str:
     lines = [f"campaign: {n} tests on {outcome.mode} in {outcome.seconds:.1f} s, "
              f"{n - len(failed)} ok, {len(failed)} failed, {hits} from the cache"]
     lines += [f"  FAILED {r.name} ({', '.join(r.logs) or 'no logs'}): {r.error}" for r in failed]
-    lines += [f"  {r.name}: {(r.document or {}).get('verdict', '-')}"
+    lines += [f"  {r.name}: {textwrap.shorten(str((r.document or {}).get('verdict', '-')), 100)}"
               for r in outcome.records if r.status == "ok"]
     flagged = [t for t in outcome.trends if t.flagged]
     lines.append(f"trends flagged: {len(flagged)}")

@@ -199,6 +199,11 @@ def _modes_md(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _overall(value: Any) -> Any:
+    """An FRF error given per FRF (``{..., "all": x}``) or as one number."""
+    return value.get("all") if isinstance(value, dict) else value
+
+
 def _update_md(doc: dict[str, Any]) -> list[str]:
     update = doc.get("update") or {}
     params = update.get("parameters", {})
@@ -209,8 +214,8 @@ def _update_md(doc: dict[str, Any]) -> list[str]:
             for name, p in params.items()]
     err = update.get("frf_error_db", {})
     lines = ["## Model update", ""] + _table(["parameter", "initial", "updated", "ratio"], rows)
-    lines += ["", f"FRF error: {_fmt(err.get('before'), '.2f')} dB before, "
-                  f"{_fmt(err.get('after'), '.2f')} dB after; "
+    lines += ["", f"FRF error: {_fmt(_overall(err.get('before')), '.2f')} dB before, "
+                  f"{_fmt(_overall(err.get('after')), '.2f')} dB after; "
                   f"{len(update.get('iterations', []))} iterations."]
     before = doc.get("model_modes", {}).get("before", [])
     after = doc.get("model_modes", {}).get("after", [])

@@ -102,7 +102,7 @@ def process_test(settings, logs: list[Path]) -> TestResult:
         "modes": modes,
         "not_observed": [{"model_mode": 6, "frequency_hz": after[6], "reason": "above the band"}],
         "update": {"parameters": params, "identifiability": {"condition_number": 12.0},
-                   "frf_error_db": {"before": 3.1, "after": 0.4},
+                   "frf_error_db": {"before": {"sweep": 3.1, "all": 3.1}, "after": {"sweep": 0.4, "all": 0.4}},
                    "iterations": [{"iteration": 0, "cost": 1.0, "parameters": {}}]},
         "model_modes": {"before": [{"frequency_hz": x, "damping_ratio": 0.02} for x in before],
                         "after": [{"frequency_hz": x, "damping_ratio": 0.02,

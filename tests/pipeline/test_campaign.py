@@ -26,7 +26,7 @@ def _without_time(doc: dict) -> dict:
 
 def assert_same_campaign(a, b) -> None:
     """Same table, same per-test documents (but creation time) and arrays."""
-    pd.testing.assert_frame_equal(a.table, b.table)
+    pd.testing.assert_frame_equal(a.table, b.table, check_exact=True)
     assert [r.name for r in a.records] == [r.name for r in b.records]
     for ra, rb in zip(a.records, b.records):
         assert (ra.status, ra.error) == (rb.status, rb.error)
