@@ -14,34 +14,38 @@ from collections.abc import Sequence
 
 from hopperid.errors import HopperidError
 
-#: Modules whose ``register(subparsers)`` adds sub-commands, in help order.
-COMMAND_MODULES: tuple[str, ...] = (
-    "hopperid.model.cli",
-    "hopperid.ingest.cli",
-    "hopperid.pipeline.cli",
-    "hopperid.rig.cli",
-    "hopperid.pipeline.identify_cli",
-    "hopperid.pipeline.update_cli",
-    "hopperid.review.cli",
-)
+#: Sub-command -> the module whose ``register(subparsers)`` adds it, in help order. Only
+#: the module of the command being run is imported, so start-up stays short.
+COMMANDS: dict[str, str] = {
+    "modes": "hopperid.model.cli",
+    "ingest": "hopperid.ingest.cli",
+    "simulate": "hopperid.rig.cli",
+    "identify": "hopperid.pipeline.identify_cli",
+    "update": "hopperid.pipeline.update_cli",
+    "review": "hopperid.review.cli",
+    "run": "hopperid.pipeline.cli",
+    "campaign": "hopperid.pipeline.cli",
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the top-level parser with every stage's sub-commands."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the top-level parser: every sub-command, or only ``command``'s module's."""
     parser = argparse.ArgumentParser(
         prog="hopperid",
         description="Experimental data reconciliation for the vibrating hopper: "
         "ingest, identify, update, review.",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
+    for name in modules:
         importlib.import_module(name).register(subparsers)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (2 for bad input, 0 for success)."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import control
 import numpy as np
 
 from hopperid.errors import IdentificationError
@@ -89,6 +88,8 @@ def era_poles(YY: np.ndarray, dt_s: float, orders: Sequence[int], band_hz: tuple
     if rows + cols > n_t - 1:
         raise IdentificationError(
             f"era_poles: Hankel {rows}+{cols} blocks need more than {n_t} samples")
+    import control  # imported here: python-control takes 0.4 s to import
+
     sysd, _ = control.eigensys_realization(YY, r_max, m=rows, n=cols, dt=dt_s)
     A, B, C = np.asarray(sysd.A), np.asarray(sysd.B), np.asarray(sysd.C)
     out = []

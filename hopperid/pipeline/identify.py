@@ -281,17 +281,23 @@ def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[
     return np.array(out).T if out else np.zeros((len(coordinates), 0))
 
 
+def test_frf(m: Measurement, band_hz: tuple[float, float], excitation: str = "auto"
+             ) -> tuple[str, FrfEstimate]:
+    """The test's excitation type (classified from the force when "auto") and its FRF."""
+    kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
+    if kind not in EXCITATIONS:
+        raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")
+    return kind, estimate_test_frf(m, kind, band_hz)
+
+
 def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
                   band_hz: tuple[float, float] = (2.0, 45.0), orders: Sequence[int] = range(2, 41),
                   excitation: str = "auto") -> TestIdentification:
     """FRF estimate, modes and coordinate shapes of one test."""
-    kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
-    if kind not in EXCITATIONS:
-        raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")
     notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        estimate = estimate_test_frf(m, kind, band_hz)
+        kind, estimate = test_frf(m, band_hz, excitation)
         modal = identify_frf(estimate, method, band_hz, orders)
     notes += [str(w.message) for w in caught]
     try:

@@ -8,47 +8,51 @@ from collections.abc import Sequence
 import numpy as np
 
 from hopperid.errors import UpdateError
-from hopperid.model import Model
-from hopperid.pipeline.identify import Identification
+from pathlib import Path
+
+from hopperid.frf import FrfEstimate
+from hopperid.ingest import TestSetup, read_log
+from hopperid.model import Model, build_basis
+from hopperid.pipeline.identify import Identification, test_frf
+from hopperid.pipeline.measurement import Measurement, measurement_from_recording
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
 
 
-def frf_tests(identification: Identification) -> list[FrfTest]:
-    """One FrfTest per identified test, named ``<log stem>:<references>``.
+def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
+    """One FrfTest per (measurement, FRF estimate), named ``<log>:<references>``.
 
     Hammer FRFs taken with an exponential window are left out (the window changes the
     structure's apparent damping), with a clear error if nothing is left.
     """
     tests, skipped = [], []
-    for t in identification.tests:
-        tau = t.frf.exponential_window_tau_s
-        name = f"{t.measurement.sources[0]}:{'+'.join(t.measurement.input_names)}"
+    for m, estimate in pairs:
+        tau = estimate.exponential_window_tau_s
+        name = f"{m.sources[0]}:{'+'.join(m.input_names)}"
         if tau is not None and np.isfinite(tau):
             skipped.append(name)
             continue
-        tests.append(frf_test_from_estimate(name, t.frf, t.measurement.input_vectors,
-                                            t.measurement.sensors))
+        tests.append(frf_test_from_estimate(name, estimate, m.input_vectors, m.sensors))
     if not tests:
         raise UpdateError(f"no test to update on: {', '.join(skipped)} used an exponential "
                           "window; record impacts far enough apart for the response to decay")
     return tests
 
 
-def update_from_identification(identification: Identification, model: Model,
-                               free: Sequence, *, band_hz: tuple[float, float] | None = None,
-                               operating_band_hz: tuple[float, float] | None = None,
-                               required_margin: float = 0.15, regularization: float = 0.0,
-                               **options) -> UpdateResult:
-    """Update ``model``'s free parameters to the FRFs of the identified tests.
+def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
+                     free: Sequence, *, band_hz: tuple[float, float],
+                     operating_band_hz: tuple[float, float] | None = None,
+                     required_margin: float = 0.15, regularization: float = 0.0,
+                     **options) -> UpdateResult:
+    """Update ``model``'s free parameters to the FRFs of the tests.
 
     Raises
     ------
     UpdateError
         The band holds no data of any test, or no test can be used.
     """
-    tests = frf_tests(identification)
-    band = identification.band_hz if band_hz is None else tuple(band_hz)
+    tests = frf_tests(pairs)
+    band = tuple(band_hz)
     lo = min(t.frequency_hz.min() for t in tests)
     hi = max(t.frequency_hz.max() for t in tests)
     if band[1] <= lo or band[0] >= hi:
@@ -57,6 +61,28 @@ def update_from_identification(identification: Identification, model: Model,
     kwargs = dict(options)
     if operating_band_hz is not None:
         kwargs["operating_band_hz"] = tuple(operating_band_hz)
-    logs = [s for t in identification.tests for s in t.measurement.sources]
+    logs = [s for m, _ in pairs for s in m.sources]
     return update_model(model, tests, free, band, regularization=regularization,
                         required_margin=required_margin, logs=logs, **kwargs)
+
+
+def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
+                     free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
+                     time_base: str = "strict", excitation: str = "auto", **options
+                     ) -> UpdateResult:
+    """Read the logs, estimate each test's FRF and update the model (no modal step)."""
+    chain = build_basis(model).chain
+    pairs = []
+    for log in logs:
+        m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
+        pairs.append((m, test_frf(m, band_hz, excitation)[1]))
+    return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
+
+
+def update_from_identification(identification: Identification, model: Model,
+                               free: Sequence, *, band_hz: tuple[float, float] | None = None,
+                               **options) -> UpdateResult:
+    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_frfs`)."""
+    pairs = [(t.measurement, t.frf) for t in identification.tests]
+    band = identification.band_hz if band_hz is None else tuple(band_hz)
+    return update_from_frfs(pairs, model, free, band_hz=band, **options)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.pipeline.identify import identify_logs
 from hopperid.pipeline.identify_cli import parse_band
-from hopperid.pipeline.update import update_from_identification
+from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.update import result_json, write_updated_model
 
 
@@ -38,19 +38,19 @@ def run_update(args: argparse.Namespace) -> int:
     """Identify the logs, update the model and write it."""
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
-    identification = identify_logs(args.logs, setup, model, band_hz=args.band,
-                                   time_base=args.time_base)
     band = None if args.operating_hz is None else (args.operating_hz, args.operating_hz)
-    result = update_from_identification(identification, model, args.free.split(","),
-                                        band_hz=args.band, operating_band_hz=band,
-                                        regularization=args.regularization)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = update_from_logs(args.logs, setup, model, args.free.split(","),
+                                  band_hz=args.band, time_base=args.time_base,
+                                  operating_band_hz=band, regularization=args.regularization)
     write_updated_model(result, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
     else:
         print_update(result)
         print(f"\nwrote {args.out}")
-    for w in identification.warnings:
+    for w in dict.fromkeys(str(w.message) for w in caught):
         print(f"warning: {w}", file=sys.stderr)
     return 0 if result.converged else 1
 
