@@ -104,8 +104,10 @@ def review_inputs(settings: PipelineSettings, recordings: Sequence[Recording],
     from hopperid.review.inputs import ReviewInputs
 
     setup = load_setup(settings.pipeline.setup)
-    geometry = model_geometry(model, [s.name for s in setup.sensors],
-                              np.array([s.position_m for s in setup.sensors]))
+    first = model.bodies[0].name     # the geometry draws sensors riding on the hopper
+    on_hopper = [s for s in setup.sensors if s.body == first]
+    geometry = model_geometry(model, [s.name for s in on_hopper],
+                              np.array([s.position_m for s in on_hopper]).reshape(-1, 3))
     streams = tuple(t for r in recordings for t in recording_traces(r))
     notes = [f"pipeline `{settings.pipeline.name}` ({settings.path})", "",
              *[f"- warning: {w}" for w in identification.warnings[:20]]]

@@ -48,7 +48,7 @@ def recording_traces(recording: Recording, log: str = "") -> tuple[StreamTrace, 
 
 def model_geometry(model: Model, sensor_names: Sequence[str] = (), sensor_positions_m: np.ndarray | None = None,
                    *, margin_m: float = 0.05, rod_half_size_m: Sequence[float] = (0.04, 0.006, 0.006)) -> Geometry:
-    """Draw the model: body 0 a box over its supports' footprint, other bodies small boxes.
+    """Draw the model: body 0 a box around its supports and sensors, other bodies small boxes.
 
     Parameters
     ----------
@@ -64,13 +64,16 @@ def model_geometry(model: Model, sensor_names: Sequence[str] = (), sensor_positi
     first = model.bodies[0].name
     supports = [e for e in model.elements if e.body == first and e.other == "ground"]
     pts = np.array([e.point_m for e in supports]).reshape(-1, 3)
-    half0 = (np.abs(pts).max(axis=0) + (margin_m, margin_m, 0.0)) if len(pts) else np.full(3, 0.2)
+    sensors = np.zeros((0, 3)) if sensor_positions_m is None else np.asarray(sensor_positions_m)
+    outline = np.vstack([pts, sensors.reshape(-1, 3)])   # the box holds supports and sensors
+    half0 = (np.abs(outline).max(axis=0) + (margin_m, margin_m, 0.0)) if len(outline) \
+        else np.full(3, 0.2)
     centres = [np.asarray(model.bodies[0].mass_centre_m)] + [np.asarray(b.mass_centre_m) for b in model.bodies[1:]]
     halves = [half0] + [np.asarray(rod_half_size_m, float)] * (len(model.bodies) - 1)
     return Geometry(
         body_names=tuple(b.name for b in model.bodies), rest_transforms=rest, box_centre_m=np.array(centres),
         box_half_size_m=np.array(halves), support_points_m=pts, support_names=tuple(e.name for e in supports),
-        sensor_positions_m=np.zeros((0, 3)) if sensor_positions_m is None else np.asarray(sensor_positions_m),
+        sensor_positions_m=sensors,
         sensor_names=tuple(sensor_names))
 
 
