@@ -1,0 +1,212 @@
+"""The virtual-rig campaign behind the acceptance tests and ``benchmarks/bench_identify.py``.
+
+Every log is simulated by :func:`hopperid.rig.simulate.simulate_test` on the scaled hopper
+with :data:`TRUE` (a worn rig, not the model file's values) and a fixed seed; the oracle of
+every test is the rig's :class:`~hopperid.rig.truth.Truth` and the true model behind it.
+
+Scenarios (:data:`LOGS`)
+------------------------
+- ``sweep``: 60 s linear chirp 2-45 Hz of the magnet (0.5 N, the rig's default, which keeps
+  the rod accelerometer within its +-16 g), 200 Hz, the bundled setup's sensors
+  (300e-6 m/s^2/sqrt(Hz), 16 bits).
+- ``hammer``: 60 s of impacts at the setup's hammer point, oversample 8 (as the bundled
+  sample campaign, ``data/make_sample_data.py``).
+- ``quiet_sweep``: the sweep on a low-noise setup (:func:`quiet_setup_text`: IEPE-grade
+  100e-6 m/s^2/sqrt(Hz), 24 bits, the rod sensor's range raised to 100 g) at 2 N, which puts
+  the weakly excited modes at a per-line SNR of about 7-10 (:func:`modal_snr`).
+- ``soft_sweep`` / ``soft_hammer``: the same tests with support 3 30 % softer in z.
+- Bad input: ``narrow_sweep`` (a 2-10 Hz chirp) and ``noisy_sweep`` (sensors 1000 x noisier
+  than the bundled ones, :data:`NOISY`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from hopperid.ingest import load_setup, write_log
+from hopperid.ingest.setup import TestSetup
+from hopperid.model import assemble, modal_analysis, read_model, set_parameters
+from hopperid.model.response import decompose
+from hopperid.model.spec import Model
+from hopperid.rig.simulate import RigOptions, simulate_test
+from hopperid.rig.truth import Truth, write_truth
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "data"
+MODEL_FILE = DATA / "models" / "scaled_hopper.toml"
+SETUP_FILE = DATA / "setup.toml"
+
+#: The true rig: every shared support and rod parameter differs from the model file.
+TRUE = {"support.c_x": 33000.0, "support.c_y": 36500.0, "support.c_z": 84000.0,
+        "support.b_x": 105.0, "support.b_y": 62.0, "support.b_z": 50.0,
+        "rod.c": 4800.0, "rod.b": 1.5}
+#: The shared parameters an update frees.
+SHARED = tuple(TRUE)
+#: The true rig with support 3 30 % softer in z.
+SOFT = {**TRUE, "support.3.c_z": 0.7 * TRUE["support.c_z"]}
+#: Low-noise sensors: noise density [m/s^2/sqrt(Hz)], ADC bits, rod sensor range [m/s^2].
+QUIET = {"noise_density_m_s2_rt_hz": 100e-6, "bits": 24, "rod_full_scale_m_s2": 100 * 9.80665}
+#: Very noisy sensors [m/s^2/sqrt(Hz)]: the coherence falls below 0.5 almost everywhere.
+NOISY = {"noise_density_m_s2_rt_hz": 0.3}
+#: Coordinates of the x-z plane (the magnet's plane): the hopper's x, z, pitch and the rod.
+PLANE = ("x1", "z1", "theta_y1", "x2")
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """One simulated test: ``simulate_test`` arguments and the setup it is logged with."""
+
+    test: str
+    seed: int
+    true: Mapping[str, float]
+    setup: str = "bundled"                       # a key of Campaign.setups
+    duration_s: float = 60.0
+    rate_hz: float = 200.0
+    band_hz: tuple[float, float] = (2.0, 45.0)
+    options: RigOptions = field(default_factory=RigOptions)
+
+
+LOGS = {
+    "sweep": LogSpec("chirp", 1, TRUE),
+    "hammer": LogSpec("hammer", 2, TRUE, options=RigOptions(oversample=8)),
+    "quiet_sweep": LogSpec("chirp", 1, TRUE, setup="quiet", options=RigOptions(amplitude_n=2.0)),
+    "soft_sweep": LogSpec("chirp", 11, SOFT),
+    "soft_hammer": LogSpec("hammer", 12, SOFT, options=RigOptions(oversample=8)),
+    "narrow_sweep": LogSpec("chirp", 5, TRUE, band_hz=(2.0, 10.0)),
+    "noisy_sweep": LogSpec("chirp", 6, TRUE, setup="noisy"),
+}
+
+
+def setup_text(sensors: slice = slice(None), noise_density_m_s2_rt_hz: float | None = None,
+               bits: int | None = None, rod_full_scale_m_s2: float | None = None) -> str:
+    """The bundled setup file as TOML text, its model path absolute, sensors optionally
+    cut down (``sensors``) or given other noise, resolution and rod-sensor range."""
+    doc = tomllib.loads(SETUP_FILE.read_text(encoding="utf-8"))
+    doc["rig"]["model"] = str(MODEL_FILE)
+    doc["sensor"] = doc["sensor"][sensors]
+    for sensor in doc["sensor"]:
+        if noise_density_m_s2_rt_hz is not None:
+            sensor["noise_density_m_s2_rt_hz"] = noise_density_m_s2_rt_hz
+        if bits is not None:
+            sensor["bits"] = bits
+        if rod_full_scale_m_s2 is not None and sensor["body"] == "rod":
+            sensor["full_scale_m_s2"] = rod_full_scale_m_s2
+    return tomli_w.dumps(doc)
+
+
+def quiet_setup_text() -> str:
+    """The low-noise setup (:data:`QUIET`)."""
+    return setup_text(**QUIET)
+
+
+def write_setup(path: Path, text: str) -> TestSetup:
+    """Write a setup file and load it."""
+    path.write_text(text, encoding="utf-8")
+    return load_setup(path)
+
+
+def simulate_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path) -> Truth:
+    """Simulate ``spec``, write the log (ROS 2 MCAP) and its truth sidecar; return the truth."""
+    recording, truth = simulate_test(model, setup, spec.test, duration_s=spec.duration_s,
+                                     rate_hz=spec.rate_hz, band_hz=spec.band_hz, seed=spec.seed,
+                                     true_parameters=spec.true, options=spec.options)
+    write_log(recording, path, format="ros2")
+    write_truth(truth, path)
+    return truth
+
+
+class Campaign:
+    """Simulates each log of :data:`LOGS` once, on first use, into ``folder``."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.model = read_model(MODEL_FILE)
+        texts = {"bundled": setup_text(), "quiet": quiet_setup_text(),
+                 "noisy": setup_text(**NOISY), "one_sensor": setup_text(sensors=slice(0, 1))}
+        self.setups = {k: write_setup(self.setup_path(k), t) for k, t in texts.items()}
+        self.truths: dict[str, Truth] = {}
+
+    def setup_path(self, name: str) -> Path:
+        """Path of setup file ``name`` (a key of ``setups``)."""
+        return self.folder / f"{name}_setup.toml"
+
+    def log(self, name: str) -> Path:
+        """Path of log ``name`` (simulated now if not yet)."""
+        path = self.folder / f"{name}.mcap"
+        if name not in self.truths:
+            spec = LOGS[name]
+            self.truths[name] = simulate_log(spec, self.model, self.setups[spec.setup], path)
+        return path
+
+    def truth(self, name: str) -> Truth:
+        self.log(name)
+        return self.truths[name]
+
+
+# ------------------------------------------------------------------ oracles from the truth
+
+@dataclass(frozen=True)
+class TrueModes:
+    """Modes of the true rig, in the truth's order (ascending undamped frequency).
+
+    ``frequency_hz`` and ``damping_ratio`` are the truth's (``|lambda| / 2 pi`` and
+    ``-Re lambda / |lambda|``); ``shapes`` the true model's undamped shapes; ``in_plane``
+    marks the modes moving in the x-z plane only (the magnet's plane).
+    """
+
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    shapes: np.ndarray
+    in_plane: np.ndarray
+
+    def nearest(self, frequency_hz: float, among: np.ndarray | None = None) -> int:
+        """Index of the true mode nearest ``frequency_hz`` (among a mask of modes)."""
+        mask = np.ones(len(self.frequency_hz), bool) if among is None else among
+        distance = np.where(mask, np.abs(np.log(self.frequency_hz / frequency_hz)), np.inf)
+        return int(np.argmin(distance))
+
+
+def true_modes(model: Model, truth: Truth) -> TrueModes:
+    """The truth's modes with the true model's shapes and the x-z plane flag."""
+    modes = modal_analysis(assemble(set_parameters(model, truth.true_parameters)))
+    rows = [modes.coordinates.index(c) for c in PLANE]
+    in_plane = np.sum(modes.shapes[rows] ** 2, axis=0) / np.sum(modes.shapes ** 2, axis=0)
+    return TrueModes(np.array(truth.frequency_hz), np.array(truth.damping_ratio),
+                     modes.shapes, in_plane > 0.99)
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion of the columns of two real shape matrices."""
+    num = np.abs(a.T @ b) ** 2
+    return num / np.outer(np.sum(a ** 2, axis=0), np.sum(b ** 2, axis=0))
+
+
+def nominal_mode_of(model: Model, truth_shapes: np.ndarray, k: int) -> int:
+    """The model-file mode that true mode ``k`` is (largest MAC of undamped shapes)."""
+    nominal = modal_analysis(assemble(model)).shapes
+    return int(np.argmax(mac(nominal, truth_shapes[:, [k]])[:, 0]))
+
+
+def modal_snr(model: Model, truth: Truth, frf, measurement, k: int) -> float:
+    """Per-line SNR of true mode ``k`` in a measured FRF: the mode's own contribution (its
+    pole pair in the true model's accelerance) at the line nearest its frequency over the
+    FRF's noise standard deviation ``sqrt(2 H_variance)``, on the best channel [-]."""
+    lm = assemble(set_parameters(model, truth.true_parameters))
+    dec = decompose(lm)
+    n = len(lm.coordinates)
+    f_k = truth.frequency_hz[k]
+    i = int(np.argmin(np.abs(frf.frequency_hz - f_k)))
+    omega = 2 * np.pi * frf.frequency_hz[i]
+    lam = f_k * 2 * np.pi * (-truth.damping_ratio[k] + 1j * np.sqrt(1 - truth.damping_ratio[k] ** 2))
+    pair = [int(np.argmin(np.abs(dec.poles - lam))), int(np.argmin(np.abs(dec.poles - np.conj(lam))))]
+    modal_in = dec.left_m_inv[pair] @ measurement.input_vectors[:, 0]
+    hq = dec.right[:n, pair] @ (modal_in / (1j * omega - dec.poles[pair]))
+    sensors = measurement.sensors
+    h = (-omega ** 2 * sensors.displacement + sensors.tilt) @ hq
+    return float(np.max(np.abs(h) / np.sqrt(2 * frf.H_variance[:, 0, i])))
