@@ -10,22 +10,14 @@ import warnings
 
 import pytest
 
-from hopperid.pipeline.identify import Identification, identify_logs
+from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.update import update_from_identification
-from tests.acceptance.rig_logs import SHARED, Campaign
+from tests.acceptance.rig_logs import SHARED, Campaign, identify
 
 
 @pytest.fixture(scope="session")
 def campaign(tmp_path_factory) -> Campaign:
     return Campaign(tmp_path_factory.mktemp("rig"))
-
-
-def identify(campaign: Campaign, names: list[str], setup: str = "bundled") -> Identification:
-    """identify_logs on the named logs with the default settings (warnings kept in the result)."""
-    logs = [campaign.log(n) for n in names]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return identify_logs(logs, campaign.setups[setup], campaign.model)
 
 
 @pytest.fixture(scope="session")

@@ -22,6 +22,7 @@ Scenarios (:data:`LOGS`)
 from __future__ import annotations
 
 import tomllib
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,7 @@ from hopperid.ingest.setup import TestSetup
 from hopperid.model import assemble, modal_analysis, read_model, set_parameters
 from hopperid.model.response import decompose
 from hopperid.model.spec import Model
+from hopperid.pipeline.identify import Identification, identify_logs
 from hopperid.rig.simulate import RigOptions, simulate_test
 from hopperid.rig.truth import Truth, write_truth
 
@@ -147,6 +149,14 @@ class Campaign:
     def truth(self, name: str) -> Truth:
         self.log(name)
         return self.truths[name]
+
+
+def identify(campaign: Campaign, names: list[str], setup: str = "bundled") -> Identification:
+    """identify_logs on the named logs, default settings (warnings kept in the result)."""
+    logs = [campaign.log(n) for n in names]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return identify_logs(logs, campaign.setups[setup], campaign.model)
 
 
 # ------------------------------------------------------------------ oracles from the truth

@@ -17,8 +17,7 @@ from hopperid.errors import IdentificationError, ParameterError, StreamError, Up
 from hopperid.ingest import read_log, write_log
 from hopperid.pipeline.identify import identify_logs
 from hopperid.pipeline.update import update_from_identification
-from tests.acceptance.conftest import identify
-from tests.acceptance.rig_logs import nominal_mode_of, true_modes
+from tests.acceptance.rig_logs import identify, nominal_mode_of, true_modes
 
 
 def run_cli(capsys, *argv) -> tuple[int, str]:
