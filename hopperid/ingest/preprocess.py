@@ -9,9 +9,10 @@ from dataclasses import replace
 import numpy as np
 
 from hopperid.errors import StreamError
+from hopperid.ingest.bandlimited import fill_gaps, fractional_delay
 from hopperid.ingest.recording import Recording, Stream, get_stream, make_stream
 
-METHODS = ("linear", "nearest", "previous")
+METHODS = ("linear", "nearest", "previous", "bandlimited")
 
 
 def _selected(recording: Recording, topics: Sequence[str] | None) -> list[str]:
@@ -55,9 +56,32 @@ def _restream(s: Stream, stamp_ns: np.ndarray, values: np.ndarray) -> Stream:
     return make_stream(s.topic, s.message_type, s.encoding, stamp_ns, s.channels, s.units, values, s.source, s.checks.full_scale)
 
 
+def _bandlimited(s: Stream, grid_ns: np.ndarray) -> np.ndarray:
+    """Fill the stream's gaps (Wiener), then shift it onto ``grid_ns`` (FFT delay).
+
+    Only for a grid at the stream's own rate; other rates fall back to linear.
+    """
+    period = 1e9 / s.checks.sample_rate_hz
+    grid_period = float(np.median(np.diff(grid_ns))) if grid_ns.size > 1 else period
+    if abs(grid_period / period - 1) > 1e-6:
+        return _resample(s, grid_ns, "linear")
+    slots = np.rint((s.stamp_ns - s.stamp_ns[0]) / period).astype(np.int64)
+    known = np.zeros(slots[-1] + 1, bool)
+    known[slots] = True
+    own = np.zeros((len(s.channels), known.size))
+    own[:, slots] = s.values
+    own = fill_gaps(own, known)
+    position = (grid_ns[0] - s.stamp_ns[0]) / period        # in own samples
+    whole = int(np.floor(position))
+    shifted = fractional_delay(own, position - whole) if position != whole else own
+    return shifted[:, whole:whole + grid_ns.size]
+
+
 def _resample(s: Stream, grid_ns: np.ndarray, method: str) -> np.ndarray:
     t = (s.stamp_ns - grid_ns[0]).astype(np.float64)
     g = (grid_ns - grid_ns[0]).astype(np.float64)
+    if method == "bandlimited":
+        return _bandlimited(s, grid_ns)
     if method == "linear":
         return np.stack([np.interp(g, t, v) for v in s.values]) if len(s.channels) else np.zeros((0, g.size))
     idx = np.searchsorted(t, g, side="right") - 1  # previous sample
@@ -76,8 +100,11 @@ def to_common_time_base(recording: Recording, rate_hz: float, method: str = "lin
     rate_hz : float
         Rate of the common grid [Hz]; the grid starts at the latest first stamp and ends
         at or before the earliest last stamp.
-    method : {"linear", "nearest", "previous"}
-        Interpolation between samples.
+    method : {"linear", "nearest", "previous", "bandlimited"}
+        Interpolation between samples. ``"bandlimited"`` (for a grid at the stream's own
+        rate) fills missing samples by Wiener interpolation from the stream's spectrum
+        and shifts by an exact FFT delay (:mod:`hopperid.ingest.bandlimited`); linear
+        interpolation distorts content near the Nyquist frequency.
     topics : sequence of str, optional
         Streams to resample (default all); others are kept as they are.
 

@@ -487,7 +487,7 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, **
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,
                         method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
-                        orders: Sequence[int] = range(2, 41), time_base: str = "strict",
+                        orders: Sequence[int] = range(2, 41), time_base: str = "interpolate",
                         excitation: str = "auto", gate: QualityGate = QualityGate()
                         ) -> Identification:
     """Identify the modes of a set of tests (one recording each).
@@ -503,7 +503,7 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
         Identification band [Hz].
     orders : sequence of int
         Model orders of the stabilization diagram.
-    time_base : {"strict", "interpolate"}
+    time_base : {"interpolate", "strict"}
         See :func:`~hopperid.pipeline.measurement.measurement_from_recording`.
     excitation : str
         "auto" (classified from the force) or one of ``EXCITATIONS``.

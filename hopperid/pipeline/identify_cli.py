@@ -73,7 +73,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
     p.add_argument("--max-order", type=int, default=40, help="highest model order (default 40)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto")
-    p.add_argument("--time-base", choices=("strict", "interpolate"), default="strict",
-                   help="refuse streams off one time base (strict) or interpolate, recorded")
+    p.add_argument("--time-base", choices=("interpolate", "strict"), default="interpolate",
+                   help="streams off one time base: interpolate onto one grid (warned, "
+                   "recorded) or refuse (strict)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_identify)

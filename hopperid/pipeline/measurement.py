@@ -164,7 +164,10 @@ def _aligned(recording: Recording, topics: list[str], time_base: str) -> tuple[R
                           f"{problem}; use time_base='interpolate' to put them on one grid "
                           "(linear interpolation, recorded)")
     rate = get_stream(recording, topics[0]).checks.sample_rate_hz
-    return to_common_time_base(recording, rate, "linear", topics), f"time base: {problem}"
+    note = (f"streams not on one time base ({problem}): put on one {rate:.6g} Hz grid of "
+            f"{topics[0]} over the span they all cover (missing samples filled by Wiener "
+            "interpolation, offsets by FFT delay; other rates linearly)")
+    return to_common_time_base(recording, rate, "bandlimited", topics), note
 
 
 def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
@@ -206,7 +209,7 @@ def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
 
 
 def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
-                               chain: Chain, time_base: str = "strict",
+                               chain: Chain, time_base: str = "interpolate",
                                drop_clipped: bool = True) -> Measurement:
     """Aligned signals of one test and the maps that predict them.
 
@@ -218,10 +221,11 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     model : Model
     chain : Chain
         ``build_basis(model).chain``.
-    time_base : {"strict", "interpolate"}
-        ``"strict"`` refuses streams that do not share their stamps (gaps, offsets, other
-        rates); ``"interpolate"`` puts them on the first sensor's rate by linear
-        interpolation over the span they all cover, and records it.
+    time_base : {"interpolate", "strict"}
+        Streams that do not share their stamps (gaps, clock offsets, other rates or start
+        times): ``"interpolate"`` puts them on the first sensor's rate by linear
+        interpolation over the span they all cover, saying so in the warnings and the
+        history; ``"strict"`` refuses them.
     drop_clipped : bool
         Leave accelerometer channels with clipped samples out of the measurement (a
         clipped channel is not a linear response); each is named in the warnings and the
@@ -259,4 +263,5 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
                        np.vstack(signals), tuple(e.name for e in excitations),
                        np.column_stack(vectors), outputs[keep],
                        tuple(names[k] for k in keep), sensors,
-                       (*recording.history, *notes, *dropped), (*recording.warnings, *dropped))
+                       (*recording.history, *notes, *dropped),
+                       (*recording.warnings, *([note] if note else []), *dropped))

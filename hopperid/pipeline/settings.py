@@ -53,9 +53,9 @@ class PipelineSection:
 
 @dataclass(frozen=True)
 class IngestSettings:
-    """``[ingest]``: ``time_base`` is ``"strict"`` or ``"interpolate"``."""
+    """``[ingest]``: ``time_base`` is ``"interpolate"`` (default) or ``"strict"``."""
 
-    time_base: str = "strict"
+    time_base: str = "interpolate"
 
 
 @dataclass(frozen=True)
@@ -276,7 +276,7 @@ def _test_spec(r: _Reader, base: Path, i: int, item: Any) -> tuple[str, ...]:
 
 _SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
     "pipeline": (("name", "setup", "model", "logs", "out"), _pipeline),
-    "ingest": (("time_base",), lambda r: IngestSettings(r.choice("time_base", TIME_BASES, "strict"))),
+    "ingest": (("time_base",), lambda r: IngestSettings(r.choice("time_base", TIME_BASES, "interpolate"))),
     "frf": (("band_hz",), lambda r: FrfSettings(r.pair("band_hz", float, FrfSettings.band_hz))),
     "identify": (("method", "orders"), _identify),
     "update": (("free", "band_hz", "regularization"), _update),

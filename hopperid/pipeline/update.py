@@ -68,7 +68,7 @@ def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Mo
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
-                     time_base: str = "strict", excitation: str = "auto", **options
+                     time_base: str = "interpolate", excitation: str = "auto", **options
                      ) -> UpdateResult:
     """Read the logs, estimate each test's FRF and update the model (no modal step)."""
     chain = build_basis(model).chain

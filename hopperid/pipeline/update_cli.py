@@ -71,6 +71,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="operating frequency for the margins (default 7.96 Hz)")
     p.add_argument("--regularization", type=float, default=0.0,
                    help="Tikhonov weight toward the starting values (default 0)")
-    p.add_argument("--time-base", choices=("strict", "interpolate"), default="strict")
+    p.add_argument("--time-base", choices=("interpolate", "strict"), default="interpolate",
+                   help="streams off one time base: interpolate onto one grid (warned, "
+                   "recorded) or refuse (strict)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_update)
