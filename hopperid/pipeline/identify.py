@@ -460,9 +460,18 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
             continue
         excited = _excited(model_modes, tests, k)
         f_k = model_modes.frequency_hz[k]
-        near = [u for u in unresolved if abs(u["frequency_hz"] / f_k - 1) < 0.15]
+        near = sorted((u for u in unresolved if abs(u["frequency_hz"] / f_k - 1) < 0.15),
+                      key=lambda u: abs(u["frequency_hz"] - f_k))
+        unpaired = sorted((m for m in paired if m.model_mode is None
+                           and abs(m.frequency_hz / f_k - 1) < 0.1),
+                          key=lambda m: abs(m.frequency_hz - f_k))
         all_refs = ", ".join(sorted({n for t in tests for n in t.measurement.input_names}))
-        if not excited:
+        if unpaired:
+            why = ("its shape is not known on the model coordinates (too few sensors)"
+                   if unpaired[0].shape is None else f"its shape's MAC is below {min_mac:g}")
+            reason = (f"a mode identified at {unpaired[0].frequency_hz:.3f} Hz may be this one "
+                      f"but is not paired: {why}")
+        elif not excited:
             reason = f"not excited by {all_refs}"
         elif near:
             reason = (f"excited by {', '.join(excited)} but not resolved: candidate at "

@@ -87,10 +87,6 @@ def test_one_sensor_cannot_map_shapes_and_says_so(one_sensor_identification, cam
     assert_modes_are_true(identification, true_modes(campaign.model, campaign.truth("sweep")))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: with one sensor the 6.06 and 33.89 Hz modes are identified but left unpaired "
-    "(no shapes), and not_observed still calls model modes 1 and 7 'not identified (too weak "
-    "against the noise, or not separated)'"))
 def test_one_sensor_does_not_call_identified_modes_unidentified(one_sensor_identification, campaign):
     truth_modes = true_modes(campaign.model, campaign.truth("sweep"))
     reasons = {n["model_mode"]: n["reason"] for n in one_sensor_identification.not_observed}

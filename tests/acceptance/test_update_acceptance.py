@@ -111,9 +111,5 @@ def test_soft_support_names_what_no_frf_can_determine(soft_update, campaign):
     assert set(names) == set(FREE)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: FRF error 5.79 dB (nominal) -> 10.04 dB (updated, within 0.3 % of the truth): "
-    "frf_error_db skips lines where the model predicts exactly 0, so the symmetric nominal "
-    "model is scored without the y channels of the magnet test and the updated one with them"))
 def test_soft_support_update_lowers_the_frf_error(soft_update):
     assert soft_update.frf_error_db_after["all"] <= soft_update.frf_error_db_before["all"]
