@@ -228,13 +228,28 @@ def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
                                damping_ratio=float(-pole.real / abs(pole)))
 
 
+def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
+    """``H_variance`` with a running median over ``lines`` frequency lines.
+
+    An averaged estimate's variance comes from the residual noise spectrum, which is
+    smooth in truth but, from a few averages, as noisy as the FRF itself; weighting a fit
+    by that raw estimate biases it (lines whose noise came out low count too much). Whole
+    record (sweep) variances come from a smooth noise spectrum already and are kept.
+    """
+    from scipy.ndimage import median_filter
+
+    if estimate.n_averages <= 1:
+        return np.asarray(estimate.H_variance)
+    return median_filter(np.asarray(estimate.H_variance), size=(1, 1, lines), mode="nearest")
+
+
 def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float],
                  orders: Sequence[int]) -> ModalResult:
     """Modes of one FRF estimate, with the exponential window's damping removed."""
     if method == "plscf":
         # H_variance is that of each of Re H and Im H; the modal stage takes E|dH|^2
         result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
-                                orders=orders, variance=2 * estimate.H_variance)
+                                orders=orders, variance=2 * stabilized_variance(estimate))
     elif method == "era":
         result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
     elif method == "peak":

@@ -13,14 +13,16 @@ from pathlib import Path
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
 from hopperid.model import Model, build_basis
-from hopperid.pipeline.identify import Identification, test_frf
+from hopperid.pipeline.identify import Identification, stabilized_variance, test_frf
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
-from hopperid.updating.problem import FrfTest, frf_test_from_estimate
+from hopperid.updating.problem import FrfTest
 from hopperid.updating.update import UpdateResult, update_model
 
 
 def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
     """One FrfTest per (measurement, FRF estimate), named ``<log>:<references>``.
+
+    Weighted by :func:`~hopperid.pipeline.identify.stabilized_variance`.
 
     Hammer FRFs taken with an exponential window are left out (the window changes the
     structure's apparent damping), with a clear error if nothing is left.
@@ -32,7 +34,9 @@ def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]
         if tau is not None and np.isfinite(tau):
             skipped.append(name)
             continue
-        tests.append(frf_test_from_estimate(name, estimate, m.input_vectors, m.sensors))
+        tests.append(FrfTest(name, estimate.frequency_hz, estimate.H,
+                             stabilized_variance(estimate), m.input_vectors, m.sensors,
+                             estimate.coherence, int(estimate.n_averages)))
     if not tests:
         raise UpdateError(f"no test to update on: {', '.join(skipped)} used an exponential "
                           "window; record impacts far enough apart for the response to decay")

@@ -24,17 +24,20 @@ from hopperid.updating.problem import UpdateProblem, linear_model, predict
 def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
     """Coherence-weighted rms of ``20 log10 |H_model / H_meas|`` [dB], per test and "all".
 
-    Scored on the lines where the measurement stands out of its noise (``|H| > 3 sigma``),
-    the same lines whatever ``theta``, so before and after compare; a model that predicts
-    nothing there scores its floor of 1e-30.
+    Both magnitudes are floored at the line's noise std ``sigma`` (``20 log10(max(|h|,
+    sigma) / max(|H|, sigma))``), so a line that only holds noise scores about 0 dB whatever
+    the model predicts there, and every line with data is scored the same way before and
+    after an update.
     """
     lm = linear_model(problem, theta)
     out, num, den = {}, 0.0, 0.0
     for arrays in problem.tests:
         h = predict(lm, arrays)[0]
-        ok = (arrays.weight > 0) & (np.abs(arrays.H) * arrays.weight > 3.0)
+        ok = arrays.weight > 0
+        sigma = 1.0 / np.where(ok, arrays.weight, 1.0)
         e = np.zeros(h.shape)
-        e[ok] = 20.0 * np.log10(np.maximum(np.abs(h[ok]), 1e-30) / np.abs(arrays.H[ok]))
+        e[ok] = 20.0 * np.log10(np.maximum(np.abs(h), sigma)[ok]
+                                / np.maximum(np.abs(arrays.H), sigma)[ok])
         w = np.where(ok, arrays.coherence, 0.0)
         a, b = float(np.sum(w * e ** 2)), float(np.sum(w))
         out[arrays.name] = float(np.sqrt(a / b)) if b > 0 else float("nan")
