@@ -9,8 +9,8 @@ Scenarios (:data:`LOGS`)
 - ``sweep``: 60 s linear chirp 2-45 Hz of the magnet (0.5 N, the rig's default, which keeps
   the rod accelerometer within its +-16 g), 200 Hz, the bundled setup's sensors
   (300e-6 m/s^2/sqrt(Hz), 16 bits).
-- ``hammer``: 60 s of impacts at the setup's hammer point, oversample 8 (as the bundled
-  sample campaign, ``data/make_sample_data.py``).
+- ``hammer``: 120 s of impacts (10) at the setup's hammer point, oversample 8 (as the
+  bundled sample campaign, ``data/make_sample_data.py``, but twice as long).
 - ``quiet_sweep``: the sweep on a low-noise setup (:func:`quiet_setup_text`: IEPE-grade
   100e-6 m/s^2/sqrt(Hz), 24 bits, the rod sensor's range raised to 100 g) at 2 N, which puts
   the weakly excited modes at a per-line SNR of about 7-10 (:func:`modal_snr`).
@@ -76,7 +76,9 @@ class LogSpec:
 
 LOGS = {
     "sweep": LogSpec("chirp", 1, TRUE),
-    "hammer": LogSpec("hammer", 2, TRUE, options=RigOptions(oversample=8)),
+    # 10 impacts: with 5 (60 s) the heavily damped 14.6 Hz mode's frequency has a std of
+    # 0.11 % at this noise, too wide for the 0.2 % acceptance (measured +0.27 % at seed 2)
+    "hammer": LogSpec("hammer", 2, TRUE, duration_s=120.0, options=RigOptions(oversample=8)),
     "quiet_sweep": LogSpec("chirp", 1, TRUE, setup="quiet", options=RigOptions(amplitude_n=2.0)),
     "soft_sweep": LogSpec("chirp", 11, SOFT),
     "soft_hammer": LogSpec("hammer", 12, SOFT, options=RigOptions(oversample=8)),

@@ -110,11 +110,7 @@ def test_scenario_weak_mode_snr(sweep_case, campaign):
 
 # ------------------------------------------------------------------ sweep + hammer
 
-XFAIL_14_6 = pytest.mark.xfail(strict=True, reason=(
-    "measured: 14.654 Hz vs true 14.614 Hz, +0.27 % (> 0.2 %); the hammer log's estimate, "
-    "whose own std is 0.111 % (2.5 sigma off): 5 impacts in 60 s at the bundled noise"))
-CASES = [pytest.param(k, q, marks=XFAIL_14_6 if (k, q) == (3, "frequency") else ())
-         for k in range(7) for q in ("frequency", "damping")]
+CASES = [pytest.param(k, q) for k in range(7) for q in ("frequency", "damping")]
 
 
 @pytest.mark.parametrize("k, quantity", CASES)
