@@ -4,7 +4,7 @@ Run from the repository root: ``python benchmarks/bench_identify.py [--cli-runs 
 Needs ``pip install sdypy-EMA`` (benchmark only, not a project dependency).
 
 The logs are those of the acceptance tests (``tests/acceptance/rig_logs.py``: a 60 s
-chirp of the magnet and a 60 s hammer test on the worn rig, fixed seeds), simulated into
+chirp of the magnet and a 120 s hammer test on the worn rig, fixed seeds), simulated into
 a temporary folder. Every method gets the same FRFs: those of the Identification's tests
 (``Identification.tests[i].frf``), band 2-45 Hz.
 
@@ -45,6 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hopperid.model import assemble, get_parameter, modal_analysis, set_parameters  # noqa: E402
+from hopperid.modal.plscf import plscf_diagram, plscf_poles  # noqa: E402
 from hopperid.modal.era import frf_to_irf  # noqa: E402
 from hopperid.pipeline.identify import identify_frf, identify_logs  # noqa: E402
 from hopperid.pipeline.update import update_from_identification  # noqa: E402
@@ -81,6 +82,19 @@ def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, floa
     # a window with no stable pole gives 0; the same pole picked for two modes counts once
     picked = sorted({(float(f), float(z)) for f, z in zip(model.nat_freq, model.nat_xi) if f > 0})
     return np.array([p[0] for p in picked]), np.array([p[1] for p in picked]), seconds
+
+
+def sdypy_poles_time(frf) -> float:
+    """Seconds of sdypy-EMA's LSCF pole estimation alone (``get_poles``), orders 2-40."""
+    import sdypy.EMA as EMA
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
+        model = EMA.Model(frf=frf.H[:, 0, :], freq=frf.frequency_hz, lower=BAND[0],
+                          upper=BAND[1], pol_order_high=max(ORDERS) // 2, frf_form="accelerance")
+        model.get_poles(method="lscf", show_progress=False)
+    return time.perf_counter() - t0
 
 
 def run_era(frf, order: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -166,6 +180,17 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
         for test in ident.tests:
             identify_frf(test.frf, "plscf", BAND, ORDERS)
     t_modal = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for test in ident.tests:       # the pLSCF stabilization diagram alone, as sdypy's LSCF
+        plscf_diagram(test.frf.frequency_hz, test.frf.H, band_hz=BAND, orders=ORDERS,
+                      variance=2 * test.frf.H_variance)
+    t_diagram = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for test in ident.tests:       # pole estimation alone at sdypy's orders (even, 2-40)
+        plscf_poles(test.frf.frequency_hz, test.frf.H, range(2, max(ORDERS) + 1, 2),
+                    band_hz=BAND, variance=2 * test.frf.H_variance)
+    t_poles = time.perf_counter() - t0
+    t_sdypy_poles = sum(sdypy_poles_time(test.frf) for test in ident.tests)
     nominal = modal_analysis(assemble(model)).frequency_hz
     excited = [excited_nominal_modes(model, t.measurement.input_vectors[:, 0]) for t in ident.tests]
     modes = list(range(len(truth.frequency_hz))) if len(names) > 1 else \
@@ -174,7 +199,9 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
     hop_f = np.array([m.frequency_hz for m in ident.modes])
     hop_z = np.array([m.damping_ratio for m in ident.modes])
     rows = [("hopperid identify_logs", hop_f, hop_z, t_hop, 0),
-            ("  (its modal step alone)", hop_f, hop_z, t_modal, 0)]
+            ("  (its modal step alone)", hop_f, hop_z, t_modal, 0),
+            ("  (its pLSCF diagram alone)", hop_f, hop_z, t_diagram, 0),
+            ("  (its pLSCF poles, even orders)", hop_f, hop_z, t_poles, 0)]
     sd, era40, era_n = [], [], []
     for test, ex in zip(ident.tests, excited):
         test_modes = sorted({truth.nearest(nominal[j]) for j in ex} & set(modes))
@@ -189,6 +216,8 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
         rows += [(f"{name.split(' r=')[0]} hammer only", *combine(runs[1:], {k: 0 for k in modes}, truth, modes))
                  for name, runs in list(peers.items())[:2]]
     print_table(label, truth, modes, rows)
+    print(f"   pole estimation alone, orders 2-40 (even): hopperid {1e3 * t_poles:.1f} ms, "
+          f"sdypy-EMA get_poles {1e3 * t_sdypy_poles:.1f} ms")
     for n in ident.not_observed:
         print(f"   hopperid not observed: model mode {n['model_mode'] + 1} "
               f"({n['frequency_hz']:.2f} Hz): {n['reason']}")
@@ -242,7 +271,7 @@ def main() -> None:
         campaign = Campaign(Path(tmp))
         scenario("60 s sweep alone, bundled noise, 0.5 N", campaign, ["sweep"], "bundled")
         scenario("60 s sweep alone, low-noise setup, 2 N", campaign, ["quiet_sweep"], "quiet")
-        both = scenario("60 s sweep + 60 s hammer", campaign, ["sweep", "hammer"], "bundled")
+        both = scenario("60 s sweep + 120 s hammer (10 impacts)", campaign, ["sweep", "hammer"], "bundled")
         true = dict(campaign.truth("hammer").true_parameters)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

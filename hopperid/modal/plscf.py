@@ -37,39 +37,81 @@ def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
     """Weighted frequency sums ``sum_k w^2 g_k z_k^d`` for lags ``d = -n_max..n_max``.
 
     Returns ``rho[o, d]`` (g = 1), ``sigma[o, j, d]`` (g = H_oj) and ``tau[o, i, j, d]``
-    (g = conj(H_oi) H_oj).
+    (g = conj(H_oi) H_oj), by :func:`_lag_sums`.
     """
-    lags = np.arange(-n_max, n_max + 1)
-    E = np.exp(1j * np.outer(omega * dt, lags))  # (n_f, 2 n_max + 1)
     w2 = w**2
     n_out, n_in, _ = H.shape
-    rho = w2 @ E
-    sigma = (w2[:, None, :] * H).reshape(n_out * n_in, -1) @ E
+    sums = _lag_sums(omega * dt, n_max)
+    rho = sums(w2)
+    sigma = sums((w2[:, None, :] * H).reshape(n_out * n_in, -1))
     prod = np.conj(H)[:, :, None, :] * H[:, None, :, :] * w2[:, None, None, :]
-    tau = prod.reshape(n_out * n_in * n_in, -1) @ E
+    tau = sums(prod.reshape(n_out * n_in * n_in, -1))
     return rho, sigma.reshape(n_out, n_in, -1), tau.reshape(n_out, n_in, n_in, -1)
 
 
-def _reduced_normal_matrix(sums: tuple[np.ndarray, np.ndarray, np.ndarray],
-                           order: int, n_max: int) -> np.ndarray:
-    """``M = sum_o (T_o - S_o^T R_o^-1 S_o)`` for one order, shape ((n+1)m, (n+1)m)."""
+def _lag_sums(phase: np.ndarray, n_max: int):
+    """A function ``g[..., k] -> sum_k g_k exp(i phase_k d)`` for ``d = -n_max..n_max``.
+
+    On a grid of whole multiples of one step (``phase_k = pi m_k / m_max``, lines from a
+    DFT) the sums are one FFT of the zero-padded lines; otherwise powers of ``z`` are
+    formed by a running product and multiplied out.
+    """
+    step = phase[1] - phase[0] if phase.size > 1 else 0.0
+    m = phase / step if step > 0 else np.zeros(0)
+    lags = np.arange(-n_max, n_max + 1)
+    if step > 0 and np.allclose(m, np.round(m), atol=1e-6) and \
+            abs(np.round(m[-1]) * step - np.pi) < 1e-9 * np.pi:
+        m = np.round(m).astype(int)
+        n_fft = max(2 * int(m[-1]), 2 * n_max + 1)
+
+        def by_fft(g: np.ndarray) -> np.ndarray:
+            padded = np.zeros((*g.shape[:-1], n_fft), dtype=complex)
+            padded[..., m] = g
+            return (np.fft.ifft(padded, axis=-1) * n_fft)[..., lags % n_fft]
+        return by_fft
+    z = np.exp(1j * phase)
+    pos = np.cumprod(np.column_stack([np.ones_like(z), np.repeat(z[:, None], n_max, axis=1)]),
+                     axis=1)                                   # z^0..z^n_max
+    powers = np.concatenate([np.conj(pos[:, :0:-1]), pos], axis=1)
+
+    def by_product(g: np.ndarray) -> np.ndarray:
+        return g @ powers
+    return by_product
+
+
+def _reduced_normal_matrices(sums: tuple[np.ndarray, np.ndarray, np.ndarray],
+                             orders: Sequence[int], n_max: int) -> list[np.ndarray]:
+    """``M_n = sum_o (T_o - S_o^T R_o^-1 S_o)`` for every order n, each ((n+1)m, (n+1)m).
+
+    ``R``, ``S`` and ``T`` of order n are the leading blocks of those of the highest order,
+    and so is the Cholesky factor ``L`` of ``R``: with ``Y = L^-1 S`` formed once,
+    ``S_n^T R_n^-1 S_n = Y_n^T Y_n`` for the leading block ``Y_n`` of ``Y``.
+    """
     rho, sigma, tau = sums
     n_out, n_in = sigma.shape[:2]
-    r = np.arange(order + 1)
+    r = np.arange(n_max + 1)
     lag = r[None, :] - r[:, None] + n_max  # [r, s] -> index of lag s - r
     R = rho[:, lag].real  # (o, n+1, n+1)
     S = -sigma[:, :, lag].real  # (o, j, r, s)
-    S = S.transpose(0, 2, 3, 1).reshape(n_out, order + 1, (order + 1) * n_in)
-    T = tau[:, :, :, lag].real  # (o, i, j, r, s)
-    T = T.transpose(0, 3, 1, 4, 2).reshape(n_out, (order + 1) * n_in, (order + 1) * n_in)
-    RinvS = np.linalg.solve(R, S)
-    return np.sum(T - np.swapaxes(S, 1, 2) @ RinvS, axis=0)
+    S = S.transpose(0, 2, 3, 1).reshape(n_out, n_max + 1, (n_max + 1) * n_in)
+    T = np.sum(tau[:, :, :, lag].real, axis=0)  # (i, j, r, s)
+    T = T.transpose(2, 0, 3, 1).reshape((n_max + 1) * n_in, (n_max + 1) * n_in)
+    Y = np.linalg.solve(np.linalg.cholesky(R), S)          # (o, n+1, (n+1) m)
+    out = []
+    for n in orders:
+        k = (n + 1) * n_in
+        Yn = Y[:, : n + 1, :k].reshape(-1, k)
+        out.append(T[:k, :k] - Yn.T @ Yn)
+    return out
 
 
 def _denominator(M: np.ndarray, order: int, n_in: int) -> np.ndarray:
     """Denominator coefficients ``alpha[r]`` (n_in x n_in), r = 0..order, alpha[order] = I."""
     k = order * n_in
-    low = -np.linalg.lstsq(M[:k, :k], M[:k, k:], rcond=None)[0]
+    try:
+        low = -np.linalg.solve(M[:k, :k], M[:k, k:])
+    except np.linalg.LinAlgError:           # singular at an order too high for the data
+        low = -np.linalg.lstsq(M[:k, :k], M[:k, k:], rcond=None)[0]
     alpha = np.concatenate([low, np.eye(n_in)], axis=0)
     return alpha.reshape(order + 1, n_in, n_in)
 
@@ -81,7 +123,11 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
     C = np.zeros((k, k))
     C[:-n_in, n_in:] = np.eye(k - n_in)
     C[-n_in:, :] = -np.concatenate([a.T for a in alpha[:-1]], axis=1)
-    z, V = np.linalg.eig(C)
+    if n_in == 1:                # one reference: participation is a scalar, no vectors needed
+        z = np.linalg.eigvals(C)
+        V = np.ones((1, z.size), dtype=complex)
+    else:
+        z, V = np.linalg.eig(C)
     with np.errstate(divide="ignore"):
         poles = np.log(z.astype(complex)) / dt
     return poles, V[:n_in, :]
@@ -134,8 +180,8 @@ def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], 
     n_max = orders[-1]
     sums = _toeplitz_sums(2 * np.pi * f[mask], Hb, w, dt, n_max)
     out = []
-    for n in orders:
-        alpha = _denominator(_reduced_normal_matrix(sums, n, n_max), n, H.shape[1])
+    for n, M in zip(orders, _reduced_normal_matrices(sums, orders, n_max)):
+        alpha = _denominator(M, n, H.shape[1])
         poles, L = _keep_band(*_companion_poles(alpha, dt), band)
         out.append((n, poles, L))
     return out
