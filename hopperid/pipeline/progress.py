@@ -44,9 +44,11 @@ class StderrProgress(Progress):
         Put before every line (e.g. ``"hopperid run: "``).
     """
 
-    def __init__(self, stream: TextIO | None = None, prefix: str = ""):
+    def __init__(self, stream: TextIO | None = None, prefix: str = "", width: int = 20):
         self._stream = stream
         self._prefix = prefix
+        self._width = width
+        self._started: float | None = None
 
     def _write(self, text: str) -> None:
         stream = self._stream or sys.stderr
@@ -65,7 +67,17 @@ class StderrProgress(Progress):
         self._write(f"{label}: done in {time.perf_counter() - start:.1f} s")
 
     def count(self, done: int, total: int, label: str = "") -> None:
-        self._write(f"[{done}/{total}] {label}".rstrip())
+        """A bar with the count, the share done and the time left at the rate so far."""
+        now = time.perf_counter()
+        if self._started is None or done <= 1:
+            self._started = now
+        filled = int(round(self._width * done / max(total, 1)))
+        bar = "#" * filled + "-" * (self._width - filled)
+        elapsed = now - self._started
+        eta = f", about {elapsed / (done - 1) * (total - done):.0f} s left" if 1 < done < total \
+            else ""
+        self._write(f"[{bar}] {done}/{total} ({100 * done / max(total, 1):.0f} %){eta} "
+                    f"{label}".rstrip())
 
     def note(self, text: str) -> None:
         self._write(text)
