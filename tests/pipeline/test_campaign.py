@@ -97,7 +97,7 @@ def test_campaign_cli(tmp_path, monkeypatch, capsys):
     assert main(["campaign", str(path), "--serial", "--no-plots"]) == 1
     out, err = capsys.readouterr()
     assert "7 tests on serial" in out and "FAILED test001" in out and "LogFormatError" in out
-    assert "[7/7]" in err
+    assert "7/7 (100 %)" in err
     assert "support.c_x value changes" in out
 
 
