@@ -92,7 +92,8 @@ class TestSetup:
     ----------
     path : Path
     model : Path
-        The rig's model file, resolved against the setup file's folder.
+        The rig's model file, resolved against the setup file's folder (or, when no file
+        is there, against the working directory).
     sensors : tuple of Sensor
     excitations : tuple of Excitation
     """
@@ -220,7 +221,17 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
     named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
     _unique(path, named, "name")
     _unique(path, [(w.replace(".name", ".topic"), x.topic) for (w, _), x in zip(named, [*sensors, *excitations])], "topic")
-    return TestSetup(path=path, model=(path.parent / rig["model"]).resolve(), sensors=tuple(sensors), excitations=tuple(excitations))
+    return TestSetup(path=path, model=_model_path(path, rig["model"]), sensors=tuple(sensors),
+                     excitations=tuple(excitations))
+
+
+def _model_path(path: Path, model: str) -> Path:
+    """``rig.model`` against the setup file's folder; if no file is there but one is at
+    the same path from the working directory (a setup written for the repository root),
+    that one."""
+    beside = (path.parent / model).resolve()
+    from_cwd = Path(model).resolve()
+    return from_cwd if not beside.exists() and from_cwd.exists() else beside
 
 
 def load_setup(path: str | Path) -> TestSetup:

@@ -40,8 +40,11 @@ def _load(tmp_path, text):
 
 
 def test_the_documented_example_parses_exactly(tmp_path):
+    beside = tmp_path / "data/models/scaled_hopper.toml"
+    beside.parent.mkdir(parents=True)
+    beside.write_text("")
     s = _load(tmp_path, EXAMPLE)
-    assert s.model == (tmp_path / "data/models/scaled_hopper.toml").resolve()
+    assert s.model == beside.resolve()
     (s1,) = s.sensors
     assert (s1.name, s1.topic, s1.body, s1.position_m, s1.axes) == ("s1", "/rig/imu/s1", "hopper", (0.110, 0.260, -0.153), ("x", "y", "z"))
     assert s1.fields == ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
@@ -79,3 +82,14 @@ def test_bad_files_name_the_file_and_key(tmp_path, old, new, message):
 def test_invalid_toml(tmp_path):
     with pytest.raises(SetupFileError, match=r"setup\.toml: not valid TOML"):
         _load(tmp_path, "[rig\n")
+
+
+def test_model_path_falls_back_to_the_working_directory(tmp_path, monkeypatch):
+    # a setup written for the repository root, kept elsewhere: rig.model is found from the cwd
+    root = tmp_path / "repo"
+    (root / "data/models").mkdir(parents=True)
+    (root / "data/models/scaled_hopper.toml").write_text("")
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(root)
+    s = _load(tmp_path / "elsewhere", EXAMPLE)
+    assert s.model == (root / "data/models/scaled_hopper.toml").resolve()
