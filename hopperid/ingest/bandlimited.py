@@ -70,3 +70,22 @@ def fractional_delay(values: np.ndarray, shift: float) -> np.ndarray:
     spectrum = np.fft.rfft(values, n=2 * n, axis=1)
     f = np.fft.rfftfreq(2 * n)
     return np.fft.irfft(spectrum * np.exp(2j * np.pi * f * shift), n=2 * n, axis=1)[:, :n]
+
+
+def sinc_interpolate(values: np.ndarray, positions: np.ndarray, half_width: int = 16,
+                     beta: float = 8.0) -> np.ndarray:
+    """``values[channel, sample]`` at fractional sample ``positions`` (Kaiser-windowed sinc,
+    ``2 * half_width`` taps; for slightly different rates, e.g. clock drift). Positions
+    outside the record give NaN."""
+    n = values.shape[1]
+    base = np.floor(positions).astype(np.int64)
+    taps = np.arange(-half_width + 1, half_width + 1)
+    idx = base[:, None] + taps[None, :]                       # (n_out, taps)
+    d = positions[:, None] - idx
+    window = np.i0(beta * np.sqrt(np.clip(1 - (d / half_width) ** 2, 0, None))) / np.i0(beta)
+    kernel = np.sinc(d) * window
+    kernel /= kernel.sum(axis=1, keepdims=True)
+    inside = (positions >= 0) & (positions <= n - 1)
+    out = np.einsum("cok,ok->co", values[:, np.clip(idx, 0, n - 1)], kernel)
+    out[:, ~inside] = np.nan
+    return out

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from hopperid.errors import StreamError
-from hopperid.ingest.bandlimited import fill_gaps, fractional_delay
+from hopperid.ingest.bandlimited import fill_gaps, fractional_delay, sinc_interpolate
 from hopperid.ingest.recording import Recording, Stream, get_stream, make_stream
 
 METHODS = ("linear", "nearest", "previous", "bandlimited")
@@ -59,11 +59,12 @@ def _restream(s: Stream, stamp_ns: np.ndarray, values: np.ndarray) -> Stream:
 def _bandlimited(s: Stream, grid_ns: np.ndarray) -> np.ndarray:
     """Fill the stream's gaps (Wiener), then shift it onto ``grid_ns`` (FFT delay).
 
-    Only for a grid at the stream's own rate; other rates fall back to linear.
+    A grid within 1 % of the stream's rate is reached by an FFT delay (same rate) or a
+    windowed-sinc interpolation (clock drift); other rates fall back to linear.
     """
     period = 1e9 / s.checks.sample_rate_hz
     grid_period = float(np.median(np.diff(grid_ns))) if grid_ns.size > 1 else period
-    if abs(grid_period / period - 1) > 1e-6:
+    if abs(grid_period / period - 1) > 0.01:
         return _resample(s, grid_ns, "linear")
     slots = np.rint((s.stamp_ns - s.stamp_ns[0]) / period).astype(np.int64)
     known = np.zeros(slots[-1] + 1, bool)
@@ -71,9 +72,11 @@ def _bandlimited(s: Stream, grid_ns: np.ndarray) -> np.ndarray:
     own = np.zeros((len(s.channels), known.size))
     own[:, slots] = s.values
     own = fill_gaps(own, known)
-    position = (grid_ns[0] - s.stamp_ns[0]) / period        # in own samples
-    whole = int(np.floor(position))
-    shifted = fractional_delay(own, position - whole) if position != whole else own
+    positions = (grid_ns - s.stamp_ns[0]) / period           # in own samples
+    if abs(grid_period / period - 1) > 1e-9:                   # another rate: clock drift
+        return sinc_interpolate(own, positions)
+    whole = int(np.floor(positions[0]))
+    shifted = fractional_delay(own, positions[0] - whole) if positions[0] != whole else own
     return shifted[:, whole:whole + grid_ns.size]
 
 

@@ -36,3 +36,13 @@ def test_fractional_delay_is_exact_for_band_limited_content():
     expected = sines(t + shift / FS)
     inner = slice(400, -400)                                      # away from the record ends
     np.testing.assert_allclose(moved[:, inner], expected[:, inner], atol=2e-3 * 71)
+
+
+def test_sinc_interpolation_follows_a_drifting_clock():
+    from hopperid.ingest.bandlimited import sinc_interpolate
+
+    t = np.arange(4000) / FS
+    positions = np.arange(3000) * (1 + 1e-4) + 300.37           # 100 ppm faster, offset
+    got = sinc_interpolate(sines(t), positions)
+    expected = sines(positions / FS)
+    np.testing.assert_allclose(got, expected, atol=3e-3 * 71)
