@@ -45,6 +45,8 @@ def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
     rho = sums(w2)
     sigma = sums((w2[:, None, :] * H).reshape(n_out * n_in, -1))
     prod = np.conj(H)[:, :, None, :] * H[:, None, :, :] * w2[:, None, None, :]
+    if n_in == 1:                                   # |H|^2 w^2 is real
+        prod = prod.real
     tau = sums(prod.reshape(n_out * n_in * n_in, -1))
     return rho, sigma.reshape(n_out, n_in, -1), tau.reshape(n_out, n_in, n_in, -1)
 
@@ -65,8 +67,11 @@ def _lag_sums(phase: np.ndarray, n_max: int):
         n_fft = max(2 * int(m[-1]), 2 * n_max + 1)
 
         def by_fft(g: np.ndarray) -> np.ndarray:
-            padded = np.zeros((*g.shape[:-1], n_fft), dtype=complex)
+            padded = np.zeros((*g.shape[:-1], n_fft), dtype=g.dtype)
             padded[..., m] = g
+            if np.isrealobj(g):        # real g: half the work, negative lags by conjugation
+                pos = np.conj(np.fft.rfft(padded, axis=-1)[..., : n_max + 1])
+                return np.concatenate([np.conj(pos[..., :0:-1]), pos], axis=-1)
             return (np.fft.ifft(padded, axis=-1) * n_fft)[..., lags % n_fft]
         return by_fft
     z = np.exp(1j * phase)
