@@ -67,15 +67,23 @@ def excited_nominal_modes(model, input_vector: np.ndarray) -> list[int]:
     return [int(k) for k in np.flatnonzero(part > 1e-3 * part.max())]
 
 
-def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, float]:
+def sdypy_poles(frf):
+    """sdypy-EMA's LSCF poles over orders 2-40 (``pol_order_high=20``): the model object."""
     import sdypy.EMA as EMA
 
-    t0 = time.perf_counter()
     with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
         warnings.simplefilter("ignore")
         model = EMA.Model(frf=frf.H[:, 0, :], freq=frf.frequency_hz, lower=BAND[0],
                           upper=BAND[1], pol_order_high=max(ORDERS) // 2, frf_form="accelerance")
         model.get_poles(method="lscf", show_progress=False)
+    return model
+
+
+def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, float]:
+    t0 = time.perf_counter()
+    model = sdypy_poles(frf)
+    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
         model.select_closest_poles(approx_hz, f_window=1.0)
         model.get_constants(whose_poles="own")
     seconds = time.perf_counter() - t0
@@ -86,14 +94,8 @@ def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, floa
 
 def sdypy_poles_time(frf) -> float:
     """Seconds of sdypy-EMA's LSCF pole estimation alone (``get_poles``), orders 2-40."""
-    import sdypy.EMA as EMA
-
     t0 = time.perf_counter()
-    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
-        warnings.simplefilter("ignore")
-        model = EMA.Model(frf=frf.H[:, 0, :], freq=frf.frequency_hz, lower=BAND[0],
-                          upper=BAND[1], pol_order_high=max(ORDERS) // 2, frf_form="accelerance")
-        model.get_poles(method="lscf", show_progress=False)
+    sdypy_poles(frf)
     return time.perf_counter() - t0
 
 
