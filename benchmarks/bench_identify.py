@@ -187,12 +187,14 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
         plscf_diagram(test.frf.frequency_hz, test.frf.H, band_hz=BAND, orders=ORDERS,
                       variance=2 * test.frf.H_variance)
     t_diagram = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for test in ident.tests:       # pole estimation alone at sdypy's orders (even, 2-40)
-        plscf_poles(test.frf.frequency_hz, test.frf.H, range(2, max(ORDERS) + 1, 2),
-                    band_hz=BAND, variance=2 * test.frf.H_variance)
-    t_poles = time.perf_counter() - t0
-    t_sdypy_poles = sum(sdypy_poles_time(test.frf) for test in ident.tests)
+    t_poles = t_sdypy_poles = np.inf      # pole estimation alone at sdypy's orders, best of 5
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for test in ident.tests:
+            plscf_poles(test.frf.frequency_hz, test.frf.H, range(2, max(ORDERS) + 1, 2),
+                        band_hz=BAND, variance=2 * test.frf.H_variance)
+        t_poles = min(t_poles, time.perf_counter() - t0)
+        t_sdypy_poles = min(t_sdypy_poles, sum(sdypy_poles_time(test.frf) for test in ident.tests))
     nominal = modal_analysis(assemble(model)).frequency_hz
     excited = [excited_nominal_modes(model, t.measurement.input_vectors[:, 0]) for t in ident.tests]
     modes = list(range(len(truth.frequency_hz))) if len(names) > 1 else \
@@ -218,7 +220,7 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
         rows += [(f"{name.split(' r=')[0]} hammer only", *combine(runs[1:], {k: 0 for k in modes}, truth, modes))
                  for name, runs in list(peers.items())[:2]]
     print_table(label, truth, modes, rows)
-    print(f"   pole estimation alone, orders 2-40 (even): hopperid {1e3 * t_poles:.1f} ms, "
+    print(f"   pole estimation alone, orders 2-40 (even), best of 5: hopperid {1e3 * t_poles:.1f} ms, "
           f"sdypy-EMA get_poles {1e3 * t_sdypy_poles:.1f} ms")
     for n in ident.not_observed:
         print(f"   hopperid not observed: model mode {n['model_mode'] + 1} "

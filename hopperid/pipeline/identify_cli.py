@@ -8,7 +8,8 @@ import sys
 
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.pipeline.identify import EXCITATIONS, METHODS, Identification, \
+from hopperid.pipeline.frfs import EXCITATIONS
+from hopperid.pipeline.identify import METHODS, Identification, \
     identification_document, identify_logs
 
 

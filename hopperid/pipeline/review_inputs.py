@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from hopperid.ingest import Recording
-from hopperid.model import Model, assemble, build_basis, modal_analysis, set_parameters
+from hopperid.model import Model, assemble, build_basis, set_parameters
 from hopperid.model.sensors import specific_force_frf
 from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.settings import PipelineSettings

@@ -13,7 +13,8 @@ from pathlib import Path
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
 from hopperid.model import Model, build_basis
-from hopperid.pipeline.identify import Identification, stabilized_variance, test_frf
+from hopperid.pipeline.frfs import stabilized_variance, test_frf
+from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
 from hopperid.updating.problem import FrfTest
 from hopperid.updating.update import UpdateResult, update_model

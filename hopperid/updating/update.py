@@ -16,7 +16,6 @@ from types import MappingProxyType
 import numpy as np
 
 from hopperid.errors import UpdateError
-from hopperid.model.lagrange import assemble
 from hopperid.model.modes import PAPER_OPERATING_HZ, Margin
 from hopperid.model.parameters import set_parameters
 from hopperid.model.sensors import AccelerometerMap

@@ -1,0 +1,153 @@
+"""Test FRFs: the excitation classified from the force, the FRF estimator that suits it,
+and the variance that weights later fits.
+
+A sweep gets a whole-record estimate, a hammer test per-impact windows (no exponential
+window when the responses decay within them), random excitation Welch averages and a
+stepped sine harmonic fits (:mod:`hopperid.frf`).
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from hopperid.errors import IdentificationError
+from hopperid.frf import FrfEstimate, estimate_frf
+from hopperid.frf.impact import detect_impacts
+from hopperid.pipeline.measurement import Measurement
+
+EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
+
+
+def _peak_frequencies(blocks: np.ndarray, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dominant frequency [Hz] of each block (parabolic interpolation) and its power share."""
+    n = blocks.shape[1]
+    spectra = np.abs(np.fft.rfft(blocks * np.hanning(n), axis=1)) ** 2
+    k = np.clip(np.argmax(spectra[:, 1:-1], axis=1) + 1, 1, spectra.shape[1] - 2)
+    rows = np.arange(len(k))
+    a, b, c = (np.log(spectra[rows, k + d] + 1e-300) for d in (-1, 0, 1))
+    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1e-300, a - 2 * b + c)
+    share = spectra.max(1) / np.maximum(spectra.sum(1), 1e-300)
+    return (k + offset) * sample_rate_hz / n, share
+
+
+def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
+    """Guess the test type from the reference force: hammer, stepped-sine, chirp or random.
+
+    Impacts are short: under 2 % of the samples exceed a tenth of the peak. A sine-based
+    test has one dominant line per 2 s block; that line is piecewise constant for a
+    stepped sine (most block-to-block changes are tiny next to the jumps between steps)
+    and moves steadily for a chirp. Anything else is random.
+    """
+    x = np.asarray(force, dtype=float) - np.mean(force)
+    peak = np.max(np.abs(x))
+    if peak == 0:
+        raise IdentificationError("the excitation force is zero everywhere")
+    if np.mean(np.abs(x) > 0.1 * peak) < 0.02:
+        return "hammer"
+    n = max(int(2.0 * sample_rate_hz), 64)
+    blocks = x[: len(x) // n * n].reshape(-1, n)
+    power = np.sum(blocks ** 2, axis=1)
+    active = blocks[power > 0.1 * power.max()]
+    lines, share = _peak_frequencies(active, sample_rate_hz)
+    if len(active) < 3 or np.median(share) < 0.2:
+        return "random"
+    steps = np.abs(np.diff(lines))
+    flat = np.mean(steps < 0.1 * steps.max()) if steps.max() > 0 else 1.0
+    return "stepped-sine" if flat > 0.5 else "chirp"
+
+
+def _impact_window_s(force: np.ndarray, sample_rate_hz: float, longest_s: float = 20.0) -> float:
+    hits = detect_impacts(force, sample_rate_hz, window_s=0.2, pre_trigger_s=0.01).trigger_samples
+    if len(hits) < 2:
+        return min(longest_s, (len(force) - (hits[0] if len(hits) else 0)) / sample_rate_hz - 0.02)
+    return float(min(longest_s, 0.95 * np.min(np.diff(hits)) / sample_rate_hz))
+
+
+def decayed_within(m: Measurement, window_s: float, level: float = 0.05) -> bool:
+    """Whether the responses to every impact decay within ``window_s`` to ``level``.
+
+    Compares, per channel, the RMS over the last 0.5 s of each impact's window with the
+    RMS over the first 0.5 s after the trigger; channels that barely respond (below a
+    tenth of the strongest) are left out.
+    """
+    fs = m.sample_rate_hz
+    hits = detect_impacts(m.inputs[0], fs, window_s=window_s, pre_trigger_s=0.01).trigger_samples
+    n_half, n_win = int(0.5 * fs), int(window_s * fs)
+    ratios = []
+    for hit in hits:
+        early = np.sqrt(np.mean(m.outputs[:, hit:hit + n_half] ** 2, axis=1))
+        late = np.sqrt(np.mean(m.outputs[:, hit + n_win - n_half:hit + n_win] ** 2, axis=1))
+        strong = early > 0.1 * early.max()
+        ratios.append(np.max(late[strong] / early[strong]))
+    return bool(ratios) and float(np.median(ratios)) < level
+
+
+def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, float]) -> FrfEstimate:
+    """The FRF estimate that suits the test: whole-record for sweeps, impacts for hammers.
+
+    Hammer tests get no exponential window when the responses decay within the impact
+    window (then the FRF is that of the structure itself, comparable with a sweep's);
+    otherwise the estimator's exponential window, whose damping the modal step removes.
+    """
+    options: dict = {"frequency_range_hz": band_hz}
+    if excitation == "hammer":
+        options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
+        if decayed_within(m, options["window_s"]):
+            options["tau_s"] = np.inf
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        estimate = estimate_frf(m.inputs, m.outputs, m.sample_rate_hz, excitation, **options)
+    for text in summarize_warnings([str(w.message) for w in caught], m.channel_names):
+        warnings.warn(f"{', '.join(m.sources)}: {text}", stacklevel=2)
+    return estimate
+
+
+def summarize_warnings(messages: Sequence[str], channels: Sequence[str]) -> list[str]:
+    """Name channels instead of ``outputs[k]`` and fold warnings repeated over channels."""
+    folded: dict[str, list[str]] = {}
+    for text in messages:
+        match = re.match(r"outputs\[(\d+)\]: (.*)", text)
+        if not match:
+            folded.setdefault(text, [])
+            continue
+        k, rest = int(match.group(1)), match.group(2)
+        key = re.sub(r"[\d.]+( %)?", "#", rest).split(",")[0]
+        folded.setdefault(key, []).append(f"{channels[k]}: {rest}")
+    out = []
+    for key, items in folded.items():
+        if not items:
+            out.append(key)
+        elif len(items) <= 2:
+            out += items
+        else:
+            names = ", ".join(i.split(":")[0] for i in items)
+            out.append(f"{len(items)} channels ({names}): {items[0].split(': ', 1)[1]} (first shown)")
+    return out
+
+
+def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
+    """``H_variance`` with a running median over ``lines`` frequency lines.
+
+    An averaged estimate's variance comes from the residual noise spectrum, which is
+    smooth in truth but, from a few averages, as noisy as the FRF itself; weighting a fit
+    by that raw estimate biases it (lines whose noise came out low count too much). Whole
+    record (sweep) variances come from a smooth noise spectrum already and are kept.
+    """
+    from scipy.ndimage import median_filter
+
+    if estimate.n_averages <= 1:
+        return np.asarray(estimate.H_variance)
+    return median_filter(np.asarray(estimate.H_variance), size=(1, 1, lines), mode="nearest")
+
+
+def test_frf(m: Measurement, band_hz: tuple[float, float], excitation: str = "auto"
+             ) -> tuple[str, FrfEstimate]:
+    """The test's excitation type (classified from the force when "auto") and its FRF."""
+    kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
+    if kind not in EXCITATIONS:
+        raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")
+    return kind, estimate_test_frf(m, kind, band_hz)
