@@ -46,8 +46,13 @@ def log_bodies(rec: rr.RecordingStream, geometry: Geometry, root: str) -> None:
 
 
 def log_rest(rec: rr.RecordingStream, geometry: Geometry, root: str = "geometry") -> None:
-    """The rig at rest: bodies, sensors, supports (all static)."""
+    """The rig at rest: bodies (each box in its body's frame, placed by its rest
+    transform), sensors, supports (all static)."""
     log_bodies(rec, geometry, root)
+    for b, name in enumerate(geometry.body_names):
+        rest = geometry.rest_transforms[b]
+        rr.log(f"{root}/{slug(name)}", rr.Transform3D(translation=rest[:3, 3], mat3x3=rest[:3, :3]),
+               static=True, recording=rec)
     ground = geometry.support_points_m - (0.0, 0.0, SUPPORT_DROP_M)
     rr.log(f"{root}/supports", rr.LineStrips3D(np.stack([geometry.support_points_m, ground], 1),
                                                colors=(60, 60, 60), radii=0.004), static=True, recording=rec)
