@@ -23,24 +23,20 @@ from hopperid.updating.update import UpdateResult, update_model
 def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
     """One FrfTest per (measurement, FRF estimate), named ``<log>:<references>``.
 
-    Weighted by :func:`~hopperid.pipeline.identify.stabilized_variance`.
-
-    Hammer FRFs taken with an exponential window are left out (the window changes the
-    structure's apparent damping), with a clear error if nothing is left.
+    Weighted by :func:`~hopperid.pipeline.frfs.stabilized_variance`. A hammer FRF taken
+    under an exponential window is predicted at ``s = 1/tau + i omega``, where the window
+    puts it.
     """
-    tests, skipped = [], []
+    tests = []
     for m, estimate in pairs:
         tau = estimate.exponential_window_tau_s
-        name = f"{m.sources[0]}:{'+'.join(m.input_names)}"
-        if tau is not None and np.isfinite(tau):
-            skipped.append(name)
-            continue
-        tests.append(FrfTest(name, estimate.frequency_hz, estimate.H,
-                             stabilized_variance(estimate), m.input_vectors, m.sensors,
-                             estimate.coherence, int(estimate.n_averages)))
+        decay = 1.0 / tau if tau is not None and np.isfinite(tau) else 0.0
+        tests.append(FrfTest(f"{m.sources[0]}:{'+'.join(m.input_names)}",
+                             estimate.frequency_hz, estimate.H, stabilized_variance(estimate),
+                             m.input_vectors, m.sensors, estimate.coherence,
+                             int(estimate.n_averages), decay))
     if not tests:
-        raise UpdateError(f"no test to update on: {', '.join(skipped)} used an exponential "
-                          "window; record impacts far enough apart for the response to decay")
+        raise UpdateError("no test to update on")
     return tests
 
 

@@ -4,14 +4,14 @@ For each test (one or more references measured together on one frequency grid) t
 predicts the accelerometer readings through the same sensor model as the measurement
 (:func:`hopperid.model.sensors.specific_force_frf`):
 
-``H(omega) = S(omega) Z(omega)^-1 Q``, ``S = -omega^2 D + T``,
-``Z = C - omega^2 M + i omega B``.
+``H(omega) = S(s) Z(s)^-1 Q`` at ``s = i omega`` (``s = 1/tau + i omega`` for records
+under an exponential window), ``S = s^2 D + T``, ``Z = C + s B + s^2 M``.
 
 The residual of a line is ``(H_model - H_meas) / sigma`` (real and imaginary parts), with
 ``sigma^2`` the variance of each of ``Re H`` and ``Im H`` (``FrfEstimate.H_variance``), so
 the cost is a chi-square. Parameters are log-scaled, ``theta = ln p``. Since M, B and C are
 linear in every parameter, ``dH/dp_k = -G dZ_k H_q`` with ``G = S Z^-1``,
-``H_q = Z^-1 Q`` and ``dZ_k = dC_k - omega^2 dM_k + i omega dB_k``; one batched inverse per
+``H_q = Z^-1 Q`` and ``dZ_k = dC_k + s^2 dM_k + s dB_k``; one batched inverse per
 frequency line serves the prediction and every column of the Jacobian.
 """
 
@@ -55,6 +55,9 @@ class FrfTest:
         Multiple coherence; used by the coherence weighting and the dB error.
     n_averages : int
         Averages behind each line (used by the coherence weighting).
+    decay_rad_s : float
+        ``1 / tau`` of an exponential window on the records [1/s] (0 for none): the
+        windowed FRF is the structure's at ``s = 1/tau + i omega``, and is predicted there.
     """
 
     name: str
@@ -65,14 +68,17 @@ class FrfTest:
     sensors: AccelerometerMap
     coherence: np.ndarray | None = None
     n_averages: int = 1
+    decay_rad_s: float = 0.0
 
 
 def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
                        sensors: AccelerometerMap) -> FrfTest:
     """Build an :class:`FrfTest` from an :class:`hopperid.frf.FrfEstimate`."""
+    tau = estimate.exponential_window_tau_s
     return FrfTest(name, estimate.frequency_hz, estimate.H, estimate.H_variance,
                    np.asarray(inputs, float).reshape(-1, estimate.n_inputs), sensors,
-                   estimate.coherence, int(estimate.n_averages))
+                   estimate.coherence, int(estimate.n_averages),
+                   1.0 / tau if tau is not None and np.isfinite(tau) else 0.0)
 
 
 @dataclass(frozen=True)
@@ -82,10 +88,11 @@ class LineArrays:
     name: str
     frequency_hz: np.ndarray        # (n_f,)
     omega: np.ndarray               # (n_f,)
+    s: np.ndarray                   # (n_f,) Laplace variable decay + i omega [1/s]
     H: np.ndarray                   # (n_f, n_ch, n_in)
     weight: np.ndarray              # (n_f, n_ch, n_in) = 1 / sigma, 0 where no information
     coherence: np.ndarray           # (n_f, n_ch, n_in) weight of the dB error in [0, 1]
-    S: np.ndarray                   # (n_f, n_ch, n) sensor map -omega^2 D + T
+    S: np.ndarray                   # (n_f, n_ch, n) sensor map s^2 D + T
     Q: np.ndarray                   # (n, n_in)
 
 
@@ -178,10 +185,11 @@ def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArr
     else:   # a coherence-like SNR weight from the variance
         coh = np.abs(h) ** 2 / (np.abs(h) ** 2 + 2.0 * np.where(weight > 0, sigma2, np.inf))
     omega = 2 * np.pi * f[keep]
-    s = (-(omega ** 2)[:, None, None] * test.sensors.displacement[None]
-         + test.sensors.tilt[None])
-    return LineArrays(test.name, f[keep], omega, np.moveaxis(h, -1, 0),
-                      np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0), s,
+    lap = float(test.decay_rad_s) + 1j * omega
+    sensor = ((lap ** 2)[:, None, None] * test.sensors.displacement[None]
+              + test.sensors.tilt[None])
+    return LineArrays(test.name, f[keep], omega, lap, np.moveaxis(h, -1, 0),
+                      np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0), sensor,
                       np.asarray(test.inputs, float))
 
 
@@ -248,8 +256,8 @@ def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
 
 def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Predicted FRFs ``H[f, ch, in]`` with ``G = S Z^-1`` and ``H_q = Z^-1 Q``."""
-    w = arrays.omega[:, None, None]
-    z = lm.C[None] - w ** 2 * lm.M[None] + 1j * w * lm.B[None]
+    s = arrays.s[:, None, None]
+    z = lm.C[None] + s ** 2 * lm.M[None] + s * lm.B[None]
     zinv = np.linalg.inv(z)
     hq = zinv @ arrays.Q
     g = arrays.S @ zinv
@@ -261,12 +269,12 @@ def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, g: np.ndarray,
     """``dH/dtheta[f, ch, in, k] = -p_k G dZ_k H_q``."""
     n_p, n = problem.dC.shape[:2]
     n_f, n_in = hq.shape[0], hq.shape[2]
-    w = arrays.omega[:, None, None]
+    s = arrays.s[:, None, None]
 
     def times(d: np.ndarray) -> np.ndarray:                    # (f, k n, in)
         return np.matmul(d.reshape(n_p * n, n)[None], hq)
 
-    x = times(problem.dC) - w ** 2 * times(problem.dM) + 1j * w * times(problem.dB)
+    x = times(problem.dC) + s ** 2 * times(problem.dM) + s * times(problem.dB)
     x = x.reshape(n_f, n_p, n, n_in).transpose(0, 2, 3, 1).reshape(n_f, n, n_in * n_p)
     dh = -(g @ x).reshape(n_f, g.shape[1], n_in, n_p)
     return dh * p
