@@ -33,7 +33,7 @@ def _modes_lines(doc: dict[str, Any]) -> list[str]:
     lines = [f"modes ({len(doc.get('modes', []))}):"]
     for i, m in enumerate(doc.get("modes", []), start=1):
         lines.append(
-            f"  {i}: f = {_num(m.get('frequency_hz'))} ± {_num(m.get('frequency_std_hz'), '.2g')} Hz, "
+            f"  {i}: f = {_num(m.get('frequency_hz'), '.3f')} ± {_num(m.get('frequency_std_hz'), '.2g')} Hz, "
             f"zeta = {_num(m.get('damping_ratio'), '.3g')} ± {_num(m.get('damping_ratio_std'), '.2g')}, "
             f"MAC {_num(m.get('mac'), '.3f')} to model mode {_mode_number(m.get('model_mode'))}")
     return lines
@@ -50,7 +50,7 @@ def run_summary(outcome: RunOutcome) -> str:
     lines += [f"  {k} = {_num(p.get('value'))} ± {_num(p.get('std'), '.2g')} "
               f"(initial {_num(p.get('initial'))})" for k, p in params.items()]
     lines.append("margins:")
-    lines += [f"  {_num(m.get('frequency_hz'))} Hz: margin {_num(m.get('margin_hz'), '.3g')} Hz "
+    lines += [f"  {_num(m.get('frequency_hz'), '.3f')} Hz: margin {_num(m.get('margin_hz'), '.3g')} Hz "
               f"(ratio {_num(m.get('margin_ratio'), '.3f')}), {'clear' if m.get('clear') else 'NOT CLEAR'}"
               for m in doc.get("margins", [])]
     lines += [f"warning: {w}" for w in outcome.warnings]
