@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.linalg import lapack
 
 from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weights
 from hopperid.modal.results import StabilizationDiagram
@@ -90,7 +91,8 @@ def _reduced_normal_matrices(sums: tuple[np.ndarray, np.ndarray, np.ndarray],
 
     ``R``, ``S`` and ``T`` of order n are the leading blocks of those of the highest order,
     and so is the Cholesky factor ``L`` of ``R``: with ``Y = L^-1 S`` formed once,
-    ``S_n^T R_n^-1 S_n = Y_n^T Y_n`` for the leading block ``Y_n`` of ``Y``.
+    ``S_n^T R_n^-1 S_n = Y_n^T Y_n`` for the leading block ``Y_n`` of ``Y``, the running
+    sum over its rows of their outer products.
     """
     rho, sigma, tau = sums
     n_out, n_in = sigma.shape[:2]
@@ -102,12 +104,10 @@ def _reduced_normal_matrices(sums: tuple[np.ndarray, np.ndarray, np.ndarray],
     T = np.sum(tau[:, :, :, lag].real, axis=0)  # (i, j, r, s)
     T = T.transpose(2, 0, 3, 1).reshape((n_max + 1) * n_in, (n_max + 1) * n_in)
     Y = np.linalg.solve(np.linalg.cholesky(R), S)          # (o, n+1, (n+1) m)
-    out = []
-    for n in orders:
-        k = (n + 1) * n_in
-        Yn = Y[:, : n + 1, :k].reshape(-1, k)
-        out.append(T[:k, :k] - Yn.T @ Yn)
-    return out
+    # Y_n^T Y_n sums the outer products of rows 0..n of Y over the outputs: a running sum
+    gram = np.cumsum(np.einsum("orj,ork->rjk", Y, Y, optimize=True), axis=0)
+    return [T[:(n + 1) * n_in, :(n + 1) * n_in] - gram[n, :(n + 1) * n_in, :(n + 1) * n_in]
+            for n in orders]
 
 
 def _denominator(M: np.ndarray, order: int, n_in: int) -> np.ndarray:
@@ -129,7 +129,8 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
     C[:-n_in, n_in:] = np.eye(k - n_in)
     C[-n_in:, :] = -np.concatenate([a.T for a in alpha[:-1]], axis=1)
     if n_in == 1:                # one reference: participation is a scalar, no vectors needed
-        z = np.linalg.eigvals(C)
+        wr, wi = lapack.dgeev(C, compute_vl=0, compute_vr=0, overwrite_a=1)[:2]
+        z = wr + 1j * wi
         V = np.ones((1, z.size), dtype=complex)
     else:
         z, V = np.linalg.eig(C)
