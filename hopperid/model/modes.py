@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg
 
 from hopperid.model.lagrange import LinearModel
+from hopperid.model.response import state_matrix
 
 #: The paper's operating frequency: the electromagnet at 50 rad/s [Hz].
 PAPER_OPERATING_HZ = 50.0 / (2.0 * np.pi)
@@ -89,11 +90,8 @@ def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
 
 def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     """All ``2n`` poles [rad/s] and displacement parts of the eigenvectors, shape (n, 2n)."""
-    n = len(lm.coordinates)
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(lm.M, lm.C), -np.linalg.solve(lm.M, lm.B)]])
-    poles, vectors = np.linalg.eig(a)
-    return poles, vectors[:n]
+    poles, vectors = np.linalg.eig(state_matrix(lm))
+    return poles, vectors[: len(lm.coordinates)]
 
 
 def modal_analysis(lm: LinearModel) -> Modes:

@@ -49,11 +49,17 @@ def point_outputs(chain: Chain, body: str, point_m: Sequence[float],
     jac = point_jacobian(chain, body, np.asarray(point_m, dtype=float))
     rows = []
     for axis in axes:
-        sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis.lstrip("+"))
-        if name not in AXES:
-            raise ValueError(f"axis {axis!r} is not one of x, y, z, -x, -y, -z")
-        rows.append(sign * jac[AXES.index(name)])
+        sign, k = signed_axis(axis)
+        rows.append(sign * jac[k])
     return np.array(rows)
+
+
+def signed_axis(axis: str) -> tuple[float, int]:
+    """``"x"``, ``"-y"``, ... -> (sign, index of the reference axis)."""
+    sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis.lstrip("+"))
+    if name not in AXES:
+        raise ValueError(f"axis {axis!r} is not one of x, y, z, -x, -y, -z")
+    return sign, AXES.index(name)
 
 
 # ------------------------------------------------------------------ FRFs

@@ -20,7 +20,7 @@ import numpy as np
 
 from hopperid.model.kinematics import Chain, angular_jacobian
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.response import ModalDecomposition, frf, point_outputs
+from hopperid.model.response import ModalDecomposition, frf, point_outputs, signed_axis
 from hopperid.model.spec import AXES
 
 
@@ -43,13 +43,6 @@ class AccelerometerMap:
     rest_m_s2: np.ndarray
 
 
-def _split(axis: str) -> tuple[float, int]:
-    sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis.lstrip("+"))
-    if name not in AXES:
-        raise ValueError(f"axis {axis!r} is not one of x, y, z, -x, -y, -z")
-    return sign, AXES.index(name)
-
-
 def accelerometer_map(chain: Chain, body: str, position_m: Sequence[float],
                       axes: Sequence[str] = AXES, gravity_m_s2: float = 9.81) -> AccelerometerMap:
     """Return the accelerometer map of a sensor on ``body`` at ``position_m``.
@@ -70,7 +63,7 @@ def accelerometer_map(chain: Chain, body: str, position_m: Sequence[float],
     per_axis = np.array([-g * theta[1], g * theta[0], np.zeros(theta.shape[1])])
     tilt, rest = [], []
     for axis in axes:
-        sign, k = _split(axis)
+        sign, k = signed_axis(axis)
         tilt.append(sign * per_axis[k])
         rest.append(sign * g if k == 2 else 0.0)
     return AccelerometerMap(point_outputs(chain, body, position_m, axes), np.array(tilt),
