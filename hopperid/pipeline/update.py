@@ -4,19 +4,16 @@ become one :class:`~hopperid.updating.FrfTest`."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-
-import numpy as np
-
-from hopperid.errors import UpdateError
 from pathlib import Path
 
+from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
 from hopperid.model import Model, build_basis
 from hopperid.pipeline.frfs import stabilized_variance, test_frf
 from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
-from hopperid.updating.problem import FrfTest
+from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
 
 
@@ -27,14 +24,9 @@ def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]
     under an exponential window is predicted at ``s = 1/tau + i omega``, where the window
     puts it.
     """
-    tests = []
-    for m, estimate in pairs:
-        tau = estimate.exponential_window_tau_s
-        decay = 1.0 / tau if tau is not None and np.isfinite(tau) else 0.0
-        tests.append(FrfTest(f"{m.sources[0]}:{'+'.join(m.input_names)}",
-                             estimate.frequency_hz, estimate.H, stabilized_variance(estimate),
-                             m.input_vectors, m.sensors, estimate.coherence,
-                             int(estimate.n_averages), decay))
+    tests = [frf_test_from_estimate(f"{m.sources[0]}:{'+'.join(m.input_names)}", estimate,
+                                    m.input_vectors, m.sensors, stabilized_variance(estimate))
+             for m, estimate in pairs]
     if not tests:
         raise UpdateError("no test to update on")
     return tests

@@ -72,10 +72,16 @@ class FrfTest:
 
 
 def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
-                       sensors: AccelerometerMap) -> FrfTest:
-    """Build an :class:`FrfTest` from an :class:`hopperid.frf.FrfEstimate`."""
+                           sensors: AccelerometerMap,
+                           variance: np.ndarray | None = None) -> FrfTest:
+    """Build an :class:`FrfTest` from an :class:`hopperid.frf.FrfEstimate`.
+
+    ``variance`` replaces the estimate's ``H_variance`` (e.g. a smoothed one); an
+    exponential window becomes the test's ``decay_rad_s``.
+    """
     tau = estimate.exponential_window_tau_s
-    return FrfTest(name, estimate.frequency_hz, estimate.H, estimate.H_variance,
+    variance = estimate.H_variance if variance is None else variance
+    return FrfTest(name, estimate.frequency_hz, estimate.H, variance,
                    np.asarray(inputs, float).reshape(-1, estimate.n_inputs), sensors,
                    estimate.coherence, int(estimate.n_averages),
                    1.0 / tau if tau is not None and np.isfinite(tau) else 0.0)
