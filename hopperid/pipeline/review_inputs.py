@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from hopperid.ingest import Recording
+from hopperid.ingest import Recording, TestSetup
 from hopperid.model import Model, assemble, build_basis, set_parameters
 from hopperid.model.sensors import specific_force_frf
 from hopperid.pipeline.identify import Identification
@@ -95,15 +95,13 @@ def _update_history(update: UpdateResult, model: Model, identification: Identifi
                          tuple(model_frf))
 
 
-def review_inputs(settings: PipelineSettings, recordings: Sequence[Recording],
+def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequence[Recording],
                   identification: Identification, model: Model, update: UpdateResult | None,
                   arrays: dict[str, np.ndarray], frfs: list[dict[str, Any]]):
     """Build the :class:`hopperid.review.inputs.ReviewInputs` of one test."""
-    from hopperid.ingest import load_setup
     from hopperid.review.build import model_geometry, recording_traces
     from hopperid.review.inputs import ReviewInputs
 
-    setup = load_setup(settings.pipeline.setup)
     first = model.bodies[0].name     # the geometry draws sensors riding on the hopper
     on_hopper = [s for s in setup.sensors if s.body == first]
     geometry = model_geometry(model, [s.name for s in on_hopper],

@@ -99,21 +99,19 @@ def stabilization_arrays(identification: Identification) -> dict[str, np.ndarray
     return {f"stabilization.{name}": np.asarray(values) for name, values in rows.items()}
 
 
-def _model_modes(model: Model) -> list[dict[str, float]]:
+def model_summary(model: Model, settings: PipelineSettings
+                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """A model's modes (frequency, damping ratio, shape) and their resonance margins to
+    the operating band, from one modal analysis."""
     modes = modal_analysis(assemble(model))
-    return [{"frequency_hz": float(f), "damping_ratio": float(z),
-             "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
-            for k, (f, z) in enumerate(zip(modes.damped_natural_frequency_hz,
-                                           modes.damping_ratio))]
-
-
-def _margins(model: Model, settings: PipelineSettings) -> list[dict[str, Any]]:
-    modes = modal_analysis(assemble(model))
-    margins = resonance_margins(modes.damped_natural_frequency_hz, modes.damping_ratio,
-                                settings.margins.band_hz, settings.margins.required_ratio)
-    return [{"frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
-             "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
-             "clear": g.clear, "statement": g.statement} for g in margins]
+    f, z = modes.damped_natural_frequency_hz, modes.damping_ratio
+    listed = [{"frequency_hz": float(f[k]), "damping_ratio": float(z[k]),
+               "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
+              for k in range(len(f))]
+    margins = resonance_margins(f, z, settings.margins.band_hz, settings.margins.required_ratio)
+    return listed, [{"frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
+                     "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
+                     "clear": g.clear, "statement": g.statement} for g in margins]
 
 
 def run_update(identification: Identification, model: Model, settings: PipelineSettings
@@ -145,14 +143,15 @@ def _verdict(identification: Identification, update: UpdateResult | None, note: 
 
 
 def results_document(settings: PipelineSettings, logs: Sequence[Path],
-                     recordings: Sequence[Recording], setup: TestSetup, model_path: Path,
+                     recordings: Sequence[Recording], setup: TestSetup, model: Model,
                      identification: Identification, update: UpdateResult | None,
                      note: str, frfs: list[dict[str, Any]]) -> dict[str, Any]:
-    """The results.json document of one test."""
-    final = update.model if update is not None else None
+    """The results.json document of one test (``model``: the starting model)."""
     ident = identification_document(identification)
-    margins = _margins(final if final is not None else identification_model(settings, setup),
-                       settings)
+    before, margins = model_summary(model, settings)
+    after = None
+    if update is not None:
+        after, margins = model_summary(update.model, settings)
     update_doc = None if update is None else result_json(update)
     if update_doc is not None:
         update_doc["iterations"] = [{"iteration": h["evaluation"], "cost": h["cost"],
@@ -165,23 +164,17 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
                              "read": {"complete": r.reads[0].complete if r.reads else True,
                                       "messages_read": sum(x.messages_read for x in r.reads)}}
                             for p, r in zip(logs, recordings)],
-                   "setup": str(setup.path), "model": str(model_path)},
+                   "setup": str(setup.path), "model": model.source},
         "identify": {k: ident[k] for k in ("method", "band_hz", "tests")},
         "modes": ident["modes"], "not_observed": ident["not_observed"],
         "not_resolved": ident["not_resolved"], "update": update_doc,
         "update_note": note,
-        "model_modes": {"before": _model_modes(identification_model(settings, setup)),
-                        "after": _model_modes(final) if final is not None else None},
+        "model_modes": {"before": before, "after": after},
         "margins": margins, "frfs": frfs,
         "warnings": ident["warnings"],
     }
     doc["verdict"] = _verdict(identification, update, note, margins)
     return jsonable(doc)
-
-
-def identification_model(settings: PipelineSettings, setup: TestSetup) -> Model:
-    """The starting model: the pipeline's, else the setup's [rig] model."""
-    return read_model(settings.pipeline.model or setup.model)
 
 
 def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
@@ -199,8 +192,7 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     TestResult
     """
     setup = load_setup(settings.pipeline.setup)
-    model_path = Path(settings.pipeline.model or setup.model)
-    model = read_model(model_path)
+    model = read_model(settings.pipeline.model or setup.model)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recordings = [read_log(p) for p in logs]
@@ -213,11 +205,12 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     final = update.model if update is not None and update.converged else None
     arrays, frfs = frf_arrays(identification, model, final)
     arrays.update(stabilization_arrays(identification))
-    document = results_document(settings, logs, recordings, setup, model_path, identification,
+    document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)
     from hopperid.pipeline.review_inputs import review_inputs
 
-    review = review_inputs(settings, recordings, identification, model, update, arrays, frfs)
+    review = review_inputs(settings, setup, recordings, identification, model, update, arrays,
+                           frfs)
     toml = ""
     if final is not None:
         import tomli_w
