@@ -27,6 +27,20 @@ from tests.pipeline.standin import process_test  # noqa: E402
 from tests.pipeline.test_campaign import assert_same_campaign  # noqa: E402
 
 
+def dask_vs_serial(path: Path, root: Path, workers: int, **kw):
+    """Run the campaign on a local Dask cluster, then serially; check they agree.
+
+    Returns ``(dask, serial, dask_seconds, serial_seconds)``.
+    """
+    t0 = time.perf_counter()
+    dask = run_campaign(path, root / "dask", workers=workers, **kw)
+    t1 = time.perf_counter()
+    serial = run_campaign(path, root / "serial", serial=True, **kw)
+    t2 = time.perf_counter()
+    assert_same_campaign(dask, serial)
+    return dask, serial, t1 - t0, t2 - t1
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tests", type=int, default=50)
@@ -40,18 +54,13 @@ def main() -> None:
         scales = [0.995 ** i for i in range(args.tests)]
         path = write_campaign(root, scales, broken=args.tests // 3, work=args.work)
         kw = dict(use_cache=False, process=process_test, plots=not args.no_plots)
-        t0 = time.perf_counter()
-        dask = run_campaign(path, root / "dask", workers=args.workers, **kw)
-        t1 = time.perf_counter()
-        serial = run_campaign(path, root / "serial", serial=True, **kw)
-        t2 = time.perf_counter()
-        assert_same_campaign(dask, serial)
+        dask, serial, t_dask, t_serial = dask_vs_serial(path, root, args.workers, **kw)
     per_test = sum(r.seconds for r in serial.records) / len(serial.records)
     print(f"{args.tests} tests (work={args.work}, plots={not args.no_plots}), "
           f"{per_test:.2f} s per test serially")
-    print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t1 - t0:.1f} s")
-    print(f"serial: {t2 - t1:.1f} s")
-    print(f"speed ratio serial/dask: {(t2 - t1) / (t1 - t0):.2f}")
+    print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t_dask:.1f} s")
+    print(f"serial: {t_serial:.1f} s")
+    print(f"speed ratio serial/dask: {t_serial / t_dask:.2f}")
     print(f"failed: {[r.name for r in dask.failed]}; results identical: yes")
 
 

@@ -29,9 +29,8 @@ sys.path.insert(0, str(REPO))
 
 from hopperid.ingest import load_setup, write_log  # noqa: E402
 from hopperid.model import read_model  # noqa: E402
-from hopperid.pipeline.campaign import run_campaign  # noqa: E402
 from hopperid.rig.simulate import simulate_test  # noqa: E402
-from tests.pipeline.test_campaign import assert_same_campaign  # noqa: E402
+from benchmarks.bench_campaign import dask_vs_serial  # noqa: E402
 
 PIPELINE = """[pipeline]
 name = "rig_campaign"
@@ -81,17 +80,12 @@ def main() -> None:
         path = write_tests(root, args.tests, args.duration_s)
         print(f"simulated {args.tests} tests in {time.perf_counter() - t:.1f} s")
         kw = dict(use_cache=False, plots=False)
-        t0 = time.perf_counter()
-        dask = run_campaign(path, root / "dask", workers=args.workers, **kw)
-        t1 = time.perf_counter()
-        serial = run_campaign(path, root / "serial", serial=True, **kw)
-        t2 = time.perf_counter()
-        assert_same_campaign(dask, serial)
+        dask, _, t_dask, t_serial = dask_vs_serial(path, root, args.workers, **kw)
         trends = [t for t in dask.trends if t.flagged]
         modes = dask.table.query("kind == 'mode' and quantity == 'frequency_hz'")
         found = modes.groupby("item")["value"].agg(["count", "mean"])
-    print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t1 - t0:.1f} s")
-    print(f"serial: {t2 - t1:.1f} s; speed ratio serial/dask: {(t2 - t1) / (t1 - t0):.2f}")
+    print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t_dask:.1f} s")
+    print(f"serial: {t_serial:.1f} s; speed ratio serial/dask: {t_serial / t_dask:.2f}")
     print(f"failed: {[(r.name, r.error[:90]) for r in dask.failed]}")
     print(f"completed: {sum(r.status == 'ok' for r in dask.records)} of {len(dask.records)}")
     print("results identical (table, documents but creation time, arrays): yes")
