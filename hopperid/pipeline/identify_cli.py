@@ -9,6 +9,7 @@ import sys
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
+from hopperid.pipeline.measurement import TIME_BASES
 from hopperid.pipeline.identify import METHODS, Identification, \
     identification_document, identify_logs
 
@@ -22,6 +23,13 @@ def parse_band(text: str) -> tuple[float, float]:
     if not 0 <= lo < hi:
         raise argparse.ArgumentTypeError(f"band {text!r} must have 0 <= LO < HI")
     return lo, hi
+
+
+def add_time_base(p: argparse.ArgumentParser) -> None:
+    """The ``--time-base`` option of the commands that read logs."""
+    p.add_argument("--time-base", choices=TIME_BASES, default="interpolate",
+                   help="streams off one time base: interpolate onto one grid (warned, "
+                   "recorded) or refuse (strict)")
 
 
 def print_table(result: Identification) -> None:
@@ -74,8 +82,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
     p.add_argument("--max-order", type=int, default=40, help="highest model order (default 40)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto")
-    p.add_argument("--time-base", choices=("interpolate", "strict"), default="interpolate",
-                   help="streams off one time base: interpolate onto one grid (warned, "
-                   "recorded) or refuse (strict)")
+    add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_identify)

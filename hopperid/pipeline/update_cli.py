@@ -9,7 +9,7 @@ import warnings
 
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.pipeline.identify_cli import parse_band
+from hopperid.pipeline.identify_cli import add_time_base, parse_band
 from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.update import result_json, write_updated_model
 
@@ -71,8 +71,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="operating frequency for the margins (default 7.96 Hz)")
     p.add_argument("--regularization", type=float, default=0.0,
                    help="Tikhonov weight toward the starting values (default 0)")
-    p.add_argument("--time-base", choices=("interpolate", "strict"), default="interpolate",
-                   help="streams off one time base: interpolate onto one grid (warned, "
-                   "recorded) or refuse (strict)")
+    add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_update)
