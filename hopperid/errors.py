@@ -48,3 +48,7 @@ class StreamError(HopperidError, ValueError):
 
 class SignalError(HopperidError, ValueError):
     """Signal arrays are malformed: the message names the argument, channel and sample."""
+
+
+class DesignError(HopperidError, ValueError):
+    """A design request is malformed (the message names the option and why)."""

@@ -1,0 +1,1 @@
+"""Design: which supports keep the hopper clear of resonance."""

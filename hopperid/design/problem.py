@@ -1,0 +1,313 @@
+"""The design problem: criteria, the varied parameters and the modes with their gradients.
+
+Criteria (docs/design.md)
+-------------------------
+- clearance: every mode's natural frequency ``f = |lambda| / 2 pi`` satisfies
+  ``f <= LO (1 - R)`` or ``f >= HI (1 + R)``;
+- settling: every mode decays to 5 % within ``T``: ``zeta 2 pi f = -Re(lambda) >= ln 20 / T``.
+
+M, B and C are linear in stiffness, damping and inertia parameters, so a design point is
+``X(v) = X0 + sum_i (v_i - v0_i) dX_i`` with the exact derivatives of
+:func:`hopperid.model.parameter_derivative`; mode gradients follow by eigenvalue
+perturbation of the quadratic eigenproblem (M, B, C symmetric, so left = right vectors):
+``d lambda = -phi^T (lambda^2 dM + lambda dB + dC) phi / phi^T (2 lambda M + B) phi``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopperid.errors import DesignError
+from hopperid.model import Model, assemble, build_basis, get_parameter, parameter_derivative, \
+    parameter_names, set_parameters
+
+#: The six shared support parameters varied by default.
+DEFAULT_VARY = ("support.c_x", "support.c_y", "support.c_z",
+                "support.b_x", "support.b_y", "support.b_z")
+#: Default bounds as factors of the model value: stiffness, damping (and anything else).
+STIFFNESS_FACTORS = (0.5, 2.0)
+DAMPING_FACTORS = (0.25, 4.0)
+OTHER_FACTORS = (0.5, 2.0)
+#: Free vibration must decay to this fraction within the settling time.
+SETTLE_FRACTION = 0.05
+
+
+@dataclass(frozen=True)
+class Criteria:
+    """What the design must meet.
+
+    Attributes
+    ----------
+    band_hz : (float, float)
+        Operating band of the electromagnet ``(LO, HI)`` [Hz].
+    clearance : float
+        Required separation ``R`` as a fraction of the nearest band edge [-].
+    settle_s : float or None
+        Settling time ``T`` [s] (None: no settling requirement).
+    """
+
+    band_hz: tuple[float, float]
+    clearance: float
+    settle_s: float | None = None
+
+    def __post_init__(self) -> None:
+        lo, hi = self.band_hz
+        if not 0 < lo <= hi:
+            raise DesignError(f"--operating-hz {lo:g},{hi:g}: need 0 < LO <= HI")
+        if not 0 <= self.clearance < 1:
+            raise DesignError(f"--clearance {self.clearance:g} must be in [0, 1)")
+        if self.settle_s is not None and not self.settle_s > 0:
+            raise DesignError(f"--settle-s {self.settle_s:g} must be > 0")
+
+    @property
+    def below_hz(self) -> float:
+        """Highest frequency allowed below the band, ``LO (1 - R)`` [Hz]."""
+        return self.band_hz[0] * (1 - self.clearance)
+
+    @property
+    def above_hz(self) -> float:
+        """Lowest frequency allowed above the band, ``HI (1 + R)`` [Hz]."""
+        return self.band_hz[1] * (1 + self.clearance)
+
+    @property
+    def decay_rate(self) -> float:
+        """Required ``zeta omega = -Re(lambda)`` [1/s] (0 without a settling time)."""
+        return 0.0 if self.settle_s is None else float(np.log(1 / SETTLE_FRACTION) / self.settle_s)
+
+
+@dataclass(frozen=True)
+class Space:
+    """The varied parameters and the linear pieces of M, B and C they move.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter names (as ``update --free``).
+    initial : ndarray, shape (p,)
+        The model's values [SI].
+    lower, upper : ndarray, shape (p,)
+        Bounds [SI].
+    M0, B0, C0 : ndarray, shape (n, n)
+        The model's matrices.
+    dM, dB, dC : ndarray, shape (p, n, n)
+        Exact derivatives per unit of each parameter.
+    coordinates : tuple of str
+    """
+
+    names: tuple[str, ...]
+    initial: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    M0: np.ndarray
+    B0: np.ndarray
+    C0: np.ndarray
+    dM: np.ndarray
+    dB: np.ndarray
+    dC: np.ndarray
+    coordinates: tuple[str, ...]
+
+    def matrices(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M, B, C at parameter ``values`` [SI], shape (p,)."""
+        dv = np.asarray(values, float) - self.initial
+        return (self.M0 + np.tensordot(dv, self.dM, 1), self.B0 + np.tensordot(dv, self.dB, 1),
+                self.C0 + np.tensordot(dv, self.dC, 1))
+
+
+def default_bounds(name: str, value: float) -> tuple[float, float]:
+    """Default bounds of a parameter [SI]: x0.5-x2 stiffness, x0.25-x4 damping."""
+    attr = name.rsplit(".", 1)[-1]
+    factors = STIFFNESS_FACTORS if attr.startswith("c") else \
+        DAMPING_FACTORS if attr.startswith("b") else OTHER_FACTORS
+    return value * factors[0], value * factors[1]
+
+
+def _check_names(model: Model, names: Sequence[str]) -> None:
+    if not names:
+        raise DesignError("--vary: no parameter to vary")
+    valid = set(parameter_names(model))
+    for name in names:
+        if name not in valid:
+            raise DesignError(f"--vary: unknown parameter {name!r}; valid names: "
+                              f"{', '.join(parameter_names(model))}")
+    if len(set(names)) != len(names):
+        raise DesignError(f"--vary: a parameter is named twice in {', '.join(names)}")
+
+
+def _initial(model: Model, names: Sequence[str]) -> np.ndarray:
+    values = []
+    for name in names:
+        try:
+            values.append(get_parameter(model, name))
+        except KeyError as exc:
+            raise DesignError(f"--vary: {exc}") from None
+        if not values[-1] > 0:
+            raise DesignError(f"--vary: parameter {name!r} is {values[-1]:g}; a design needs "
+                              "a positive starting value")
+    return np.array(values)
+
+
+def _bounds(names: Sequence[str], initial: np.ndarray,
+            bounds: Mapping[str, tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    unknown = [k for k in bounds if k not in names]
+    if unknown:
+        raise DesignError(f"--bounds: {unknown[0]!r} is not a varied parameter "
+                          f"({', '.join(names)})")
+    pairs = [bounds.get(n, default_bounds(n, v)) for n, v in zip(names, initial)]
+    for name, (lo, hi) in zip(names, pairs):
+        if not 0 < lo <= hi:
+            raise DesignError(f"--bounds {name}={lo:g}:{hi:g}: need 0 < LO <= HI")
+    return np.array([p[0] for p in pairs], float), np.array([p[1] for p in pairs], float)
+
+
+def _check_overlap(model: Model, names: Sequence[str], space: Space) -> None:
+    """Reject names that move the same number twice (e.g. support.c_z and support.3.c_z)."""
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            for da, db in ((space.dB[i], space.dB[j]), (space.dC[i], space.dC[j]),
+                           (space.dM[i], space.dM[j])):
+                if np.any(da) and np.any(db) and _shares_target(model, a, names[j]):
+                    raise DesignError(f"--vary: {a!r} and {names[j]!r} set the same element; "
+                                      "vary one of them")
+
+
+def _shares_target(model: Model, a: str, b: str) -> bool:
+    from hopperid.model.parameters import resolve
+
+    return bool(set(resolve(model, a)) & set(resolve(model, b)))
+
+
+def design_space(model: Model, names: Sequence[str] = DEFAULT_VARY,
+                 bounds: Mapping[str, tuple[float, float]] | None = None) -> Space:
+    """Build the varied-parameter space of ``model``.
+
+    Parameters
+    ----------
+    model : Model
+    names : sequence of str
+        Varied parameters (default the six shared support stiffnesses and dampers).
+    bounds : mapping of name -> (low, high), optional
+        Bounds [SI]; defaults x0.5-x2 for stiffness, x0.25-x4 for damping.
+
+    Raises
+    ------
+    DesignError
+        An unknown, repeated or overlapping name, a non-positive value or a bad bound.
+    """
+    names = tuple(names)
+    _check_names(model, names)
+    initial = _initial(model, names)
+    lower, upper = _bounds(names, initial, dict(bounds or {}))
+    basis = build_basis(model)
+    lm = assemble(model, basis)
+    derivs = [parameter_derivative(model, basis, n) for n in names]
+    space = Space(names, initial, lower, upper, lm.M, lm.B, lm.C,
+                  np.array([d[0] for d in derivs]), np.array([d[1] for d in derivs]),
+                  np.array([d[2] for d in derivs]), lm.coordinates)
+    _check_overlap(model, names, space)
+    return space
+
+
+def apply(model: Model, space: Space, values: np.ndarray) -> Model:
+    """``model`` with the varied parameters set to ``values`` [SI]."""
+    return set_parameters(model, dict(zip(space.names, map(float, values))))
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """Modes at one design point, sorted by natural frequency, with gradients.
+
+    Attributes
+    ----------
+    poles : ndarray, complex, shape (n,)
+        One pole per mode (``Im >= 0``) [rad/s].
+    frequency_hz : ndarray, shape (n,)
+        ``|lambda| / 2 pi`` [Hz].
+    damping_ratio : ndarray, shape (n,)
+        ``-Re(lambda) / |lambda|``.
+    decay_rate : ndarray, shape (n,)
+        ``-Re(lambda)`` [1/s].
+    dpoles : ndarray, complex, shape (n, p)
+        ``d lambda / d v_j`` [rad/s per SI unit], or None when not computed.
+    """
+
+    poles: np.ndarray
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    decay_rate: np.ndarray
+    dpoles: np.ndarray | None
+
+    @property
+    def dlog_frequency(self) -> np.ndarray:
+        """``d log f / d v_j``, shape (n, p)."""
+        lam = self.poles[:, None]
+        return np.real(np.conj(lam) * self.dpoles) / np.abs(lam) ** 2
+
+    @property
+    def dlog_decay(self) -> np.ndarray:
+        """``d log(-Re lambda) / d v_j``, shape (n, p)."""
+        return -np.real(self.dpoles) / self.decay_rate[:, None]
+
+    @property
+    def ddamping_ratio(self) -> np.ndarray:
+        """``d zeta / d v_j``, shape (n, p)."""
+        lam = self.poles[:, None]
+        absl = np.abs(lam)
+        dabs = np.real(np.conj(lam) * self.dpoles) / absl
+        return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
+
+
+def _select(poles: np.ndarray, n: int) -> np.ndarray:
+    """Indices of one pole per mode: the ``Im > 0`` ones, then the slowest real ones."""
+    upper = np.flatnonzero(poles.imag > 1e-9 * np.abs(poles))
+    if len(upper) < n:
+        real = np.flatnonzero(np.abs(poles.imag) <= 1e-9 * np.abs(poles))
+        real = real[np.argsort(np.abs(poles[real].real))]
+        upper = np.concatenate([upper, real[: n - len(upper)]])
+    return upper[np.argsort(np.abs(poles[upper]))]
+
+
+def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
+             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ModeSet:
+    """Modes of ``M q'' + B q' + C q = 0`` and, with ``(dM, dB, dC)``, their gradients.
+
+    Parameters
+    ----------
+    M, B, C : ndarray, shape (n, n)
+    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
+    """
+    n = len(M)
+    a = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
+    poles, vectors = np.linalg.eig(a)
+    keep = _select(poles, n)
+    lam, phi = poles[keep], vectors[:n, keep]
+    dpoles = None
+    if derivatives is not None:
+        dM, dB, dC = derivatives
+        den = np.einsum("kr,rkl,lr->r", phi, 2 * lam[:, None, None] * M + B, phi)
+        num = (np.einsum("kr,pkl,lr->rp", phi, dM, phi) * lam[:, None] ** 2
+               + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
+               + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
+        dpoles = -num / den[:, None]
+    f = np.abs(lam) / (2 * np.pi)
+    return ModeSet(lam, f, -lam.real / np.abs(lam), -lam.real, dpoles)
+
+
+def modes_at(space: Space, values: np.ndarray, gradients: bool = False) -> ModeSet:
+    """Modes (and optionally gradients w.r.t. the varied parameters) at ``values`` [SI]."""
+    m, b, c = space.matrices(values)
+    return mode_set(m, b, c, (space.dM, space.dB, space.dC) if gradients else None)
+
+
+def meets(modes: ModeSet, criteria: Criteria, rtol: float = 0.0) -> tuple[bool, bool]:
+    """``(clear, settles)``: whether every mode meets clearance and settling.
+
+    ``rtol`` loosens each limit by that fraction (for checking a solver's answer).
+    """
+    f = modes.frequency_hz
+    clear = bool(np.all((f <= criteria.below_hz * (1 + rtol)) | (f >= criteria.above_hz * (1 - rtol))))
+    settles = bool(np.all(modes.decay_rate >= criteria.decay_rate * (1 - rtol)))
+    return clear, settles
