@@ -47,14 +47,21 @@ class Criteria:
         Required separation ``R`` as a fraction of the nearest band edge [-].
     settle_s : float or None
         Settling time ``T`` [s] (None: no settling requirement).
+    margin : float
+        Extra margin in log units by which a robust design tightens every limit
+        (``LO (1 - R) e^-m``, ``HI (1 + R) e^m``, ``e^m ln 20 / T``) [-].
     """
 
     band_hz: tuple[float, float]
     clearance: float
     settle_s: float | None = None
+    margin: float = 0.0
 
     def __post_init__(self) -> None:
         lo, hi = self.band_hz
+        if not all(np.isfinite([lo, hi, self.clearance, self.margin])):
+            raise DesignError(f"--operating-hz {lo},{hi} and --clearance {self.clearance} "
+                              "must be finite")
         if not 0 < lo <= hi:
             raise DesignError(f"--operating-hz {lo:g},{hi:g}: need 0 < LO <= HI")
         if not 0 <= self.clearance < 1:
@@ -65,17 +72,19 @@ class Criteria:
     @property
     def below_hz(self) -> float:
         """Highest frequency allowed below the band, ``LO (1 - R)`` [Hz]."""
-        return self.band_hz[0] * (1 - self.clearance)
+        return self.band_hz[0] * (1 - self.clearance) * np.exp(-self.margin)
 
     @property
     def above_hz(self) -> float:
         """Lowest frequency allowed above the band, ``HI (1 + R)`` [Hz]."""
-        return self.band_hz[1] * (1 + self.clearance)
+        return self.band_hz[1] * (1 + self.clearance) * np.exp(self.margin)
 
     @property
     def decay_rate(self) -> float:
         """Required ``zeta omega = -Re(lambda)`` [1/s] (0 without a settling time)."""
-        return 0.0 if self.settle_s is None else float(np.log(1 / SETTLE_FRACTION) / self.settle_s)
+        if self.settle_s is None:
+            return 0.0
+        return float(np.log(1 / SETTLE_FRACTION) / self.settle_s * np.exp(self.margin))
 
 
 @dataclass(frozen=True)
@@ -122,6 +131,24 @@ def default_bounds(name: str, value: float) -> tuple[float, float]:
     factors = STIFFNESS_FACTORS if attr.startswith("c") else \
         DAMPING_FACTORS if attr.startswith("b") else OTHER_FACTORS
     return value * factors[0], value * factors[1]
+
+
+def expand_names(model: Model, names: Sequence[str]) -> tuple[str, ...]:
+    """Expand ``HEAD.*`` into every parameter named ``HEAD.<attr>`` (``support.3.*``: the
+    six stiffness and damping parameters of support 3; ``support.*``: the shared ones)."""
+    out: list[str] = []
+    valid = parameter_names(model)
+    for name in names:
+        if name.endswith(".*"):
+            head = name[:-2]
+            matched = [n for n in valid if n.rpartition(".")[0] == head]
+            if not matched:
+                raise DesignError(f"--vary: {name!r} matches no parameter; valid names: "
+                                  f"{', '.join(valid)}")
+            out += matched
+        else:
+            out.append(name)
+    return tuple(out)
 
 
 def _check_names(model: Model, names: Sequence[str]) -> None:
@@ -187,7 +214,8 @@ def design_space(model: Model, names: Sequence[str] = DEFAULT_VARY,
     ----------
     model : Model
     names : sequence of str
-        Varied parameters (default the six shared support stiffnesses and dampers).
+        Varied parameters (default the six shared support stiffnesses and dampers);
+        ``HEAD.*`` stands for every ``HEAD.<attr>`` (see :func:`expand_names`).
     bounds : mapping of name -> (low, high), optional
         Bounds [SI]; defaults x0.5-x2 for stiffness, x0.25-x4 for damping.
 
@@ -196,7 +224,7 @@ def design_space(model: Model, names: Sequence[str] = DEFAULT_VARY,
     DesignError
         An unknown, repeated or overlapping name, a non-positive value or a bad bound.
     """
-    names = tuple(names)
+    names = expand_names(model, names)
     _check_names(model, names)
     initial = _initial(model, names)
     lower, upper = _bounds(names, initial, dict(bounds or {}))

@@ -248,7 +248,8 @@ def _feasible(space: Space, criteria: Criteria, cache: _Cache, combos: list, set
     return best, solves
 
 
-def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0) -> SearchResult:
+def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0,
+           diagnose: bool = True) -> SearchResult:
     """Find the smallest change (``sum log(v / v0)^2``) that meets the criteria.
 
     When nothing is feasible the binding criterion is found by solving clearance alone and
@@ -263,6 +264,9 @@ def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0) -
         Random starts per combination besides the model itself.
     seed : int
         Seeds the random starts.
+    diagnose : bool
+        When nothing is feasible, find the binding criterion and the best attempt (else
+        return the model itself, marked infeasible, at once).
     """
     cache = _Cache(space)
     short = combination_screen(space, criteria)
@@ -272,6 +276,10 @@ def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0) -
         values = space.initial * np.exp(best[1])
         return SearchResult(values, True, best[0], float(best[1] @ best[1]),
                             tightest(modes_at(space, values), criteria), 0.0, solves)
+    if not diagnose:
+        modes = modes_at(space, space.initial)
+        return SearchResult(space.initial, False, -1, 0.0, tightest(modes, criteria), np.nan,
+                            solves)
     combos = combos or [int(k) for k in np.argsort(short)[:2]]
     settling = True
     if criteria.decay_rate > 0:

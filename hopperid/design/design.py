@@ -1,0 +1,211 @@
+"""``design``: which supports keep the hopper clear of resonance (the orchestrator).
+
+Runs the continuous search (:mod:`hopperid.design.search`), tightens it until a proposal is
+clear with 95 % probability when an uncertainty is given (:mod:`hopperid.design.robust`), or
+picks catalogue parts (:mod:`hopperid.design.catalogue`), then adds the sensitivities and
+the forced response (:mod:`hopperid.design.response`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from hopperid.design.catalogue import Catalogue, CatalogueChoice, choose_parts
+from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, apply, \
+    design_space, meets, modes_at
+from hopperid.design.response import ForcedResponse, Sensitivity, forced_response, sensitivity
+from hopperid.design.robust import CONFIDENCE_Z, TARGET_PROBABILITY, Probability, \
+    Uncertainty, probability
+from hopperid.design.search import Constraint, SearchResult, search
+from hopperid.model import Model
+
+#: Robust tightening: at most this many searches, each margin step at least this [log].
+ROBUST_STEPS = 10
+ROBUST_MIN_STEP = 0.005
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """How the robust design went.
+
+    Attributes
+    ----------
+    probability : Probability
+        Of the final proposal, under the uncertainty (Monte Carlo).
+    margin : float
+        Extra margin (log units) the limits were tightened by [-].
+    met : bool
+        ``probability.lower_bound >= target``.
+    target : float
+    uncertainty : Uncertainty
+    """
+
+    probability: Probability
+    margin: float
+    met: bool
+    target: float
+    uncertainty: Uncertainty
+
+
+@dataclass(frozen=True)
+class Design:
+    """A design proposal and what it changes.
+
+    Attributes
+    ----------
+    feasible : bool
+        The proposal meets clearance and settling (with the required probability when
+        robust, and with the parts chosen when from a catalogue).
+    criteria : Criteria
+    names : tuple of str
+        Varied parameters.
+    initial, proposal, lower, upper : ndarray, shape (p,)
+        Model values, proposed values and bounds [SI].
+    model : Model
+        The proposed model.
+    modes_before, modes : ModeSet
+        The model's and the proposal's modes.
+    binding : Constraint
+        The tightest constraint (the most violated one of the best attempt when infeasible).
+    worst_violation : float
+        How far the best attempt misses its limits, relative [-] (0 when feasible).
+    below : int
+        Modes placed below the band (-1: not determined).
+    solves : int
+    sensitivity : Sensitivity
+        At the proposal.
+    response : ForcedResponse or None
+    robust : Robustness or None
+    parts : CatalogueChoice or None
+    """
+
+    feasible: bool
+    criteria: Criteria
+    names: tuple[str, ...]
+    initial: np.ndarray
+    proposal: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    model: Model
+    modes_before: ModeSet
+    modes: ModeSet
+    binding: Constraint
+    worst_violation: float
+    below: int
+    solves: int
+    sensitivity: Sensitivity
+    response: ForcedResponse | None
+    robust: Robustness | None = None
+    parts: CatalogueChoice | None = None
+
+
+def robust_search(model: Model, space: Space, criteria: Criteria, uncertainty: Uncertainty,
+                  samples: int = 2000, seed: int = 0) -> tuple[SearchResult, Robustness]:
+    """Tighten the limits until the proposal is clear with >= 95 % probability.
+
+    Each step adds the 97.5 % quantile of the sampled worst violation to the margin
+    (bisecting back towards the last feasible margin when the tightened problem has no
+    solution); it stops when the probability's lower confidence bound reaches the target.
+    The most probable feasible proposal is kept (``met`` False when it falls short).
+    """
+    margin, good, bad = 0.0, None, None
+    for _ in range(ROBUST_STEPS):
+        result = search(space, replace(criteria, margin=margin), seed=seed, diagnose=False)
+        if not result.feasible:
+            if good is None:
+                return search(space, criteria, seed=seed), Robustness(
+                    Probability(0.0, 0.0, 0.0, 0.0, 0.0, 0, seed), 0.0, False,
+                    TARGET_PROBABILITY, uncertainty)
+            bad = margin
+            margin = 0.5 * (good[1].margin + bad)
+            continue
+        prob, need = probability(apply(model, space, result.values), uncertainty, criteria,
+                                 samples, seed)
+        robust = Robustness(prob, margin, prob.lower_bound >= TARGET_PROBABILITY,
+                            TARGET_PROBABILITY, uncertainty)
+        if good is None or prob.probability >= good[1].probability.probability:
+            good = (result, robust)
+        if robust.met:
+            break
+        margin += max(need, ROBUST_MIN_STEP)
+        if bad is not None:
+            margin = min(margin, 0.5 * (robust.margin + bad))
+    return good
+
+
+def _robust_binding(robust: Robustness) -> Constraint:
+    p = robust.probability
+    return Constraint("robustness", 0, p.lower_bound - robust.target,
+                      f"robustness: the most robust feasible proposal is clear with probability "
+                      f"{p.probability:.3f} (lower bound {p.lower_bound:.3f}), below the "
+                      f"required {robust.target:.2f}")
+
+
+def design(model: Model, band_hz: tuple[float, float], clearance: float,
+           settle_s: float | None = None, vary: Sequence[str] = DEFAULT_VARY,
+           bounds: Mapping[str, tuple[float, float]] | None = None,
+           uncertainty: Uncertainty | None = None, catalogue: Catalogue | None = None,
+           samples: int = 2000, seed: int = 0) -> Design:
+    """Propose the smallest change of the varied parameters that keeps every mode clear of
+    the operating band and settling in time.
+
+    Parameters
+    ----------
+    model : Model
+    band_hz : (float, float)
+        Operating band ``(LO, HI)`` [Hz].
+    clearance : float
+        ``R``: every mode at ``f <= LO (1 - R)`` or ``f >= HI (1 + R)`` [-].
+    settle_s : float, optional
+        ``T``: every mode decays to 5 % within it, ``zeta 2 pi f >= ln 20 / T`` [s].
+    vary : sequence of str
+        Parameter names (as ``update --free``); default the six shared support parameters.
+    bounds : mapping of name -> (low, high), optional
+        [SI]; default x0.5-x2 stiffness, x0.25-x4 damping.
+    uncertainty : Uncertainty, optional
+        Make the proposal clear with >= 95 % probability (Monte Carlo, ``samples``).
+    catalogue : Catalogue, optional
+        Choose real mounts for the supports addressed by ``vary``.
+    samples, seed : int
+        Monte Carlo samples and seed (random starts are seeded too).
+
+    Returns
+    -------
+    Design
+        ``feasible`` False (with the binding constraint and how close the best attempt
+        comes) when nothing in the bounds meets the criteria.
+    """
+    criteria = Criteria((float(band_hz[0]), float(band_hz[1])), float(clearance), settle_s)
+    space = design_space(model, vary, bounds)
+    robust = parts = None
+    if catalogue is not None:
+        parts = choose_parts(model, space, criteria, catalogue, uncertainty, samples, seed)
+        result = parts.result
+    elif uncertainty is not None:
+        result, robust = robust_search(model, space, criteria, uncertainty, samples, seed)
+        if result.feasible and not robust.met:
+            result = replace(result, feasible=False, binding=_robust_binding(robust))
+    else:
+        result = search(space, criteria, seed=seed)
+    proposed = parts.model if parts is not None else apply(model, space, result.values)
+    modes = modes_at(space, result.values, gradients=True)
+    return Design(result.feasible, criteria, space.names, space.initial, result.values,
+                  space.lower, space.upper, proposed, modes_at(space, space.initial), modes,
+                  result.binding, result.worst_violation, result.below, result.solves,
+                  sensitivity(modes, space.names, result.values),
+                  forced_response(model, proposed, criteria.band_hz), robust, parts)
+
+
+def check(design_: Design) -> tuple[bool, bool]:
+    """``(clear, settles)`` of the proposal, from a fresh modal analysis of its model."""
+    from hopperid.design.problem import mode_set
+    from hopperid.model import assemble
+
+    lm = assemble(design_.model)
+    return meets(mode_set(lm.M, lm.B, lm.C), design_.criteria)
+
+
+__all__ = ["CONFIDENCE_Z", "Design", "Robustness", "check", "design", "robust_search"]
