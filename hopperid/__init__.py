@@ -11,6 +11,7 @@ The Python API mirrors the command line; each stage's function is reachable from
 - ``update_from_identification`` (model updating; ``hopperid update``)
 - ``write_review`` (the rerun recording; ``hopperid review``)
 - ``run``, ``run_campaign`` (pipelines; ``hopperid run``)
+- ``design`` (supports that keep the modes clear of the operating band; ``hopperid design``)
 
 Names are imported on first use, so ``import hopperid`` stays light.
 """
@@ -32,6 +33,7 @@ _EXPORTS = {
     "write_review": "hopperid.review",
     "run": "hopperid.pipeline.run",
     "run_campaign": "hopperid.pipeline.campaign",
+    "design": "hopperid.design",
 }
 
 __all__ = sorted(_EXPORTS)

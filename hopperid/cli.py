@@ -25,6 +25,7 @@ COMMANDS: dict[str, str] = {
     "review": "hopperid.review.cli",
     "run": "hopperid.pipeline.cli",
     "campaign": "hopperid.pipeline.cli",
+    "design": "hopperid.design.cli",
 }
 
 

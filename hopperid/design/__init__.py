@@ -7,12 +7,12 @@ Criteria and method: docs/design.md.
 """
 
 from hopperid.design.catalogue import Catalogue, CatalogueChoice, Part, read_catalogue
-from hopperid.design.design import Design, Robustness, check, design
+from hopperid.design.propose import Design, Robustness, check, design
 from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, design_space, \
     meets, mode_set, modes_at
 from hopperid.design.robust import Probability, Uncertainty, probability, read_uncertainty, \
     uncertainty_from_results
-from hopperid.design.search import Constraint, SearchResult, search
+from hopperid.design.solve import Constraint, SearchResult, search
 
 __all__ = [
     "Catalogue", "CatalogueChoice", "Constraint", "Criteria", "DEFAULT_VARY", "Design",

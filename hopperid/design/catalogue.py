@@ -29,7 +29,7 @@ import numpy as np
 from hopperid.design.problem import Criteria, Space, apply, meets, modes_at
 from hopperid.design.robust import TARGET_PROBABILITY, Probability, Uncertainty, \
     factor_probability, sample_factors
-from hopperid.design.search import SearchResult, constraints_at, tightest
+from hopperid.design.solve import SearchResult, constraints_at, tightest
 from hopperid.errors import DesignError
 from hopperid.model import Model
 from hopperid.model.parameters import resolve
@@ -275,7 +275,7 @@ def _infeasible(model, space, criteria, slots_, inside, excluded, fallback) -> C
     """No assignment qualifies: the one that comes closest (or the most probable)."""
     if fallback is not None:
         cost, combo, values, prob = fallback
-        from hopperid.design.search import Constraint
+        from hopperid.design.solve import Constraint
 
         binding = Constraint("robustness", 0, prob.lower_bound - TARGET_PROBABILITY,
                              f"robustness: the cheapest nominally clear parts are clear with "

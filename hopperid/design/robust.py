@@ -166,14 +166,14 @@ def violations(model: Model, names: tuple[str, ...], factors: np.ndarray,
     ndarray, shape (samples, 2)
         Columns: clearance, settling (settling is -inf without a settling time).
     """
-    from hopperid.design.search import constraints_at
-
     base = replace(criteria, margin=0.0)
+    lo, hi, rate = np.log(base.below_hz), np.log(base.above_hz), base.decay_rate
     out = np.full((len(factors), 2), -np.inf)
     for s, modes in enumerate(sampled_modes(model, names, factors)):
-        for c in constraints_at(modes, base):
-            col = 0 if c.kind == "clearance" else 1
-            out[s, col] = max(out[s, col], -c.slack)
+        logf = np.log(modes.frequency_hz)
+        out[s, 0] = np.max(-np.maximum(lo - logf, logf - hi))
+        if rate > 0:
+            out[s, 1] = np.max(np.log(rate / modes.decay_rate))
     return out
 
 

@@ -1,6 +1,6 @@
 """``design``: which supports keep the hopper clear of resonance (the orchestrator).
 
-Runs the continuous search (:mod:`hopperid.design.search`), tightens it until a proposal is
+Runs the continuous search (:mod:`hopperid.design.solve`), tightens it until a proposal is
 clear with 95 % probability when an uncertainty is given (:mod:`hopperid.design.robust`), or
 picks catalogue parts (:mod:`hopperid.design.catalogue`), then adds the sensitivities and
 the forced response (:mod:`hopperid.design.response`).
@@ -19,12 +19,15 @@ from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, appl
 from hopperid.design.response import ForcedResponse, Sensitivity, forced_response, sensitivity
 from hopperid.design.robust import CONFIDENCE_Z, TARGET_PROBABILITY, Probability, \
     Uncertainty, probability
-from hopperid.design.search import Constraint, SearchResult, search
+from hopperid.design.solve import Constraint, SearchResult, search
 from hopperid.model import Model
 
-#: Robust tightening: at most this many searches, each margin step at least this [log].
-ROBUST_STEPS = 10
-ROBUST_MIN_STEP = 0.005
+#: Robust tightening: at most this many searches; growing steps and the final bracket at
+#: least this wide [log units].
+ROBUST_STEPS = 12
+#: Random starts per combination in each robust step.
+ROBUST_STARTS = 1
+ROBUST_MIN_STEP = 0.002
 
 
 @dataclass(frozen=True)
@@ -102,38 +105,63 @@ class Design:
     parts: CatalogueChoice | None = None
 
 
+def _robust_step(model: Model, space: Space, criteria: Criteria, uncertainty: Uncertainty,
+                 margin: float, samples: int, seed: int
+                 ) -> tuple[SearchResult, Robustness | None, float]:
+    """One tightened search and its Monte Carlo check: (result, robustness, shortfall)."""
+    result = search(space, replace(criteria, margin=margin), n_random=ROBUST_STARTS, seed=seed,
+                    diagnose=False)
+    if not result.feasible:
+        return result, None, np.inf
+    prob, need = probability(apply(model, space, result.values), uncertainty, criteria,
+                             samples, seed)
+    return result, Robustness(prob, margin, prob.lower_bound >= TARGET_PROBABILITY,
+                              TARGET_PROBABILITY, uncertainty), need
+
+
+def _next_margin(margin: float, need: float, unmet: float, met: float | None,
+                 bad: float | None) -> float:
+    """The next margin to try: grow by ``need``, or bisect the bracket found so far."""
+    upper = met if met is not None else bad
+    if upper is None:
+        return margin + max(need, ROBUST_MIN_STEP)
+    grown = margin + max(need, ROBUST_MIN_STEP) if met is None else np.inf
+    return min(grown, 0.5 * (unmet + upper))
+
+
 def robust_search(model: Model, space: Space, criteria: Criteria, uncertainty: Uncertainty,
                   samples: int = 2000, seed: int = 0) -> tuple[SearchResult, Robustness]:
     """Tighten the limits until the proposal is clear with >= 95 % probability.
 
-    Each step adds the 97.5 % quantile of the sampled worst violation to the margin
-    (bisecting back towards the last feasible margin when the tightened problem has no
-    solution); it stops when the probability's lower confidence bound reaches the target.
-    The most probable feasible proposal is kept (``met`` False when it falls short).
+    The margin grows by the 97.5 % quantile of the sampled worst violation until the
+    probability's lower confidence bound reaches the target, bisecting back when the
+    tightened problem has no solution, then is bisected down to the smallest margin that
+    still reaches it (the least change). When no feasible margin reaches it, the most
+    probable feasible proposal is kept (``met`` False).
     """
-    margin, good, bad = 0.0, None, None
+    margin, unmet, met, bad, best = 0.0, 0.0, None, None, None
     for _ in range(ROBUST_STEPS):
-        result = search(space, replace(criteria, margin=margin), seed=seed, diagnose=False)
-        if not result.feasible:
-            if good is None:
-                return search(space, criteria, seed=seed), Robustness(
-                    Probability(0.0, 0.0, 0.0, 0.0, 0.0, 0, seed), 0.0, False,
-                    TARGET_PROBABILITY, uncertainty)
+        result, robust, need = _robust_step(model, space, criteria, uncertainty, margin,
+                                            samples, seed)
+        if robust is None:
             bad = margin
-            margin = 0.5 * (good[1].margin + bad)
-            continue
-        prob, need = probability(apply(model, space, result.values), uncertainty, criteria,
-                                 samples, seed)
-        robust = Robustness(prob, margin, prob.lower_bound >= TARGET_PROBABILITY,
-                            TARGET_PROBABILITY, uncertainty)
-        if good is None or prob.probability >= good[1].probability.probability:
-            good = (result, robust)
-        if robust.met:
+        elif robust.met:
+            met = (result, robust)
+        else:
+            unmet = margin
+            if best is None or robust.probability.probability > best[1].probability.probability:
+                best = (result, robust)
+        upper = met[1].margin if met is not None else bad
+        if margin == 0.0 and robust is None or upper is not None and upper - unmet <= ROBUST_MIN_STEP:
             break
-        margin += max(need, ROBUST_MIN_STEP)
-        if bad is not None:
-            margin = min(margin, 0.5 * (robust.margin + bad))
-    return good
+        margin = _next_margin(margin, need, unmet, None if met is None else met[1].margin, bad)
+    if met is not None:
+        return met
+    if best is None:
+        return search(space, criteria, seed=seed), Robustness(
+            Probability(0.0, 0.0, 0.0, 0.0, 0.0, 0, seed), 0.0, False, TARGET_PROBABILITY,
+            uncertainty)
+    return best
 
 
 def _robust_binding(robust: Robustness) -> Constraint:

@@ -12,7 +12,7 @@ relative violation instead and reports the constraint that binds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
@@ -21,6 +21,10 @@ from hopperid.design.problem import Criteria, ModeSet, Space, meets, modes_at
 
 #: Limits are tightened by this fraction inside the solver, so answers meet them exactly.
 SAFETY = 1e-5
+#: SLSQP iterations per solve (feasible solves of the hopper take 20-50).
+MAX_ITER = 60
+#: The least-change best attempt may miss the limits by this much more (log units).
+LOOSEN = 1e-4
 #: A constraint whose slack (log units) is below this is reported as binding.
 ACTIVE_TOL = 1e-3
 
@@ -147,7 +151,7 @@ def _solve_combo(cache: _Cache, criteria: Criteria, below: int | None, u0: np.nd
     res = minimize(lambda u: (float(u @ u), 2 * u), u0, jac=True, method="SLSQP", bounds=box,
                    constraints=[{"type": "ineq", "fun": lambda u: parts(u)[0],
                                  "jac": lambda u: parts(u)[1]}],
-                   options={"maxiter": 100, "ftol": 1e-10})
+                   options={"maxiter": MAX_ITER, "ftol": 1e-10})
     return np.clip(res.x, [b[0] for b in box], [b[1] for b in box])
 
 
@@ -234,6 +238,16 @@ def combination_screen(space: Space, criteria: Criteria, tol: float = 0.1) -> np
     return short - np.log1p(tol)
 
 
+def _least_change(space: Space, criteria: Criteria, cache: _Cache, below: int | None,
+                  u: np.ndarray, worst: float, settling: bool) -> np.ndarray:
+    """The smallest change that comes as close as the best attempt (limits loosened by its
+    worst violation); the best attempt itself if that fails."""
+    loose = replace(criteria, margin=criteria.margin - worst - LOOSEN)
+    v = _solve_combo(cache, loose, below, u, _box(space), settling)
+    modes = modes_at(space, space.initial * np.exp(v))
+    return v if _meets(modes, loose, below, settling) else u
+
+
 def _feasible(space: Space, criteria: Criteria, cache: _Cache, combos: list, settling: bool,
               n_random: int, seed: int) -> tuple[tuple | None, int]:
     """Cheapest feasible ``(below, u)`` over the combinations and starts, and the solves."""
@@ -304,6 +318,7 @@ def _best_attempt(space: Space, criteria: Criteria, cache: _Cache, combos: list,
             if best is None or worst < best[2]:
                 best = (below, u, worst)
     below, u, worst = best
+    u = _least_change(space, criteria, cache, below, u, worst, settling)
     values = space.initial * np.exp(u)
     kinds = {"clearance"} if not settling else {"settling"} if below is None else \
         {"clearance", "settling"}

@@ -1,0 +1,122 @@
+"""``hopperid design``: which supports keep the hopper clear of resonance."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from hopperid.design.problem import DEFAULT_VARY
+from hopperid.errors import DesignError
+
+
+def parse_band(text: str) -> tuple[float, float]:
+    """``"7,10"`` -> (7.0, 10.0); ``"7.96"`` -> (7.96, 7.96) [Hz]."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise DesignError(f"--operating-hz {text!r}: expected LO,HI in Hz, e.g. 7,10") from None
+    if len(values) not in (1, 2):
+        raise DesignError(f"--operating-hz {text!r}: expected LO,HI in Hz, e.g. 7,10")
+    return (values[0], values[-1])
+
+
+def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:
+    """``"support.c_x=20e3:60e3,support.b_z=10:200"`` -> {name: (low, high)} [SI]."""
+    out: dict[str, tuple[float, float]] = {}
+    for item in filter(None, (text or "").split(",")):
+        name, eq, rng = item.partition("=")
+        low, colon, high = rng.partition(":")
+        try:
+            if not eq or not colon:
+                raise ValueError
+            out[name.strip()] = (float(low), float(high))
+        except ValueError:
+            raise DesignError(f"--bounds {item!r}: expected NAME=LO:HI, e.g. "
+                              "support.c_x=20e3:60e3") from None
+    return out
+
+
+def _write_model(design_, path: str, model_path: str) -> None:
+    from hopperid.model import write_model
+
+    if Path(path).resolve() == Path(model_path).resolve():
+        raise DesignError(f"--out {path}: would overwrite the input model")
+    write_model(design_.model, path)
+
+
+def run_design(args: argparse.Namespace) -> int:
+    """Design the supports; print the proposal (JSON with --json)."""
+    from hopperid.design.catalogue import read_catalogue
+    from hopperid.design.propose import design
+    from hopperid.design.output import design_json, design_text
+    from hopperid.design.robust import read_uncertainty
+    from hopperid.model import read_model
+
+    model = read_model(args.model)
+    vary = [v.strip() for v in args.vary.split(",") if v.strip()] if args.vary else DEFAULT_VARY
+    result = design(model, parse_band(args.operating_hz), args.clearance, args.settle_s, vary,
+                    parse_bounds(args.bounds),
+                    read_uncertainty(args.uncertainty) if args.uncertainty else None,
+                    read_catalogue(args.catalogue) if args.catalogue else None,
+                    samples=args.samples, seed=args.seed)
+    doc = design_json(result)
+    if args.plot:
+        from hopperid.design.plot import plot_design
+
+        doc["plot"] = str(plot_design(result, model, args.plot))
+    if args.out:
+        _write_model(result, args.out, args.model)
+        doc["model_file"] = args.out
+    if args.verify:
+        from hopperid.design.verify import verify_design, verify_json
+
+        doc["verify"] = verify_json(verify_design(result, seed=args.seed))
+    if args.json:
+        print(json.dumps(doc, indent=2, allow_nan=False))
+    else:
+        print(design_text(result), end="")
+        for key in ("plot", "model_file"):
+            if key in doc:
+                print(f"{key.replace('_', ' ')}: {doc[key]}")
+        if "verify" in doc:
+            print(doc["verify"]["statement"])
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``hopperid design``."""
+    p = subparsers.add_parser(
+        "design", help="propose supports that keep the modes clear of the operating band",
+        description="Find the smallest change of the support stiffness and damping (or "
+                    "other parameters) that keeps every mode clear of the electromagnet's "
+                    "operating band and makes free vibration settle in time. Exit 0 also "
+                    "when nothing is feasible (the output then says what binds).")
+    p.add_argument("model", help="model file (TOML), e.g. an update's updated_model.toml")
+    p.add_argument("--operating-hz", required=True, metavar="LO,HI",
+                   help="operating band of the electromagnet [Hz] (one value: a frequency)")
+    p.add_argument("--clearance", type=float, default=0.15, metavar="R",
+                   help="every mode at f <= LO(1-R) or f >= HI(1+R) (default 0.15)")
+    p.add_argument("--settle-s", type=float, default=None, metavar="T",
+                   help="free vibration decays to 5 %% within T [s]: zeta 2 pi f >= ln 20 / T")
+    p.add_argument("--vary", default=None, metavar="NAMES",
+                   help="comma-separated parameters as for update --free; HEAD.* for all of "
+                        f"HEAD's (default {','.join(DEFAULT_VARY)})")
+    p.add_argument("--bounds", default=None, metavar="NAME=LO:HI,...",
+                   help="bounds [SI] (default x0.5-x2 stiffness, x0.25-x4 damping)")
+    p.add_argument("--uncertainty", default=None, metavar="RESULTS",
+                   help="an update's results.json: make the proposal clear with >= 95 %% "
+                        "probability")
+    p.add_argument("--catalogue", default=None, metavar="FILE",
+                   help="TOML catalogue of mounts: answer with a part number per support")
+    p.add_argument("--samples", type=int, default=2000,
+                   help="Monte Carlo samples for --uncertainty and tolerances (default 2000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of starts and samples (default 0)")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="save mode frequencies against the main parameters here")
+    p.add_argument("--out", default=None, metavar="TOML", help="write the proposed model here")
+    p.add_argument("--verify", action="store_true",
+                   help="simulate the proposed rig (sweep + hammer), identify it and check "
+                        "that the identified modes are clear")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run_design)
