@@ -37,12 +37,12 @@ def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:
     return out
 
 
-def _write_model(design_, path: str, model_path: str) -> None:
-    from hopperid.model import write_model
-
-    if Path(path).resolve() == Path(model_path).resolve():
-        raise DesignError(f"--out {path}: would overwrite the input model")
-    write_model(design_.model, path)
+def _check_outputs(args: argparse.Namespace) -> None:
+    inputs = {Path(p).resolve() for p in (args.model, args.uncertainty, args.catalogue) if p}
+    for option in ("out", "plot"):
+        path = getattr(args, option)
+        if path and Path(path).resolve() in inputs:
+            raise DesignError(f"--{option} {path}: would overwrite an input file")
 
 
 def run_design(args: argparse.Namespace) -> int:
@@ -53,6 +53,7 @@ def run_design(args: argparse.Namespace) -> int:
     from hopperid.design.robust import read_uncertainty
     from hopperid.model import read_model
 
+    _check_outputs(args)
     model = read_model(args.model)
     vary = [v.strip() for v in args.vary.split(",") if v.strip()] if args.vary else DEFAULT_VARY
     result = design(model, parse_band(args.operating_hz), args.clearance, args.settle_s, vary,
@@ -66,12 +67,16 @@ def run_design(args: argparse.Namespace) -> int:
 
         doc["plot"] = str(plot_design(result, model, args.plot))
     if args.out:
-        _write_model(result, args.out, args.model)
+        from hopperid.model import with_provenance, write_model
+
+        write_model(with_provenance(result.model, design=f"hopperid design {args.model} "
+                                    f"--operating-hz {args.operating_hz} --clearance "
+                                    f"{args.clearance} --settle-s {args.settle_s}"), args.out)
         doc["model_file"] = args.out
     if args.verify:
         from hopperid.design.verify import verify_design, verify_json
 
-        doc["verify"] = verify_json(verify_design(result, seed=args.seed))
+        doc["verify"] = verify_json(verify_design(result, args.setup, seed=args.seed))
     if args.json:
         print(json.dumps(doc, indent=2, allow_nan=False))
     else:
@@ -118,5 +123,7 @@ def register(subparsers) -> None:
     p.add_argument("--verify", action="store_true",
                    help="simulate the proposed rig (sweep + hammer), identify it and check "
                         "that the identified modes are clear")
+    p.add_argument("--setup", default=None, metavar="TOML",
+                   help="rig setup for --verify (default the bundled data/setup.toml)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_design)

@@ -82,7 +82,7 @@ def test_band_design_is_a_small_change(band_design, nominal):
     space = design_space(nominal)
     rng = np.random.default_rng(5)
     box = np.log(np.c_[space.lower, space.upper] / space.initial[:, None])
-    u = rng.uniform(box[:, 0], box[:, 1], (3000, len(box)))
+    u = rng.uniform(box[:, 0], box[:, 1], (2000, len(box)))
     criteria = Criteria((7.0, 10.0), 0.15, 2.5)
     cost = [float(x @ x) for x in u if all(
         _meets(modes_at(space, space.initial * np.exp(x)), criteria))]

@@ -1,0 +1,99 @@
+"""Mode frequencies against the main varied parameters, with the operating band shaded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hopperid.design.problem import design_space, modes_at
+from hopperid.design.propose import Design
+from hopperid.model import Model
+
+#: Parameters drawn (the most influential on the frequencies) and points per sweep.
+MAX_PANELS = 6
+SWEEP_POINTS = 41
+
+
+def main_parameters(d: Design, count: int = MAX_PANELS, share: float = 0.05) -> list[int]:
+    """Indices of the varied parameters that move the frequencies most (sum |df/dln v|),
+    at most ``count``, each at least ``share`` of the strongest."""
+    weight = np.abs(d.sensitivity.frequency_hz).sum(axis=0)
+    order = [j for j in np.argsort(weight)[::-1][:count] if weight[j] >= share * weight.max()]
+    return sorted(int(j) for j in order)
+
+
+def sweep(d: Design, model: Model, j: int, points: int = SWEEP_POINTS
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """Values of parameter ``j`` across its bounds (others at the proposal) [SI] and the
+    sorted natural frequencies there [Hz], shape (points,), (points, n_modes)."""
+    space = design_space(model, d.names, dict(zip(d.names, zip(d.lower, d.upper))))
+    grid = np.geomspace(d.lower[j], d.upper[j], points)
+    freq = []
+    for v in grid:
+        values = d.proposal.copy()
+        values[j] = v
+        freq.append(modes_at(space, values).frequency_hz)
+    return grid, np.array(freq)
+
+
+def _panel(ax, d: Design, model: Model, j: int) -> None:
+    c = d.criteria
+    grid, freq = sweep(d, model, j)
+    ratio = grid / d.initial[j]
+    ax.axhspan(c.below_hz, c.above_hz, color="tab:orange", alpha=0.25, lw=0,
+               label=f"clearance {100 * c.clearance:g} %")
+    ax.axhspan(c.band_hz[0], max(c.band_hz[1], c.band_hz[0] * 1.002), color="tab:red",
+               alpha=0.45, lw=0, label="operating band")
+    for k in range(freq.shape[1]):
+        ax.plot(ratio, freq[:, k], color="tab:blue", lw=1.2)
+    ax.axvline(1.0, color="0.4", ls="--", lw=1, label="model")
+    ax.axvline(d.proposal[j] / d.initial[j], color="k", lw=1.2, label="proposal")
+    ax.set_xscale("log")
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
+    ticks = [t for t in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
+             if ratio[0] * 0.999 <= t <= ratio[-1] * 1.001]
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel(f"{d.names[j]} / model value")
+    ax.set_ylabel("natural frequency [Hz]")
+    ax.set_ylim(0, 1.1 * freq.max())
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def plot_design(d: Design, model: Model, path: str | Path) -> Path:
+    """Save the mode frequencies against the main varied parameters (PNG).
+
+    Parameters
+    ----------
+    d : Design
+    model : Model
+        The model the design started from.
+    path : str or Path
+        Image file to write.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = main_parameters(d)
+    cols = min(3, len(panels))
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    for ax, j in zip(axes.flat, panels):
+        _panel(ax, d, model, j)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(loc="upper left", fontsize=7)
+    lo, hi = d.criteria.band_hz
+    verdict = "feasible" if d.feasible else "NOT feasible"
+    fig.suptitle(f"Mode frequencies across the bounds (others at the proposal); operating "
+                 f"{lo:g}-{hi:g} Hz, {verdict}", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
