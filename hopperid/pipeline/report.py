@@ -260,8 +260,11 @@ def report_markdown(result: TestResult, settings: PipelineSettings, plots: list[
              f"created {meta.get('created_utc', '-')}; result "
              f"{'reused from the cache' if cache_hit else 'computed'}.", "",
              f"**Verdict:** {doc.get('verdict', '-')}", ""]
-    for section in (_inputs_md(doc), _modes_md(doc), _update_md(doc), _margins_md(doc, settings)):
-        lines += section + [""]
+    from hopperid.pipeline.design_step import design_markdown
+
+    for section in (_inputs_md(doc), _modes_md(doc), _update_md(doc), _margins_md(doc, settings),
+                    design_markdown(doc)):
+        lines += section + [""] if section else []
     lines += ["## Plots", ""] + ([f"![{p.stem}]({p.name})" for p in plots] or ["Not drawn."]) + [""]
     warn = [*doc.get("warnings", []), *(w for w in result.warnings if w not in doc.get("warnings", []))]
     lines += ["## Warnings", ""] + ([f"- {w}" for w in warn] or ["None."])

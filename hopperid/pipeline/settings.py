@@ -94,6 +94,38 @@ class MarginSettings:
 
 
 @dataclass(frozen=True)
+class DesignSettings:
+    """``[design]``: design the supports on the updated model (docs/design.md).
+
+    Attributes
+    ----------
+    band_hz : (float, float) or None
+        Operating band [Hz]; None: the ``[margins]`` band.
+    clearance : float or None
+        Required separation ratio; None: ``[margins] required_ratio``.
+    settle_s : float or None
+        Settling time to 5 % [s]; None: no settling requirement.
+    vary : tuple of str
+        Varied parameters (default the six shared support parameters).
+    bounds : tuple of (str, float, float)
+        Bounds [SI] of some varied parameters.
+    robust : bool
+        Clear with >= 95 % probability under the update's parameter std.
+    catalogue : Path or None
+        Mount catalogue (TOML).
+    """
+
+    band_hz: tuple[float, float] | None = None
+    clearance: float | None = None
+    settle_s: float | None = None
+    vary: tuple[str, ...] = ("support.c_x", "support.c_y", "support.c_z", "support.b_x",
+                             "support.b_y", "support.b_z")
+    bounds: tuple[tuple[str, float, float], ...] = ()
+    robust: bool = False
+    catalogue: Path | None = None
+
+
+@dataclass(frozen=True)
 class CampaignSettings:
     """``[campaign]``: many tests.
 
@@ -135,6 +167,7 @@ class PipelineSettings:
     margins: MarginSettings = field(default_factory=MarginSettings)
     campaign: CampaignSettings | None = None
     review: ReviewSettings = field(default_factory=ReviewSettings)
+    design: DesignSettings | None = None
 
     @property
     def path(self) -> Path:
@@ -252,6 +285,34 @@ def _margins(r: _Reader) -> MarginSettings:
                           required_ratio=ratio)
 
 
+def _positive(r: _Reader, key: str, below: float | None = None) -> float | None:
+    if key not in r.raw:
+        return None
+    value = float(r.get(key, (int, float)))
+    if not value > 0 or (below is not None and not value < below):
+        raise r.fail(key, f"must be > 0{'' if below is None else f' and < {below:g}'}, got {value}")
+    return value
+
+
+def _design(r: _Reader) -> DesignSettings:
+    if "operating_hz" in r.raw and "band_hz" in r.raw:
+        raise r.fail("operating_hz", "give operating_hz or band_hz, not both")
+    f = _positive(r, "operating_hz")
+    band = (f, f) if f is not None else r.pair("band_hz", float, None)
+    bounds = r.get("bounds", Mapping, {})
+    for name, pair in bounds.items():
+        if not (isinstance(pair, list) and len(pair) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in pair)):
+            raise r.fail(f"bounds.{name}", f"must be [lo, hi] > 0, got {pair!r}")
+    catalogue = r.get("catalogue", str)
+    return DesignSettings(
+        band_hz=band, clearance=_positive(r, "clearance", 1.0), settle_s=_positive(r, "settle_s"),
+        vary=r.strings("vary", DesignSettings.vary),
+        bounds=tuple((k, float(v[0]), float(v[1])) for k, v in bounds.items()),
+        robust=r.get("robust", bool, False),
+        catalogue=_rel(r.path.parent, catalogue) if catalogue else None)
+
+
 def _campaign(r: _Reader) -> CampaignSettings:
     base = r.path.parent
     raw = r.required("tests", (str, list))
@@ -283,6 +344,8 @@ _SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
     "margins": (("operating_hz", "band_hz", "required_ratio"), _margins),
     "campaign": (("tests", "logs", "scheduler", "workers"), _campaign),
     "review": (("enabled",), lambda r: ReviewSettings(r.get("enabled", bool, True))),
+    "design": (("operating_hz", "band_hz", "clearance", "settle_s", "vary", "bounds", "robust",
+                "catalogue"), _design),
 }
 
 

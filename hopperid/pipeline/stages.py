@@ -207,6 +207,10 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     arrays.update(stabilization_arrays(identification))
     document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)
+    if settings.design is not None:
+        from hopperid.pipeline.design_step import design_document
+
+        document["design"] = design_document(settings, final or model, document["update"])
     from hopperid.pipeline.review_inputs import review_inputs
 
     review = review_inputs(settings, setup, recordings, identification, model, update, arrays,

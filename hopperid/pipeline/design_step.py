@@ -1,0 +1,64 @@
+"""The optional ``[design]`` step: supports for the updated model (docs/design.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hopperid.errors import HopperidError
+from hopperid.model import Model
+from hopperid.pipeline.settings import PipelineSettings
+
+
+def design_document(settings: PipelineSettings, model: Model,
+                    update_doc: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The ``design`` entry of results.json: ``hopperid design --json`` of ``model`` (the
+    updated model when the update converged), or ``{"error": why}``; None without a
+    ``[design]`` section."""
+    cfg = settings.design
+    if cfg is None:
+        return None
+    from hopperid.design import design, read_catalogue, uncertainty_from_results
+    from hopperid.design.output import design_json
+
+    try:
+        uncertainty = None
+        if cfg.robust:
+            if not update_doc:
+                return {"error": "design.robust needs the update's parameter std, and the "
+                                 "model was not updated"}
+            uncertainty = uncertainty_from_results(update_doc, "update")
+        result = design(model, cfg.band_hz or settings.margins.band_hz,
+                        settings.margins.required_ratio if cfg.clearance is None else cfg.clearance,
+                        cfg.settle_s, cfg.vary, {n: (lo, hi) for n, lo, hi in cfg.bounds},
+                        uncertainty, read_catalogue(cfg.catalogue) if cfg.catalogue else None)
+    except (HopperidError, OSError) as exc:
+        return {"error": f"design not run: {exc}"}
+    return design_json(result)
+
+
+def design_markdown(doc: dict[str, Any]) -> list[str]:
+    """The report.md section of a results document's ``design`` entry ([] without one)."""
+    d = doc.get("design")
+    if not d:
+        return []
+    if "error" in d:
+        return ["## Design", "", d["error"]]
+    c = d["criteria"]
+    lo, hi = c["operating_hz"]
+    lines = ["## Design", "",
+             f"Operating {lo:g}-{hi:g} Hz, clearance {100 * c['clearance']:g} %"
+             + ("" if c["settle_s"] is None else f", settling {c['settle_s']:g} s") + ": "
+             + ("**feasible**" if d["feasible"] else "**not feasible**")
+             + f"; binding: {d['binding']}.", ""]
+    if d["closest_attempt"]:
+        lines += [d["closest_attempt"], ""]
+    p = d["proposal"]
+    lines += ["| parameter | model | proposal | ratio |", "| --- | --- | --- | --- |"]
+    lines += [f"| {n} | {p['initial'][n]:.5g} | {v:.5g} | {p['ratio'][n]:.3f} |"
+              for n, v in p["parameters"].items()]
+    lines += [f"- fit part **{part}** at {slot}" for slot, part in p.get("parts", {}).items()]
+    if d.get("robust"):
+        r = d["robust"]
+        lines += ["", f"Probability clear and settling: {r['probability']:.3f} +- "
+                      f"{r['standard_error']:.3f} ({r['samples']} Monte Carlo samples)."]
+    return lines
