@@ -79,6 +79,11 @@ class SearchResult:
     solves: int
 
 
+def to_values(space: Space, u: np.ndarray) -> np.ndarray:
+    """Parameter values [SI] of log-ratios ``u``, clipped into the bounds."""
+    return np.clip(space.initial * np.exp(u), space.lower, space.upper)
+
+
 class _Cache:
     """Modes with gradients at the last ``u`` (SLSQP asks for cost, constraints and
     Jacobians at the same point)."""
@@ -244,7 +249,7 @@ def _least_change(space: Space, criteria: Criteria, cache: _Cache, below: int | 
     worst violation); the best attempt itself if that fails."""
     loose = replace(criteria, margin=criteria.margin - worst - LOOSEN)
     v = _solve_combo(cache, loose, below, u, _box(space), settling)
-    modes = modes_at(space, space.initial * np.exp(v))
+    modes = modes_at(space, to_values(space, v))
     return v if _meets(modes, loose, below, settling) else u
 
 
@@ -256,7 +261,7 @@ def _feasible(space: Space, criteria: Criteria, cache: _Cache, combos: list, set
         for u0 in _starts(space, n_random, seed + (below or 0)):
             u = _solve_combo(cache, criteria, below, u0, box, settling)
             solves += 1
-            modes = modes_at(space, space.initial * np.exp(u))
+            modes = modes_at(space, to_values(space, u))
             if _meets(modes, criteria, below, settling) and (best is None or u @ u < best[1] @ best[1]):
                 best = (below, u)
     return best, solves
@@ -283,11 +288,15 @@ def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0,
         return the model itself, marked infeasible, at once).
     """
     cache = _Cache(space)
+    start = modes_at(space, space.initial)
+    if all(meets(start, criteria)):     # no change needed: the global minimum
+        return SearchResult(space.initial.copy(), True, int(np.sum(
+            start.frequency_hz <= criteria.below_hz)), 0.0, tightest(start, criteria), 0.0, 0)
     short = combination_screen(space, criteria)
     combos = [k for k in range(len(short)) if short[k] <= 0]
     best, solves = _feasible(space, criteria, cache, combos, True, n_random, seed)
     if best is not None:
-        values = space.initial * np.exp(best[1])
+        values = to_values(space, best[1])
         return SearchResult(values, True, best[0], float(best[1] @ best[1]),
                             tightest(modes_at(space, values), criteria), 0.0, solves)
     if not diagnose:
@@ -319,7 +328,7 @@ def _best_attempt(space: Space, criteria: Criteria, cache: _Cache, combos: list,
                 best = (below, u, worst)
     below, u, worst = best
     u = _least_change(space, criteria, cache, below, u, worst, settling)
-    values = space.initial * np.exp(u)
+    values = to_values(space, u)
     kinds = {"clearance"} if not settling else {"settling"} if below is None else \
         {"clearance", "settling"}
     binding = min((c for c in constraints_at(modes_at(space, values), criteria)
