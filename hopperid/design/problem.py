@@ -163,17 +163,37 @@ def _check_names(model: Model, names: Sequence[str]) -> None:
         raise DesignError(f"--vary: a parameter is named twice in {', '.join(names)}")
 
 
-def _initial(model: Model, names: Sequence[str]) -> np.ndarray:
-    values = []
-    for name in names:
-        try:
-            values.append(get_parameter(model, name))
-        except KeyError as exc:
-            raise DesignError(f"--vary: {exc}") from None
-        if not values[-1] > 0:
-            raise DesignError(f"--vary: parameter {name!r} is {values[-1]:g}; a design needs "
-                              "a positive starting value")
-    return np.array(values)
+def _value(model: Model, name: str) -> float:
+    """The parameter's value; for a group whose elements differ (a worn support), the
+    geometric mean of theirs (the design then sets them all to one value)."""
+    from hopperid.model.parameters import resolve
+
+    try:
+        targets = resolve(model, name)
+        values = np.array([get_parameter(model, name)]) if not _differs(model, name) else \
+            np.array([getattr(model.elements[t.index], "stiffness_n_m" if t.attr == "c"
+                              else "damping_n_s_m")[t.axis] for t in targets])
+    except KeyError as exc:
+        raise DesignError(f"--vary: {exc}") from None
+    if not np.all(values > 0):
+        raise DesignError(f"--vary: parameter {name!r} is {values.min():g}; a design needs "
+                          "a positive starting value")
+    return float(values[0]) if np.all(values == values[0]) else float(np.exp(np.log(values).mean()))
+
+
+def _initial(model: Model, names: Sequence[str]) -> tuple[np.ndarray, Model]:
+    """Starting values and the model they describe (differing groups set to one value)."""
+    values = np.array([_value(model, n) for n in names])
+    differ = {n: v for n, v in zip(names, values) if _differs(model, n)}
+    return values, set_parameters(model, differ) if differ else model
+
+
+def _differs(model: Model, name: str) -> bool:
+    try:
+        get_parameter(model, name)
+    except KeyError:
+        return True
+    return False
 
 
 def _bounds(names: Sequence[str], initial: np.ndarray,
@@ -219,6 +239,13 @@ def design_space(model: Model, names: Sequence[str] = DEFAULT_VARY,
     bounds : mapping of name -> (low, high), optional
         Bounds [SI]; defaults x0.5-x2 for stiffness, x0.25-x4 for damping.
 
+    Notes
+    -----
+    A group name whose elements hold different values (``support.c_z`` on a model with a
+    worn support) starts from their geometric mean: every design point sets all of them to
+    one value, as :func:`~hopperid.model.set_parameters` does with that name. The space's
+    matrices are those of that evened-out model.
+
     Raises
     ------
     DesignError
@@ -226,10 +253,10 @@ def design_space(model: Model, names: Sequence[str] = DEFAULT_VARY,
     """
     names = expand_names(model, names)
     _check_names(model, names)
-    initial = _initial(model, names)
+    initial, start = _initial(model, names)
     lower, upper = _bounds(names, initial, dict(bounds or {}))
     basis = build_basis(model)
-    lm = assemble(model, basis)
+    lm = assemble(start, basis)
     derivs = [parameter_derivative(model, basis, n) for n in names]
     space = Space(names, initial, lower, upper, lm.M, lm.B, lm.C,
                   np.array([d[0] for d in derivs]), np.array([d[1] for d in derivs]),

@@ -15,12 +15,12 @@ import numpy as np
 
 from hopperid.design.catalogue import Catalogue, CatalogueChoice, choose_parts
 from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, apply, \
-    design_space, meets, modes_at
+    design_space, meets, mode_set, modes_at
 from hopperid.design.response import ForcedResponse, Sensitivity, forced_response, sensitivity
 from hopperid.design.robust import CONFIDENCE_Z, TARGET_PROBABILITY, Probability, \
     Uncertainty, probability
 from hopperid.design.solve import Constraint, SearchResult, search
-from hopperid.model import Model
+from hopperid.model import Model, assemble
 
 #: Robust tightening: at most this many searches; growing steps and the final bracket at
 #: least this wide [log units].
@@ -220,8 +220,9 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
         result = search(space, criteria, seed=seed)
     proposed = parts.model if parts is not None else apply(model, space, result.values)
     modes = modes_at(space, result.values, gradients=True)
+    lm = assemble(model)
     return Design(result.feasible, criteria, space.names, space.initial, result.values,
-                  space.lower, space.upper, proposed, modes_at(space, space.initial), modes,
+                  space.lower, space.upper, proposed, mode_set(lm.M, lm.B, lm.C), modes,
                   result.binding, result.worst_violation, result.below, result.solves,
                   sensitivity(modes, space.names, result.values),
                   forced_response(model, proposed, criteria.band_hz), robust, parts)
@@ -229,9 +230,6 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
 
 def check(design_: Design) -> tuple[bool, bool]:
     """``(clear, settles)`` of the proposal, from a fresh modal analysis of its model."""
-    from hopperid.design.problem import mode_set
-    from hopperid.model import assemble
-
     lm = assemble(design_.model)
     return meets(mode_set(lm.M, lm.B, lm.C), design_.criteria)
 

@@ -219,3 +219,15 @@ def _modes_fast(lm):
     lam = np.linalg.eigvals(a)
     lam = lam[lam.imag > 0]
     return np.abs(lam) / (2 * np.pi), -lam.real
+
+
+def test_shared_design_on_a_worn_model_fits_four_equal_supports(nominal):
+    """A group name over differing supports starts from their geometric mean; the answer
+    (read with set_parameters, as any user would) sets all four to one value."""
+    worn = set_parameters(nominal, {"support.3.c_z": 0.7 * 80e3})
+    doc = design_json(design(worn, (7.96, 9.0), 0.15, 6.0))
+    assert doc["feasible"] is True
+    assert np.isclose(doc["proposal"]["initial"]["support.c_z"], 80e3 * 0.7 ** 0.25)
+    f, _ = independent_modes(worn)
+    assert np.allclose(sorted(f), [m["frequency_hz"] for m in doc["modes_before"]], rtol=1e-9)
+    assert meets_criteria(proposed_model(worn, doc), (7.96, 9.0), 0.15, 6.0) == (True, True)
