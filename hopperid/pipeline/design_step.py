@@ -62,3 +62,14 @@ def design_markdown(doc: dict[str, Any]) -> list[str]:
         lines += ["", f"Probability clear and settling: {r['probability']:.3f} +- "
                       f"{r['standard_error']:.3f} ({r['samples']} Monte Carlo samples)."]
     return lines
+
+
+def with_design_notes(review: Any, doc: dict[str, Any]) -> Any:
+    """The review inputs with the design section added to the overview notes (the review
+    recording's first page); unchanged when there is no review or no design."""
+    import dataclasses
+
+    lines = design_markdown(doc)
+    if review is None or not lines or not hasattr(review, "notes"):
+        return review
+    return dataclasses.replace(review, notes="\n".join([review.notes, "", *lines]))

@@ -215,6 +215,10 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
 
     review = review_inputs(settings, setup, recordings, identification, model, update, arrays,
                            frfs)
+    if document.get("design"):
+        from hopperid.pipeline.design_step import with_design_notes
+
+        review = with_design_notes(review, document)
     toml = ""
     if final is not None:
         import tomli_w

@@ -57,3 +57,13 @@ def test_robust_design_step_without_an_update_says_why(tmp_path):
     doc = design_document(settings, read_model(MODEL), None)
     assert "not updated" in doc["error"]
     assert design_markdown({"design": doc})[-1] == doc["error"]
+
+
+def test_design_goes_into_the_review_overview():
+    from hopperid.pipeline.design_step import with_design_notes
+    from hopperid.review.inputs import ReviewInputs
+
+    doc = {"design": {"error": "design not run: because"}}
+    review = with_design_notes(ReviewInputs(notes="pipeline x"), doc)
+    assert review.notes.startswith("pipeline x") and "## Design" in review.notes
+    assert with_design_notes(None, doc) is None
