@@ -216,6 +216,10 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
         result, robust = robust_search(model, space, criteria, uncertainty, samples, seed)
         if result.feasible and not robust.met:
             result = replace(result, feasible=False, binding=_robust_binding(robust))
+        elif robust.margin > 0:
+            note = f" (limits tightened by the robust margin, {100 * np.expm1(robust.margin):.1f} %)"
+            result = replace(result, binding=replace(result.binding,
+                                                     text=result.binding.text + note))
     else:
         result = search(space, criteria, seed=seed)
     proposed = parts.model if parts is not None else apply(model, space, result.values)
