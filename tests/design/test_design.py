@@ -141,9 +141,13 @@ def test_sensitivities_match_finite_differences(nominal):
     for j in range(len(space.names)):
         v = space.initial.copy()
         v[j] *= np.exp(h)
-        fd = (modes_at(space, v).frequency_hz - modes.frequency_hz) / h
+        shifted = modes_at(space, v)
+        fd = (shifted.frequency_hz - modes.frequency_hz) / h
         assert np.allclose(modes.frequency_hz * modes.dlog_frequency[:, j] * space.initial[j],
                            fd, rtol=1e-4, atol=1e-6)
+        fd_zeta = (shifted.damping_ratio - modes.damping_ratio) / h
+        assert np.allclose(modes.ddamping_ratio[:, j] * space.initial[j], fd_zeta,
+                           rtol=1e-4, atol=1e-8)
 
 
 def test_settling_criterion_on_one_dof():
