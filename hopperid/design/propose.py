@@ -20,6 +20,7 @@ from hopperid.design.response import ForcedResponse, Sensitivity, forced_respons
 from hopperid.design.robust import CONFIDENCE_Z, TARGET_PROBABILITY, Probability, \
     Uncertainty, probability
 from hopperid.design.solve import Constraint, SearchResult, search
+from hopperid.errors import DesignError
 from hopperid.model import Model, assemble
 
 #: Robust tightening: at most this many searches; growing steps and the final bracket at
@@ -206,6 +207,8 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
         ``feasible`` False (with the binding constraint and how close the best attempt
         comes) when nothing in the bounds meets the criteria.
     """
+    if samples < 1:
+        raise DesignError(f"--samples {samples} must be >= 1")
     criteria = Criteria((float(band_hz[0]), float(band_hz[1])), float(clearance), settle_s)
     space = design_space(model, vary, bounds)
     robust = parts = None

@@ -127,3 +127,19 @@ def test_plot_and_out_files(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     assert meets_criteria(read_model(out), (7, 10), 0.15, 2.5) == (True, True)
     assert doc["plot"] == str(png)
+
+
+def test_uncertainty_read_from_either_results_layout(tmp_path):
+    from hopperid.design import read_uncertainty
+
+    entries = {"support.c_z": {"value": 80e3, "std": 800.0, "initial": 80e3},
+               "support.b_x": {"value": 98.0, "std": None, "initial": 98.0}}
+    for doc in ({"update": {"parameters": entries}}, {"parameters": entries}):
+        path = tmp_path / "results.json"
+        path.write_text(json.dumps(doc), encoding="utf-8")
+        unc = read_uncertainty(path)
+        assert unc.names == ("support.c_z",) and np.allclose(unc.relative_std, [0.01])
+        assert unc.skipped == ("support.b_x",)
+    path.write_text(json.dumps({"modes": []}), encoding="utf-8")
+    with pytest.raises(DesignError, match="results.json: no 'parameters'"):
+        read_uncertainty(path)
