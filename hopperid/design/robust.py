@@ -132,7 +132,10 @@ def contributions(model: Model, names: tuple[str, ...], basis: Basis | None = No
     lm = assemble(model, basis)
     out = []
     for name in names:
-        zero = assemble(set_parameters(model, {name: 0.0}), basis)
+        try:
+            zero = assemble(set_parameters(model, {name: 0.0}), basis)
+        except KeyError as exc:
+            raise DesignError(f"uncertain parameter: {exc}") from None
         out.append([lm.M - zero.M, lm.B - zero.B, lm.C - zero.C])
     return np.array(out)
 
