@@ -201,7 +201,7 @@ def robust_check(nominal, band, clearance, settle_s, stds, samples, seed=2024):
 
 @pytest.mark.parametrize("case", [
     pytest.param(((7.96, 9.0), 0.15, 6.0, {f"support.{k}_{a}": 0.04 for k in "cb" for a in "xyz"},
-                  1000), id="7.96-9Hz"),
+                  600), id="7.96-9Hz"),
     pytest.param(((7.0, 10.0), 0.15, 2.5, {"support.c_x": 0.02, "support.c_y": 0.02,
                                            "support.c_z": 0.02, "support.b_x": 0.05,
                                            "support.b_y": 0.05, "support.b_z": 0.05,

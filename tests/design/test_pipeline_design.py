@@ -60,10 +60,16 @@ def test_robust_design_step_without_an_update_says_why(tmp_path):
 
 
 def test_design_goes_into_the_review_overview():
+    """Into ``ReviewInputs.notes`` (a stand-in with that field: no rerun import here)."""
+    import dataclasses
+
     from hopperid.pipeline.design_step import with_design_notes
-    from hopperid.review.inputs import ReviewInputs
+
+    @dataclasses.dataclass(frozen=True)
+    class Inputs:
+        notes: str = ""
 
     doc = {"design": {"error": "design not run: because"}}
-    review = with_design_notes(ReviewInputs(notes="pipeline x"), doc)
+    review = with_design_notes(Inputs(notes="pipeline x"), doc)
     assert review.notes.startswith("pipeline x") and "## Design" in review.notes
     assert with_design_notes(None, doc) is None
