@@ -28,6 +28,20 @@ COMMANDS: dict[str, str] = {
 }
 
 
+def required_options(parser: argparse.ArgumentParser) -> argparse._ArgumentGroup:
+    """The "required options" group of a sub-command's parser (shown apart in its help)."""
+    return parser.add_argument_group("required options")
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hopperid")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """Return the top-level parser: every sub-command, or only ``command``'s module's."""
     parser = argparse.ArgumentParser(
@@ -35,6 +49,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         description="Experimental data reconciliation for the vibrating hopper: "
         "ingest, identify, update, review.",
     )
+    parser.add_argument("--version", action="version", version=f"hopperid {_version()}",
+                        help="print the version and exit")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
     for name in modules:

@@ -91,7 +91,11 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add the ``ingest`` sub-command."""
-    p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage")
+    p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage",
+                              description="Read test logs (ROS 2 or JSON MCAP, CSV, Parquet) and "
+                              "report per stream its rate, gaps, clipped and non-finite samples "
+                              "and any damage recovered; with --setup, check the setup's topics "
+                              "against the logs.")
     p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP (ROS 2 CDR or JSON), CSV or Parquet files")
     p.add_argument("--setup", metavar="SETUP.toml", help="test-setup file: check its topics against the logs")
     p.add_argument("--json", action="store_true", help="print a JSON document instead of a table")

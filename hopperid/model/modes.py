@@ -1,8 +1,11 @@
 """Modal analysis of the linear model and resonance margins to an operating band.
 
-Undamped modes solve ``C phi = omega^2 M phi``; damped modes solve the state-space
-eigenproblem of ``M q'' + B q' + C q = 0`` (natural frequency ``|lambda| / 2 pi``, damping
-ratio ``-Re(lambda) / |lambda|``). Conventions: ``docs/conventions.md``.
+A mode has one frequency and one damping ratio, defined as for identified modes: the
+state-space poles ``lambda`` of ``M q'' + B q' + C q = 0`` give ``frequency_hz =
+|lambda| / 2 pi`` and ``damping_ratio = -Re(lambda) / |lambda|``. The undamped frequencies
+of ``C phi = omega^2 M phi`` (the paper's "natural frequencies") are kept apart as
+``undamped_frequency_hz``; ``damped_frequency_hz`` is ``Im(lambda) / 2 pi``.
+Conventions: ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -27,13 +30,13 @@ class Modes:
     ----------
     coordinates : tuple of str
     frequency_hz : ndarray, shape (n_modes,)
-        Undamped natural frequencies [Hz].
+        Natural frequencies ``|lambda| / 2 pi`` [Hz] (the definition of identified modes).
     shapes : ndarray, shape (n_dof, n_modes)
         Real undamped shapes, unit-normalised, largest component positive.
     damped_frequency_hz : ndarray, shape (n_modes,)
-        ``Im(lambda) / 2 pi`` of the damped mode paired with each undamped one [Hz].
-    damped_natural_frequency_hz : ndarray, shape (n_modes,)
-        ``|lambda| / 2 pi`` [Hz].
+        ``Im(lambda) / 2 pi`` [Hz].
+    undamped_frequency_hz : ndarray, shape (n_modes,)
+        Undamped natural frequencies ``sqrt(eig(C, M)) / 2 pi`` [Hz] (the paper's).
     damping_ratio : ndarray, shape (n_modes,)
         ``-Re(lambda) / |lambda|``.
     poles : ndarray, shape (n_modes,)
@@ -46,7 +49,7 @@ class Modes:
     frequency_hz: np.ndarray
     shapes: np.ndarray
     damped_frequency_hz: np.ndarray
-    damped_natural_frequency_hz: np.ndarray
+    undamped_frequency_hz: np.ndarray
     damping_ratio: np.ndarray
     poles: np.ndarray
     complex_shapes: np.ndarray
@@ -108,8 +111,8 @@ def modal_analysis(lm: LinearModel) -> Modes:
     poles, psi = poles[upper], normalise_shapes(psi[:, upper])
     order = _pair(shapes, psi, frequency_hz, poles)
     poles, psi = poles[order], psi[:, order]
-    return Modes(lm.coordinates, frequency_hz, shapes, poles.imag / (2 * np.pi),
-                 np.abs(poles) / (2 * np.pi), -poles.real / np.abs(poles), poles, psi)
+    return Modes(lm.coordinates, np.abs(poles) / (2 * np.pi), shapes, poles.imag / (2 * np.pi),
+                 frequency_hz, -poles.real / np.abs(poles), poles, psi)
 
 
 def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,

@@ -15,27 +15,21 @@ import textwrap
 import warnings
 from typing import Any
 
+from hopperid.formatting import format_uncertain, format_value, parameter_unit
 from hopperid.pipeline.campaign import CampaignOutcome, run_campaign
 from hopperid.pipeline.progress import SILENT, StderrProgress
 from hopperid.pipeline.results import jsonable
 from hopperid.pipeline.run import RunOutcome, run
 
 
-def _num(value: Any, spec: str = ".4g") -> str:
-    return "-" if value is None else format(value, spec)
-
-
-def _mode_number(model_mode: Any) -> str:
-    return str(model_mode + 1) if isinstance(model_mode, int) else "-"
-
-
 def _modes_lines(doc: dict[str, Any]) -> list[str]:
-    lines = [f"modes ({len(doc.get('modes', []))}):"]
+    lines = [f"identified modes ({len(doc.get('modes', []))}):"]
     for i, m in enumerate(doc.get("modes", []), start=1):
+        paired = (f"MAC {format_value(m.get('mac'), decimals=3)} to model mode {m['model_mode']}"
+                  if isinstance(m.get("model_mode"), int) else "not paired with a model mode")
         lines.append(
-            f"  {i}: f = {_num(m.get('frequency_hz'), '.3f')} ± {_num(m.get('frequency_std_hz'), '.2g')} Hz, "
-            f"zeta = {_num(m.get('damping_ratio'), '.3g')} ± {_num(m.get('damping_ratio_std'), '.2g')}, "
-            f"MAC {_num(m.get('mac'), '.3f')} to model mode {_mode_number(m.get('model_mode'))}")
+            f"  mode {i}: f = {format_uncertain(m.get('frequency_hz'), m.get('frequency_std_hz'), 'Hz')}, "
+            f"zeta = {format_uncertain(m.get('damping_ratio'), m.get('damping_ratio_std'))}, {paired}")
     return lines
 
 
@@ -47,12 +41,12 @@ def run_summary(outcome: RunOutcome) -> str:
     lines += _modes_lines(doc)
     params = (doc.get("update") or {}).get("parameters", {})
     lines.append(f"updated parameters ({len(params)}):")
-    lines += [f"  {k} = {_num(p.get('value'))} ± {_num(p.get('std'), '.2g')} "
-              f"(initial {_num(p.get('initial'))})" for k, p in params.items()]
-    lines.append("margins:")
-    lines += [f"  {_num(m.get('frequency_hz'), '.3f')} Hz: margin {_num(m.get('margin_hz'), '.3g')} Hz "
-              f"(ratio {_num(m.get('margin_ratio'), '.3f')}), {'clear' if m.get('clear') else 'NOT CLEAR'}"
-              for m in doc.get("margins", [])]
+    lines += [f"  {k} = {format_uncertain(p.get('value'), p.get('std'), parameter_unit(k))} "
+              f"(initial {format_value(p.get('initial'), parameter_unit(k))})"
+              for k, p in params.items()]
+    which = "updated" if (doc.get("model_modes") or {}).get("after") else "nominal"
+    lines.append(f"resonance margins of the {which} model:")
+    lines += [f"  {m.get('statement', '-')}" for m in doc.get("margins", [])]
     lines += [f"warning: {w}" for w in outcome.warnings]
     lines.append(f"verdict: {doc.get('verdict', '-')}")
     return "\n".join(lines)
@@ -88,11 +82,18 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``run`` and ``campaign``."""
-    p = subparsers.add_parser("run", help="run a pipeline file on one test (or --campaign)")
+    p = subparsers.add_parser("run", help="run a pipeline file on one test (or --campaign)",
+                              description="Run a pipeline file (docs/pipeline-file.md) on its "
+                              "test: ingest, FRFs, identification, update and margins; write "
+                              "results.json, modes.csv, arrays.npz, the updated model, "
+                              "report.md with its plots and review.rrd to the output folder.")
     _add_common(p)
     p.add_argument("--campaign", action="store_true", help="run the file's [campaign] on Dask")
     p.set_defaults(func=_main)
-    c = subparsers.add_parser("campaign", help="run a pipeline file's [campaign] on Dask")
+    c = subparsers.add_parser("campaign", help="run a pipeline file's [campaign] on Dask",
+                              description="Run a pipeline file's [campaign]: every test folder "
+                              "through the pipeline on Dask (or --serial), then the campaign "
+                              "table, the trends across tests and campaign_report.md.")
     _add_common(c)
     c.set_defaults(func=_main, campaign=True)
 

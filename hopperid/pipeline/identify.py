@@ -414,7 +414,11 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
 
 
 def identification_document(result: Identification) -> dict:
-    """The JSON document of ``hopperid identify --json``."""
+    """The JSON document of ``hopperid identify --json``.
+
+    Mode numbers are 1-based (``model_mode`` 1 is the model's first mode), as in every
+    output; the :class:`Identification` object holds 0-based indices.
+    """
     coords = result.model_modes.coordinates
     return {
         "method": result.method, "band_hz": list(result.band_hz),
@@ -425,13 +429,13 @@ def identification_document(result: Identification) -> dict:
                    "mpc": m.mpc, "mpd_deg": m.mpd,
                    "shape": None if m.shape is None else
                    {c: (float(v) if np.isfinite(v) else None) for c, v in zip(coords, m.shape)},
-                   "model_mode": m.model_mode,
+                   "model_mode": None if m.model_mode is None else m.model_mode + 1,
                    "model_frequency_hz": None if m.model_mode is None else
                    float(result.model_modes.frequency_hz[m.model_mode]),
                    "mac": None if np.isnan(m.mac) else m.mac,
                    "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}
                   for m in result.modes],
-        "not_observed": list(result.not_observed),
+        "not_observed": [{**n, "model_mode": n["model_mode"] + 1} for n in result.not_observed],
         "not_resolved": list(result.not_resolved),
         "tests": [{"log": list(t.measurement.sources), "excitation": t.excitation,
                    "inputs": list(t.measurement.input_names), "estimator": t.frf.estimator,

@@ -6,12 +6,15 @@ import argparse
 import json
 import sys
 
+from hopperid.cli import required_options
+from hopperid.formatting import format_uncertain
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
 from hopperid.pipeline.measurement import TIME_BASES
 from hopperid.pipeline.identify import METHODS, Identification, \
     identification_document, identify_logs
+from hopperid.pipeline.settings import FrfSettings, IdentifySettings
 
 
 def parse_band(text: str) -> tuple[float, float]:
@@ -25,6 +28,14 @@ def parse_band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
+def add_band(p: argparse.ArgumentParser, default: tuple[float, float], what: str,
+             key: str) -> None:
+    """A ``--band LO,HI`` option [Hz] with the pipeline's default and key named in its help."""
+    p.add_argument("--band", type=parse_band, default=default, metavar="LO,HI",
+                   help=f"band [Hz] {what} (pipeline key {key}; default "
+                   f"{default[0]:g},{default[1]:g})")
+
+
 def add_time_base(p: argparse.ArgumentParser) -> None:
     """The ``--time-base`` option of the commands that read logs."""
     p.add_argument("--time-base", choices=TIME_BASES, default="interpolate",
@@ -35,14 +46,14 @@ def add_time_base(p: argparse.ArgumentParser) -> None:
 def print_table(result: Identification) -> None:
     """Print the modal table and what was not observed."""
     freqs = result.model_modes.frequency_hz
-    print(f"{'mode':>4} {'f [Hz]':>9} {'+-':>7} {'zeta [%]':>8} {'+-':>6} {'MPC':>5} "
-          f"{'model':>12} {'MAC':>5}  tests")
+    print(f"{'mode':>4} {'f ± std [Hz]':>20} {'zeta ± std [%]':>18} {'MPC':>5} "
+          f"{'model mode (f [Hz])':>19} {'MAC':>5}  tests")
     for k, m in enumerate(result.modes):
-        model = "-" if m.model_mode is None else f"{m.model_mode + 1} ({freqs[m.model_mode]:.2f})"
+        model = "-" if m.model_mode is None else f"{m.model_mode + 1} ({freqs[m.model_mode]:.3f})"
         mac = "-" if m.model_mode is None else f"{m.mac:.3f}"
-        print(f"{k + 1:>4} {m.frequency_hz:9.4f} {m.frequency_std_hz:7.4f} "
-              f"{100 * m.damping_ratio:8.3f} {100 * m.damping_ratio_std:6.3f} {m.mpc:5.3f} "
-              f"{model:>12} {mac:>5}  {','.join(str(t + 1) for t in m.tests)}")
+        print(f"{k + 1:>4} {format_uncertain(m.frequency_hz, m.frequency_std_hz):>20} "
+              f"{format_uncertain(100 * m.damping_ratio, 100 * m.damping_ratio_std):>18} "
+              f"{m.mpc:5.3f} {model:>19} {mac:>5}  {','.join(str(t + 1) for t in m.tests)}")
     for item in result.not_observed:
         print(f"model mode {item['model_mode'] + 1} ({item['frequency_hz']:.2f} Hz): "
               f"not observed: {item['reason']}")
@@ -76,12 +87,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "map the shapes onto the model's coordinates and pair them "
                               "with the model's modes.")
     p.add_argument("logs", nargs="+", help="test logs (MCAP, CSV, Parquet); one test each")
-    p.add_argument("--setup", required=True, help="test-setup file (TOML)")
+    required_options(p).add_argument("--setup", required=True, help="test-setup file (TOML)")
     p.add_argument("--model", help="model file (default: the setup's [rig] model)")
-    p.add_argument("--method", choices=METHODS, default="plscf")
-    p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
-    p.add_argument("--max-order", type=int, default=40, help="highest model order (default 40)")
-    p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto")
+    p.add_argument("--method", choices=METHODS, default=IdentifySettings.method,
+                   help="identification method: poly-reference least-squares complex "
+                   "frequency domain, eigensystem realization or peak picking (pipeline key "
+                   f"[identify] method; default {IdentifySettings.method})")
+    add_band(p, FrfSettings.band_hz, "the FRFs are estimated and identified over",
+             "[frf] band_hz")
+    hi = IdentifySettings.orders[1]
+    p.add_argument("--max-order", type=int, default=hi,
+                   help="highest model order of the stabilization diagram (pipeline key "
+                   f"[identify] orders = [2, N]; default {hi})")
+    p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
+                   help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_identify)

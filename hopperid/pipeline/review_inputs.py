@@ -60,14 +60,14 @@ def _modal(identification: Identification):
                        np.array([m.mpc for m in modes]),
                        np.array([-1 if m.model_mode is None else m.model_mode for m in modes]),
                        np.nan_to_num(identification.mac.reshape(len(modes), -1)),
-                       identification.model_modes.damped_natural_frequency_hz)
+                       identification.model_modes.frequency_hz)
 
 
 def _shapes(model: Model, geometry, identification: Identification):
     from hopperid.review.build import shape_animation
 
     modes = identification.model_modes
-    animations = [shape_animation(model, geometry, "model", modes.damped_natural_frequency_hz,
+    animations = [shape_animation(model, geometry, "model", modes.frequency_hz,
                                   modes.shapes, modes.coordinates)]
     measured = [m for m in identification.modes if m.shape is not None]
     if measured:

@@ -29,7 +29,7 @@ from hopperid.pipeline.identify import Identification, identification_document, 
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.pipeline.update import update_from_identification
-from hopperid.updating.update import UpdateResult, result_json
+from hopperid.updating.update import UpdateResult, accepted_iterations, result_json
 
 
 def _version() -> str:
@@ -101,17 +101,35 @@ def stabilization_arrays(identification: Identification) -> dict[str, np.ndarray
 
 def model_summary(model: Model, settings: PipelineSettings
                   ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """A model's modes (frequency, damping ratio, shape) and their resonance margins to
-    the operating band, from one modal analysis."""
+    """A model's modes (``mode`` from 1, ``frequency_hz = |lambda| / 2 pi``, damping ratio,
+    shape) and their resonance margins to the operating band, from one modal analysis."""
     modes = modal_analysis(assemble(model))
-    f, z = modes.damped_natural_frequency_hz, modes.damping_ratio
-    listed = [{"frequency_hz": float(f[k]), "damping_ratio": float(z[k]),
+    f, z = modes.frequency_hz, modes.damping_ratio
+    listed = [{"mode": k + 1, "frequency_hz": float(f[k]), "damping_ratio": float(z[k]),
                "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
               for k in range(len(f))]
     margins = resonance_margins(f, z, settings.margins.band_hz, settings.margins.required_ratio)
-    return listed, [{"frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
-                     "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
-                     "clear": g.clear, "statement": g.statement} for g in margins]
+    return listed, [{"mode": k + 1, "frequency_hz": g.frequency_hz,
+                     "damping_ratio": g.damping_ratio, "margin_hz": g.margin_hz,
+                     "margin_ratio": g.margin_ratio, "side": g.side, "clear": g.clear,
+                     "statement": g.statement} for k, g in enumerate(margins)]
+
+
+#: Keys of the update's per-mode rows that the document's ``margins`` hold once.
+_MARGIN_KEYS = ("clear", "margin_hz", "statement")
+
+
+def update_document(update: UpdateResult) -> dict[str, Any]:
+    """The update's part of results.json: :func:`result_json` with ``mode`` numbers from 1,
+    ``iterations`` (one entry per model evaluation, for the review) and ``n_iterations``
+    (the count the verdict states); the margins are left to the document's ``margins``."""
+    doc = result_json(update)
+    doc["modes"] = [{"mode": m.pop("index"), **{k: v for k, v in m.items()
+                                               if k not in _MARGIN_KEYS}} for m in doc["modes"]]
+    doc["iterations"] = [{"iteration": h["evaluation"], "cost": h["cost"],
+                          "parameters": h["parameters"]} for h in doc["history"]]
+    doc["n_iterations"] = accepted_iterations(update.history)
+    return doc
 
 
 def run_update(identification: Identification, model: Model, settings: PipelineSettings
@@ -152,10 +170,7 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
     after = None
     if update is not None:
         after, margins = model_summary(update.model, settings)
-    update_doc = None if update is None else result_json(update)
-    if update_doc is not None:
-        update_doc["iterations"] = [{"iteration": h["evaluation"], "cost": h["cost"],
-                                     "parameters": h["parameters"]} for h in update_doc["history"]]
+    update_doc = None if update is None else update_document(update)
     doc = {
         "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
                      "hopperid_version": _version(),

@@ -9,17 +9,22 @@ import warnings
 
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.pipeline.identify_cli import add_time_base, parse_band
+from hopperid.cli import required_options
+from hopperid.formatting import format_uncertain, format_value, parameter_unit
+from hopperid.model.cli import add_required_ratio
+from hopperid.pipeline.identify_cli import add_band, add_time_base
+from hopperid.pipeline.settings import MarginSettings, UpdateSettings
 from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.update import result_json, write_updated_model
 
 
 def print_update(result) -> None:
     """Print the parameter table, the identifiability statement, modes and the verdict."""
-    print(f"{'parameter':<18} {'initial':>12} {'updated':>12} {'+- std':>12}")
+    print(f"{'parameter':<18} {'unit':<6} {'initial':>10} {'updated ± std':>22}")
     for name, p in result.parameters.items():
-        std = f"{p.std:12.4g}" if p.determined else "undetermined"
-        print(f"{name:<18} {p.initial:12.6g} {p.value:12.6g} {std:>12}")
+        value = format_uncertain(p.value, p.std) if p.determined else \
+            f"{format_value(p.value)} (undetermined)"
+        print(f"{name:<18} {parameter_unit(name):<6} {format_value(p.initial):>10} {value:>22}")
     print()
     print(result.identifiability.statement)
     for c in result.identifiability.undetermined:
@@ -27,9 +32,13 @@ def print_update(result) -> None:
     print()
     print(f"FRF error: {result.frf_error_db_before['all']:.2f} dB before, "
           f"{result.frf_error_db_after['all']:.2f} dB after")
-    for m, g in zip(result.modes, result.margins):
-        print(f"mode {m.index}: {m.frequency_before_hz:7.3f} -> {m.frequency_after_hz:7.3f} Hz,"
-              f" zeta {100 * m.damping_after:5.2f} %  {g.statement}")
+    print(f"{'mode':>4} {'f before [Hz]':>13} {'f after [Hz]':>12} {'zeta after [%]':>14}")
+    for m in result.modes:
+        print(f"{m.index:>4} {m.frequency_before_hz:13.3f} {m.frequency_after_hz:12.3f} "
+              f"{100 * m.damping_after:14.2f}")
+    print()
+    for g in result.margins:
+        print(g.statement)
     print()
     print(result.verdict)
 
@@ -38,12 +47,13 @@ def run_update(args: argparse.Namespace) -> int:
     """Identify the logs, update the model and write it."""
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
-    band = None if args.operating_hz is None else (args.operating_hz, args.operating_hz)
+    band = (args.operating_hz, args.operating_hz)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = update_from_logs(args.logs, setup, model, args.free.split(","),
                                   band_hz=args.band, time_base=args.time_base,
-                                  operating_band_hz=band, regularization=args.regularization)
+                                  operating_band_hz=band, required_margin=args.required_ratio,
+                                  regularization=args.regularization)
     write_updated_model(result, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
@@ -62,15 +72,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "and measured FRFs agree (weighted by their variance), report "
                               "what the tests cannot determine, and write the updated model.")
     p.add_argument("logs", nargs="+", help="test logs; one test each")
-    p.add_argument("--setup", required=True, help="test-setup file (TOML)")
+    required = required_options(p)
+    required.add_argument("--setup", required=True, help="test-setup file (TOML)")
+    required.add_argument("--free", required=True,
+                          help="free parameters, comma-separated, e.g. support.c_x,rod.b "
+                          "(pipeline key [update] free)")
+    required.add_argument("--out", required=True, help="updated model file to write")
     p.add_argument("--model", help="starting model file (default: the setup's [rig] model)")
-    p.add_argument("--free", required=True, help="free parameters, e.g. support.c_x,rod.b")
-    p.add_argument("--out", required=True, help="updated model file to write")
-    p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
-    p.add_argument("--operating-hz", type=float, default=None,
-                   help="operating frequency for the margins (default 7.96 Hz)")
-    p.add_argument("--regularization", type=float, default=0.0,
-                   help="Tikhonov weight toward the starting values (default 0)")
+    add_band(p, UpdateSettings.band_hz, "the FRFs are fitted over", "[update] band_hz")
+    f = MarginSettings.band_hz[0]
+    p.add_argument("--operating-hz", type=float, default=f,
+                   help=f"operating frequency [Hz] for the margins (pipeline key [margins] "
+                   f"operating_hz; default {f:.2f})")
+    add_required_ratio(p, MarginSettings.required_ratio)
+    p.add_argument("--regularization", type=float, default=UpdateSettings.regularization,
+                   help="Tikhonov weight toward the starting values (pipeline key [update] "
+                   f"regularization; default {UpdateSettings.regularization:g})")
     add_time_base(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_update)

@@ -7,6 +7,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from hopperid.cli import required_options
 from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log
 from hopperid.model import read_model
@@ -80,12 +81,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "through a virtual DAQ (noise, anti-alias filter, decimation, quantization, drops, clock "
         "offsets); write the log and a LOG.truth.json sidecar with the truth.")
     p.add_argument("model", help="nominal model file (TOML)")
-    p.add_argument("--setup", required=True, help="test-setup file (TOML): sensors and excitations")
-    p.add_argument("--test", choices=TESTS, default="chirp")
+    required = required_options(p)
+    required.add_argument("--setup", required=True, help="test-setup file (TOML): sensors and excitations")
+    p.add_argument("--test", choices=TESTS, default="chirp", help="the test to run (default chirp)")
     p.add_argument("--duration-s", type=float, default=60.0, help="record length [s] (default 60)")
     p.add_argument("--band", default="2,45", help="excited band LO,HI [Hz] (default 2,45)")
     p.add_argument("--rate-hz", type=float, default=1000.0, help="output sample rate [Hz] (default 1000)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="random seed of noise and drops (default 0)")
     p.add_argument("--true", help="true parameters differing from the model, NAME=VALUE,... "
                    "(e.g. support.3.c_z=56000,rod.b=1.4)")
     p.add_argument("--drop-fraction", type=float, default=0.0, help="fraction of messages dropped per stream")
@@ -95,9 +97,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--excitation", help="setup excitation to drive (default: the first suitable one)")
     p.add_argument("--amplitude-n", type=float, default=None,
                    help="magnet amplitude [N] (random: RMS); default 0.5 (random 0.25)")
-    p.add_argument("--chirp-method", choices=("linear", "log"), default="linear")
+    p.add_argument("--chirp-method", choices=("linear", "log"), default="linear",
+                   help="frequency law of the chirp sweep (default linear)")
     p.add_argument("--hammer-direction", help="hammer force direction X,Y,Z in the hopper frame")
     p.add_argument("--oversample", type=int, default=4, help="simulation rate / output rate (default 4)")
     p.add_argument("--ideal", action="store_true", help="no noise, quantization or clipping")
-    p.add_argument("--out", required=True, help="log file to write")
+    required.add_argument("--out", required=True, help="log file to write")
     p.set_defaults(func=run_simulate)

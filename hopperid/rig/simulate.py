@@ -416,7 +416,7 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
                     "attenuation_db": options.attenuation_db}}
     modes = modal_analysis(lm)
     truth = Truth(test, int(seed), model.source, str(setup.path), true_parameters, nominal,
-                  tuple(float(f) for f in modes.damped_natural_frequency_hz), tuple(float(z) for z in modes.damping_ratio),
+                  tuple(float(f) for f in modes.frequency_hz), tuple(float(z) for z in modes.damping_ratio),
                   settings, drive.info, tuple(truths), options.start_ns)
     return _recording(streams, truth), truth
 

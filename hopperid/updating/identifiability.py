@@ -271,7 +271,10 @@ def assess_identifiability(problem: UpdateProblem, theta: np.ndarray, jacobian: 
         statement = ("The tests do not determine: " + "; ".join(c.statement for c in combos)
                      + ".")
     else:
-        statement = (f"The tests determine all {len(s)} free parameters (each to better than "
+        which = ("the free parameter" if len(s) == 1 else
+                 "both free parameters" if len(s) == 2 else f"all {len(s)} free parameters")
+        each = "" if len(s) == 1 else "each "
+        statement = (f"The tests determine {which} ({each}to better than "
                      f"{100 * max_relative_std:g} %).")
     return IdentifiabilityReport(problem.names, s, vt.T, sigma, determined, tuple(combos),
                                  rank, rtol, max_relative_std, statement)

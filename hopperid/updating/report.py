@@ -92,13 +92,13 @@ def margins_of(lm: LinearModel, band_hz: tuple[float, float],
 
 def _margin_sentence(margins: Sequence[Margin], band_hz: tuple[float, float]) -> str:
     lo, hi = band_hz
-    band = f"{lo:.2f} Hz" if lo == hi else f"{lo:.2f}-{hi:.2f} Hz"
+    band = f"frequency {lo:.2f} Hz" if lo == hi else f"band {lo:.2f}-{hi:.2f} Hz"
     nearest = min(margins, key=lambda m: m.margin_ratio)
     close = [m for m in margins if not m.clear]
     if not close:
-        return (f"With the updated model the operating band {band} is clear of resonance; "
-                f"the nearest is {nearest.statement}.")
-    return (f"With the updated model the operating band {band} is NOT clear of resonance: "
+        return (f"With the updated model the operating {band} is clear of resonance; "
+                f"nearest to it, {nearest.statement}.")
+    return (f"With the updated model the operating {band} is NOT clear of resonance: "
             + "; ".join(m.statement for m in close) + ".")
 
 
@@ -110,7 +110,9 @@ def verdict(converged: bool, message: str, stats: Mapping[str, float],
         return (f"The update FAILED ({message}); the nominal model is kept. "
                 + _margin_sentence(margins, band_hz).replace("updated", "nominal"))
     s2 = stats["residual_variance"]
-    text = (f"The update converged ({message}) in {int(stats['iterations'])} iterations: "
+    n = int(stats["iterations"])
+    message = message[:1].lower() + message[1:]
+    text = (f"The update converged ({message}) in {n} iteration{'' if n == 1 else 's'}: "
             f"FRF error {stats['error_before_db']:.2f} dB -> {stats['error_after_db']:.2f} dB, "
             f"residual variance s^2 = {s2:.3g} over {int(stats['n_residuals'])} residuals. ")
     if s2 > 4.0:

@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from hopperid.errors import UpdateError
+from hopperid.formatting import format_uncertain, parameter_unit
 from hopperid.model.modes import PAPER_OPERATING_HZ, Margin
 from hopperid.model.parameters import set_parameters
 from hopperid.model.sensors import AccelerometerMap
@@ -144,6 +145,11 @@ def _provenance_model(problem: UpdateProblem, theta: np.ndarray, logs: Sequence[
                            update_tests=", ".join(a.name for a in problem.tests))
 
 
+def accepted_iterations(history: Sequence[Iterate]) -> int:
+    """Iterations of a fit: accepted steps after the starting point."""
+    return max(sum(it.accepted for it in history) - 1, 0)
+
+
 def _summarize(problem: UpdateProblem, out: FitOutcome, failed: str | None,
                operating_band_hz: tuple[float, float], required_margin: float,
                logs: Sequence[str], date: str | None) -> UpdateResult:
@@ -157,12 +163,12 @@ def _summarize(problem: UpdateProblem, out: FitOutcome, failed: str | None,
     margins = margins_of(lm, operating_band_hz, required_margin)
     before, after = frf_error_db(problem, problem.theta0), frf_error_db(problem, out.theta)
     estimates = _estimates(problem, out.theta, unc, ident)
-    iterations = sum(it.accepted for it in out.history) - 1
-    stats = {"residual_variance": out.residual_variance, "iterations": iterations,
+    stats = {"residual_variance": out.residual_variance,
+             "iterations": accepted_iterations(out.history),
              "error_before_db": before["all"], "error_after_db": after["all"],
              "n_residuals": out.n_residuals}
-    determined = [f"{n} = {e.value:.5g} +- {e.std:.2g}" for n, e in estimates.items()
-                  if e.determined]
+    determined = [f"{n} = {format_uncertain(e.value, e.std, parameter_unit(n))}"
+                  for n, e in estimates.items() if e.determined]
     text = verdict(failed is None, failed or out.message.rstrip("."), stats, determined,
                    ident.statement, margins, operating_band_hz)
     return UpdateResult(failed is None, failed or out.message, MappingProxyType(estimates),

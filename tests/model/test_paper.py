@@ -37,7 +37,8 @@ def modes():
 
 
 def test_natural_frequencies_match_paper_within_0p1_percent(modes):
-    computed = np.sort(modes.frequency_hz)[::-1]
+    # The paper lists the undamped natural frequencies of C phi = omega^2 M phi.
+    computed = np.sort(modes.undamped_frequency_hz)[::-1]
     np.testing.assert_allclose(computed, PAPER_FREQUENCIES_HZ, rtol=1e-3)
 
 
@@ -62,16 +63,31 @@ def test_free_vibrations_die_out_within_about_one_second(modes):
 
 
 def test_modes_cli_json_reproduces_paper(capsys):
-    assert main(["modes", str(MODEL), "--json"]) == 0
+    assert main(["modes", str(MODEL), "--json", "--undamped"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    freqs = np.array([m["frequency_hz"] for m in doc["modes"]])
+    freqs = np.array([m["undamped_frequency_hz"] for m in doc["modes"]])
     np.testing.assert_allclose(np.sort(freqs)[::-1], PAPER_FREQUENCIES_HZ, rtol=1e-3)
     keys = ["x1", "y1", "z1", "theta_x1", "theta_y1", "theta_z1", "x2"]
     shapes = np.array([[m["shape"][k] for k in keys] for m in doc["modes"]]).T
     order = np.argsort(freqs)[::-1]
     assert np.all(np.diag(mac(PAPER_FORMS.T, shapes[:, order])) >= 0.99)
     for m in doc["modes"]:
-        assert set(m) >= {"frequency_hz", "damped_frequency_hz", "damping_ratio", "shape"}
+        assert set(m) >= {"mode", "frequency_hz", "undamped_frequency_hz", "damping_ratio",
+                          "shape"}
+        # |lambda| / 2 pi of a damped mode lies close to, and is reported apart from, the
+        # undamped frequency
+        assert m["frequency_hz"] == pytest.approx(m["undamped_frequency_hz"], rel=2e-3)
+
+
+def test_modes_cli_shows_one_frequency_unless_asked(capsys):
+    assert main(["modes", str(MODEL), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert all("undamped_frequency_hz" not in m and "damped_frequency_hz" not in m
+               for m in doc["modes"])
+    assert [m["mode"] for m in doc["modes"]] == list(range(1, 8))
+    assert main(["modes", str(MODEL)]) == 0
+    header = capsys.readouterr().out.splitlines()[1]
+    assert "f [Hz]" in header and "fd" not in header and "undamped" not in header
 
 
 def test_operating_point_is_clear_of_resonance_as_the_paper_concludes(capsys):

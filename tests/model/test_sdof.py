@@ -28,6 +28,7 @@ def test_frequency_and_damping_ratio(system):
     _, lm = system
     modes = modal_analysis(lm)
     np.testing.assert_allclose(modes.frequency_hz, OMEGA_N / (2 * np.pi), rtol=1e-12)
+    np.testing.assert_allclose(modes.undamped_frequency_hz, OMEGA_N / (2 * np.pi), rtol=1e-12)
     np.testing.assert_allclose(modes.damping_ratio, ZETA, rtol=1e-10)
     np.testing.assert_allclose(modes.damped_frequency_hz,
                                OMEGA_N * np.sqrt(1 - ZETA ** 2) / (2 * np.pi), rtol=1e-10)
