@@ -55,6 +55,12 @@ ENVELOPE_S = 0.1
 #: An input is silent where its moving RMS is below this fraction of its peak [-].
 SILENCE_FRACTION = 0.05
 
+#: A record's tail counts as ringing only when its 0.1 s RMS exceeds this many times the
+#: channel's own noise floor (the 5th percentile of its 0.1 s RMS over the record): a tail
+#: at the noise floor carries no leakage above the noise, and a channel that holds only
+#: noise has nothing to leak.
+NOISE_FLOOR_FACTOR = 2.0
+
 
 def _moving_rms(signals: np.ndarray, n: int) -> np.ndarray:
     """RMS over consecutive blocks of ``n`` samples, ``[channel, block]``."""
@@ -65,15 +71,18 @@ def _moving_rms(signals: np.ndarray, n: int) -> np.ndarray:
 
 
 def check_decay(
-    signals: np.ndarray, sample_rate_hz: float, name: str, decay_tolerance: float
+    signals: np.ndarray, sample_rate_hz: float, name: str, decay_tolerance: float,
+    noise_floor: bool = True,
 ) -> list[int]:
     """Warn for each channel still ringing or loud at the end of the record; return them.
 
     A channel is flagged when the RMS of its last 0.1 s exceeds ``decay_tolerance`` of its
     largest 0.1 s RMS and, in addition, either is still decaying (the first half of the
     last second is more than 10 % louder than the second half) or exceeds
-    :data:`SILENCE_FRACTION` of the peak. A stationary noise floor above the tolerance is
-    thus not taken for ringing.
+    :data:`SILENCE_FRACTION` of the peak, and the tail stands above the channel's own noise
+    floor (:data:`NOISE_FLOOR_FACTOR`; with ``noise_floor``, for responses: an input's
+    constant-amplitude sweep has no floor below its level). A stationary noise floor above
+    the tolerance, or a channel that holds only noise, is thus not taken for ringing.
     """
     n = max(int(round(ENVELOPE_S * sample_rate_hz)), 1)
     envelope = _moving_rms(signals, n)
@@ -83,7 +92,9 @@ def check_decay(
     last = envelope[:, -max(int(round(1.0 / ENVELOPE_S)) // 2 * 2, 2) :]
     half = last.shape[1] // 2
     decaying = np.mean(last[:, :half], axis=1) > 1.1 * np.mean(last[:, half:], axis=1)
-    flagged = (ratio > decay_tolerance) & (decaying | (ratio > SILENCE_FRACTION))
+    floor = np.percentile(envelope, 5, axis=1)
+    above_noise = envelope[:, -1] > NOISE_FLOOR_FACTOR * floor if noise_floor else True
+    flagged = (ratio > decay_tolerance) & (decaying | (ratio > SILENCE_FRACTION)) & above_noise
     for channel in np.flatnonzero(flagged):
         warn(
             f"{name}[{channel}]: RMS over the last {ENVELOPE_S} s is {100 * ratio[channel]:.2g} % "
@@ -274,7 +285,7 @@ def estimate_frf_sweep(
     )
     if n_sweeps == 1:
         check_decay(y, sample_rate_hz, "outputs", decay_tolerance)
-        check_decay(x, sample_rate_hz, "inputs", SILENCE_FRACTION)
+        check_decay(x, sample_rate_hz, "inputs", SILENCE_FRACTION, noise_floor=False)
         noise = dict(
             noise_tail_s=noise_tail_s, noise_inputs=noise_inputs, noise_outputs=noise_outputs
         )

@@ -141,10 +141,14 @@ def _first(mask: np.ndarray) -> int:
 
 
 def _flat_extreme_runs(x: np.ndarray, min_run: int) -> np.ndarray:
-    """Mask of samples in runs of >= ``min_run`` equal values at the max or min of ``x``."""
+    """Mask of samples in runs of >= ``min_run`` equal values at the max or min of ``x``.
+
+    A constant channel (an unused field, e.g. a force sensor's zero torque) has no range to
+    be clipped at: nothing in it is flagged.
+    """
     mask = np.zeros(x.shape, dtype=bool)
     finite = np.isfinite(x)
-    if not finite.any():
+    if not finite.any() or np.max(x[finite]) == np.min(x[finite]):
         return mask
     for extreme in (np.max(x[finite]), np.min(x[finite])):
         at = x == extreme
@@ -164,12 +168,14 @@ def clipped_mask(values: np.ndarray, full_scale: Sequence[float]) -> np.ndarray:
     values : ndarray, shape (channels, samples)
     full_scale : sequence of float, one per channel
         Declared full scale (same unit as the channel); a sample is clipped when
-        ``|value| >= full_scale``. Where nan, flat runs of at least ``MIN_CLIP_RUN``
-        samples at the channel's extreme value count as clipped.
+        ``|value| >= full_scale`` (a positive full scale; a channel resting at zero is
+        never clipped). Where nan, flat runs of at least ``MIN_CLIP_RUN`` samples at the
+        extreme values of a channel that varies count as clipped; a constant channel is
+        not clipped.
     """
     mask = np.zeros(values.shape, dtype=bool)
     for c, fs in enumerate(full_scale):
-        if np.isfinite(fs):
+        if np.isfinite(fs) and fs > 0:
             mask[c] = np.abs(values[c]) >= fs
         else:
             mask[c] = _flat_extreme_runs(values[c], MIN_CLIP_RUN)

@@ -15,14 +15,20 @@ from hopperid.ingest.setup import TestSetup, full_scales, load_setup
 
 
 def setup_warnings(recording: Recording, setup: TestSetup) -> list[str]:
-    """Setup topics (and fields) missing from the logs, and log topics the setup does not name."""
+    """Setup topics (and fields) missing from the logs, and log topics the setup does not name.
+
+    A test drives one of the setup's excitations (a sweep log has no hammer topic): missing
+    excitation topics are a problem only when none of them is in the logs.
+    """
     have = {s.topic: s for s in recording.streams}
     out = []
+    driven = any(e.topic in have for e in setup.excitations)
     for kind, items in (("sensor", setup.sensors), ("excitation", setup.excitations)):
         for item in items:
             stream = have.get(item.topic)
-            if stream is None:
+            if stream is None and not (kind == "excitation" and driven):
                 out.append(f"{kind} {item.name}: topic {item.topic} is not in the logs")
+            if stream is None:
                 continue
             missing = [f for f in item.fields if f not in stream.channels]
             if missing:

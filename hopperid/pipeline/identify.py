@@ -398,13 +398,18 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
     gate : QualityGate
         Modes more uncertain than this are reported as not resolved, with the reason.
     """
+    from hopperid.pipeline.quality import screened_warnings
+
     basis = build_basis(model)
-    model_modes = modal_analysis(assemble(model, basis))
+    lm = assemble(model, basis)
+    model_modes = modal_analysis(lm)
     tests = []
     for recording in recordings:
         m = measurement_from_recording(recording, setup, model, basis.chain, time_base)
-        tests.append(identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
-                                   orders=orders, excitation=excitation))
+        test = identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
+                             orders=orders, excitation=excitation)
+        tests.append(dataclasses.replace(
+            test, warnings=screened_warnings(test.warnings, m, test.frf, lm)))
     keep, unresolved = resolved_modes(tests, gate)
     merged = merge_tests(tests, keep=keep)
     paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests, unresolved)

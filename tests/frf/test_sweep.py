@@ -146,3 +146,21 @@ def test_sweep_validation(sdof_chirp):
         match=r"below -30.0 dB .* in 4[5-9].*inside frequency_range_hz=\(3.0, 60.0\)",
     ):
         estimate_frf_sweep(x, y, FS, frequency_range_hz=(3.0, 60.0), excitation_floor_db=-30.0)
+
+
+def test_a_channel_holding_only_noise_is_not_taken_for_leakage(sdof_chirp):
+    # an unexcited channel (e.g. y under an x excitation) is noise from start to end: its
+    # tail is as loud as its "peak", but it has nothing to leak
+    system, x, y = sdof_chirp
+    noise = 1e-3 * np.std(y) * np.random.default_rng(5).standard_normal(y.shape)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*must end in silence")
+        estimate_frf_sweep(x, np.vstack([y, noise]), FS, min_coherence=0.0)
+    # ... while a truncated record on the responding channel still warns, naming it alone
+    cut = int(50 * FS)
+    with pytest.warns(UserWarning) as caught:
+        estimate_frf_sweep(x[:, :cut], np.vstack([y, noise])[:, :cut], FS,
+                           noise_outputs=np.zeros((2, 2000)), min_coherence=0.0)
+    texts = [str(w.message) for w in caught if "must end in silence" in str(w.message)]
+    assert any(t.startswith("inputs[0]") for t in texts)
+    assert not any(t.startswith("outputs[1]") for t in texts)

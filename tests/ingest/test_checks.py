@@ -63,3 +63,20 @@ def test_fewer_than_two_samples_give_nan_rate():
 def test_full_scale_length_is_checked():
     with pytest.raises(ValueError, match="2 full-scale values for 1 channels"):
         check_stream("/t", np.arange(3), np.zeros((1, 3)), ["a"], full_scale=[1.0, 2.0])
+
+
+def test_constant_fields_are_not_clipped_but_a_flat_top_still_is():
+    # A force sensor's unused fields (y, z, torques) are exact zeros: no range, no clipping,
+    # with or without a declared full scale; a varying channel pinned at its extremes is.
+    stamps = np.arange(1000, dtype=np.int64) * 1_000_000
+    x = 30.0 * np.sin(2 * np.pi * np.arange(1000) / 100.0)
+    values = np.vstack([np.zeros(1000), np.full(1000, 0.25), np.clip(x, -20.0, 20.0)])
+    for full_scale in (None, [50.0, 50.0, float("nan")]):
+        checks = check_stream("/rig/force", stamps, values, ["fy", "tz", "fx"], full_scale)
+        counts = {c.channel: c.count for c in checks.clipped}
+        assert counts["fy"] == 0 and counts["tz"] == 0
+        assert counts["fx"] == int(np.sum(np.abs(x) >= 20.0))
+        assert len(checks.warnings) == 1 and "channel fx" in checks.warnings[0]
+    # a constant channel at the declared full scale is clipped
+    pinned = check_stream("/t", stamps, np.full((1, 1000), 20.0), ["a"], full_scale=[20.0])
+    assert pinned.clipped[0].count == 1000

@@ -29,9 +29,15 @@ def test_text_summary_and_setup_warnings(tmp_path, capsys):
     assert main(["ingest", str(path), "--setup", str(setup)]) == 0
     out = capsys.readouterr().out
     assert "/rig/imu/s1" in out and "sensor_msgs/msg/Imu" in out and "1000.0000" in out
-    assert "warning: excitation hammer: topic /rig/hammer is not in the logs" in out
+    # a sweep log drives the magnet: the setup's hammer topic is not expected in it
+    assert "excitation hammer" not in out and "excitation magnet" not in out
     assert "warning: topic /rig/imu/s2 in the logs is not in the setup" in out
-    assert "excitation magnet" not in out  # /rig/force is there, with wrench.force.x
+    without = EXAMPLE.replace('topic = "/rig/force"', 'topic = "/rig/shaker"')
+    assert without != EXAMPLE
+    setup.write_text(without)
+    assert main(["ingest", str(path), "--setup", str(setup)]) == 0
+    out = capsys.readouterr().out   # no excitation of the setup in the log: say so
+    assert "warning: excitation magnet: topic /rig/shaker is not in the logs" in out
 
 
 def test_damaged_file_reports_recovery_and_garbage_exits_2(tmp_path, capsys):

@@ -80,7 +80,7 @@ def process_test(settings, logs: list[Path]) -> TestResult:
     ident = after * (1 + 0.002 * rng.standard_normal(7))
     modes = [{"frequency_hz": ident[r], "damping_ratio": zeta[r] * (1 + 0.05 * rng.standard_normal()),
               "frequency_std_hz": 0.01, "damping_ratio_std": 0.001, "mpc": 0.98, "mac": 0.95,
-              "model_mode": r,
+              "model_mode": r + 1,
               "shape": dict(zip(COORDS, shapes[:, r] + 0.05 * rng.standard_normal(7)))}
              for r in range(6)]
     orders = np.repeat(np.arange(2, 22, 2), 7)
@@ -100,7 +100,7 @@ def process_test(settings, logs: list[Path]) -> TestResult:
         "frfs": [{"key": "sweep", "log": str(logs[0]), "inputs": ["magnet"],
                   "channels": list(CHANNELS), "estimator": "H1"}],
         "modes": modes,
-        "not_observed": [{"model_mode": 6, "frequency_hz": after[6], "reason": "above the band"}],
+        "not_observed": [{"model_mode": 7, "frequency_hz": after[6], "reason": "above the band"}],
         "update": {"parameters": params, "identifiability": {"condition_number": 12.0},
                    "frf_error_db": {"before": {"sweep": 3.1, "all": 3.1}, "after": {"sweep": 0.4, "all": 0.4}},
                    "iterations": [{"iteration": 0, "cost": 1.0, "parameters": {}}]},

@@ -37,7 +37,7 @@ def test_modes_match_the_rigs_truth(bundled):
     modes = result.document["modes"]
     assert len(modes) == 7                       # sweep + hammer: every mode, nothing spurious
     for m in modes:
-        k = m["model_mode"]
+        k = m["model_mode"] - 1                  # mode numbers are 1-based in the document
         assert abs(m["frequency_hz"] / t["frequency_hz"][k] - 1) < 0.002
         assert abs(m["damping_ratio"] / t["damping_ratio"][k] - 1) < 0.03
 
@@ -87,3 +87,45 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
     update = result.review_inputs.update
     assert update.iterations == len(doc["update"]["iterations"])
     np.testing.assert_allclose(update.cost, [it["cost"] for it in doc["update"]["iterations"]])
+
+
+def test_the_clean_bundled_run_warns_nothing(bundled):
+    _, result, _ = bundled
+    assert result.warnings == () and result.document["warnings"] == []
+
+
+def test_the_same_model_modes_are_the_same_numbers_in_every_output(bundled, capsys):
+    from hopperid.cli import main
+    from hopperid.model import assemble, modal_analysis, read_model
+    from hopperid.pipeline.results import modes_table
+
+    _, result, out = bundled
+    doc = result.document
+    after = doc["model_modes"]["after"]
+    f = np.array([m["frequency_hz"] for m in after])
+    # margins, the update's mode table and the model modes: one frequency, |lambda| / 2 pi
+    np.testing.assert_allclose([m["frequency_hz"] for m in doc["margins"]], f, rtol=1e-9)
+    np.testing.assert_allclose([m["frequency_hz"] for m in doc["update"]["modes"]], f, rtol=1e-9)
+    np.testing.assert_allclose([m["damping_ratio"] for m in doc["update"]["modes"]],
+                               [m["damping_ratio"] for m in after], rtol=1e-9)
+    # `hopperid modes` on the written updated model prints the same numbers
+    assert main(["modes", str(out / "updated_model.toml"), "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)["modes"]
+    np.testing.assert_allclose([m["frequency_hz"] for m in cli], f, rtol=1e-6)
+    assert [m["statement"] for m in cli] == [m["statement"] for m in doc["margins"]]
+    # and they are |lambda| / 2 pi of the updated model, not its undamped frequencies
+    modes = modal_analysis(assemble(read_model(out / "updated_model.toml")))
+    np.testing.assert_allclose(modes.frequency_hz, f, rtol=1e-6)
+    assert np.max(np.abs(modes.undamped_frequency_hz / f - 1)) > 1e-4
+    # identified modes name their model mode from 1, in results.json and modes.csv alike
+    paired = [m["model_mode"] for m in doc["modes"]]
+    assert sorted(paired) == list(range(1, 8))
+    for m in doc["modes"]:
+        assert m["model_frequency_hz"] == pytest.approx(
+            doc["model_modes"]["before"][m["model_mode"] - 1]["frequency_hz"], rel=1e-12)
+    assert list(modes_table(doc)["model_mode"]) == paired
+    assert [m["mode"] for m in after] == [m["mode"] for m in doc["margins"]] == list(range(1, 8))
+    # one margin statement per mode, and one iteration count
+    assert not any("statement" in m for m in doc["update"]["modes"])
+    n = doc["update"]["n_iterations"]
+    assert f"in {n} iterations" in doc["verdict"]

@@ -1,0 +1,88 @@
+"""Data-quality checks that need the model: warn only where there is something to do.
+
+The FRF estimators know the data, not the structure: they flag every line of low coherence,
+including channels and bands where the structure does not respond at all (a y channel
+under an x excitation, the lines below the first mode), whose coherence is low by nature.
+Here a low coherence counts only where the model expects a response well above the
+channel's own noise floor (the FRF variance of the line): there, a low coherence means a
+loose sensor, a broken cable or a rattle, and the warning says so once per test.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+import numpy as np
+
+from hopperid.frf import FrfEstimate
+from hopperid.frf._checks import contiguous_bands, describe_bands
+from hopperid.model.lagrange import LinearModel
+from hopperid.model.sensors import specific_force_frf
+from hopperid.pipeline.measurement import Measurement
+
+#: Coherence below this on a line where a response is expected is a problem.
+MIN_COHERENCE = 0.5
+#: A response is expected where ``|H_model|^2 / H_variance`` exceeds this (the model's
+#: response 3x the noise floor, an expected coherence of about 0.9).
+EXPECTED_SNR = 10.0
+#: A channel is flagged when at least this many expected lines (and this fraction of
+#: them) have a low coherence: a few isolated lines are the scatter of the estimate.
+MIN_LINES, MIN_FRACTION = 5, 0.02
+
+_ESTIMATOR_COHERENCE = re.compile(r"coherence below [\d.]+ on \d+ ")
+
+
+def is_estimator_coherence_warning(text: str) -> bool:
+    """Whether ``text`` is an FRF estimator's model-blind low-coherence warning."""
+    return bool(_ESTIMATOR_COHERENCE.search(text))
+
+
+def expected_response(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> np.ndarray:
+    """Lines where the model expects a response above the noise, ``[channel, f]`` (bool)."""
+    h_model = specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors)
+    variance = np.asarray(estimate.H_variance, dtype=float)
+    usable = np.isfinite(variance) & (variance > 0)
+    snr = np.abs(h_model) ** 2 / np.where(usable, variance, np.inf)
+    return np.max(snr, axis=1) > EXPECTED_SNR
+
+
+def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
+                       min_coherence: float = MIN_COHERENCE) -> list[str]:
+    """One warning naming every channel whose coherence is low where a response is expected.
+
+    Parameters
+    ----------
+    m : Measurement
+        The test (sensors, references, channel names, sources).
+    estimate : FrfEstimate
+        Its FRF, with ``coherence`` ``[channel, f]`` and ``H_variance``.
+    lm : LinearModel
+        The model whose response says where a response is expected.
+    min_coherence : float
+
+    Returns
+    -------
+    list of str
+        Empty, or one sentence: what is wrong (channels, lines, bands) and what to do.
+    """
+    expected = expected_response(m, estimate, lm)
+    low = expected & (np.asarray(estimate.coherence) < min_coherence)
+    f = np.asarray(estimate.frequency_hz)
+    bad = [c for c in range(low.shape[0])
+           if low[c].sum() >= max(MIN_LINES, MIN_FRACTION * expected[c].sum())]
+    if not bad:
+        return []
+    parts = [f"{m.channel_names[c]} ({int(low[c].sum())} of {int(expected[c].sum())} lines, "
+             f"{describe_bands(contiguous_bands(f, low[c]))})" for c in bad]
+    return [f"{', '.join(m.sources)}: coherence below {min_coherence:g} where the model "
+            f"expects a response well above the noise floor, on {'; '.join(parts)}: check "
+            "the sensor's mounting and cable, and listen for rattles; the FRF there is "
+            "unreliable"]
+
+
+def screened_warnings(notes: Sequence[str], m: Measurement, estimate: FrfEstimate,
+                      lm: LinearModel) -> tuple[str, ...]:
+    """``notes`` with the estimator's coherence warnings replaced by the model-aware one."""
+    kept = [n for n in notes if not is_estimator_coherence_warning(n)]
+    return tuple(kept + coherence_warnings(m, estimate, lm))
