@@ -1,26 +1,25 @@
 """report.md and its PNG plots for one test.
 
-Plots are drawn on :class:`matplotlib.figure.Figure` objects with the Agg canvas (no
-pyplot, no global backend switch): FRF overlays (measured vs model initial and updated,
-magnitude [dB] and phase [deg]), the stabilization diagram, mode shapes (bars of the
-coordinates, measured vs updated model) and resonance margins (modes vs the operating
-band). matplotlib is imported only here.
+Plots (drawn by :mod:`hopperid.pipeline.figures` and :mod:`hopperid.pipeline.shape_figure`
+with the Agg canvas, no pyplot): per test the FRFs of the driving point and the largest
+responses (magnitude in dB re 1 (m/s^2)/N, coherent phase, coherence) and every channel as
+small multiples; the stabilization diagram of each test over its summed FRF; the mode shapes
+as 3D wireframes, model and measured side by side; the resonance margins. Numbers in the
+tables are rounded to their uncertainty (:mod:`hopperid.formatting`), with units in every
+header. matplotlib is imported only here.
 """
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
+from hopperid.formatting import format_uncertain, format_value, parameter_unit
 from hopperid.pipeline.results import TestResult, frf_keys
 from hopperid.pipeline.settings import PipelineSettings
-
-_MODEL_STYLES = (("model_initial", "model initial", "C1", "--"),
-                 ("model_updated", "model updated", "C2", "-"))
 
 
 def _fmt(value: Any, spec: str = ".4g") -> str:
@@ -33,150 +32,109 @@ def _fmt(value: Any, spec: str = ".4g") -> str:
     return str(value)
 
 
-def _human(model_mode: Any) -> str:
-    """A 0-based ``model_mode`` index as the 1-based mode number people read."""
-    return str(model_mode + 1) if isinstance(model_mode, int) else "-"
+def _save(fig, path: Path) -> Path:
+    from hopperid.pipeline.figures import save
+
+    return save(fig, path)
 
 
-def _pm(value: Any, std: Any, spec: str = ".4g") -> str:
-    return _fmt(value, spec) if std is None else f"{_fmt(value, spec)} ± {_fmt(std, '.2g')}"
+def _rig(settings: PipelineSettings):
+    """The starting model and the setup's sensor positions on the first body (None, None
+    when either file cannot be read: the plots that need them are then skipped)."""
+    from hopperid.ingest import load_setup
+    from hopperid.model import read_model
+
+    try:
+        setup = load_setup(settings.pipeline.setup)
+        model = read_model(settings.pipeline.model or setup.model)
+    except (OSError, ValueError) as exc:
+        warnings.warn(f"report: mode-shape and driving-point plots need the setup and model "
+                      f"files: {exc}", stacklevel=2)
+        return None, None
+    return model, setup
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=100)
-    return path
+def driving_channels(info: dict[str, Any], setup: Any, model: Any) -> list[int]:
+    """Indices of the driving-point channel of each input of an FRF: on the excited body,
+    the sensor nearest the excitation point (for a coordinate excitation, the first body
+    the coordinate moves), its axis along the force or, failing that, of largest response."""
+    if setup is None or model is None:
+        return []
+    from hopperid.model import build_chain
 
-
-def _db(h: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore"):
-        return 20 * np.log10(np.abs(h))
-
-
-def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path) -> Path:
-    """Measured FRF of ``key`` against the initial and updated model, per channel and input."""
-    f = arrays[f"frf.{key}.frequency_hz"]
-    h = arrays[f"frf.{key}.H"]
-    n_ch, n_in = h.shape[0], h.shape[1]
-    channels = info.get("channels") or [f"ch{c}" for c in range(n_ch)]
-    inputs = info.get("inputs") or [f"in{i}" for i in range(n_in)]
-    height = 1.7 * n_ch + 1.2
-    fig = Figure(figsize=(5 * n_in + 4, height))
-    axes = fig.subplots(n_ch, 2 * n_in, squeeze=False, sharex=True)
-    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.6 / height, top=1 - 0.6 / height,
-                        wspace=0.3, hspace=0.15)
-    for c in range(n_ch):
-        for i in range(n_in):
-            mag, ph = axes[c, 2 * i], axes[c, 2 * i + 1]
-            curves = [("H", "measured", "C0", "-")] + [s for s in _MODEL_STYLES
-                                                      if f"frf.{key}.{s[0]}" in arrays]
-            for name, label, color, style in curves:
-                data = arrays[f"frf.{key}.{name}"][c, i]
-                mag.plot(f, _db(data), style, color=color, lw=0.9, label=label)
-                ph.plot(f, np.degrees(np.angle(data)), style, color=color, lw=0.9)
-            mag.set_ylabel(f"{channels[c]}\n/{inputs[i]} [dB]", fontsize=7)
-            ph.set_ylim(-185, 185)
-    axes[0, 0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency [Hz]")
-    fig.suptitle(f"FRF {key}: magnitude [dB] and phase [deg]")
-    return _save(fig, path)
-
-
-def plot_stabilization(arrays: dict[str, np.ndarray], modes: list[dict], path: Path) -> Path:
-    """Stabilization diagram: poles by model order, stable ones filled; selected modes dashed."""
-    order = arrays["stabilization.order"]
-    freq = arrays["stabilization.frequency_hz"]
-    stable = arrays["stabilization.stable"].astype(bool)
-    fig = Figure(figsize=(8, 5), layout="constrained")
-    ax = fig.subplots()
-    ax.plot(freq[~stable], order[~stable], "x", color="0.6", ms=3, label="not stable")
-    ax.plot(freq[stable], order[stable], "o", color="C0", ms=3, label="stable")
-    for m in modes:
-        if m.get("frequency_hz") is not None:
-            ax.axvline(m["frequency_hz"], color="C3", ls="--", lw=0.8)
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("model order")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("stabilization diagram (dashed: selected modes)")
-    return _save(fig, path)
-
-
-def _model_shape(document: dict[str, Any], mode: dict[str, Any]) -> dict[str, float] | None:
-    after = document.get("model_modes", {}).get("after", [])
-    n = mode.get("model_mode")
-    if isinstance(n, int) and 0 <= n < len(after):
-        return after[n].get("shape")
-    return None
-
-
-def plot_shapes(document: dict[str, Any], path: Path) -> Path:
-    """One bar chart per identified mode: measured shape vs the paired updated-model shape."""
-    modes = document.get("modes", [])
-    cols = min(len(modes), 4)
-    rows = -(-len(modes) // cols)
-    fig = Figure(figsize=(3.2 * cols, 2.8 * rows))
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.12, top=0.92, wspace=0.3, hspace=0.6)
-    for ax, mode in zip(axes, modes):
-        shape = mode.get("shape") or {}
-        names = list(shape)
-        x = np.arange(len(names))
-        measured = np.array([shape[n] if shape[n] is not None else np.nan for n in names], float)
-        ax.bar(x - 0.2, measured, 0.4, label="measured")
-        model = _model_shape(document, mode)
-        if model:
-            m = np.array([model.get(n, np.nan) for n in names], dtype=float)
-            m = m * (np.sign(np.nansum(m * measured)) or 1.0)
-            ax.bar(x + 0.2, m, 0.4, label=f"model mode {mode['model_mode'] + 1}")
-        ax.set_xticks(x, names, fontsize=7, rotation=45)
-        ax.set_title(f"{_fmt(mode.get('frequency_hz'))} Hz, MAC {_fmt(mode.get('mac'), '.3f')}",
-                     fontsize=9)
-        ax.legend(fontsize=6)
-    for ax in axes[len(modes):]:
-        ax.set_visible(False)
-    return _save(fig, path)
-
-
-def plot_margins(margins: list[dict], settings: PipelineSettings, path: Path) -> Path:
-    """Model modes on a frequency axis against the operating band and the required clearance."""
-    lo, hi = settings.margins.band_hz
-    r = settings.margins.required_ratio
-    fig = Figure(figsize=(8, 2.8), layout="constrained")
-    ax = fig.subplots()
-    ax.axvspan(lo * (1 - r), hi * (1 + r), color="C3", alpha=0.12,
-               label=f"required clearance ({100 * r:.0f} %)")
-    ax.axvspan(lo, hi if hi > lo else lo * 1.002, color="C3", alpha=0.5, label="operating")
-    for k, m in enumerate(margins):
-        f = m.get("frequency_hz")
-        if f is None:
+    chain = build_chain(model)
+    channels = list(info.get("channels", []))
+    out = []
+    for name in info.get("inputs", []):
+        exc = next((e for e in setup.excitations if e.name == name), None)
+        if exc is None:
             continue
-        color = "C2" if m.get("clear") else "C3"
-        ax.plot([f, f], [0, 1], color=color, lw=2)
-        ax.annotate(f"{f:.2f} Hz\n{_fmt(m.get('margin_ratio'), '.2f')}", (f, 1.02),
-                    fontsize=7, ha="center")
-    ax.set_ylim(0, 1.35)
-    ax.set_yticks([])
-    ax.set_xlabel("frequency [Hz]")
-    ax.legend(fontsize=7, loc="lower right")
-    ax.set_title("resonance margins (green: clear, red: not clear)")
-    return _save(fig, path)
+        if exc.body:
+            body, point = exc.body, np.asarray(exc.point_m, float)
+        elif exc.dof in chain.coordinates:
+            k = chain.coordinates.index(exc.dof)
+            moving = [b for b in range(len(chain.body_names)) if np.any(chain.d1[b, k])]
+            if not moving:
+                continue
+            body = chain.body_names[moving[0]]
+            point = np.asarray(model.bodies[moving[0]].mass_centre_m, float)
+        else:
+            continue
+        sensors = [s for s in setup.sensors if s.body == body]
+        if not sensors:
+            continue
+        near = min(sensors, key=lambda s: np.linalg.norm(np.asarray(s.position_m) - point))
+        axis = _axis(exc, chain)
+        pick = [c for c, ch in enumerate(channels) if ch == f"{near.name}.{axis}"]
+        out += [c for c in pick if c not in out]
+    return out
+
+
+def _axis(exc: Any, chain: Any) -> str:
+    """The axis (x, y or z) an excitation pushes along: its dof's letter or its first field."""
+    if exc.dof:
+        return exc.dof[0] if exc.dof[0] in "xyz" else "x"
+    return exc.fields[0].rsplit(".", 1)[-1] if exc.fields else "x"
 
 
 def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
     """Draw every plot the result has data for; return the PNG paths."""
+    from hopperid.pipeline import figures
+    from hopperid.pipeline.shape_figure import plot_shapes
+
     doc, arrays = result.document, result.arrays
-    info = {f.get("key"): f for f in doc.get("frfs", [])}
-    plots = [plot_frf(arrays, k, info.get(k, {}), out_dir / f"frf_{k}.png")
-             for k in frf_keys(arrays)]
+    info = {str(f.get("key")): f for f in doc.get("frfs", [])}
+    model, setup = _rig(settings)
+    log_f = settings.report.log_frequency
+    plots = []
+    for k in frf_keys(arrays):
+        name = _frf_name(info.get(k, {}), k)
+        plots.append(figures.plot_frf(arrays, k, info.get(k, {}), out_dir / f"frf_{name}.png",
+                                      driving=driving_channels(info.get(k, {}), setup, model),
+                                      log_frequency=log_f))
+        if settings.report.all_channels:
+            plots.append(figures.plot_frf_grid(arrays, k, info.get(k, {}),
+                                               out_dir / f"frf_{name}_all.png",
+                                               log_frequency=log_f))
     if "stabilization.order" in arrays:
-        plots.append(plot_stabilization(arrays, doc.get("modes", []),
-                                        out_dir / "stabilization.png"))
-    if doc.get("modes"):
-        plots.append(plot_shapes(doc, out_dir / "mode_shapes.png"))
+        plots.append(figures.plot_stabilization(arrays, doc, out_dir / "stabilization.png"))
+    if doc.get("modes") and model is not None:
+        first = model.bodies[0].name
+        positions = np.array([s.position_m for s in setup.sensors if s.body == first]
+                             ).reshape(-1, 3)
+        plots.append(plot_shapes(doc, model, out_dir / "mode_shapes.png", positions))
     if doc.get("margins"):
-        plots.append(plot_margins(doc["margins"], settings, out_dir / "margins.png"))
+        which = "updated" if (doc.get("model_modes") or {}).get("after") else "nominal"
+        plots.append(figures.plot_margins(doc["margins"], settings.margins.band_hz,
+                                          settings.margins.required_ratio,
+                                          out_dir / "margins.png", which))
     return plots
+
+
+def _frf_name(info: dict[str, Any], key: str) -> str:
+    """``"0_chirp"``: the FRF's key and its test's excitation, as a file-name part."""
+    kind = str(info.get("excitation") or "").replace(" ", "-")
+    return f"{key}_{kind}" if kind else str(key)
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -185,18 +143,25 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def _modes_md(doc: dict[str, Any]) -> list[str]:
-    rows = [[str(i), _pm(m.get("frequency_hz"), m.get("frequency_std_hz")),
-             _pm(m.get("damping_ratio"), m.get("damping_ratio_std"), ".3g"),
-             _fmt(m.get("mpc"), ".3f"), _fmt(m.get("mac"), ".3f"), _human(m.get("model_mode"))]
+    rows = [[str(i), format_uncertain(m.get("frequency_hz"), m.get("frequency_std_hz")),
+             format_uncertain(_pct(m.get("damping_ratio")), _pct(m.get("damping_ratio_std"))),
+             format_value(m.get("mpc"), decimals=3), format_value(m.get("mac"), decimals=3),
+             _fmt(m.get("model_mode")), format_value(m.get("model_frequency_hz"), decimals=2)]
             for i, m in enumerate(doc.get("modes", []), start=1)]
     lines = ["## Identified modes", ""]
-    lines += _table(["#", "f [Hz]", "ζ", "MPC", "MAC", "model mode"], rows)
+    lines += _table(["mode", "f [Hz]", "ζ [%]", "MPC [-]", "MAC [-]", "model mode",
+                     "model f [Hz]"], rows)
     missing = doc.get("not_observed", [])
     if missing:
         lines += ["", "Not observed: " + "; ".join(
-            f"model mode {_human(m.get('model_mode'))} ({_fmt(m.get('frequency_hz'))} Hz): "
+            f"model mode {_fmt(m.get('model_mode'))} "
+            f"({format_value(m.get('frequency_hz'), 'Hz', decimals=2)}): "
             f"{m.get('reason', '')}" for m in missing)]
     return lines
+
+
+def _pct(value: Any) -> Any:
+    return None if value is None else 100 * value
 
 
 def _overall(value: Any) -> Any:
@@ -204,39 +169,58 @@ def _overall(value: Any) -> Any:
     return value.get("all") if isinstance(value, dict) else value
 
 
+def _iterations(update: dict[str, Any]) -> int:
+    n = update.get("n_iterations")
+    return int(n) if isinstance(n, int) else max(len(update.get("iterations", [])) - 1, 0)
+
+
 def _update_md(doc: dict[str, Any]) -> list[str]:
     update = doc.get("update") or {}
     params = update.get("parameters", {})
     if not params:
-        return ["## Model update", "", "No update."]
-    rows = [[name, _fmt(p.get("initial")), _pm(p.get("value"), p.get("std")),
-             _fmt(p["value"] / p["initial"], ".3f") if p.get("initial") and p.get("value") is not None else "-"]
+        note = doc.get("update_note") or "no update"
+        return ["## Model update", "", note[:1].upper() + note[1:] + "."]
+    rows = [[name, parameter_unit(name) or "-", format_value(p.get("initial")),
+             format_uncertain(p.get("value"), p.get("std")) if p.get("std") is not None
+             else f"{format_value(p.get('value'))} (undetermined)",
+             format_value(p["value"] / p["initial"], decimals=3)
+             if p.get("initial") and p.get("value") is not None else "-"]
             for name, p in params.items()]
     err = update.get("frf_error_db", {})
-    lines = ["## Model update", ""] + _table(["parameter", "initial", "updated", "ratio"], rows)
-    lines += ["", f"FRF error: {_fmt(_overall(err.get('before')), '.2f')} dB before, "
-                  f"{_fmt(_overall(err.get('after')), '.2f')} dB after; "
-                  f"{len(update.get('iterations', []))} iterations."]
+    n = _iterations(update)
+    lines = ["## Model update", ""] + _table(
+        ["parameter", "unit", "initial", "updated ± std", "updated / initial [-]"], rows)
+    lines += ["", f"FRF error: {format_value(_overall(err.get('before')), 'dB', decimals=2)} "
+                  f"before, {format_value(_overall(err.get('after')), 'dB', decimals=2)} "
+                  f"after; {n} iteration{'' if n == 1 else 's'}."]
     before = doc.get("model_modes", {}).get("before", [])
-    after = doc.get("model_modes", {}).get("after", [])
+    after = doc.get("model_modes", {}).get("after") or []
     if before or after:
         n = max(len(before), len(after))
         get = lambda xs, i, k: xs[i].get(k) if i < len(xs) else None  # noqa: E731
-        rows = [[str(i + 1), _fmt(get(before, i, "frequency_hz")), _fmt(get(after, i, "frequency_hz"))]
+        rows = [[str(i + 1), format_value(get(before, i, "frequency_hz"), decimals=2),
+                 format_value(get(after, i, "frequency_hz"), decimals=2),
+                 format_value(_pct(get(before, i, "damping_ratio")), decimals=2),
+                 format_value(_pct(get(after, i, "damping_ratio")), decimals=2)]
                 for i in range(n)]
-        lines += ["", "Model modes:", ""] + _table(["mode", "before [Hz]", "after [Hz]"], rows)
+        lines += ["", "Model modes (natural frequency |λ|/2π, damping ratio ζ):", ""]
+        lines += _table(["mode", "f initial [Hz]", "f updated [Hz]", "ζ initial [%]",
+                         "ζ updated [%]"], rows)
     return lines
 
 
 def _margins_md(doc: dict[str, Any], settings: PipelineSettings) -> list[str]:
     lo, hi = settings.margins.band_hz
-    band = f"{lo:g} Hz" if lo == hi else f"{lo:g}-{hi:g} Hz"
-    rows = [[_fmt(m.get("frequency_hz")), _fmt(m.get("margin_hz"), ".3g"),
-             _fmt(m.get("margin_ratio"), ".3f"), _fmt(m.get("side")), _fmt(m.get("clear")),
-             str(m.get("statement", ""))] for m in doc.get("margins", [])]
-    return ([f"## Resonance margins (operating {band}, required ratio "
-             f"{settings.margins.required_ratio:g})", ""]
-            + _table(["f [Hz]", "margin [Hz]", "ratio", "side", "clear", "statement"], rows))
+    band = f"frequency {lo:.2f} Hz" if lo == hi else f"band {lo:.2f}-{hi:.2f} Hz"
+    which = "updated" if (doc.get("model_modes") or {}).get("after") else "nominal"
+    rows = [[str(m.get("mode", k)), format_value(m.get("frequency_hz"), decimals=2),
+             format_value(m.get("margin_hz"), decimals=2),
+             format_value(_pct(m.get("margin_ratio")), decimals=1), _fmt(m.get("side")),
+             _fmt(m.get("clear"))] for k, m in enumerate(doc.get("margins", []), start=1)]
+    return ([f"## Resonance margins of the {which} model (operating {band}, required "
+             f"separation {100 * settings.margins.required_ratio:g} %)", ""]
+            + _table(["mode", "f [Hz]", "margin [Hz]", "margin [% of operating]", "side",
+                      "clear"], rows))
 
 
 def _inputs_md(doc: dict[str, Any]) -> list[str]:
@@ -284,6 +268,8 @@ def plot_series(table: Any, kind: str, quantity: str, title: str, path: Path, *,
     """One line per item of ``kind``/``quantity`` over test order (flagged items bold)."""
     rows = table[(table["kind"] == kind) & (table["quantity"] == quantity)
                  & (table["status"] == "ok")]
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(8, 4.5), layout="constrained")
     ax = fig.subplots()
     for item, group in rows.groupby("item", sort=True):

@@ -124,6 +124,15 @@ class ReviewSettings:
 
 
 @dataclass(frozen=True)
+class ReportSettings:
+    """``[report]``: ``log_frequency`` draws FRFs on a log-frequency axis;
+    ``all_channels`` adds the small-multiples figure of every channel per test."""
+
+    log_frequency: bool = False
+    all_channels: bool = True
+
+
+@dataclass(frozen=True)
 class PipelineSettings:
     """A whole pipeline file. Sections absent from the file take their defaults."""
 
@@ -133,6 +142,7 @@ class PipelineSettings:
     identify: IdentifySettings = field(default_factory=IdentifySettings)
     update: UpdateSettings = field(default_factory=UpdateSettings)
     margins: MarginSettings = field(default_factory=MarginSettings)
+    report: ReportSettings = field(default_factory=ReportSettings)
     campaign: CampaignSettings | None = None
     review: ReviewSettings = field(default_factory=ReviewSettings)
 
@@ -283,6 +293,9 @@ _SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
     "margins": (("operating_hz", "band_hz", "required_ratio"), _margins),
     "campaign": (("tests", "logs", "scheduler", "workers"), _campaign),
     "review": (("enabled",), lambda r: ReviewSettings(r.get("enabled", bool, True))),
+    "report": (("log_frequency", "all_channels"),
+               lambda r: ReportSettings(r.get("log_frequency", bool, False),
+                                        r.get("all_channels", bool, True))),
 }
 
 

@@ -1,0 +1,271 @@
+"""The report's FRF, stabilization and margin figures (matplotlib Agg, no pyplot).
+
+Every figure is drawn from the results files (the document and its arrays) alone, so that a
+report can be redrawn from a results folder. FRFs are magnitudes in dB re 1 (m/s^2)/N with
+the phase drawn only where the coherence says the measurement holds, and the coherence
+beneath; a channel where the model predicts no response is listed, not drawn.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+#: FRF magnitude axis label.
+DB_LABEL = "|H| [dB re 1 (m/s²)/N]"
+#: The phase is drawn where the coherence reaches this.
+PHASE_COHERENCE = 0.5
+#: A channel whose modelled peak is this far below the largest channel's has no modelled
+#: response (exact zeros up to round-off, e.g. y channels under an x excitation).
+NO_RESPONSE = 1e-6
+#: Channels drawn in full per test: the driving point and the largest responses.
+FEATURED = 4
+
+MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
+                ("model_updated", "updated model", "C2", "-"))
+
+
+def save(fig: Figure, path: Path) -> Path:
+    """Render ``fig`` with the Agg canvas into ``path`` (PNG, 100 dpi)."""
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def db(h: np.ndarray) -> np.ndarray:
+    """``20 log10 |h|`` [dB]; zeros give -inf."""
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(np.abs(h))
+
+
+def frf_title(info: dict[str, Any]) -> str:
+    """``"chirp test (chirp.mcap, whole-record, input magnet)"``."""
+    log = Path(str(info.get("log", ""))).name
+    details = ", ".join(x for x in (log, info.get("estimator", ""),
+                                    "input " + ", ".join(info.get("inputs", []))) if x)
+    return f"{info.get('excitation') or 'FRF'} test ({details})"
+
+
+def modelled(arrays: dict[str, np.ndarray], key: str) -> np.ndarray:
+    """Per channel: whether the model predicts a response (bool, ``[channel]``)."""
+    name = next((f"frf.{key}.{s[0]}" for s in reversed(MODEL_STYLES)
+                 if f"frf.{key}.{s[0]}" in arrays), None)
+    if name is None:
+        return np.ones(arrays[f"frf.{key}.H"].shape[0], bool)
+    peak = np.abs(arrays[name]).max(axis=(1, 2))
+    return peak > NO_RESPONSE * max(float(peak.max()), np.finfo(float).tiny)
+
+
+def featured_channels(arrays: dict[str, np.ndarray], key: str, driving: Sequence[int]) -> list[int]:
+    """The driving point(s) first, then the channels of largest coherent measured response."""
+    h, coh = arrays[f"frf.{key}.H"], arrays[f"frf.{key}.coherence"]
+    strength = np.max(np.abs(h).max(axis=1) * (coh >= PHASE_COHERENCE), axis=1)
+    strength = np.where(modelled(arrays, key), strength, -1.0)
+    chosen = [c for c in driving if strength[c] >= 0]
+    chosen += [int(c) for c in np.argsort(-strength) if c not in chosen and strength[c] >= 0]
+    return chosen[:FEATURED]
+
+
+def _phase(h: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """Wrapped phase [deg] with breaks (NaN) at the wraps and where ``mask`` is False."""
+    deg = np.degrees(np.angle(h))
+    jump = np.r_[False, np.abs(np.diff(deg)) > 180]
+    deg = np.where(jump, np.nan, deg)
+    return deg if mask is None else np.where(mask, deg, np.nan)
+
+
+def _frf_column(axes, arrays, key, c, i, f) -> None:
+    """Magnitude, phase (coherent lines only) and coherence of channel ``c``, input ``i``."""
+    mag, ph, co = axes
+    h = arrays[f"frf.{key}.H"][c, i]
+    coherent = arrays[f"frf.{key}.coherence"][c] >= PHASE_COHERENCE
+    mag.plot(f, db(h), color="C0", lw=0.9, label="measured")
+    ph.plot(f, _phase(h, coherent), color="C0", lw=0.9)
+    for name, label, color, style in MODEL_STYLES:
+        if f"frf.{key}.{name}" in arrays:
+            model = arrays[f"frf.{key}.{name}"][c, i]
+            mag.plot(f, db(model), style, color=color, lw=1.0, label=label)
+            ph.plot(f, _phase(model), style, color=color, lw=0.8)
+    co.plot(f, arrays[f"frf.{key}.coherence"][c], color="0.3", lw=0.8)
+    co.axhline(PHASE_COHERENCE, color="C3", lw=0.6, ls=":")
+    finite = db(h)[np.isfinite(db(h))]
+    if finite.size:
+        mag.set_ylim(np.percentile(finite, 1) - 10, finite.max() + 10)
+    ph.set_ylim(-190, 190)
+    ph.set_yticks([-180, 0, 180])
+    co.set_ylim(0, 1.05)
+
+
+def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
+             driving: Sequence[int] = (), log_frequency: bool = False) -> Path:
+    """The featured channels of one test: magnitude, coherent phase and coherence.
+
+    Parameters
+    ----------
+    arrays : dict
+        ``frf.<key>.frequency_hz``, ``.H``, ``.coherence`` and the model FRFs.
+    key : str
+    info : dict
+        The document's ``frfs`` entry (channels, inputs, excitation, log, estimator).
+    driving : sequence of int
+        Driving-point channel indices (drawn first).
+    log_frequency : bool
+        Logarithmic frequency axis.
+    """
+    f = arrays[f"frf.{key}.frequency_hz"]
+    n_in = arrays[f"frf.{key}.H"].shape[1]
+    channels = info.get("channels") or [f"ch{c}" for c in range(arrays[f"frf.{key}.H"].shape[0])]
+    chosen = featured_channels(arrays, key, driving)
+    fig = Figure(figsize=(4.2 * len(chosen), 6.2), layout="constrained")
+    grid = fig.add_gridspec(3, len(chosen), height_ratios=(3, 1.3, 1))
+    for col, c in enumerate(chosen):
+        axes = [fig.add_subplot(grid[r, col]) for r in range(3)]
+        for ax in axes[1:]:
+            ax.sharex(axes[0])
+        _frf_column(axes, arrays, key, c, 0, f)
+        role = "driving point" if c in driving else "largest response"
+        axes[0].set_title(f"{channels[c]} ({role})", fontsize=10)
+        for ax in axes:
+            ax.grid(True, lw=0.3, alpha=0.5)
+            if log_frequency:
+                ax.set_xscale("log")
+        for ax in axes[:2]:
+            ax.tick_params(labelbottom=False)
+        axes[2].set_xlabel("frequency [Hz]")
+        if col == 0:
+            axes[0].set_ylabel(DB_LABEL)
+            axes[1].set_ylabel("phase [deg]\n(coherent lines)")
+            axes[2].set_ylabel("coherence")
+            axes[0].legend(fontsize=8, loc="lower right")
+    extra = f"; first input of {n_in}" if n_in > 1 else ""
+    fig.suptitle(f"{frf_title(info)}: driving point and largest responses{extra}")
+    return save(fig, path)
+
+
+def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
+                  log_frequency: bool = False) -> Path:
+    """Small multiples: the magnitude of every channel, measured against the updated model;
+    channels with no modelled response are named and left empty."""
+    f = arrays[f"frf.{key}.frequency_hz"]
+    h = arrays[f"frf.{key}.H"]
+    channels = info.get("channels") or [f"ch{c}" for c in range(h.shape[0])]
+    has = modelled(arrays, key)
+    cols = 6
+    rows = -(-h.shape[0] // cols)
+    height = 1.75 * rows + 0.8
+    fig = Figure(figsize=(2.3 * cols, height))
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.55 / height, top=1 - 0.5 / height,
+                        wspace=0.08, hspace=0.28)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True)
+    finite = db(h[has])[np.isfinite(db(h[has]))]
+    lo, hi = (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0)
+    model = next((n for n, *_ in reversed(MODEL_STYLES) if f"frf.{key}.{n}" in arrays), None)
+    for c, ax in enumerate(axes.ravel()):
+        if c >= h.shape[0]:
+            ax.set_visible(False)
+            continue
+        ax.set_title(channels[c], fontsize=8, pad=2)
+        ax.tick_params(labelsize=7)
+        if log_frequency:
+            ax.set_xscale("log")
+        if not has[c]:
+            ax.text(0.5, 0.5, "no modelled\nresponse:\nnot plotted", ha="center", va="center",
+                    fontsize=7, color="0.4", transform=ax.transAxes)
+            continue
+        ax.plot(f, db(h[c, 0]), color="C0", lw=0.6)
+        if model:
+            ax.plot(f, db(arrays[f"frf.{key}.{model}"][c, 0]), color="C2", lw=0.7)
+    axes[0, 0].set_ylim(lo, hi)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency [Hz]", fontsize=7)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("|H| [dB]", fontsize=7)
+    fig.suptitle(f"{frf_title(info)}: every channel, {DB_LABEL} "
+                 "(blue measured, green updated model)", fontsize=10)
+    return save(fig, path)
+
+
+def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
+                       path: Path) -> Path:
+    """One panel per test: poles by order (stable, not stable), the selected modes, and the
+    sum of the FRF magnitudes behind them."""
+    tests = arrays["stabilization.test"].astype(int)
+    info = {str(f.get("key")): f for f in document.get("frfs", [])}
+    keys = sorted(set(tests.tolist()))
+    fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4), layout="constrained")
+    axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
+    for ax, k in zip(axes, keys):
+        _stabilization_panel(ax, arrays, document, info.get(str(k), {}), k, tests == k)
+    axes[-1].set_xlabel("frequency [Hz]")
+    fig.suptitle("stabilization diagrams")
+    return save(fig, path)
+
+
+def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
+    order = arrays["stabilization.order"][rows]
+    freq = arrays["stabilization.frequency_hz"][rows]
+    stable = arrays["stabilization.stable"][rows].astype(bool)
+    back = ax.twinx()
+    if f"frf.{k}.H" in arrays:
+        f = arrays[f"frf.{k}.frequency_hz"]
+        total = np.abs(arrays[f"frf.{k}.H"]).sum(axis=(0, 1))
+        back.fill_between(f, db(total), db(total).min(), color="0.85", zorder=0)
+        back.plot(f, db(total), color="0.55", lw=0.8)
+        back.set_ylabel("sum of |H| [dB]", color="0.45")
+    ax.set_zorder(back.get_zorder() + 1)
+    ax.patch.set_visible(False)
+    ax.plot(freq[~stable], order[~stable], "x", color="0.55", ms=3, mew=0.7, label="not stable")
+    ax.plot(freq[stable], order[stable], "o", color="C0", ms=3.5, mfc="none", mew=0.9,
+            label="stable")
+    log = str(info.get("log", ""))
+    top = ax.get_xaxis_transform()
+    for i, m in enumerate(document.get("modes", []), start=1):
+        if m.get("frequency_hz") is None or (log and log not in m.get("tests", [log])):
+            continue
+        ax.axvline(m["frequency_hz"], color="C3", lw=1.0, ls="--", zorder=1)
+        ax.text(m["frequency_hz"], 1.01, f"{i}", transform=top, color="C3", fontsize=8,
+                ha="center", va="bottom", clip_on=False)
+    ax.plot([], [], color="C3", ls="--", label="selected mode (number above)")
+    ax.set_ylabel("model order")
+    ax.set_title(frf_title(info) if info else f"test {k}", fontsize=10, pad=14)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.07, 1.0), fontsize=8, borderaxespad=0)
+
+
+def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_ratio: float,
+                 path: Path, which: str = "updated") -> Path:
+    """Each model mode's separation from the operating band [%] over its frequency."""
+    lo, hi = band_hz
+    fig = Figure(figsize=(9, 3.8), layout="constrained")
+    ax = fig.subplots()
+    r = 100 * required_ratio
+    ax.axhspan(-r, r, color="C3", alpha=0.12, label=f"required clearance ±{r:g} %")
+    ax.axvspan(lo, hi if hi > lo else lo * 1.003, color="C3", alpha=0.6,
+               label=f"operating {lo:.2f} Hz" if lo == hi else f"operating {lo:.2f}-{hi:.2f} Hz")
+    ax.axhline(0, color="0.3", lw=0.6)
+    for k, m in enumerate(margins, start=1):
+        f, ratio = m.get("frequency_hz"), m.get("margin_ratio")
+        if f is None or ratio is None:
+            continue
+        signed = 100 * ratio * (-1 if m.get("side") == "below" else 1)
+        color = "C2" if m.get("clear") else "C3"
+        ax.plot([f, f], [0, signed], color=color, lw=2.5)
+        ax.plot(f, signed, "o", color=color)
+        ax.annotate(f"mode {m.get('mode', k)}\n{f:.2f} Hz\n{signed:+.1f} %", (f, signed),
+                    xytext=(0, 6 if signed >= 0 else -30), textcoords="offset points",
+                    ha="center", fontsize=7)
+    signed = [100 * m["margin_ratio"] * (-1 if m.get("side") == "below" else 1)
+              for m in margins if m.get("margin_ratio") is not None]
+    low, high = min([-r, *signed]), max([r, *signed])
+    pad = 0.3 * (high - low)
+    ax.set_ylim(low - pad, high + pad)
+    ax.set_xlabel("natural frequency |λ|/2π [Hz]")
+    ax.set_ylabel("separation from the operating\nfrequency [% of it]")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.set_title(f"resonance margins of the {which} model (green: clear, red: too close)")
+    return save(fig, path)

@@ -1,0 +1,171 @@
+"""Mode shapes as 3D wireframes of the hopper and the rod (matplotlib Agg, no pyplot).
+
+The hopper is drawn as the box around its supports (and sensors), the rod as the segment
+from the magnet's point to its mass centre, the supports as posts to the ground. A mode
+moves the bodies by the model's first-order kinematics (:func:`hopperid.model.body_transforms`)
+under the shape scaled to a visible displacement; the undeformed rig is drawn grey beneath.
+Each mode gets two views side by side: the model's shape and the measured one, with their MAC.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from hopperid.model import Model, body_transforms, build_chain
+from hopperid.pipeline.figures import save
+
+#: Largest displacement of a drawn point [m] under a scaled shape.
+PEAK_M = 0.15
+#: Box edges as corner index pairs (corners ordered by the sign bits of x, y, z).
+_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
+
+
+@dataclass(frozen=True)
+class Wireframe:
+    """Points of the rig at rest [m, reference frame] and the lines between them.
+
+    ``points`` rows belong to ``body`` (index into the model's bodies); ``lines`` pairs
+    point indices; ``ground`` are the support ends (fixed).
+    """
+
+    points: np.ndarray
+    body: np.ndarray
+    lines: tuple[tuple[int, int], ...]
+    ground: np.ndarray
+    supports: np.ndarray
+
+
+def wireframe(model: Model, sensor_positions_m: np.ndarray | None = None) -> Wireframe:
+    """The hopper's box (around supports and sensors), the rod's segment and the supports."""
+    first = model.bodies[0].name
+    feet = np.array([e.point_m for e in model.elements if e.body == first
+                     and e.other == "ground"], float).reshape(-1, 3)
+    outline = feet if sensor_positions_m is None else np.vstack([feet, sensor_positions_m])
+    lo, hi = outline.min(axis=0), outline.max(axis=0)
+    signs = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)], float)
+    box = lo + signs * (hi - lo)
+    points, body, lines = [box], [np.zeros(8, int)], list(_EDGES)
+    for b, spec in enumerate(model.bodies[1:], start=1):
+        ends = [np.asarray(spec.mass_centre_m, float)]
+        ends += [np.asarray(e.point_m, float) for e in model.excitations if e.body == spec.name]
+        if len(ends) == 1:
+            ends.append(ends[0] - (0.08, 0.0, 0.0))
+        start = sum(len(p) for p in points)
+        points.append(np.array(ends[:2]))
+        body.append(np.full(2, b))
+        lines.append((start, start + 1))
+    points = np.vstack(points)
+    start = len(points)
+    supports = np.arange(start, start + len(feet))
+    points = np.vstack([points, feet])
+    body.append(np.zeros(len(feet), int))
+    ground = feet - (0.0, 0.0, 0.08)
+    return Wireframe(points, np.concatenate(body), tuple(lines), ground, supports)
+
+
+def moved(model: Model, frame: Wireframe, q: np.ndarray) -> np.ndarray:
+    """The wireframe's points [m] with the bodies displaced by generalized ``q``."""
+    rest = build_chain(model).rest
+    now = body_transforms(model, q)
+    h = np.column_stack([frame.points, np.ones(len(frame.points))])
+    out = np.empty_like(frame.points)
+    for b in range(len(model.bodies)):
+        rows = frame.body == b
+        local = np.linalg.solve(rest[b], h[rows].T)
+        out[rows] = (now[b] @ local).T[:, :3]
+    return out
+
+
+def scaled(model: Model, frame: Wireframe, shape: np.ndarray) -> np.ndarray:
+    """``shape`` scaled so that its largest point displacement is :data:`PEAK_M`."""
+    shape = np.nan_to_num(np.real(np.asarray(shape, float)))
+    if not np.any(shape):
+        return shape
+    probe = 1e-4 / np.max(np.abs(shape))
+    peak = np.max(np.linalg.norm(moved(model, frame, probe * shape) - frame.points, axis=1))
+    return shape * (probe * PEAK_M / peak if peak > 0 else 1.0)
+
+
+def _segments(starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """Segments as one polyline broken by NaN rows (one artist draws them all), (3, n)."""
+    gap = np.full_like(starts, np.nan)
+    return np.stack([starts, stops, gap], axis=1).reshape(-1, 3).T
+
+
+def _draw_rig(ax, frame: Wireframe, points: np.ndarray, color: str, width: float) -> None:
+    """Box edges, the rod (thick) and the supports to the ground, of ``points``."""
+    lines = np.array(frame.lines)
+    box, rod = lines[: len(_EDGES)], lines[len(_EDGES):]
+    ax.plot(*_segments(points[box[:, 0]], points[box[:, 1]]), color=color, lw=width)
+    if len(rod):
+        ax.plot(*_segments(points[rod[:, 0]], points[rod[:, 1]]), color=color, lw=2.2 * width)
+    ax.plot(*_segments(points[frame.supports], frame.ground), color=color, lw=0.5 * width)
+
+
+def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: str,
+          color: str) -> None:
+    rest = frame.points
+    _draw_rig(ax, frame, rest, "0.72", 0.9)
+    if shape is not None:
+        _draw_rig(ax, frame, moved(model, frame, scaled(model, frame, shape)), color, 1.3)
+    else:
+        ax.text2D(0.5, 0.5, "not measured", transform=ax.transAxes, ha="center", color="0.4")
+    span = np.ptp(np.vstack([rest, frame.ground]), axis=0).max() / 2 + PEAK_M
+    centre = (np.vstack([rest, frame.ground]).max(0) + np.vstack([rest, frame.ground]).min(0)) / 2
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        setter(c - span, c + span)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=22, azim=-58)
+    ax.set_xticklabels([])
+    ax.set_yticklabels([])
+    ax.set_zticklabels([])
+    ax.set_xlabel("x", fontsize=7, labelpad=-14)
+    ax.set_ylabel("y", fontsize=7, labelpad=-14)
+    ax.set_zlabel("z", fontsize=7, labelpad=-14)
+    ax.set_title(title, fontsize=8, pad=0)
+
+
+def _vector(shape: dict[str, Any] | None, coordinates: tuple[str, ...]) -> np.ndarray | None:
+    if not shape:
+        return None
+    return np.array([np.nan if shape.get(c) is None else shape[c] for c in coordinates], float)
+
+
+def plot_shapes(document: dict[str, Any], model: Model, path: Path,
+                sensor_positions_m: np.ndarray | None = None) -> Path:
+    """Per identified mode: the updated (else initial) model's paired shape and the measured
+    one as deformed wireframes over the undeformed rig, with the MAC between them."""
+    coordinates = build_chain(model).coordinates
+    frame = wireframe(model, sensor_positions_m)
+    models = (document.get("model_modes") or {})
+    reference = models.get("after") or models.get("before") or []
+    modes = document.get("modes", [])
+    per_row = 2
+    rows = -(-len(modes) // per_row)
+    fig = Figure(figsize=(3.1 * 2 * per_row, 3.0 * rows + 0.5))
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.75 / (3.0 * rows + 0.5),
+                        wspace=0.02, hspace=0.12)
+    for i, mode in enumerate(modes):
+        k = mode.get("model_mode")
+        ref = reference[k - 1] if isinstance(k, int) and 0 < k <= len(reference) else None
+        measured = _vector(mode.get("shape"), coordinates)
+        model_shape = None if ref is None else _vector(ref.get("shape"), coordinates)
+        if measured is not None and model_shape is not None:
+            measured = measured * (np.sign(np.nansum(measured * model_shape)) or 1.0)
+        mac = mode.get("mac")
+        left = fig.add_subplot(rows, 2 * per_row, 2 * i + 1, projection="3d")
+        right = fig.add_subplot(rows, 2 * per_row, 2 * i + 2, projection="3d")
+        name = "no paired model mode" if ref is None else \
+            f"mode {i + 1}: model mode {k}, {ref['frequency_hz']:.2f} Hz"
+        _draw(left, model, frame, model_shape, name, "C2")
+        mac_text = "" if mac is None else f", MAC {mac:.3f}"
+        _draw(right, model, frame, measured,
+              f"measured {mode.get('frequency_hz', float('nan')):.2f} Hz{mac_text}", "C0")
+    fig.suptitle("mode shapes: model (green) and measured (blue) over the undeformed rig "
+                 "(grey); hopper box, rod (thick), supports", fontsize=10)
+    return save(fig, path)
