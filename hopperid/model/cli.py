@@ -28,7 +28,8 @@ def add_required_ratio(p: argparse.ArgumentParser, default: float = 0.15) -> Non
                    help="separation counted as clear, as a fraction of the operating band "
                    f"edge (pipeline key [margins] required_ratio; default {default:g})")
     p.add_argument("--required-margin", type=float, dest="required_ratio",
-                   action=_DeprecatedAlias, metavar="--required-ratio", help=argparse.SUPPRESS)
+                   default=argparse.SUPPRESS, action=_DeprecatedAlias,
+                   metavar="--required-ratio", help=argparse.SUPPRESS)
 
 
 def _band(args: argparse.Namespace) -> tuple[float, float]:

@@ -61,9 +61,16 @@ def modelled(arrays: dict[str, np.ndarray], key: str) -> np.ndarray:
     return peak > NO_RESPONSE * max(float(peak.max()), np.finfo(float).tiny)
 
 
+def coherence(arrays: dict[str, np.ndarray], key: str) -> np.ndarray:
+    """The (multiple) coherence ``[channel, f]`` of an FRF (a per-input array
+    ``[channel, input, f]`` gives the largest over its inputs)."""
+    gamma2 = np.asarray(arrays[f"frf.{key}.coherence"], float)
+    return gamma2.max(axis=1) if gamma2.ndim == 3 else gamma2
+
+
 def featured_channels(arrays: dict[str, np.ndarray], key: str, driving: Sequence[int]) -> list[int]:
     """The driving point(s) first, then the channels of largest coherent measured response."""
-    h, coh = arrays[f"frf.{key}.H"], arrays[f"frf.{key}.coherence"]
+    h, coh = arrays[f"frf.{key}.H"], coherence(arrays, key)
     strength = np.max(np.abs(h).max(axis=1) * (coh >= PHASE_COHERENCE), axis=1)
     strength = np.where(modelled(arrays, key), strength, -1.0)
     chosen = [c for c in driving if strength[c] >= 0]
@@ -83,7 +90,8 @@ def _frf_column(axes, arrays, key, c, i, f) -> None:
     """Magnitude, phase (coherent lines only) and coherence of channel ``c``, input ``i``."""
     mag, ph, co = axes
     h = arrays[f"frf.{key}.H"][c, i]
-    coherent = arrays[f"frf.{key}.coherence"][c] >= PHASE_COHERENCE
+    gamma2 = coherence(arrays, key)[c]
+    coherent = gamma2 >= PHASE_COHERENCE
     mag.plot(f, db(h), color="C0", lw=0.9, label="measured")
     ph.plot(f, _phase(h, coherent), color="C0", lw=0.9)
     for name, label, color, style in MODEL_STYLES:
@@ -91,7 +99,7 @@ def _frf_column(axes, arrays, key, c, i, f) -> None:
             model = arrays[f"frf.{key}.{name}"][c, i]
             mag.plot(f, db(model), style, color=color, lw=1.0, label=label)
             ph.plot(f, _phase(model), style, color=color, lw=0.8)
-    co.plot(f, arrays[f"frf.{key}.coherence"][c], color="0.3", lw=0.8)
+    co.plot(f, gamma2, color="0.3", lw=0.8)
     co.axhline(PHASE_COHERENCE, color="C3", lw=0.6, ls=":")
     finite = db(h)[np.isfinite(db(h))]
     if finite.size:
@@ -194,7 +202,8 @@ def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
                        path: Path) -> Path:
     """One panel per test: poles by order (stable, not stable), the selected modes, and the
     sum of the FRF magnitudes behind them."""
-    tests = arrays["stabilization.test"].astype(int)
+    tests = arrays.get("stabilization.test",
+                       np.zeros(len(arrays["stabilization.order"]))).astype(int)
     info = {str(f.get("key")): f for f in document.get("frfs", [])}
     keys = sorted(set(tests.tolist()))
     fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4), layout="constrained")

@@ -150,7 +150,7 @@ def _modes_md(doc: dict[str, Any]) -> list[str]:
             for i, m in enumerate(doc.get("modes", []), start=1)]
     lines = ["## Identified modes", ""]
     lines += _table(["mode", "f [Hz]", "ζ [%]", "MPC [-]", "MAC [-]", "model mode",
-                     "model f [Hz]"], rows)
+                     "initial model f [Hz]"], rows)
     missing = doc.get("not_observed", [])
     if missing:
         lines += ["", "Not observed: " + "; ".join(

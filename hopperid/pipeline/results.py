@@ -19,7 +19,7 @@ import pandas as pd
 
 REQUIRED_KEYS = ("pipeline", "inputs", "modes", "verdict")
 MODE_COLUMNS = ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_ratio_std",
-                "mpc", "mac", "model_mode")
+                "mpc", "mac", "model_mode", "model_frequency_hz")
 FILES = {"document": "results.json", "modes": "modes.csv", "arrays": "arrays.npz",
          "model": "updated_model.toml"}
 
@@ -91,7 +91,8 @@ def _atomic_write(path: Path, text: str) -> None:
 
 
 def modes_table(document: dict[str, Any]) -> pd.DataFrame:
-    """One row per identified mode: ``mode`` (1-based), the mode columns, ``shape.<coord>``."""
+    """One row per identified mode: ``mode`` and ``model_mode`` (1-based), the mode columns,
+    ``shape.<coord>``."""
     rows = []
     for i, mode in enumerate(document.get("modes", []), start=1):
         row: dict[str, Any] = {"mode": i}

@@ -52,7 +52,9 @@ def test_report_references_pngs_that_exist(project):
     assert again.cache_hit and again.files == outcome.files     # outputs reused, not redrawn
     text = outcome.files["report"].read_text()
     linked = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    assert set(linked) == {"frf_sweep.png", "stabilization.png", "mode_shapes.png", "margins.png"}
+    # the stand-in's model file is a placeholder: no mode-shape wireframes (warned)
+    assert set(linked) == {"frf_sweep.png", "frf_sweep_all.png", "stabilization.png",
+                           "margins.png"}
     for name in linked:
         data = (outcome.out_dir / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000

@@ -129,3 +129,45 @@ def test_the_same_model_modes_are_the_same_numbers_in_every_output(bundled, caps
     assert not any("statement" in m for m in doc["update"]["modes"])
     n = doc["update"]["n_iterations"]
     assert f"in {n} iterations" in doc["verdict"]
+
+
+def _png_size(path):
+    import struct
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
+    from hopperid.formatting import format_value
+    from hopperid.model import read_model
+    from hopperid.ingest import load_setup
+    from hopperid.pipeline.report import driving_channels, write_report
+
+    settings, result, _ = bundled
+    report, plots = write_report(result, settings, tmp_path)
+    names = {p.name for p in plots}
+    assert names == {"frf_0_chirp.png", "frf_0_chirp_all.png", "frf_1_hammer.png",
+                     "frf_1_hammer_all.png", "stabilization.png", "mode_shapes.png",
+                     "margins.png"}
+    for p in plots:                      # no 18-row strips: every figure fits a screen
+        width, height = _png_size(p)
+        assert width <= 1800 and height <= 1400, (p.name, width, height)
+    # the driving points: the magnet drives the rod along x, the hammer hits near s1
+    doc = result.document
+    setup, model = load_setup(settings.pipeline.setup), read_model(settings.pipeline.model)
+    channels = [[f["channels"][c] for c in driving_channels(f, setup, model)]
+                for f in doc["frfs"]]
+    assert channels == [["rod.x"], ["s1.x"]]
+    text = report.read_text()
+    # numbers rounded to their uncertainty, with units in the headers
+    assert "83 997 ± 2" in text and "e+0" not in text and "+-" not in text
+    assert "| mode | f [Hz] | ζ [%] |" in text
+    assert "| parameter | unit | initial | updated ± std |" in text
+    for m in doc["margins"]:             # the margins table shows the document's numbers
+        assert f"| {m['mode']} | {format_value(m['frequency_hz'], decimals=2)} |" in text
+    assert "| 7 | 34.00 |" in text
+    n = doc["update"]["n_iterations"]
+    assert f"after; {n} iterations." in text and f"in {n} iterations" in text
+    assert "the nearest is" not in text and "## Warnings\n\nNone." in text
