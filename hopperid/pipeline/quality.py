@@ -81,6 +81,23 @@ def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
             "unreliable"]
 
 
+def screened_frf(m: Measurement, lm: LinearModel, band_hz: tuple[float, float],
+                 excitation: str = "auto") -> tuple[str, FrfEstimate]:
+    """:func:`~hopperid.pipeline.frfs.test_frf` whose warnings are screened against the
+    model (re-emitted with ``warnings.warn``): the estimator's model-blind coherence warning
+    becomes the model-aware one."""
+    import warnings
+
+    from hopperid.pipeline.frfs import test_frf
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        kind, estimate = test_frf(m, band_hz, excitation)
+    for text in screened_warnings([str(w.message) for w in caught], m, estimate, lm):
+        warnings.warn(text, stacklevel=2)
+    return kind, estimate
+
+
 def screened_warnings(notes: Sequence[str], m: Measurement, estimate: FrfEstimate,
                       lm: LinearModel) -> tuple[str, ...]:
     """``notes`` with the estimator's coherence warnings replaced by the model-aware one."""

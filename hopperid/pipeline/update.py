@@ -9,8 +9,8 @@ from pathlib import Path
 from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
-from hopperid.model import Model, build_basis
-from hopperid.pipeline.frfs import stabilized_variance, test_frf
+from hopperid.model import Model, assemble, build_basis
+from hopperid.pipeline.frfs import stabilized_variance
 from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
@@ -64,11 +64,14 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      time_base: str = "interpolate", excitation: str = "auto", **options
                      ) -> UpdateResult:
     """Read the logs, estimate each test's FRF and update the model (no modal step)."""
-    chain = build_basis(model).chain
+    from hopperid.pipeline.quality import screened_frf
+
+    basis = build_basis(model)
+    lm = assemble(model, basis)
     pairs = []
     for log in logs:
-        m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
-        pairs.append((m, test_frf(m, band_hz, excitation)[1]))
+        m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
+        pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 
 
