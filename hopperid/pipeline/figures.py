@@ -78,6 +78,20 @@ def featured_channels(arrays: dict[str, np.ndarray], key: str, driving: Sequence
     return chosen[:FEATURED]
 
 
+def frequency_axis(ax, frequency_hz: np.ndarray, log: bool, labels: bool = True) -> None:
+    """Linear or logarithmic frequency axis; log ticks at 1-2-5 steps, labelled plainly."""
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
+
+    if log:
+        ax.set_xscale("log")
+        lo, hi = float(np.min(frequency_hz)), float(np.max(frequency_hz))
+        ticks = [m * 10.0 ** e for e in range(-1, 4) for m in (1, 2, 5) if lo <= m * 10.0 ** e <= hi]
+        ax.set_xticks(ticks)
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.tick_params(labelbottom=labels)
+
+
 def _phase(h: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
     """Wrapped phase [deg] with breaks (NaN) at the wraps and where ``mask`` is False."""
     deg = np.degrees(np.angle(h))
@@ -138,12 +152,9 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
         _frf_column(axes, arrays, key, c, 0, f)
         role = "driving point" if c in driving else "largest response"
         axes[0].set_title(f"{channels[c]} ({role})", fontsize=10)
-        for ax in axes:
+        for r, ax in enumerate(axes):
             ax.grid(True, lw=0.3, alpha=0.5)
-            if log_frequency:
-                ax.set_xscale("log")
-        for ax in axes[:2]:
-            ax.tick_params(labelbottom=False)
+            frequency_axis(ax, f, log_frequency, labels=r == 2)
         axes[2].set_xlabel("frequency [Hz]")
         if col == 0:
             axes[0].set_ylabel(DB_LABEL)
@@ -179,8 +190,7 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
             continue
         ax.set_title(channels[c], fontsize=8, pad=2)
         ax.tick_params(labelsize=7)
-        if log_frequency:
-            ax.set_xscale("log")
+        frequency_axis(ax, f, log_frequency, labels=c >= h.shape[0] - cols)
         if not has[c]:
             ax.text(0.5, 0.5, "no modelled\nresponse:\nnot plotted", ha="center", va="center",
                     fontsize=7, color="0.4", transform=ax.transAxes)
