@@ -14,6 +14,7 @@ import numpy as np
 import scipy.linalg
 
 from hopperid.model.lagrange import LinearModel
+from hopperid.model.modes import modal_analysis
 from hopperid.updating.problem import UpdateProblem
 
 _NEGLIGIBLE = 1e-6
@@ -89,9 +90,10 @@ def explain(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray, v: np.nd
     coords = []
     for k in range(phi.shape[1]):
         coords += [c for c in dominant_coordinates(phi[:, k], lm.coordinates) if c not in coords]
+    shown_hz = modal_analysis(lm).frequency_hz[modes]    # |lambda| / 2 pi, as every output
     listing = ", ".join(f"{m + 1} ({f:.2f} Hz: "
                         f"{', '.join(dominant_coordinates(phi[:, k], lm.coordinates))})"
-                        for k, (m, f) in enumerate(zip(modes, f_hz)))
+                        for k, (m, f) in enumerate(zip(modes, shown_hz)))
     refs = ", ".join(a.name for a in problem.tests)
     test = suggested_test(coords)
     if not np.any(excited):
