@@ -3,9 +3,10 @@
 The FRF estimators know the data, not the structure: they flag every line of low coherence,
 including channels and bands where the structure does not respond at all (a y channel
 under an x excitation, the lines below the first mode), whose coherence is low by nature.
-Here a low coherence counts only where the model expects a response well above the
-channel's own noise floor (the FRF variance of the line): there, a low coherence means a
-loose sensor, a broken cable or a rattle, and the warning says so once per test.
+Here a low coherence counts only where the model expects a response: well above the
+channel's own noise floor (the FRF variance of the line), or within :data:`NEAR_PEAK_DB`
+of the channel's own modelled peak. There a low coherence means a loose sensor, a broken
+cable, a rattle, or a response buried in sensor noise, and the warning says so once per test.
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ MIN_COHERENCE = 0.5
 #: A response is expected where ``|H_model|^2 / H_variance`` exceeds this (the model's
 #: response 3x the noise floor, an expected coherence of about 0.9).
 EXPECTED_SNR = 10.0
+#: Lines within this many dB of a channel's modelled peak carry its response [dB].
+NEAR_PEAK_DB = 20.0
+#: A channel whose modelled peak is this far below the largest channel's has no modelled
+#: response (exact zeros up to round-off, e.g. y channels under an x excitation).
+NO_RESPONSE = 1e-6
 #: A channel is flagged when at least this many expected lines (and this fraction of
 #: them) have a low coherence: a few isolated lines are the scatter of the estimate.
 MIN_LINES, MIN_FRACTION = 5, 0.02
@@ -39,12 +45,19 @@ def is_estimator_coherence_warning(text: str) -> bool:
 
 
 def expected_response(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> np.ndarray:
-    """Lines where the model expects a response above the noise, ``[channel, f]`` (bool)."""
-    h_model = specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors)
+    """Lines where the model expects a response, ``[channel, f]`` (bool): above the noise
+    floor by :data:`EXPECTED_SNR`, or within :data:`NEAR_PEAK_DB` of the channel's peak on a
+    channel the model moves at all."""
+    h_model = np.abs(specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors))
     variance = np.asarray(estimate.H_variance, dtype=float)
     usable = np.isfinite(variance) & (variance > 0)
-    snr = np.abs(h_model) ** 2 / np.where(usable, variance, np.inf)
-    return np.max(snr, axis=1) > EXPECTED_SNR
+    snr = np.max(h_model ** 2 / np.where(usable, variance, np.inf), axis=1)
+    level = h_model.max(axis=1)                                       # [channel, f]
+    peak = level.max(axis=1, keepdims=True)
+    moves = peak > NO_RESPONSE * max(float(peak.max()), np.finfo(float).tiny)
+    near_peak = moves & (level >= peak * 10 ** (-NEAR_PEAK_DB / 20))
+    excited = np.any(usable, axis=1)
+    return (snr > EXPECTED_SNR) | (near_peak & excited)
 
 
 def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
@@ -76,8 +89,9 @@ def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
     parts = [f"{m.channel_names[c]} ({int(low[c].sum())} of {int(expected[c].sum())} lines, "
              f"{describe_bands(contiguous_bands(f, low[c]))})" for c in bad]
     return [f"{', '.join(m.sources)}: coherence below {min_coherence:g} where the model "
-            f"expects a response well above the noise floor, on {'; '.join(parts)}: check "
-            "the sensor's mounting and cable, and listen for rattles; the FRF there is "
+            f"expects a clear response, on {'; '.join(parts)}: the response is lost in noise "
+            "or not linear there; check the sensor's mounting and cable, listen for "
+            "rattles, and raise the excitation or the averages; the FRF there is "
             "unreliable"]
 
 
