@@ -6,7 +6,7 @@ responses (magnitude in dB re 1 (m/s^2)/N, coherent phase, coherence) and every 
 small multiples; the stabilization diagram of each test over its summed FRF; the mode shapes
 as 3D wireframes, model and measured side by side; the resonance margins. Numbers in the
 tables are rounded to their uncertainty (:mod:`hopperid.formatting`), with units in every
-header. matplotlib is imported only here.
+header. matplotlib is imported only when plots are drawn (here and by those two modules).
 """
 
 from __future__ import annotations

@@ -171,3 +171,14 @@ def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
     n = doc["update"]["n_iterations"]
     assert f"after; {n} iterations." in text and f"in {n} iterations" in text
     assert "the nearest is" not in text and "## Warnings\n\nNone." in text
+
+
+def test_the_truth_sidecars_use_the_same_frequency_definition(bundled):
+    from hopperid.model import assemble, modal_analysis, read_model, set_parameters
+
+    settings, _, _ = bundled
+    t = truth("chirp")
+    true_model = set_parameters(read_model(settings.pipeline.model), t["true_parameters"])
+    modes = modal_analysis(assemble(true_model))
+    np.testing.assert_allclose(modes.frequency_hz, t["frequency_hz"], rtol=1e-9)
+    np.testing.assert_allclose(modes.damping_ratio, t["damping_ratio"], rtol=1e-9)
