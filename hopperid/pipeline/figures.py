@@ -23,6 +23,8 @@ PHASE_COHERENCE = 0.5
 #: A channel whose modelled peak is this far below the largest channel's has no modelled
 #: response (exact zeros up to round-off, e.g. y channels under an x excitation).
 NO_RESPONSE = 1e-6
+#: Stable poles within this relative distance of a selected mode are drawn as its poles.
+SELECTED_SPREAD = 0.005
 #: Channels drawn in full per test: the driving point and the largest responses.
 FEATURED = 4
 
@@ -238,16 +240,22 @@ def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
         back.set_ylabel("sum of |H| [dB]", color="0.45")
     ax.set_zorder(back.get_zorder() + 1)
     ax.patch.set_visible(False)
-    ax.plot(freq[~stable], order[~stable], "x", color="0.55", ms=3, mew=0.7, label="not stable")
-    ax.plot(freq[stable], order[stable], "o", color="C0", ms=3.5, mfc="none", mew=0.9,
-            label="stable")
     log = str(info.get("log", ""))
+    selected = [(i, m["frequency_hz"]) for i, m in enumerate(document.get("modes", []), start=1)
+                if m.get("frequency_hz") is not None and (not log or log in m.get("tests", [log]))]
+    near = np.zeros(freq.shape, bool)
+    for _, f_mode in selected:
+        near |= np.abs(freq / f_mode - 1) < SELECTED_SPREAD
+    chosen = stable & near
+    ax.plot(freq[~stable], order[~stable], "x", color="0.55", ms=3, mew=0.7, label="not stable")
+    ax.plot(freq[stable & ~near], order[stable & ~near], "o", color="C0", ms=3.5, mfc="none",
+            mew=0.9, label="stable")
+    ax.plot(freq[chosen], order[chosen], "o", color="C3", ms=3.5, mew=0.0,
+            label="stable, of a selected mode")
     top = ax.get_xaxis_transform()
-    for i, m in enumerate(document.get("modes", []), start=1):
-        if m.get("frequency_hz") is None or (log and log not in m.get("tests", [log])):
-            continue
-        ax.axvline(m["frequency_hz"], color="C3", lw=1.0, ls="--", zorder=1)
-        ax.text(m["frequency_hz"], 1.01, f"{i}", transform=top, color="C3", fontsize=8,
+    for i, f_mode in selected:
+        ax.axvline(f_mode, color="C3", lw=0.8, ls="--", zorder=1)
+        ax.text(f_mode, 1.01, f"{i}", transform=top, color="C3", fontsize=8,
                 ha="center", va="bottom", clip_on=False)
     ax.plot([], [], color="C3", ls="--", label="selected mode (number above)")
     ax.set_ylabel("model order")
