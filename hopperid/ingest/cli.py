@@ -15,14 +15,20 @@ from hopperid.ingest.setup import TestSetup, full_scales, load_setup
 
 
 def setup_warnings(recording: Recording, setup: TestSetup) -> list[str]:
-    """Setup topics (and fields) missing from the logs, and log topics the setup does not name."""
+    """Setup topics (and fields) missing from the logs, and log topics the setup does not name.
+
+    A test drives one of the setup's excitations (a sweep log has no hammer topic): missing
+    excitation topics are a problem only when none of them is in the logs.
+    """
     have = {s.topic: s for s in recording.streams}
     out = []
+    driven = any(e.topic in have for e in setup.excitations)
     for kind, items in (("sensor", setup.sensors), ("excitation", setup.excitations)):
         for item in items:
             stream = have.get(item.topic)
-            if stream is None:
+            if stream is None and not (kind == "excitation" and driven):
                 out.append(f"{kind} {item.name}: topic {item.topic} is not in the logs")
+            if stream is None:
                 continue
             missing = [f for f in item.fields if f not in stream.channels]
             if missing:
@@ -91,7 +97,11 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add the ``ingest`` sub-command."""
-    p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage")
+    p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage",
+                              description="Read test logs (ROS 2 or JSON MCAP, CSV, Parquet) and "
+                              "report per stream its rate, gaps, clipped and non-finite samples "
+                              "and any damage recovered; with --setup, check the setup's topics "
+                              "against the logs.")
     p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP (ROS 2 CDR or JSON), CSV or Parquet files")
     p.add_argument("--setup", metavar="SETUP.toml", help="test-setup file: check its topics against the logs")
     p.add_argument("--json", action="store_true", help="print a JSON document instead of a table")

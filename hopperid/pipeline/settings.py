@@ -156,6 +156,15 @@ class ReviewSettings:
 
 
 @dataclass(frozen=True)
+class ReportSettings:
+    """``[report]``: ``log_frequency`` draws FRFs on a log-frequency axis;
+    ``all_channels`` adds the small-multiples figure of every channel per test."""
+
+    log_frequency: bool = False
+    all_channels: bool = True
+
+
+@dataclass(frozen=True)
 class PipelineSettings:
     """A whole pipeline file. Sections absent from the file take their defaults."""
 
@@ -165,6 +174,7 @@ class PipelineSettings:
     identify: IdentifySettings = field(default_factory=IdentifySettings)
     update: UpdateSettings = field(default_factory=UpdateSettings)
     margins: MarginSettings = field(default_factory=MarginSettings)
+    report: ReportSettings = field(default_factory=ReportSettings)
     campaign: CampaignSettings | None = None
     review: ReviewSettings = field(default_factory=ReviewSettings)
     design: DesignSettings | None = None
@@ -346,6 +356,9 @@ _SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
     "review": (("enabled",), lambda r: ReviewSettings(r.get("enabled", bool, True))),
     "design": (("operating_hz", "band_hz", "clearance", "settle_s", "vary", "bounds", "robust",
                 "catalogue"), _design),
+    "report": (("log_frequency", "all_channels"),
+               lambda r: ReportSettings(r.get("log_frequency", bool, False),
+                                        r.get("all_channels", bool, True))),
 }
 
 

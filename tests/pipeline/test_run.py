@@ -52,7 +52,9 @@ def test_report_references_pngs_that_exist(project):
     assert again.cache_hit and again.files == outcome.files     # outputs reused, not redrawn
     text = outcome.files["report"].read_text()
     linked = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    assert set(linked) == {"frf_sweep.png", "stabilization.png", "mode_shapes.png", "margins.png"}
+    # the stand-in's model file is a placeholder: no mode-shape wireframes (warned)
+    assert set(linked) == {"frf_sweep.png", "frf_sweep_all.png", "stabilization.png",
+                           "margins.png"}
     for name in linked:
         data = (outcome.out_dir / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
@@ -124,8 +126,8 @@ def test_cli_summary_json_and_cache(project, monkeypatch, capsys):
     out, err = capsys.readouterr()
     assert "processing 2 log(s)" in err
     assert "computed; cache stored" in out and "verdict: clear" in out
-    assert re.search(r"1: f = 6\.\d+ ± 0\.01 Hz, zeta = 0\.0\d+ ± 0\.001, MAC 0\.950 to model mode 1\n", out)
-    assert "support.c_x = 2.0" in out
+    assert re.search(r"mode 1: f = 6\.\d\d ± 0\.01 Hz, zeta = 0\.0\d\d ± 0\.001, MAC 0\.950 to model mode 1\n", out)
+    assert "support.c_x = 20 000 ± 200 N/m (initial 20 000 N/m)" in out
     assert main(["run", str(project), "--json", "--quiet", "--no-plots"]) == 0
     out, err = capsys.readouterr()
     doc = json.loads(out)
