@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from hopperid.cli import required_options
 from hopperid.design.problem import DEFAULT_VARY
 from hopperid.errors import DesignError
 
@@ -98,7 +99,7 @@ def register(subparsers) -> None:
                     "operating band and makes free vibration settle in time. Exit 0 also "
                     "when nothing is feasible (the output then says what binds).")
     p.add_argument("model", help="model file (TOML), e.g. an update's updated_model.toml")
-    p.add_argument("--operating-hz", required=True, metavar="LO,HI",
+    required_options(p).add_argument("--operating-hz", required=True, metavar="LO,HI",
                    help="operating band of the electromagnet [Hz] (one value: a frequency)")
     p.add_argument("--clearance", type=float, default=0.15, metavar="R",
                    help="every mode at f <= LO(1-R) or f >= HI(1+R) (default 0.15)")
