@@ -10,6 +10,7 @@ from pathlib import Path
 from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log
 from hopperid.model import read_model
+from hopperid.rig.sensors import PanelResonance, random_lab_faults
 from hopperid.rig.simulate import TESTS, RigOptions, simulate_test
 from hopperid.rig.truth import write_truth
 
@@ -45,7 +46,33 @@ def _options(args: argparse.Namespace) -> RigOptions:
                      chirp_method=args.chirp_method, ideal=args.ideal)
     if args.hammer_direction:
         opt = replace(opt, hammer_direction=_floats(args.hammer_direction, 3, "--hammer-direction"))
-    return opt
+    return replace(opt, faults=_faults(args))
+
+
+def _panel(text: str | None) -> PanelResonance | None:
+    if not text:
+        return None
+    channel, _, rest = text.partition(":")
+    numbers = rest.split(":")
+    try:
+        values = [float(v) for v in numbers]
+        return PanelResonance(channel, *values)
+    except (TypeError, ValueError):
+        raise SystemExit(f"hopperid simulate: --panel expects SENSOR.AXIS:FREQUENCY_HZ[:DAMPING_RATIO] "
+                         f"(e.g. s3.z:41), got {text!r}") from None
+
+
+def _faults(args: argparse.Namespace):
+    setup = load_setup(args.setup)
+    sensors = {s.name: len(s.fields) for s in setup.sensors}
+    panel = _panel(args.panel)
+    if panel is not None and panel.channel not in {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}:
+        raise SystemExit(f"hopperid simulate: --panel channel {panel.channel!r} is no sensor axis of {args.setup}")
+    for name in ("position_error_m", "sensitivity_error", "max_delay_s"):
+        if getattr(args, name) < 0:
+            raise SystemExit(f"hopperid simulate: --{name.replace('_', '-')} must be >= 0")
+    return random_lab_faults(sensors, args.fault_seed, args.position_error_m, args.sensitivity_error,
+                             args.max_delay_s, panel)
 
 
 def run_simulate(args: argparse.Namespace) -> int:
@@ -99,5 +126,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hammer-direction", help="hammer force direction X,Y,Z in the hopper frame")
     p.add_argument("--oversample", type=int, default=4, help="simulation rate / output rate (default 4)")
     p.add_argument("--ideal", action="store_true", help="no noise, quantization or clipping")
+    lab = p.add_argument_group("lab faults (random per sensor, seeded by --fault-seed; in the truth sidecar)")
+    lab.add_argument("--position-error-m", type=float, default=0.0,
+                     help="std of each sensor's mounting offset per hopper axis [m] (e.g. 0.003)")
+    lab.add_argument("--sensitivity-error", type=float, default=0.0,
+                     help="std of each channel's relative sensitivity error (e.g. 0.015)")
+    lab.add_argument("--max-delay-s", type=float, default=0.0,
+                     help="DAQ delay per sensor, uniform in [0, this] [s] (e.g. 0.00025)")
+    lab.add_argument("--panel", metavar="SENSOR.AXIS:HZ[:ZETA]",
+                     help="a local panel resonance under one sensor axis, e.g. s3.z:41:0.02")
+    lab.add_argument("--fault-seed", type=int, default=0, help="seed of the random faults (default 0)")
     p.add_argument("--out", required=True, help="log file to write")
     p.set_defaults(func=run_simulate)

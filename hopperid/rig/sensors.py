@@ -18,13 +18,19 @@ FRFs between any two channels see the same filter and stay unbiased):
    ingest checks, given the full scale, count it);
 5. messages dropped at random (interior samples only, so every drop leaves a gap in the
    stamps) and a constant clock offset per stream.
+
+Lab faults (:class:`LabFaults`, none by default) act before step 2: a mounting offset moves
+the sensor on its body, a panel resonance filters one axis (:func:`panel_filter`), a
+sensitivity error scales a channel and a DAQ delay shifts a sensor's stream
+(:func:`fractional_delay`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.fft
 import scipy.signal
 
 G_M_S2 = 9.80665
@@ -164,3 +170,118 @@ def drop_indices(samples: int, fraction: float, rng: np.random.Generator) -> np.
 def stamps_ns(samples: int, rate_hz: float, start_ns: int, offset_s: float = 0.0) -> np.ndarray:
     """Nominal stamps [ns]: ``start + round(k 1e9 / rate + offset 1e9)``."""
     return start_ns + np.rint(np.arange(samples) * (1e9 / rate_hz) + offset_s * 1e9).astype(np.int64)
+
+
+# ------------------------------------------------------------------ lab faults
+
+@dataclass(frozen=True)
+class PanelResonance:
+    """A local panel resonance under one sensor axis: a base-excited SDOF between the
+    structure and the sensor, along that axis only.
+
+    The sensor reads the panel's absolute acceleration, the structure's through the
+    transmissibility ``T(s) = (2 zeta w s + w^2) / (s^2 + 2 zeta w s + w^2)``.
+
+    Attributes
+    ----------
+    channel : str
+        ``"<sensor>.<x|y|z>"`` in sensor axes (e.g. ``"s3.z"``).
+    frequency_hz : float
+        Natural frequency of the panel [Hz].
+    damping_ratio : float
+    """
+
+    channel: str
+    frequency_hz: float
+    damping_ratio: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not (self.frequency_hz > 0 and 0 < self.damping_ratio < 1):
+            raise ValueError(f"{self}: frequency_hz must be > 0 and damping_ratio in (0, 1)")
+
+
+@dataclass(frozen=True)
+class LabFaults:
+    """The ordinary faults of a real lab's sensors (none by default).
+
+    Attributes
+    ----------
+    position_offsets_m : mapping of sensor name to 3 float
+        Where each sensor really is minus where the setup file says, in the hopper frame [m].
+    sensitivity : mapping of channel name (``"s1.x"``) to float
+        True sensitivity over the declared one (1.015: the channel reads 1.5 % high).
+    delays_s : mapping of sensor name to float
+        DAQ delay of the sensor's stream relative to the force channels [s]: sample ``k``
+        holds the value at ``t_k - delay``.
+    panel : PanelResonance or None
+    """
+
+    position_offsets_m: dict = field(default_factory=dict)
+    sensitivity: dict = field(default_factory=dict)
+    delays_s: dict = field(default_factory=dict)
+    panel: PanelResonance | None = None
+
+    def __post_init__(self) -> None:
+        if any(len(v) != 3 for v in self.position_offsets_m.values()):
+            raise ValueError("position_offsets_m: each offset must have 3 components [m]")
+        if any(not g > 0 for g in self.sensitivity.values()):
+            raise ValueError("sensitivity: every factor must be > 0")
+        if any(not d >= 0 for d in self.delays_s.values()):
+            raise ValueError("delays_s: every delay must be >= 0 (a causal DAQ)")
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is set."""
+        return bool(self.position_offsets_m or self.sensitivity or self.delays_s or self.panel)
+
+
+def random_lab_faults(sensors: dict[str, int], seed: int, position_std_m: float = 0.003,
+                      sensitivity_std: float = 0.015, max_delay_s: float = 0.25e-3,
+                      panel: PanelResonance | None = None) -> LabFaults:
+    """Random faults of the given sizes (seeded).
+
+    Parameters
+    ----------
+    sensors : mapping of sensor name to its number of accelerometer channels
+    seed : int
+    position_std_m : float
+        Standard deviation of each mounting offset component [m].
+    sensitivity_std : float
+        Standard deviation of each channel's relative sensitivity error.
+    max_delay_s : float
+        Delays are uniform in ``[0, max_delay_s]`` [s], one per sensor.
+    panel : PanelResonance, optional
+    """
+    rng = np.random.default_rng(seed)
+    offsets = {s: tuple(float(v) for v in rng.normal(0.0, position_std_m, 3)) for s in sensors}
+    gains = {f"{s}.{'xyz'[k]}": float(1.0 + rng.normal(0.0, sensitivity_std))
+             for s, n in sensors.items() for k in range(n)}
+    delays = {s: float(rng.uniform(0.0, max_delay_s)) for s in sensors}
+    return LabFaults(offsets if position_std_m else {}, gains if sensitivity_std else {},
+                     delays if max_delay_s else {}, panel)
+
+
+def panel_filter(values: np.ndarray, panel: PanelResonance, fast_rate_hz: float) -> np.ndarray:
+    """``values`` (one channel, from rest) through the panel's transmissibility.
+
+    Bilinear transform prewarped at the panel frequency, so its resonance stays exact.
+    """
+    w = 2 * np.pi * panel.frequency_hz
+    b, a = [2 * panel.damping_ratio * w, w * w], [1.0, 2 * panel.damping_ratio * w, w * w]
+    zd, pd, kd = scipy.signal.bilinear_zpk(*scipy.signal.tf2zpk(b, a),
+                                           fs=w / (2 * np.tan(w / (2 * fast_rate_hz))))
+    sos = scipy.signal.zpk2sos(zd, pd, kd)
+    return scipy.signal.sosfilt(sos, values)
+
+
+def fractional_delay(values: np.ndarray, delay_s: float, fast_rate_hz: float) -> np.ndarray:
+    """Delay ``values[channel, sample]`` (at rest, 0, at both ends) by ``delay_s`` [s]:
+    a linear phase ``exp(-i omega delay)`` on the zero-padded spectrum."""
+    x = np.atleast_2d(values)
+    if delay_s == 0:
+        return np.array(x, dtype=float)
+    n = x.shape[1]
+    size = scipy.fft.next_fast_len(2 * n)
+    spectrum = np.fft.rfft(x, size, axis=1)
+    omega = 2 * np.pi * np.fft.rfftfreq(size, 1.0 / fast_rate_hz)
+    return np.fft.irfft(spectrum * np.exp(-1j * omega * delay_s), size, axis=1)[:, :n]

@@ -55,7 +55,8 @@ from hopperid.model.sensors import accelerometer_map, specific_force
 from hopperid.model.spec import Model
 from hopperid.rig import signals
 from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlias, ChannelSpec, \
-    add_noise, anti_alias_filter, decimate, drop_indices, fast_sample_count, quantize, stamps_ns
+    LabFaults, add_noise, anti_alias_filter, decimate, drop_indices, fast_sample_count, \
+    fractional_delay, panel_filter, quantize, stamps_ns
 from hopperid.rig.truth import StreamTruth, Truth
 
 TESTS = ("chirp", "stepped-sine", "random", "hammer")
@@ -100,6 +101,9 @@ class RigOptions:
         No noise, no quantization, no clipping anywhere (the filter stays).
     start_ns : int
         Stamp of the first sample [ns].
+    faults : LabFaults
+        Mounting offsets, sensitivity errors, DAQ delays and a panel resonance of the
+        sensors (:class:`~hopperid.rig.sensors.LabFaults`; none by default).
     """
 
     oversample: int = 4
@@ -119,6 +123,7 @@ class RigOptions:
     force: ChannelSpec = FORCE
     ideal: bool = False
     start_ns: int = START_NS
+    faults: LabFaults = field(default_factory=LabFaults)
 
 
 @dataclass(frozen=True)
@@ -264,8 +269,10 @@ def _imu_layout(sensor: Sensor) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(sensor.fields) + gyro, ("m/s^2",) * 3 + ("rad/s",) * 3
 
 
-def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp, direct: np.ndarray) -> np.ndarray:
-    """Specific force and angular velocity on the fast grid, ``(6, n_fast)``.
+def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp, direct: np.ndarray,
+              faults: LabFaults, fast_hz: float) -> np.ndarray:
+    """Specific force and angular velocity on the fast grid, ``(6, n_fast)``, as the faulty
+    sensor reads them (mounting offset, panel, sensitivity, delay; see :class:`LabFaults`).
 
     ``direct[n, n_fast]`` is ``M^-1 Q (T u - u)``: the band-limiting of the force's
     first-order hold on the accelerometers' direct term (see :func:`foh_measured`).
@@ -273,10 +280,20 @@ def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp, direct: np.nda
     if sensor.body not in chain.body_names:
         raise SetupFileError(f"sensor {sensor.name!r}: body {sensor.body!r} is not in the model "
                              f"({', '.join(chain.body_names)})")
-    amap = accelerometer_map(chain, sensor.body, sensor.position_m, sensor.axes, gravity)
+    where = np.add(sensor.position_m, faults.position_offsets_m.get(sensor.name, (0.0, 0.0, 0.0)))
+    amap = accelerometer_map(chain, sensor.body, where, sensor.axes, gravity)
     gyro = _axis_rows(angular_jacobian(chain, sensor.body), sensor.axes)
     accel = specific_force(amap, resp.q, resp.qdd) + amap.displacement @ direct
-    return np.vstack([accel, gyro @ resp.qd])
+    dynamic = accel - amap.rest_m_s2[:, None]
+    names = [f"{sensor.name}.{'xyz'[k]}" for k in range(len(accel))]
+    if faults.panel is not None and faults.panel.channel in names:
+        k = names.index(faults.panel.channel)
+        dynamic[k] = panel_filter(dynamic[k], faults.panel, fast_hz)
+    gains = np.array([faults.sensitivity.get(n, 1.0) for n in names])[:, None]
+    out = np.vstack([dynamic, gyro @ resp.qd])
+    out = fractional_delay(out, faults.delays_s.get(sensor.name, 0.0), fast_hz)
+    out[:3] = gains * (out[:3] + amap.rest_m_s2[:, None])
+    return out
 
 
 def _acquire(topic: str, kind: str, mtype: str, channels: tuple[str, ...], units: tuple[str, ...],
@@ -345,7 +362,8 @@ def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, mod
     direct = np.linalg.solve(lm.M, drive.inputs @ (foh_measured(drive.force) - drive.force))
     for sensor in setup.sensors:
         channels, units = _imu_layout(sensor)
-        fast = _imu_fast(sensor, chain, model.gravity_m_s2, resp, direct)
+        fast = _imu_fast(sensor, chain, model.gravity_m_s2, resp, direct, opt.faults,
+                         ctx["fast_hz"])
         specs = [_accel_spec(sensor, opt)] * 3 + [NOISELESS if opt.ideal else opt.gyro] * 3
         s, tr = _acquire(sensor.topic, "imu", IMU, channels, units, fast, specs, ctx)
         streams.append(s)
@@ -417,12 +435,14 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     modes = modal_analysis(lm)
     truth = Truth(test, int(seed), model.source, str(setup.path), true_parameters, nominal,
                   tuple(float(f) for f in modes.damped_natural_frequency_hz), tuple(float(z) for z in modes.damping_ratio),
-                  settings, drive.info, tuple(truths), options.start_ns)
+                  settings, drive.info, tuple(truths), options.start_ns,
+                  asdict(options.faults) if options.faults.any else {})
     return _recording(streams, truth), truth
 
 
 def _plain_options(options: RigOptions) -> dict[str, Any]:
-    return {k: (asdict(v) if isinstance(v, ChannelSpec) else v) for k, v in vars(options).items()}
+    return {k: (asdict(v) if isinstance(v, (ChannelSpec, LabFaults)) else v)
+            for k, v in vars(options).items()}
 
 
 def _recording(streams: list[Stream], truth: Truth) -> Recording:

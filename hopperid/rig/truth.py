@@ -74,6 +74,11 @@ class Truth:
     streams : tuple of StreamTruth
     start_ns : int
         Stamp of the first sample before clock offsets [ns].
+    faults : dict
+        The sensors' lab faults (:class:`hopperid.rig.sensors.LabFaults` as a dict:
+        ``position_offsets_m`` per sensor [m], ``sensitivity`` per channel (true over
+        declared), ``delays_s`` per sensor [s], ``panel`` with its ``channel``,
+        ``frequency_hz`` and ``damping_ratio``); empty for perfect sensors.
     """
 
     test: str
@@ -88,6 +93,7 @@ class Truth:
     excitation: dict[str, Any]
     streams: tuple[StreamTruth, ...] = field(default=())
     start_ns: int = 0
+    faults: dict[str, Any] = field(default_factory=dict)
 
     def stream(self, topic: str) -> StreamTruth:
         """The truth of ``topic``'s stream."""

@@ -40,3 +40,18 @@ def test_malformed_assignment_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="NAME=VALUE"):
         main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
               "--true", "rod.b", "--out", str(tmp_path / "x.mcap")])
+
+
+def test_lab_fault_flags_reach_the_truth(tmp_path):
+    out = tmp_path / "faulty.mcap"
+    assert main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
+                 "--duration-s", "15", "--rate-hz", "100", "--band", "2,30", "--position-error-m", "0.003",
+                 "--sensitivity-error", "0.015", "--max-delay-s", "0.00025", "--panel", "s3.z:25:0.03",
+                 "--fault-seed", "7", "--out", str(out)]) == 0
+    faults = read_truth(out).faults
+    assert faults["panel"] == {"channel": "s3.z", "frequency_hz": 25.0, "damping_ratio": 0.03}
+    assert len(faults["sensitivity"]) == 18 and len(faults["delays_s"]) == 6
+    assert 0.005 < max(abs(g - 1) for g in faults["sensitivity"].values()) < 0.1
+    with pytest.raises(SystemExit, match="--panel"):
+        main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
+              "--panel", "s9.z:25", "--out", str(tmp_path / "x.mcap")])
