@@ -18,7 +18,11 @@ from hopperid.errors import SetupFileError
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
 _SENSOR_KEYS = {"name": str, "topic": str, "body": str, "position_m": list, "axes": list, "fields": list,
-                "full_scale_m_s2": float, "noise_density_m_s2_rt_hz": float, "bits": int}
+                "full_scale_m_s2": float, "noise_density_m_s2_rt_hz": float, "bits": int,
+                "sensitivity_tolerance": float, "mounting_tolerance_m": float, "delay_tolerance_s": float}
+#: Declared tolerances by default: 5 % sensitivity, 5 mm mounting, 1 ms DAQ delay (1 sigma).
+DEFAULT_TOLERANCES = {"sensitivity_tolerance": 0.05, "mounting_tolerance_m": 0.005,
+                      "delay_tolerance_s": 1e-3}
 _SENSOR_REQUIRED = ("name", "topic", "body", "position_m", "axes")
 _EXCITATION_KEYS = {"name": str, "topic": str, "fields": list, "dof": str, "body": str, "point_m": list, "axes": list}
 _EXCITATION_REQUIRED = ("name", "topic", "fields")
@@ -43,6 +47,12 @@ class Sensor:
         Noise density [m/s^2/sqrt(Hz)] (nan: not declared).
     bits : int
         ADC resolution over +-full scale (0: not declared).
+    sensitivity_tolerance : float
+        1-sigma relative error of each channel's sensitivity (prior of the update's gains).
+    mounting_tolerance_m : float
+        1-sigma mounting position error per axis [m].
+    delay_tolerance_s : float
+        1-sigma DAQ delay of the sensor's stream relative to the forces [s].
     """
 
     name: str
@@ -54,6 +64,9 @@ class Sensor:
     full_scale_m_s2: float = float("nan")
     noise_density_m_s2_rt_hz: float = float("nan")
     bits: int = 0
+    sensitivity_tolerance: float = DEFAULT_TOLERANCES["sensitivity_tolerance"]
+    mounting_tolerance_m: float = DEFAULT_TOLERANCES["mounting_tolerance_m"]
+    delay_tolerance_s: float = DEFAULT_TOLERANCES["delay_tolerance_s"]
 
 
 @dataclass(frozen=True)
@@ -166,11 +179,15 @@ def _sensor(path: Path, i: int, raw: Any) -> Sensor:
             raise _fail(path, f"{where}.{key}", f"must be > 0, got {t[key]!r}")
     if t.get("noise_density_m_s2_rt_hz", 0.0) < 0:
         raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", "must be >= 0")
+    for key in DEFAULT_TOLERANCES:
+        if key in t and not t[key] > 0:
+            raise _fail(path, f"{where}.{key}", f"must be > 0, got {t[key]!r}")
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=_vector(path, f"{where}.position_m", t["position_m"]),
         axes=_axes(path, f"{where}.axes", t["axes"], 3), fields=fields,  # type: ignore[arg-type]
         full_scale_m_s2=t.get("full_scale_m_s2", float("nan")),
         noise_density_m_s2_rt_hz=t.get("noise_density_m_s2_rt_hz", float("nan")), bits=t.get("bits", 0),
+        **{k: float(t.get(k, v)) for k, v in DEFAULT_TOLERANCES.items()},
     )
 
 

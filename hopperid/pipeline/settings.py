@@ -75,11 +75,14 @@ class IdentifySettings:
 
 @dataclass(frozen=True)
 class UpdateSettings:
-    """``[update]``: free parameter names, fit band [Hz], Tikhonov ``regularization`` (>= 0)."""
+    """``[update]``: free parameter names, fit band [Hz], Tikhonov ``regularization`` (>= 0),
+    user ``exclude`` list (``"s3.z:38-44"``) and ``gross_errors`` (detect and leave out)."""
 
     free: tuple[str, ...] = DEFAULT_FREE
     band_hz: tuple[float, float] = (2.0, 45.0)
     regularization: float = 0.0
+    exclude: tuple[str, ...] = ()
+    gross_errors: bool = True
 
 
 @dataclass(frozen=True)
@@ -234,7 +237,8 @@ def _update(r: _Reader) -> UpdateSettings:
     if len(set(free)) != len(free):
         raise r.fail("free", f"duplicate parameter names in {list(free)}")
     return UpdateSettings(free=free, band_hz=r.pair("band_hz", float, UpdateSettings.band_hz),
-                          regularization=reg)
+                          regularization=reg, exclude=r.strings("exclude", ()),
+                          gross_errors=bool(r.get("gross_errors", bool, True)))
 
 
 def _margins(r: _Reader) -> MarginSettings:
@@ -279,7 +283,7 @@ _SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
     "ingest": (("time_base",), lambda r: IngestSettings(r.choice("time_base", TIME_BASES, "interpolate"))),
     "frf": (("band_hz",), lambda r: FrfSettings(r.pair("band_hz", float, FrfSettings.band_hz))),
     "identify": (("method", "orders"), _identify),
-    "update": (("free", "band_hz", "regularization"), _update),
+    "update": (("free", "band_hz", "regularization", "exclude", "gross_errors"), _update),
     "margins": (("operating_hz", "band_hz", "required_ratio"), _margins),
     "campaign": (("tests", "logs", "scheduler", "workers"), _campaign),
     "review": (("enabled",), lambda r: ReviewSettings(r.get("enabled", bool, True))),

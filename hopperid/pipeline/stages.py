@@ -29,6 +29,7 @@ from hopperid.pipeline.identify import Identification, identification_document, 
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.pipeline.update import update_from_identification
+from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import UpdateResult, result_json
 
 
@@ -124,7 +125,9 @@ def run_update(identification: Identification, model: Model, settings: PipelineS
             identification, model, settings.update.free, band_hz=settings.update.band_hz,
             operating_band_hz=settings.margins.band_hz,
             required_margin=settings.margins.required_ratio,
-            regularization=settings.update.regularization)
+            regularization=settings.update.regularization,
+            exclusions=[parse_exclusion(e) for e in settings.update.exclude],
+            gross_errors=settings.update.gross_errors)
     except UpdateError as exc:
         return None, f"model not updated: {exc}"
     return result, ""

@@ -13,6 +13,7 @@ from hopperid.model import Model, build_basis
 from hopperid.pipeline.frfs import stabilized_variance, test_frf
 from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
+from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
 
@@ -25,11 +26,17 @@ def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]
     puts it.
     """
     tests = [frf_test_from_estimate(f"{m.sources[0]}:{'+'.join(m.input_names)}", estimate,
-                                    m.input_vectors, m.sensors, stabilized_variance(estimate))
+                                    m.input_vectors, m.sensors, stabilized_variance(estimate),
+                                    m.channel_names)
              for m, estimate in pairs]
     if not tests:
         raise UpdateError("no test to update on")
     return tests
+
+
+def tolerances(setup: TestSetup) -> dict[str, Tolerance]:
+    """The setup's declared sensor tolerances: priors of the update's gains and delays."""
+    return {s.name: Tolerance(s.sensitivity_tolerance, s.delay_tolerance_s) for s in setup.sensors}
 
 
 def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
@@ -51,7 +58,7 @@ def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Mo
     if band[1] <= lo or band[0] >= hi:
         raise UpdateError(f"band {band[0]:g}-{band[1]:g} Hz is outside the data "
                           f"({lo:g}-{hi:g} Hz)")
-    kwargs = dict(options)
+    kwargs = {"tolerances": True, **options}
     if operating_band_hz is not None:
         kwargs["operating_band_hz"] = tuple(operating_band_hz)
     logs = [s for m, _ in pairs for s in m.sources]
@@ -69,6 +76,7 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     for log in logs:
         m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
         pairs.append((m, test_frf(m, band_hz, excitation)[1]))
+    options.setdefault("tolerances", tolerances(setup))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 
 

@@ -11,6 +11,7 @@ from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.identify_cli import add_time_base, parse_band
 from hopperid.pipeline.update import update_from_logs
+from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import result_json, write_updated_model
 
 
@@ -30,7 +31,15 @@ def print_update(result) -> None:
     for m, g in zip(result.modes, result.margins):
         print(f"mode {m.index}: {m.frequency_before_hz:7.3f} -> {m.frequency_after_hz:7.3f} Hz,"
               f" zeta {100 * m.damping_after:5.2f} %  {g.statement}")
+    if result.measurement:
+        print()
+        print("measurement errors (estimated with the parameters):")
+        for name, value in result.measurement.items():
+            print(f"  {name:<18} {value:10.4g} +- {result.measurement_std[name]:.2g}")
+    for e in result.exclusions:
+        print(f"left out {e.channel} {e.band_hz[0]:.1f}-{e.band_hz[1]:.1f} Hz ({e.test}): {e.reason}")
     print()
+    print(f"status: {result.status}")
     print(result.verdict)
 
 
@@ -43,7 +52,9 @@ def run_update(args: argparse.Namespace) -> int:
         warnings.simplefilter("always")
         result = update_from_logs(args.logs, setup, model, args.free.split(","),
                                   band_hz=args.band, time_base=args.time_base,
-                                  operating_band_hz=band, regularization=args.regularization)
+                                  operating_band_hz=band, regularization=args.regularization,
+                                  exclusions=[parse_exclusion(e) for e in args.exclude or ()],
+                                  gross_errors=not args.no_gross_errors)
     write_updated_model(result, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
@@ -71,6 +82,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="operating frequency for the margins (default 7.96 Hz)")
     p.add_argument("--regularization", type=float, default=0.0,
                    help="Tikhonov weight toward the starting values (default 0)")
+    p.add_argument("--exclude", action="append", metavar="CHANNEL[:LO-HI]",
+                   help="leave a channel (and band [Hz]) out of the fit, e.g. s3.z:38-44 "
+                   "(repeatable)")
+    p.add_argument("--no-gross-errors", action="store_true",
+                   help="do not detect and leave out gross errors (only --exclude)")
     add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_update)

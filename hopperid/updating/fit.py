@@ -1,8 +1,9 @@
-"""Weighted nonlinear least squares of the update (``scipy.optimize.least_squares``).
+"""Weighted nonlinear least squares of the update (bounded Levenberg-Marquardt).
 
-The solver works on ``theta = ln p`` within the log bounds, with the analytic Jacobian of
-:mod:`hopperid.updating.problem`; residual and Jacobian are computed together once per
-trial point and cached for the solver's separate ``jac`` call. Every evaluation is recorded
+The solver works on ``theta = ln p`` (and any nuisance terms) within the log bounds, with
+the analytic Jacobian of :mod:`hopperid.updating.problem`; residual and Jacobian are
+computed together once per trial point. It solves the small normal equations, not the
+tall Jacobian (an SVD of ``m x n`` with ``m`` ~ 10^5 per step was most of the time). Every evaluation is recorded
 (parameters and cost) for the iteration timeline; an evaluation is *accepted* when it
 lowers the best cost so far, i.e. the solver's iterates.
 """
@@ -14,10 +15,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from hopperid.updating.free import log_bounds
-from hopperid.updating.problem import UpdateProblem, frf_residuals, residuals
+from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,8 @@ class FitOutcome:
         ``0.5 sum r^2`` at the start and at the end.
     history : tuple of Iterate
     status : int
-        ``least_squares`` status (<= 0: failed or evaluations exhausted).
+        Solver status (0: evaluations exhausted; 1 gradient, 2 cost or step, 3 no
+        descent step).
     message : str
     n_evaluations : int
     frf_jacobian : ndarray, shape (m_frf, n_p)
@@ -106,9 +107,52 @@ class _Cached:
         return self.jac
 
 
+def theta_bounds(problem: UpdateProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of ``theta``: the parameters' log bounds, none on nuisance terms."""
+    lo, hi = log_bounds(problem.free)
+    free = np.full(problem.n_nuisance, np.inf)
+    return np.concatenate([lo, -free]), np.concatenate([hi, free])
+
+
+def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                         max_evaluations: int, tolerance: float) -> tuple[np.ndarray, int, str]:
+    """Bounded Levenberg-Marquardt on the normal equations (few columns, many rows: the
+    ``n_theta x n_theta`` system replaces an SVD of the tall Jacobian)."""
+    theta = np.clip(theta0, lo, hi)
+    r = cached.residuals(theta)
+    j = cached.jac
+    cost, lam = 0.5 * float(r @ r), 1e-3
+    for _ in range(max_evaluations - 1):
+        a, g = j.T @ j, j.T @ r
+        scale = np.maximum(np.diag(a), 1e-300)
+        if np.max(np.abs(g) / np.sqrt(scale)) <= tolerance * max(np.sqrt(2 * cost), 1.0):
+            return theta, 1, "the gradient vanishes (gtol)"
+        try:
+            step = np.linalg.solve(a + lam * np.diag(scale), -g)
+        except np.linalg.LinAlgError:
+            lam *= 10.0
+            continue
+        trial = np.clip(theta + step, lo, hi)
+        r_new = cached.residuals(trial)
+        cost_new = 0.5 * float(r_new @ r_new) if np.all(np.isfinite(r_new)) else np.inf
+        if cost_new < cost:
+            done = (cost - cost_new <= tolerance * cost
+                    or np.max(np.abs(trial - theta)) <= tolerance * (1 + np.max(np.abs(theta))))
+            theta, r, j, cost = trial, r_new, cached.jac, cost_new
+            lam = max(lam / 3.0, 1e-12)
+            if done:
+                return theta, 2, "the cost no longer decreases (ftol/xtol)"
+        else:
+            lam *= 4.0
+            if lam > 1e12:
+                return theta, 3, "no step lowers the cost"
+    return theta, 0, f"{max_evaluations} evaluations exhausted"
+
+
 def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1e-10,
         theta_start: np.ndarray | None = None) -> FitOutcome:
-    """Minimise the weighted FRF (and prior) residuals over ``theta = ln p``.
+    """Minimise the weighted FRF (and prior) residuals over ``theta`` (``ln p`` and any
+    nuisance terms) by bounded Levenberg-Marquardt.
 
     Parameters
     ----------
@@ -116,21 +160,20 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
     max_evaluations : int
         Cap on residual evaluations.
     tolerance : float
-        ``ftol``, ``xtol`` and ``gtol`` of ``least_squares``.
+        Relative decrease of the cost, step and scaled gradient below which it stops.
     theta_start : ndarray, optional
-        Start other than the nominal ``ln p`` (must lie inside the bounds).
+        Start other than the nominal ``theta`` (clipped into the bounds).
     """
     cached = _Cached(problem)
     theta0 = problem.theta0 if theta_start is None else np.asarray(theta_start, float)
-    lo, hi = log_bounds(problem.free)
-    sol = least_squares(cached.residuals, theta0, jac=cached.jacobian, bounds=(lo, hi),
-                        method="trf", x_scale=1.0, ftol=tolerance, xtol=tolerance,
-                        gtol=tolerance, max_nfev=max_evaluations)
-    r, j = frf_residuals(problem, sol.x)
-    prior_rows = residuals(problem, sol.x)[1][len(r):]
-    s = np.linalg.svd(j, compute_uv=False)
-    rank = int(np.sum(s > 1e-7 * s[0])) if s.size and s[0] > 0 else 0
+    lo, hi = theta_bounds(problem)
+    x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
+                                              tolerance)
+    r, j = frf_residuals(problem, x)
+    rp, prior_rows = prior_residuals(problem, x)
+    s = np.sqrt(np.clip(np.linalg.eigvalsh(j.T @ j), 0, None))
+    rank = int(np.sum(s > 1e-7 * s.max())) if s.size and s.max() > 0 else 0
     dof = max(len(r) - rank, 1)
-    return FitOutcome(sol.x, cached.history[0].cost, float(sol.cost), tuple(cached.history),
-                      int(sol.status), str(sol.message), int(sol.nfev), j, prior_rows,
-                      float(r @ r) / dof, len(r))
+    cost = 0.5 * float(r @ r + rp @ rp)
+    return FitOutcome(x, cached.history[0].cost, cost, tuple(cached.history), status, message,
+                      len(cached.history), j, prior_rows, float(r @ r) / dof, len(r))

@@ -17,7 +17,7 @@ frequency line serves the prediction and every column of the Jacobian.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +27,7 @@ from hopperid.model.lagrange import Basis, LinearModel, assemble, build_basis, \
     parameter_derivative
 from hopperid.model.sensors import AccelerometerMap
 from hopperid.model.spec import Model
+from hopperid.updating import nuisance as nz
 from hopperid.updating.free import FreeParameter, free_parameters
 
 WEIGHTINGS = ("variance", "coherence")
@@ -58,6 +59,9 @@ class FrfTest:
     decay_rad_s : float
         ``1 / tau`` of an exponential window on the records [1/s] (0 for none): the
         windowed FRF is the structure's at ``s = 1/tau + i omega``, and is predicted there.
+    channel_names : tuple of str, optional
+        ``"<sensor>.<axis>"`` of each channel; needed by the measurement-error model
+        (:mod:`hopperid.updating.nuisance`) and to name channels in the diagnostics.
     """
 
     name: str
@@ -69,11 +73,13 @@ class FrfTest:
     coherence: np.ndarray | None = None
     n_averages: int = 1
     decay_rad_s: float = 0.0
+    channel_names: tuple[str, ...] | None = None
 
 
 def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
                            sensors: AccelerometerMap,
-                           variance: np.ndarray | None = None) -> FrfTest:
+                           variance: np.ndarray | None = None,
+                           channel_names: Sequence[str] | None = None) -> FrfTest:
     """Build an :class:`FrfTest` from an :class:`hopperid.frf.FrfEstimate`.
 
     ``variance`` replaces the estimate's ``H_variance`` (e.g. a smoothed one); an
@@ -84,7 +90,8 @@ def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
     return FrfTest(name, estimate.frequency_hz, estimate.H, variance,
                    np.asarray(inputs, float).reshape(-1, estimate.n_inputs), sensors,
                    estimate.coherence, int(estimate.n_averages),
-                   1.0 / tau if tau is not None and np.isfinite(tau) else 0.0)
+                   1.0 / tau if tau is not None and np.isfinite(tau) else 0.0,
+                   None if channel_names is None else tuple(channel_names))
 
 
 @dataclass(frozen=True)
@@ -100,6 +107,8 @@ class LineArrays:
     coherence: np.ndarray           # (n_f, n_ch, n_in) weight of the dB error in [0, 1]
     S: np.ndarray                   # (n_f, n_ch, n) sensor map s^2 D + T
     Q: np.ndarray                   # (n, n_in)
+    channel_names: tuple[str, ...] = ()
+    sigma2: np.ndarray | None = None  # (n_f, n_ch, n_in) noise variance (before any floor)
 
 
 @dataclass(frozen=True)
@@ -121,6 +130,9 @@ class UpdateProblem:
         The starting model's matrices.
     dM, dB, dC : ndarray, shape (n_p, n, n)
         Exact derivatives with respect to each free parameter.
+    nuisance : NuisanceLayout or None
+        Channel gains and sensor delays estimated with the parameters
+        (:mod:`hopperid.updating.nuisance`); ``theta`` is then ``ln p`` followed by them.
     """
 
     model: Model
@@ -134,6 +146,7 @@ class UpdateProblem:
     dM: np.ndarray
     dB: np.ndarray
     dC: np.ndarray
+    nuisance: nz.NuisanceLayout | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -141,9 +154,15 @@ class UpdateProblem:
         return tuple(p.name for p in self.free)
 
     @property
+    def n_nuisance(self) -> int:
+        """Number of nuisance parameters after the structural ones in ``theta``."""
+        return 0 if self.nuisance is None else self.nuisance.size
+
+    @property
     def theta0(self) -> np.ndarray:
-        """Starting ``ln p``, shape (n_p,)."""
-        return np.log([p.initial for p in self.free])
+        """Starting ``theta``: ``ln p`` then zero gains and delays, shape (n_p + n_nuisance,)."""
+        return np.concatenate([np.log([p.initial for p in self.free]),
+                               np.zeros(self.n_nuisance)])
 
 
 def _check_test(test: FrfTest, n: int) -> None:
@@ -194,14 +213,17 @@ def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArr
     lap = float(test.decay_rad_s) + 1j * omega
     sensor = ((lap ** 2)[:, None, None] * test.sensors.displacement[None]
               + test.sensors.tilt[None])
+    names = test.channel_names or tuple(f"channel {k}" for k in range(h.shape[0]))
     return LineArrays(test.name, f[keep], omega, lap, np.moveaxis(h, -1, 0),
                       np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0), sensor,
-                      np.asarray(test.inputs, float))
+                      np.asarray(test.inputs, float), tuple(names), np.moveaxis(sigma2, -1, 0))
 
 
 def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
                   band_hz: tuple[float, float] | None = None, weighting: str = "variance",
-                  regularization: float = 0.0, basis: Basis | None = None) -> UpdateProblem:
+                  regularization: float = 0.0, basis: Basis | None = None,
+                  tolerances: Mapping[str, nz.Tolerance] | None | bool = None
+                  ) -> UpdateProblem:
     """Validate the inputs of an update and precompute everything the objective needs.
 
     Parameters
@@ -220,6 +242,10 @@ def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
         Tikhonov weight ``alpha``: adds ``alpha (theta - theta_0)`` to the residuals.
     basis : Basis, optional
         :func:`build_basis` of ``model``.
+    tolerances : mapping of sensor name to Tolerance, True, or None
+        Estimate each channel's gain and each sensor's delay (a mapping: with these prior
+        tolerances; True: the defaults of :mod:`hopperid.updating.nuisance`); every test
+        must then name its channels. None or False: the channels are taken as exact.
 
     Raises
     ------
@@ -247,13 +273,20 @@ def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
     arrays = tuple(_arrays(t, band, weighting) for t in tests)
     derivs = [parameter_derivative(model, basis, p.name) for p in params]
     dm, db, dc = (np.array([d[k] for d in derivs]) for k in range(3))
+    lay = None
+    if tolerances is not None and tolerances is not False:
+        if any(t.channel_names is None for t in tests):
+            raise UpdateError("the measurement-error model needs every test's channel_names")
+        lay = nz.layout([t.channel_names for t in tests],
+                        None if tolerances is True else tolerances)
     return UpdateProblem(model, basis, params, arrays, band, weighting, float(regularization),
-                         assemble(model, basis), dm, db, dc)
+                         assemble(model, basis), dm, db, dc, lay)
 
 
 def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
     """M, B, C at ``theta = ln p`` (exact: the matrices are linear in every parameter)."""
-    dp = np.exp(theta) - np.exp(problem.theta0)
+    n_p = len(problem.free)
+    dp = np.exp(np.asarray(theta)[:n_p]) - np.exp(problem.theta0[:n_p])
     lm = problem.lm0
     return LinearModel(lm.coordinates, lm.M + np.tensordot(dp, problem.dM, 1),
                        lm.B + np.tensordot(dp, problem.dB, 1),
@@ -301,31 +334,56 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray,
     J : ndarray, shape (m, n_p) or None
     """
     lm = linear_model(problem, theta)
-    p = np.exp(theta)
+    n_p = len(problem.free)
+    p = np.exp(np.asarray(theta)[:n_p])
     rs, js = [], []
-    for arrays in problem.tests:
+    for k, arrays in enumerate(problem.tests):
         h, g, hq = predict(lm, arrays)
+        scale = (None if problem.nuisance is None else
+                 nz.factor(problem.nuisance, k, arrays.omega, np.asarray(theta)[n_p:])[..., None])
+        if scale is not None:
+            h = scale * h
         rs.append(_stack((arrays.weight * (h - arrays.H))[..., None])[:, 0])
         if jacobian:
-            dh = _test_jacobian(problem, arrays, g, hq, p) * arrays.weight[..., None]
-            js.append(_stack(dh))
+            dh = _test_jacobian(problem, arrays, g, hq, p)
+            if scale is not None:
+                dh = np.concatenate([scale[..., None] * dh,
+                                     nz.jacobian(problem.nuisance, k, arrays.omega, h)], axis=-1)
+            js.append(_stack(dh * arrays.weight[..., None]))
     return np.concatenate(rs), (np.concatenate(js) if jacobian else None)
+
+
+def predicted(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
+    """The prediction ``H[f, ch, in]`` of every test at ``theta``, nuisance terms included."""
+    lm = linear_model(problem, theta)
+    n_p = len(problem.free)
+    out = []
+    for k, arrays in enumerate(problem.tests):
+        h = predict(lm, arrays)[0]
+        if problem.nuisance is not None:
+            h = h * nz.factor(problem.nuisance, k, arrays.omega, np.asarray(theta)[n_p:])[..., None]
+        out.append(h)
+    return out
 
 
 def prior_residuals(problem: UpdateProblem,
                     theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Prior and Tikhonov residuals in ``theta`` and their (constant) Jacobian."""
     rows, r = [], []
-    n_p = len(problem.free)
+    n_p, n_t = len(problem.free), len(problem.free) + problem.n_nuisance
     for k, par in enumerate(problem.free):
         if par.prior_mean is not None:
             s = par.prior_std / par.prior_mean
-            rows.append(np.eye(n_p)[k] / s)
+            rows.append(np.eye(n_t)[k] / s)
             r.append((theta[k] - np.log(par.prior_mean)) / s)
     if problem.regularization > 0:
-        rows += list(problem.regularization * np.eye(n_p))
-        r += list(problem.regularization * (theta - problem.theta0))
-    return np.array(r, float), np.array(rows, float).reshape(-1, n_p)
+        rows += list(problem.regularization * np.eye(n_t)[:n_p])
+        r += list(problem.regularization * (theta[:n_p] - problem.theta0[:n_p]))
+    if problem.nuisance is not None:
+        rn, jn = nz.prior_rows(problem.nuisance, np.asarray(theta)[n_p:])
+        rows += list(np.hstack([np.zeros((len(rn), n_p)), jn]))
+        r += list(rn)
+    return np.array(r, float), np.array(rows, float).reshape(-1, n_t)
 
 
 def residuals(problem: UpdateProblem, theta: np.ndarray,

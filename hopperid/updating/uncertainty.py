@@ -30,7 +30,7 @@ class Uncertainty:
         ``nan`` in rows and columns of undetermined parameters.
     covariance_log : ndarray, shape (n_p, n_p)
         Of ``ln p`` in the determined subspace.
-    method : {"least-squares", "laplace"}
+    method : {"least-squares", "laplace", "sandwich"}
     """
 
     std: np.ndarray
@@ -74,3 +74,52 @@ def parameter_uncertainty(theta: np.ndarray, frf_jacobian: np.ndarray,
                                                                            rel[finite])
     return Uncertainty(np.exp(theta) * rel, rel, corr, cov,
                        "laplace" if laplace else "least-squares")
+
+
+def cluster_ids(problem, block_hz: float = 1.0) -> np.ndarray:
+    """Cluster of each FRF residual row: its test and frequency block (every channel and
+    reference of a block together, real and imaginary parts alike)."""
+    ids, offset = [], 0
+    for arrays in problem.tests:
+        block = np.floor((arrays.frequency_hz - problem.band_hz[0]) / block_hz).astype(int)
+        per_line = np.repeat(block, arrays.H.shape[1] * arrays.H.shape[2])
+        ids.append(np.concatenate([per_line, per_line]) + offset)
+        offset += int(block.max()) + 1
+    return np.concatenate(ids)
+
+
+def sandwich_uncertainty(theta: np.ndarray, frf_jacobian: np.ndarray, r: np.ndarray,
+                         clusters: np.ndarray, n_structural: int,
+                         prior_jacobian: np.ndarray | None = None,
+                         rtol: float = 1e-7) -> Uncertainty:
+    """Cluster-robust (sandwich) covariance of the structural parameters.
+
+    ``cov = A^-1 (c U^T U + P) A^-1`` with ``A = J^T J + P`` (``P`` the prior and Tikhonov
+    precision), ``U`` the per-cluster sums of ``J_i r_i`` and ``c = G / (G - 1)`` for ``G``
+    clusters. The clusters are frequency blocks of a test (:func:`cluster_ids`), so the
+    covariance holds what the residuals show: correlation between neighbouring lines and
+    channels (leakage, common force noise), a wrong noise variance and model misfit. The
+    nuisance parameters (columns after ``n_structural``) are profiled: the structural block
+    of the joint covariance is returned.
+    """
+    j = np.asarray(frf_jacobian, float)
+    n_t = j.shape[1]
+    pj = (np.zeros((0, n_t)) if prior_jacobian is None or len(prior_jacobian) == 0
+          else np.asarray(prior_jacobian, float))
+    prec = pj.T @ pj
+    a = j.T @ j + prec
+    _, inverse = np.unique(clusters, return_inverse=True)
+    g = int(inverse.max()) + 1
+    u = np.zeros((g, n_t))
+    np.add.at(u, inverse, j * r[:, None])
+    meat = g / max(g - 1, 1) * (u.T @ u) + prec
+    evals, evecs = np.linalg.eigh(a)
+    keep = evals > (rtol ** 2) * max(evals.max(), np.finfo(float).tiny)
+    a_inv = (evecs[:, keep] / evals[keep]) @ evecs[:, keep].T
+    cov = (a_inv @ meat @ a_inv)[:n_structural, :n_structural]
+    rel = np.sqrt(np.clip(np.diag(cov), 0, None))
+    rel[np.linalg.norm(evecs[:n_structural, ~keep], axis=1) > 1e-6] = np.inf
+    finite = np.isfinite(rel) & (rel > 0)
+    corr = np.full(cov.shape, np.nan)
+    corr[np.ix_(finite, finite)] = cov[np.ix_(finite, finite)] / np.outer(rel[finite], rel[finite])
+    return Uncertainty(np.exp(theta[:n_structural]) * rel, rel, corr, cov, "sandwich")

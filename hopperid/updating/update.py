@@ -9,7 +9,7 @@ from __future__ import annotations
 import datetime as _dt
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
@@ -22,12 +22,14 @@ from hopperid.model.sensors import AccelerometerMap
 from hopperid.model.spec import Model, with_provenance, write_model
 from hopperid.updating.fit import FitOutcome, Iterate, fit
 from hopperid.updating.free import log_bounds
+from hopperid.updating import reconcile as rc
+from hopperid.updating.nuisance import NuisanceLayout
 from hopperid.updating.identifiability import IdentifiabilityReport, assess_identifiability
 from hopperid.updating.problem import FrfTest, UpdateProblem, build_problem, \
-    frf_test_from_estimate, linear_model
+    frf_residuals, frf_test_from_estimate, linear_model
 from hopperid.updating.report import ModeChange, compare_modes, frf_error_db, margins_of, \
     verdict
-from hopperid.updating.uncertainty import Uncertainty, parameter_uncertainty
+from hopperid.updating.uncertainty import Uncertainty, cluster_ids, sandwich_uncertainty
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,21 @@ class UpdateResult:
     model : Model
         Updated model with provenance (the nominal one if not converged).
     verdict : str
+    status : {"reconciled", "best-effort", "failed"}
+        ``"best-effort"``: the best reconciled model, although the model does not explain
+        the data to within the noise (see ``misfit``); ``"failed"`` only for errors.
+    measurement : Mapping of str to float
+        Estimated nuisance terms: ``gain.<channel>`` (true over declared sensitivity) and
+        ``delay_ms.<sensor>``, with their std in ``measurement_std``.
+    measurement_std : Mapping of str to float
+    flagged_channels : tuple of str
+        Channels whose gain is far from 1 (likely miswired, mislabelled or damaged).
+    exclusions : tuple of Exclusion
+        Channels and bands left out, with the reason.
+    discrepancy : tuple of Discrepancy
+        Per test and channel: noise-variance scale and relative error floor.
+    misfit : str
+        How far off the model is and where.
     """
 
     converged: bool
@@ -102,32 +119,46 @@ class UpdateResult:
     weighting: str
     model: Model
     verdict: str
+    status: str = "reconciled"
+    measurement: Mapping[str, float] = field(default_factory=dict)
+    measurement_std: Mapping[str, float] = field(default_factory=dict)
+    flagged_channels: tuple[str, ...] = ()
+    exclusions: tuple = ()
+    discrepancy: tuple = ()
+    misfit: str = ""
 
 
-def _failure(problem: UpdateProblem, out: FitOutcome,
-             max_residual_variance: float) -> str | None:
-    """Why the fit is not to be trusted, or None."""
+def _failure(problem: UpdateProblem, out: FitOutcome) -> str | None:
+    """Why the fit is an error (no model can be returned), or None."""
     if not np.all(np.isfinite(out.theta)) or not np.isfinite(out.cost):
         return "the fit diverged to non-finite values"
-    if out.status <= 0:
+    if out.status <= 0 and out.cost >= out.cost_initial:
         return f"the fit did not converge: {out.message}"
-    if out.cost > out.cost_initial:
-        return "the fit diverged: the cost rose above the nominal model's"
+    return None
+
+
+def _off_how_far(problem: UpdateProblem, out: FitOutcome, noise_s2: float,
+                 max_residual_variance: float) -> str | None:
+    """Why the model is only the best reconciled one, or None when it explains the data."""
     lo, hi = log_bounds(problem.free)
-    at = [p.name for p, t, a, b in zip(problem.free, out.theta, lo, hi)
+    n_p = len(problem.free)
+    at = [p.name for p, t, a, b in zip(problem.free, out.theta[:n_p], lo, hi)
           if min(t - a, b - t) < 1e-6]
     if at:
-        return (f"the fit diverged: {', '.join(at)} ran to its bound; the model cannot "
-                "explain the data with these free parameters")
-    if out.residual_variance > max_residual_variance:
-        return (f"the updated model does not explain the data: residual variance "
-                f"s^2 = {out.residual_variance:.3g} > {max_residual_variance:g} (noise-"
-                "normalised residuals give about 1)")
+        return (f"{', '.join(at)} ran to its bound: the model cannot explain the data with "
+                "these free parameters")
+    if out.status <= 0:
+        return f"the fit stopped before converging ({out.message})"
+    if noise_s2 > max_residual_variance:
+        return (f"the model does not explain the data to within the noise: residual variance "
+                f"s^2 = {noise_s2:.3g} > {max_residual_variance:g} on the lines kept (1 for a "
+                "perfect model); the standard deviations include this misfit")
     return None
 
 
 def _estimates(problem: UpdateProblem, theta: np.ndarray, unc: Uncertainty,
                ident: IdentifiabilityReport) -> dict[str, ParameterEstimate]:
+    theta = theta[:len(problem.free)]
     return {p.name: ParameterEstimate(float(np.exp(t)), float(s), p.initial, bool(d))
             for p, t, s, d in zip(problem.free, theta, unc.std, ident.determined)}
 
@@ -144,34 +175,93 @@ def _provenance_model(problem: UpdateProblem, theta: np.ndarray, logs: Sequence[
                            update_tests=", ".join(a.name for a in problem.tests))
 
 
-def _summarize(problem: UpdateProblem, out: FitOutcome, failed: str | None,
-               operating_band_hz: tuple[float, float], required_margin: float,
-               logs: Sequence[str], date: str | None) -> UpdateResult:
+def _structural_jacobian(problem: UpdateProblem, out: FitOutcome) -> np.ndarray:
+    """The FRF Jacobian of the parameters with the nuisance terms profiled out."""
+    n_p = len(problem.free)
+    j = out.frf_jacobian
+    if problem.n_nuisance == 0:
+        return j
+    js, jn = j[:, :n_p], j[:, n_p:]
+    pn = out.prior_jacobian[:, n_p:] if len(out.prior_jacobian) else np.zeros((0, jn.shape[1]))
+    a = jn.T @ jn + pn.T @ pn
+    return js - jn @ np.linalg.solve(a, jn.T @ js)
+
+
+def _measurement(problem: UpdateProblem, theta: np.ndarray, cov: np.ndarray | None,
+                 far: float) -> tuple[dict, dict, tuple[str, ...]]:
+    lay: NuisanceLayout | None = problem.nuisance
+    if lay is None:
+        return {}, {}, ()
+    n_p, n_c = len(problem.free), len(lay.channels)
+    x = theta[n_p:]
+    std = np.sqrt(np.clip(np.diag(cov), 0, None)) if cov is not None else np.full(x.size, np.nan)
+    values = {n: float(np.exp(v)) if n.startswith("gain.") else float(v)
+              for n, v in zip(lay.names(), x)}
+    stds = {n: float(np.exp(v) * e) if n.startswith("gain.") else float(e)
+            for n, v, e in zip(lay.names(), x, std)}
+    flagged = tuple(c for c, a, tol in zip(lay.channels, x[:n_c], lay.gain_std)
+                    if abs(a) > max(far, 3 * tol))
+    return values, stds, flagged
+
+
+def _misfit_text(rec: rc.Reconciled, off: str | None) -> str:
+    parts = [f"noise-normalised residual variance s^2 = {rec.noise_variance:.3g} on the lines kept"]
+    worst = sorted(rec.discrepancy, key=lambda d: -d.relative_floor)[:3]
+    floors = [f"{d.channel} in {d.test.split(':')[-1]}: {100 * d.relative_floor:.1f} %"
+              for d in worst if d.relative_floor > 0.005]
+    if floors:
+        parts.append("largest relative error floors " + ", ".join(floors))
+    for e in rec.exclusions:
+        parts.append(f"left out {e.channel} {e.band_hz[0]:.1f}-{e.band_hz[1]:.1f} Hz of "
+                     f"{e.test.split(':')[-1]}: {e.reason}")
+    return ("; ".join(parts) + ".") + (f" Best reconciled model only: {off}." if off else "")
+
+
+def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
+               off: str | None, operating_band_hz: tuple[float, float],
+               required_margin: float, logs: Sequence[str], date: str | None,
+               flag_gain: float) -> UpdateResult:
+    out = rec.outcome
+    n_p = len(problem.free)
     theta = problem.theta0 if failed else out.theta
-    ident = assess_identifiability(problem, out.theta, out.frf_jacobian,
+    ident = assess_identifiability(rec.problem, out.theta[:n_p], _structural_jacobian(rec.problem, out),
                                    out.residual_variance)
-    unc = parameter_uncertainty(out.theta, out.frf_jacobian, out.residual_variance,
-                                out.prior_jacobian)
-    model = problem.model if failed else _provenance_model(problem, theta, logs, date)
+    r, _ = frf_residuals(rec.problem, out.theta, jacobian=False)
+    full = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem),
+                                len(out.theta), out.prior_jacobian)
+    unc = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem), n_p,
+                               out.prior_jacobian)
+    model = problem.model if failed else _provenance_model(problem, theta[:n_p], logs, date)
     lm = linear_model(problem, theta)
     margins = margins_of(lm, operating_band_hz, required_margin)
-    before, after = frf_error_db(problem, problem.theta0), frf_error_db(problem, out.theta)
-    estimates = _estimates(problem, out.theta, unc, ident)
+    before, after = frf_error_db(problem, problem.theta0), frf_error_db(rec.problem, out.theta)
+    estimates = _estimates(problem, out.theta[:n_p], unc, ident)
     iterations = sum(it.accepted for it in out.history) - 1
-    stats = {"residual_variance": out.residual_variance, "iterations": iterations,
+    stats = {"residual_variance": rec.noise_variance, "iterations": iterations,
              "error_before_db": before["all"], "error_after_db": after["all"],
              "n_residuals": out.n_residuals}
     determined = [f"{n} = {e.value:.5g} +- {e.std:.2g}" for n, e in estimates.items()
                   if e.determined]
+    values, stds, flagged = _measurement(problem, out.theta,
+                                         full.covariance_log[n_p:, n_p:], flag_gain)
+    status = "failed" if failed else ("best-effort" if off else "reconciled")
+    misfit = _misfit_text(rec, off)
     text = verdict(failed is None, failed or out.message.rstrip("."), stats, determined,
                    ident.statement, margins, operating_band_hz)
+    if not failed:
+        text = (("BEST RECONCILED MODEL (not a full explanation of the data). " if off else "")
+                + text + " " + misfit)
+        if flagged:
+            text += (f" Channel(s) {', '.join(flagged)} read far from their declared "
+                     "sensitivity: likely miswired, mislabelled or damaged.")
     return UpdateResult(failed is None, failed or out.message, MappingProxyType(estimates),
                         unc.correlation, ident, unc, out.history, MappingProxyType(before),
                         MappingProxyType(after), out.cost_initial, out.cost,
-                        out.residual_variance, out.n_residuals,
+                        rec.noise_variance, out.n_residuals,
                         compare_modes(problem.lm0, lm), margins,
                         tuple(operating_band_hz), problem.band_hz, problem.weighting, model,
-                        text)
+                        text, status, MappingProxyType(values), MappingProxyType(stds), flagged,
+                        rec.exclusions, rec.discrepancy, misfit)
 
 
 def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
@@ -180,8 +270,11 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
                  operating_band_hz: tuple[float, float] = (PAPER_OPERATING_HZ,
                                                            PAPER_OPERATING_HZ),
                  required_margin: float = 0.15, max_evaluations: int = 100,
-                 max_residual_variance: float = 100.0, on_failure: str = "flag", logs: Sequence[str] = (),
-                 date: str | None = None) -> UpdateResult:
+                 max_residual_variance: float = 4.0, on_failure: str = "flag",
+                 logs: Sequence[str] = (), date: str | None = None,
+                 tolerances=None, gross_errors: bool = True,
+                 exclusions: Sequence[rc.Exclusion] = (), flag_gain: float = 0.1
+                 ) -> UpdateResult:
     """Update the stiffness, damping (and any named) parameters of ``model`` to FRFs.
 
     Parameters
@@ -205,26 +298,42 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
         Required separation as a fraction of the nearest band edge.
     max_evaluations : int
     max_residual_variance : float
-        A fit whose residual variance ``s^2`` exceeds this is a failure: the model cannot
-        explain the data to anything like the noise (1 for a perfect model).
+        Above this noise-normalised residual variance ``s^2`` (1 for a perfect model) on
+        the lines kept, the result is the *best reconciled* model (status
+        ``"best-effort"``), with how far off it is and where.
     on_failure : {"flag", "raise"}
-        A failed or diverged fit returns a result with ``converged=False`` and the nominal
-        model (and a warning), or raises :class:`UpdateError`.
+        An error of the fit (non-finite values, no progress) returns a result with
+        ``converged=False`` and the nominal model (and a warning), or raises
+        :class:`UpdateError`.
     logs : sequence of str
         Names of the logs behind the tests (for the provenance).
     date : str, optional
         ISO date for the provenance (today by default).
+    tolerances : mapping of sensor name to Tolerance, True or None
+        Estimate channel gains and sensor delays (:mod:`hopperid.updating.nuisance`) with
+        these prior tolerances (True: defaults); None: the channels are exact.
+    gross_errors : bool
+        Detect gross errors and leave them out (:mod:`hopperid.updating.reconcile`).
+    exclusions : sequence of Exclusion
+        Channels and bands the user leaves out (always).
+    flag_gain : float
+        A channel whose estimated gain is off 1 by more than this (and 3 of its
+        tolerances) is flagged.
     """
     if on_failure not in ("flag", "raise"):
         raise UpdateError(f"{on_failure=} must be 'flag' or 'raise'")
-    problem = build_problem(model, tests, free, band_hz, weighting, regularization)
-    out = fit(problem, max_evaluations)
-    failed = _failure(problem, out, max_residual_variance)
+    problem = build_problem(model, tests, free, band_hz, weighting, regularization,
+                            tolerances=tolerances)
+    rec = rc.reconcile(problem, max_evaluations, exclusions, gross_errors)
+    failed = _failure(problem, rec.outcome)
     if failed and on_failure == "raise":
         raise UpdateError(f"{failed}; the nominal model is kept")
     if failed:
         warnings.warn(f"model update: {failed}; the nominal model is kept", stacklevel=2)
-    return _summarize(problem, out, failed, operating_band_hz, required_margin, logs, date)
+    off = None if failed else _off_how_far(problem, rec.outcome, rec.noise_variance,
+                                           max_residual_variance)
+    return _summarize(problem, rec, failed, off, operating_band_hz, required_margin, logs,
+                      date, flag_gain)
 
 
 def update_from_frfs(model: Model, estimates: Mapping[str, object],
@@ -291,4 +400,13 @@ def result_json(result: UpdateResult) -> dict:
         "history": [{"evaluation": it.evaluation, "cost": it.cost, "accepted": it.accepted,
                      "parameters": dict(it.parameters)} for it in result.history],
         "verdict": result.verdict,
+        "status": result.status,
+        "misfit": result.misfit,
+        "measurement_errors": {n: {"value": v, "std": _finite(result.measurement_std[n])}
+                               for n, v in result.measurement.items()},
+        "flagged_channels": list(result.flagged_channels),
+        "exclusions": [{"test": e.test, "channel": e.channel, "band_hz": [e.band_hz[0], _finite(e.band_hz[1])],
+                        "reason": e.reason, "peak_hz": _finite(e.peak_hz)} for e in result.exclusions],
+        "discrepancy": [{"test": d.test, "channel": d.channel, "noise_scale": d.noise_scale,
+                         "relative_floor": d.relative_floor} for d in result.discrepancy],
     }

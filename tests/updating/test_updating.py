@@ -97,7 +97,7 @@ def test_prior_bounds_an_unexcited_parameter(shared_tests):
     # the data carry no information on c_y: the posterior is the prior (first order)
     assert result.parameters["support.c_y"].std == pytest.approx(1750.0, rel=1e-6)
     assert result.parameters["support.c_y"].value == pytest.approx(35e3, rel=1e-9)
-    assert result.uncertainty.method == "laplace"
+    assert result.uncertainty.method == "sandwich"
 
 
 @pytest.fixture(scope="module")

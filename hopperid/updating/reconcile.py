@@ -1,0 +1,313 @@
+"""Gross-error detection and the model-discrepancy term of an update.
+
+After a fit, the noise-normalised residuals of each channel are pooled in frequency blocks
+(``block_hz`` wide): ``c_b = mean |r|^2 / 2`` over the block's lines and references, about
+1 where the model explains the data to within the noise. A block is a *gross error* when
+``c_b`` exceeds ``threshold`` times the median block of its test (and the chi-square
+99.9 % point): the channel disagrees with the model far beyond its neighbours and the
+other channels. Flagged blocks of a channel merge into one band (gaps of up to two blocks
+close); a channel flagged over most of the band is left out whole. A block must also be
+off by more than ``RELATIVE`` (5 %) rms relative to the model, so a lightly damped peak
+whose residuals are large only because its noise is small is not taken for a fault. Each exclusion says
+what the misfit looks like, from the ratio measured / model on the channel: a resonance
+the model does not have (a peak of ``|ratio|``), a gain error (a flat ratio) or a misfit.
+
+The discrepancy term: on the lines kept, each test's channel gets the variance model
+``sigma_eff^2 = kappa sigma^2 + epsilon^2 |H_model|^2`` (``kappa >= 1`` scales the
+estimated noise variance, ``epsilon`` is a relative error floor), fitted to the squared
+residuals by weighted non-negative least squares; the fit is then repeated with these
+weights (iteratively reweighted least squares).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.optimize
+import scipy.stats
+
+from hopperid.updating.problem import UpdateProblem, predicted
+
+#: Width of the residual blocks [Hz].
+BLOCK_HZ = 1.0
+#: A block is gross when its mean chi-square exceeds this times the test's median block
+#: and its rms relative misfit ``|H_model - H| / |H_model|`` exceeds RELATIVE.
+THRESHOLD = 10.0
+RELATIVE = 0.05
+
+
+@dataclass(frozen=True)
+class Exclusion:
+    """A channel and band left out of the fit.
+
+    Attributes
+    ----------
+    test : str
+        The test's name, or ``"*"`` for every test.
+    channel : str
+    band_hz : (float, float)
+        Lines ``lo <= f <= hi`` are left out [Hz].
+    reason : str
+        What the residuals look like there, or "set by the user".
+    peak_hz : float
+        Where the misfit is largest [Hz] (nan if set by the user).
+    excess : float
+        Mean squared residual over the band relative to the test's typical one.
+    """
+
+    test: str
+    channel: str
+    band_hz: tuple[float, float]
+    reason: str
+    peak_hz: float = float("nan")
+    excess: float = float("nan")
+
+
+@dataclass(frozen=True)
+class Discrepancy:
+    """The variance model of one test's channel: ``kappa sigma^2 + epsilon^2 |H|^2``."""
+
+    test: str
+    channel: str
+    noise_scale: float
+    relative_floor: float
+
+
+def _chi2_lines(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
+    """``|r|^2 / 2`` per line and channel (mean over references), per test, (n_f, n_ch)."""
+    out = []
+    for arrays, h in zip(problem.tests, predicted(problem, theta)):
+        z = arrays.weight * (h - arrays.H)
+        out.append(np.mean(np.abs(z) ** 2, axis=2) / 2)
+    return out
+
+
+def _blocks(f: np.ndarray, band: tuple[float, float], block_hz: float) -> np.ndarray:
+    """Block number of each line."""
+    return np.floor((f - band[0]) / block_hz).astype(int)
+
+
+def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:
+    """Runs of True blocks (first, last), closing gaps of up to ``gap`` blocks."""
+    idx = np.flatnonzero(flags)
+    runs: list[list[int]] = []
+    for i in idx:
+        if runs and i - runs[-1][1] <= gap + 1:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return [(a, b) for a, b in runs]
+
+
+def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float]) -> tuple[str, float]:
+    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model``."""
+    mag = np.abs(ratio)
+    k = int(np.argmax(np.abs(np.log(np.maximum(mag, 1e-12)))))
+    peak = float(f[k])
+    where = f"{band[0]:.1f}-{band[1]:.1f} Hz"
+    if mag[k] > 1.5 and np.ptp(np.unwrap(np.angle(ratio))) > 0.5 * np.pi:
+        return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
+                f"(measured/model {mag[k]:.2g}, phase swinging {np.degrees(np.ptp(np.unwrap(np.angle(ratio)))):.0f} deg): "
+                "a resonance that the model does not have (e.g. a local panel or mounting "
+                "resonance under the sensor)", peak)
+    if np.std(np.log(np.maximum(mag, 1e-12))) < 0.1 * abs(np.log(np.median(mag))) + 0.02:
+        return (f"{channel} is off by a nearly constant factor {np.median(mag):.3g} in {where}: a "
+                "gain error (miswired, mislabelled or damaged sensor)", peak)
+    return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
+            f"(measured/model {mag[k]:.2g})", peak)
+
+
+def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BLOCK_HZ,
+                 threshold: float = THRESHOLD, whole_share: float = 0.6,
+                 relative: float = RELATIVE) -> list[Exclusion]:
+    """Channels and bands whose residuals stand out (module docstring)."""
+    found = []
+    for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta), predicted(problem, theta)):
+        used = np.any(arrays.weight > 0, axis=2)
+        block = _blocks(arrays.frequency_hz, problem.band_hz, block_hz)
+        n_b = block.max() + 1
+        sums = np.zeros((n_b, c.shape[1]))
+        counts = np.zeros((n_b, c.shape[1]))
+        np.add.at(sums, block, np.where(used, c, 0.0))
+        np.add.at(counts, block, used * arrays.H.shape[2])
+        means = sums / np.maximum(counts, 1) * arrays.H.shape[2]
+        level = np.median(means[counts > 0])
+        critical = scipy.stats.chi2.ppf(0.999, 2 * np.maximum(counts, 1)) / (2 * np.maximum(counts, 1))
+        rel2 = np.zeros((n_b, c.shape[1]))
+        rel = np.mean(np.abs(h - arrays.H) ** 2, axis=2) / np.maximum(np.mean(np.abs(h) ** 2, axis=2), 1e-300)
+        np.add.at(rel2, block, np.where(used, rel, 0.0))
+        rel_rms = np.sqrt(rel2 / np.maximum(counts / arrays.H.shape[2], 1))
+        flags = ((means > threshold * level) & (means > critical * level) & (counts > 0)
+                 & (rel_rms > relative))
+        for ch in np.flatnonzero(flags.any(axis=0)):
+            runs = _runs(flags[:, ch])
+            if sum(b - a + 1 for a, b in runs) >= whole_share * n_b:
+                runs = [(0, n_b - 1)]
+            for a, b in runs:
+                lines = (block >= a) & (block <= b) & used[:, ch]
+                if not lines.any():
+                    continue
+                f = arrays.frequency_hz[lines]
+                ratio = np.sum(arrays.H[lines, ch] * np.conj(h[lines, ch]), axis=1) / np.maximum(
+                    np.sum(np.abs(h[lines, ch]) ** 2, axis=1), 1e-300)
+                band = (float(f[0]), float(f[-1]))
+                name = arrays.channel_names[ch]
+                reason, peak = describe(name, f, ratio, band)
+                excess = float(np.mean(c[lines, ch]) / level)
+                found.append(Exclusion(arrays.name, name, band, reason, peak, excess))
+    return found
+
+
+def merged(exclusions: Sequence[Exclusion]) -> list[Exclusion]:
+    """One exclusion per (test, channel) band overlap: the union of overlapping bands."""
+    out: list[Exclusion] = []
+    for e in sorted(exclusions, key=lambda e: (e.test, e.channel, e.band_hz)):
+        last = out[-1] if out else None
+        if last and (last.test, last.channel) == (e.test, e.channel) and e.band_hz[0] <= last.band_hz[1]:
+            big = last if last.excess >= e.excess or np.isnan(e.excess) else e
+            out[-1] = replace(big, band_hz=(last.band_hz[0], max(last.band_hz[1], e.band_hz[1])))
+        else:
+            out.append(e)
+    return out
+
+
+def excluded_mask(problem: UpdateProblem, exclusions: Sequence[Exclusion]) -> list[np.ndarray]:
+    """Per test: True on the (line, channel) pairs that an exclusion leaves out."""
+    masks = []
+    for arrays in problem.tests:
+        m = np.zeros(arrays.H.shape[:2], bool)
+        for e in exclusions:
+            if e.test in ("*", arrays.name) and e.channel in arrays.channel_names:
+                ch = arrays.channel_names.index(e.channel)
+                f = arrays.frequency_hz
+                m[(f >= e.band_hz[0]) & (f <= e.band_hz[1]), ch] = True
+        masks.append(m)
+    return masks
+
+
+def _components(d2: np.ndarray, s2: np.ndarray, h2: np.ndarray) -> tuple[float, float]:
+    """Weighted NNLS of ``d2 ~ kappa s2 + eps2 h2``; returns ``(kappa >= 1, eps2)``."""
+    kappa, eps2 = 1.0, 0.0
+    for _ in range(4):
+        w = 1.0 / (kappa * s2 + eps2 * h2)
+        x, _ = scipy.optimize.nnls(np.column_stack([s2 * w, h2 * w]), d2 * w)
+        kappa, eps2 = max(x[0], 1.0), x[1]
+    return float(kappa), float(eps2)
+
+
+def discrepancy(problem: UpdateProblem, theta: np.ndarray,
+                masks: Sequence[np.ndarray]) -> tuple[UpdateProblem, list[Discrepancy]]:
+    """The problem reweighted by each channel's variance model, the excluded lines at
+    weight 0, and the fitted components (module docstring)."""
+    tests, found = [], []
+    for arrays, h, mask in zip(problem.tests, predicted(problem, theta), masks):
+        s2 = arrays.sigma2 if arrays.sigma2 is not None else 1.0 / arrays.weight ** 2
+        ok = np.isfinite(s2) & ~mask[..., None]
+        d2 = np.abs(h - arrays.H) ** 2 / 2
+        weight = np.zeros(arrays.weight.shape)
+        for ch, name in enumerate(arrays.channel_names):
+            keep = ok[:, ch]
+            if not keep.any():
+                continue
+            kappa, eps2 = _components(d2[:, ch][keep], s2[:, ch][keep],
+                                      np.abs(h[:, ch][keep]) ** 2)
+            var = kappa * s2[:, ch] + eps2 * np.abs(h[:, ch]) ** 2
+            weight[:, ch] = np.where(keep, 1.0 / np.sqrt(np.where(keep, var, 1.0)), 0.0)
+            found.append(Discrepancy(arrays.name, name, kappa, float(np.sqrt(eps2))))
+        tests.append(replace(arrays, weight=weight))
+    return replace(problem, tests=tuple(tests)), found
+
+
+def without(problem: UpdateProblem, masks: Sequence[np.ndarray]) -> UpdateProblem:
+    """The problem with the masked (line, channel) pairs at weight 0 (noise weights kept)."""
+    tests = [replace(a, weight=np.where(m[..., None], 0.0, a.weight))
+             for a, m in zip(problem.tests, masks)]
+    return replace(problem, tests=tuple(tests))
+
+
+@dataclass(frozen=True)
+class Reconciled:
+    """The fit after gross-error detection and reweighting.
+
+    Attributes
+    ----------
+    problem : UpdateProblem
+        Reweighted, exclusions at weight 0 (what the final fit minimised).
+    outcome : FitOutcome
+    exclusions : tuple of Exclusion
+    discrepancy : tuple of Discrepancy
+    noise_variance : float
+        ``s^2`` of the final fit under the noise weights alone (before the discrepancy
+        term): how far the model is from the data in units of the noise.
+    """
+
+    problem: UpdateProblem
+    outcome: object
+    exclusions: tuple[Exclusion, ...]
+    discrepancy: tuple[Discrepancy, ...]
+    noise_variance: float
+
+
+def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
+              user_exclusions: Sequence[Exclusion] = (), detect: bool = True,
+              rounds: int = 3) -> Reconciled:
+    """Fit, leave out gross errors, reweight by the discrepancy term and refit.
+
+    Parameters
+    ----------
+    problem : UpdateProblem
+        Noise-weighted problem.
+    user_exclusions : sequence of Exclusion
+        Left out from the start, whatever the residuals.
+    detect : bool
+        Look for gross errors (False: only ``user_exclusions`` are left out).
+    rounds : int
+        Detection and reweighting rounds at most.
+    """
+    from hopperid.updating.fit import fit
+
+    excl = list(user_exclusions)
+    masks = excluded_mask(problem, excl)
+    out = fit(without(problem, masks), max_evaluations)
+    first = out
+    history = list(out.history)
+    weighted = without(problem, masks)
+    found: list[Discrepancy] = []
+    for _ in range(rounds):
+        new = gross_errors(without(problem, masks), out.theta) if detect else []
+        excl = merged(excl + new)
+        masks = excluded_mask(problem, excl)
+        weighted, found = discrepancy(problem, out.theta, masks)
+        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        history += [replace(it, evaluation=len(history) + k)
+                    for k, it in enumerate(out.history)]
+        if not new:
+            break
+    # costs of earlier rounds are under other weights: only the last round's iterates count
+    last = len(history) - len(out.history)
+    history = [replace(it, accepted=False) if k < last else it for k, it in enumerate(history)]
+    out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
+                  n_evaluations=len(history))
+    plain = without(problem, masks)
+    from hopperid.updating.problem import frf_residuals
+    r, _ = frf_residuals(plain, out.theta, jacobian=False)
+    n_used = int(sum(np.count_nonzero(a.weight) for a in plain.tests)) * 2
+    s2 = float(r @ r) / max(n_used - len(out.theta), 1)
+    return Reconciled(weighted, out, tuple(excl), tuple(found), s2)
+
+
+def parse_exclusion(text: str) -> Exclusion:
+    """``"s3.z:38-44"`` (a channel and band [Hz], every test) or ``"s3.z"`` (the whole
+    channel) -> an :class:`Exclusion` set by the user."""
+    from hopperid.errors import UpdateError
+
+    channel, _, band = text.partition(":")
+    try:
+        lo, hi = (float(v) for v in band.split("-")) if band else (0.0, np.inf)
+    except ValueError:
+        raise UpdateError(f"exclusion {text!r}: expected CHANNEL[:LO-HI] (e.g. s3.z:38-44)") from None
+    if not channel or lo > hi:
+        raise UpdateError(f"exclusion {text!r}: expected CHANNEL[:LO-HI] with LO <= HI [Hz]")
+    return Exclusion("*", channel, (lo, hi), "set by the user")
