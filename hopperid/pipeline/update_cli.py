@@ -37,7 +37,7 @@ def print_update(result) -> None:
         for name, value in result.measurement.items():
             print(f"  {name:<18} {value:10.4g} +- {result.measurement_std[name]:.2g}")
     for e in result.exclusions:
-        print(f"left out {e.channel} {e.band_hz[0]:.1f}-{e.band_hz[1]:.1f} Hz ({e.test}): {e.reason}")
+        print(f"left out {e.label}: {e.reason}")
     print()
     print(f"status: {result.status}")
     print(result.verdict)

@@ -6,7 +6,8 @@ After a fit, the noise-normalised residuals of each channel are pooled in freque
 ``c_b`` exceeds ``threshold`` times the median block of its test (and the chi-square
 99.9 % point): the channel disagrees with the model far beyond its neighbours and the
 other channels. Flagged blocks of a channel merge into one band (gaps of up to two blocks
-close); a channel flagged over most of the band is left out whole. A block must also be
+close); a channel flagged over most of the band (``whole_share``) is left out whole, in
+every test. A block must also be
 off by more than ``RELATIVE`` (5 %) rms relative to the model, so a lightly damped peak
 whose residuals are large only because its noise is small is not taken for a fault. Each exclusion says
 what the misfit looks like, from the ratio measured / model on the channel: a resonance
@@ -64,6 +65,15 @@ class Exclusion:
     peak_hz: float = float("nan")
     excess: float = float("nan")
 
+    @property
+    def label(self) -> str:
+        """``"s4.z (whole channel, every test)"`` or ``"s4.z 26.0-45.0 Hz of <test>"``."""
+        lo, hi = self.band_hz
+        test = "every test" if self.test == "*" else self.test.split(":")[-1]
+        if lo <= 0 and not np.isfinite(hi):
+            return f"{self.channel} (whole channel, {test})"
+        return f"{self.channel} {lo:.1f}-{hi:.1f} Hz of {test}"
+
 
 @dataclass(frozen=True)
 class Discrepancy:
@@ -112,7 +122,8 @@ def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, 
                 f"(measured/model {mag[k]:.2g}, phase swinging {np.degrees(np.ptp(np.unwrap(np.angle(ratio)))):.0f} deg): "
                 "a resonance that the model does not have (e.g. a local panel or mounting "
                 "resonance under the sensor)", peak)
-    if np.std(np.log(np.maximum(mag, 1e-12))) < 0.1 * abs(np.log(np.median(mag))) + 0.02:
+    if (abs(np.log(np.median(mag))) > 0.05
+            and np.std(np.log(np.maximum(mag, 1e-12))) < 0.3 * abs(np.log(np.median(mag)))):
         return (f"{channel} is off by a nearly constant factor {np.median(mag):.3g} in {where}: a "
                 "gain error (miswired, mislabelled or damaged sensor)", peak)
     return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
@@ -135,15 +146,16 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         means = sums / np.maximum(counts, 1) * arrays.H.shape[2]
         level = np.median(means[counts > 0])
         critical = scipy.stats.chi2.ppf(0.999, 2 * np.maximum(counts, 1)) / (2 * np.maximum(counts, 1))
-        rel2 = np.zeros((n_b, c.shape[1]))
-        rel = np.mean(np.abs(h - arrays.H) ** 2, axis=2) / np.maximum(np.mean(np.abs(h) ** 2, axis=2), 1e-300)
-        np.add.at(rel2, block, np.where(used, rel, 0.0))
-        rel_rms = np.sqrt(rel2 / np.maximum(counts / arrays.H.shape[2], 1))
+        num, den = np.zeros((n_b, c.shape[1])), np.zeros((n_b, c.shape[1]))
+        np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
+        np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
+        rel_rms = np.sqrt(num / np.maximum(den, 1e-300))
         flags = ((means > threshold * level) & (means > critical * level) & (counts > 0)
                  & (rel_rms > relative))
         for ch in np.flatnonzero(flags.any(axis=0)):
             runs = _runs(flags[:, ch])
-            if sum(b - a + 1 for a, b in runs) >= whole_share * n_b:
+            whole = sum(b - a + 1 for a, b in runs) >= whole_share * n_b
+            if whole:
                 runs = [(0, n_b - 1)]
             for a, b in runs:
                 lines = (block >= a) & (block <= b) & used[:, ch]
@@ -156,14 +168,20 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                 name = arrays.channel_names[ch]
                 reason, peak = describe(name, f, ratio, band)
                 excess = float(np.mean(c[lines, ch]) / level)
-                found.append(Exclusion(arrays.name, name, band, reason, peak, excess))
+                if whole:     # the sensor is bad in this test: leave it out of every test
+                    band, reason = (0.0, np.inf), f"{reason}; left out whole, in every test"
+                found.append(Exclusion("*" if whole else arrays.name, name, band, reason,
+                                       peak, excess))
     return found
 
 
 def merged(exclusions: Sequence[Exclusion]) -> list[Exclusion]:
-    """One exclusion per (test, channel) band overlap: the union of overlapping bands."""
+    """One exclusion per (test, channel) band overlap: the union of overlapping bands; a
+    whole channel left out of every test replaces its other exclusions."""
+    whole = {e.channel for e in exclusions if e.test == "*" and e.band_hz == (0.0, np.inf)}
+    keep = [e for e in exclusions if e.channel not in whole or e.test == "*"]
     out: list[Exclusion] = []
-    for e in sorted(exclusions, key=lambda e: (e.test, e.channel, e.band_hz)):
+    for e in sorted(keep, key=lambda e: (e.test, e.channel, e.band_hz)):
         last = out[-1] if out else None
         if last and (last.test, last.channel) == (e.test, e.channel) and e.band_hz[0] <= last.band_hz[1]:
             big = last if last.excess >= e.excess or np.isnan(e.excess) else e

@@ -88,19 +88,30 @@ def cluster_ids(problem, block_hz: float = 1.0) -> np.ndarray:
     return np.concatenate(ids)
 
 
+def _cluster_terms(j: np.ndarray, r: np.ndarray, clusters: np.ndarray):
+    """Per cluster: ``G_b = J_b^T J_b`` and ``g_b = J_b^T r_b``."""
+    order = np.argsort(clusters, kind="stable")
+    cuts = np.flatnonzero(np.diff(clusters[order])) + 1
+    for rows in np.split(order, cuts):
+        jb = j[rows]
+        yield jb.T @ jb, jb.T @ r[rows]
+
+
 def sandwich_uncertainty(theta: np.ndarray, frf_jacobian: np.ndarray, r: np.ndarray,
                          clusters: np.ndarray, n_structural: int,
                          prior_jacobian: np.ndarray | None = None,
                          rtol: float = 1e-7) -> Uncertainty:
-    """Cluster-robust (sandwich) covariance of the structural parameters.
+    """Delete-one-cluster jackknife (CR3 sandwich) covariance of the structural parameters.
 
-    ``cov = A^-1 (c U^T U + P) A^-1`` with ``A = J^T J + P`` (``P`` the prior and Tikhonov
-    precision), ``U`` the per-cluster sums of ``J_i r_i`` and ``c = G / (G - 1)`` for ``G``
-    clusters. The clusters are frequency blocks of a test (:func:`cluster_ids`), so the
-    covariance holds what the residuals show: correlation between neighbouring lines and
-    channels (leakage, common force noise), a wrong noise variance and model misfit. The
-    nuisance parameters (columns after ``n_structural``) are profiled: the structural block
-    of the joint covariance is returned.
+    ``cov = (G - 1) / G sum_b d_b d_b^T + A^-1 P A^-1`` with ``d_b = (A - G_b)^-1 g_b`` the
+    one-step change of ``theta`` when cluster ``b`` is left out, ``A = J^T J + P``,
+    ``G_b = J_b^T J_b``, ``g_b = J_b^T r_b`` and ``P`` the prior and Tikhonov precision.
+    The clusters are frequency blocks of a test (:func:`cluster_ids`), so the covariance
+    holds what the residuals show: correlation between neighbouring lines and channels
+    (leakage, common force noise), a wrong noise variance and model misfit. Leaving the
+    cluster out (not only weighting its residual) keeps a parameter that few lines
+    determine from absorbing their error and hiding it. The nuisance parameters (columns
+    after ``n_structural``) are profiled: the structural block is returned.
     """
     j = np.asarray(frf_jacobian, float)
     n_t = j.shape[1]
@@ -108,15 +119,15 @@ def sandwich_uncertainty(theta: np.ndarray, frf_jacobian: np.ndarray, r: np.ndar
           else np.asarray(prior_jacobian, float))
     prec = pj.T @ pj
     a = j.T @ j + prec
-    _, inverse = np.unique(clusters, return_inverse=True)
-    g = int(inverse.max()) + 1
-    u = np.zeros((g, n_t))
-    np.add.at(u, inverse, j * r[:, None])
-    meat = g / max(g - 1, 1) * (u.T @ u) + prec
     evals, evecs = np.linalg.eigh(a)
     keep = evals > (rtol ** 2) * max(evals.max(), np.finfo(float).tiny)
     a_inv = (evecs[:, keep] / evals[keep]) @ evecs[:, keep].T
-    cov = (a_inv @ meat @ a_inv)[:n_structural, :n_structural]
+    ridge = (rtol ** 2) * max(evals.max(), np.finfo(float).tiny) * np.eye(n_t)
+    steps = [np.linalg.lstsq(a - gb + ridge, vb, rcond=None)[0]
+             for gb, vb in _cluster_terms(j, r, clusters)]
+    d = np.array(steps).reshape(-1, n_t)
+    g = len(d)
+    cov = ((g - 1) / max(g, 1) * (d.T @ d) + a_inv @ prec @ a_inv)[:n_structural, :n_structural]
     rel = np.sqrt(np.clip(np.diag(cov), 0, None))
     rel[np.linalg.norm(evecs[:n_structural, ~keep], axis=1) > 1e-6] = np.inf
     finite = np.isfinite(rel) & (rel > 0)

@@ -212,8 +212,7 @@ def _misfit_text(rec: rc.Reconciled, off: str | None) -> str:
     if floors:
         parts.append("largest relative error floors " + ", ".join(floors))
     for e in rec.exclusions:
-        parts.append(f"left out {e.channel} {e.band_hz[0]:.1f}-{e.band_hz[1]:.1f} Hz of "
-                     f"{e.test.split(':')[-1]}: {e.reason}")
+        parts.append(f"left out {e.label}: {e.reason}")
     return ("; ".join(parts) + ".") + (f" Best reconciled model only: {off}." if off else "")
 
 
