@@ -87,12 +87,13 @@ class _Cached:
         self.problem = problem
         self.theta: np.ndarray | None = None
         self.jac: np.ndarray | None = None
+        self.r: np.ndarray | None = None
         self.history: list[Iterate] = []
         self.best = np.inf
 
     def residuals(self, theta: np.ndarray) -> np.ndarray:
         r, j = residuals(self.problem, theta)
-        self.theta, self.jac = theta.copy(), j
+        self.theta, self.jac, self.r = theta.copy(), j, r
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
         accepted = cost < self.best
         self.best = min(self.best, cost)
@@ -169,8 +170,13 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
     lo, hi = theta_bounds(problem)
     x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
                                               tolerance)
-    r, j = frf_residuals(problem, x)
-    rp, prior_rows = prior_residuals(problem, x)
+    if cached.theta is not None and np.array_equal(cached.theta, x):
+        m = sum(2 * a.H.size for a in problem.tests)
+        r_all, j_all = cached.r, cached.jac
+        r, j, rp, prior_rows = r_all[:m], j_all[:m], r_all[m:], j_all[m:]
+    else:
+        r, j = frf_residuals(problem, x)
+        rp, prior_rows = prior_residuals(problem, x)
     s = np.sqrt(np.clip(np.linalg.eigvalsh(j.T @ j), 0, None))
     rank = int(np.sum(s > 1e-7 * s.max())) if s.size and s.max() > 0 else 0
     dof = max(len(r) - rank, 1)

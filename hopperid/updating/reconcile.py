@@ -3,9 +3,10 @@
 After a fit, the noise-normalised residuals of each channel are pooled in frequency blocks
 (``block_hz`` wide): ``c_b = mean |r|^2 / 2`` over the block's lines and references, about
 1 where the model explains the data to within the noise. A block is a *gross error* when
-``c_b`` exceeds ``threshold`` times the median block of its test (and the chi-square
-99.9 % point): the channel disagrees with the model far beyond its neighbours and the
-other channels. Flagged blocks of a channel merge into one band (gaps of up to two blocks
+``c_b`` exceeds ``threshold`` times both the median block of its test and the median of
+the other channels in the same block (and the chi-square 99.9 % point): the channel
+disagrees with the model far beyond its neighbours and the other channels there. A misfit
+that most channels share in a band is the model's, not a sensor's, and is not left out. Flagged blocks of a channel merge into one band (gaps of up to two blocks
 close); a channel flagged over most of the band (``whole_share``) is left out whole, in
 every test. A block must also be
 off by more than ``RELATIVE`` (5 %) rms relative to the model, so a lightly damped peak
@@ -37,6 +38,8 @@ BLOCK_HZ = 1.0
 #: and its rms relative misfit ``|H_model - H| / |H_model|`` exceeds RELATIVE.
 THRESHOLD = 10.0
 RELATIVE = 0.05
+#: Evaluations of the first (noise-weighted) fit before the first detection.
+FIRST_EVALUATIONS = 25
 
 
 @dataclass(frozen=True)
@@ -111,10 +114,12 @@ def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:
     return [(a, b) for a, b in runs]
 
 
-def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float]) -> tuple[str, float]:
-    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model``."""
+def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float],
+             chi2: np.ndarray) -> tuple[str, float]:
+    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model`` and
+    the lines' squared residuals ``chi2`` (its peak is where the misfit is largest)."""
     mag = np.abs(ratio)
-    k = int(np.argmax(np.abs(np.log(np.maximum(mag, 1e-12)))))
+    k = int(np.argmax(np.convolve(chi2, np.ones(5) / 5, mode="same")))
     peak = float(f[k])
     where = f"{band[0]:.1f}-{band[1]:.1f} Hz"
     if mag[k] > 1.5 and np.ptp(np.unwrap(np.angle(ratio))) > 0.5 * np.pi:
@@ -150,7 +155,9 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
         np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
         rel_rms = np.sqrt(num / np.maximum(den, 1e-300))
-        flags = ((means > threshold * level) & (means > critical * level) & (counts > 0)
+        band_level = np.nanmedian(np.where(counts > 0, means, np.nan), axis=1)[:, None]
+        local = threshold * np.maximum(level, np.nan_to_num(band_level, nan=level))
+        flags = ((means > local) & (means > critical * level) & (counts > 0)
                  & (rel_rms > relative))
         for ch in np.flatnonzero(flags.any(axis=0)):
             runs = _runs(flags[:, ch])
@@ -166,7 +173,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                     np.sum(np.abs(h[lines, ch]) ** 2, axis=1), 1e-300)
                 band = (float(f[0]), float(f[-1]))
                 name = arrays.channel_names[ch]
-                reason, peak = describe(name, f, ratio, band)
+                reason, peak = describe(name, f, ratio, band, c[lines, ch])
                 excess = float(np.mean(c[lines, ch]) / level)
                 if whole:     # the sensor is bad in this test: leave it out of every test
                     band, reason = (0.0, np.inf), f"{reason}; left out whole, in every test"
@@ -270,7 +277,7 @@ class Reconciled:
 
 def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
               user_exclusions: Sequence[Exclusion] = (), detect: bool = True,
-              rounds: int = 3) -> Reconciled:
+              rounds: int = 4) -> Reconciled:
     """Fit, leave out gross errors, reweight by the discrepancy term and refit.
 
     Parameters
@@ -288,7 +295,9 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
 
     excl = list(user_exclusions)
     masks = excluded_mask(problem, excl)
-    out = fit(without(problem, masks), max_evaluations)
+    # a short first fit: a gross error dominates the cost and slows the descent until it
+    # is left out, and the detection compares channels within a band, not with the model
+    out = fit(without(problem, masks), min(max_evaluations, FIRST_EVALUATIONS))
     first = out
     history = list(out.history)
     weighted = without(problem, masks)

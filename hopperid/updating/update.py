@@ -176,15 +176,25 @@ def _provenance_model(problem: UpdateProblem, theta: np.ndarray, logs: Sequence[
 
 
 def _structural_jacobian(problem: UpdateProblem, out: FitOutcome) -> np.ndarray:
-    """The FRF Jacobian of the parameters with the nuisance terms profiled out."""
+    """A square root ``R`` (``R^T R = J^T J``, same singular values and vectors as ``J``)
+    of the parameters' FRF information with the nuisance terms profiled out."""
     n_p = len(problem.free)
     j = out.frf_jacobian
-    if problem.n_nuisance == 0:
-        return j
-    js, jn = j[:, :n_p], j[:, n_p:]
-    pn = out.prior_jacobian[:, n_p:] if len(out.prior_jacobian) else np.zeros((0, jn.shape[1]))
-    a = jn.T @ jn + pn.T @ pn
-    return js - jn @ np.linalg.solve(a, jn.T @ js)
+    info = j.T @ j
+    if problem.n_nuisance:
+        pn = out.prior_jacobian[:, n_p:] if len(out.prior_jacobian) else np.zeros((0, j.shape[1] - n_p))
+        nn = info[n_p:, n_p:] + pn.T @ pn
+        info = info[:n_p, :n_p] - info[:n_p, n_p:] @ np.linalg.solve(nn, info[n_p:, :n_p])
+    evals, evecs = np.linalg.eigh(0.5 * (info + info.T))
+    return np.sqrt(np.clip(evals, 0, None))[:, None] * evecs.T
+
+
+def _structural(full: Uncertainty, n_p: int) -> Uncertainty:
+    """The parameters' block of a joint (parameters + nuisance) uncertainty."""
+    cov = full.covariance_log[:n_p, :n_p]
+    rel = full.relative_std[:n_p]
+    corr = full.correlation[:n_p, :n_p]
+    return Uncertainty(full.std[:n_p], rel, corr, cov, full.method)
 
 
 def _measurement(problem: UpdateProblem, theta: np.ndarray, cov: np.ndarray | None,
@@ -228,8 +238,7 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
     r, _ = frf_residuals(rec.problem, out.theta, jacobian=False)
     full = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem),
                                 len(out.theta), out.prior_jacobian)
-    unc = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem), n_p,
-                               out.prior_jacobian)
+    unc = _structural(full, n_p)
     model = problem.model if failed else _provenance_model(problem, theta[:n_p], logs, date)
     lm = linear_model(problem, theta)
     margins = margins_of(lm, operating_band_hz, required_margin)
