@@ -163,6 +163,39 @@ def plot_margins(margins: list[dict], settings: PipelineSettings, path: Path) ->
     return _save(fig, path)
 
 
+def true_parameters(doc: dict[str, Any]) -> dict[str, float]:
+    """The true parameters of a virtual-rig test: its logs' truth sidecars
+    (``LOG.truth.json``, :mod:`hopperid.rig.truth`); empty for lab data."""
+    import json
+
+    true: dict[str, float] = {}
+    for log in doc.get("inputs", {}).get("logs", []):
+        sidecar = Path(str(log.get("path", ""))).with_suffix(".truth.json")
+        if sidecar.is_file():
+            true.update(json.loads(sidecar.read_text(encoding="utf-8")).get("true_parameters", {}))
+    return true
+
+
+def plot_coverage(parameters: dict[str, dict], true: dict[str, float], path: Path) -> Path | None:
+    """``(updated - true) / std`` per parameter against +-2 (only parameters the truth sets
+    and the update determines); None if there is none."""
+    rows = [(n, (p["value"] - true[n]) / p["std"]) for n, p in parameters.items()
+            if n in true and p.get("std") and p.get("value") is not None]
+    if not rows:
+        return None
+    fig = Figure(figsize=(8, 2.8), layout="constrained")
+    ax = fig.subplots()
+    names, z = zip(*rows)
+    ax.axhspan(-2, 2, color="C2", alpha=0.15, label="within 2 std")
+    ax.bar(range(len(z)), z, color=["C0" if abs(v) <= 2 else "C3" for v in z])
+    ax.set_xticks(range(len(z)), [n.replace("support.", "") for n in names], fontsize=7)
+    ax.set_ylabel("(updated - true) / std")
+    ax.legend(fontsize=7)
+    ax.set_title(f"coverage against the rig's truth: {sum(abs(v) <= 2 for v in z)} of {len(z)} "
+                 "within 2 std")
+    return _save(fig, path)
+
+
 def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
     """Draw every plot the result has data for; return the PNG paths."""
     doc, arrays = result.document, result.arrays
@@ -176,7 +209,9 @@ def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) ->
         plots.append(plot_shapes(doc, out_dir / "mode_shapes.png"))
     if doc.get("margins"):
         plots.append(plot_margins(doc["margins"], settings, out_dir / "margins.png"))
-    return plots
+    coverage = plot_coverage((doc.get("update") or {}).get("parameters", {}), true_parameters(doc),
+                             out_dir / "coverage.png")
+    return plots + ([coverage] if coverage else [])
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:

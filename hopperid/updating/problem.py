@@ -283,6 +283,18 @@ def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
                          assemble(model, basis), dm, db, dc, lay)
 
 
+def reparametrized(problem: UpdateProblem, model: Model, free: Sequence) -> UpdateProblem:
+    """``problem``'s lines, weights and nuisance terms with other free parameters of
+    ``model`` (e.g. the fitted model and parameters that are not free yet; each column on
+    its own, so overlapping candidates are allowed)."""
+    params = tuple(free_parameters(model, [name])[0] for name in free)
+    derivs = [parameter_derivative(model, problem.basis, p.name) for p in params]
+    dm, db, dc = (np.array([d[k] for d in derivs]) for k in range(3))
+    return UpdateProblem(model, problem.basis, params, problem.tests, problem.band_hz,
+                         problem.weighting, 0.0, assemble(model, problem.basis), dm, db, dc,
+                         problem.nuisance)
+
+
 def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
     """M, B, C at ``theta = ln p`` (exact: the matrices are linear in every parameter)."""
     n_p = len(problem.free)

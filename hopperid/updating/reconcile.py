@@ -9,8 +9,9 @@ disagrees with the model far beyond its neighbours and the other channels there.
 that most channels share in a band is the model's, not a sensor's, and is not left out. Flagged blocks of a channel merge into one band (gaps of up to two blocks
 close); a channel flagged over most of the band (``whole_share``) is left out whole, in
 every test. A block must also be
-off by more than ``RELATIVE`` (5 %) rms relative to the model, so a lightly damped peak
-whose residuals are large only because its noise is small is not taken for a fault. Each exclusion says
+off by more than ``RELATIVE`` (5 %) rms relative to the model, and the model must predict
+more than the noise there, so a lightly damped peak whose residuals are large only because
+its noise is small, or a channel the test does not excite, is not taken for a fault. Each exclusion says
 what the misfit looks like, from the ratio measured / model on the channel: a resonance
 the model does not have (a peak of ``|ratio|``), a gain error (a flat ratio) or a misfit.
 
@@ -38,6 +39,9 @@ BLOCK_HZ = 1.0
 #: and its rms relative misfit ``|H_model - H| / |H_model|`` exceeds RELATIVE.
 THRESHOLD = 10.0
 RELATIVE = 0.05
+#: Channels left out automatically at most (more is the model's misfit, not sensors').
+MAX_CHANNELS = 2
+USER = "set by the user"
 #: Evaluations of the first (noise-weighted) fit before the first detection.
 FIRST_EVALUATIONS = 25
 
@@ -115,20 +119,26 @@ def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:
 
 
 def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float],
-             chi2: np.ndarray) -> tuple[str, float]:
-    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model`` and
-    the lines' squared residuals ``chi2`` (its peak is where the misfit is largest)."""
+             snr: np.ndarray) -> tuple[str, float]:
+    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model`` on
+    the lines where the model is well above the noise (``snr = |H_model|^2 / noise``)."""
     mag = np.abs(ratio)
-    k = int(np.argmax(np.convolve(chi2, np.ones(5) / 5, mode="same")))
-    peak = float(f[k])
+    width = min(5, len(f))
+    smooth = np.exp(np.convolve(np.log(np.maximum(mag, 1e-12)), np.ones(width) / width,
+                                mode="same"))
+    good = snr > 10 if np.any(snr > 10) else np.ones(len(f), bool)
+    top = int(np.argmax(np.where(good, smooth, -np.inf)))
     where = f"{band[0]:.1f}-{band[1]:.1f} Hz"
-    if mag[k] > 1.5 and np.ptp(np.unwrap(np.angle(ratio))) > 0.5 * np.pi:
-        return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
-                f"(measured/model {mag[k]:.2g}, phase swinging {np.degrees(np.ptp(np.unwrap(np.angle(ratio)))):.0f} deg): "
+    swing = np.degrees(np.ptp(np.unwrap(np.angle(ratio))))
+    if smooth[top] > 1.5 and swing > 90:
+        return (f"{channel} disagrees with the model in {where}, most near {f[top]:.1f} Hz "
+                f"(measured/model {smooth[top]:.2g}, phase swinging {swing:.0f} deg): "
                 "a resonance that the model does not have (e.g. a local panel or mounting "
-                "resonance under the sensor)", peak)
-    if (abs(np.log(np.median(mag))) > 0.05
-            and np.std(np.log(np.maximum(mag, 1e-12))) < 0.3 * abs(np.log(np.median(mag)))):
+                "resonance under the sensor)", float(f[top]))
+    k = int(np.argmax(np.where(good, np.abs(np.log(smooth)), -np.inf)))
+    peak = float(f[k])
+    level = np.log(max(float(np.median(mag)), 1e-12))
+    if abs(level) > 0.05 and np.std(np.log(np.maximum(mag, 1e-12))) < 0.3 * abs(level):
         return (f"{channel} is off by a nearly constant factor {np.median(mag):.3g} in {where}: a "
                 "gain error (miswired, mislabelled or damaged sensor)", peak)
     return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
@@ -137,8 +147,10 @@ def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, 
 
 def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BLOCK_HZ,
                  threshold: float = THRESHOLD, whole_share: float = 0.6,
-                 relative: float = RELATIVE) -> list[Exclusion]:
-    """Channels and bands whose residuals stand out (module docstring)."""
+                 relative: float = RELATIVE, max_channels: int = 2) -> list[Exclusion]:
+    """Channels and bands whose residuals stand out (module docstring); at most the
+    ``max_channels`` worst channels per call (a misfit spread over many channels is the
+    model's: it stays in the fit and in the reported misfit)."""
     found = []
     for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta), predicted(problem, theta)):
         used = np.any(arrays.weight > 0, axis=2)
@@ -155,10 +167,14 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
         np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
         rel_rms = np.sqrt(num / np.maximum(den, 1e-300))
+        noise = np.zeros((n_b, c.shape[1]))
+        with np.errstate(divide="ignore"):
+            var = np.where(arrays.weight > 0, 2.0 / arrays.weight ** 2, 0.0)
+        np.add.at(noise, block, np.where(used, np.sum(var, axis=2), 0.0))
         band_level = np.nanmedian(np.where(counts > 0, means, np.nan), axis=1)[:, None]
         local = threshold * np.maximum(level, np.nan_to_num(band_level, nan=level))
         flags = ((means > local) & (means > critical * level) & (counts > 0)
-                 & (rel_rms > relative))
+                 & (rel_rms > relative) & (den > noise))
         for ch in np.flatnonzero(flags.any(axis=0)):
             runs = _runs(flags[:, ch])
             whole = sum(b - a + 1 for a, b in runs) >= whole_share * n_b
@@ -173,13 +189,16 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                     np.sum(np.abs(h[lines, ch]) ** 2, axis=1), 1e-300)
                 band = (float(f[0]), float(f[-1]))
                 name = arrays.channel_names[ch]
-                reason, peak = describe(name, f, ratio, band, c[lines, ch])
+                snr = np.sum(np.abs(h[lines, ch]) ** 2, axis=1) / np.maximum(
+                    np.sum(var[lines, ch], axis=1), 1e-300)
+                reason, peak = describe(name, f, ratio, band, snr)
                 excess = float(np.mean(c[lines, ch]) / level)
                 if whole:     # the sensor is bad in this test: leave it out of every test
                     band, reason = (0.0, np.inf), f"{reason}; left out whole, in every test"
                 found.append(Exclusion("*" if whole else arrays.name, name, band, reason,
                                        peak, excess))
-    return found
+    ranked = list(dict.fromkeys(e.channel for e in sorted(found, key=lambda e: -e.excess)))
+    return [e for e in found if e.channel in ranked[:max_channels]]
 
 
 def merged(exclusions: Sequence[Exclusion]) -> list[Exclusion]:
@@ -303,7 +322,9 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
     weighted = without(problem, masks)
     found: list[Discrepancy] = []
     for _ in range(rounds):
-        new = gross_errors(without(problem, masks), out.theta) if detect else []
+        left = MAX_CHANNELS - len({e.channel for e in excl if e.reason != USER})
+        new = (gross_errors(without(problem, masks), out.theta, max_channels=left)
+               if detect and left > 0 else [])
         excl = merged(excl + new)
         masks = excluded_mask(problem, excl)
         weighted, found = discrepancy(problem, out.theta, masks)
@@ -337,4 +358,66 @@ def parse_exclusion(text: str) -> Exclusion:
         raise UpdateError(f"exclusion {text!r}: expected CHANNEL[:LO-HI] (e.g. s3.z:38-44)") from None
     if not channel or lo > hi:
         raise UpdateError(f"exclusion {text!r}: expected CHANNEL[:LO-HI] with LO <= HI [Hz]")
-    return Exclusion("*", channel, (lo, hi), "set by the user")
+    return Exclusion("*", channel, (lo, hi), USER)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A parameter that is not free now and how much freeing it would lower the cost.
+
+    Attributes
+    ----------
+    name : str
+    reduction : float
+        Predicted drop of ``0.5 sum r^2`` (first order, the free parameters re-fitted)
+        as a fraction of the cost now.
+    """
+
+    name: str
+    reduction: float
+
+
+def _candidates(problem: UpdateProblem) -> list[str]:
+    from hopperid.model.parameters import parameter_names, resolve
+
+    taken = {(t.kind, t.index, t.attr, t.axis) for n in problem.names
+             for t in resolve(problem.model, n)}
+    out = []
+    for name in parameter_names(problem.model):
+        targets = {(t.kind, t.index, t.attr, t.axis) for t in resolve(problem.model, name)}
+        # a member of a free group is a candidate (freeing it splits the group); a group
+        # holding a free parameter, a free parameter itself and inertia products are not
+        if (name not in problem.names and "J_" not in name
+                and (len(targets) == 1 or not targets & taken)):
+            out.append(name)
+    return out
+
+
+def cost_sensitivity(problem: UpdateProblem, theta: np.ndarray, jacobian: np.ndarray,
+                     prior_jacobian: np.ndarray, top: int = 3) -> tuple[Candidate, ...]:
+    """The non-free stiffness, damping and mass parameters that would lower the misfit most.
+
+    For candidate ``k`` with FRF-residual column ``j_k`` (at the fit, nuisance terms
+    included), ``j_k`` is projected off the columns already free (``P j_k``) and the
+    first-order drop of the cost is ``(j_k^T P r)^2 / (2 |P j_k|^2)`` — the cost's
+    sensitivity to freeing it. A member of a free group is a candidate (freeing it splits
+    the group); inertia products are not.
+    """
+    from hopperid.model.parameters import set_parameters
+    from hopperid.updating.problem import frf_residuals, reparametrized
+
+    names = _candidates(problem)
+    if not names:
+        return ()
+    n_p = len(problem.free)
+    fitted = set_parameters(problem.model, dict(zip(problem.names, np.exp(theta[:n_p]))))
+    cand = reparametrized(problem, fitted, names)
+    th = np.concatenate([cand.theta0[:len(names)], theta[n_p:]])
+    r, jc = frf_residuals(cand, th)
+    jc = jc[:, :len(names)]
+    a = jacobian.T @ jacobian + prior_jacobian.T @ prior_jacobian
+    proj = jc - jacobian @ np.linalg.solve(a, jacobian.T @ jc)
+    gain = (proj.T @ r) ** 2 / np.maximum(2 * np.sum(proj ** 2, axis=0), 1e-300)
+    cost = 0.5 * float(r @ r)
+    order = np.argsort(-gain)[:top]
+    return tuple(Candidate(names[k], float(gain[k] / cost)) for k in order if gain[k] > 0)

@@ -254,6 +254,12 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
                                          full.covariance_log[n_p:, n_p:], flag_gain)
     status = "failed" if failed else ("best-effort" if off else "reconciled")
     misfit = _misfit_text(rec, off)
+    if off:
+        cands = rc.cost_sensitivity(rec.problem, out.theta, out.frf_jacobian, out.prior_jacobian)
+        if cands:
+            misfit += (" Freeing these would lower the misfit most (first-order share of the "
+                       "cost): " + ", ".join(f"{c.name} {100 * c.reduction:.0f} %" for c in cands)
+                       + ".")
     text = verdict(failed is None, failed or out.message.rstrip("."), stats, determined,
                    ident.statement, margins, operating_band_hz)
     if not failed:
