@@ -118,24 +118,41 @@ def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:
     return [(a, b) for a, b in runs]
 
 
+def local_resonance(f: np.ndarray, ratio: np.ndarray, weight: np.ndarray
+                    ) -> tuple[float, float, float]:
+    """Best base-excited SDOF ``g T(f; f_n, zeta)`` through ``ratio = measured / model``
+    (weighted least squares over a grid of ``f_n`` in the band and ``zeta``, ``g``
+    linear): returns ``(f_n [Hz], zeta, share of the weighted variance it explains)``."""
+    s = 2j * np.pi * f
+    best = (float("nan"), float("nan"), 0.0)
+    total = float(np.sum(weight * np.abs(ratio - np.sum(weight * ratio) / np.sum(weight)) ** 2))
+    for zeta in (0.005, 0.01, 0.02, 0.05, 0.1):
+        for fn in np.linspace(f[0], f[-1], min(400, 4 * len(f))):
+            w = 2 * np.pi * fn
+            t = (2 * zeta * w * s + w * w) / (s * s + 2 * zeta * w * s + w * w)
+            g = np.sum(weight * np.conj(t) * ratio) / np.sum(weight * np.abs(t) ** 2)
+            share = 1.0 - float(np.sum(weight * np.abs(ratio - g * t) ** 2)) / max(total, 1e-300)
+            if share > best[2]:
+                best = (float(fn), zeta, share)
+    return best
+
+
 def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float],
              snr: np.ndarray) -> tuple[str, float]:
-    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model`` on
-    the lines where the model is well above the noise (``snr = |H_model|^2 / noise``)."""
-    mag = np.abs(ratio)
-    width = min(5, len(f))
-    smooth = np.exp(np.convolve(np.log(np.maximum(mag, 1e-12)), np.ones(width) / width,
-                                mode="same"))
-    good = snr > 10 if np.any(snr > 10) else np.ones(len(f), bool)
-    top = int(np.argmax(np.where(good, smooth, -np.inf)))
+    """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model``
+    weighted by ``snr = |H_model|^2 / noise`` (the ratio's precision): a local resonance
+    when a base-excited SDOF explains most of it (:func:`local_resonance`), a gain error
+    when it is flat, else a misfit at its largest deviation."""
     where = f"{band[0]:.1f}-{band[1]:.1f} Hz"
-    swing = np.degrees(np.ptp(np.unwrap(np.angle(ratio))))
-    if smooth[top] > 1.5 and swing > 90:
-        return (f"{channel} disagrees with the model in {where}, most near {f[top]:.1f} Hz "
-                f"(measured/model {smooth[top]:.2g}, phase swinging {swing:.0f} deg): "
-                "a resonance that the model does not have (e.g. a local panel or mounting "
-                "resonance under the sensor)", float(f[top]))
-    k = int(np.argmax(np.where(good, np.abs(np.log(smooth)), -np.inf)))
+    weight = snr / (1.0 + snr)
+    fn, zeta, share = local_resonance(f, ratio, weight) if len(f) > 8 else (np.nan, np.nan, 0.0)
+    if share > 0.5 and band[0] < fn < band[1]:
+        return (f"{channel} disagrees with the model in {where}, most near {fn:.1f} Hz: a "
+                f"resonance that the model does not have (a local panel or mounting "
+                f"resonance under the sensor fits it: {fn:.1f} Hz, {100 * zeta:g} % damping)",
+                fn)
+    mag = np.abs(ratio)
+    k = int(np.argmax(weight * np.abs(np.log(np.maximum(mag, 1e-12)))))
     peak = float(f[k])
     level = np.log(max(float(np.median(mag)), 1e-12))
     if abs(level) > 0.05 and np.std(np.log(np.maximum(mag, 1e-12))) < 0.3 * abs(level):
@@ -199,6 +216,58 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                                        peak, excess))
     ranked = list(dict.fromkeys(e.channel for e in sorted(found, key=lambda e: -e.excess)))
     return [e for e in found if e.channel in ranked[:max_channels]]
+
+
+def _stale(problem: UpdateProblem, theta: np.ndarray,
+           exclusions: Sequence[Exclusion], threshold: float = THRESHOLD) -> list[Exclusion]:
+    """Automatic exclusions whose lines no longer stand out against the fit at ``theta``
+    (mean squared noise-normalised residual below ``threshold`` times the test's median)."""
+    plain = without(problem, [np.zeros(a.H.shape[:2], bool) for a in problem.tests])
+    stale = []
+    chi = _chi2_lines(plain, theta)
+    for e in exclusions:
+        if e.reason == USER:
+            continue
+        worst = 0.0
+        for arrays, c in zip(plain.tests, chi):
+            if e.test in ("*", arrays.name) and e.channel in arrays.channel_names:
+                ch = arrays.channel_names.index(e.channel)
+                f = arrays.frequency_hz
+                lines = (f >= e.band_hz[0]) & (f <= e.band_hz[1])
+                if lines.any():
+                    worst = max(worst, float(np.mean(c[lines, ch]) / np.median(c)))
+        if worst < threshold:
+            stale.append(e)
+    return stale
+
+
+def redescribe(problem: UpdateProblem, theta: np.ndarray,
+               exclusions: Sequence[Exclusion]) -> list[Exclusion]:
+    """The automatic exclusions described again against the final fit (the first fit,
+    still pulled by the gross errors, can misplace them)."""
+    out = []
+    for e in exclusions:
+        if e.reason == USER:
+            out.append(e)
+            continue
+        for arrays, h in zip(problem.tests, predicted(problem, theta)):
+            if e.test in ("*", arrays.name) and e.channel in arrays.channel_names:
+                ch = arrays.channel_names.index(e.channel)
+                f = arrays.frequency_hz
+                lines = (f >= e.band_hz[0]) & (f <= e.band_hz[1])
+                var = arrays.sigma2[lines, ch] if arrays.sigma2 is not None else np.ones(h[lines, ch].shape)
+                ratio = np.sum(arrays.H[lines, ch] * np.conj(h[lines, ch]), axis=1) / np.maximum(
+                    np.sum(np.abs(h[lines, ch]) ** 2, axis=1), 1e-300)
+                snr = np.sum(np.abs(h[lines, ch]) ** 2, axis=1) / np.maximum(np.sum(2 * var, axis=1), 1e-300)
+                band = (float(f[lines][0]), float(f[lines][-1]))
+                reason, peak = describe(e.channel, f[lines], ratio, band, snr)
+                if e.test == "*":
+                    reason += "; left out whole, in every test"
+                out.append(replace(e, reason=reason, peak_hz=peak))
+                break
+        else:
+            out.append(e)
+    return out
 
 
 def merged(exclusions: Sequence[Exclusion]) -> list[Exclusion]:
@@ -333,6 +402,13 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
                     for k, it in enumerate(out.history)]
         if not new:
             break
+    readmit = _stale(problem, out.theta, excl) if detect else []
+    if readmit:          # exclusions the first, distorted fits made that the final one does not need
+        excl = [e for e in excl if e not in readmit]
+        masks = excluded_mask(problem, excl)
+        weighted, found = discrepancy(problem, out.theta, masks)
+        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        history += [replace(it, evaluation=len(history) + k) for k, it in enumerate(out.history)]
     # costs of earlier rounds are under other weights: only the last round's iterates count
     last = len(history) - len(out.history)
     history = [replace(it, accepted=False) if k < last else it for k, it in enumerate(history)]
@@ -343,7 +419,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
     r, _ = frf_residuals(plain, out.theta, jacobian=False)
     n_used = int(sum(np.count_nonzero(a.weight) for a in plain.tests)) * 2
     s2 = float(r @ r) / max(n_used - len(out.theta), 1)
-    return Reconciled(weighted, out, tuple(excl), tuple(found), s2)
+    return Reconciled(weighted, out, tuple(redescribe(problem, out.theta, excl)), tuple(found), s2)
 
 
 def parse_exclusion(text: str) -> Exclusion:
