@@ -6,7 +6,14 @@ precision of the Gaussian priors and the Tikhonov term (a Laplace approximation;
 priors it is the classic ``cov = s^2 (J^T J)^-1``). The inverse is taken in the determined
 subspace (eigenvalues above ``rtol^2`` of the largest): a parameter with a component in
 the undetermined subspace gets an infinite standard deviation. ``std_p = p std_theta`` to
-first order.
+first order (:func:`parameter_uncertainty`).
+
+The update reports :func:`sandwich_uncertainty` instead: a delete-one-block jackknife over
+frequency blocks of each test, which holds what the noise variance alone misses —
+correlation between neighbouring lines and channels, leakage and bias that show in the
+residuals, the error of the variance estimate and the misfit. Its calibration is checked
+against the virtual rig's truth in ``benchmarks/bench_coverage.py`` and
+``tests/acceptance/test_coverage.py``.
 """
 
 from __future__ import annotations
@@ -76,7 +83,14 @@ def parameter_uncertainty(theta: np.ndarray, frf_jacobian: np.ndarray,
                        "laplace" if laplace else "least-squares")
 
 
-def cluster_ids(problem, block_hz: float = 1.0) -> np.ndarray:
+#: Width of the jackknife's frequency blocks [Hz]: wide enough to hold a mode's whole peak
+#: and its neighbourhood (the half-power bandwidth of the hopper's modes is up to ~0.5 Hz,
+#: and errors that shift or reshape a peak act on every line of it together), so that the
+#: errors that move a parameter fall in one block; about 10 blocks per 2-45 Hz test.
+CLUSTER_HZ = 4.0
+
+
+def cluster_ids(problem, block_hz: float = CLUSTER_HZ) -> np.ndarray:
     """Cluster of each FRF residual row: its test and frequency block (every channel and
     reference of a block together, real and imaginary parts alike)."""
     ids, offset = [], 0

@@ -29,7 +29,8 @@ from hopperid.updating.problem import FrfTest, UpdateProblem, build_problem, \
     frf_residuals, frf_test_from_estimate, linear_model
 from hopperid.updating.report import ModeChange, compare_modes, frf_error_db, margins_of, \
     verdict
-from hopperid.updating.uncertainty import Uncertainty, cluster_ids, sandwich_uncertainty
+from hopperid.updating.uncertainty import CLUSTER_HZ, Uncertainty, cluster_ids, \
+    sandwich_uncertainty
 
 
 @dataclass(frozen=True)
@@ -236,7 +237,7 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
     ident = assess_identifiability(rec.problem, out.theta[:n_p], _structural_jacobian(rec.problem, out),
                                    out.residual_variance)
     r, _ = frf_residuals(rec.problem, out.theta, jacobian=False)
-    full = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem),
+    full = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem, CLUSTER_HZ),
                                 len(out.theta), out.prior_jacobian)
     unc = _structural(full, n_p)
     model = problem.model if failed else _provenance_model(problem, theta[:n_p], logs, date)
