@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
@@ -86,4 +88,26 @@ def update_from_identification(identification: Identification, model: Model,
     """Update ``model`` to the FRFs of identified tests (see :func:`update_from_frfs`)."""
     pairs = [(t.measurement, t.frf) for t in identification.tests]
     band = identification.band_hz if band_hz is None else tuple(band_hz)
-    return update_from_frfs(pairs, model, free, band_hz=band, **options)
+    result = update_from_frfs(pairs, model, free, band_hz=band, **options)
+    return with_unpaired_modes(result, identification.modes)
+
+
+def with_unpaired_modes(result: UpdateResult, modes, share: float = 0.03) -> UpdateResult:
+    """Each automatic exclusion with the identified modes that pair with no model mode
+    within ``share`` of its frequency ("an unpaired mode at 40.8 Hz was identified there")."""
+    from dataclasses import replace
+
+    notes, exclusions = [], []
+    for e in result.exclusions:
+        near = [m.frequency_hz for m in modes if m.model_mode is None and np.isfinite(e.peak_hz)
+                and abs(m.frequency_hz / e.peak_hz - 1) <= share]
+        if near:
+            text = f"an unpaired mode at {near[0]:.2f} Hz was identified there"
+            e = replace(e, reason=f"{e.reason}; {text}")
+            notes.append(f"{e.channel}: {text}.")
+        exclusions.append(e)
+    if not notes:
+        return result
+    extra = " " + " ".join(notes)
+    return replace(result, exclusions=tuple(exclusions), misfit=result.misfit + extra,
+                   verdict=result.verdict + extra)

@@ -241,32 +241,38 @@ def _stale(problem: UpdateProblem, theta: np.ndarray,
     return stale
 
 
+def _channel_view(arrays, h: np.ndarray, e: Exclusion):
+    """Lines, measured/model ratio and SNR of an exclusion's channel in one test."""
+    ch = arrays.channel_names.index(e.channel)
+    f = arrays.frequency_hz
+    lines = (f >= e.band_hz[0]) & (f <= e.band_hz[1])
+    var = arrays.sigma2[lines, ch] if arrays.sigma2 is not None else np.ones(h[lines, ch].shape)
+    hm = h[lines, ch]
+    ratio = np.sum(arrays.H[lines, ch] * np.conj(hm), axis=1) / np.maximum(
+        np.sum(np.abs(hm) ** 2, axis=1), 1e-300)
+    snr = np.sum(np.abs(hm) ** 2, axis=1) / np.maximum(np.sum(2 * var, axis=1), 1e-300)
+    return f[lines], ratio, snr
+
+
 def redescribe(problem: UpdateProblem, theta: np.ndarray,
                exclusions: Sequence[Exclusion]) -> list[Exclusion]:
     """The automatic exclusions described again against the final fit (the first fit,
-    still pulled by the gross errors, can misplace them)."""
+    still pulled by the gross errors, can misplace them), in the test that excites the
+    channel most when the exclusion holds for every test."""
     out = []
+    views = list(zip(problem.tests, predicted(problem, theta)))
     for e in exclusions:
-        if e.reason == USER:
+        found = [_channel_view(a, h, e) for a, h in views
+                 if e.reason != USER and e.test in ("*", a.name) and e.channel in a.channel_names]
+        found = [v for v in found if len(v[0])]
+        if not found:
             out.append(e)
             continue
-        for arrays, h in zip(problem.tests, predicted(problem, theta)):
-            if e.test in ("*", arrays.name) and e.channel in arrays.channel_names:
-                ch = arrays.channel_names.index(e.channel)
-                f = arrays.frequency_hz
-                lines = (f >= e.band_hz[0]) & (f <= e.band_hz[1])
-                var = arrays.sigma2[lines, ch] if arrays.sigma2 is not None else np.ones(h[lines, ch].shape)
-                ratio = np.sum(arrays.H[lines, ch] * np.conj(h[lines, ch]), axis=1) / np.maximum(
-                    np.sum(np.abs(h[lines, ch]) ** 2, axis=1), 1e-300)
-                snr = np.sum(np.abs(h[lines, ch]) ** 2, axis=1) / np.maximum(np.sum(2 * var, axis=1), 1e-300)
-                band = (float(f[lines][0]), float(f[lines][-1]))
-                reason, peak = describe(e.channel, f[lines], ratio, band, snr)
-                if e.test == "*":
-                    reason += "; left out whole, in every test"
-                out.append(replace(e, reason=reason, peak_hz=peak))
-                break
-        else:
-            out.append(e)
+        f, ratio, snr = max(found, key=lambda v: float(np.sum(v[2])))
+        reason, peak = describe(e.channel, f, ratio, (float(f[0]), float(f[-1])), snr)
+        if e.test == "*":
+            reason += "; left out whole, in every test"
+        out.append(replace(e, reason=reason, peak_hz=peak))
     return out
 
 
