@@ -91,9 +91,10 @@ class _Cached:
         self.history: list[Iterate] = []
         self.best = np.inf
 
-    def residuals(self, theta: np.ndarray) -> np.ndarray:
-        r, j = residuals(self.problem, theta)
-        self.theta, self.jac, self.r = theta.copy(), j, r
+    def residuals(self, theta: np.ndarray, jacobian: bool = True) -> np.ndarray:
+        r, j = residuals(self.problem, theta, jacobian)
+        if jacobian:
+            self.theta, self.jac, self.r = theta.copy(), j, r
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
         accepted = cost < self.best
         self.best = min(self.best, cost)
@@ -134,9 +135,11 @@ def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi
             lam *= 10.0
             continue
         trial = np.clip(theta + step, lo, hi)
-        r_new = cached.residuals(trial)
+        r_new = cached.residuals(trial, jacobian=False)   # the Jacobian only if accepted
         cost_new = 0.5 * float(r_new @ r_new) if np.all(np.isfinite(r_new)) else np.inf
         if cost_new < cost:
+            cached.theta, cached.jac, cached.r = (trial.copy(),
+                                                  residuals(cached.problem, trial)[1], r_new)
             done = (cost - cost_new <= tolerance * cost
                     or np.max(np.abs(trial - theta)) <= tolerance * (1 + np.max(np.abs(theta))))
             theta, r, j, cost = trial, r_new, cached.jac, cost_new
