@@ -13,26 +13,17 @@ from __future__ import annotations
 import contextlib
 import io
 import sys
-import time
 import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench_updating import _best  # noqa: E402  (benchmarks/ is on sys.path when run)
 from hopperid.cli import main as cli  # noqa: E402
 from hopperid.ingest import load_setup  # noqa: E402
 from hopperid.model import read_model  # noqa: E402
 from hopperid.pipeline.update import update_from_logs  # noqa: E402
 from tests.acceptance.coverage import MODEL_FILE, SHARED, _setup_path, logs, rig  # noqa: E402
-
-
-def _best(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -45,7 +36,7 @@ def main() -> None:
 
     def command():
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            assert cli(args + ["--force"] if "--force" in sys.argv else args) == 0
+            assert cli(args) == 0
 
     model, setup = read_model(MODEL_FILE), load_setup(_setup_path())
 
