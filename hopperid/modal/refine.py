@@ -39,8 +39,9 @@ class RefinedPoles:
     fit : LsfdResult
         Residues, residual terms and reconstruction at the refined poles.
     pole_std_rad_s : ndarray, shape (n_modes, 2)
-        Linearised standard deviations of ``(Re lambda, Im lambda)`` [rad/s], scaled by the
-        fitted residual variance.
+        Standard deviations of ``(Re lambda, Im lambda)`` [rad/s]: the larger of the
+        linearised one (scaled by the fitted residual variance) and a delete-one-block
+        jackknife over blocks of lines (see :func:`_pole_std`).
     cost_start, cost_end : float
         Weighted cost before and after [-].
     n_iterations : int
@@ -137,17 +138,35 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
         raise IdentificationError(
             f"refine_poles: refinement diverged (poles {np.round(new, 3)} rad/s)")
     fit = fit_at(fb, Hb, w, new)
-    return RefinedPoles(fit, _pole_std(sol), float(np.sum(prob.residual(x0) ** 2)),
+    return RefinedPoles(fit, _pole_std(sol, int(mask.sum())), float(np.sum(prob.residual(x0) ** 2)),
                         float(2 * sol.cost), int(sol.nfev))
 
 
-def _pole_std(sol) -> np.ndarray:
-    """Linearised std of the iterated parameters from the final Jacobian."""
-    J = sol.jac
+#: Lines per block of the cluster-robust std: longer than the correlation between
+#: neighbouring lines of windowed or smoothed FRF estimates, far shorter than a peak.
+BLOCK_LINES = 8
+
+
+def _pole_std(sol, n_lines: int) -> np.ndarray:
+    """Std of the iterated parameters: the larger of the linearised ``s^2 (J^T J)^-1`` and
+    a delete-one-block jackknife over blocks of :data:`BLOCK_LINES` lines (every output and
+    input of a block together), which holds what the per-line variance misses: correlation
+    between neighbouring lines and channels and misfit that varies along the band."""
+    J, r = sol.jac, sol.fun
     dof = max(J.shape[0] - J.shape[1], 1)
     s2 = 2 * sol.cost / dof
     try:
-        cov = np.linalg.inv(J.T @ J) * s2
+        a_inv = np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         return np.full((J.shape[1] // 2, 2), np.nan)
-    return np.sqrt(np.clip(np.diag(cov), 0, None)).reshape(-1, 2)
+    block = np.arange(J.shape[0]) % (2 * n_lines) % n_lines // BLOCK_LINES
+    a = J.T @ J
+    order = np.argsort(block, kind="stable")
+    steps = []
+    for rows in np.split(order, np.flatnonzero(np.diff(block[order])) + 1):   # jackknife
+        jb, rb = J[rows], r[rows]
+        steps.append(np.linalg.lstsq(a - jb.T @ jb, jb.T @ rb, rcond=None)[0])
+    d = np.array(steps)
+    robust = (len(d) - 1) / max(len(d), 1) * (d.T @ d)
+    var = np.maximum(np.diag(a_inv) * s2, np.diag(robust))
+    return np.sqrt(np.clip(var, 0, None)).reshape(-1, 2)
