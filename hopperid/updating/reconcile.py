@@ -147,10 +147,11 @@ def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, 
     weight = snr / (1.0 + snr)
     fn, zeta, share = local_resonance(f, ratio, weight) if len(f) > 8 else (np.nan, np.nan, 0.0)
     if share > 0.5 and band[0] < fn < band[1]:
-        return (f"{channel} disagrees with the model in {where}, most near {fn:.1f} Hz: a "
-                f"resonance that the model does not have (a local panel or mounting "
-                f"resonance under the sensor fits it: {fn:.1f} Hz, {100 * zeta:g} % damping)",
-                fn)
+        lo, hi = fn * (1 - max(zeta, 0.01)), fn * (1 + max(zeta, 0.01))
+        return (f"{channel} disagrees with the model in {where}, most near {fn:.1f} Hz "
+                f"({lo:.1f}-{hi:.1f} Hz): a resonance that the model does not have (a local "
+                f"panel or mounting resonance under the sensor fits it: {fn:.1f} Hz, "
+                f"{100 * zeta:g} % damping)", fn)
     mag = np.abs(ratio)
     k = int(np.argmax(weight * np.abs(np.log(np.maximum(mag, 1e-12)))))
     peak = float(f[k])
