@@ -27,7 +27,7 @@ PENALTY = 1e3
 def violation(model, basis) -> float:
     """Sum of the relative violations of clearance and settling (0 when both are met)."""
     modes = modal_analysis(assemble(model, basis))
-    f = modes.damped_natural_frequency_hz
+    f = modes.frequency_hz
     rate = modes.damping_ratio * 2 * np.pi * f
     lo, hi = BAND[0] * (1 - CLEARANCE), BAND[1] * (1 + CLEARANCE)
     clear = np.minimum(np.maximum(f / lo - 1, 0), np.maximum(1 - f / hi, 0))

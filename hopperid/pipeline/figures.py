@@ -296,3 +296,23 @@ def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_rat
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.set_title(f"resonance margins of the {which} model (green: clear, red: too close)")
     return save(fig, path)
+
+
+def plot_coverage(parameters: dict[str, dict], true: dict[str, float], path: Path) -> Path | None:
+    """``(updated - true) / std`` per parameter against +-2 (only parameters the truth sets
+    and the update determines); None if there is none."""
+    rows = [(n, (p["value"] - true[n]) / p["std"]) for n, p in parameters.items()
+            if n in true and p.get("std") and p.get("value") is not None]
+    if not rows:
+        return None
+    fig = Figure(figsize=(8, 2.8), layout="constrained")
+    ax = fig.subplots()
+    names, z = zip(*rows)
+    ax.axhspan(-2, 2, color="C2", alpha=0.15, label="within 2 std")
+    ax.bar(range(len(z)), z, color=["C0" if abs(v) <= 2 else "C3" for v in z])
+    ax.set_xticks(range(len(z)), [n.replace("support.", "") for n in names], fontsize=7)
+    ax.set_ylabel("(updated - true) / std")
+    ax.legend(fontsize=7)
+    ax.set_title(f"coverage against the rig's truth: {sum(abs(v) <= 2 for v in z)} of {len(z)} "
+                 "within 2 std")
+    return save(fig, path)

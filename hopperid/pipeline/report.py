@@ -97,6 +97,19 @@ def _axis(exc: Any, chain: Any) -> str:
     return exc.fields[0].rsplit(".", 1)[-1] if exc.fields else "x"
 
 
+def true_parameters(doc: dict[str, Any]) -> dict[str, float]:
+    """The true parameters of a virtual-rig test: its logs' truth sidecars
+    (``LOG.truth.json``, :mod:`hopperid.rig.truth`); empty for lab data."""
+    import json
+
+    true: dict[str, float] = {}
+    for log in doc.get("inputs", {}).get("logs", []):
+        sidecar = Path(str(log.get("path", ""))).with_suffix(".truth.json")
+        if sidecar.is_file():
+            true.update(json.loads(sidecar.read_text(encoding="utf-8")).get("true_parameters", {}))
+    return true
+
+
 def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
     """Draw every plot the result has data for; return the PNG paths."""
     from hopperid.pipeline import figures
@@ -128,7 +141,9 @@ def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) ->
         plots.append(figures.plot_margins(doc["margins"], settings.margins.band_hz,
                                           settings.margins.required_ratio,
                                           out_dir / "margins.png", which))
-    return plots
+    coverage = figures.plot_coverage((doc.get("update") or {}).get("parameters", {}),
+                                     true_parameters(doc), out_dir / "coverage.png")
+    return plots + ([coverage] if coverage else [])
 
 
 def _frf_name(info: dict[str, Any], key: str) -> str:

@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
@@ -13,6 +15,7 @@ from hopperid.model import Model, assemble, build_basis
 from hopperid.pipeline.frfs import stabilized_variance
 from hopperid.pipeline.identify import Identification
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
+from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
 
@@ -25,11 +28,17 @@ def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]
     puts it.
     """
     tests = [frf_test_from_estimate(f"{m.sources[0]}:{'+'.join(m.input_names)}", estimate,
-                                    m.input_vectors, m.sensors, stabilized_variance(estimate))
+                                    m.input_vectors, m.sensors, stabilized_variance(estimate),
+                                    m.channel_names)
              for m, estimate in pairs]
     if not tests:
         raise UpdateError("no test to update on")
     return tests
+
+
+def tolerances(setup: TestSetup) -> dict[str, Tolerance]:
+    """The setup's declared sensor tolerances: priors of the update's gains and delays."""
+    return {s.name: Tolerance(s.sensitivity_tolerance, s.delay_tolerance_s) for s in setup.sensors}
 
 
 def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
@@ -51,7 +60,7 @@ def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Mo
     if band[1] <= lo or band[0] >= hi:
         raise UpdateError(f"band {band[0]:g}-{band[1]:g} Hz is outside the data "
                           f"({lo:g}-{hi:g} Hz)")
-    kwargs = dict(options)
+    kwargs = {"tolerances": True, **options}
     if operating_band_hz is not None:
         kwargs["operating_band_hz"] = tuple(operating_band_hz)
     logs = [s for m, _ in pairs for s in m.sources]
@@ -72,6 +81,7 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     for log in logs:
         m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
         pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
+    options.setdefault("tolerances", tolerances(setup))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 
 
@@ -81,4 +91,26 @@ def update_from_identification(identification: Identification, model: Model,
     """Update ``model`` to the FRFs of identified tests (see :func:`update_from_frfs`)."""
     pairs = [(t.measurement, t.frf) for t in identification.tests]
     band = identification.band_hz if band_hz is None else tuple(band_hz)
-    return update_from_frfs(pairs, model, free, band_hz=band, **options)
+    result = update_from_frfs(pairs, model, free, band_hz=band, **options)
+    return with_unpaired_modes(result, identification.modes)
+
+
+def with_unpaired_modes(result: UpdateResult, modes, share: float = 0.03) -> UpdateResult:
+    """Each automatic exclusion with the identified modes that pair with no model mode
+    within ``share`` of its frequency ("an unpaired mode at 40.8 Hz was identified there")."""
+    from dataclasses import replace
+
+    notes, exclusions = [], []
+    for e in result.exclusions:
+        near = [m.frequency_hz for m in modes if m.model_mode is None and np.isfinite(e.peak_hz)
+                and abs(m.frequency_hz / e.peak_hz - 1) <= share]
+        if near:
+            text = f"an unpaired mode at {near[0]:.2f} Hz was identified there"
+            e = replace(e, reason=f"{e.reason}; {text}")
+            notes.append(f"{e.channel}: {text}.")
+        exclusions.append(e)
+    if not notes:
+        return result
+    extra = " " + " ".join(notes)
+    return replace(result, exclusions=tuple(exclusions), misfit=result.misfit + extra,
+                   verdict=result.verdict + extra)

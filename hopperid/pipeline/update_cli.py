@@ -15,6 +15,7 @@ from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
 from hopperid.pipeline.settings import MarginSettings, UpdateSettings
 from hopperid.pipeline.update import update_from_logs
+from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import result_json, write_updated_model
 
 
@@ -39,7 +40,15 @@ def print_update(result) -> None:
     print()
     for g in result.margins:
         print(g.statement)
+    if result.measurement:
+        print()
+        print("measurement errors (estimated with the parameters):")
+        for name, value in result.measurement.items():
+            print(f"  {name:<18} {format_uncertain(value, result.measurement_std[name])}")
+    for e in result.exclusions:
+        print(f"left out {e.label}: {e.reason}")
     print()
+    print(f"status: {result.status}")
     print(result.verdict)
 
 
@@ -53,7 +62,9 @@ def run_update(args: argparse.Namespace) -> int:
         result = update_from_logs(args.logs, setup, model, args.free.split(","),
                                   band_hz=args.band, time_base=args.time_base,
                                   operating_band_hz=band, required_margin=args.required_ratio,
-                                  regularization=args.regularization)
+                                  regularization=args.regularization,
+                                  exclusions=[parse_exclusion(e) for e in args.exclude or ()],
+                                  gross_errors=not args.no_gross_errors)
     write_updated_model(result, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
@@ -88,6 +99,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--regularization", type=float, default=UpdateSettings.regularization,
                    help="Tikhonov weight toward the starting values (pipeline key [update] "
                    f"regularization; default {UpdateSettings.regularization:g})")
+    p.add_argument("--exclude", action="append", metavar="CHANNEL[:LO-HI]",
+                   help="leave a channel (and band [Hz]) out of the fit, e.g. s3.z:38-44 "
+                   "(repeatable; pipeline key [update] exclude)")
+    p.add_argument("--no-gross-errors", action="store_true",
+                   help="do not detect and leave out gross errors, only --exclude (pipeline "
+                   "key [update] gross_errors = false)")
     add_time_base(p)
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_update)

@@ -1,8 +1,9 @@
-"""Weighted nonlinear least squares of the update (``scipy.optimize.least_squares``).
+"""Weighted nonlinear least squares of the update (bounded Levenberg-Marquardt).
 
-The solver works on ``theta = ln p`` within the log bounds, with the analytic Jacobian of
-:mod:`hopperid.updating.problem`; residual and Jacobian are computed together once per
-trial point and cached for the solver's separate ``jac`` call. Every evaluation is recorded
+The solver works on ``theta = ln p`` (and any nuisance terms) within the log bounds, with
+the analytic Jacobian of :mod:`hopperid.updating.problem`; residual and Jacobian are
+computed together once per trial point. It solves the small normal equations, not the
+tall Jacobian (an SVD of ``m x n`` with ``m`` ~ 10^5 per step was most of the time). Every evaluation is recorded
 (parameters and cost) for the iteration timeline; an evaluation is *accepted* when it
 lowers the best cost so far, i.e. the solver's iterates.
 """
@@ -14,10 +15,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from hopperid.updating.free import log_bounds
-from hopperid.updating.problem import UpdateProblem, frf_residuals, residuals
+from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,8 @@ class FitOutcome:
         ``0.5 sum r^2`` at the start and at the end.
     history : tuple of Iterate
     status : int
-        ``least_squares`` status (<= 0: failed or evaluations exhausted).
+        Solver status (0: evaluations exhausted; 1 gradient, 2 cost or step, 3 no
+        descent step).
     message : str
     n_evaluations : int
     frf_jacobian : ndarray, shape (m_frf, n_p)
@@ -86,12 +87,14 @@ class _Cached:
         self.problem = problem
         self.theta: np.ndarray | None = None
         self.jac: np.ndarray | None = None
+        self.r: np.ndarray | None = None
         self.history: list[Iterate] = []
         self.best = np.inf
 
-    def residuals(self, theta: np.ndarray) -> np.ndarray:
-        r, j = residuals(self.problem, theta)
-        self.theta, self.jac = theta.copy(), j
+    def residuals(self, theta: np.ndarray, jacobian: bool = True) -> np.ndarray:
+        r, j = residuals(self.problem, theta, jacobian)
+        if jacobian:
+            self.theta, self.jac, self.r = theta.copy(), j, r
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
         accepted = cost < self.best
         self.best = min(self.best, cost)
@@ -106,9 +109,54 @@ class _Cached:
         return self.jac
 
 
+def theta_bounds(problem: UpdateProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of ``theta``: the parameters' log bounds, none on nuisance terms."""
+    lo, hi = log_bounds(problem.free)
+    free = np.full(problem.n_nuisance, np.inf)
+    return np.concatenate([lo, -free]), np.concatenate([hi, free])
+
+
+def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                         max_evaluations: int, tolerance: float) -> tuple[np.ndarray, int, str]:
+    """Bounded Levenberg-Marquardt on the normal equations (few columns, many rows: the
+    ``n_theta x n_theta`` system replaces an SVD of the tall Jacobian)."""
+    theta = np.clip(theta0, lo, hi)
+    r = cached.residuals(theta)
+    j = cached.jac
+    cost, lam = 0.5 * float(r @ r), 1e-3
+    for _ in range(max_evaluations - 1):
+        a, g = j.T @ j, j.T @ r
+        scale = np.maximum(np.diag(a), 1e-300)
+        if np.max(np.abs(g) / np.sqrt(scale)) <= tolerance * max(np.sqrt(2 * cost), 1.0):
+            return theta, 1, "the gradient vanishes (gtol)"
+        try:
+            step = np.linalg.solve(a + lam * np.diag(scale), -g)
+        except np.linalg.LinAlgError:
+            lam *= 10.0
+            continue
+        trial = np.clip(theta + step, lo, hi)
+        r_new = cached.residuals(trial, jacobian=False)   # the Jacobian only if accepted
+        cost_new = 0.5 * float(r_new @ r_new) if np.all(np.isfinite(r_new)) else np.inf
+        if cost_new < cost:
+            cached.theta, cached.jac, cached.r = (trial.copy(),
+                                                  residuals(cached.problem, trial)[1], r_new)
+            done = (cost - cost_new <= tolerance * cost
+                    or np.max(np.abs(trial - theta)) <= tolerance * (1 + np.max(np.abs(theta))))
+            theta, r, j, cost = trial, r_new, cached.jac, cost_new
+            lam = max(lam / 3.0, 1e-12)
+            if done:
+                return theta, 2, "the cost no longer decreases (ftol/xtol)"
+        else:
+            lam *= 4.0
+            if lam > 1e12:
+                return theta, 3, "no step lowers the cost"
+    return theta, 0, f"{max_evaluations} evaluations exhausted"
+
+
 def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1e-10,
         theta_start: np.ndarray | None = None) -> FitOutcome:
-    """Minimise the weighted FRF (and prior) residuals over ``theta = ln p``.
+    """Minimise the weighted FRF (and prior) residuals over ``theta`` (``ln p`` and any
+    nuisance terms) by bounded Levenberg-Marquardt.
 
     Parameters
     ----------
@@ -116,21 +164,25 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
     max_evaluations : int
         Cap on residual evaluations.
     tolerance : float
-        ``ftol``, ``xtol`` and ``gtol`` of ``least_squares``.
+        Relative decrease of the cost, step and scaled gradient below which it stops.
     theta_start : ndarray, optional
-        Start other than the nominal ``ln p`` (must lie inside the bounds).
+        Start other than the nominal ``theta`` (clipped into the bounds).
     """
     cached = _Cached(problem)
     theta0 = problem.theta0 if theta_start is None else np.asarray(theta_start, float)
-    lo, hi = log_bounds(problem.free)
-    sol = least_squares(cached.residuals, theta0, jac=cached.jacobian, bounds=(lo, hi),
-                        method="trf", x_scale=1.0, ftol=tolerance, xtol=tolerance,
-                        gtol=tolerance, max_nfev=max_evaluations)
-    r, j = frf_residuals(problem, sol.x)
-    prior_rows = residuals(problem, sol.x)[1][len(r):]
-    s = np.linalg.svd(j, compute_uv=False)
-    rank = int(np.sum(s > 1e-7 * s[0])) if s.size and s[0] > 0 else 0
+    lo, hi = theta_bounds(problem)
+    x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
+                                              tolerance)
+    if cached.theta is not None and np.array_equal(cached.theta, x):
+        m = sum(2 * a.H.size for a in problem.tests)
+        r_all, j_all = cached.r, cached.jac
+        r, j, rp, prior_rows = r_all[:m], j_all[:m], r_all[m:], j_all[m:]
+    else:
+        r, j = frf_residuals(problem, x)
+        rp, prior_rows = prior_residuals(problem, x)
+    s = np.sqrt(np.clip(np.linalg.eigvalsh(j.T @ j), 0, None))
+    rank = int(np.sum(s > 1e-7 * s.max())) if s.size and s.max() > 0 else 0
     dof = max(len(r) - rank, 1)
-    return FitOutcome(sol.x, cached.history[0].cost, float(sol.cost), tuple(cached.history),
-                      int(sol.status), str(sol.message), int(sol.nfev), j, prior_rows,
-                      float(r @ r) / dof, len(r))
+    cost = 0.5 * float(r @ r + rp @ rp)
+    return FitOutcome(x, cached.history[0].cost, cost, tuple(cached.history), status, message,
+                      len(cached.history), j, prior_rows, float(r @ r) / dof, len(r))
