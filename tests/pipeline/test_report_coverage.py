@@ -3,7 +3,8 @@ beside a virtual-rig log; nothing for lab data."""
 
 import json
 
-from hopperid.pipeline.report import plot_coverage, true_parameters
+from hopperid.pipeline.figures import plot_coverage
+from hopperid.pipeline.report import true_parameters
 
 
 def test_coverage_plot_from_the_truth_sidecar(tmp_path):
