@@ -14,31 +14,39 @@ from collections.abc import Sequence
 
 from hopperid.errors import HopperidError
 
-#: Sub-command -> the module whose ``register(subparsers)`` adds it, in help order. Only
-#: the module of the command being run is imported, so start-up stays short.
-COMMANDS: dict[str, str] = {
-    "modes": "hopperid.model.cli",
-    "ingest": "hopperid.ingest.cli",
-    "simulate": "hopperid.rig.cli",
-    "identify": "hopperid.pipeline.identify_cli",
-    "update": "hopperid.pipeline.update_cli",
-    "review": "hopperid.review.cli",
-    "run": "hopperid.pipeline.cli",
-    "campaign": "hopperid.pipeline.cli",
+#: Sub-command -> (the module whose ``register(subparsers)`` adds it, its one-line help), in
+#: help order. Only the module of the command being run is imported, and ``hopperid --help``
+#: imports none (tests/test_startup.py checks these lines against the modules' own).
+COMMANDS: dict[str, tuple[str, str]] = {
+    "modes": ("hopperid.model.cli", "natural frequencies, damping and resonance margins"),
+    "ingest": ("hopperid.ingest.cli", "read logs and report per stream: rate, gaps, clipping, NaNs, damage"),
+    "simulate": ("hopperid.rig.cli", "simulate a lab test on the virtual rig and write its log"),
+    "identify": ("hopperid.pipeline.identify_cli", "FRFs and modal parameters from test logs"),
+    "update": ("hopperid.pipeline.update_cli", "update stiffness and damping to measured FRFs"),
+    "review": ("hopperid.review.cli", "write a rerun recording reviewing a result folder or raw logs"),
+    "run": ("hopperid.pipeline.cli", "run a pipeline file on one test (or --campaign)"),
+    "campaign": ("hopperid.pipeline.cli", "run a pipeline file's [campaign] on Dask"),
 }
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """Return the top-level parser: every sub-command, or only ``command``'s module's."""
+    """Return the top-level parser.
+
+    With a known ``command``, its module registers its full parser; otherwise (``--help``,
+    no or an unknown command) every command is listed by name and help line alone, so no
+    stage module is imported.
+    """
     parser = argparse.ArgumentParser(
         prog="hopperid",
         description="Experimental data reconciliation for the vibrating hopper: "
         "ingest, identify, update, review.",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
-    for name in modules:
-        importlib.import_module(name).register(subparsers)
+    if command in COMMANDS:
+        importlib.import_module(COMMANDS[command][0]).register(subparsers)
+        return parser
+    for name, (_, line) in COMMANDS.items():
+        subparsers.add_parser(name, help=line)
     return parser
 
 

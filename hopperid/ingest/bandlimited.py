@@ -9,7 +9,6 @@ between samples; these methods keep the band-limited content a DAQ delivers.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import welch
 
 
 def autocorrelation(x: np.ndarray, known: np.ndarray, max_lag: int, nperseg: int = 512
@@ -18,6 +17,8 @@ def autocorrelation(x: np.ndarray, known: np.ndarray, max_lag: int, nperseg: int
 
     Missing samples (``known`` False) are bridged linearly for the spectrum only.
     """
+    from scipy.signal import welch  # 0.3 s to import: only when used
+
     idx = np.flatnonzero(known)
     bridged = np.interp(np.arange(x.size), idx, x[idx])
     n = min(max(nperseg, 2 * max_lag + 2), x.size)

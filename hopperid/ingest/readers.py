@@ -10,7 +10,6 @@ from hopperid.errors import LogFormatError
 from hopperid.ingest.mcap_file import read_mcap
 from hopperid.ingest.recording import Recording, merge_recordings
 from hopperid.ingest.recover import MAGIC
-from hopperid.ingest.tables import read_table
 
 _PARQUET_MAGIC = b"PAR1"
 
@@ -65,6 +64,8 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
     if kind == "mcap":
         recording = read_mcap(str(path), full_scale=full_scale)
     else:
+        from hopperid.ingest.tables import read_table  # pandas: only for tables
+
         recording = read_table(str(path), full_scale=dict(full_scale or {}))
     for report in recording.reads:
         if not report.complete:

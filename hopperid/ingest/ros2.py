@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 from mcap.records import Schema
-from mcap_ros2.decoder import DecoderFactory
 
 from hopperid.errors import StreamError
 from hopperid.ingest.recording import FLOAT64, IMU, KNOWN_CHANNELS, WRENCH
@@ -110,6 +109,8 @@ def _stamp(obj: Any, log_time: int) -> int:
 
 def _decode_each(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time: np.ndarray, schema: Schema, channels: Sequence[str] | None) -> tuple[list[int], list[int], list[dict[str, float]], list[str]]:
     """Decode payloads one by one: (indices decoded, stamps, field rows, failures)."""
+    from mcap_ros2.decoder import DecoderFactory  # only for payloads off the fixed layouts
+
     kept, stamps, rows, failed = [], [], [], []
     try:
         decoder = DecoderFactory().decoder_for("cdr", schema)

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import state_matrix
@@ -100,7 +99,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     Damped modes are paired with undamped ones by MAC; for light or proportional damping
     the pairing is one to one. Only under-damped poles (``Im(lambda) > 0``) are kept.
     """
-    omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
+    omega2, phi = _generalized_eigh(lm.C, lm.M)
     frequency_hz = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
     shapes = normalise_shapes(phi)
     poles, psi = state_space_poles(lm)
@@ -112,17 +111,37 @@ def modal_analysis(lm: LinearModel) -> Modes:
                  np.abs(poles) / (2 * np.pi), -poles.real / np.abs(poles), poles, psi)
 
 
-def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
-          poles: np.ndarray) -> np.ndarray:
+def _generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``C phi = w M phi`` for symmetric C and positive definite M, as LAPACK's sygv does
+    it (Cholesky ``M = L L^T``, then ``eigh(L^-1 C L^-T)``), with numpy alone so that
+    ``hopperid modes`` need not import scipy.linalg (half a second)."""
+    L = np.linalg.cholesky(M)
+    A = np.linalg.solve(L, np.linalg.solve(L, C).T)
+    w, y = np.linalg.eigh(0.5 * (A + A.T))
+    return w, np.linalg.solve(L.T, y)
+
+
+def _assignment(cost: np.ndarray) -> np.ndarray:
+    """Columns of the least-cost one-to-one assignment of rows to columns.
+
+    When every row's cheapest column is a different one, that is the optimum (each row at
+    its own minimum), found without scipy.optimize; otherwise scipy's Hungarian solver.
+    """
+    cols = np.argmin(cost, axis=1)
+    if np.unique(cols).size == cols.size:
+        return cols
     from scipy.optimize import linear_sum_assignment
 
+    return linear_sum_assignment(cost)[1]
+
+
+def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
+          poles: np.ndarray) -> np.ndarray:
     if psi.shape[1] != shapes.shape[1]:
         raise ValueError(f"{psi.shape[1]} under-damped modes for {shapes.shape[1]} undamped "
                          "ones: the damping is too heavy for a modal description")
     distance = np.abs(np.log(np.abs(poles)[None, :] / (2 * np.pi * frequency_hz[:, None])))
-    cost = (1.0 - mac(shapes, psi)) + distance
-    _, cols = linear_sum_assignment(cost)
-    return cols
+    return _assignment((1.0 - mac(shapes, psi)) + distance)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,69 @@
+"""Start-up: commands import only what they use (``python -X importtime``).
+
+``hopperid --help`` imports no stage module; ``hopperid modes`` only numpy and the model;
+no command imports the review's rerun or the report's matplotlib before it runs. Timing is
+left to ``benchmarks/bench_startup.py``; these tests check the cause (what is imported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hopperid.cli import COMMANDS
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "data" / "models" / "scaled_hopper.toml"
+#: Heavy packages a command must not import unless it uses them.
+HEAVY = ("rerun", "matplotlib", "dask", "pandas", "scipy.optimize", "control", "pyarrow")
+
+
+def imported_modules(*args: str) -> set[str]:
+    """Modules imported by ``python -X importtime -m hopperid ARGS`` (the command must succeed)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "hopperid", *args], capture_output=True,
+                         text=True, cwd=ROOT, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = [ln.split("|")[-1].strip() for ln in out.stderr.splitlines() if ln.startswith("import time:")]
+    assert lines, "no -X importtime output"
+    return set(lines[1:])  # the first line is the header
+
+
+def loaded(modules: set[str], package: str) -> list[str]:
+    return sorted(m for m in modules if m == package or m.startswith(package + "."))
+
+
+def test_top_level_help_imports_no_stage_and_no_numpy():
+    modules = imported_modules("--help")
+    for package in ("numpy", "scipy", "mcap", *HEAVY):
+        assert not loaded(modules, package), f"hopperid --help imports {loaded(modules, package)[:5]}"
+    stages = sorted(m for m in modules if m.startswith("hopperid.") and m not in ("hopperid.cli", "hopperid.errors", "hopperid.__main__"))
+    assert not stages, f"hopperid --help imports {stages}"
+
+
+def test_modes_imports_numpy_and_the_model_only():
+    modules = imported_modules("modes", str(MODEL))
+    assert "numpy" in modules and "hopperid.model.modes" in modules
+    for package in ("scipy", "mcap", *HEAVY):
+        assert not loaded(modules, package), f"hopperid modes imports {loaded(modules, package)[:5]}"
+
+
+@pytest.mark.parametrize("command", ["ingest", "identify", "update", "simulate"])
+def test_stage_commands_do_not_import_review_or_plotting(command):
+    modules = imported_modules(command, "--help")
+    for package in ("rerun", "matplotlib", "dask", "control"):
+        assert not loaded(modules, package), f"hopperid {command} --help imports {loaded(modules, package)[:5]}"
+
+
+def test_top_level_help_lines_are_the_commands_own():
+    for command, (module, line) in COMMANDS.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(module).register(sub)
+        helps = {a.dest: a.help for a in sub._choices_actions}
+        assert helps[command] == line, f"hopperid.cli.COMMANDS[{command!r}] help differs from {module}'s"
