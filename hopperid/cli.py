@@ -9,8 +9,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
+
+# One BLAS thread unless the user says otherwise: hopperid's matrices are small (a few
+# thousand lines by tens of columns), where OpenBLAS threads gain little on an idle machine
+# and, on a busy one, wait for each other (measured 10x slower on a loaded 2-core machine;
+# benchmarks/bench_identify.py). Set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from hopperid.errors import HopperidError
 

@@ -70,12 +70,58 @@ def real_basis(omega: np.ndarray, poles: np.ndarray, residuals: bool = True) -> 
     return cols
 
 
+@dataclass(frozen=True, eq=False)
+class Projector:
+    """The normal equations of :func:`solve_real`, kept for projections onto its design.
+
+    Attributes
+    ----------
+    basis : ndarray, shape (n_f, n_p)
+        Complex basis columns (see :func:`real_basis`).
+    weight : ndarray, shape (n_out, n_in, n_f)
+        Line weights.
+    G_inv : ndarray, shape (n_out, n_in, n_p, n_p)
+        ``(A^T A)^-1`` of each channel's real design ``A = [Re; Im](weight * basis)``.
+    """
+
+    basis: np.ndarray
+    weight: np.ndarray
+    G_inv: np.ndarray
+
+    def coefficients(self, X: np.ndarray) -> np.ndarray:
+        """``(A^T A)^-1 A^T x`` for weighted complex targets ``X[o, i, f, j]`` (already
+        multiplied by ``weight``): real ``(n_out, n_in, n_p, j)``."""
+        wX = self.weight[..., None] * X
+        return self.G_inv @ (self.basis.conj().T @ wX).real
+
+    def residual(self, X: np.ndarray, coef: np.ndarray) -> np.ndarray:
+        """``X - A coef`` as complex ``(n_out, n_in, f, j)``: real and imaginary parts are
+        the two halves of the real residual."""
+        return X - self.weight[..., None] * (self.basis @ coef)
+
+
+def normal_matrix(basis: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """``A^T A`` of every channel's real design ``A = [Re; Im](weight * basis)``.
+
+    ``A^T A = sum_f weight^2 Re(conj(b_p) b_q)``: one matrix product of the squared weights
+    (channels x lines) with the lines' outer products, instead of one product per channel.
+    Shape (n_out, n_in, n_p, n_p).
+    """
+    br, bi = basis.real, basis.imag
+    outer = br[:, :, None] * br[:, None, :] + bi[:, :, None] * bi[:, None, :]  # (f, p, q)
+    n_p = basis.shape[1]
+    w2 = (weight ** 2).reshape(-1, weight.shape[-1])
+    return (w2 @ outer.reshape(basis.shape[0], -1)).reshape(*weight.shape[:2], n_p, n_p)
+
+
 def solve_real(basis: np.ndarray, H: np.ndarray, weight: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+               ) -> tuple[np.ndarray, np.ndarray, Projector]:
     """Weighted real least squares of ``H[o, i, f] ~ basis @ c[o, i]``.
 
-    ``weight[o, i, f]`` multiplies each line. Solved by normal equations on the
-    column-equilibrated real design (a few columns per channel, so well conditioned).
+    ``weight[o, i, f]`` multiplies each line. Solved by the normal equations of the
+    column-equilibrated real design ``A = [Re; Im](weight * basis)`` (a few columns per
+    channel, so well conditioned), formed without building ``A``: ``A^T A`` by
+    :func:`normal_matrix`, ``A^T y = Re(basis^H (weight^2 H))``.
 
     Returns
     -------
@@ -83,19 +129,17 @@ def solve_real(basis: np.ndarray, H: np.ndarray, weight: np.ndarray
         Real coefficients.
     residual : ndarray, shape (n_out, n_in, 2 n_f)
         Weighted residual ``[Re; Im]``.
-    projector : (A, G_inv)
-        Real design ``A[o, i, 2 n_f, n_p]`` and ``(A^T A)^-1``, for projections.
+    projector : Projector
+        The factorised normal equations, for projections onto the design.
     """
-    A = weight[..., None] * basis[None, None]  # (o, i, f, p)
-    A = np.concatenate([A.real, A.imag], axis=2)
-    y = weight * H
-    y = np.concatenate([y.real, y.imag], axis=2)
-    scale = 1.0 / np.sqrt(np.einsum("oifp,oifp->oip", A, A))
-    A = A * scale[:, :, None, :]
-    G_inv = np.linalg.inv(np.einsum("oifp,oifq->oipq", A, A))
-    cs = np.einsum("oipq,oiq->oip", G_inv, np.einsum("oifp,oif->oip", A, y))
-    resid = y - np.einsum("oifp,oip->oif", A, cs)
-    return cs * scale, resid, (A, G_inv)
+    G = normal_matrix(basis, weight)
+    scale = 1.0 / np.sqrt(np.diagonal(G, axis1=2, axis2=3))  # column equilibration
+    G_inv = np.linalg.inv(G * scale[..., :, None] * scale[..., None, :])
+    G_inv = G_inv * scale[..., :, None] * scale[..., None, :]
+    proj = Projector(basis, weight, G_inv)
+    c = proj.coefficients(weight[..., None] * H[..., None])[..., 0]
+    r = weight * (H - c @ basis.T)
+    return c, np.concatenate([r.real, r.imag], axis=2), proj
 
 
 def fit_weights(H: np.ndarray, variance: np.ndarray | None) -> np.ndarray:
@@ -150,4 +194,4 @@ def fit_at(fb: np.ndarray, Hb: np.ndarray, w: np.ndarray, poles: np.ndarray,
     zero = np.zeros(Hb.shape[:2], dtype=complex)
     LR = c[..., 2 * n] + 1j * c[..., 2 * n + 1] if residuals else zero
     UR = c[..., 2 * n + 2] + 1j * c[..., 2 * n + 3] if residuals else zero
-    return LsfdResult(poles, R, LR, UR, fb, np.einsum("fp,oip->oif", basis, c))
+    return LsfdResult(poles, R, LR, UR, fb, c @ basis.T)

@@ -82,12 +82,9 @@ class _Problem:
         R = self.c[..., 0:2 * n:2] + 1j * self.c[..., 1:2 * n:2]  # (o, i, k)
         Ra, Rb = R[..., None] * a2, np.conj(R)[..., None] * b2  # (o, i, k, f)
         d = np.stack([Ra + Rb, 1j * (Ra - Rb)], axis=3)  # (o, i, k, 2, f)
-        d = d.reshape(R.shape[0], R.shape[1], 2 * n, -1) * self.w[:, :, None, :]
-        V = np.concatenate([d.real, d.imag], axis=3)  # (o, i, 2k, 2f)
-        A, G_inv = self.proj
-        coef = np.einsum("oipq,oijq->oijp", G_inv, np.einsum("oifp,oijf->oijp", A, V))
-        V = V - np.einsum("oifp,oijp->oijf", A, coef)
-        return -np.moveaxis(V, 2, 3).reshape(-1, 2 * n)
+        d = self.w[..., None] * np.swapaxes(d.reshape(R.shape[0], R.shape[1], 2 * n, -1), 2, 3)
+        V = self.proj.residual(d, self.proj.coefficients(d))  # (o, i, f, 2k), projected
+        return -np.concatenate([V.real, V.imag], axis=2).reshape(-1, 2 * n)
 
 
 def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarray, *,
