@@ -67,3 +67,17 @@ def test_top_level_help_lines_are_the_commands_own():
         importlib.import_module(module).register(sub)
         helps = {a.dest: a.help for a in sub._choices_actions}
         assert helps[command] == line, f"hopperid.cli.COMMANDS[{command!r}] help differs from {module}'s"
+
+
+def test_numpy_windows_and_detrend_equal_scipy_bit_for_bit():
+    """frf.spectra computes Hann/boxcar and constant detrending itself (no scipy.signal)."""
+    import numpy as np
+    import scipy.signal
+
+    from hopperid.frf.spectra import _detrend, _periodic_window
+
+    for n in (1, 2, 3, 8, 1001, 4096):
+        for name in ("hann", "boxcar"):
+            assert np.array_equal(_periodic_window(name, n), scipy.signal.get_window(name, n, fftbins=True)), (name, n)
+    x = np.random.default_rng(1).standard_normal((4, 3, 999)) * 3 + 7
+    assert np.array_equal(_detrend(x, "constant"), scipy.signal.detrend(x, axis=-1, type="constant"))

@@ -28,7 +28,6 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import scipy.signal
 
 from hopperid.errors import SignalError
 from hopperid.frf._checks import as_input_output, as_signals
@@ -104,7 +103,32 @@ def _window_array(window: str | tuple | np.ndarray, nperseg: int) -> tuple[np.nd
             raise SignalError(f"window has shape {samples.shape}; it must be ({nperseg=},)")
         return samples, "custom"
     name = window if isinstance(window, str) else str(window[0])
+    if isinstance(window, str) and window in ("hann", "boxcar"):
+        return _periodic_window(window, nperseg), name
+    import scipy.signal  # other windows; 0.5 s to import, so not for the common ones
+
     return scipy.signal.get_window(window, nperseg, fftbins=True), name
+
+
+def _periodic_window(name: str, nperseg: int) -> np.ndarray:
+    """The periodic Hann or boxcar window, computed as ``scipy.signal.get_window`` does
+    (the same samples, bit for bit), without importing scipy.signal."""
+    if name == "boxcar" or nperseg == 1:
+        return np.ones(nperseg)
+    fac = np.linspace(-np.pi, np.pi, nperseg + 1)
+    w = np.zeros(nperseg + 1)
+    for k in range(2):
+        w += 0.5 * np.cos(k * fac)
+    return w[:-1]
+
+
+def _detrend(segments: np.ndarray, kind: str | bool) -> np.ndarray:
+    """``scipy.signal.detrend(segments, axis=-1, type=kind)``; "constant" with numpy."""
+    if kind == "constant":
+        return segments - np.mean(segments, axis=-1, keepdims=True)
+    import scipy.signal
+
+    return scipy.signal.detrend(segments, axis=-1, type=kind)
 
 
 def _check_segmenting(n: int, nperseg: int, noverlap: int) -> None:
@@ -154,7 +178,7 @@ def segment_spectra(
     views = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=-1)[:, ::step]
     segments = np.swapaxes(views[:, :n_segments], 0, 1)
     if detrend:
-        segments = scipy.signal.detrend(segments, axis=-1, type=detrend)
+        segments = _detrend(segments, detrend)
     ffts = np.fft.rfft(segments * taper, axis=-1)
     frequency_hz = np.fft.rfftfreq(nperseg, d=1.0 / sample_rate_hz)
     return SegmentSpectra(frequency_hz, ffts, density_scale(taper, sample_rate_hz), taper, noverlap)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.signal import find_peaks
 
 from hopperid.errors import IdentificationError
 from hopperid.modal._checks import band_mask, check_frf
@@ -114,6 +113,8 @@ def circle_fit(frequency_hz: np.ndarray, mobility: np.ndarray
 def _peaks(f: np.ndarray, R: np.ndarray, prominence: float) -> np.ndarray:
     """Peak lines of the summed receptance power (a mode indicator)."""
     power = np.sum(np.abs(R) ** 2, axis=(0, 1))
+    from scipy.signal import find_peaks  # 0.5 s to import: only when peak picking runs
+
     idx, _ = find_peaks(np.log(power), prominence=prominence)
     return idx
 
