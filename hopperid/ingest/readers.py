@@ -67,11 +67,16 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
         from hopperid.ingest.tables import read_table  # pandas: only for tables
 
         recording = read_table(str(path), full_scale=dict(full_scale or {}))
+    warn_incomplete(recording, stacklevel=3)
+    return recording
+
+
+def warn_incomplete(recording: Recording, stacklevel: int = 2) -> None:
+    """Warn once per damaged or incomplete file read into ``recording``."""
     for report in recording.reads:
         if not report.complete:
             warnings.warn(f"{report.source}: damaged or incomplete: {report.reason} at byte {report.stopped_at_byte}; "
-                          f"recovered {report.messages_recovered} messages (see Recording.warnings)", stacklevel=2)
-    return recording
+                          f"recovered {report.messages_recovered} messages (see Recording.warnings)", stacklevel=stacklevel)
 
 
 def read_logs(paths: Sequence[str | Path], *, full_scale: Mapping[str, Mapping[str, float]] | None = None) -> Recording:

@@ -20,7 +20,8 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
-from hopperid.ingest import Recording, TestSetup, read_log
+from hopperid.ingest import Recording, TestSetup
+from hopperid.ingest.logcache import read_log_cached
 from hopperid.modal.era import identify_era
 from hopperid.modal.identify import identify_plscf
 from hopperid.modal.indicators import pair_modes
@@ -367,10 +368,11 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, **
                   ) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
 
-    Reads each log (:func:`hopperid.ingest.read_log`) and calls
-    :func:`identify_recordings`, whose keyword options it takes.
+    Reads each log (:func:`hopperid.ingest.logcache.read_log_cached`: decoded once, then
+    from the cache beside it) and calls :func:`identify_recordings`, whose keyword options
+    it takes.
     """
-    return identify_recordings([read_log(log) for log in logs], setup, model, **options)
+    return identify_recordings([read_log_cached(log) for log in logs], setup, model, **options)
 
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,

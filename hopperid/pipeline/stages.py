@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from hopperid.errors import UpdateError
-from hopperid.ingest import Recording, TestSetup, load_setup, read_log
+from hopperid.ingest import Recording, TestSetup, load_setup
+from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis, modal_analysis, read_model, \
     resonance_margins
 from hopperid.model.sensors import specific_force_frf
@@ -195,7 +196,7 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     model = read_model(settings.pipeline.model or setup.model)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        recordings = [read_log(p) for p in logs]
+        recordings = [read_log_cached(p) for p in logs]
         lo, hi = settings.identify.orders
         identification = identify_recordings(
             recordings, setup, model, method=settings.identify.method,

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
-from hopperid.ingest import TestSetup, read_log
+from hopperid.ingest import TestSetup
+from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, build_basis
 from hopperid.pipeline.frfs import stabilized_variance, test_frf
 from hopperid.pipeline.identify import Identification
@@ -67,7 +68,7 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     chain = build_basis(model).chain
     pairs = []
     for log in logs:
-        m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
+        m = measurement_from_recording(read_log_cached(log), setup, model, chain, time_base)
         pairs.append((m, test_frf(m, band_hz, excitation)[1]))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 
