@@ -1,18 +1,23 @@
-"""Ingest benchmark: hopperid's MCAP reader against mcap_ros2's generic reader.
+"""Ingest benchmark: hopperid's MCAP reader against mcap_ros2's generic reader and
+rerun's Rust MCAP loader.
 
-    python benchmarks/bench_ingest.py [--samples 60000]
+    python benchmarks/bench_ingest.py [--samples 60000] [--runs 3]
 
 Writes 6 Imu + 1 WrenchStamped topics at 1 kHz (60 s: 420,000 messages) with
 ``mcap_ros2.writer``, then, in this one process, times ``hopperid.ingest.read_log`` (best
-of 3) and ``mcap_ros2.reader.read_ros2_messages`` (one pass, collecting the same six
-channels and the stamps), checks that both give the same values, and measures the peak
-memory of ``read_log`` (tracemalloc, and the RSS of a fresh process) against the size
-of the decoded arrays.
+of ``--runs``), rerun's ``rr.chunk.McapReader`` (every chunk streamed), and
+``mcap_ros2.reader.read_ros2_messages`` (one pass, collecting the same six channels and
+the stamps), checks that hopperid and mcap_ros2 give the same values, and measures the
+peak memory of ``read_log`` (tracemalloc, and the RSS of a fresh process) against the
+size of the decoded arrays. End to end (subprocesses, start-up included, interleaved):
+``hopperid ingest FILE`` against rerun's own loader ``rerun mcap convert FILE -o x.rrd``.
+Then the decoded-log cache (``read_log_cached``): its first read (read + store) and a hit.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -28,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 
 from hopperid.ingest import read_log, write_log  # noqa: E402
+from hopperid.ingest.logcache import ENV, read_log_cached  # noqa: E402
 from tests.ingest.rig_files import write_rig_file  # noqa: E402
 
 # VmHWM (peak RSS of this process image), not ru_maxrss: a child's ru_maxrss starts at its
@@ -68,6 +74,31 @@ def _times(n: int, path: Path) -> tuple[list[float], object]:
     return times, rec
 
 
+def _rerun_times(n: int, path: Path, messages: int) -> list[float]:
+    import rerun as rr
+
+    times = []
+    for _ in range(n):
+        t = time.perf_counter()
+        rows = sum(chunk.num_rows for chunk in rr.chunk.McapReader(path).stream())
+        times.append(time.perf_counter() - t)
+    assert rows >= messages, f"rerun loaded {rows} rows of {messages} messages"
+    return times
+
+
+def _cli_times(n: int, path: Path, tmp: Path) -> dict[str, list[float]]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    argv = {"hopperid ingest FILE": [sys.executable, "-m", "hopperid", "ingest", str(path)],
+            "rerun mcap convert FILE": ["rerun", "mcap", "convert", str(path), "-o", str(tmp / "rerun.rrd")]}
+    times: dict[str, list[float]] = {k: [] for k in argv}
+    for _ in range(n):
+        for name, cmd in argv.items():
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT, env=env)
+            times[name].append(time.perf_counter() - t)
+    return times
+
+
 def _rss_kib(path: Path, what: str) -> int:
     out = subprocess.run([sys.executable, "-c", _RSS, str(path), what], capture_output=True, text=True, check=True, cwd=ROOT)
     return int(out.stdout.strip())
@@ -76,7 +107,9 @@ def _rss_kib(path: Path, what: str) -> int:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=60_000, help="samples per topic (60,000: 60 s at 1 kHz)")
+    parser.add_argument("--runs", type=int, default=3, help="timed runs of each reader (best taken)")
     args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (a shared machine: compare the ratios)")
     tmp = Path(tempfile.mkdtemp())
     path = tmp / "rig.mcap"
     t = time.perf_counter()
@@ -85,14 +118,17 @@ def main() -> None:
     n = truth.messages
     print(f"file: {n} messages, {path.stat().st_size / 1e6:.1f} MB; written by mcap_ros2.writer in {t_write_generic:.1f} s")
 
-    times, rec = _times(3, path)
+    times, rec = _times(args.runs, path)
     t_ours = min(times)
+    t_rr = min(_rerun_times(args.runs, path, n))
     (t_base, base), (t_base2, _) = _baseline(path), _baseline(path)
     t_base = min(t_base, t_base2)
     for s in rec.streams:
         assert np.array_equal(s.values, base[s.topic]) and np.array_equal(s.values, truth.values[s.topic]), s.topic
     print(f"hopperid read_log:             {t_ours:7.3f} s  {n / t_ours / 1e6:6.3f} M messages/s "
           f"(best of 3; first {times[0]:.3f} s)")
+    print(f"rerun rr.chunk.McapReader:     {t_rr:7.3f} s  {n / t_rr / 1e6:6.3f} M messages/s (best of {args.runs}); "
+          f"hopperid is {t_rr / t_ours:.2f}x rerun's speed (goal > 1; >= 1 M msg/s, <= 0.4 s)")
     print(f"mcap_ros2 read_ros2_messages:  {t_base:7.3f} s  {n / t_base / 1e6:6.3f} M messages/s (best of 2)")
     print(f"speed-up: {t_base / t_ours:.1f}x best vs best, {t_base / times[0]:.1f}x first pass (target >= 20x, goal >= 40x)")
 
@@ -111,6 +147,21 @@ def main() -> None:
     t_own = time.perf_counter() - t
     back = read_log(own)
     assert all(np.array_equal(a.values, b.values) and np.array_equal(a.stamp_ns, b.stamp_ns) for a, b in zip(rec.streams, back.streams))
+    cli = _cli_times(args.runs, path, tmp)
+    best = {k: min(v) for k, v in cli.items()}
+    print("end to end, best of {}: ".format(args.runs) + "; ".join(f"{k} {v:.2f} s" for k, v in best.items())
+          + f"; rerun / hopperid = {best['rerun mcap convert FILE'] / best['hopperid ingest FILE']:.2f} (goal > 1)")
+
+    os.environ[ENV] = str(tmp / "cache")
+    t = time.perf_counter()
+    read_log_cached(path)
+    t_store = time.perf_counter() - t
+    t = time.perf_counter()
+    hit = read_log_cached(path)
+    t_hit = time.perf_counter() - t
+    assert all(np.array_equal(a.values, b.values) for a, b in zip(rec.streams, hit.streams))
+    print(f"decoded-log cache: first read + store {t_store:.3f} s; hit (content hash + .npz) {t_hit:.3f} s = "
+          f"{t_ours / t_hit:.1f}x faster than decoding")
     print(f"hopperid write_log (ROS 2 MCAP): {t_own:.2f} s, {t_write_generic / t_own:.1f}x faster than mcap_ros2.writer; read back identical")
 
 

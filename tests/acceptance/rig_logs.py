@@ -21,6 +21,10 @@ Scenarios (:data:`LOGS`)
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import os
+import shutil
 import tomllib
 import warnings
 from collections.abc import Mapping
@@ -37,9 +41,11 @@ from hopperid.model.response import decompose
 from hopperid.model.spec import Model
 from hopperid.pipeline.identify import Identification, identify_logs
 from hopperid.rig.simulate import RigOptions, simulate_test
-from hopperid.rig.truth import Truth, write_truth
+from hopperid.rig.truth import Truth, read_truth, truth_path, write_truth
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Simulated logs kept between sessions (gitignored); ``HOPPERID_RIG_CACHE=off`` disables.
+RIG_CACHE = ROOT / ".cache" / "rig-logs"
 DATA = ROOT / "data"
 MODEL_FILE = DATA / "models" / "scaled_hopper.toml"
 SETUP_FILE = DATA / "setup.toml"
@@ -125,8 +131,44 @@ def simulate_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path) -> T
     return truth
 
 
+@functools.lru_cache(maxsize=1)
+def rig_source_digest() -> str:
+    """sha256 of what a simulated log depends on: the source of the rig, the model and the
+    ingest writers (every ``*.py`` of hopperid/rig, hopperid/model, hopperid/ingest)."""
+    digest = hashlib.sha256()
+    for package in ("rig", "model", "ingest"):
+        for path in sorted((ROOT / "hopperid" / package).glob("*.py")):
+            digest.update(f"{package}/{path.name}".encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+def log_key(spec: LogSpec, model_text: str, setup_text_: str) -> str:
+    """The on-disk cache key of one simulated log: rig source, model file, setup, spec."""
+    parts = [rig_source_digest(), model_text, setup_text_, repr(spec)]
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:32]
+
+
+def cached_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path, key: str) -> Truth:
+    """:func:`simulate_log`, or a copy of the log simulated earlier with the same key."""
+    if os.environ.get("HOPPERID_RIG_CACHE", "").lower() == "off":
+        return simulate_log(spec, model, setup, path)
+    entry = RIG_CACHE / key / path.name
+    if not (entry.exists() and truth_path(entry).exists()):
+        tmp = RIG_CACHE / f"{key}.{os.getpid()}.tmp"
+        tmp.mkdir(parents=True, exist_ok=True)
+        simulate_log(spec, model, setup, tmp / path.name)
+        try:
+            tmp.rename(RIG_CACHE / key)  # atomic: whole entries only
+        except OSError:  # another session stored it first
+            shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copyfile(entry, path)
+    shutil.copyfile(truth_path(entry), truth_path(path))
+    return read_truth(path)
+
+
 class Campaign:
-    """Simulates each log of :data:`LOGS` once, on first use, into ``folder``."""
+    """Simulates each log of :data:`LOGS` once, on first use, into ``folder`` (from the
+    on-disk cache :data:`RIG_CACHE` when the rig's source, model, setup and spec match)."""
 
     def __init__(self, folder: Path):
         self.folder = folder
@@ -134,6 +176,7 @@ class Campaign:
         texts = {"bundled": setup_text(), "quiet": quiet_setup_text(),
                  "noisy": setup_text(**NOISY), "one_sensor": setup_text(sensors=slice(0, 1))}
         self.setups = {k: write_setup(self.setup_path(k), t) for k, t in texts.items()}
+        self.texts = texts
         self.truths: dict[str, Truth] = {}
 
     def setup_path(self, name: str) -> Path:
@@ -145,7 +188,8 @@ class Campaign:
         path = self.folder / f"{name}.mcap"
         if name not in self.truths:
             spec = LOGS[name]
-            self.truths[name] = simulate_log(spec, self.model, self.setups[spec.setup], path)
+            key = log_key(spec, MODEL_FILE.read_text(encoding="utf-8"), self.texts[spec.setup])
+            self.truths[name] = cached_log(spec, self.model, self.setups[spec.setup], path, key)
         return path
 
     def truth(self, name: str) -> Truth:

@@ -1,0 +1,168 @@
+"""End-to-end command benchmark on two 1 kHz ROS 2 logs (sweep + hammer, 60 s, 420,000
+messages each): ``hopperid identify``, ``hopperid update`` and ``hopperid run``.
+
+    python benchmarks/bench_commands.py [--runs 3] [--skip-run]
+
+Simulates the logs with ``hopperid simulate`` (1 kHz, 60 s, seeds 1 and 2) into a temporary
+folder, then times each command as a subprocess (start-up included), best of ``--runs``:
+
+- ``identify`` and ``update`` (8 parameters), cold (an empty decoded-log cache: the logs are
+  decoded) and warm (the cache holds them: what a second command on the same logs pays);
+- ``run pipelines/scaled_hopper.toml --no-cache`` on the bundled 200 Hz sample logs;
+- anchor ``python -c pass`` in the same run; the machine's load is printed.
+
+In process, it also splits ``identify_logs`` into reading and the rest, and times the LSFD
+least squares (:func:`hopperid.modal.lsfd.solve_real`) against the obvious alternative,
+``numpy.linalg.lstsq`` on each channel's real design, printing the largest coefficient
+difference beside the ratio. The identification's accuracy against sdypy-EMA and
+python-control's ERA is in ``bench_identify.py``; the update against finite differences in
+``bench_updating.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (hopperid/cli.py)
+
+from hopperid.ingest import load_setup, read_log  # noqa: E402
+from hopperid.model import read_model  # noqa: E402
+from hopperid.modal.lsfd import real_basis, solve_real  # noqa: E402
+from hopperid.pipeline.identify import identify_recordings  # noqa: E402
+
+MODEL = ROOT / "data" / "models" / "scaled_hopper.toml"
+SETUP = ROOT / "data" / "setup.toml"
+FREE = "support.c_x,support.c_y,support.c_z,support.b_x,support.b_y,support.b_z,rod.c,rod.b"
+
+
+def hopperid(*args: str) -> list[str]:
+    return [sys.executable, "-m", "hopperid", *args]
+
+
+def wall(argv: list[str], env: dict[str, str]) -> float:
+    t = time.perf_counter()
+    out = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, env=env)
+    if out.returncode not in (0, 1):  # update exits 1 when the verdict is not clean
+        raise RuntimeError(f"{' '.join(argv)} failed ({out.returncode}): {out.stderr[-2000:]}")
+    return time.perf_counter() - t
+
+
+def simulate(folder: Path) -> list[Path]:
+    logs = []
+    for test, seed in (("chirp", 1), ("hammer", 2)):
+        path = folder / f"{test}.mcap"
+        subprocess.run(hopperid("simulate", str(MODEL), "--setup", str(SETUP), "--test", test, "--duration-s", "60",
+                                "--rate-hz", "1000", "--seed", str(seed), "--out", str(path)),
+                       check=True, capture_output=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        logs.append(path)
+    return logs
+
+
+def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool) -> None:
+    base = {**os.environ, "PYTHONPATH": str(ROOT)}
+    names = [str(p) for p in logs]
+    commands = {
+        "python -c pass": [sys.executable, "-c", "pass"],
+        "identify": hopperid("identify", *names, "--setup", str(SETUP)),
+        "update (8 parameters)": hopperid("update", *names, "--setup", str(SETUP), "--free", FREE,
+                                          "--out", str(tmp / "updated.toml")),
+    }
+    rows = []
+    for name, argv in commands.items():
+        cold, warm = [], []
+        for k in range(runs):
+            env = {**base, "HOPPERID_LOG_CACHE": str(tmp / f"cache-{name[:8]}-{k}")}
+            (tmp / "updated.toml").unlink(missing_ok=True)
+            cold.append(wall(argv, env))
+            (tmp / "updated.toml").unlink(missing_ok=True)
+            warm.append(wall(argv, env))
+        rows.append((name, min(cold), min(warm)))
+    if with_run:
+        t = [wall(hopperid("run", "pipelines/scaled_hopper.toml", "--no-cache", "--out", str(tmp / f"run{k}")), base)
+             for k in range(runs)]
+        rows.append(("run scaled_hopper --no-cache", min(t), min(t)))
+    anchor = rows[0][1]
+    print(f"\n{'command (best of %d, wall s)' % runs:<34} {'cold':>7} {'warm':>7} {'x python -c pass':>17}")
+    for name, cold, warm in rows:
+        print(f"{name:<34} {cold:7.2f} {warm:7.2f} {cold / anchor:17.1f}")
+    print("cold: logs decoded; warm: from the decoded-log cache (identify goal <= 2 s wall)")
+
+
+def in_process(logs: list[Path], runs: int) -> None:
+    setup, model = load_setup(SETUP), read_model(MODEL)
+    t = time.perf_counter()
+    recordings = [read_log(p) for p in logs]
+    t_read = time.perf_counter() - t
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        times = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            identify_recordings(recordings, setup, model)
+            times.append(time.perf_counter() - t)
+    n = sum(s.samples for r in recordings for s in r.streams)
+    print(f"\nin process: reading both logs {t_read:.2f} s ({n / t_read / 1e6:.2f} M msg/s); "
+          f"FRFs + pLSCF + selection + refinement + LSFD {min(times):.2f} s (best of {runs})")
+
+
+def lsfd_solve(runs: int) -> None:
+    rng = np.random.default_rng(0)
+    n_f, n_ch = 2580, 18  # 2-45 Hz at 1/60 Hz; 6 triaxial sensors
+    omega = 2 * np.pi * np.linspace(2, 45, n_f)
+    poles = 2 * np.pi * np.array([6.0, 10.4, 12.6, 15.0, 17.9, 20.2, 34.6]) * (-0.02 + 1j)
+    B = real_basis(omega, poles)
+    H = (rng.standard_normal((n_ch, 1, B.shape[1])) @ B.T[None]) + 0.01 * rng.standard_normal((n_ch, 1, n_f))
+    w = 0.5 + rng.random((n_ch, 1, n_f))
+
+    def lstsq() -> np.ndarray:
+        out = np.empty((n_ch, 1, B.shape[1]))
+        for o in range(n_ch):
+            A = w[o, 0, :, None] * B
+            A = np.concatenate([A.real, A.imag])
+            y = w[o, 0] * H[o, 0]
+            out[o, 0] = np.linalg.lstsq(A, np.concatenate([y.real, y.imag]), rcond=None)[0]
+        return out
+
+    def best(fn) -> tuple[float, np.ndarray]:
+        ts, res = [], None
+        for _ in range(runs):
+            t = time.perf_counter()
+            res = fn()
+            ts.append(time.perf_counter() - t)
+        return min(ts), res
+
+    t_ours, (c, _, _) = best(lambda: solve_real(B, H, w))
+    t_ref, c_ref = best(lstsq)
+    diff = np.max(np.abs(c - c_ref)) / np.max(np.abs(c_ref))
+    print(f"\nLSFD least squares, {n_ch} channels x {n_f} lines x {B.shape[1]} columns: solve_real {1e3 * t_ours:.1f} ms, "
+          f"numpy.linalg.lstsq per channel {1e3 * t_ref:.1f} ms: {t_ref / t_ours:.1f}x; "
+          f"largest relative coefficient difference {diff:.1e}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--skip-run", action="store_true", help="leave out hopperid run (plots and review: issues 14, 18)")
+    args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (a shared machine: compare the ratios)")
+    tmp = Path(tempfile.mkdtemp())
+    logs = simulate(tmp)
+    print(f"logs: {', '.join(f'{p.name} {p.stat().st_size / 1e6:.1f} MB' for p in logs)}")
+    lsfd_solve(args.runs)
+    in_process(logs, args.runs)
+    command_times(logs, tmp, args.runs, not args.skip_run)
+
+
+if __name__ == "__main__":
+    main()
