@@ -13,12 +13,14 @@ import json
 import sys
 import textwrap
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from hopperid.pipeline.campaign import CampaignOutcome, run_campaign
 from hopperid.pipeline.progress import SILENT, StderrProgress
 from hopperid.pipeline.results import jsonable
 from hopperid.pipeline.run import RunOutcome, run
+
+if TYPE_CHECKING:  # campaigns load pandas and Dask: only `hopperid campaign` / `run --campaign`
+    from hopperid.pipeline.campaign import CampaignOutcome
 
 
 def _num(value: Any, spec: str = ".4g") -> str:
@@ -108,6 +110,8 @@ def _main(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if args.campaign:
+            from hopperid.pipeline.campaign import run_campaign
+
             outcome = run_campaign(args.pipeline, args.out, serial=args.serial,
                                    scheduler=args.scheduler, workers=args.workers,
                                    use_cache=not args.no_cache, progress=progress,
@@ -118,7 +122,7 @@ def _main(args: argparse.Namespace) -> int:
                           plots=not args.no_plots)
             known = outcome.warnings
     _emit_caught(caught, known)
-    if isinstance(outcome, CampaignOutcome):
+    if args.campaign:
         if args.json:
             print(json.dumps(json.loads(outcome.files["summary"].read_text()), indent=2))
         else:

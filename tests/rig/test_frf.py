@@ -25,9 +25,15 @@ def _compare(model, setup, rec, est, band=(3.0, 40.0)):
     return h, true, use
 
 
-def test_noiseless_chirp_frf_equals_the_model_frf(model, setup):
-    rec, _ = simulate_test(model, setup, "chirp", duration_s=60, rate_hz=RATE, seed=2, true_parameters=TRUE,
-                           options=with_ideal())
+@pytest.fixture(scope="module")
+def ideal_chirp(model, setup):
+    """One noiseless 60 s chirp (seed 2), shared by the tests that read it."""
+    return simulate_test(model, setup, "chirp", duration_s=60, rate_hz=RATE, seed=2, true_parameters=TRUE,
+                         options=with_ideal())
+
+
+def test_noiseless_chirp_frf_equals_the_model_frf(model, setup, ideal_chirp):
+    rec, _ = ideal_chirp
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         est = estimate_frf_sweep(rec.streams[-1].values, accelerometers(rec), RATE)
@@ -65,9 +71,8 @@ def test_noisy_random_frf_errors_match_the_estimated_variance(model, setup):
     assert np.median(np.abs(h[use] / true[use] - 1)) > 1e-4  # the noise is there
 
 
-def test_chirp_tail_is_quiet_and_long_enough(model, setup):
-    rec, truth = simulate_test(model, setup, "chirp", duration_s=60, rate_hz=RATE, seed=2, true_parameters=TRUE,
-                               options=with_ideal())
+def test_chirp_tail_is_quiet_and_long_enough(ideal_chirp):
+    rec, truth = ideal_chirp
     sweep_s = truth.excitation["sweep_s"]
     force = rec.streams[-1]
     filter_s = truth.settings["anti_alias"]["delay_fast_samples"] / (4 * RATE)   # half the FIR
