@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import pickle
 import shutil
 import tomllib
 import warnings
@@ -41,7 +42,7 @@ from hopperid.model.response import decompose
 from hopperid.model.spec import Model
 from hopperid.pipeline.identify import Identification, identify_logs
 from hopperid.rig.simulate import RigOptions, simulate_test
-from hopperid.rig.truth import Truth, read_truth, truth_path, write_truth
+from hopperid.rig.truth import Truth, truth_path, write_truth
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Simulated logs kept between sessions (gitignored); ``HOPPERID_RIG_CACHE=off`` disables.
@@ -153,17 +154,21 @@ def cached_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path, key: s
     if os.environ.get("HOPPERID_RIG_CACHE", "").lower() == "off":
         return simulate_log(spec, model, setup, path)
     entry = RIG_CACHE / key / path.name
-    if not (entry.exists() and truth_path(entry).exists()):
+    pickled = entry.with_suffix(".truth.pkl")
+    if not (entry.exists() and truth_path(entry).exists() and pickled.exists()):
         tmp = RIG_CACHE / f"{key}.{os.getpid()}.tmp"
         tmp.mkdir(parents=True, exist_ok=True)
-        simulate_log(spec, model, setup, tmp / path.name)
+        truth = simulate_log(spec, model, setup, tmp / path.name)
+        # the Truth itself, not the sidecar: its parameter order matters to set_parameters
+        # (a shared value, then one support's), and the sidecar's keys are sorted
+        (tmp / pickled.name).write_bytes(pickle.dumps(truth))
         try:
             tmp.rename(RIG_CACHE / key)  # atomic: whole entries only
         except OSError:  # another session stored it first
             shutil.rmtree(tmp, ignore_errors=True)
     shutil.copyfile(entry, path)
     shutil.copyfile(truth_path(entry), truth_path(path))
-    return read_truth(path)
+    return pickle.loads(pickled.read_bytes())
 
 
 class Campaign:
