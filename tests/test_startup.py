@@ -7,8 +7,7 @@ left to ``benchmarks/bench_startup.py``; these tests check the cause (what is im
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import ast
 import os
 import subprocess
 import sys
@@ -54,19 +53,37 @@ def test_modes_imports_numpy_and_the_model_only():
         assert not loaded(modules, package), f"hopperid modes imports {loaded(modules, package)[:5]}"
 
 
-@pytest.mark.parametrize("command", ["ingest", "identify", "update", "simulate"])
+def test_ingest_of_an_mcap_log_imports_no_pandas_and_no_scipy():
+    modules = imported_modules("ingest", str(ROOT / "data" / "logs" / "chirp.mcap"))
+    assert "hopperid.ingest.mcap_file" in modules
+    for package in ("scipy", "pandas", "pyarrow", "mcap_ros2", *HEAVY):
+        assert not loaded(modules, package), f"hopperid ingest imports {loaded(modules, package)[:5]}"
+
+
+@pytest.mark.parametrize("command", ["identify", *(pytest.param(c, marks=pytest.mark.slow) for c in ("update", "simulate", "run"))])
 def test_stage_commands_do_not_import_review_or_plotting(command):
     modules = imported_modules(command, "--help")
     for package in ("rerun", "matplotlib", "dask", "control"):
         assert not loaded(modules, package), f"hopperid {command} --help imports {loaded(modules, package)[:5]}"
 
 
+def registered_help(module: str) -> dict[str, str]:
+    """``{command: help}`` of the ``add_parser(command, help=...)`` calls in a module's source
+    (read with ast: importing every stage's CLI would load rerun, Dask, ...)."""
+    source = ROOT / (module.replace(".", "/") + ".py")
+    out = {}
+    for node in ast.walk(ast.parse(source.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add_parser":
+            helps = [k.value.value for k in node.keywords if k.arg == "help" and isinstance(k.value, ast.Constant)]
+            if node.args and isinstance(node.args[0], ast.Constant) and helps:
+                out[node.args[0].value] = helps[0]
+    return out
+
+
 def test_top_level_help_lines_are_the_commands_own():
     for command, (module, line) in COMMANDS.items():
-        sub = argparse.ArgumentParser().add_subparsers()
-        importlib.import_module(module).register(sub)
-        helps = {a.dest: a.help for a in sub._choices_actions}
-        assert helps[command] == line, f"hopperid.cli.COMMANDS[{command!r}] help differs from {module}'s"
+        assert registered_help(module).get(command) == line, \
+            f"hopperid.cli.COMMANDS[{command!r}] help differs from {module}'s add_parser help"
 
 
 def test_numpy_windows_and_detrend_equal_scipy_bit_for_bit():
