@@ -9,8 +9,8 @@ import math
 import warnings
 from typing import Any
 
-from hopperid.ingest.readers import read_logs
-from hopperid.ingest.recording import Recording, Stream
+from hopperid.ingest.logcache import read_log_cached
+from hopperid.ingest.recording import Recording, Stream, merge_recordings
 from hopperid.ingest.setup import TestSetup, full_scales, load_setup
 
 
@@ -83,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
     setup = load_setup(args.setup) if args.setup else None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the same text is in recording.warnings, printed below
-        recording = read_logs(args.logs, full_scale=full_scales(setup) if setup else None)
+        scales = full_scales(setup) if setup else None  # each log decoded once, then from its cache
+        recording = merge_recordings([read_log_cached(p, full_scale=scales) for p in args.logs])
     doc = summary(recording, setup_warnings(recording, setup) if setup else [])
     print(json.dumps(doc, indent=2) if args.json else _text(doc))
     return 0
