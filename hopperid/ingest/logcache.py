@@ -1,8 +1,8 @@
 """A decoded-log cache: read a log once, serve its :class:`Recording` from an ``.npz``.
 
-``hopperid identify``, ``update`` and ``run`` on the same logs decode each file once. An
-entry lives beside its log, in ``.hopperid-cache/<log name>.<key>.npz``, and holds the
-stamps and values of every stream (exact bits) and, as JSON, everything else of the
+``hopperid ingest``, ``identify``, ``update`` and ``run`` on the same logs decode each file
+once. An entry lives beside its log, in ``.hopperid-cache/<log name>.<key>.npz``, and
+holds the stamps and values of every stream (exact bits) and, as JSON, everything else of the
 Recording (checks, warnings, history, read reports). Honesty:
 
 - the key is the sha256 of the file's *content* (hashed on every read, about 20 ms per

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numpy as np
@@ -132,7 +133,12 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
         Not an MCAP file; damaged with nothing recoverable; a malformed JSON block.
     """
     path = str(path)
-    results, report, warnings, channels, schemas = scan_mcap(path, lambda b, s, c: _decode_block(b, s, c, path))
+    # Decode each batch of chunks in a worker thread while the scan reads and decompresses
+    # the next (zstd, crc32 and numpy's gathers release the GIL); results keep file order.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        futures, report, warnings, channels, schemas = scan_mcap(
+            path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
+        results = [f.result() for f in futures]
     per_id: dict[int, list[tuple[Part, str]]] = {}
     for res in results:
         for cid, got in res.items():
