@@ -30,11 +30,12 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (hopperid/cli.py); before numpy
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (hopperid/cli.py)
 
 from hopperid.ingest import load_setup, read_log  # noqa: E402
 from hopperid.model import read_model  # noqa: E402

@@ -89,12 +89,14 @@ def _rerun_times(n: int, path: Path, messages: int) -> list[float]:
 def _cli_times(n: int, path: Path, tmp: Path) -> dict[str, list[float]]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     argv = {"hopperid ingest FILE": [sys.executable, "-m", "hopperid", "ingest", str(path)],
+            "hopperid ingest FILE, cache off": [sys.executable, "-m", "hopperid", "ingest", str(path)],
             "rerun mcap convert FILE": ["rerun", "mcap", "convert", str(path), "-o", str(tmp / "rerun.rrd")]}
     times: dict[str, list[float]] = {k: [] for k in argv}
     for _ in range(n):
         for name, cmd in argv.items():
             t = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT, env=env)
+            subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT,
+                           env={**env, "HOPPERID_LOG_CACHE": "off" if "off" in name else str(tmp / "cli-cache")})
             times[name].append(time.perf_counter() - t)
     return times
 
@@ -150,7 +152,8 @@ def main() -> None:
     cli = _cli_times(args.runs, path, tmp)
     best = {k: min(v) for k, v in cli.items()}
     print("end to end, best of {}: ".format(args.runs) + "; ".join(f"{k} {v:.2f} s" for k, v in best.items())
-          + f"; rerun / hopperid = {best['rerun mcap convert FILE'] / best['hopperid ingest FILE']:.2f} (goal > 1)")
+          + f"; rerun / hopperid = {best['rerun mcap convert FILE'] / best['hopperid ingest FILE, cache off']:.2f} cold, "
+          f"{best['rerun mcap convert FILE'] / best['hopperid ingest FILE']:.2f} from the decoded-log cache (goal > 1)")
 
     os.environ[ENV] = str(tmp / "cache")
     t = time.perf_counter()
