@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import subprocess
 import sys
 import tempfile
@@ -39,7 +40,9 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (hopperid/cli.py), for every method
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -220,6 +223,8 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
         rows += [(f"{name.split(' r=')[0]} hammer only", *combine(runs[1:], {k: 0 for k in modes}, truth, modes))
                  for name, runs in list(peers.items())[:2]]
     print_table(label, truth, modes, rows)
+    print("   time ratio, peer / hopperid's modal step (> 1: hopperid faster): " + ", ".join(
+        f"{r[0]} {r[3] / t_modal:.2f}x" for r in rows[4:]))
     print(f"   pole estimation alone, orders 2-40 (even), best of 5: hopperid {1e3 * t_poles:.1f} ms, "
           f"sdypy-EMA get_poles {1e3 * t_sdypy_poles:.1f} ms")
     for n in ident.not_observed:
