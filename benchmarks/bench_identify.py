@@ -55,6 +55,9 @@ from hopperid.pipeline.update import update_from_identification  # noqa: E402
 from tests.acceptance.rig_logs import SHARED, Campaign, modal_snr, true_modes  # noqa: E402
 
 BAND = (2.0, 45.0)
+#: The in-process timer: CPU time of this process by default (every method here runs in one
+#: thread, and CPU time is what a shared machine's load does not inflate); --wall for wall.
+clock = time.process_time
 ORDERS = range(2, 41)
 MATCH = 0.02
 PER_SUPPORT = tuple(f"support.{n}.c_{a}" for n in range(1, 5) for a in "xyz") + (
@@ -83,13 +86,13 @@ def sdypy_poles(frf):
 
 
 def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, float]:
-    t0 = time.perf_counter()
+    t0 = clock()
     model = sdypy_poles(frf)
     with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
         warnings.simplefilter("ignore")
         model.select_closest_poles(approx_hz, f_window=1.0)
         model.get_constants(whose_poles="own")
-    seconds = time.perf_counter() - t0
+    seconds = clock() - t0
     # a window with no stable pole gives 0; the same pole picked for two modes counts once
     picked = sorted({(float(f), float(z)) for f, z in zip(model.nat_freq, model.nat_xi) if f > 0})
     return np.array([p[0] for p in picked]), np.array([p[1] for p in picked]), seconds
@@ -97,15 +100,15 @@ def run_sdypy(frf, approx_hz: list[float]) -> tuple[np.ndarray, np.ndarray, floa
 
 def sdypy_poles_time(frf) -> float:
     """Seconds of sdypy-EMA's LSCF pole estimation alone (``get_poles``), orders 2-40."""
-    t0 = time.perf_counter()
+    t0 = clock()
     sdypy_poles(frf)
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def run_era(frf, order: int) -> tuple[np.ndarray, np.ndarray, float]:
     import control
 
-    t0 = time.perf_counter()
+    t0 = clock()
     time_s, irf = frf_to_irf(frf.frequency_hz, frf.H, BAND)
     dt = float(time_s[1] - time_s[0])
     sysd, _ = control.eigensys_realization(irf, order, dt=dt)
@@ -114,7 +117,7 @@ def run_era(frf, order: int) -> tuple[np.ndarray, np.ndarray, float]:
     f, z = np.abs(poles) / (2 * np.pi), -poles.real / np.abs(poles)
     keep = (poles.imag > 0) & (f >= BAND[0]) & (f <= BAND[1]) & (z > 0) & (z < 0.3)
     order_ = np.argsort(f[keep])
-    return f[keep][order_], z[keep][order_], time.perf_counter() - t0
+    return f[keep][order_], z[keep][order_], clock() - t0
 
 
 # ------------------------------------------------------------------ the table
@@ -174,29 +177,29 @@ def scenario(label: str, campaign: Campaign, names: list[str], setup: str):
     """Print the table of one scenario; return hopperid's Identification."""
     model = campaign.model
     truth = true_modes(model, campaign.truth(names[0]))
-    t0 = time.perf_counter()
+    t0 = clock()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ident = identify_logs([campaign.log(n) for n in names], campaign.setups[setup], model)
-    t_hop = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_hop = clock() - t0
+    t0 = clock()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for test in ident.tests:
             identify_frf(test.frf, "plscf", BAND, ORDERS)
-    t_modal = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_modal = clock() - t0
+    t0 = clock()
     for test in ident.tests:       # the pLSCF stabilization diagram alone, as sdypy's LSCF
         plscf_diagram(test.frf.frequency_hz, test.frf.H, band_hz=BAND, orders=ORDERS,
                       variance=2 * test.frf.H_variance)
-    t_diagram = time.perf_counter() - t0
+    t_diagram = clock() - t0
     t_poles = t_sdypy_poles = np.inf      # pole estimation alone at sdypy's orders, best of 5
     for _ in range(5):
-        t0 = time.perf_counter()
+        t0 = clock()
         for test in ident.tests:
             plscf_poles(test.frf.frequency_hz, test.frf.H, range(2, max(ORDERS) + 1, 2),
                         band_hz=BAND, variance=2 * test.frf.H_variance)
-        t_poles = min(t_poles, time.perf_counter() - t0)
+        t_poles = min(t_poles, clock() - t0)
         t_sdypy_poles = min(t_sdypy_poles, sum(sdypy_poles_time(test.frf) for test in ident.tests))
     nominal = modal_analysis(assemble(model)).frequency_hz
     excited = [excited_nominal_modes(model, t.measurement.input_vectors[:, 0]) for t in ident.tests]
@@ -275,7 +278,12 @@ def cli_times(campaign: Campaign, runs: int, out: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cli-runs", type=int, default=3, help="runs of each CLI command")
+    parser.add_argument("--wall", action="store_true", help="time in-process steps by wall clock, not CPU time")
     args = parser.parse_args()
+    global clock
+    clock = time.perf_counter if args.wall else time.process_time
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; in-process times are "
+          f"{'wall' if args.wall else 'CPU'} seconds")
     with tempfile.TemporaryDirectory() as tmp:
         campaign = Campaign(Path(tmp))
         scenario("60 s sweep alone, bundled noise, 0.5 N", campaign, ["sweep"], "bundled")
@@ -284,9 +292,9 @@ def main() -> None:
         true = dict(campaign.truth("hammer").true_parameters)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            t0 = time.perf_counter()
+            t0 = clock()
             result = update_from_identification(both, campaign.model, list(SHARED))
-            print_update(f"8 shared parameters, sweep + hammer ({time.perf_counter() - t0:.2f} s)",
+            print_update(f"8 shared parameters, sweep + hammer ({clock() - t0:.2f} s)",
                          result, true)
             sweep = identify_logs([campaign.log("sweep")], campaign.setups["bundled"], campaign.model)
             print_update("8 shared parameters, sweep alone",
