@@ -9,23 +9,31 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
+# One BLAS thread unless the user says otherwise: hopperid's matrices are small (a few
+# thousand lines by tens of columns), where OpenBLAS threads gain little on an idle machine
+# and, on a busy one, wait for each other (measured 10x slower on a loaded 2-core machine;
+# benchmarks/bench_identify.py). Set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from hopperid.errors import HopperidError
 
-#: Sub-command -> the module whose ``register(subparsers)`` adds it, in help order. Only
-#: the module of the command being run is imported, so start-up stays short.
-COMMANDS: dict[str, str] = {
-    "modes": "hopperid.model.cli",
-    "ingest": "hopperid.ingest.cli",
-    "simulate": "hopperid.rig.cli",
-    "identify": "hopperid.pipeline.identify_cli",
-    "update": "hopperid.pipeline.update_cli",
-    "review": "hopperid.review.cli",
-    "run": "hopperid.pipeline.cli",
-    "campaign": "hopperid.pipeline.cli",
-    "design": "hopperid.design.cli",
+#: Sub-command -> (the module whose ``register(subparsers)`` adds it, its one-line help), in
+#: help order. Only the module of the command being run is imported, and ``hopperid --help``
+#: imports none (tests/test_startup.py checks these lines against the modules' own).
+COMMANDS: dict[str, tuple[str, str]] = {
+    "modes": ("hopperid.model.cli", "natural frequencies, damping and resonance margins"),
+    "ingest": ("hopperid.ingest.cli", "read logs and report per stream: rate, gaps, clipping, NaNs, damage"),
+    "simulate": ("hopperid.rig.cli", "simulate a lab test on the virtual rig and write its log"),
+    "identify": ("hopperid.pipeline.identify_cli", "FRFs and modal parameters from test logs"),
+    "update": ("hopperid.pipeline.update_cli", "update stiffness and damping to measured FRFs"),
+    "review": ("hopperid.review.cli", "write a rerun recording reviewing a result folder or raw logs"),
+    "run": ("hopperid.pipeline.cli", "run a pipeline file on one test (or --campaign)"),
+    "campaign": ("hopperid.pipeline.cli", "run a pipeline file's [campaign] on Dask"),
+    "design": ("hopperid.design.cli", "propose supports that keep the modes clear of the operating band"),
 }
 
 
@@ -44,7 +52,12 @@ def _version() -> str:
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """Return the top-level parser: every sub-command, or only ``command``'s module's."""
+    """Return the top-level parser.
+
+    With a known ``command``, its module registers its full parser; otherwise (``--help``,
+    no or an unknown command) every command is listed by name and help line alone, so no
+    stage module is imported.
+    """
     parser = argparse.ArgumentParser(
         prog="hopperid",
         description="Experimental data reconciliation for the vibrating hopper: "
@@ -53,9 +66,11 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"hopperid {_version()}",
                         help="print the version and exit")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
-    for name in modules:
-        importlib.import_module(name).register(subparsers)
+    if command in COMMANDS:
+        importlib.import_module(COMMANDS[command][0]).register(subparsers)
+        return parser
+    for name, (_, line) in COMMANDS.items():
+        subparsers.add_parser(name, help=line)
     return parser
 
 

@@ -10,7 +10,6 @@ from hopperid.errors import LogFormatError
 from hopperid.ingest.mcap_file import read_mcap
 from hopperid.ingest.recording import Recording, merge_recordings
 from hopperid.ingest.recover import MAGIC
-from hopperid.ingest.tables import read_table
 
 _PARQUET_MAGIC = b"PAR1"
 
@@ -65,12 +64,19 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
     if kind == "mcap":
         recording = read_mcap(str(path), full_scale=full_scale)
     else:
+        from hopperid.ingest.tables import read_table  # pandas: only for tables
+
         recording = read_table(str(path), full_scale=dict(full_scale or {}))
+    warn_incomplete(recording, stacklevel=3)
+    return recording
+
+
+def warn_incomplete(recording: Recording, stacklevel: int = 2) -> None:
+    """Warn once per damaged or incomplete file read into ``recording``."""
     for report in recording.reads:
         if not report.complete:
             warnings.warn(f"{report.source}: damaged or incomplete: {report.reason} at byte {report.stopped_at_byte}; "
-                          f"recovered {report.messages_recovered} messages (see Recording.warnings)", stacklevel=2)
-    return recording
+                          f"recovered {report.messages_recovered} messages (see Recording.warnings)", stacklevel=stacklevel)
 
 
 def read_logs(paths: Sequence[str | Path], *, full_scale: Mapping[str, Mapping[str, float]] | None = None) -> Recording:

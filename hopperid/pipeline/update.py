@@ -10,7 +10,8 @@ import numpy as np
 
 from hopperid.errors import UpdateError
 from hopperid.frf import FrfEstimate
-from hopperid.ingest import TestSetup, read_log
+from hopperid.ingest import TestSetup
+from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
 from hopperid.pipeline.frfs import stabilized_variance
 from hopperid.pipeline.identify import Identification
@@ -79,7 +80,7 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     lm = assemble(model, basis)
     pairs = []
     for log in logs:
-        m = measurement_from_recording(read_log(log), setup, model, basis.chain, time_base)
+        m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
         pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
     options.setdefault("tolerances", tolerances(setup))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
