@@ -40,6 +40,10 @@ class Modes:
         ``lambda`` with positive imaginary part [rad/s].
     complex_shapes : ndarray, shape (n_dof, n_modes)
         Damped shapes, unit-normalised, largest component real and positive.
+    kind : tuple of str
+        ``"under-damped"``, ``"overdamped"`` (two real poles ``lambda_1, lambda_2``: natural
+        frequency ``sqrt(lambda_1 lambda_2) / 2 pi``, damping ratio >= 1, ``Im = 0``) or
+        ``"rigid-body"`` (zero stiffness: frequency 0, damping ratio NaN), per mode.
     """
 
     coordinates: tuple[str, ...]
@@ -50,6 +54,7 @@ class Modes:
     damping_ratio: np.ndarray
     poles: np.ndarray
     complex_shapes: np.ndarray
+    kind: tuple[str, ...] = ()
 
 
 def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
@@ -98,31 +103,70 @@ def modal_analysis(lm: LinearModel) -> Modes:
     """Undamped and damped modes of ``lm``.
 
     Damped modes are paired with undamped ones by MAC; for light or proportional damping
-    the pairing is one to one. Only under-damped poles (``Im(lambda) > 0``) are kept.
+    the pairing is one to one. A mode without an under-damped pole is legal: it is
+    reported overdamped (a pair of real poles) or rigid-body (zero natural frequency), see
+    :attr:`Modes.kind`.
     """
     omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
-    frequency_hz = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
+    rigid = omega2 <= 1e-9 * max(float(np.max(np.abs(omega2))), 1e-300)
+    frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
     shapes = normalise_shapes(phi)
     poles, psi = state_space_poles(lm)
-    upper = poles.imag > 0
-    poles, psi = poles[upper], normalise_shapes(psi[:, upper])
-    order = _pair(shapes, psi, frequency_hz, poles)
-    poles, psi = poles[order], psi[:, order]
-    return Modes(lm.coordinates, frequency_hz, shapes, poles.imag / (2 * np.pi),
-                 np.abs(poles) / (2 * np.pi), -poles.real / np.abs(poles), poles, psi)
+    upper = poles.imag > 1e-9 * np.maximum(np.abs(poles), 1e-300)
+    real = np.abs(poles.imag) <= 1e-9 * np.maximum(np.abs(poles), 1e-300)
+    cols, rows = _pair(shapes, normalise_shapes(psi[:, upper]), frequency_hz, poles[upper])
+    n = shapes.shape[1]
+    pole, vec = np.zeros(n, complex), np.zeros(shapes.shape, complex)
+    pole[rows], vec[:, rows] = poles[upper][cols], normalise_shapes(psi[:, upper])[:, cols]
+    wn = np.abs(pole)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        zeta = -pole.real / wn
+    rest = np.setdiff1d(np.arange(n), rows)
+    pole[rest], wn[rest], zeta[rest], vec[:, rest] = _real_pairs(
+        shapes[:, rest], poles[real].real, normalise_shapes(psi[:, real].real))
+    zeta[rigid] = np.nan
+    kind = tuple("rigid-body" if rigid[k] else "under-damped" if k in rows else "overdamped"
+                 for k in range(n))
+    return Modes(lm.coordinates, frequency_hz, shapes, pole.imag / (2 * np.pi),
+                 wn / (2 * np.pi), zeta, pole, vec, kind)
 
 
 def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
-          poles: np.ndarray) -> np.ndarray:
+          poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of ``psi`` and the undamped modes (rows) they pair with, by MAC and frequency."""
     from scipy.optimize import linear_sum_assignment
 
-    if psi.shape[1] != shapes.shape[1]:
-        raise ValueError(f"{psi.shape[1]} under-damped modes for {shapes.shape[1]} undamped "
-                         "ones: the damping is too heavy for a modal description")
-    distance = np.abs(np.log(np.abs(poles)[None, :] / (2 * np.pi * frequency_hz[:, None])))
-    cost = (1.0 - mac(shapes, psi)) + distance
-    _, cols = linear_sum_assignment(cost)
-    return cols
+    if psi.shape[1] == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    with np.errstate(divide="ignore"):
+        distance = np.abs(np.log(np.abs(poles)[None, :] / (2 * np.pi * frequency_hz[:, None])))
+    cost = (1.0 - mac(shapes, psi)) + np.minimum(distance, 1e6)
+    rows, cols = linear_sum_assignment(cost)
+    return cols, rows
+
+
+def _real_pairs(shapes: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
+    """Pole, natural frequency, damping ratio and shape of modes without an under-damped pole.
+
+    Each mode takes the two real poles whose vectors match its shape best (MAC):
+    ``omega = sqrt(lambda_1 lambda_2)`` [rad/s], ``zeta = -(lambda_1 + lambda_2) / (2 omega)``
+    (>= 1); its pole is the slower of the two (the one that dominates the response).
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    m = shapes.shape[1]
+    if real_poles.size < 2 * m:
+        raise ValueError(f"modal analysis: {real_poles.size} real poles for {m} modes "
+                         "without an under-damped pole")
+    if m == 0:
+        return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((shapes.shape[0], 0))
+    _, cols = linear_sum_assignment(1.0 - np.repeat(mac(shapes, vectors), 2, axis=0))
+    pairs = real_poles[cols].reshape(m, 2)
+    omega = np.sqrt(np.clip(pairs[:, 0] * pairs[:, 1], 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        zeta = -pairs.sum(axis=1) / (2.0 * omega)
+    slow = pairs[np.arange(m), np.argmin(np.abs(pairs), axis=1)]
+    return slow.astype(complex), omega, zeta, vectors[:, cols[::2]]
 
 
 @dataclass(frozen=True)
@@ -168,10 +212,13 @@ def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
     required_ratio : float
         Separation required for a mode to count as clear, as a fraction of the nearest
         band edge (default 15 %).
+
+    A rigid-body (zero-frequency) or overdamped (``damping_ratio >= 1``) mode has no
+    resonance: it is clear, and its statement says so.
     """
     lo, hi = sorted(float(v) for v in band_hz)
-    if lo <= 0:
-        raise ValueError(f"operating band {band_hz} must be positive")
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo > 0):
+        raise ValueError(f"operating band {band_hz} must be positive and finite [Hz]")
     label = f"{lo:.2f} Hz" if lo == hi else f"{lo:.2f}-{hi:.2f} Hz"
     out = []
     for k, (f, zeta) in enumerate(zip(np.asarray(frequency_hz), np.asarray(damping_ratio))):
@@ -182,6 +229,12 @@ def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
         reaches = f * (1 + zeta) >= lo and f * (1 - zeta) <= hi
         clear = side != "inside" and ratio >= required_ratio and not reaches
         verdict = "clear" if clear else "TOO CLOSE"
+        if not f > 0 or zeta >= 1:   # a rigid-body or an overdamped mode cannot resonate
+            clear, verdict = True, ("a rigid-body mode" if not f > 0 else
+                                    f"overdamped (damping ratio {zeta:.2f})")
+            out.append(Margin(float(f), float(zeta), float(margin), float(ratio), side, clear,
+                              f"mode {k + 1} at {f:.2f} Hz is {verdict}: no resonance"))
+            continue
         text = (f"mode {k + 1} at {f:.2f} Hz is inside the operating band {label}: RESONANCE"
                 if side == "inside" else
                 f"mode {k + 1} at {f:.2f} Hz is {margin:.2f} Hz ({100 * ratio:.1f} %) {side} "
