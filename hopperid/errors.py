@@ -48,3 +48,7 @@ class StreamError(HopperidError, ValueError):
 
 class SignalError(HopperidError, ValueError):
     """Signal arrays are malformed: the message names the argument, channel and sample."""
+
+
+class OptionError(HopperidError, ValueError):
+    """A command-line option or function argument has a bad value: the message names it."""

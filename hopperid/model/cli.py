@@ -10,15 +10,12 @@ import numpy as np
 from hopperid.model.lagrange import assemble
 from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, modal_analysis, resonance_margins
 from hopperid.model.spec import read_model
+from hopperid.options import band, non_negative, positive
 
 
 def _band(args: argparse.Namespace) -> tuple[float, float]:
     if args.band:
-        try:
-            lo, hi = (float(v) for v in args.band.split(","))
-        except ValueError:
-            raise SystemExit(f"hopperid modes: --band expects LO,HI in Hz, got {args.band!r}")
-        return lo, hi
+        return args.band
     f = PAPER_OPERATING_HZ if args.operating_hz is None else args.operating_hz
     return f, f
 
@@ -71,10 +68,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "its natural frequencies to the electromagnet's operating band.")
     p.add_argument("model", help="model file (TOML)")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--operating-hz", type=float, default=None,
+    group.add_argument("--operating-hz", type=positive, default=None,
                        help=f"operating frequency [Hz] (default {PAPER_OPERATING_HZ:.2f})")
-    group.add_argument("--band", help="operating band LO,HI [Hz]")
-    p.add_argument("--required-margin", type=float, default=0.15,
+    group.add_argument("--band", type=band, help="operating band LO,HI [Hz]")
+    p.add_argument("--required-margin", type=non_negative, default=0.15,
                    help="separation counted as clear, fraction of the band edge (default 0.15)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_modes)

@@ -19,6 +19,7 @@ from hopperid.pipeline.campaign import CampaignOutcome, run_campaign
 from hopperid.pipeline.progress import SILENT, StderrProgress
 from hopperid.pipeline.results import jsonable
 from hopperid.pipeline.run import RunOutcome, run
+from hopperid.options import number
 
 
 def _num(value: Any, spec: str = ".4g") -> str:
@@ -83,7 +84,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plots", action="store_true", help="report.md without the PNG plots")
     p.add_argument("--serial", action="store_true", help="campaign: run the tests in this process")
     p.add_argument("--scheduler", help="campaign: Dask scheduler address (default: local cluster)")
-    p.add_argument("--workers", type=int, help="campaign: local cluster workers")
+    p.add_argument("--workers", type=number(1, integer=True), help="campaign: local cluster workers")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -10,19 +10,13 @@ from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
 from hopperid.pipeline.measurement import TIME_BASES
+from hopperid.options import band, number
 from hopperid.pipeline.identify import METHODS, Identification, \
     identification_document, identify_logs
 
 
-def parse_band(text: str) -> tuple[float, float]:
-    """``"LO,HI"`` -> (lo, hi) [Hz]."""
-    try:
-        lo, hi = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LO,HI in Hz, got {text!r}") from None
-    if not 0 <= lo < hi:
-        raise argparse.ArgumentTypeError(f"band {text!r} must have 0 <= LO < HI")
-    return lo, hi
+#: ``"LO,HI"`` -> (lo, hi) [Hz] (validated: :func:`hopperid.options.band`).
+parse_band = band
 
 
 def add_time_base(p: argparse.ArgumentParser) -> None:
@@ -80,7 +74,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--model", help="model file (default: the setup's [rig] model)")
     p.add_argument("--method", choices=METHODS, default="plscf")
     p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
-    p.add_argument("--max-order", type=int, default=40, help="highest model order (default 40)")
+    p.add_argument("--max-order", type=number(2, 400, integer=True), default=40, help="highest model order (default 40)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto")
     add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -12,6 +12,7 @@ from hopperid.model import read_model
 from hopperid.pipeline.identify_cli import add_time_base, parse_band
 from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.update import result_json, write_updated_model
+from hopperid.options import non_negative, positive
 
 
 def print_update(result) -> None:
@@ -67,9 +68,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--free", required=True, help="free parameters, e.g. support.c_x,rod.b")
     p.add_argument("--out", required=True, help="updated model file to write")
     p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
-    p.add_argument("--operating-hz", type=float, default=None,
+    p.add_argument("--operating-hz", type=positive, default=None,
                    help="operating frequency for the margins (default 7.96 Hz)")
-    p.add_argument("--regularization", type=float, default=0.0,
+    p.add_argument("--regularization", type=non_negative, default=0.0,
                    help="Tikhonov weight toward the starting values (default 0)")
     add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")

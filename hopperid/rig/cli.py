@@ -3,19 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from dataclasses import replace
 from pathlib import Path
 
+from hopperid.errors import OptionError
 from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log
 from hopperid.model import read_model
 from hopperid.rig.simulate import TESTS, RigOptions, simulate_test
 from hopperid.rig.truth import write_truth
+from hopperid.options import number, positive
 
 
 def parse_assignments(text: str | None, what: str) -> dict[str, float]:
-    """``"a=1,b=2.5"`` -> ``{"a": 1.0, "b": 2.5}``; raise SystemExit naming ``what`` if malformed."""
+    """``"a=1,b=2.5"`` -> ``{"a": 1.0, "b": 2.5}``; raise OptionError naming ``what`` if malformed."""
     out: dict[str, float] = {}
     for part in (text or "").split(","):
         if not part.strip():
@@ -26,7 +29,7 @@ def parse_assignments(text: str | None, what: str) -> dict[str, float]:
         except ValueError:
             sep = ""
         if not sep or not name.strip():
-            raise SystemExit(f"hopperid simulate: {what} expects NAME=VALUE[,NAME=VALUE...], got {part!r}")
+            raise OptionError(f"{what} expects NAME=VALUE[,NAME=VALUE...], got {part!r}")
     return out
 
 
@@ -35,8 +38,8 @@ def _floats(text: str, count: int, what: str) -> tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != count:
-        raise SystemExit(f"hopperid simulate: {what} expects {count} comma-separated numbers, got {text!r}")
+    if len(values) != count or not all(map(math.isfinite, values)):
+        raise OptionError(f"{what} expects {count} comma-separated numbers, got {text!r}")
     return values
 
 
@@ -82,22 +85,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("model", help="nominal model file (TOML)")
     p.add_argument("--setup", required=True, help="test-setup file (TOML): sensors and excitations")
     p.add_argument("--test", choices=TESTS, default="chirp")
-    p.add_argument("--duration-s", type=float, default=60.0, help="record length [s] (default 60)")
+    p.add_argument("--duration-s", type=positive, default=60.0, help="record length [s] (default 60)")
     p.add_argument("--band", default="2,45", help="excited band LO,HI [Hz] (default 2,45)")
-    p.add_argument("--rate-hz", type=float, default=1000.0, help="output sample rate [Hz] (default 1000)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rate-hz", type=positive, default=1000.0, help="output sample rate [Hz] (default 1000)")
+    p.add_argument("--seed", type=number(0, integer=True), default=0)
     p.add_argument("--true", help="true parameters differing from the model, NAME=VALUE,... "
                    "(e.g. support.3.c_z=56000,rod.b=1.4)")
-    p.add_argument("--drop-fraction", type=float, default=0.0, help="fraction of messages dropped per stream")
+    p.add_argument("--drop-fraction", type=number(0.0, 1.0), default=0.0, help="fraction of messages dropped per stream")
     p.add_argument("--clock-offset", action="append", metavar="TOPIC=SECONDS",
                    help="offset added to a topic's stamps [s] (repeatable)")
     p.add_argument("--format", choices=FORMATS, default=None, help="log format (default from the extension)")
     p.add_argument("--excitation", help="setup excitation to drive (default: the first suitable one)")
-    p.add_argument("--amplitude-n", type=float, default=None,
+    p.add_argument("--amplitude-n", type=positive, default=None,
                    help="magnet amplitude [N] (random: RMS); default 0.5 (random 0.25)")
     p.add_argument("--chirp-method", choices=("linear", "log"), default="linear")
     p.add_argument("--hammer-direction", help="hammer force direction X,Y,Z in the hopper frame")
-    p.add_argument("--oversample", type=int, default=4, help="simulation rate / output rate (default 4)")
+    p.add_argument("--oversample", type=number(1, 64, integer=True), default=4, help="simulation rate / output rate (default 4)")
     p.add_argument("--ideal", action="store_true", help="no noise, quantization or clipping")
     p.add_argument("--out", required=True, help="log file to write")
     p.set_defaults(func=run_simulate)

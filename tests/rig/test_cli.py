@@ -36,7 +36,8 @@ def test_bad_true_parameter_names_the_valid_ones(tmp_path, capsys):
     assert "unknown parameter 'support.9.c_z'" in capsys.readouterr().err
 
 
-def test_malformed_assignment_is_refused(tmp_path):
-    with pytest.raises(SystemExit, match="NAME=VALUE"):
-        main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
-              "--true", "rod.b", "--out", str(tmp_path / "x.mcap")])
+def test_malformed_assignment_is_refused(tmp_path, capsys):
+    code = main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup",
+                 str(DATA / "setup.toml"), "--true", "rod.b", "--out", str(tmp_path / "x.mcap")])
+    assert code == 2
+    assert "--true expects NAME=VALUE" in capsys.readouterr().err

@@ -1,0 +1,63 @@
+"""Validated numeric command-line options.
+
+Every numeric option of the ``hopperid`` command line is parsed by one of these argparse
+``type`` callables, so a bad value (NaN, inf, out of range, not a number) is refused with a
+one-line ``argument --NAME: ...`` error and exit code 2 before any work starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
+           integer: bool = False) -> Callable[[str], float]:
+    """An argparse ``type``: a finite number in ``[low, high]`` (``(low, high]`` if ``low_open``).
+
+    Parameters
+    ----------
+    low, high : float, optional
+        Bounds (none by default).
+    low_open : bool
+        Exclude ``low`` itself (for quantities that must be strictly positive).
+    integer : bool
+        Parse an integer instead of a float.
+    """
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            kind = "an integer" if integer else "a number"
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        if low is not None and (value < low or (low_open and value == low)):
+            raise argparse.ArgumentTypeError(
+                f"{text} must be {'>' if low_open else '>='} {low:g}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{text} must be <= {high:g}")
+        return value
+
+    parse.__name__ = "integer" if integer else "number"   # argparse names it in errors
+    return parse
+
+
+#: Strictly positive finite floats (frequencies, durations, rates).
+positive = number(0.0, low_open=True)
+#: Non-negative finite floats (weights, amplitudes).
+non_negative = number(0.0)
+#: A fraction in [0, 1].
+fraction = number(0.0, 1.0)
+
+
+def band(text: str) -> tuple[float, float]:
+    """An argparse ``type``: ``"LO,HI"`` -> (lo, hi) [Hz], finite with ``0 <= LO < HI``."""
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO,HI in Hz, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+        raise argparse.ArgumentTypeError(f"band {text!r} must be finite with 0 <= LO < HI")
+    return lo, hi
