@@ -52,3 +52,8 @@ class SignalError(HopperidError, ValueError):
 
 class OptionError(HopperidError, ValueError):
     """A command-line option or function argument has a bad value: the message names it."""
+
+
+class OutputError(HopperidError, ValueError):
+    """An output would overwrite an input or a file hopperid did not write: the message names
+    the file and the option."""

@@ -79,6 +79,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("pipeline", help="pipeline TOML file (docs/pipeline-file.md)")
     p.add_argument("--out", help="output folder (default: [pipeline] out)")
     p.add_argument("--no-cache", action="store_true", help="recompute, ignoring cached results")
+    p.add_argument("--force", action="store_true", help="write into a non-empty output folder "
+                   "that hopperid did not write, over same-named files")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--no-plots", action="store_true", help="report.md without the PNG plots")
@@ -116,7 +118,7 @@ def _main(args: argparse.Namespace) -> int:
             known = tuple(w for r in outcome.records for w in r.warnings)
         else:
             outcome = run(args.pipeline, args.out, use_cache=not args.no_cache, progress=progress,
-                          plots=not args.no_plots)
+                          plots=not args.no_plots, force=args.force)
             known = outcome.warnings
     _emit_caught(caught, known)
     if isinstance(outcome, CampaignOutcome):

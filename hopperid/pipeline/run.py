@@ -15,7 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hopperid.errors import HopperidError, PipelineFileError
-from hopperid.pipeline.cache import cache_key, load_cached, store_cached
+from hopperid.pipeline.cache import cache_key, load_cached, model_file, store_cached
+from hopperid.pipeline.outputs import OUTPUTS_MARKER, check_out_dir, remove_leftovers, up_to_date, \
+    write_output_set
 from hopperid.pipeline.progress import SILENT, Progress
 from hopperid.pipeline.results import TestResult, check_result, write_results
 from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_logs
@@ -23,8 +25,6 @@ from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_
 #: ``process_test(settings, logs) -> TestResult``: the stages of one test.
 ProcessTest = Callable[[PipelineSettings, list[Path]], TestResult]
 CACHE_DIR = ".cache"
-#: Records which cache key the files in an output folder were written from.
-OUTPUTS_MARKER = ".outputs.json"
 
 
 class StagesUnavailableError(HopperidError, RuntimeError):
@@ -125,28 +125,6 @@ def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path 
     return path
 
 
-def previous_outputs(out_dir: Path, key: str, plots: bool = True) -> dict[str, Path] | None:
-    """The files an earlier run with the same cache ``key`` wrote, if all still exist
-    (and it drew the plots, when ``plots``)."""
-    marker = out_dir / OUTPUTS_MARKER
-    try:
-        raw = json.loads(marker.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    files = {name: out_dir / rel for name, rel in raw.get("files", {}).items()}
-    if raw.get("key") != key or not key or not all(p.is_file() for p in files.values()):
-        return None
-    if plots and not raw.get("plots", False):
-        return None
-    return files
-
-
-def _mark_outputs(out_dir: Path, key: str, files: dict[str, Path], plots: bool) -> None:
-    rel = {name: str(p.relative_to(out_dir)) for name, p in files.items()}
-    text = json.dumps({"key": key, "plots": plots, "files": rel}, indent=1)
-    (out_dir / OUTPUTS_MARKER).write_text(text)
-
-
 def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
                   cache_hit: bool, progress: Progress = SILENT,
                   notes: list[str] | None = None, plots: bool = True) -> dict[str, Path]:
@@ -168,10 +146,20 @@ def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
     return files
 
 
+def run_inputs(settings: PipelineSettings, logs: Sequence[Path]) -> list[Path]:
+    """Every file a run reads: the pipeline, setup and model files and the logs."""
+    return [p for p in (settings.path, settings.pipeline.setup, model_file(settings), *logs)
+            if p is not None]
+
+
 def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Path, *,
              process: ProcessTest | None = None, cache_dir: Path | None = None,
-             progress: Progress = SILENT, plots: bool = True) -> RunOutcome:
+             progress: Progress = SILENT, plots: bool = True,
+             force: bool = False) -> RunOutcome:
     """Process one test's ``logs`` and write everything into ``out_dir``.
+
+    The outputs are written as one set (:mod:`hopperid.pipeline.outputs`): a killed run
+    leaves the earlier set or a folder marked incomplete, never a mix that looks complete.
 
     Parameters
     ----------
@@ -179,6 +167,7 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     logs : sequence of Path
         One test's log files.
     out_dir : str or Path
+        Empty, missing, or written by hopperid before (unless ``force``).
     process : callable, optional
         ``process_test(settings, logs) -> TestResult``; default :func:`default_process`.
     cache_dir : Path, optional
@@ -186,20 +175,32 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     progress : Progress
     plots : bool
         Draw the PNG plots (False: report.md without them, much faster).
+    force : bool
+        Write into a non-empty folder that hopperid did not write, over same-named files.
+
+    Raises
+    ------
+    OutputError
+        ``out_dir`` is a file, holds files hopperid did not write (without ``force``), or an
+        output would replace an input.
     """
     out = Path(out_dir)
+    inputs = run_inputs(settings, logs)
+    check_out_dir(out, inputs, force, "--out (pipeline.out)")
     notes: list[str] = []
     process = process or default_process()
     result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
-    files = previous_outputs(out, key, plots) if hit else None
+    if out.is_dir():
+        remove_leftovers(out)
+    files = up_to_date(out, key, plots) if hit else None
+    if files is not None and settings.review.enabled and "review" not in files:
+        files = None
     if files is None:
-        files = write_outputs(result, settings, out, hit, progress, notes, plots)
-        _mark_outputs(out, key, files, plots)
+        files = write_output_set(
+            out, lambda stage: write_outputs(result, settings, stage, hit, progress, notes,
+                                             plots), key, plots, inputs, force)
     else:
         progress.note(f"outputs in {out} are up to date")
-        if settings.review.enabled and "review" not in files:
-            review = write_review_file(result, out / "review.rrd", notes)
-            files.update({"review": review} if review else {})
     return RunOutcome(result, out, files, hit, key, tuple(logs),
                       (*result.warnings, *notes))
 
@@ -221,7 +222,7 @@ def output_dir(settings: PipelineSettings, out: str | Path | None) -> Path:
 
 def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: bool = True,
         process: ProcessTest | None = None, progress: Progress = SILENT,
-        plots: bool = True) -> RunOutcome:
+        plots: bool = True, force: bool = False) -> RunOutcome:
     """Run a pipeline file on its one test (``hopperid run PIPELINE``).
 
     Parameters
@@ -238,6 +239,8 @@ def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: 
         Step reporting (silent by default).
     plots : bool
         Draw the PNG plots of the report.
+    force : bool
+        Write into a non-empty folder that hopperid did not write (``--force``).
 
     Returns
     -------
@@ -253,4 +256,4 @@ def run(pipeline_path: str | Path, out: str | Path | None = None, *, use_cache: 
     logs = resolve_logs(settings)
     cache_dir = out_dir / CACHE_DIR if use_cache else None
     return run_test(settings, logs, out_dir, process=process, cache_dir=cache_dir,
-                    progress=progress, plots=plots)
+                    progress=progress, plots=plots, force=force)

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
+from pathlib import Path
 
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
+from hopperid.pipeline.outputs import refuse_input_as_output
 from hopperid.pipeline.identify_cli import add_time_base, parse_band
 from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.update import result_json, write_updated_model
@@ -38,14 +41,18 @@ def print_update(result) -> None:
 def run_update(args: argparse.Namespace) -> int:
     """Identify the logs, update the model and write it."""
     setup = load_setup(args.setup)
-    model = read_model(args.model or setup.model)
+    model_path = args.model or setup.model
+    refuse_input_as_output(Path(args.out), [args.setup, model_path, *args.logs], "--out")
+    model = read_model(model_path)
     band = None if args.operating_hz is None else (args.operating_hz, args.operating_hz)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = update_from_logs(args.logs, setup, model, args.free.split(","),
                                   band_hz=args.band, time_base=args.time_base,
                                   operating_band_hz=band, regularization=args.regularization)
-    write_updated_model(result, args.out)
+    tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
+    write_updated_model(result, tmp)
+    os.replace(tmp, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
     else:
