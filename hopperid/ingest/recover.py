@@ -59,6 +59,8 @@ class MessageBlock:
         Per message, in file order; ``payload_start`` indexes ``buffer``.
     origin : str
         e.g. ``"Chunk #3 at byte 1234"``.
+    position : int
+        Byte offset of its (first) record in the file: blocks are decoded in this order.
     """
 
     buffer: np.ndarray
@@ -67,6 +69,7 @@ class MessageBlock:
     payload_start: np.ndarray
     payload_length: np.ndarray
     origin: str
+    position: int = 0
 
 
 @dataclass
@@ -83,6 +86,11 @@ class _Scan:
     stop: tuple[int, str, str] = (-1, "", "")
     statistics_count: int = -1
     data_end: bool = False
+    chunk_offsets: set[int] = field(default_factory=set)
+    lost_exact: bool = False
+    bad_chunks: dict[int, int] = field(default_factory=dict)
+    expected_chunks: tuple[int, ...] = ()
+    cut_chunk: tuple[int, bytes] | None = None
     deferred: list[MessageBlock] = field(default_factory=list)
     queued: list[MessageBlock] = field(default_factory=list)
     unchecked: int = 0
@@ -212,7 +220,7 @@ def _decompress(body: bytes) -> tuple[bytes, bool]:
     return data, bool(crc)
 
 
-def _block(data: bytes, offsets: np.ndarray, origin: str) -> MessageBlock:
+def _block(data: bytes, offsets: np.ndarray, origin: str, position: int = 0) -> MessageBlock:
     arr = np.frombuffer(data, dtype=np.uint8)
     offsets = np.asarray(offsets, dtype=np.int64)
     lengths = gather_as(arr, offsets + 1, "<u8")[:, 0].astype(np.int64)
@@ -223,10 +231,12 @@ def _block(data: bytes, offsets: np.ndarray, origin: str) -> MessageBlock:
         payload_start=offsets + 31,
         payload_length=lengths - 22,
         origin=origin,
+        position=position,
     )
 
 
-def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.ndarray]]) -> MessageBlock | None:
+def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.ndarray]],
+           position: int = 0) -> MessageBlock | None:
     try:
         data, has_crc = _decompress(body)
         arr = np.frombuffer(data, dtype=np.uint8)
@@ -241,9 +251,10 @@ def _chunk(scan: _Scan, body: bytes, origin: str, indexes: list[tuple[int, np.nd
         scan.lost = scan.lost + known if (indexes and scan.lost >= 0) else -1
         scan.damaged = True
         scan.warnings.append(f"{scan.path}: {origin}: {exc}; skipped its {known if indexes else 'unknown number of'} messages")
+        scan.bad_chunks[position] = len(body)
         return None
     scan.unchecked += not has_crc
-    return _block(data, offsets, origin)
+    return _block(data, offsets, origin, position)
 
 
 def _known(scan: _Scan, block: MessageBlock) -> bool:
@@ -267,6 +278,7 @@ def _merge(blocks: list[MessageBlock]) -> MessageBlock:
         payload_start=np.concatenate([b.payload_start + k for b, k in zip(blocks, shift)]),
         payload_length=np.concatenate([b.payload_length for b in blocks]),
         origin=f"{blocks[0].origin} to {blocks[-1].origin}",
+        position=blocks[0].position,
     )
 
 
@@ -279,7 +291,7 @@ def _release(scan: _Scan, decode: Callable[..., Any]) -> None:
     if scan.deferred or not _known(scan, block):
         scan.deferred.append(block)
     else:
-        scan.results.append(decode(block, scan.schemas, scan.channels))
+        scan.results.append((block.position, decode(block, scan.schemas, scan.channels)))
 
 
 def _emit(scan: _Scan, block: MessageBlock | None, decode: Callable[..., Any]) -> None:
@@ -310,18 +322,22 @@ class _Pending:
 
     chunk: bytes | None = None
     origin: str = ""
+    position: int = 0
     indexes: list[tuple[int, np.ndarray]] = field(default_factory=list)
     loose: bytearray = field(default_factory=bytearray)
     loose_origin: str = ""
+    loose_position: int = 0
 
 
 def _flush(scan: _Scan, pending: _Pending, decode: Callable[..., Any]) -> None:
     if pending.chunk is not None:
-        _emit(scan, _chunk(scan, pending.chunk, pending.origin, pending.indexes), decode)
+        _emit(scan, _chunk(scan, pending.chunk, pending.origin, pending.indexes,
+                           pending.position), decode)
     if pending.loose:
         data = bytes(pending.loose)
         records, _ = _walk(data, 0, len(data))
-        _emit(scan, _block(data, np.asarray([r[1] for r in records], np.int64), pending.loose_origin), decode)
+        _emit(scan, _block(data, np.asarray([r[1] for r in records], np.int64),
+                           pending.loose_origin, pending.loose_position), decode)
     pending.chunk, pending.indexes, pending.loose = None, [], bytearray()
 
 
@@ -333,13 +349,15 @@ def _record(scan: _Scan, pending: _Pending, op: int, pos: int, header: bytes, bo
     if op == _MESSAGE:
         if len(body) < 22:
             raise _Damaged(f"message record of {len(body)} bytes is too short")
-        pending.loose_origin = pending.loose_origin if pending.loose else f"messages from byte {pos}"
+        if not pending.loose:
+            pending.loose_origin, pending.loose_position = f"messages from byte {pos}", pos
         pending.loose += header + body
         return
     if op in (_SCHEMA, _CHANNEL):
         _register(scan, op, body)
     elif op == _CHUNK:
-        pending.chunk, pending.origin = body, f"Chunk #{n} at byte {pos}"
+        pending.chunk, pending.origin, pending.position = body, f"Chunk #{n} at byte {pos}", pos
+        scan.chunk_offsets.add(pos)
     elif op == _STATS:
         (scan.statistics_count,) = struct.unpack_from("<Q", body, 0)
 
@@ -356,6 +374,12 @@ def _next_header(f: Any, pos: int, size: int) -> tuple[int, int, bytes]:
     return op, length, header
 
 
+def _missed_before(scan: _Scan, pos: int) -> bool:
+    """A chunk of the summary lies before ``pos`` and after the last chunk the walk saw."""
+    last = max(scan.chunk_offsets, default=-1)
+    return any(last < c < pos for c in scan.expected_chunks)
+
+
 def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> None:
     pos, chunks, pending = 8, 0, _Pending()
     while True:
@@ -366,11 +390,16 @@ def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> No
             body = f.read(length)
             if op not in (_INDEX, _MESSAGE):
                 _flush(scan, pending, decode)
+            if op == _CHUNK and _missed_before(scan, pos):
+                _release(scan, decode)   # a missed chunk goes between: keep the file order
             chunks += op == _CHUNK
             _record(scan, pending, op, pos, header, body, chunks)
         except (_Damaged, McapError, struct.error, UnicodeDecodeError, ValueError) as exc:
             _flush(scan, pending, decode)
             name = getattr(exc, "record", "") or name
+            if name == "Chunk" and "runs past the end of the file" in str(exc):
+                f.seek(pos + 9)
+                scan.cut_chunk = (pos, f.read())
             _stop(scan, pos, name if name != "Chunk" else f"Chunk #{chunks + (op != _CHUNK)}", str(exc))
             return
         pos += 9 + length
@@ -380,6 +409,128 @@ def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> No
             if not scan.complete:
                 _stop(scan, pos, "Footer", "no MCAP magic after the footer")
             return
+
+
+@dataclass(frozen=True)
+class _Summary:
+    """What the summary section at the end of the file says (found from the footer)."""
+
+    chunk_indexes: tuple[Any, ...]
+    message_count: int
+
+
+def _summary_records(scan: _Scan, data: bytes) -> _Summary:
+    from mcap.records import ChunkIndex
+
+    records, _ = _walk(data, 0, len(data))
+    indexes, count = [], -1
+    for op, off, length in records:
+        body = data[off + 9: off + 9 + length]
+        try:
+            if op == 0x08:
+                indexes.append(ChunkIndex.read(ReadDataStream(BytesIO(body))))
+            elif op == _STATS:
+                (count,) = struct.unpack_from("<Q", body, 0)
+            elif op in (_SCHEMA, _CHANNEL):
+                _register(scan, op, body)
+        except (McapError, struct.error, UnicodeDecodeError, ValueError, EOFError):
+            continue
+    return _Summary(tuple(sorted(indexes, key=lambda c: c.chunk_start_offset)), count)
+
+
+def read_summary(scan: _Scan, f: Any, size: int) -> _Summary | None:
+    """The summary section, located from the footer at the end of the file (None if absent).
+
+    It survives damage earlier in the file: its chunk indexes locate every chunk and its
+    Statistics record counts every message, so the messages lost can be counted exactly.
+    """
+    if size < 8 + 37 + 8:
+        return None
+    f.seek(size - 37)
+    tail = f.read(37)
+    if tail[29:] != MAGIC or tail[0] != _FOOTER or struct.unpack_from("<Q", tail, 1)[0] != 20:
+        return None
+    (start,) = struct.unpack_from("<Q", tail, 9)
+    if not 8 <= start < size - 37:
+        return None
+    f.seek(start)
+    summary = _summary_records(scan, f.read(size - 37 - start))
+    return summary if summary.chunk_indexes or summary.message_count >= 0 else None
+
+
+def _indexes_at(f: Any, offsets: dict[int, int]) -> list[tuple[int, np.ndarray]]:
+    out = []
+    for offset in offsets.values():
+        f.seek(offset)
+        header = f.read(9)
+        if len(header) < 9 or header[0] != _INDEX:
+            continue
+        try:
+            out.append(_parse_index(f.read(struct.unpack_from("<Q", header, 1)[0])))
+        except (_Damaged, struct.error, ValueError):
+            continue
+    return out
+
+
+def _resync(scan: _Scan, f: Any, summary: _Summary, decode: Callable[..., Any]) -> None:
+    """Read every chunk the summary indexes but the linear walk did not reach (after a
+    damaged record) or did not see as a chunk (a damaged opcode); count what is lost."""
+    for n, ci in enumerate(summary.chunk_indexes, 1):
+        off = ci.chunk_start_offset
+        if off in scan.chunk_offsets and scan.bad_chunks.get(off, ci.chunk_length - 9) == \
+                ci.chunk_length - 9:
+            continue
+        scan.damaged = True
+        origin = f"Chunk #{n} at byte {ci.chunk_start_offset} (found from the summary's chunk index)"
+        f.seek(ci.chunk_start_offset + 9)
+        body = f.read(max(ci.chunk_length - 9, 0))
+        indexes = _indexes_at(f, ci.message_index_offsets)
+        block = _chunk(scan, body, origin, indexes, off) if len(body) >= 40 else None
+        if block is not None:
+            scan.warnings.append(f"{scan.path}: {origin}: read again with the length the "
+                                 f"index gives; {block.channel_id.size} messages recovered")
+        _emit(scan, block, decode)
+    if summary.message_count >= 0:
+        scan.lost = summary.message_count - scan.messages
+        scan.lost_exact = scan.lost >= 0
+        if scan.lost < 0:
+            scan.warnings.append(f"{scan.path}: the statistics record counts "
+                                 f"{summary.message_count} messages, {scan.messages} were read")
+
+
+def _inflate_prefix(compression: str, raw: bytes) -> bytes:
+    """As much of a cut compressed stream as can be decompressed (streaming)."""
+    if compression == "zstd":
+        import zstandard
+
+        return zstandard.ZstdDecompressor().decompressobj().decompress(raw)
+    if compression == "lz4":
+        import lz4.frame
+
+        return lz4.frame.LZ4FrameDecompressor().decompress(raw)
+    if compression == "":
+        return raw
+    raise _Damaged(f"unsupported chunk compression {compression!r}")
+
+
+def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
+    """The complete message records at the start of a chunk cut short by the end of the file."""
+    origin = f"Chunk #{len(scan.chunk_offsets) + 1} at byte {pos}"
+    try:
+        (clen,) = struct.unpack_from("<I", body, 28)
+        compression = body[32: 32 + clen].decode("utf-8")
+        data = _inflate_prefix(compression, body[40 + clen:])
+        records, _ = _walk(data, 0, len(data))
+        offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
+    except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError, a damaged header  # noqa: BLE001
+        scan.warnings.append(f"{scan.path}: {origin} is cut short and cannot be decompressed "
+                             f"({type(exc).__name__}: {exc})")
+        return None
+    if offsets.size:
+        scan.warnings.append(f"{scan.path}: {origin} is cut short: {offsets.size} complete "
+                             f"messages decompressed from its first {len(body)} bytes (not "
+                             "CRC-checked: the CRC covers the whole chunk)")
+    return _block(data, offsets, origin)
 
 
 def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], ReadReport, list[str], dict[int, Channel], dict[int, Schema]]:
@@ -411,9 +562,19 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
     with open(path, "rb") as f:
         if f.read(8) != MAGIC:
             raise LogFormatError(f"{path}: not an MCAP file (no MCAP magic at byte 0)")
+        summary = read_summary(scan, f, size)
+        scan.expected_chunks = tuple(c.chunk_start_offset for c in
+                                     (summary.chunk_indexes if summary else ()))
+        f.seek(8)
         _walk_file(scan, f, size, decode)
+        _release(scan, decode)
+        if summary is not None:
+            _resync(scan, f, summary, decode)
+        elif scan.cut_chunk is not None:
+            _emit(scan, _partial_chunk(scan, *scan.cut_chunk), decode)
     _release(scan, decode)
-    scan.results += [decode(b, scan.schemas, scan.channels) for b in scan.deferred]
+    scan.results += [(b.position, decode(b, scan.schemas, scan.channels)) for b in scan.deferred]
+    scan.results = [r for _, r in sorted(scan.results, key=lambda pr: pr[0])]
     damaged = scan.damaged or not scan.complete
     if scan.unchecked:
         scan.warnings.append(f"{path}: {scan.unchecked} chunks have no CRC: their contents could not be verified")
@@ -427,6 +588,7 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
     report = ReadReport(
         source=str(path), messages_read=scan.messages, messages_recovered=scan.messages if damaged else 0,
         complete=not damaged, stopped_at_byte=pos, stopped_at_record=record, reason=reason,
-        messages_lost=-1 if (not scan.complete and not scan.data_end) or scan.lost < 0 else scan.lost,
+        messages_lost=scan.lost if scan.lost_exact else
+        -1 if (not scan.complete and not scan.data_end) or scan.lost < 0 else scan.lost,
     )
     return scan.results, report, scan.warnings, scan.channels, scan.schemas

@@ -1,0 +1,117 @@
+"""MCAP damage: every message that can be read is read, the rest counted exactly.
+
+The oracle is the mcap library's view of the intact file (tests/ingest/test_recover.py's
+chunk table). With the summary intact (a damaged record header in the data section), the
+Statistics record gives the total, so ``messages_read + messages_lost`` must equal it and
+``complete`` must be false; a cut file has no summary (lost: -1, unknown).
+"""
+
+from __future__ import annotations
+
+import functools
+import tempfile
+import warnings
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hopperid.errors import LogFormatError
+from hopperid.ingest.mcap_file import read_mcap
+from tests.ingest.rig_files import write_rig_file
+from tests.ingest.test_recover import _chunks, _expected, _got
+
+FAST = settings(max_examples=25, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@functools.cache
+def _file(chunk_size: int = 512 * 1024):
+    path = Path(tempfile.mkdtemp()) / "rig.mcap"
+    write_rig_file(str(path), samples=1500, seed=11, chunk_size=chunk_size)
+    chunks = _chunks(path)
+    assert len(chunks) >= 4
+    return path.read_bytes(), chunks
+
+
+def _read(tmp_path: Path, data: bytes):
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_mcap(str(path))
+
+
+def _total(chunks) -> int:
+    return sum(len(v) for *_, t in chunks for v in t.values())
+
+
+@FAST
+@given(which=st.integers(0, 10**6), byte=st.integers(0, 8), value=st.integers(1, 255))
+def test_damaged_chunk_header_is_recovered_or_counted(tmp_path, which, byte, value):
+    """A flipped opcode or length byte of any chunk record: the summary's chunk index
+    finds that chunk and every later one; nothing is lost unaccounted, nothing invented."""
+    data, chunks = _file()
+    k = which % len(chunks)
+    damaged = bytearray(data)
+    damaged[chunks[k][0] + byte] ^= value
+    rec = _read(tmp_path, bytes(damaged))
+    report = rec.reads[0]
+    got, truth = _got(rec), _expected(chunks, lambda j: True)
+    assert all(set(v) <= set(truth[t]) for t, v in got.items())
+    assert not report.complete
+    assert report.messages_lost >= 0
+    assert report.messages_read + report.messages_lost == _total(chunks)
+    assert report.messages_read == sum(len(v) for v in got.values())
+    assert got == _expected(chunks, lambda j: True)    # the header only: all recoverable
+
+
+@FAST
+@given(which=st.integers(0, 10**6), where=st.floats(0.0, 0.999))
+def test_flipped_chunk_data_loses_exactly_that_chunk(tmp_path, which, where):
+    data, chunks = _file()
+    k = which % len(chunks)
+    _, _, a, b, _ = chunks[k]
+    damaged = bytearray(data)
+    damaged[a + int(where * (b - a))] ^= 0xFF
+    rec = _read(tmp_path, bytes(damaged))
+    report = rec.reads[0]
+    assert _got(rec) == _expected(chunks, lambda j: j != k)
+    assert report.messages_lost == sum(len(v) for v in chunks[k][4].values())
+    assert not report.complete
+
+
+@FAST
+@given(fraction=st.floats(0.05, 0.95))
+def test_cut_inside_a_chunk_keeps_its_complete_messages(tmp_path, fraction):
+    """Streaming decompression of the cut chunk: its complete messages, in order."""
+    data, chunks = _file()
+    k = 0 if fraction < 0.5 else len(chunks) // 2
+    start, end = chunks[k][0], chunks[k][1]
+    cut = start + 9 + int(fraction * (end - start - 9))
+    path = tmp_path / "cut.mcap"
+    path.write_bytes(data[:cut])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            rec = read_mcap(str(path))
+        except LogFormatError as exc:        # too little of the first chunk to decode
+            assert k == 0 and "cut.mcap" in str(exc)
+            return
+    before = _expected(chunks, lambda j: j < k)
+    inside = chunks[k][4]
+    got = _got(rec)
+    for topic, stamps in got.items():
+        extra = sorted(set(stamps) - set(before.get(topic, ())))
+        assert extra == sorted(inside.get(topic, ()))[: len(extra)]   # a prefix of the chunk
+    assert rec.reads[0].messages_lost == -1 and not rec.reads[0].complete
+
+
+def test_cut_in_the_middle_of_the_first_chunk_recovers_messages(tmp_path):
+    data, chunks = _file()
+    start, end = chunks[0][0], chunks[0][1]
+    rec = _read(tmp_path, data[: (start + end) // 2])
+    n = rec.reads[0].messages_read
+    assert 0 < n < sum(len(v) for v in chunks[0][4].values())
+    assert any("is cut short" in w and f"{n} complete messages" in w for w in rec.warnings)
