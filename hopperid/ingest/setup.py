@@ -7,8 +7,9 @@ strings: they are checked against the model later, by the stages that use the mo
 
 from __future__ import annotations
 
+import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -145,6 +146,8 @@ def _strings(path: Path, where: str, value: list, allowed: tuple[str, ...] | Non
 def _vector(path: Path, where: str, value: list) -> tuple[float, float, float]:
     if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
         raise _fail(path, where, f"must be 3 numbers [m], got {value!r}")
+    if not all(math.isfinite(v) for v in value):
+        raise _fail(path, where, f"must be finite [m], got {value!r}")
     return tuple(float(v) for v in value)  # type: ignore[return-value]
 
 
@@ -162,10 +165,11 @@ def _sensor(path: Path, i: int, raw: Any) -> Sensor:
     if len(fields) != 3:
         raise _fail(path, f"{where}.fields", f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
     for key in ("full_scale_m_s2", "bits"):
-        if key in t and not t[key] > 0:
-            raise _fail(path, f"{where}.{key}", f"must be > 0, got {t[key]!r}")
-    if t.get("noise_density_m_s2_rt_hz", 0.0) < 0:
-        raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", "must be >= 0")
+        if key in t and not (t[key] > 0 and math.isfinite(t[key])):
+            raise _fail(path, f"{where}.{key}", f"must be finite and > 0, got {t[key]!r}")
+    density = t.get("noise_density_m_s2_rt_hz", 0.0)
+    if not (density >= 0 and math.isfinite(density)):
+        raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", f"must be finite and >= 0, got {density!r}")
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=_vector(path, f"{where}.position_m", t["position_m"]),
         axes=_axes(path, f"{where}.axes", t["axes"], 3), fields=fields,  # type: ignore[arg-type]
@@ -217,6 +221,8 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
             raise _fail(path, key, "unknown key (allowed: rig, sensor, excitation)")
     rig = _table(path, "rig", raw.get("rig", {}), {"model": str}, ("model",))
     sensors = [_sensor(path, i, s) for i, s in enumerate(_typed(path, "sensor", raw.get("sensor", []), list))]
+    if not sensors:
+        raise _fail(path, "sensor", "missing: the setup needs at least one [[sensor]] table")
     excitations = [_excitation(path, i, e) for i, e in enumerate(_typed(path, "excitation", raw.get("excitation", []), list))]
     named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
     _unique(path, named, "name")
@@ -256,6 +262,9 @@ def load_setup(path: str | Path) -> TestSetup:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SetupFileError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SetupFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); "
+                             "save the setup file as UTF-8") from None
     return parse_setup(raw, path)
 
 
@@ -272,3 +281,35 @@ def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:
         ``{topic: {field: full scale [m/s^2]}}`` for the sensors that declare one.
     """
     return {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors if s.full_scale_m_s2 == s.full_scale_m_s2}
+
+
+#: A sensor farther than this many times the model's own extent from its body's mass
+#: centre is refused (a position in mm given as m, say).
+POSITION_EXTENT_FACTOR = 3.0
+
+
+def check_positions(setup: TestSetup, centre_m: Sequence[float], radius_m: float) -> None:
+    """Refuse sensor positions far outside the model's geometry.
+
+    Parameters
+    ----------
+    setup : TestSetup
+    centre_m : sequence of 3 float
+        The model's mass centre [m].
+    radius_m : float
+        The radius [m] around it that holds the model's geometry
+        (:func:`hopperid.model.spec.model_extent_m`).
+
+    Raises
+    ------
+    SetupFileError
+        Naming ``sensor[i].position_m``, for a sensor farther than
+        ``POSITION_EXTENT_FACTOR * radius_m`` from the centre.
+    """
+    for i, s in enumerate(setup.sensors):
+        distance = math.dist(s.position_m, centre_m)
+        if distance > POSITION_EXTENT_FACTOR * radius_m:
+            raise _fail(setup.path, f"sensor[{i}].position_m",
+                        f"{list(s.position_m)} is {distance:.3g} m from the model's mass "
+                        f"centre, but the model's geometry lies within {radius_m:.3g} m of "
+                        "it: a unit error (mm given as m)?")

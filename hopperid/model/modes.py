@@ -108,7 +108,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     :attr:`Modes.kind`.
     """
     omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
-    rigid = omega2 <= 1e-9 * max(float(np.max(np.abs(omega2))), 1e-300)
+    rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
     frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
     shapes = normalise_shapes(phi)
     poles, psi = state_space_poles(lm)

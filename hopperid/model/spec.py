@@ -270,12 +270,26 @@ def _read_body(raw: Any, where: _Where, known: list[str]) -> Body:
                 mass_centre_m=centre, joint=joint, parent=parent, origin_m=origin, axis=axis)
 
 
-def _read_axis_values(raw: Any, where: _Where) -> dict[str, float]:
+#: Largest stiffness [N/m] and damping [N s/m] accepted: beyond any element of a rig (a
+#: steel bar 1 m^2 by 1 m is 2e11 N/m); a larger value is a typo, and would leave the
+#: modal analysis without any precision.
+MAX_STIFFNESS_N_M = 1e12
+MAX_DAMPING_N_S_M = 1e9
+#: Smallest body mass accepted, as a fraction of the heaviest body's [-].
+MIN_MASS_RATIO = 1e-6
+
+
+def _read_axis_values(raw: Any, where: _Where, maximum: float = math.inf) -> dict[str, float]:
     table = _table(raw, where, set(AXES), set())
     if not table:
         raise where.error("needs at least one of x, y, z")
-    return {axis: _number(table[axis], where.at(axis), minimum=0.0)
-            for axis in AXES if axis in table}
+    values = {axis: _number(table[axis], where.at(axis), minimum=0.0)
+              for axis in AXES if axis in table}
+    for axis, value in values.items():
+        if value > maximum:
+            raise where.at(axis).error(f"{value:g} is beyond any physical element "
+                                       f"(at most {maximum:g}): a typo?")
+    return values
 
 
 def _read_element(raw: Any, where: _Where, bodies: list[str]) -> Element:
@@ -285,9 +299,10 @@ def _read_element(raw: Any, where: _Where, bodies: list[str]) -> Element:
         if name not in bodies and not (key == "other" and name == GROUND):
             raise where.at(key).error(
                 f"element attached to unknown body {name!r} (bodies: {', '.join(bodies)})")
-    stiffness = _read_axis_values(table["stiffness_n_m"], where.at("stiffness_n_m"))
+    stiffness = _read_axis_values(table["stiffness_n_m"], where.at("stiffness_n_m"),
+                                  MAX_STIFFNESS_N_M)
     damping = _read_axis_values(table.get("damping_n_s_m", dict.fromkeys(stiffness, 0.0)),
-                                where.at("damping_n_s_m"))
+                                where.at("damping_n_s_m"), MAX_DAMPING_N_S_M)
     if set(damping) - set(stiffness):
         extra = sorted(set(damping) - set(stiffness))[0]
         raise where.at("damping_n_s_m").error(f"axis {extra!r} has damping but no stiffness")
@@ -333,6 +348,17 @@ def _unique(names: list[str], where: _Where, what: str) -> None:
         seen.add(name)
 
 
+def _check_masses(bodies: list[Body], where: _Where) -> None:
+    if not bodies:
+        raise where.error("needs at least one [[body]]")
+    heaviest = max(b.mass_kg for b in bodies)
+    for i, body in enumerate(bodies):
+        if body.mass_kg < MIN_MASS_RATIO * heaviest:
+            raise where.at(i).at("mass_kg").error(
+                f"{body.mass_kg:g} kg is less than {MIN_MASS_RATIO:g} of the heaviest body's "
+                f"{heaviest:g} kg: the model would be numerically singular (a unit error?)")
+
+
 def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     """Build and validate a :class:`Model` from a parsed model-file mapping.
 
@@ -347,6 +373,7 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     bodies: list[Body] = []
     for i, item in enumerate(_read_list(table["body"], top.at("body"))):
         bodies.append(_read_body(item, top.at("body").at(i), [b.name for b in bodies]))
+    _check_masses(bodies, top.at("body"))
     names = [b.name for b in bodies]
     elements = [_read_element(item, top.at("element").at(i), names)
                 for i, item in enumerate(_read_list(table.get("element", []), top.at("element")))]
@@ -387,7 +414,28 @@ def read_model(path: str | Path) -> Model:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     return model_from_dict(raw, source=str(path))
+
+
+def model_extent_m(model: Model) -> tuple[tuple[float, float, float], float]:
+    """The model's size: its mass centre and the radius [m] that holds its geometry.
+
+    The radius is the largest distance from the mass centre [m] of any point the model
+    names (mass centres, origins, element and excitation points) plus the largest radius
+    of gyration of a body; sensor positions are checked against it.
+    """
+    masses = np.array([b.mass_kg for b in model.bodies])
+    centres = np.array([b.mass_centre_m for b in model.bodies])
+    centre = masses @ centres / masses.sum()
+    points = np.array([*centres, *(b.origin_m for b in model.bodies),
+                       *(e.point_m for e in model.elements),
+                       *(e.point_m for e in model.excitations)])
+    gyration = max(math.sqrt(max(np.linalg.eigvalsh(b.inertia_kg_m2.tensor())) / b.mass_kg)
+                   for b in model.bodies)
+    radius = float(np.max(np.linalg.norm(points - centre, axis=1))) + gyration
+    return (float(centre[0]), float(centre[1]), float(centre[2])), radius
 
 
 # --------------------------------------------------------------------------- writing

@@ -18,10 +18,12 @@ from hopperid.ingest import Recording, TestSetup, full_scales, get_stream, remov
     to_common_time_base
 from hopperid.ingest.recording import recheck
 from hopperid.ingest.setup import Excitation as SetupExcitation
+from hopperid.ingest.setup import check_positions
 from hopperid.model import Model
 from hopperid.model.kinematics import Chain
 from hopperid.model.lagrange import generalized_force
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
+from hopperid.model.spec import model_extent_m
 
 TIME_BASES = ("strict", "interpolate")
 
@@ -79,6 +81,7 @@ def sensor_map(setup: TestSetup, model: Model, chain: Chain) -> AccelerometerMap
         if s.body not in bodies:
             raise SetupFileError(f"{setup.path}: sensor {s.name!r}: body {s.body!r} is not in "
                                  f"the model ({', '.join(sorted(bodies))})")
+    check_positions(setup, *model_extent_m(model))
     return stack_maps([accelerometer_map(chain, s.body, s.position_m, s.axes, model.gravity_m_s2)
                        for s in setup.sensors])
 

@@ -9,6 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from hopperid.errors import ParameterError, UpdateError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.outputs import refuse_input_as_output
@@ -47,9 +48,12 @@ def run_update(args: argparse.Namespace) -> int:
     band = None if args.operating_hz is None else (args.operating_hz, args.operating_hz)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = update_from_logs(args.logs, setup, model, args.free.split(","),
-                                  band_hz=args.band, time_base=args.time_base,
-                                  operating_band_hz=band, regularization=args.regularization)
+        try:
+            result = update_from_logs(args.logs, setup, model, args.free.split(","),
+                                      band_hz=args.band, time_base=args.time_base,
+                                      operating_band_hz=band, regularization=args.regularization)
+        except (ParameterError, UpdateError) as exc:
+            raise UpdateError(f"{model_path}: --free: {exc}") from None
     tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
     write_updated_model(result, tmp)
     os.replace(tmp, args.out)

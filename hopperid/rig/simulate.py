@@ -46,13 +46,13 @@ import numpy as np
 
 from hopperid.errors import SetupFileError
 from hopperid.ingest.recording import IMU, KNOWN_CHANNELS, WRENCH, Recording, Stream, make_stream
-from hopperid.ingest.setup import Excitation, Sensor, TestSetup
+from hopperid.ingest.setup import Excitation, Sensor, TestSetup, check_positions
 from hopperid.model import assemble, build_chain, get_parameter, modal_analysis, set_parameters, simulate
 from hopperid.model.kinematics import Chain, angular_jacobian, point_jacobian
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import decompose
 from hopperid.model.sensors import accelerometer_map, specific_force
-from hopperid.model.spec import Model
+from hopperid.model.spec import Model, model_extent_m
 from hopperid.rig import signals
 from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlias, ChannelSpec, \
     add_noise, anti_alias_filter, decimate, drop_indices, fast_sample_count, quantize, stamps_ns
@@ -399,6 +399,7 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     """
     band_hz = (float(band_hz[0]), float(band_hz[1]))
     _check_test(test, duration_s, rate_hz, band_hz)
+    check_positions(setup, *model_extent_m(model))
     true_parameters = dict(true_parameters or {})
     true_model, nominal = _true_model(model, true_parameters)
     lm, chain = assemble(true_model), build_chain(true_model)
