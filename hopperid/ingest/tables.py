@@ -100,7 +100,9 @@ def _load(path: str, enc: str) -> pd.DataFrame:
 
 
 def read_table(path: str, *, full_scale: dict | None = None) -> Recording:
-    """Read a CSV (``.csv``) or Parquet table into a recording (column grammar above).
+    """Read a CSV or Parquet table into a recording (column grammar above).
+
+    The format is told from the content (Parquet's ``PAR1`` magic), whatever the name.
 
     Parameters
     ----------
@@ -115,8 +117,12 @@ def read_table(path: str, *, full_scale: dict | None = None) -> Recording:
         an unknown unit.
     """
     path = str(path)
-    enc = "parquet" if Path(path).suffix.lower() == ".parquet" else "csv"
+    with open(path, "rb") as fh:     # by content, as docs/formats.md says, not by name
+        enc = "parquet" if fh.read(4) == b"PAR1" else "csv"
     frame = _load(path, enc)
+    if frame.shape[0] == 0:
+        raise LogFormatError(f"{path}: the {enc} table has no rows (only its header): "
+                             "nothing to read")
     times, chans = _parse_columns([str(c) for c in frame.columns], path)
     streams, warnings, history = [], [], []
     for topic, cols in chans.items():

@@ -9,15 +9,16 @@ not observed, with the reason; nothing is invented.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from hopperid.errors import IdentificationError
+from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup, read_log
@@ -363,6 +364,46 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
     return paired, tuple(not_observed), mac_matrix
 
 
+#: A record must span this many periods of the band's lowest frequency.
+MIN_PERIODS = 5.0
+
+
+def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
+    """Refuse a record too short to estimate FRFs down to the band's lower edge.
+
+    Raises
+    ------
+    IdentificationError
+        Naming the log, its length [s] and the length needed.
+    """
+    n = m.time_s.size
+    length = n / m.sample_rate_hz if n and m.sample_rate_hz > 0 else 0.0
+    low = max(float(band_hz[0]), 1.0)
+    if n < 64 or length < MIN_PERIODS / low:
+        raise IdentificationError(
+            f"the record is {length:.3g} s long ({n} samples): FRFs down to {low:g} Hz need "
+            f"at least {MIN_PERIODS / low:.3g} s ({MIN_PERIODS:g} periods of the band's "
+            "lowest frequency)")
+
+
+@contextlib.contextmanager
+def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
+    """Prefix any error raised inside with the log file(s) it came from (no traceback for
+    a numerical failure on data too poor to identify: an :class:`IdentificationError`)."""
+    where = ", ".join(map(str, sources)) or "recording"
+    try:
+        yield
+    except (SetupFileError, ModelFileError):
+        raise                           # they name their own file and key
+    except HopperidError as exc:
+        if str(exc).startswith(where):
+            raise
+        raise type(exc)(f"{where}: {exc}") from None
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, IndexError) as exc:
+        raise IdentificationError(f"{where}: cannot be identified: the data are too short or "
+                                  f"too poorly excited ({type(exc).__name__}: {exc})") from None
+
+
 def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, **options
                   ) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
@@ -402,9 +443,11 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
     model_modes = modal_analysis(assemble(model, basis))
     tests = []
     for recording in recordings:
-        m = measurement_from_recording(recording, setup, model, basis.chain, time_base)
-        tests.append(identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
-                                   orders=orders, excitation=excitation))
+        with naming_the_log(recording.sources):
+            m = measurement_from_recording(recording, setup, model, basis.chain, time_base)
+            check_record_length(m, band_hz)
+            tests.append(identify_test(m, basis.chain.coordinates, method=method,
+                                       band_hz=band_hz, orders=orders, excitation=excitation))
     keep, unresolved = resolved_modes(tests, gate)
     merged = merge_tests(tests, keep=keep)
     paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests, unresolved)

@@ -11,7 +11,7 @@ from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup, read_log
 from hopperid.model import Model, build_basis
 from hopperid.pipeline.frfs import stabilized_variance, test_frf
-from hopperid.pipeline.identify import Identification
+from hopperid.pipeline.identify import Identification, check_record_length, naming_the_log
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
@@ -67,8 +67,10 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     chain = build_basis(model).chain
     pairs = []
     for log in logs:
-        m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
-        pairs.append((m, test_frf(m, band_hz, excitation)[1]))
+        with naming_the_log([str(log)]):
+            m = measurement_from_recording(read_log(log), setup, model, chain, time_base)
+            check_record_length(m, band_hz)
+            pairs.append((m, test_frf(m, band_hz, excitation)[1]))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 
 
