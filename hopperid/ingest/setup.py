@@ -221,8 +221,6 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
             raise _fail(path, key, "unknown key (allowed: rig, sensor, excitation)")
     rig = _table(path, "rig", raw.get("rig", {}), {"model": str}, ("model",))
     sensors = [_sensor(path, i, s) for i, s in enumerate(_typed(path, "sensor", raw.get("sensor", []), list))]
-    if not sensors:
-        raise _fail(path, "sensor", "missing: the setup needs at least one [[sensor]] table")
     excitations = [_excitation(path, i, e) for i, e in enumerate(_typed(path, "excitation", raw.get("excitation", []), list))]
     named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
     _unique(path, named, "name")
@@ -304,8 +302,11 @@ def check_positions(setup: TestSetup, centre_m: Sequence[float], radius_m: float
     ------
     SetupFileError
         Naming ``sensor[i].position_m``, for a sensor farther than
-        ``POSITION_EXTENT_FACTOR * radius_m`` from the centre.
+        ``POSITION_EXTENT_FACTOR * radius_m`` from the centre; or ``sensor`` when there is
+        none.
     """
+    if not setup.sensors:
+        raise _fail(setup.path, "sensor", "missing: a test needs at least one [[sensor]] table")
     for i, s in enumerate(setup.sensors):
         distance = math.dist(s.position_m, centre_m)
         if distance > POSITION_EXTENT_FACTOR * radius_m:
