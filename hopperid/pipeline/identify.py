@@ -396,7 +396,7 @@ def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
     except (SetupFileError, ModelFileError):
         raise                           # they name their own file and key
     except HopperidError as exc:
-        if str(exc).startswith(where):
+        if all(str(p) in str(exc) for p in sources):
             raise
         raise type(exc)(f"{where}: {exc}") from None
     except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, IndexError) as exc:

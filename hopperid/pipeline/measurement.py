@@ -24,6 +24,7 @@ from hopperid.model.kinematics import Chain
 from hopperid.model.lagrange import generalized_force
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 from hopperid.model.spec import model_extent_m
+from hopperid.pipeline.data_checks import check_finite, gravity_unit_warnings, match_force_rate
 
 TIME_BASES = ("strict", "interpolate")
 
@@ -241,7 +242,12 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         channel is clipped.
     """
     excitations = present_excitations(recording, setup)
+    full = sensor_map(setup, model, chain)
     topics = [s.topic for s in setup.sensors] + [e.topic for e in excitations]
+    check_finite(recording, [(s.topic, s.fields) for s in setup.sensors]
+                 + [(e.topic, e.fields) for e in excitations])
+    checked = gravity_unit_warnings(recording, setup, full.rest_m_s2)
+    recording, resampled = match_force_rate(recording, topics[0], [e.topic for e in excitations])
     recording, note = _aligned(_declared_full_scale(recording, setup), topics, time_base)
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
@@ -260,11 +266,11 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         vectors.append(vector)
         notes += [text] if text else []
     stream = get_stream(recording, setup.sensors[0].topic)
-    full = sensor_map(setup, model, chain)
     sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
                        np.vstack(signals), tuple(e.name for e in excitations),
                        np.column_stack(vectors), outputs[keep],
                        tuple(names[k] for k in keep), sensors,
-                       (*recording.history, *notes, *dropped),
-                       (*recording.warnings, *([note] if note else []), *dropped))
+                       (*recording.history, *resampled, *notes, *dropped),
+                       (*recording.warnings, *checked, *resampled, *([note] if note else []),
+                        *dropped))
