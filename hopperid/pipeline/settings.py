@@ -9,6 +9,7 @@ raise when a glob matches nothing.
 from __future__ import annotations
 
 import glob
+import math
 import os
 import tomllib
 from collections.abc import Callable, Mapping
@@ -167,6 +168,8 @@ class _Reader:
         if not ok:
             names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
             raise self.fail(key, f"must be {names}, got {type(value).__name__} {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise self.fail(key, f"must be a finite number, got {value!r}")
         return value
 
     def required(self, key: str, kind: type | tuple[type, ...]) -> Any:
@@ -189,7 +192,7 @@ class _Reader:
                                       and not isinstance(v, bool) for v in value):
             raise self.fail(key, f"must be two {kind.__name__}s [lo, hi], got {value!r}")
         lo, hi = kind(value[0]), kind(value[1])
-        if not 0 <= lo < hi:
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
             raise self.fail(key, f"must satisfy 0 <= lo < hi, got {value!r}")
         return lo, hi
 
@@ -320,6 +323,8 @@ def load_pipeline(path: str | Path) -> PipelineSettings:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise PipelineFileError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise PipelineFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     return parse_pipeline(raw, path)
 
 
