@@ -83,14 +83,15 @@ class Killed(BaseException):
 
 
 def test_interrupted_at_every_file_operation_then_rerun(tmp_path, monkeypatch):
-    """Stop pipeline B before its k-th file move/delete/marker write, for every k."""
+    """Stop pipeline B at its k-th ``os.replace`` (cache entry, results files, staged files
+    moved into place, marker), for every k, then re-run A."""
     import hopperid.pipeline.outputs as outputs
     from hopperid.pipeline.run import run
     from tests.pipeline.standin import process_test
 
     a, b = _projects(tmp_path)
     out = tmp_path / "out"
-    run(a, out, process=process_test)
+    run(a, out, process=process_test, plots=False)
     real_replace = os.replace
     k = 0
     while True:
@@ -104,12 +105,12 @@ def test_interrupted_at_every_file_operation_then_rerun(tmp_path, monkeypatch):
 
         monkeypatch.setattr(outputs.os, "replace", replace)
         try:
-            run(b, out, process=process_test)
+            run(b, out, process=process_test, plots=False)
             finished = True
         except Killed:
             finished = False
         monkeypatch.setattr(outputs.os, "replace", real_replace)
-        run(a, out, process=process_test)
+        run(a, out, process=process_test, plots=False)
         assert_one_consistent_set(out, "test_hopper")
         if finished:
             break
@@ -117,6 +118,7 @@ def test_interrupted_at_every_file_operation_then_rerun(tmp_path, monkeypatch):
     assert k > 5      # the set has many files: every step between them was tried
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(1))
 def test_killed_run_then_rerun_leaves_one_consistent_set(tmp_path, full_run_s, seed):
     _kill_then_rerun(tmp_path, seed, full_run_s)

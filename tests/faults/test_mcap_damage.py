@@ -14,22 +14,21 @@ import warnings
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from hopperid.errors import LogFormatError
 from hopperid.ingest.mcap_file import read_mcap
 from tests.ingest.rig_files import write_rig_file
+from tests.faults.conftest import FAST, THOROUGH
 from tests.ingest.test_recover import _chunks, _expected, _got
 
-FAST = settings(max_examples=25, deadline=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @functools.cache
-def _file(chunk_size: int = 512 * 1024):
+def _file(chunk_size: int = 256 * 1024):
     path = Path(tempfile.mkdtemp()) / "rig.mcap"
-    write_rig_file(str(path), samples=1500, seed=11, chunk_size=chunk_size)
+    write_rig_file(str(path), samples=700, seed=11, chunk_size=chunk_size)
     chunks = _chunks(path)
     assert len(chunks) >= 4
     return path.read_bytes(), chunks
@@ -115,3 +114,34 @@ def test_cut_in_the_middle_of_the_first_chunk_recovers_messages(tmp_path):
     n = rec.reads[0].messages_read
     assert 0 < n < sum(len(v) for v in chunks[0][4].values())
     assert any("is cut short" in w and f"{n} complete messages" in w for w in rec.warnings)
+
+
+def _cli(capsys, path) -> tuple[int, str]:
+    from hopperid.cli import main
+
+    code = main(["ingest", str(path), "--json"])
+    return code, capsys.readouterr().err
+
+
+def _any_byte(tmp_path, capsys, position, value, cut):
+    """``hopperid ingest`` on a file cut or changed at any byte: exit 0 with the damage
+    reported, or exit 2 with one line naming the file; never an exception."""
+    data, _ = _file()
+    pos = int(position * (len(data) - 1))
+    damaged = bytearray(data[:pos] if cut else data)
+    if not cut:
+        damaged[pos] = value
+    path = tmp_path / "any.mcap"
+    path.write_bytes(bytes(damaged))
+    code, err = _cli(capsys, path)
+    assert code in (0, 2)
+    if code == 2:
+        assert err.count("\n") == 1 and "any.mcap" in err
+
+
+ANY_BYTE = given(position=st.floats(0.0, 1.0), value=st.integers(0, 255), cut=st.booleans())
+test_cli_on_any_damaged_byte_has_no_traceback = FAST(ANY_BYTE(_any_byte))
+test_cli_on_any_damaged_byte_thorough = pytest.mark.slow(THOROUGH(ANY_BYTE(_any_byte)))
+test_damaged_chunk_header_thorough = pytest.mark.slow(THOROUGH(
+    given(which=st.integers(0, 10**6), byte=st.integers(0, 8), value=st.integers(1, 255))(
+        test_damaged_chunk_header_is_recovered_or_counted.hypothesis.inner_test)))

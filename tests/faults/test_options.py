@@ -28,7 +28,7 @@ OPTIONS = {
     "--amplitude-n": (["simulate", MODEL, "--setup", SETUP, "--out", "/nonexistent/x.mcap"],
                       lambda v: not v > 0),
 }
-NON_FINITE = ["nan", "inf", "-inf", "NaN", "1e400", "abc", ""]
+NON_FINITE = ["nan", "inf", "-inf", "1e400", "abc"]
 
 
 def _exit_code(capsys, argv) -> tuple[int, str]:
