@@ -144,19 +144,28 @@ def _provenance_model(problem: UpdateProblem, theta: np.ndarray, logs: Sequence[
                            update_tests=", ".join(a.name for a in problem.tests))
 
 
+def _hold_unexcited(problem: UpdateProblem, theta: np.ndarray,
+                    ident: IdentifiabilityReport) -> np.ndarray:
+    """``theta`` with every parameter no test excites back at its starting value: the FRFs
+    do not depend on it, so the fit's value is arbitrary (and would move the margins)."""
+    held = {p for c in ident.undetermined if c.kind == "unexcited" and len(c.parameters) == 1
+            for p in c.parameters}
+    return np.where([n in held for n in problem.names], problem.theta0, theta)
+
+
 def _summarize(problem: UpdateProblem, out: FitOutcome, failed: str | None,
                operating_band_hz: tuple[float, float], required_margin: float,
                logs: Sequence[str], date: str | None) -> UpdateResult:
-    theta = problem.theta0 if failed else out.theta
     ident = assess_identifiability(problem, out.theta, out.frf_jacobian,
                                    out.residual_variance)
+    theta = problem.theta0 if failed else _hold_unexcited(problem, out.theta, ident)
     unc = parameter_uncertainty(out.theta, out.frf_jacobian, out.residual_variance,
                                 out.prior_jacobian)
     model = problem.model if failed else _provenance_model(problem, theta, logs, date)
     lm = linear_model(problem, theta)
     margins = margins_of(lm, operating_band_hz, required_margin)
     before, after = frf_error_db(problem, problem.theta0), frf_error_db(problem, out.theta)
-    estimates = _estimates(problem, out.theta, unc, ident)
+    estimates = _estimates(problem, out.theta if failed else theta, unc, ident)
     iterations = sum(it.accepted for it in out.history) - 1
     stats = {"residual_variance": out.residual_variance, "iterations": iterations,
              "error_before_db": before["all"], "error_after_db": after["all"],
