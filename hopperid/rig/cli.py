@@ -57,14 +57,19 @@ def run_simulate(args: argparse.Namespace) -> int:
     offsets: dict[str, float] = {}
     for item in args.clock_offset or ():
         offsets.update(parse_assignments(item, "--clock-offset"))
-    start = time.perf_counter()
-    recording, truth = simulate_test(
-        model, setup, args.test, duration_s=args.duration_s, rate_hz=args.rate_hz,
-        band_hz=_floats(args.band, 2, "--band"), seed=args.seed,  # type: ignore[arg-type]
-        true_parameters=parse_assignments(args.true, "--true"), drop_fraction=args.drop_fraction,
-        clock_offsets_s=offsets, excitation=args.excitation, options=_options(args))
-    elapsed = time.perf_counter() - start
     out = Path(args.out)
+    if out.resolve() in {Path(p).resolve() for p in (args.model, args.setup, setup.model)}:
+        raise OptionError(f"{out}: --out is an input of the simulation; it is never written over")
+    start = time.perf_counter()
+    try:
+        recording, truth = simulate_test(
+            model, setup, args.test, duration_s=args.duration_s, rate_hz=args.rate_hz,
+            band_hz=_floats(args.band, 2, "--band"), seed=args.seed,  # type: ignore[arg-type]
+            true_parameters=parse_assignments(args.true, "--true"), drop_fraction=args.drop_fraction,
+            clock_offsets_s=offsets, excitation=args.excitation, options=_options(args))
+    except ValueError as exc:   # an option the test cannot be simulated with (it names it)
+        raise OptionError(f"{exc}") from None
+    elapsed = time.perf_counter() - start
     write_log(recording, out, format=args.format)
     sidecar = write_truth(truth, out)
     print(f"{args.test} test, {args.duration_s:g} s at {args.rate_hz:g} Hz, seed {args.seed}: "
