@@ -25,6 +25,7 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Schema
 
 from hopperid.errors import LogFormatError
+from hopperid.ingest.cut_chunk import cut_chunk_data
 from hopperid.ingest.recording import ReadReport
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -89,7 +90,7 @@ class _Scan:
     chunk_offsets: set[int] = field(default_factory=set)
     lost_exact: bool = False
     bad_chunks: dict[int, int] = field(default_factory=dict)
-    expected_chunks: tuple[int, ...] = ()
+    expected_chunks: dict[int, int] = field(default_factory=dict)
     cut_chunk: tuple[int, bytes] | None = None
     deferred: list[MessageBlock] = field(default_factory=list)
     queued: list[MessageBlock] = field(default_factory=list)
@@ -374,6 +375,27 @@ def _next_header(f: Any, pos: int, size: int) -> tuple[int, int, bytes]:
     return op, length, header
 
 
+def _header_at(scan: _Scan, f: Any, pos: int, size: int) -> tuple[int, int, bytes]:
+    """The record header at ``pos``; where the summary indexes a chunk, a damaged opcode or
+    length is replaced by the index's (the chunk is then read and checked as usual)."""
+    expected = scan.expected_chunks.get(pos)
+    if expected is None:
+        return _next_header(f, pos, size)
+    header = f.read(9)
+    if len(header) == 9 and header[0] == _CHUNK and \
+            struct.unpack_from("<Q", header, 1)[0] == expected - 9:
+        return _CHUNK, expected - 9, header
+    if pos + expected > size:
+        raise _Damaged(f"the summary's chunk at byte {pos} runs past the end of the file", "Chunk")
+    scan.damaged = True
+    got = f"opcode {header[0]:#04x}, length {struct.unpack_from('<Q', header, 1)[0]}" \
+        if len(header) == 9 else "cut"
+    scan.warnings.append(f"{scan.path}: record header at byte {pos} is damaged ({got}); the "
+                         f"summary's chunk index has a chunk of {expected} bytes there: read "
+                         "as that chunk")
+    return _CHUNK, expected - 9, bytes([_CHUNK]) + struct.pack("<Q", expected - 9)
+
+
 def _missed_before(scan: _Scan, pos: int) -> bool:
     """A chunk of the summary lies before ``pos`` and after the last chunk the walk saw."""
     last = max(scan.chunk_offsets, default=-1)
@@ -385,7 +407,7 @@ def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> No
     while True:
         name, op = "record", -1
         try:
-            op, length, header = _next_header(f, pos, size)
+            op, length, header = _header_at(scan, f, pos, size)
             name = OPCODES.get(op, f"record {op:#04x}")
             body = f.read(length)
             if op not in (_INDEX, _MESSAGE):
@@ -498,28 +520,11 @@ def _resync(scan: _Scan, f: Any, summary: _Summary, decode: Callable[..., Any]) 
                                  f"{summary.message_count} messages, {scan.messages} were read")
 
 
-def _inflate_prefix(compression: str, raw: bytes) -> bytes:
-    """As much of a cut compressed stream as can be decompressed (streaming)."""
-    if compression == "zstd":
-        import zstandard
-
-        return zstandard.ZstdDecompressor().decompressobj().decompress(raw)
-    if compression == "lz4":
-        import lz4.frame
-
-        return lz4.frame.LZ4FrameDecompressor().decompress(raw)
-    if compression == "":
-        return raw
-    raise _Damaged(f"unsupported chunk compression {compression!r}")
-
-
 def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
     """The complete message records at the start of a chunk cut short by the end of the file."""
     origin = f"Chunk #{len(scan.chunk_offsets) + 1} at byte {pos}"
     try:
-        (clen,) = struct.unpack_from("<I", body, 28)
-        compression = body[32: 32 + clen].decode("utf-8")
-        data = _inflate_prefix(compression, body[40 + clen:])
+        data = cut_chunk_data(body)
         records, _ = _walk(data, 0, len(data))
         offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
     except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError, a damaged header  # noqa: BLE001
@@ -563,8 +568,8 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
         if f.read(8) != MAGIC:
             raise LogFormatError(f"{path}: not an MCAP file (no MCAP magic at byte 0)")
         summary = read_summary(scan, f, size)
-        scan.expected_chunks = tuple(c.chunk_start_offset for c in
-                                     (summary.chunk_indexes if summary else ()))
+        scan.expected_chunks = {c.chunk_start_offset: c.chunk_length
+                                for c in (summary.chunk_indexes if summary else ())}
         f.seek(8)
         _walk_file(scan, f, size, decode)
         _release(scan, decode)
