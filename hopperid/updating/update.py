@@ -159,6 +159,9 @@ def _summarize(problem: UpdateProblem, out: FitOutcome, failed: str | None,
     ident = assess_identifiability(problem, out.theta, out.frf_jacobian,
                                    out.residual_variance)
     theta = problem.theta0 if failed else _hold_unexcited(problem, out.theta, ident)
+    if not failed and not np.array_equal(theta, out.theta):   # describe the held model
+        ident = assess_identifiability(problem, theta, out.frf_jacobian,
+                                       out.residual_variance)
     unc = parameter_uncertainty(out.theta, out.frf_jacobian, out.residual_variance,
                                 out.prior_jacobian)
     model = problem.model if failed else _provenance_model(problem, theta, logs, date)
