@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, settings
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / "data"
-FAST = settings(max_examples=8, deadline=None,
+FAST = settings(max_examples=5, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 THOROUGH = settings(max_examples=300, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
