@@ -52,3 +52,12 @@ class SignalError(HopperidError, ValueError):
 
 class DesignError(HopperidError, ValueError):
     """A design request is malformed (the message names the option and why)."""
+
+
+class OptionError(HopperidError, ValueError):
+    """A command-line option or function argument has a bad value: the message names it."""
+
+
+class OutputError(HopperidError, ValueError):
+    """An output would overwrite an input or a file hopperid did not write: the message names
+    the file and the option."""

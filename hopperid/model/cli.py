@@ -11,6 +11,7 @@ import numpy as np
 from hopperid.model.lagrange import assemble
 from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, modal_analysis, resonance_margins
 from hopperid.model.spec import read_model
+from hopperid.options import band, non_negative, positive
 
 
 class _DeprecatedAlias(argparse.Action):
@@ -24,21 +25,17 @@ class _DeprecatedAlias(argparse.Action):
 def add_required_ratio(p: argparse.ArgumentParser, default: float = 0.15) -> None:
     """``--required-ratio`` (the pipeline's ``[margins] required_ratio``) and its deprecated
     alias ``--required-margin``."""
-    p.add_argument("--required-ratio", type=float, default=default,
+    p.add_argument("--required-ratio", type=non_negative, default=default,
                    help="separation counted as clear, as a fraction of the operating band "
                    f"edge (pipeline key [margins] required_ratio; default {default:g})")
-    p.add_argument("--required-margin", type=float, dest="required_ratio",
+    p.add_argument("--required-margin", type=non_negative, dest="required_ratio",
                    default=argparse.SUPPRESS, action=_DeprecatedAlias,
                    metavar="--required-ratio", help=argparse.SUPPRESS)
 
 
 def _band(args: argparse.Namespace) -> tuple[float, float]:
     if args.band:
-        try:
-            lo, hi = (float(v) for v in args.band.split(","))
-        except ValueError:
-            raise SystemExit(f"hopperid modes: --band expects LO,HI in Hz, got {args.band!r}")
-        return lo, hi
+        return args.band
     f = PAPER_OPERATING_HZ if args.operating_hz is None else args.operating_hz
     return f, f
 
@@ -97,9 +94,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "its natural frequencies to the electromagnet's operating band.")
     p.add_argument("model", help="model file (TOML)")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--operating-hz", type=float, default=None,
+    group.add_argument("--operating-hz", type=positive, default=None,
                        help=f"operating frequency [Hz] (default {PAPER_OPERATING_HZ:.2f})")
-    group.add_argument("--band", help="operating band LO,HI [Hz]")
+    group.add_argument("--band", type=band, help="operating band LO,HI [Hz]")
     add_required_ratio(p)
     p.add_argument("--undamped", action="store_true",
                    help="also list the undamped natural frequencies of C phi = w^2 M phi "

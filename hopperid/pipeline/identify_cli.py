@@ -12,20 +12,14 @@ from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
 from hopperid.pipeline.measurement import TIME_BASES
+from hopperid.options import band, number
 from hopperid.pipeline.identify import METHODS, Identification, \
     identification_document, identify_logs
 from hopperid.pipeline.settings import FrfSettings, IdentifySettings
 
 
-def parse_band(text: str) -> tuple[float, float]:
-    """``"LO,HI"`` -> (lo, hi) [Hz]."""
-    try:
-        lo, hi = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LO,HI in Hz, got {text!r}") from None
-    if not 0 <= lo < hi:
-        raise argparse.ArgumentTypeError(f"band {text!r} must have 0 <= LO < HI")
-    return lo, hi
+#: ``"LO,HI"`` -> (lo, hi) [Hz] (validated: :func:`hopperid.options.band`).
+parse_band = band
 
 
 def add_band(p: argparse.ArgumentParser, default: tuple[float, float], what: str,
@@ -96,7 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_band(p, FrfSettings.band_hz, "the FRFs are estimated and identified over",
              "[frf] band_hz")
     hi = IdentifySettings.orders[1]
-    p.add_argument("--max-order", type=int, default=hi,
+    p.add_argument("--max-order", type=number(2, 400, integer=True), default=hi,
                    help="highest model order of the stabilization diagram (pipeline key "
                    f"[identify] orders = [2, N]; default {hi})")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",

@@ -14,7 +14,7 @@ from hopperid.ingest import TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
 from hopperid.pipeline.frfs import stabilized_variance
-from hopperid.pipeline.identify import Identification
+from hopperid.pipeline.identify import Identification, check_record_length, naming_the_log
 from hopperid.pipeline.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
@@ -80,8 +80,11 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     lm = assemble(model, basis)
     pairs = []
     for log in logs:
-        m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
-        pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
+        with naming_the_log([str(log)]):
+            m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain,
+                                           time_base)
+            check_record_length(m, band_hz)
+            pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
     options.setdefault("tolerances", tolerances(setup))
     return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
 

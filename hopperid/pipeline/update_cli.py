@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
+from pathlib import Path
 
+from hopperid.errors import ParameterError, UpdateError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.cli import required_options
@@ -14,9 +17,11 @@ from hopperid.formatting import format_uncertain, format_value, parameter_unit
 from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
 from hopperid.pipeline.settings import MarginSettings, UpdateSettings
+from hopperid.pipeline.outputs import refuse_input_as_output
 from hopperid.pipeline.update import update_from_logs
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import result_json, write_updated_model
+from hopperid.options import non_negative, positive
 
 
 def print_update(result) -> None:
@@ -55,17 +60,25 @@ def print_update(result) -> None:
 def run_update(args: argparse.Namespace) -> int:
     """Identify the logs, update the model and write it."""
     setup = load_setup(args.setup)
-    model = read_model(args.model or setup.model)
+    model_path = args.model or setup.model
+    refuse_input_as_output(Path(args.out), [args.setup, model_path, *args.logs], "--out")
+    model = read_model(model_path)
     band = (args.operating_hz, args.operating_hz)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = update_from_logs(args.logs, setup, model, args.free.split(","),
-                                  band_hz=args.band, time_base=args.time_base,
-                                  operating_band_hz=band, required_margin=args.required_ratio,
-                                  regularization=args.regularization,
-                                  exclusions=[parse_exclusion(e) for e in args.exclude or ()],
-                                  gross_errors=not args.no_gross_errors)
-    write_updated_model(result, args.out)
+        try:
+            result = update_from_logs(args.logs, setup, model, args.free.split(","),
+                                      band_hz=args.band, time_base=args.time_base,
+                                      operating_band_hz=band,
+                                      required_margin=args.required_ratio,
+                                      regularization=args.regularization,
+                                      exclusions=[parse_exclusion(e) for e in args.exclude or ()],
+                                      gross_errors=not args.no_gross_errors)
+        except (ParameterError, UpdateError) as exc:
+            raise UpdateError(f"{model_path}: --free: {exc}") from None
+    tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
+    write_updated_model(result, tmp)
+    os.replace(tmp, args.out)
     if args.json:
         print(json.dumps(result_json(result), indent=2))
     else:
@@ -92,11 +105,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--model", help="starting model file (default: the setup's [rig] model)")
     add_band(p, UpdateSettings.band_hz, "the FRFs are fitted over", "[update] band_hz")
     f = MarginSettings.band_hz[0]
-    p.add_argument("--operating-hz", type=float, default=f,
+    p.add_argument("--operating-hz", type=positive, default=f,
                    help=f"operating frequency [Hz] for the margins (pipeline key [margins] "
                    f"operating_hz; default {f:.2f})")
     add_required_ratio(p, MarginSettings.required_ratio)
-    p.add_argument("--regularization", type=float, default=UpdateSettings.regularization,
+    p.add_argument("--regularization", type=non_negative, default=UpdateSettings.regularization,
                    help="Tikhonov weight toward the starting values (pipeline key [update] "
                    f"regularization; default {UpdateSettings.regularization:g})")
     p.add_argument("--exclude", action="append", metavar="CHANNEL[:LO-HI]",

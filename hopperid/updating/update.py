@@ -182,6 +182,15 @@ def accepted_iterations(history: Sequence[Iterate]) -> int:
     return max(sum(it.accepted for it in history) - 1, 0)
 
 
+def _hold_unexcited(problem: UpdateProblem, theta: np.ndarray,
+                    ident: IdentifiabilityReport) -> np.ndarray:
+    """``theta`` with every parameter no test excites back at its starting value: the FRFs
+    do not depend on it, so the fit's value is arbitrary (and would move the margins)."""
+    held = {p for c in ident.undetermined if c.kind == "unexcited" and len(c.parameters) == 1
+            for p in c.parameters}
+    return np.where([n in held for n in problem.names], problem.theta0, theta)
+
+
 def _structural_jacobian(problem: UpdateProblem, out: FitOutcome) -> np.ndarray:
     """A square root ``R`` (``R^T R = J^T J``, same singular values and vectors as ``J``)
     of the parameters' FRF information with the nuisance terms profiled out."""
@@ -239,9 +248,14 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
                flag_gain: float) -> UpdateResult:
     out = rec.outcome
     n_p = len(problem.free)
+    root = _structural_jacobian(rec.problem, out)
+    ident = assess_identifiability(rec.problem, out.theta[:n_p], root, out.residual_variance)
     theta = problem.theta0 if failed else out.theta
-    ident = assess_identifiability(rec.problem, out.theta[:n_p], _structural_jacobian(rec.problem, out),
-                                   out.residual_variance)
+    if not failed:
+        held = _hold_unexcited(problem, out.theta[:n_p], ident)
+        if not np.array_equal(held, out.theta[:n_p]):   # describe the held model
+            theta = np.concatenate([held, out.theta[n_p:]])
+            ident = assess_identifiability(rec.problem, held, root, out.residual_variance)
     r, _ = frf_residuals(rec.problem, out.theta, jacobian=False)
     full = sandwich_uncertainty(out.theta, out.frf_jacobian, r, cluster_ids(rec.problem, CLUSTER_HZ),
                                 len(out.theta), out.prior_jacobian)
@@ -250,7 +264,7 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
     lm = linear_model(problem, theta)
     margins = margins_of(lm, operating_band_hz, required_margin)
     before, after = frf_error_db(problem, problem.theta0), frf_error_db(rec.problem, out.theta)
-    estimates = _estimates(problem, out.theta[:n_p], unc, ident)
+    estimates = _estimates(problem, theta[:n_p], unc, ident)
     stats = {"residual_variance": rec.noise_variance,
              "iterations": accepted_iterations(out.history),
              "error_before_db": before["all"], "error_after_db": after["all"],
