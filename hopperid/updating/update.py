@@ -188,7 +188,7 @@ def _hold_unexcited(problem: UpdateProblem, theta: np.ndarray,
     do not depend on it, so the fit's value is arbitrary (and would move the margins)."""
     held = {p for c in ident.undetermined if c.kind == "unexcited" and len(c.parameters) == 1
             for p in c.parameters}
-    return np.where([n in held for n in problem.names], problem.theta0, theta)
+    return np.where([n in held for n in problem.names], problem.theta0[:len(problem.names)], theta)
 
 
 def _structural_jacobian(problem: UpdateProblem, out: FitOutcome) -> np.ndarray:
