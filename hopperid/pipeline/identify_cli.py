@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
@@ -53,11 +54,18 @@ def print_table(result: Identification) -> None:
 
 
 def run_identify(args: argparse.Namespace) -> int:
-    """Identify the modes of the logs and print them."""
+    """Identify the modes of the logs (or universal files) and print them."""
+    from hopperid.pipeline.uff_identify import is_uff, run_identify_uff
+
+    if any(is_uff(p) for p in args.logs):
+        return run_identify_uff(args)
+    if args.setup is None:
+        raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
-    result = identify_logs(args.logs, setup, model, method=args.method, band_hz=args.band,
-                           orders=range(2, args.max_order + 1), time_base=args.time_base,
+    result = identify_logs(args.logs, setup, model, method=args.method,
+                           band_hz=args.band or (2.0, 45.0),
+                           orders=range(2, (args.max_order or 40) + 1), time_base=args.time_base,
                            excitation=args.excitation)
     if args.json:
         print(json.dumps(identification_document(result), indent=2))
@@ -75,12 +83,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "suited to its excitation), identify the modes automatically, "
                               "map the shapes onto the model's coordinates and pair them "
                               "with the model's modes.")
-    p.add_argument("logs", nargs="+", help="test logs (MCAP, CSV, Parquet); one test each")
-    p.add_argument("--setup", required=True, help="test-setup file (TOML)")
+    p.add_argument("logs", nargs="+", help="test logs (MCAP, CSV, Parquet; one test each), "
+                   "or universal files (.uff, .unv) of measured FRFs of any structure")
+    p.add_argument("--setup", help="test-setup file (TOML); required for logs")
     p.add_argument("--model", help="model file (default: the setup's [rig] model)")
     p.add_argument("--method", choices=METHODS, default="plscf")
-    p.add_argument("--band", type=parse_band, default=(2.0, 45.0), help="LO,HI [Hz]")
-    p.add_argument("--max-order", type=int, default=40, help="highest model order (default 40)")
+    p.add_argument("--band", type=parse_band, default=None,
+                   help="LO,HI [Hz] (default 2,45; for .uff files their whole band)")
+    p.add_argument("--max-order", type=int, default=None,
+                   help="highest model order (default 40; for .uff files from the peak count)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto")
     add_time_base(p)
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -1,0 +1,220 @@
+"""``hopperid identify FILE.uff ...``: modes of measured FRFs from universal files.
+
+Without a setup: pLSCF with automatic selection on the files' FRFs, shapes at the measured
+node/directions, no model. With ``--setup`` (and optionally ``--model``): each file node
+``k`` is the setup's k-th sensor (1-based, the numbering :mod:`hopperid.exchange.write`
+uses), each direction ``+-1/2/3`` the hopper axis ``+-x/y/z`` at that sensor; the shapes
+are then mapped onto the model coordinates and paired with the model's modes by MAC.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hopperid.errors import IdentificationError, SetupFileError
+from hopperid.exchange.functions import FrfSet, frf_set
+from hopperid.exchange.identify import FrfModes, identify_frf_set
+from hopperid.exchange.read import Dof, read_uff
+from hopperid.ingest import TestSetup
+from hopperid.modal.indicators import mac, pair_modes
+from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
+from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
+
+UFF_SUFFIXES = (".uff", ".unv", ".uf", ".bunv")
+
+
+def is_uff(path: str | Path) -> bool:
+    """Whether ``path`` names a universal file (by its suffix)."""
+    return Path(path).suffix.lower() in UFF_SUFFIXES
+
+
+@dataclass(frozen=True)
+class _SensorView:
+    """What :func:`hopperid.pipeline.identify.coordinate_shapes` reads of a measurement."""
+
+    sensors: AccelerometerMap
+    sources: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class UffIdentification:
+    """Modes of universal-file FRFs, and (with a setup) their pairing with the model.
+
+    Attributes
+    ----------
+    files : tuple of str
+    modes : FrfModes
+    model_modes : Modes or None
+    coordinate_shapes : ndarray (n_dof, n_modes) or None
+    model_mode : tuple of (int or None)
+        Paired model mode of each identified mode (0-based), None when unpaired.
+    mac : tuple of float
+    not_observed : tuple of dict
+    """
+
+    files: tuple[str, ...]
+    modes: FrfModes
+    model_modes: Modes | None = None
+    coordinate_shapes: np.ndarray | None = None
+    model_mode: tuple[int | None, ...] = ()
+    mac: tuple[float, ...] = ()
+    not_observed: tuple[dict, ...] = ()
+
+
+def read_frf_files(paths: Sequence[str | Path]) -> FrfSet:
+    """The FRFs of one or more universal files as one set (roving sets merge)."""
+    functions = [fn for p in paths for fn in read_uff(p).functions]
+    return frf_set(functions)
+
+
+def dof_sensors(dofs: Sequence[Dof], setup: TestSetup, model: Model, chain) -> AccelerometerMap:
+    """Model map of each file DOF: node k = the setup's k-th sensor, direction = axis."""
+    rows = []
+    for dof in dofs:
+        if not 1 <= dof.node <= len(setup.sensors) or abs(dof.direction) not in (1, 2, 3):
+            raise SetupFileError(
+                f"{setup.path}: file DOF {dof.label} has no sensor: nodes 1..{len(setup.sensors)} "
+                "are the setup's sensors in order, directions +-1/2/3 the hopper axes")
+        s = setup.sensors[dof.node - 1]
+        axis = ("-" if dof.direction < 0 else "") + "xyz"[abs(dof.direction) - 1]
+        rows.append(accelerometer_map(chain, s.body, s.position_m, [axis], model.gravity_m_s2))
+    return stack_maps(rows)
+
+
+def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | None = None,
+                 orders: Sequence[int] | None = None, setup: TestSetup | None = None,
+                 model: Model | None = None) -> UffIdentification:
+    """Identify the modes of the FRFs in universal files; pair them when given a setup.
+
+    Parameters
+    ----------
+    paths : sequence of path
+    band_hz : (float, float), optional
+        [Hz]; default the files' whole band above 0 Hz.
+    orders : sequence of int, optional
+        Default: see :func:`hopperid.exchange.identify.identify_frf_set`.
+    setup : TestSetup, optional
+    model : Model, optional
+        Needs ``setup`` (default the setup's model).
+    """
+    found = identify_frf_set(read_frf_files(paths), band_hz=band_hz, orders=orders)
+    files = tuple(str(p) for p in paths)
+    if setup is None:
+        return UffIdentification(files, found)
+    from hopperid.pipeline.identify import coordinate_shapes
+
+    basis = build_basis(model)
+    model_modes = modal_analysis(assemble(model, basis))
+    sensors = dof_sensors(found.shape_dofs, setup, model, basis.chain)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # unresolved coordinates are NaN, reported
+        shapes = coordinate_shapes(found.modal, _SensorView(sensors, files),
+                                   basis.chain.coordinates)
+    paired, macs, not_observed = _pair(shapes, model_modes)
+    return UffIdentification(files, found, model_modes, shapes, paired, macs, not_observed)
+
+
+def _pair(shapes: np.ndarray, model_modes: Modes, min_mac: float = 0.5):
+    n = shapes.shape[1]
+    paired: list[int | None] = [None] * n
+    macs = [float("nan")] * n
+    rows = np.all(np.isfinite(shapes), axis=1)
+    if n and rows.any():
+        pairing = pair_modes(shapes[rows], model_modes.shapes[rows], min_mac=min_mac)
+        for i, ref, value in zip(pairing.identified, pairing.reference, pairing.mac):
+            paired[int(i)], macs[int(i)] = int(ref), float(value)
+    not_observed = tuple(
+        {"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]),
+         "reason": "no identified mode pairs with it (MAC >= 0.5)"}
+        for k in range(model_modes.frequency_hz.size) if k not in paired)
+    return tuple(paired), tuple(macs), not_observed
+
+
+def uff_document(result: UffIdentification) -> dict:
+    """The JSON document of ``hopperid identify FILE.uff --json``."""
+    modes = []
+    for k, m in enumerate(result.modes.modal.modes):
+        doc = {"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+               "frequency_std_hz": _finite(m.fit_frequency_std_hz),
+               "damping_ratio_std": _finite(m.fit_damping_ratio_std),
+               "mpc": m.mpc, "mpd_deg": m.mpd,
+               "shape": {d.label: [float(v.real), float(v.imag)]
+                         for d, v in zip(result.modes.shape_dofs, m.shape)}}
+        if result.model_modes is not None:
+            ref = result.model_mode[k]
+            doc.update(model_mode=ref, mac=_finite(result.mac[k]),
+                       model_frequency_hz=None if ref is None
+                       else float(result.model_modes.frequency_hz[ref]))
+        modes.append(doc)
+    frf = result.modes.frf
+    return {"files": list(result.files), "method": result.modes.modal.settings.get("method"),
+            "band_hz": list(result.modes.band_hz),
+            "orders": [min(result.modes.modal.settings["orders"]),
+                       max(result.modes.modal.settings["orders"])],
+            "frf_type": frf.frf_type, "unit": frf.unit,
+            "responses": [d.label for d in frf.responses],
+            "references": [d.label for d in frf.references],
+            "reciprocal": result.modes.reciprocal, "modes": modes,
+            "not_observed": list(result.not_observed),
+            "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
+                         for r in result.modes.modal.rejected]}
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def print_uff_table(result: UffIdentification) -> None:
+    """Print the modal table of ``hopperid identify FILE.uff``."""
+    frf = result.modes.frf
+    paired = result.model_modes is not None
+    print(f"{'mode':>4} {'f [Hz]':>10} {'+-':>8} {'zeta [%]':>8} {'+-':>6} {'MPC':>5}"
+          + (f" {'model':>12} {'MAC':>5}" if paired else ""))
+    for k, m in enumerate(result.modes.modal.modes):
+        line = (f"{k + 1:>4} {m.frequency_hz:10.4f} {m.fit_frequency_std_hz:8.4f} "
+                f"{100 * m.damping_ratio:8.3f} {100 * m.fit_damping_ratio_std:6.3f} {m.mpc:5.3f}")
+        if paired:
+            ref = result.model_mode[k]
+            line += (" " * 13 + "    -" if ref is None else
+                     f" {ref + 1:>3} ({result.model_modes.frequency_hz[ref]:6.2f}) "
+                     f"{result.mac[k]:5.3f}")
+        print(line)
+    for item in result.not_observed:
+        print(f"model mode {item['model_mode'] + 1} ({item['frequency_hz']:.2f} Hz): "
+              f"not observed: {item['reason']}")
+    role = "references (by reciprocity)" if result.modes.reciprocal else "responses"
+    print(f"{len(result.files)} file(s): {frf.estimate.H.shape[0]} responses x "
+          f"{frf.estimate.H.shape[1]} references, {frf.frf_type} [{frf.unit}], band "
+          f"{result.modes.band_hz[0]:g}..{result.modes.band_hz[1]:g} Hz; shapes at the {role}")
+
+
+def run_identify_uff(args) -> int:
+    """``hopperid identify FILE.uff ...`` (called by the identify command)."""
+    import json
+
+    from hopperid.errors import LogFormatError
+    from hopperid.ingest import load_setup
+    from hopperid.model import read_model
+
+    others = [p for p in args.logs if not is_uff(p)]
+    if others:
+        raise LogFormatError(f"{others[0]}: cannot mix test logs with universal files")
+    if args.model and not args.setup:
+        raise SetupFileError("identify: --model needs --setup for .uff files (the setup's "
+                             "sensors place the files' nodes on the model)")
+    if args.method != "plscf":
+        raise IdentificationError(f"identify: --method {args.method}: .uff files take plscf only")
+    setup = load_setup(args.setup) if args.setup else None
+    model = read_model(args.model or setup.model) if setup else None
+    orders = None if args.max_order is None else range(2, args.max_order + 1)
+    result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model)
+    if args.json:
+        print(json.dumps(uff_document(result), indent=2))
+    else:
+        print_uff_table(result)
+    return 0
