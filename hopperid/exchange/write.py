@@ -1,0 +1,148 @@
+"""Write universal files through pyuff: FRFs (58/58b), modes (55), nodes (15), trace lines (82).
+
+The builders return pyuff dataset dictionaries (plain data); :func:`write_uff` writes a
+list of them atomically. Everything is written in SI with a dataset 164 saying so, unit
+labels on every axis, double precision.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hopperid.exchange.read import Dof
+
+#: (length, force, time) exponents of an FRF -> (numerator data type, label).
+_NUMERATORS = {(1, -1, -2): (12, "m/s^2"), (1, -1, -1): (11, "m/s"), (1, -1, 0): (8, "m")}
+
+
+def units_dataset() -> dict:
+    """Dataset 164: SI (metre, newton, second)."""
+    return {"type": 164, "units_code": 1, "units_description": "SI - mks (m, N, s)",
+            "temp_mode": 2, "length": 1.0, "force": 1.0, "temp": 1.0, "temp_offset": 273.15}
+
+
+def header_dataset(model_name: str, description: str) -> dict:
+    """Dataset 151: the model name and what wrote the file."""
+    return {"type": 151, "model_name": model_name[:80] or "NONE",
+            "description": description[:80] or "NONE", "db_app": "hopperid",
+            "program": "hopperid", "date_db_created": "NONE", "time_db_created": "NONE",
+            "version_db1": 0, "version_db2": 0, "file_type": 0, "date_db_saved": "NONE",
+            "time_db_saved": "NONE", "date_db_written": "NONE", "time_db_written": "NONE"}
+
+
+def frf_datasets(frequency_hz: np.ndarray, H: np.ndarray, responses: Sequence[Dof],
+                 references: Sequence[Dof], *, dimension: tuple[int, int, int] = (1, -1, -2),
+                 description: str = "FRF", binary: bool = True) -> list[dict]:
+    """Datasets 58 (58b when ``binary``) of ``H[response, reference, f]`` [SI].
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        [Hz]; written evenly spaced when it is, else with its abscissa values.
+    H : ndarray, shape (n_resp, n_ref, n_f), complex
+    responses, references : sequence of Dof
+    dimension : (int, int, int)
+        (length, force, time) exponents of H: accelerance (1, -1, -2) by default.
+    description : str
+        ID line 1 (the response/reference labels are appended).
+    binary : bool
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    df = np.diff(f)
+    even = bool(f.size > 1 and np.allclose(df, df[0], rtol=1e-9, atol=0))
+    code, label = _NUMERATORS.get(tuple(dimension), (1, "NONE"))
+    out = []
+    for o, rsp in enumerate(responses):
+        for i, ref in enumerate(references):
+            out.append({
+                "type": 58, "binary": int(binary), "id1": f"{description} {rsp.label}/{ref.label}"[:80],
+                "id2": "NONE", "id3": "NONE", "id4": "NONE", "id5": "NONE",
+                "func_type": 4, "func_id": 0, "ver_num": 0, "load_case_id": 0,
+                "rsp_ent_name": "NONE", "rsp_node": rsp.node, "rsp_dir": rsp.direction,
+                "ref_ent_name": "NONE", "ref_node": ref.node, "ref_dir": ref.direction,
+                "ord_data_type": 6, "num_pts": f.size, "abscissa_spacing": int(even),
+                "abscissa_min": float(f[0]) if even else 0.0,
+                "abscissa_inc": float(df[0]) if even else 0.0, "z_axis_value": 0.0,
+                "abscissa_spec_data_type": 18, "abscissa_axis_units_lab": "Hz",
+                "abscissa_len_unit_exp": 0, "abscissa_force_unit_exp": 0,
+                "abscissa_temp_unit_exp": 0, "abscissa_axis_lab": "Frequency",
+                "ordinate_spec_data_type": code, "ordinate_axis_units_lab": label,
+                "ordinate_len_unit_exp": 0, "ordinate_force_unit_exp": 0,
+                "ordinate_temp_unit_exp": 0, "ordinate_axis_lab": "Response",
+                "orddenom_spec_data_type": 13, "orddenom_axis_units_lab": "N",
+                "orddenom_len_unit_exp": 0, "orddenom_force_unit_exp": 0,
+                "orddenom_temp_unit_exp": 0, "orddenom_axis_lab": "Force",
+                "z_axis_spec_data_type": 0, "z_axis_axis_units_lab": "NONE",
+                "z_axis_len_unit_exp": 0, "z_axis_force_unit_exp": 0,
+                "z_axis_temp_unit_exp": 0, "z_axis_axis_lab": "NONE",
+                "data": np.asarray(H[o, i], dtype=complex), "x": f})
+    return out
+
+
+def mode_datasets(frequency_hz: Sequence[float], damping_ratio: Sequence[float],
+                  node_nums: Sequence[int], shapes: np.ndarray, description: str = "mode"
+                  ) -> list[dict]:
+    """Datasets 55 (normal mode, analysis type 2) of shapes at nodes.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio : sequence of float
+        Undamped natural frequency [Hz] and viscous damping ratio [-] of each mode.
+    node_nums : sequence of int
+    shapes : ndarray, shape (n_nodes, 3, n_modes)
+        Real displacement per node along x, y, z (the real part is written).
+    description : str
+        ID line 1 ("<description> <k>").
+    """
+    shapes = np.real(np.asarray(shapes))
+    nodes = np.asarray(node_nums, dtype=float)
+    out = []
+    for k, (f, z) in enumerate(zip(frequency_hz, damping_ratio)):
+        out.append({
+            "type": 55, "id1": f"{description} {k + 1}"[:80], "id2": "NONE", "id3": "NONE",
+            "id4": "NONE", "id5": "NONE", "model_type": 1, "analysis_type": 2,
+            "data_ch": 2, "spec_data_type": 8, "data_type": 2, "n_data_per_node": 3,
+            "load_case": 1, "mode_n": k + 1, "freq": float(f), "modal_m": 1.0,
+            "modal_damp_vis": float(z), "modal_damp_his": 0.0, "node_nums": nodes,
+            "r1": shapes[:, 0, k].copy(), "r2": shapes[:, 1, k].copy(),
+            "r3": shapes[:, 2, k].copy()})
+    return out
+
+
+def nodes_dataset(node_nums: Sequence[int], xyz_m: np.ndarray) -> dict:
+    """Dataset 15: node coordinates [m] in the global frame."""
+    xyz = np.asarray(xyz_m, dtype=float).reshape(-1, 3)
+    n = xyz.shape[0]
+    return {"type": 15, "node_nums": np.asarray(node_nums, dtype=float),
+            "def_cs": np.zeros(n), "disp_cs": np.zeros(n), "color": np.full(n, 8.0),
+            "x": xyz[:, 0].copy(), "y": xyz[:, 1].copy(), "z": xyz[:, 2].copy()}
+
+
+def trace_dataset(number: int, name: str, nodes: Sequence[int]) -> dict:
+    """Dataset 82: a trace line through ``nodes`` (0 lifts the pen)."""
+    nodes = np.asarray(nodes, dtype=float)
+    return {"type": 82, "trace_num": int(number), "n_nodes": int(nodes.size), "color": 8,
+            "id": name[:80] or "NONE", "nodes": nodes}
+
+
+def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
+    """Write ``datasets`` to ``path`` atomically (a temporary file, then renamed).
+
+    pyuff's "overwrite" mode drops the first binary dataset, so every dataset is added
+    to a fresh temporary file.
+    """
+    import pyuff
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.unlink(missing_ok=True)
+    try:
+        pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
