@@ -151,8 +151,10 @@ def _open(path: Path):
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        uff = pyuff.UFF(str(path))
-        types = [int(t) for t in uff.get_set_types()]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)
+            uff = pyuff.UFF(str(path))
+            types = [int(t) for t in uff.get_set_types()]
     except Exception as exc:  # pyuff raises bare Exceptions  # noqa: BLE001
         raise LogFormatError(f"{path}: not a universal file: {exc}") from None
     if not types:
@@ -164,7 +166,7 @@ def _read_set(uff, path: Path, index: int, kind: int) -> dict:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")        # pyuff warns on odd but readable headers
-            return uff.read_sets(index)
+            return uff.read_sets(index)             # and leaves its files to the GC
     except Exception as exc:  # noqa: BLE001
         raise LogFormatError(f"{path}: dataset {index} (type {kind}): cannot be read: "
                              f"{exc}") from None

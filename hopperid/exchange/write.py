@@ -7,7 +7,9 @@ labels on every axis, double precision.
 
 from __future__ import annotations
 
+import gc
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -141,7 +143,10 @@ def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.unlink(missing_ok=True)
     try:
-        pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)   # pyuff leaves files to the GC
+            pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+            gc.collect()
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -125,6 +125,19 @@ def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path 
     return path
 
 
+def write_uff_file(result: TestResult, settings: PipelineSettings, out_dir: Path,
+                   notes: list[str]) -> dict[str, Path]:
+    """``{"uff": OUT/results.uff}``; ``{}`` with a warning when it cannot be written."""
+    from hopperid.pipeline.uff_results import write_results_uff
+
+    try:
+        return {"uff": write_results_uff(result, settings.pipeline.setup,
+                                         settings.pipeline.model, out_dir)}
+    except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
+        _warn(notes, f"results.uff not written: {type(exc).__name__}: {exc}")
+        return {}
+
+
 def previous_outputs(out_dir: Path, key: str, plots: bool = True) -> dict[str, Path] | None:
     """The files an earlier run with the same cache ``key`` wrote, if all still exist
     (and it drew the plots, when ``plots``)."""
@@ -156,6 +169,7 @@ def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
     notes = [] if notes is None else notes
     with progress.step("writing results"):
         files = write_results(result, out_dir)
+        files.update(write_uff_file(result, settings, out_dir, notes))
     with progress.step("writing report and plots" if plots else "writing report"):
         report, pngs = write_report(result, settings, out_dir, cache_hit=cache_hit, plots=plots)
     files["report"] = report
