@@ -14,6 +14,7 @@ row scaled to unit RMS over the band).
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -22,8 +23,11 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.exchange.functions import FrfSet
 from hopperid.exchange.read import Dof
-from hopperid.modal.identify import identify_plscf
-from hopperid.modal.results import ModalResult, ModeEstimate
+from hopperid.modal.identify import modes_from_diagram
+from hopperid.modal.modes import ModeFilters
+from hopperid.modal.plscf import plscf_diagram
+from hopperid.modal.results import ModalResult, ModeEstimate, RejectedCandidate
+from hopperid.modal.selection import select_poles
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +101,8 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
         Band [Hz]; default the whole measured band above 0 Hz.
     orders : sequence of int, optional
         pLSCF model orders; default ``range(2, n + 1)`` with ``n`` from
-        :func:`suggested_max_order`.
+        :func:`suggested_max_order`, and once more with ``1.5 n`` when a mode's shape is
+        not collinear (see :func:`clean_count`).
     normalise_rows : bool
         Divide each response row by its RMS before fitting (equal weight per channel).
 
@@ -119,14 +124,87 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     dofs = frfs.references if reciprocal else frfs.responses
     scale = row_scale(H[:, :, mask]) if normalise_rows else np.ones(H.shape[0])
     Hb = H[:, :, mask] / scale[:, None, None]
-    if orders is None:
-        orders = range(2, suggested_max_order(Hb) + 1)
-    modal = identify_plscf(f[mask], Hb, band_hz=band, orders=orders)
+    modal = _identify(f[mask], Hb, band, orders) if orders is not None else \
+        _identify_auto_order(f[mask], Hb, band)
     modes = tuple(_rescaled(m, scale) for m in modal.modes)
     return FrfModes(ModalResult(modes, modal.diagram, modal.rejected,
                                 {**modal.settings, "row_normalised": normalise_rows,
                                  "reciprocal": reciprocal}),
                     tuple(dofs), reciprocal, (float(band[0]), float(band[1])), frfs)
+
+
+def clean_count(modal: ModalResult, min_mpc: float = 0.9) -> int:
+    """Modes with a collinear shape (MPC >= ``min_mpc``) minus those without: two modes
+    fitted by one pole give a shape of low MPC."""
+    good = sum(m.mpc >= min_mpc for m in modal.modes)
+    return good - (len(modal.modes) - good)
+
+
+def _attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float], n: int
+             ) -> tuple[ModalResult, list[warnings.WarningMessage]]:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        modal = _identify(f, H, band, range(2, n + 1))
+    return modal, list(caught)
+
+
+def _identify_auto_order(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
+                         highest: int = 120) -> ModalResult:
+    """Identify at the suggested order ``n``; when a refinement diverged or a mode's shape
+    is not collinear (a close pair fitted as one), again at ``4n/3`` and ``5n/3`` (at most
+    ``highest``), keeping the best: no divergence first, then the most collinear modes,
+    then the lowest order. The kept attempt's warnings are re-issued."""
+    n = suggested_max_order(H, highest=highest)
+    tried = []
+    for order in dict.fromkeys(min(n * k // 3, highest) for k in (3, 4, 5)):
+        modal, caught = _attempt(f, H, band, order)
+        diverged = any("diverged" in str(w.message) for w in caught)
+        tried.append(((not diverged, clean_count(modal), -order), modal, caught))
+        if not diverged and clean_count(modal) == len(modal.modes):
+            break
+    _, modal, caught = max(tried, key=lambda t: t[0])
+    for w in caught:
+        warnings.warn(str(w.message), w.category, stacklevel=3)
+    return dataclasses.replace(modal, settings={**modal.settings,
+                                                "orders_tried": [-t[0][2] for t in tried]})
+
+
+def inside_band(frequency_hz: float, damping_ratio: float, band_hz: tuple[float, float],
+                widths: float = 3.0) -> bool:
+    """Whether a pole's peak, ``widths`` half-power bandwidths ``2 zeta f`` either side,
+    lies inside the band (a pole at the edge mostly absorbs what lies beyond it)."""
+    half = widths * 2 * damping_ratio * frequency_hz
+    return band_hz[0] <= frequency_hz - half and frequency_hz + half <= band_hz[1]
+
+
+def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
+              orders: Sequence[int]) -> ModalResult:
+    """pLSCF diagram, automatic selection without the band-edge poles, refinement, LSFD."""
+    diagram = plscf_diagram(f, H, band_hz=band, orders=orders)
+    sel = select_poles(diagram)
+    inner = [float(fk) for fk, zk in zip(sel.frequency_hz, sel.damping_ratio)
+             if inside_band(fk, zk, band)]
+    edge = tuple(RejectedCandidate(float(fk), float(zk), int(n),
+                                   "at the band edge (its peak is not inside the band)")
+                 for fk, zk, n in zip(sel.frequency_hz, sel.damping_ratio, sel.n_stable)
+                 if not inside_band(fk, zk, band))
+    settings = {"method": "plscf", "band_hz": tuple(band), "orders": list(orders),
+                "refine": True, "near_hz": None, "min_stable": None,
+                "filters": dataclasses.asdict(ModeFilters()), "n_bootstrap": 0, "seed": 0,
+                "weighted": False}
+    if not inner:
+        return ModalResult((), diagram, tuple(sel.rejected) + edge, {**settings, "refined": False})
+    found = modes_from_diagram(f, H, diagram, variance=None, refine=True, near_hz=inner,
+                               min_stable=None, filters=ModeFilters(), n_bootstrap=0, seed=0,
+                               settings=settings)
+    # the selection's own rejections (small clusters) were made before near_hz was applied;
+    # modes the refinement or the weak-mode search moved to the edge are left out too
+    kept = tuple(m for m in found.modes if inside_band(m.frequency_hz, m.damping_ratio, band))
+    moved = tuple(RejectedCandidate(m.frequency_hz, m.damping_ratio, m.n_stable,
+                                    "at the band edge after the fit") for m in found.modes
+                  if m not in kept)
+    return dataclasses.replace(found, modes=kept, rejected=tuple(sel.rejected) + edge
+                               + tuple(found.rejected) + moved)
 
 
 def _rescaled(mode: ModeEstimate, scale: np.ndarray) -> ModeEstimate:

@@ -1,0 +1,90 @@
+"""Modes of pyuff-written FRF files of a known 8-DOF system (truth: its eigenproblem).
+
+Tolerances are those of the modal tests (tests/modal/test_modal_plscf.py): 0.05 % in
+frequency and 2 % in damping ratio for well-excited modes, 0.5 % and 10 % for the weak or
+heavily damped one (mode 4, 8 % damping).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from hopperid.cli import main
+from hopperid.exchange.identify import identify_frf_set
+from hopperid.exchange.functions import frf_set
+from hopperid.exchange.read import read_uff
+from hopperid.modal import mac
+from hopperid.pipeline.uff_identify import identify_uff
+from tests.exchange.uff_system import (make_system, true_damping_ratio, true_frequency_hz,
+                                       write_with_pyuff)
+
+HEAVY = 4
+
+
+def _check(modes, system, heavy_tol=(5e-3, 0.10)):
+    f_true, z_true = true_frequency_hz(system), true_damping_ratio(system)
+    assert len(modes) == f_true.size, [round(m.frequency_hz, 3) for m in modes]
+    for k, mode in enumerate(sorted(modes, key=lambda m: m.frequency_hz)):
+        tol = heavy_tol if k == HEAVY else (5e-4, 0.02)
+        assert abs(mode.frequency_hz / f_true[k] - 1) < tol[0], (k, mode.frequency_hz)
+        assert abs(mode.damping_ratio / z_true[k] - 1) < tol[1], (k, mode.damping_ratio)
+
+
+@pytest.fixture(scope="module")
+def ascii_result(ascii_file):
+    return identify_uff([ascii_file])
+
+
+def test_ascii_modes_within_modal_tolerances(ascii_result, system):
+    _check(ascii_result.modes.modal.modes, system)
+    assert not ascii_result.modes.reciprocal
+    assert ascii_result.modes.modal.settings["refined"]
+
+
+def test_shapes_at_the_measured_dofs(ascii_result, system):
+    for k, mode in enumerate(ascii_result.modes.modal.modes):
+        assert mac(mode.shape, system.shapes[:, k])[0, 0] > 0.99, k
+    assert [d.node for d in ascii_result.modes.shape_dofs] == list(system.response_nodes)
+
+
+def _roving_hammer(s, path):
+    path = write_with_pyuff(path, s, binary=True, unit="mm/s^2/N", roving_hammer=True)
+    found = identify_frf_set(frf_set(read_uff(path).functions))
+    assert found.reciprocal and found.frf.estimate.H.shape[:2] == (1, s.H.shape[0])
+    _check(found.modal.modes, s)
+    assert [d.node for d in found.shape_dofs] == list(s.response_nodes)
+    return found
+
+
+def test_roving_hammer_binary_by_reciprocity(system, uff_dir):
+    """One response, twelve hammer references (0.25 Hz lines), 58b in mm/s^2/N: modes at
+    the references."""
+    _roving_hammer(make_system(df_hz=0.25), uff_dir / "hammer.uff")
+
+
+@pytest.mark.slow
+def test_close_pair_resolved_at_a_higher_order(tmp_path):
+    """Ten hammer points: at the suggested order the close pair comes out as one mode of
+    low MPC; the second attempt at a higher order resolves it."""
+    found = _roving_hammer(make_system(n_responses=10), tmp_path / "h.uff")
+    assert len(found.modal.settings["orders_tried"]) > 1
+
+
+def test_cli_identify_uff_json(binary_file, capsys, system):
+    assert main(["identify", str(binary_file), "--band", "5,60", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    f_true = true_frequency_hz(system)
+    found = [m["frequency_hz"] for m in doc["modes"]]
+    assert len(found) == 4 and doc["frf_type"] == "accelerance"
+    np.testing.assert_allclose(found, f_true[:4], rtol=5e-4)
+    assert set(doc["modes"][0]["shape"]) == {f"{n}+Z" for n in system.response_nodes}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [21, 22, 23])
+def test_heavier_noise_and_more_channels(seed, tmp_path):
+    """30 channels, 3 % noise: still every mode, no spurious one."""
+    s = make_system(n_responses=30, seed=seed, relative_noise=0.03, floor_snr=150.0)
+    path = write_with_pyuff(tmp_path / "n.uff", s, binary=True)
+    _check(identify_uff([path]).modes.modal.modes, s, heavy_tol=(5e-3, 0.10))
