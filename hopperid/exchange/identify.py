@@ -199,7 +199,9 @@ def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
                                settings=settings)
     # the selection's own rejections (small clusters) were made before near_hz was applied;
     # modes the refinement or the weak-mode search moved to the edge are left out too
-    kept = tuple(m for m in found.modes if inside_band(m.frequency_hz, m.damping_ratio, band))
+    kept = tuple(sorted((m for m in found.modes
+                         if inside_band(m.frequency_hz, m.damping_ratio, band)),
+                        key=lambda m: m.frequency_hz))
     moved = tuple(RejectedCandidate(m.frequency_hz, m.damping_ratio, m.n_stable,
                                     "at the band edge after the fit") for m in found.modes
                   if m not in kept)

@@ -22,10 +22,11 @@ from tests.exchange.uff_system import (make_system, true_damping_ratio, true_fre
 HEAVY = 4
 
 
-def _check(modes, system, heavy_tol=(5e-3, 0.10)):
+def _check(modes, system, heavy_tol=(5e-3, 0.10), band=(0.0, np.inf)):
     f_true, z_true = true_frequency_hz(system), true_damping_ratio(system)
-    assert len(modes) == f_true.size, [round(m.frequency_hz, 3) for m in modes]
-    for k, mode in enumerate(sorted(modes, key=lambda m: m.frequency_hz)):
+    inside = np.flatnonzero((f_true > band[0]) & (f_true < band[1]))
+    assert len(modes) == inside.size, [round(m.frequency_hz, 3) for m in modes]
+    for k, mode in zip(inside, sorted(modes, key=lambda m: m.frequency_hz)):
         tol = heavy_tol if k == HEAVY else (5e-4, 0.02)
         assert abs(mode.frequency_hz / f_true[k] - 1) < tol[0], (k, mode.frequency_hz)
         assert abs(mode.damping_ratio / z_true[k] - 1) < tol[1], (k, mode.damping_ratio)
@@ -48,19 +49,19 @@ def test_shapes_at_the_measured_dofs(ascii_result, system):
     assert [d.node for d in ascii_result.modes.shape_dofs] == list(system.response_nodes)
 
 
-def _roving_hammer(s, path):
+def _roving_hammer(s, path, band=None):
     path = write_with_pyuff(path, s, binary=True, unit="mm/s^2/N", roving_hammer=True)
-    found = identify_frf_set(frf_set(read_uff(path).functions))
+    found = identify_frf_set(frf_set(read_uff(path).functions), band_hz=band)
     assert found.reciprocal and found.frf.estimate.H.shape[:2] == (1, s.H.shape[0])
-    _check(found.modal.modes, s)
+    _check(found.modal.modes, s, band=band or (0.0, np.inf))
     assert [d.node for d in found.shape_dofs] == list(s.response_nodes)
     return found
 
 
 def test_roving_hammer_binary_by_reciprocity(system, uff_dir):
-    """One response, twelve hammer references (0.25 Hz lines), 58b in mm/s^2/N: modes at
-    the references."""
-    _roving_hammer(make_system(df_hz=0.25), uff_dir / "hammer.uff")
+    """One response, twelve hammer references, 58b in mm/s^2/N, the band 5-110 Hz with
+    the close pair and the heavily damped mode: modes at the references."""
+    _roving_hammer(system, uff_dir / "hammer.uff", band=(5.0, 110.0))
 
 
 @pytest.mark.slow
