@@ -1,14 +1,19 @@
 """Modes of measured FRFs read from universal files, of any structure.
 
-pLSCF with automatic pole selection, refinement and LSFD (:func:`hopperid.modal.identify_plscf`)
-on an :class:`~hopperid.exchange.functions.FrfSet`. Shapes are at the measured DOFs:
+pLSCF, automatic pole selection, output-error refinement and LSFD (the functions of
+:mod:`hopperid.modal`) on an :class:`~hopperid.exchange.functions.FrfSet`. Shapes are at
+the measured DOFs:
 
 - roving accelerometer (many responses, few references): shapes at the responses;
 - roving hammer (one or few responses, many references): by reciprocity
   ``H[i, j] = H[j, i]`` the references play the responses, and the shapes are at them.
 
-The files carry no FRF variance, so the fits are unweighted (optionally with each response
-row scaled to unit RMS over the band).
+A file carries no FRF variance, so the identification runs twice: unweighted first, then
+weighted by a noise model fitted to the first fit's residual (``E|dH|^2 = a |H|^2 + b``
+per FRF: relative and floor noise), which the second keeps unless it fares worse. Poles
+whose peak is not inside the band (they absorb what lies beyond it) are left out before
+the refinement; the model order comes from the number of resonance peaks, and is raised
+when a refinement diverges or a close pair comes out as one mode of low MPC.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from hopperid.errors import IdentificationError
 from hopperid.exchange.functions import FrfSet
 from hopperid.exchange.read import Dof
 from hopperid.modal.identify import modes_from_diagram
+from hopperid.modal.lsfd import lsfd
 from hopperid.modal.modes import ModeFilters
 from hopperid.modal.plscf import plscf_diagram
 from hopperid.modal.results import ModalResult, ModeEstimate, RejectedCandidate
@@ -37,8 +43,8 @@ class FrfModes:
     Attributes
     ----------
     modal : ModalResult
-        Shapes ``modes[k].shape`` at :attr:`shape_dofs` (rescaled back from the per-row
-        normalisation, so that they are in the FRFs' own scale).
+        Shapes ``modes[k].shape`` at :attr:`shape_dofs`; ``settings`` adds
+        ``orders_tried``, ``weighted`` (the noise-model pass was kept), ``reciprocal``.
     shape_dofs : tuple of Dof
         The DOF of each shape entry.
     reciprocal : bool
@@ -63,6 +69,47 @@ def default_band(frequency_hz: np.ndarray) -> tuple[float, float]:
     return float(positive[0]), float(positive[-1])
 
 
+def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None,
+                     orders: Sequence[int] | None = None) -> FrfModes:
+    """Identify the modes of measured FRFs (no model, no setup needed).
+
+    Parameters
+    ----------
+    frfs : FrfSet
+    band_hz : (float, float), optional
+        Band [Hz]; default the whole measured band above 0 Hz.
+    orders : sequence of int, optional
+        pLSCF model orders; default ``range(2, n + 1)`` with ``n`` from
+        :func:`suggested_max_order` (raised to ``4n/3``, ``5n/3`` when needed).
+
+    Returns
+    -------
+    FrfModes
+    """
+    f = frfs.estimate.frequency_hz
+    band = tuple(band_hz) if band_hz is not None else default_band(f)
+    mask = (f >= band[0]) & (f <= band[1])
+    if np.count_nonzero(mask) < 4:
+        raise IdentificationError(f"band {band[0]:g}..{band[1]:g} Hz holds fewer than 4 of the "
+                                  f"files' {f.size} lines ({f[0]:g}..{f[-1]:g} Hz)")
+    H = frfs.estimate.H
+    reciprocal = H.shape[1] > H.shape[0]
+    H = H.transpose(1, 0, 2) if reciprocal else H
+    fb, Hb = f[mask], H[:, :, mask]
+    order_lists = [list(orders)] if orders is not None else \
+        [list(range(2, n + 1)) for n in candidate_orders(Hb)]
+    first = best_attempt(fb, Hb, band, order_lists, None)
+    variance = noise_model(fb, Hb, first[1], band)
+    second = best_attempt(fb, Hb, band, order_lists, variance) if variance is not None else None
+    key, modal, caught = first if second is None or second[0] < first[0] else second
+    for w in caught:
+        warnings.warn(str(w.message), w.category, stacklevel=2)
+    settings = {**modal.settings, "weighted": modal is not first[1], "reciprocal": reciprocal}
+    return FrfModes(dataclasses.replace(modal, settings=settings),
+                    tuple(frfs.references if reciprocal else frfs.responses), reciprocal,
+                    (float(band[0]), float(band[1])), frfs)
+
+
 def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
                         depth_decades: float = 3.0, lowest: int = 60, highest: int = 120
                         ) -> int:
@@ -81,56 +128,11 @@ def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
     return int(np.clip(12 * peaks.size // max(H.shape[1], 1), lowest, highest))
 
 
-def row_scale(H: np.ndarray) -> np.ndarray:
-    """RMS of each row of ``H[row, column, f]`` (over columns and lines); 1 where zero.
-
-    Dividing rows by it keeps the residues rank one (``phi_o / s_o * L_i``)."""
-    scale = np.sqrt(np.mean(np.abs(H) ** 2, axis=(1, 2)))
-    return np.where(scale > 0, scale, 1.0)
-
-
-def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None,
-                     orders: Sequence[int] | None = None, normalise_rows: bool = False
-                     ) -> FrfModes:
-    """Identify the modes of measured FRFs (no model, no setup needed).
-
-    Parameters
-    ----------
-    frfs : FrfSet
-    band_hz : (float, float), optional
-        Band [Hz]; default the whole measured band above 0 Hz.
-    orders : sequence of int, optional
-        pLSCF model orders; default ``range(2, n + 1)`` with ``n`` from
-        :func:`suggested_max_order`, and once more with ``1.5 n`` when a mode's shape is
-        not collinear (see :func:`clean_count`).
-    normalise_rows : bool
-        Divide each response row by its RMS before fitting (equal weight per channel).
-
-    Returns
-    -------
-    FrfModes
-    """
-    est = frfs.estimate
-    f = est.frequency_hz
-    band = tuple(band_hz) if band_hz is not None else default_band(f)
-    mask = (f >= band[0]) & (f <= band[1])
-    if np.count_nonzero(mask) < 4:
-        raise IdentificationError(f"band {band[0]:g}..{band[1]:g} Hz holds fewer than 4 of the "
-                                  f"files' {f.size} lines ({f[0]:g}..{f[-1]:g} Hz)")
-    H = est.H
-    reciprocal = H.shape[1] > H.shape[0]
-    if reciprocal:
-        H = H.transpose(1, 0, 2)
-    dofs = frfs.references if reciprocal else frfs.responses
-    scale = row_scale(H[:, :, mask]) if normalise_rows else np.ones(H.shape[0])
-    Hb = H[:, :, mask] / scale[:, None, None]
-    modal = _identify(f[mask], Hb, band, orders) if orders is not None else \
-        _identify_auto_order(f[mask], Hb, band)
-    modes = tuple(_rescaled(m, scale) for m in modal.modes)
-    return FrfModes(ModalResult(modes, modal.diagram, modal.rejected,
-                                {**modal.settings, "row_normalised": normalise_rows,
-                                 "reciprocal": reciprocal}),
-                    tuple(dofs), reciprocal, (float(band[0]), float(band[1])), frfs)
+def candidate_orders(H: np.ndarray, highest: int = 120) -> list[int]:
+    """Highest orders to try, in turn: ``n`` (:func:`suggested_max_order`), ``4n/3``,
+    ``5n/3`` (at most ``highest``)."""
+    n = suggested_max_order(H, highest=highest)
+    return list(dict.fromkeys(min(n * k // 3, highest) for k in (3, 4, 5)))
 
 
 def clean_count(modal: ModalResult, min_mpc: float = 0.9) -> int:
@@ -140,37 +142,49 @@ def clean_count(modal: ModalResult, min_mpc: float = 0.9) -> int:
     return good - (len(modal.modes) - good)
 
 
-def _attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float], n: int
-             ) -> tuple[ModalResult, list[warnings.WarningMessage]]:
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        modal = _identify(f, H, band, range(2, n + 1))
-    return modal, list(caught)
-
-
-def _identify_auto_order(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
-                         highest: int = 120) -> ModalResult:
-    """Identify at the suggested order ``n``; when a refinement diverged or a mode's shape
-    is not collinear (a close pair fitted as one), again at ``4n/3`` and ``5n/3`` (at most
-    ``highest``), keeping the best: no divergence first, then the most collinear modes,
-    then the lowest order. The kept attempt's warnings are re-issued."""
-    n = suggested_max_order(H, highest=highest)
+def best_attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
+                 order_lists: Sequence[Sequence[int]], variance: np.ndarray | None):
+    """Identify with each list of orders in turn until one neither diverges nor gives a
+    mode of low MPC; return the best ``(key, modal, warnings)``: no divergence first,
+    then the most collinear modes, then the first tried."""
     tried = []
-    for order in dict.fromkeys(min(n * k // 3, highest) for k in (3, 4, 5)):
-        modal, caught = _attempt(f, H, band, order)
+    for k, orders in enumerate(order_lists):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            modal = _identify(f, H, band, orders, variance)
         diverged = any("diverged" in str(w.message) for w in caught)
-        tried.append(((not diverged, clean_count(modal), -order), modal, caught))
+        tried.append(((not diverged, clean_count(modal), -k), modal, list(caught)))
         if not diverged and clean_count(modal) == len(modal.modes):
             break
-    _, modal, caught = max(tried, key=lambda t: t[0])
-    for w in caught:
-        warnings.warn(str(w.message), w.category, stacklevel=3)
-    return dataclasses.replace(modal, settings={**modal.settings,
-                                                "orders_tried": [-t[0][2] for t in tried]})
+    key, modal, caught = max(tried, key=lambda t: t[0])
+    settings = {**modal.settings, "orders_tried": [max(o) for o in order_lists[:len(tried)]]}
+    return key[:2], dataclasses.replace(modal, settings=settings), caught
+
+
+def noise_model(f: np.ndarray, H: np.ndarray, modal: ModalResult,
+                band: tuple[float, float]) -> np.ndarray | None:
+    """Per-line variance ``E|dH|^2 = a |H_fit|^2 + b`` of each FRF, fitted (non-negative
+    least squares) to the squared residual of an LSFD fit with ``modal``'s poles.
+
+    Returns None when there is no mode to fit with.
+    """
+    from scipy.optimize import nnls
+
+    if not modal.modes:
+        return None
+    fit = lsfd(f, H, np.array([m.pole_rad_s for m in modal.modes]), band_hz=band)
+    level = np.abs(fit.reconstructed) ** 2
+    resid = np.abs(H - fit.reconstructed) ** 2
+    out = np.empty(H.shape)
+    for o, i in np.ndindex(H.shape[:2]):
+        (a, b), _ = nnls(np.column_stack([level[o, i], np.ones(f.size)]), resid[o, i])
+        var = a * level[o, i] + b
+        out[o, i] = np.maximum(var, 1e-12 * max(var.max(), np.finfo(float).tiny))
+    return out if np.all(out > 0) and np.all(np.isfinite(out)) else None
 
 
 def inside_band(frequency_hz: float, damping_ratio: float, band_hz: tuple[float, float],
-                widths: float = 3.0) -> bool:
+                widths: float = 1.5) -> bool:
     """Whether a pole's peak, ``widths`` half-power bandwidths ``2 zeta f`` either side,
     lies inside the band (a pole at the edge mostly absorbs what lies beyond it)."""
     half = widths * 2 * damping_ratio * frequency_hz
@@ -178,9 +192,9 @@ def inside_band(frequency_hz: float, damping_ratio: float, band_hz: tuple[float,
 
 
 def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
-              orders: Sequence[int]) -> ModalResult:
+              orders: Sequence[int], variance: np.ndarray | None) -> ModalResult:
     """pLSCF diagram, automatic selection without the band-edge poles, refinement, LSFD."""
-    diagram = plscf_diagram(f, H, band_hz=band, orders=orders)
+    diagram = plscf_diagram(f, H, band_hz=band, orders=orders, variance=variance)
     sel = select_poles(diagram)
     inner = [float(fk) for fk, zk in zip(sel.frequency_hz, sel.damping_ratio)
              if inside_band(fk, zk, band)]
@@ -189,12 +203,11 @@ def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
                  for fk, zk, n in zip(sel.frequency_hz, sel.damping_ratio, sel.n_stable)
                  if not inside_band(fk, zk, band))
     settings = {"method": "plscf", "band_hz": tuple(band), "orders": list(orders),
-                "refine": True, "near_hz": None, "min_stable": None,
-                "filters": dataclasses.asdict(ModeFilters()), "n_bootstrap": 0, "seed": 0,
-                "weighted": False}
+                "refine": True, "filters": dataclasses.asdict(ModeFilters()),
+                "noise_model": variance is not None}
     if not inner:
         return ModalResult((), diagram, tuple(sel.rejected) + edge, {**settings, "refined": False})
-    found = modes_from_diagram(f, H, diagram, variance=None, refine=True, near_hz=inner,
+    found = modes_from_diagram(f, H, diagram, variance=variance, refine=True, near_hz=inner,
                                min_stable=None, filters=ModeFilters(), n_bootstrap=0, seed=0,
                                settings=settings)
     # the selection's own rejections (small clusters) were made before near_hz was applied;
@@ -207,10 +220,3 @@ def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
                   if m not in kept)
     return dataclasses.replace(found, modes=kept, rejected=tuple(sel.rejected) + edge
                                + tuple(found.rejected) + moved)
-
-
-def _rescaled(mode: ModeEstimate, scale: np.ndarray) -> ModeEstimate:
-    shape = mode.shape * scale
-    k = int(np.argmax(np.abs(shape)))
-    shape = shape / np.linalg.norm(shape) * np.exp(-1j * np.angle(shape[k]))
-    return dataclasses.replace(mode, shape=shape)

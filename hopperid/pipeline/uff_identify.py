@@ -9,6 +9,7 @@ are then mapped onto the model coordinates and paired with the model's modes by 
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -66,10 +67,25 @@ class UffIdentification:
     not_observed: tuple[dict, ...] = ()
 
 
+#: ID line 1 of the model FRFs hopperid writes into results.uff (left out when identifying).
+MODEL_FRF_PREFIXES = ("model ", "updated model ")
+
+
 def read_frf_files(paths: Sequence[str | Path]) -> FrfSet:
-    """The FRFs of one or more universal files as one set (roving sets merge)."""
+    """The measured FRFs of one or more universal files as one set (roving sets merge).
+
+    Model FRFs that hopperid wrote into a results.uff (ID line 1 "model ..." or "updated
+    model ...") are left out and counted in ``estimate.settings["model_frfs_left_out"]``.
+    """
     functions = [fn for p in paths for fn in read_uff(p).functions]
-    return frf_set(functions)
+    measured = [fn for fn in functions if not fn.description.startswith(MODEL_FRF_PREFIXES)]
+    found = frf_set(measured)
+    left_out = len(functions) - len(measured)
+    if not left_out:
+        return found
+    settings = {**found.estimate.settings, "model_frfs_left_out": left_out}
+    return dataclasses.replace(found, estimate=dataclasses.replace(found.estimate,
+                                                                   settings=settings))
 
 
 def dof_sensors(dofs: Sequence[Dof], setup: TestSetup, model: Model, chain) -> AccelerometerMap:

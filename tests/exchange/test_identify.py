@@ -89,3 +89,46 @@ def test_heavier_noise_and_more_channels(seed, tmp_path):
     s = make_system(n_responses=30, seed=seed, relative_noise=0.03, floor_snr=150.0)
     path = write_with_pyuff(tmp_path / "n.uff", s, binary=True)
     _check(identify_uff([path]).modes.modal.modes, s, heavy_tol=(5e-3, 0.10))
+
+
+@pytest.mark.slow
+def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
+    """The hopper model's FRFs with noise, written by hopperid as results.uff (with the
+    model FRFs beside them), identified with --setup: modes paired with the model's."""
+    from pathlib import Path
+
+    from hopperid.ingest import load_setup
+    from hopperid.model import assemble, build_basis, modal_analysis, read_model
+    from hopperid.model.lagrange import generalized_force
+    from hopperid.model.response import excitation_vector
+    from hopperid.model.sensors import specific_force_frf
+    from hopperid.pipeline.measurement import channel_names, sensor_map
+    from hopperid.pipeline.results import TestResult
+    from hopperid.pipeline.uff_results import write_results_uff
+
+    setup = load_setup(Path(__file__).resolve().parents[2] / "data" / "setup.toml")
+    model = read_model(setup.model)
+    basis = build_basis(model)
+    lm = assemble(model, basis)
+    truth = modal_analysis(lm)
+    inputs = np.column_stack([
+        excitation_vector(model, basis.chain, "magnet"),
+        generalized_force(basis.chain, "hopper", np.array([0.1, 0.2, 0.3]),
+                          np.array([0.3, 0.8, 0.5]) / np.linalg.norm([0.3, 0.8, 0.5]))])
+    f = np.arange(2.0, 45.0, 1 / 32)
+    H = specific_force_frf(lm, f, inputs, sensor_map(setup, model, basis.chain))
+    rng = np.random.default_rng(3)
+    noisy = H + 0.003 * np.abs(H) * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape))
+    doc = {"pipeline": {"name": "readback"}, "modes": [],
+           "frfs": [{"key": "0", "channels": list(channel_names(setup)),
+                     "inputs": ["magnet", "hammer"]}]}
+    result = TestResult(document=doc, arrays={"frf.0.frequency_hz": f, "frf.0.H": noisy,
+                                              "frf.0.model_initial": H})
+    path = write_results_uff(result, setup.path, None, tmp_path)
+    found = identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=model)
+    assert found.modes.frf.estimate.settings["model_frfs_left_out"] == H.shape[0] * 2
+    assert len(found.modes.modal.modes) == 7
+    assert found.model_mode == tuple(range(7)) and min(found.mac) > 0.95
+    error = [m.frequency_hz for m in found.modes.modal.modes] / truth.damped_natural_frequency_hz - 1
+    heavy = truth.damping_ratio > 0.1                 # modes 3 and 4: 10.5 % and 12 %
+    assert np.all(np.abs(error[~heavy]) < 5e-4) and np.all(np.abs(error[heavy]) < 5e-3), error
