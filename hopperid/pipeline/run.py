@@ -40,7 +40,7 @@ class RunOutcome:
     result : TestResult
     out_dir : Path
     files : dict of str to Path
-        ``document``, ``modes``, ``arrays``, ``uff``, ``model`` (when updated), ``report``,
+        ``document``, ``modes``, ``arrays``, ``model`` (when updated), ``report``,
         ``plot.<name>`` per PNG, ``review`` (when written).
     cache_hit : bool
         The result came from the cache.
