@@ -8,9 +8,10 @@ the measured DOFs:
 - roving hammer (one or few responses, many references): by reciprocity
   ``H[i, j] = H[j, i]`` the references play the responses, and the shapes are at them.
 
-A file carries no FRF variance, so the identification runs twice: unweighted first, then
-weighted by a noise model fitted to the first fit's residual (``E|dH|^2 = a |H|^2 + b``
-per FRF: relative and floor noise), which the second keeps unless it fares worse. Poles
+Mobility and receptance are turned into accelerance first (same poles and shapes). A file
+carries no FRF variance, so the identification runs twice: unweighted first, then
+weighted by the first fit's residual (its running median per FRF: the noise level at
+each line), which the second keeps unless it fares worse. Poles
 whose peak is not inside the band (they absorb what lies beyond it) are left out before
 the refinement; the model order comes from the number of resonance peaks, and is raised
 when a refinement diverges or a close pair comes out as one mode of low MPC.
@@ -92,7 +93,7 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     if np.count_nonzero(mask) < 4:
         raise IdentificationError(f"band {band[0]:g}..{band[1]:g} Hz holds fewer than 4 of the "
                                   f"files' {f.size} lines ({f[0]:g}..{f[-1]:g} Hz)")
-    H = frfs.estimate.H
+    H = as_accelerance(frfs.estimate.H, f, frfs.frf_type)
     reciprocal = H.shape[1] > H.shape[0]
     H = H.transpose(1, 0, 2) if reciprocal else H
     fb, Hb = f[mask], H[:, :, mask]
@@ -108,6 +109,13 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     return FrfModes(dataclasses.replace(modal, settings=settings),
                     tuple(frfs.references if reciprocal else frfs.responses), reciprocal,
                     (float(band[0]), float(band[1])), frfs)
+
+
+def as_accelerance(H: np.ndarray, frequency_hz: np.ndarray, frf_type: str) -> np.ndarray:
+    """Mobility times ``i omega``, receptance times ``-omega^2`` (the poles and the shapes
+    are the same; accelerance spreads the modes' levels least over a wide band)."""
+    power = {"mobility": 1, "receptance": 2}.get(frf_type, 0)
+    return H * (2j * np.pi * np.asarray(frequency_hz)) ** power if power else H
 
 
 def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
@@ -162,25 +170,23 @@ def best_attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
 
 
 def noise_model(f: np.ndarray, H: np.ndarray, modal: ModalResult,
-                band: tuple[float, float]) -> np.ndarray | None:
-    """Per-line variance ``E|dH|^2 = a |H_fit|^2 + b`` of each FRF, fitted (non-negative
-    least squares) to the squared residual of an LSFD fit with ``modal``'s poles.
+                band: tuple[float, float], lines: int = 31) -> np.ndarray | None:
+    """Per-line variance ``E|dH|^2`` of each FRF from the residual of an LSFD fit with
+    ``modal``'s poles: its running median over ``lines`` lines, divided by ln 2 (the
+    median of an exponential variable is ln 2 times its mean).
 
     Returns None when there is no mode to fit with.
     """
-    from scipy.optimize import nnls
+    from scipy.ndimage import median_filter
 
     if not modal.modes:
         return None
     fit = lsfd(f, H, np.array([m.pole_rad_s for m in modal.modes]), band_hz=band)
-    level = np.abs(fit.reconstructed) ** 2
     resid = np.abs(H - fit.reconstructed) ** 2
-    out = np.empty(H.shape)
-    for o, i in np.ndindex(H.shape[:2]):
-        (a, b), _ = nnls(np.column_stack([level[o, i], np.ones(f.size)]), resid[o, i])
-        var = a * level[o, i] + b
-        out[o, i] = np.maximum(var, 1e-12 * max(var.max(), np.finfo(float).tiny))
-    return out if np.all(out > 0) and np.all(np.isfinite(out)) else None
+    var = median_filter(resid, size=(1, 1, min(lines, f.size)), mode="nearest") / np.log(2)
+    floor = 1e-12 * np.max(var, axis=2, keepdims=True)
+    var = np.maximum(var, np.maximum(floor, np.finfo(float).tiny))
+    return var if np.all(np.isfinite(var)) else None
 
 
 def inside_band(frequency_hz: float, damping_ratio: float, band_hz: tuple[float, float],

@@ -132,3 +132,41 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     error = [m.frequency_hz for m in found.modes.modal.modes] / truth.damped_natural_frequency_hz - 1
     heavy = truth.damping_ratio > 0.1                 # modes 3 and 4: 10.5 % and 12 %
     assert np.all(np.abs(error[~heavy]) < 5e-4) and np.all(np.abs(error[heavy]) < 5e-3), error
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("frf_type, unit, power", [("accelerance", "m/s^2", 0),
+                                                   ("mobility", "mm/s", -1),
+                                                   ("receptance", "in", -2)])
+def test_free_beam_roving_hammer_any_frf_type(tmp_path, frf_type, unit, power):
+    """Another structure: a free-free beam (closed-form modes), eight hammer points, one
+    accelerometer, suspension modes below the band, 0.1-0.6 % damping: every bending mode
+    within 0.01 %, no other mode, no divergence, whatever the FRF type and unit."""
+    import warnings
+
+    import pyuff
+
+    from tests.exchange.beam import make_beam
+
+    b = make_beam(n_points=8, df_hz=1.0)
+    s = 2j * np.pi * b.frequency_hz
+    H = b.H * np.where(s == 0, 1, s) ** power
+    scale = {"m/s^2": 1.0, "mm/s": 1e3, "in": 1 / 0.0254}[unit]
+    sets = [pyuff.prepare_58(binary=1, func_type=4, rsp_node=100, rsp_dir=3, ref_node=k + 1,
+                             ref_dir=-3, data=H[0, k] * scale, x=b.frequency_hz, id1="beam",
+                             rsp_ent_name="b", ref_ent_name="b", abscissa_spacing=1,
+                             abscissa_spec_data_type=18, abscissa_axis_units_lab="Hz",
+                             ordinate_spec_data_type={0: 12, -1: 11, -2: 8}[power],
+                             ordinate_axis_units_lab=unit, orddenom_spec_data_type=13,
+                             orddenom_axis_units_lab="N") for k in range(H.shape[1])]
+    path = tmp_path / "beam.uff"
+    pyuff.UFF(str(path)).write_sets(sets, mode="add")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # no divergence warning
+        found = identify_uff([path]).modes
+    assert found.frf.frf_type == frf_type and found.reciprocal
+    f = np.array([m.frequency_hz for m in found.modal.modes])
+    assert f.size == b.natural_hz.size, f
+    np.testing.assert_allclose(f, b.natural_hz, rtol=1e-4)
+    np.testing.assert_allclose([m.damping_ratio for m in found.modal.modes], b.damping_ratio,
+                               rtol=0.05)
