@@ -170,3 +170,14 @@ def test_free_beam_roving_hammer_any_frf_type(tmp_path, frf_type, unit, power):
     np.testing.assert_allclose(f, b.natural_hz, rtol=1e-4)
     np.testing.assert_allclose([m.damping_ratio for m in found.modal.modes], b.damping_ratio,
                                rtol=0.05)
+
+
+def test_cli_errors_name_the_missing_option(binary_file, tmp_path, capsys):
+    log = tmp_path / "a.mcap"
+    log.write_bytes(b"")
+    assert main(["identify", str(log)]) == 2
+    assert "--setup is required for test logs" in capsys.readouterr().err
+    assert main(["identify", str(binary_file), "--model", "m.toml"]) == 2
+    assert "--model needs --setup" in capsys.readouterr().err
+    assert main(["identify", str(binary_file), str(log)]) == 2
+    assert "cannot mix test logs with universal files" in capsys.readouterr().err
