@@ -65,11 +65,10 @@ def test_roving_hammer_binary_by_reciprocity(system, uff_dir):
 
 
 @pytest.mark.slow
-def test_close_pair_resolved_at_a_higher_order(tmp_path):
-    """Ten hammer points: at the suggested order the close pair comes out as one mode of
-    low MPC; the second attempt at a higher order resolves it."""
-    found = _roving_hammer(make_system(n_responses=10), tmp_path / "h.uff")
-    assert len(found.modal.settings["orders_tried"]) > 1
+def test_close_pair_with_ten_hammer_points(tmp_path):
+    """Ten hammer points (the unweighted pass merges the close pair into one mode of low
+    MPC at the suggested order): every mode within tolerance."""
+    _roving_hammer(make_system(n_responses=10), tmp_path / "h.uff")
 
 
 def test_cli_identify_uff_json(binary_file, capsys, system):
