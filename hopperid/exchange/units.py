@@ -72,7 +72,9 @@ class Unit:
     @property
     def si_name(self) -> str:
         """The SI unit's name ("m/s^2", "m/(N s^2)", ...; exponents if it has no name)."""
-        return _SI_NAMES.get(self.dimension, "m^{} N^{} s^{}".format(*self.dimension))
+        parts = [f"{name}^{e}" if e != 1 else name
+                 for name, e in zip(("m", "N", "s"), self.dimension) if e]
+        return _SI_NAMES.get(self.dimension, " ".join(parts))
 
 
 def _normalise(label: str) -> str:

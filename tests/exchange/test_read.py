@@ -114,3 +114,26 @@ def test_truncated_dataset_and_other_datasets_are_errors(tmp_path):
     text.write_text("    -1\n  2414\nsomething\n    -1\n")
     with pytest.raises(LogFormatError, match=r"dataset 0 \(type 2414\): not taken"):
         read_uff(text)
+
+
+def test_auto_and_cross_spectra_assemble_by_dof(tmp_path):
+    """Auto (2) and cross (3) spectra by response/reference DOF; a PSD (9) in g^2/Hz is
+    converted by g^2 to (m/s^2)^2/Hz = m^2 s^-3."""
+    x = np.arange(20) * 0.5
+    auto = _function(func_type=2, rsp_node=1, ref_node=1, data=np.linspace(1, 2, 20) + 0j,
+                     ordinate_axis_units_lab="m/s^2", orddenom_spec_data_type=0)
+    cross = _function(func_type=3, rsp_node=2, ref_node=1, data=np.linspace(1, 2, 20) * 1j,
+                      ordinate_axis_units_lab="m/s^2", orddenom_spec_data_type=0)
+    psd = _function(func_type=9, rsp_node=3, ref_node=0, ref_dir=0, data=np.ones(20) + 0j,
+                    ordinate_spec_data_type=0, ordinate_axis_units_lab="g^2/Hz",
+                    orddenom_spec_data_type=0)
+    fns = read_uff(_write(tmp_path / "s.uff", [auto, cross, psd])).functions
+    assert [f.kind for f in fns] == ["auto_spectrum", "cross_spectrum", "psd"]
+    np.testing.assert_allclose(fns[2].values, G**2, rtol=1e-12)
+    assert fns[2].unit == "m^2 s^-3"
+    from hopperid.exchange.functions import spectra_set
+
+    s = spectra_set(fns[:2])
+    assert s.S.shape == (2, 1, 20) and s.responses == (Dof(1, 3), Dof(2, 3))
+    np.testing.assert_allclose(s.S[1, 0], np.linspace(1, 2, 20) * 1j, rtol=1e-10)
+    np.testing.assert_allclose(s.frequency_hz, x)
