@@ -8,6 +8,7 @@ import sys
 
 from hopperid.cli import required_options
 from hopperid.formatting import format_uncertain
+from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.frfs import EXCITATIONS
@@ -58,11 +59,18 @@ def print_table(result: Identification) -> None:
 
 
 def run_identify(args: argparse.Namespace) -> int:
-    """Identify the modes of the logs and print them."""
+    """Identify the modes of the logs (or universal files) and print them."""
+    from hopperid.pipeline.uff_identify import is_uff, run_identify_uff
+
+    if any(is_uff(p) for p in args.logs):
+        return run_identify_uff(args)
+    if args.setup is None:
+        raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
-    result = identify_logs(args.logs, setup, model, method=args.method, band_hz=args.band,
-                           orders=range(2, args.max_order + 1), time_base=args.time_base,
+    result = identify_logs(args.logs, setup, model, method=args.method,
+                           band_hz=args.band or FrfSettings.band_hz,
+                           orders=range(2, (args.max_order or IdentifySettings.orders[1]) + 1), time_base=args.time_base,
                            excitation=args.excitation)
     if args.json:
         print(json.dumps(identification_document(result), indent=2))
@@ -80,19 +88,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               "suited to its excitation), identify the modes automatically, "
                               "map the shapes onto the model's coordinates and pair them "
                               "with the model's modes.")
-    p.add_argument("logs", nargs="+", help="test logs (MCAP, CSV, Parquet); one test each")
-    required_options(p).add_argument("--setup", required=True, help="test-setup file (TOML)")
+    p.add_argument("logs", nargs="+", help="test logs (MCAP, CSV, Parquet; one test each), "
+                   "or universal files (.uff, .unv) of measured FRFs of any structure")
+    p.add_argument("--setup", help="test-setup file (TOML); required for test logs, optional "
+                   "for .uff files (maps their nodes onto the sensors)")
     p.add_argument("--model", help="model file (default: the setup's [rig] model)")
     p.add_argument("--method", choices=METHODS, default=IdentifySettings.method,
                    help="identification method: poly-reference least-squares complex "
                    "frequency domain, eigensystem realization or peak picking (pipeline key "
                    f"[identify] method; default {IdentifySettings.method})")
-    add_band(p, FrfSettings.band_hz, "the FRFs are estimated and identified over",
-             "[frf] band_hz")
-    hi = IdentifySettings.orders[1]
-    p.add_argument("--max-order", type=number(2, 400, integer=True), default=hi,
+    lo, hi = FrfSettings.band_hz
+    p.add_argument("--band", type=parse_band, default=None, metavar="LO,HI",
+                   help="band [Hz] the FRFs are estimated and identified over (pipeline key "
+                   f"[frf] band_hz; default {lo:g},{hi:g}; for .uff files their whole band)")
+    top = IdentifySettings.orders[1]
+    p.add_argument("--max-order", type=number(2, 400, integer=True), default=None,
                    help="highest model order of the stabilization diagram (pipeline key "
-                   f"[identify] orders = [2, N]; default {hi})")
+                   f"[identify] orders = [2, N]; default {top}; for .uff files from the peak "
+                   "count)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
                    help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)
