@@ -180,14 +180,14 @@ def _real_pairs(shapes: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray)
     ``omega = sqrt(lambda_1 lambda_2)`` [rad/s], ``zeta = -(lambda_1 + lambda_2) / (2 omega)``
     (>= 1); its pole is the slower of the two (the one that dominates the response).
     """
-    from scipy.optimize import linear_sum_assignment
-
     m = shapes.shape[1]
     if real_poles.size < 2 * m:
         raise ValueError(f"modal analysis: {real_poles.size} real poles for {m} modes "
                          "without an under-damped pole")
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((shapes.shape[0], 0))
+    from scipy.optimize import linear_sum_assignment
+
     _, cols = linear_sum_assignment(1.0 - np.repeat(mac(shapes, vectors), 2, axis=0))
     pairs = real_poles[cols].reshape(m, 2)
     omega = np.sqrt(np.clip(pairs[:, 0] * pairs[:, 1], 0.0, None))
