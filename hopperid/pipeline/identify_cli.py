@@ -58,6 +58,13 @@ def print_table(result: Identification) -> None:
               f"{len(test.modal.modes)} modes")
 
 
+def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], range]:
+    """The band [Hz] and model orders for test logs: the options, else the pipeline's
+    defaults (``[frf] band_hz``, ``[identify] orders``); .uff files choose their own."""
+    top = args.max_order or IdentifySettings.orders[1]
+    return args.band or FrfSettings.band_hz, range(IdentifySettings.orders[0], top + 1)
+
+
 def run_identify(args: argparse.Namespace) -> int:
     """Identify the modes of the logs (or universal files) and print them."""
     from hopperid.pipeline.uff_identify import is_uff, run_identify_uff
@@ -68,10 +75,9 @@ def run_identify(args: argparse.Namespace) -> int:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
-    result = identify_logs(args.logs, setup, model, method=args.method,
-                           band_hz=args.band or FrfSettings.band_hz,
-                           orders=range(2, (args.max_order or IdentifySettings.orders[1]) + 1), time_base=args.time_base,
-                           excitation=args.excitation)
+    band_hz, orders = log_band_and_orders(args)
+    result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
+                           orders=orders, time_base=args.time_base, excitation=args.excitation)
     if args.json:
         print(json.dumps(identification_document(result), indent=2))
     else:

@@ -145,7 +145,7 @@ def _pair(shapes: np.ndarray, model_modes: Modes, min_mac: float = 0.5):
         for i, ref, value in zip(pairing.identified, pairing.reference, pairing.mac):
             paired[int(i)], macs[int(i)] = int(ref), float(value)
     not_observed = tuple(
-        {"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]),
+        {"model_mode": k + 1, "frequency_hz": float(model_modes.frequency_hz[k]),
          "reason": "no identified mode pairs with it (MAC >= 0.5)"}
         for k in range(model_modes.frequency_hz.size) if k not in paired)
     return tuple(paired), tuple(macs), not_observed
@@ -163,7 +163,7 @@ def uff_document(result: UffIdentification) -> dict:
                          for d, v in zip(result.modes.shape_dofs, m.shape)}}
         if result.model_modes is not None:
             ref = result.model_mode[k]
-            doc.update(model_mode=ref, mac=_finite(result.mac[k]),
+            doc.update(model_mode=None if ref is None else ref + 1, mac=_finite(result.mac[k]),
                        model_frequency_hz=None if ref is None
                        else float(result.model_modes.frequency_hz[ref]))
         modes.append(doc)
@@ -201,7 +201,7 @@ def print_uff_table(result: UffIdentification) -> None:
                      f"{result.mac[k]:5.3f}")
         print(line)
     for item in result.not_observed:
-        print(f"model mode {item['model_mode'] + 1} ({item['frequency_hz']:.2f} Hz): "
+        print(f"model mode {item['model_mode']} ({item['frequency_hz']:.2f} Hz): "
               f"not observed: {item['reason']}")
     role = "references (by reciprocity)" if result.modes.reciprocal else "responses"
     print(f"{len(result.files)} file(s): {frf.estimate.H.shape[0]} responses x "

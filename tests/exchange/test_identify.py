@@ -128,7 +128,7 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     assert found.modes.frf.estimate.settings["model_frfs_left_out"] == H.shape[0] * 2
     assert len(found.modes.modal.modes) == 7
     assert found.model_mode == tuple(range(7)) and min(found.mac) > 0.95
-    error = [m.frequency_hz for m in found.modes.modal.modes] / truth.damped_natural_frequency_hz - 1
+    error = [m.frequency_hz for m in found.modes.modal.modes] / truth.frequency_hz - 1
     heavy = truth.damping_ratio > 0.1                 # modes 3 and 4: 10.5 % and 12 %
     assert np.all(np.abs(error[~heavy]) < 5e-4) and np.all(np.abs(error[heavy]) < 5e-3), error
 

@@ -18,7 +18,7 @@ OMEGA = np.sqrt(K / M)
 def test_sdof_under_and_over_damped(zeta):
     modes = modal_analysis(assemble(sdof(M, K, 2 * zeta * np.sqrt(K * M))))
     assert modes.kind == ("under-damped" if zeta < 1 else "overdamped",)
-    np.testing.assert_allclose(modes.damped_natural_frequency_hz, OMEGA / (2 * np.pi), rtol=1e-9)
+    np.testing.assert_allclose(modes.frequency_hz, OMEGA / (2 * np.pi), rtol=1e-9)
     np.testing.assert_allclose(modes.damping_ratio, zeta, rtol=1e-9)
     if zeta > 1:       # the slower real pole: -omega (zeta - sqrt(zeta^2 - 1))
         slow = -OMEGA * (zeta - np.sqrt(zeta**2 - 1))

@@ -5,15 +5,20 @@ import argparse
 
 import pytest
 
-from hopperid.cli import build_parser, main
+from hopperid.cli import COMMANDS, build_parser, main
+from hopperid.pipeline.identify_cli import log_band_and_orders
 from hopperid.pipeline.settings import FrfSettings, IdentifySettings, MarginSettings, \
     UpdateSettings
 
 
 def _commands():
-    parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return sub.choices
+    """Every command's full parser (``build_parser()`` alone lists names and help lines)."""
+    out = {}
+    for name in COMMANDS:
+        parser = build_parser(name)
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        out[name] = sub.choices[name]
+    return out
 
 
 def test_version(capsys):
@@ -38,9 +43,12 @@ def test_required_options_are_shown_as_required(capsys):
             group = next(g for g in parser._action_groups if action in g._group_actions)
             assert group.title == "required options", (name, action.option_strings)
     with pytest.raises(SystemExit):
-        main(["identify", "--help"])
+        main(["update", "--help"])
     text = capsys.readouterr().out
     assert "required options:\n  --setup SETUP" in text
+    with pytest.raises(SystemExit):   # identify needs --setup for logs, not for .uff files
+        main(["identify", "--help"])
+    assert "required for test logs" in capsys.readouterr().out
 
 
 def _defaults(command):
@@ -50,9 +58,11 @@ def _defaults(command):
 
 def test_defaults_are_the_pipelines():
     identify, update, modes = _defaults("identify"), _defaults("update"), _defaults("modes")
-    assert identify["max_order"] == IdentifySettings.orders[1] == 60
+    args = build_parser("identify").parse_args(["identify", "a.mcap", "--setup", "s.toml"])
+    band, orders = log_band_and_orders(args)   # for logs; .uff files choose their own
+    assert orders[-1] == IdentifySettings.orders[1] == 60
     assert identify["method"] == IdentifySettings.method
-    assert identify["band"] == FrfSettings.band_hz
+    assert band == FrfSettings.band_hz
     assert update["band"] == UpdateSettings.band_hz
     assert update["regularization"] == UpdateSettings.regularization
     assert update["operating_hz"] == MarginSettings.band_hz[0]

@@ -150,7 +150,7 @@ def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
     names = {p.name for p in plots}
     assert names == {"frf_0_chirp.png", "frf_0_chirp_all.png", "frf_1_hammer.png",
                      "frf_1_hammer_all.png", "stabilization.png", "mode_shapes.png",
-                     "margins.png"}
+                     "margins.png", "coverage.png"}   # the bundled logs have truth sidecars
     for p in plots:                      # no 18-row strips: every figure fits a screen
         width, height = _png_size(p)
         assert width <= 1800 and height <= 1400, (p.name, width, height)
