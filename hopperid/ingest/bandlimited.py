@@ -43,8 +43,12 @@ def fill_gaps(values: np.ndarray, known: np.ndarray, half_window: int = 16,
     around it (the local spectrum: a sweep's content moves): the linear estimate of least
     mean-square error for a signal with that spectrum.
     """
-    out = np.array(values, dtype=float, copy=True)
     known = np.asarray(known, bool)
+    # the covariance model is that of a zero-mean signal (the PSD is detrended): an
+    # offset (gravity on an accelerometer axis) must come off before the fill, or each
+    # filled sample is pulled towards zero, an impulse of up to the offset
+    mean = np.mean(values[:, known], axis=1, keepdims=True) if known.any() else 0.0
+    out = np.array(values, dtype=float, copy=True) - mean
     starts, ends = _gap_runs(known)
     n = out.shape[1]
     for a, b in zip(starts, ends):
@@ -60,7 +64,7 @@ def fill_gaps(values: np.ndarray, known: np.ndarray, half_window: int = 16,
             gram = r[np.abs(j[:, None] - j[None, :])]
             cross = r[np.abs(j[:, None] - m[None, :])]
             out[c, a:b] = out[c, j] @ np.linalg.lstsq(gram, cross, rcond=None)[0]
-    return out
+    return out + mean
 
 
 def fractional_delay(values: np.ndarray, shift: float) -> np.ndarray:
