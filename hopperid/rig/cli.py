@@ -10,6 +10,7 @@ from pathlib import Path
 from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log
 from hopperid.model import read_model
+from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import TESTS, RigOptions, simulate_test
 from hopperid.rig.truth import write_truth
 
@@ -48,6 +49,17 @@ def _options(args: argparse.Namespace) -> RigOptions:
     return opt
 
 
+def _drops(args: argparse.Namespace) -> DropPattern:
+    starts = _floats(args.drop_burst_at_s, len(args.drop_burst_at_s.split(",")), "--drop-burst-at-s") \
+        if args.drop_burst_at_s else ()
+    try:
+        return DropPattern(fraction=args.drop_fraction, burst_samples=args.drop_burst,
+                           bursts=args.drop_bursts, burst_starts_s=starts,
+                           topics=tuple(args.drop_topic or ()))
+    except ValueError as err:
+        raise SystemExit(f"hopperid simulate: --drop-*: {err}") from None
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """Simulate, write the log and ``LOG.truth.json``, print a one-paragraph summary."""
     model, setup = read_model(args.model), load_setup(args.setup)
@@ -58,7 +70,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     recording, truth = simulate_test(
         model, setup, args.test, duration_s=args.duration_s, rate_hz=args.rate_hz,
         band_hz=_floats(args.band, 2, "--band"), seed=args.seed,  # type: ignore[arg-type]
-        true_parameters=parse_assignments(args.true, "--true"), drop_fraction=args.drop_fraction,
+        true_parameters=parse_assignments(args.true, "--true"), drops=_drops(args),
         clock_offsets_s=offsets, excitation=args.excitation, options=_options(args))
     elapsed = time.perf_counter() - start
     out = Path(args.out)
@@ -88,7 +100,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--true", help="true parameters differing from the model, NAME=VALUE,... "
                    "(e.g. support.3.c_z=56000,rod.b=1.4)")
-    p.add_argument("--drop-fraction", type=float, default=0.0, help="fraction of messages dropped per stream")
+    p.add_argument("--drop-fraction", type=float, default=0.0,
+                   help="fraction of messages dropped at random, each stream its own (default 0)")
+    p.add_argument("--drop-burst", type=int, default=0, metavar="SAMPLES",
+                   help="also drop bursts of this many consecutive messages (default 0: none)")
+    p.add_argument("--drop-bursts", type=int, default=1, metavar="COUNT",
+                   help="bursts per stream, at seeded random places (default 1)")
+    p.add_argument("--drop-burst-at-s", metavar="T,T...", help="burst start times [s] instead")
+    p.add_argument("--drop-topic", action="append", metavar="TOPIC",
+                   help="drop only in this stream (repeatable; default every stream)")
     p.add_argument("--clock-offset", action="append", metavar="TOPIC=SECONDS",
                    help="offset added to a topic's stamps [s] (repeatable)")
     p.add_argument("--format", choices=FORMATS, default=None, help="log format (default from the extension)")

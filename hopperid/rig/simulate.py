@@ -54,8 +54,9 @@ from hopperid.model.response import decompose
 from hopperid.model.sensors import accelerometer_map, specific_force
 from hopperid.model.spec import Model
 from hopperid.rig import signals
+from hopperid.rig.drops import DropPattern, pattern_indices
 from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlias, ChannelSpec, \
-    add_noise, anti_alias_filter, decimate, drop_indices, fast_sample_count, quantize, stamps_ns
+    add_noise, anti_alias_filter, decimate, fast_sample_count, quantize, stamps_ns
 from hopperid.rig.truth import StreamTruth, Truth
 
 TESTS = ("chirp", "stepped-sine", "random", "hammer")
@@ -288,7 +289,7 @@ def _acquire(topic: str, kind: str, mtype: str, channels: tuple[str, ...], units
     fs = np.array([s.full_scale for s in specs])
     out = quantize(out, fs, np.array([s.bits for s in specs]))
     offset = float(ctx["offsets"].get(topic, 0.0))
-    drops = drop_indices(ctx["n_out"], ctx["drop_fraction"], ctx["drop_rng"])
+    drops = pattern_indices(ctx["drops"], topic, ctx["n_out"], ctx["rate_hz"], ctx["drop_rng"])
     keep = np.ones(ctx["n_out"], bool)
     keep[drops] = False
     stamps = stamps_ns(ctx["n_out"], ctx["rate_hz"], ctx["start_ns"], offset)
@@ -328,12 +329,12 @@ def _drive(test: str, setup: TestSetup, excitation: str | None, chain: Chain, mo
 
 
 def _context(duration_s: float, rate_hz: float, band_hz: tuple[float, float], seed: int,
-             drop_fraction: float, offsets: Mapping[str, float], opt: RigOptions) -> dict[str, Any]:
+             drops: DropPattern, offsets: Mapping[str, float], opt: RigOptions) -> dict[str, Any]:
     aa = anti_alias_filter(opt.oversample, opt.attenuation_db)
     excitation_seq, noise_seq, drop_seq = np.random.SeedSequence(seed).spawn(3)
     n_out = int(round(duration_s * rate_hz))
     return {"aa": aa, "n_out": n_out, "rate_hz": rate_hz, "fast_hz": rate_hz * opt.oversample,
-            "duration_s": duration_s, "band_hz": tuple(band_hz), "drop_fraction": drop_fraction,
+            "duration_s": duration_s, "band_hz": tuple(band_hz), "drops": drops,
             "offsets": dict(offsets), "start_ns": opt.start_ns,
             "excitation_rng": np.random.default_rng(excitation_seq),
             "noise_rng": np.random.default_rng(noise_seq), "drop_rng": np.random.default_rng(drop_seq)}
@@ -361,7 +362,8 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
                   rate_hz: float = 1000.0, band_hz: tuple[float, float] = (2.0, 45.0), seed: int = 0,
                   true_parameters: Mapping[str, float] | None = None, drop_fraction: float = 0.0,
                   clock_offsets_s: Mapping[str, float] | None = None, excitation: str | None = None,
-                  options: RigOptions = RigOptions()) -> tuple[Recording, Truth]:
+                  options: RigOptions = RigOptions(), drops: DropPattern | None = None
+                  ) -> tuple[Recording, Truth]:
     """Simulate one lab test on the true model and log it through the virtual DAQ.
 
     Parameters
@@ -383,12 +385,16 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
         Parameters of the true rig that differ from ``model`` (names of
         :func:`hopperid.model.parameter_names`, SI units), e.g. ``{"rod.b": 1.5}``.
     drop_fraction : float
-        Fraction of each stream's messages dropped (interior ones, seeded).
+        Fraction of each stream's messages dropped (interior ones, seeded); shorthand for
+        ``drops=DropPattern(fraction=drop_fraction)``.
     clock_offsets_s : mapping of topic -> float, optional
         Constant offset added to a stream's stamps [s].
     excitation : str, optional
         Setup excitation to drive; default the first dof force (hammer: point force).
     options : RigOptions
+    drops : DropPattern, optional
+        Random drops and bursts, all streams or some (:mod:`hopperid.rig.drops`); the
+        truth records the pattern and every dropped index.
 
     Returns
     -------
@@ -402,14 +408,17 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     true_parameters = dict(true_parameters or {})
     true_model, nominal = _true_model(model, true_parameters)
     lm, chain = assemble(true_model), build_chain(true_model)
-    ctx = _context(duration_s, rate_hz, band_hz, seed, drop_fraction, clock_offsets_s or {}, options)
+    if drops is not None and drop_fraction:
+        raise ValueError("give drop_fraction or drops, not both")
+    drops = drops if drops is not None else DropPattern(fraction=drop_fraction)
+    ctx = _context(duration_s, rate_hz, band_hz, seed, drops, clock_offsets_s or {}, options)
     aa = ctx["aa"]
     t = (np.arange(fast_sample_count(ctx["n_out"], aa)) - aa.delay) / ctx["fast_hz"]
     drive = _drive(test, setup, excitation, chain, true_model, t, ctx, options)
     resp = simulate(lm, t, drive.force, drive.inputs)
     streams, truths = _streams(setup, drive, lm, chain, true_model, resp, ctx, options)
     settings = {"duration_s": duration_s, "rate_hz": rate_hz, "band_hz": band_hz,
-                "drop_fraction": drop_fraction, "samples": ctx["n_out"],
+                "drop_fraction": drops.fraction, "drops": asdict(drops), "samples": ctx["n_out"],
                 "options": _plain_options(options), "anti_alias": {
                     "taps": int(aa.taps.size), "delay_fast_samples": aa.delay,
                     "passband_hz": 0.4 * rate_hz, "stopband_hz": 0.5 * rate_hz,
