@@ -8,6 +8,7 @@ stepped sine harmonic fits (:mod:`hopperid.frf`).
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import warnings
 from collections.abc import Sequence
@@ -16,6 +17,7 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
+from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_gaps
 from hopperid.frf.impact import detect_impacts
 from hopperid.pipeline.measurement import Measurement
 
@@ -98,12 +100,34 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
         options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
         if decayed_within(m, options["window_s"]):
             options["tau_s"] = np.inf
+    inputs, outputs = m.inputs, m.outputs
+    if m.inputs_known is not None and inputs.shape[0] == 1:
+        inputs, outputs = refill_gaps(inputs, outputs, m.inputs_known, m.outputs_known)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        estimate = estimate_frf(m.inputs, m.outputs, m.sample_rate_hz, excitation, **options)
+        estimate = estimate_frf(inputs, outputs, m.sample_rate_hz, excitation, **options)
     for text in summarize_warnings([str(w.message) for w in caught], m.channel_names):
         warnings.warn(f"{', '.join(m.sources)}: {text}", stacklevel=2)
+    if m.inputs_known is None:
+        return estimate
+    estimate, cost = with_gap_cost(estimate, m, inputs, outputs)
+    warnings.warn(f"{', '.join(m.sources)}: {cost.describe(m.channel_names)}", stacklevel=2)
     return estimate
+
+
+def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
+                  outputs: np.ndarray) -> tuple[FrfEstimate, GapCost]:
+    """The estimate with its variance raised by what the gaps took, and that cost."""
+    ratio = gap_variance_ratio(inputs, outputs, m.inputs_known, m.outputs_known,
+                               m.sample_rate_hz, estimate.frequency_hz)
+    cost = GapCost(dict(m.missing_samples), ratio, estimate.frequency_hz)
+    rise, at_hz, channel = cost.worst()
+    settings = dict(estimate.settings) | dict(
+        missing_samples=dict(m.missing_samples), gaps_reestimated="frf.gaps.refill_gaps",
+        gap_variance_rise_mean=cost.mean_rise, gap_variance_rise_max=rise,
+        gap_variance_rise_max_at_hz=at_hz, gap_variance_rise_max_channel=m.channel_names[channel])
+    variance = np.asarray(estimate.H_variance) * ratio[:, None, :]
+    return dataclasses.replace(estimate, H_variance=variance, settings=settings), cost
 
 
 def summarize_warnings(messages: Sequence[str], channels: Sequence[str]) -> list[str]:

@@ -52,6 +52,12 @@ class Measurement:
     history : tuple of str
         What was done to the data (mean removal, time base, force direction).
     warnings : tuple of str
+    inputs_known, outputs_known : ndarray of bool, shapes of ``inputs`` / ``outputs``, or None
+        Which samples were recorded (False: missing from the log and filled in by the
+        time-base alignment, a first guess the FRF stage re-estimates; see
+        :mod:`hopperid.frf.gaps`); None when nothing is missing.
+    missing_samples : tuple of (str, int)
+        Samples missing on the common grid, per stream with gaps.
     """
 
     sources: tuple[str, ...]
@@ -65,6 +71,9 @@ class Measurement:
     sensors: AccelerometerMap
     history: tuple[str, ...]
     warnings: tuple[str, ...]
+    inputs_known: np.ndarray | None = None
+    outputs_known: np.ndarray | None = None
+    missing_samples: tuple[tuple[str, int], ...] = ()
 
 
 def channel_names(setup: TestSetup) -> tuple[str, ...]:
@@ -165,9 +174,44 @@ def _aligned(recording: Recording, topics: list[str], time_base: str) -> tuple[R
                           "(linear interpolation, recorded)")
     rate = get_stream(recording, topics[0]).checks.sample_rate_hz
     note = (f"streams not on one time base ({problem}): put on one {rate:.6g} Hz grid of "
-            f"{topics[0]} over the span they all cover (missing samples filled by Wiener "
-            "interpolation, offsets by FFT delay; other rates linearly)")
+            f"{topics[0]} over the span they all cover (missing samples first filled by Wiener "
+            "interpolation, then re-estimated with the FRF from the samples that exist; offsets "
+            "by FFT delay; other rates linearly)")
     return to_common_time_base(recording, rate, "bandlimited", topics), note
+
+
+def known_on_grid(stream, grid_ns: np.ndarray, pad: int = 2) -> np.ndarray:
+    """Which samples of ``grid_ns`` rest on recorded samples of ``stream`` only.
+
+    A grid sample between two stream slots needs both (a fractional shift mixes them);
+    then each gap is widened by ``pad`` samples either side (the band-limited shift
+    spreads the error of a filled sample onto its neighbours).
+    """
+    period = 1e9 / stream.checks.sample_rate_hz
+    slots = np.rint((stream.stamp_ns - stream.stamp_ns[0]) / period).astype(np.int64)
+    recorded = np.zeros(slots[-1] + 1, bool)
+    recorded[slots] = True
+    positions = (grid_ns - stream.stamp_ns[0]) / period
+    lo = np.clip(np.floor(positions + 1e-9).astype(np.int64), 0, slots[-1])
+    hi = np.clip(np.ceil(positions - 1e-9).astype(np.int64), 0, slots[-1])
+    known = recorded[lo] & recorded[hi]
+    if pad and not np.all(lo == hi):
+        known = ~np.convolve(~known, np.ones(2 * pad + 1), mode="same").astype(bool)
+    return known
+
+
+def _known(original: Recording, aligned: Recording, setup: TestSetup,
+           excitations: tuple[SetupExcitation, ...]) -> dict:
+    """Measurement fields ``inputs_known``, ``outputs_known``, ``missing_samples``."""
+    grid = get_stream(aligned, setup.sensors[0].topic).stamp_ns
+    masks = {t: known_on_grid(get_stream(original, t), grid)
+             for t in [s.topic for s in setup.sensors] + [e.topic for e in excitations]}
+    if all(m.all() for m in masks.values()):
+        return {}
+    outputs = np.vstack([np.tile(masks[s.topic], (len(s.fields), 1)) for s in setup.sensors])
+    inputs = np.vstack([masks[e.topic] for e in excitations])
+    missing = tuple((t, int((~m).sum())) for t, m in masks.items() if not m.all())
+    return dict(inputs_known=inputs, outputs_known=outputs, missing_samples=missing)
 
 
 def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
@@ -239,7 +283,9 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     """
     excitations = present_excitations(recording, setup)
     topics = [s.topic for s in setup.sensors] + [e.topic for e in excitations]
-    recording, note = _aligned(_declared_full_scale(recording, setup), topics, time_base)
+    original = _declared_full_scale(recording, setup)
+    recording, note = _aligned(original, topics, time_base)
+    known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
@@ -259,9 +305,11 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     stream = get_stream(recording, setup.sensors[0].topic)
     full = sensor_map(setup, model, chain)
     sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
+    if known:
+        known["outputs_known"] = known["outputs_known"][keep]
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
                        np.vstack(signals), tuple(e.name for e in excitations),
                        np.column_stack(vectors), outputs[keep],
                        tuple(names[k] for k in keep), sensors,
                        (*recording.history, *notes, *dropped),
-                       (*recording.warnings, *([note] if note else []), *dropped))
+                       (*recording.warnings, *([note] if note else []), *dropped), **known)

@@ -1,0 +1,211 @@
+"""FRFs from records with missing samples: the gaps as unknowns, and what they cost.
+
+A logger that drops messages leaves gaps, each stream its own. Ingest fills them by a
+band-limited (Wiener) interpolation from the stream's own neighbours, which is near exact
+for single drops but not for bursts: a burst of 200 samples in a sweep loses a second of
+response, which no interpolation from neighbours can restore, and a spectrum built from
+such a guess carries an invented transient (a made-up mode).
+
+Here the missing samples are *unknowns* of the linear system the test measures,
+
+    y_c = h_c * x + n_c,
+
+with ``h_c`` an impulse response short against the record (it has decayed within
+``impulse_fraction`` of it). :func:`refill_gaps` alternates (an expectation-maximization
+of the least-squares problem on the samples that exist):
+
+1. ``h_c`` from the current record: the regularized ratio ``Y X^* / (|X|^2 + eps)``,
+   truncated in time to ``[-P, L)`` (the response's support);
+2. missing response samples <- ``(h_c * x)`` there (the response the force predicts);
+3. missing force samples <- the weighted least-squares force that, through every
+   ``h_c``, best explains every response (each weighted by its residual variance).
+
+Only the samples that exist constrain the result; a burst in one stream is bridged by
+the others and by the physics, not by a guess from its own edges.
+
+The information the gaps took is not given back: :func:`gap_variance_ratio` says, per
+channel and line, by how much the FRF variance rises, as the ratio of the smoothed
+energy of each record to that of its existing samples (response and force); a
+sweep losing the second in which it crossed 24 Hz loses its information at 24 Hz.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import fft as sfft
+from scipy.ndimage import uniform_filter1d
+
+#: Support of the impulse responses: causal part as a fraction of the record [-].
+IMPULSE_FRACTION = 0.25
+#: Acausal part (band-limit ringing, sub-sample delays) as a fraction of the record [-].
+PRECURSOR_FRACTION = 1.0 / 32
+#: Regularization of the force spectrum, relative to its peak power [-].
+REGULARIZATION = 1e-4
+#: Most missing force samples solved for jointly [samples]; beyond, they keep their fill.
+MAX_FORCE_UNKNOWNS = 4000
+
+
+@dataclass(frozen=True)
+class GapCost:
+    """What the gaps cost an FRF estimate.
+
+    Attributes
+    ----------
+    missing_samples : dict of str -> int
+        Samples missing per stream (on the common time grid).
+    variance_ratio : ndarray, shape (n_out, n_freq)
+        FRF variance with the gaps over that without, per channel and line [-], >= 1.
+    frequency_hz : ndarray, shape (n_freq,)
+    """
+
+    missing_samples: dict[str, int]
+    variance_ratio: np.ndarray
+    frequency_hz: np.ndarray
+
+    @property
+    def mean_rise(self) -> float:
+        """Average relative rise of the variance over channels and lines [-]."""
+        finite = self.variance_ratio[np.isfinite(self.variance_ratio)]
+        return float(np.mean(finite) - 1.0) if finite.size else 0.0
+
+    def worst(self) -> tuple[float, float, int]:
+        """``(largest relative rise [-], its frequency [Hz], its channel)``."""
+        ratio = np.where(np.isfinite(self.variance_ratio), self.variance_ratio, np.inf)
+        c, k = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        return float(ratio[c, k] - 1.0), float(self.frequency_hz[k]), int(c)
+
+    def describe(self, channels: tuple[str, ...] | None = None) -> str:
+        """One sentence: samples missing and how much the variance rose, where."""
+        total = sum(self.missing_samples.values())
+        streams = sum(1 for v in self.missing_samples.values() if v)
+        rise, f, c = self.worst()
+        name = channels[c] if channels else f"outputs[{c}]"
+        return (f"{total} samples missing across {streams} streams "
+                f"({', '.join(f'{k}: {v}' for k, v in self.missing_samples.items() if v)}); "
+                f"the FRF variance rose by {100 * self.mean_rise:.2g} % on average (at most "
+                f"{100 * rise:.3g} % near {f:.2f} Hz, {name})")
+
+
+def _support_mask(n: int, impulse_fraction: float, precursor_fraction: float) -> np.ndarray:
+    keep = np.zeros(n, bool)
+    keep[: max(int(impulse_fraction * n), 1)] = True
+    keep[n - int(precursor_fraction * n):] = True
+    return keep
+
+
+def impulse_spectra(x_spectrum: np.ndarray, y_spectra: np.ndarray, n: int,
+                    support: np.ndarray) -> np.ndarray:
+    """Spectra of the impulse responses ``h_c`` on their support, ``[channel, line]``.
+
+    ``Y X^* / (|X|^2 + eps)`` (``eps`` :data:`REGULARIZATION` of the peak force power, so
+    lines the force does not excite give ~0), then truncated in time to ``support``.
+    """
+    power = np.abs(x_spectrum) ** 2
+    ratio = y_spectra * np.conj(x_spectrum) / (power + REGULARIZATION * power.max())
+    h = sfft.irfft(ratio, n=n, axis=-1)
+    h[:, ~support] = 0.0
+    return sfft.rfft(h, axis=-1)
+
+
+def _refill_outputs(y: np.ndarray, missing: np.ndarray, hx: np.ndarray, n: int) -> np.ndarray:
+    predicted = sfft.irfft(hx, n=n, axis=-1)
+    rows = np.flatnonzero(missing.any(axis=1))
+    y[rows] = np.where(missing[rows], predicted[rows], y[rows])
+    return predicted
+
+
+def _refill_force(x: np.ndarray, y: np.ndarray, predicted: np.ndarray, hs: np.ndarray,
+                  missing_x: np.ndarray, known_y: np.ndarray, n: int) -> None:
+    """Weighted least-squares correction of the missing force samples (in place)."""
+    idx = np.flatnonzero(missing_x)
+    if idx.size == 0 or idx.size > MAX_FORCE_UNKNOWNS:
+        return
+    residual = np.where(known_y, y - predicted, 0.0)
+    weight = 1.0 / np.maximum(np.mean(residual ** 2, axis=1), np.finfo(float).tiny)
+    auto = sfft.irfft(np.sum(weight[:, None] * np.abs(hs) ** 2, axis=0), n=n)
+    cross = sfft.irfft(np.sum(weight[:, None] * np.conj(hs) * sfft.rfft(residual, axis=-1),
+                              axis=0), n=n)
+    gram = auto[(idx[None, :] - idx[:, None]) % n]
+    gram[np.diag_indices_from(gram)] *= 1.0 + 1e-9
+    x[idx] += np.linalg.solve(gram, cross[idx])
+
+
+def refill_gaps(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
+                outputs_known: np.ndarray, iterations: int = 3,
+                impulse_fraction: float = IMPULSE_FRACTION) -> tuple[np.ndarray, np.ndarray]:
+    """Missing samples of a single-input record re-estimated from the samples that exist.
+
+    Parameters
+    ----------
+    inputs : ndarray, shape (1, n)
+        Force [N] with its missing samples filled by a first guess (e.g. ingest's Wiener fill).
+    outputs : ndarray, shape (n_out, n)
+        Responses [output unit], first guess likewise.
+    inputs_known, outputs_known : ndarray of bool, same shapes
+        Which samples were recorded.
+    iterations : int
+        Alternations of impulse-response fit and refill (see the module notes).
+    impulse_fraction : float
+        Causal support of the impulse responses as a fraction of the record [-].
+
+    Returns
+    -------
+    (inputs, outputs) : ndarrays
+        Copies with only the missing samples changed.
+    """
+    x = np.array(inputs, dtype=float, copy=True)
+    y = np.array(outputs, dtype=float, copy=True)
+    if x.shape[0] != 1:
+        raise ValueError(f"refill_gaps takes one input, got {x.shape[0]}")
+    missing_y, missing_x = ~np.asarray(outputs_known, bool), ~np.asarray(inputs_known[0], bool)
+    if not (missing_y.any() or missing_x.any()):
+        return x, y
+    n = x.shape[1]
+    support = _support_mask(n, impulse_fraction, PRECURSOR_FRACTION)
+    x_mean, y_mean = x.mean(), y.mean(axis=1, keepdims=True)
+    x0, y0 = x[0] - x_mean, y - y_mean
+    for _ in range(iterations):
+        xs = sfft.rfft(x0)
+        hs = impulse_spectra(xs, sfft.rfft(y0, axis=-1), n, support)
+        predicted = _refill_outputs(y0, missing_y, hs * xs, n)
+        _refill_force(x0, y0, predicted, hs, missing_x, ~missing_y, n)
+    return (x0 + x_mean)[None, :], y0 + y_mean
+
+
+def _smoothed_power(signals: np.ndarray, lines: int) -> np.ndarray:
+    power = np.abs(sfft.rfft(signals, axis=-1)) ** 2
+    return uniform_filter1d(power, size=lines, axis=-1, mode="nearest")
+
+
+def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
+                       outputs_known: np.ndarray, sample_rate_hz: float,
+                       frequency_hz: np.ndarray, smoothing_hz: float = 0.5) -> np.ndarray:
+    """By how much the gaps raise the FRF variance, ``[channel, line]`` at ``frequency_hz``.
+
+    For each record, the ratio of its energy spectrum to that of its recorded samples
+    only (both smoothed over ``smoothing_hz``, at least 1): the share of the information
+    at each frequency that was measured rather than re-estimated. The response's and
+    the force's ratios multiply (an FRF's variance scales as ``1 / |X|^2`` and with the
+    response's noise share). Random single drops of a fraction ``p`` give about
+    ``1 / (1 - p)^2``; a burst gives a local rise where the record's content was then.
+    """
+    n = inputs.shape[1]
+    lines = max(int(round(smoothing_hz * n / sample_rate_hz)), 1)
+    grid = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
+    tiny = np.finfo(float).tiny
+    ratio = np.ones((outputs.shape[0], grid.size))
+    for signal, known, rows in ((inputs[:1], inputs_known[:1], slice(None)), (outputs, outputs_known, None)):
+        gapped = np.flatnonzero(~np.asarray(known, bool).all(axis=1))
+        if gapped.size == 0:
+            continue
+        centred = signal[gapped] - signal[gapped].mean(axis=-1, keepdims=True)
+        whole = _smoothed_power(centred, lines)
+        kept = _smoothed_power(np.where(known[gapped], centred, 0.0), lines)
+        part = np.maximum(whole / np.maximum(kept, tiny), 1.0)
+        if rows is None:
+            ratio[gapped] *= part
+        else:
+            ratio *= part[0]
+    return np.stack([np.interp(frequency_hz, grid, r) for r in ratio])
