@@ -17,11 +17,12 @@ of the least-squares problem on the samples that exist):
 1. ``h_c`` from the current record: the regularized ratio ``Y X^* / (|X|^2 + eps)``,
    truncated in time to ``[-P, L)`` (the response's support);
 2. missing response samples <- ``(h_c * x)`` there (the response the force predicts);
-3. missing force samples <- the weighted least-squares force that, through every
-   ``h_c``, best explains every response (each weighted by its residual variance).
-
-Only the samples that exist constrain the result; a burst in one stream is bridged by
-the others and by the physics, not by a guess from its own edges.
+Only the samples that exist constrain the result: a burst in a hammer test's response is
+bridged by what the other impacts say of ``h_c``, not by a guess from its own edges.
+Missing force samples keep ingest's fill (solving for them through ``h_c`` was tried:
+where a sweep loses its force the FRF there is unknown too, and the problem is singular).
+What cannot be bridged (a sweep's response while it crossed a band) is lost, and the
+variance says so.
 
 The information the gaps took is not given back: :func:`gap_variance_ratio` says, per
 channel and line, by how much the FRF variance rises, as the ratio of the smoothed
@@ -35,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import fft as sfft
-from scipy.ndimage import uniform_filter1d
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
 #: Support of the impulse responses: causal part as a fraction of the record [-].
 IMPULSE_FRACTION = 0.25
@@ -43,8 +44,8 @@ IMPULSE_FRACTION = 0.25
 PRECURSOR_FRACTION = 1.0 / 32
 #: Regularization of the force spectrum, relative to its peak power [-].
 REGULARIZATION = 1e-4
-#: Most missing force samples solved for jointly [samples]; beyond, they keep their fill.
-MAX_FORCE_UNKNOWNS = 4000
+#: Largest variance ratio of a line [-] (its information is then as good as gone).
+MAX_RATIO = 1e6
 
 
 @dataclass(frozen=True)
@@ -109,27 +110,10 @@ def impulse_spectra(x_spectrum: np.ndarray, y_spectra: np.ndarray, n: int,
     return sfft.rfft(h, axis=-1)
 
 
-def _refill_outputs(y: np.ndarray, missing: np.ndarray, hx: np.ndarray, n: int) -> np.ndarray:
-    predicted = sfft.irfft(hx, n=n, axis=-1)
+def _refill_outputs(y: np.ndarray, missing: np.ndarray, hx: np.ndarray, n: int) -> None:
     rows = np.flatnonzero(missing.any(axis=1))
-    y[rows] = np.where(missing[rows], predicted[rows], y[rows])
-    return predicted
-
-
-def _refill_force(x: np.ndarray, y: np.ndarray, predicted: np.ndarray, hs: np.ndarray,
-                  missing_x: np.ndarray, known_y: np.ndarray, n: int) -> None:
-    """Weighted least-squares correction of the missing force samples (in place)."""
-    idx = np.flatnonzero(missing_x)
-    if idx.size == 0 or idx.size > MAX_FORCE_UNKNOWNS:
-        return
-    residual = np.where(known_y, y - predicted, 0.0)
-    weight = 1.0 / np.maximum(np.mean(residual ** 2, axis=1), np.finfo(float).tiny)
-    auto = sfft.irfft(np.sum(weight[:, None] * np.abs(hs) ** 2, axis=0), n=n)
-    cross = sfft.irfft(np.sum(weight[:, None] * np.conj(hs) * sfft.rfft(residual, axis=-1),
-                              axis=0), n=n)
-    gram = auto[(idx[None, :] - idx[:, None]) % n]
-    gram[np.diag_indices_from(gram)] *= 1.0 + 1e-9
-    x[idx] += np.linalg.solve(gram, cross[idx])
+    predicted = sfft.irfft(hx[rows], n=n, axis=-1)
+    y[rows] = np.where(missing[rows], predicted, y[rows])
 
 
 def refill_gaps(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
@@ -153,24 +137,23 @@ def refill_gaps(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarra
     Returns
     -------
     (inputs, outputs) : ndarrays
-        Copies with only the missing samples changed.
+        Copies with only the missing response samples changed.
     """
     x = np.array(inputs, dtype=float, copy=True)
     y = np.array(outputs, dtype=float, copy=True)
     if x.shape[0] != 1:
         raise ValueError(f"refill_gaps takes one input, got {x.shape[0]}")
-    missing_y, missing_x = ~np.asarray(outputs_known, bool), ~np.asarray(inputs_known[0], bool)
-    if not (missing_y.any() or missing_x.any()):
+    missing_y = ~np.asarray(outputs_known, bool)
+    if not missing_y.any():
         return x, y
     n = x.shape[1]
     support = _support_mask(n, impulse_fraction, PRECURSOR_FRACTION)
     x_mean, y_mean = x.mean(), y.mean(axis=1, keepdims=True)
     x0, y0 = x[0] - x_mean, y - y_mean
+    xs = sfft.rfft(x0)
     for _ in range(iterations):
-        xs = sfft.rfft(x0)
         hs = impulse_spectra(xs, sfft.rfft(y0, axis=-1), n, support)
-        predicted = _refill_outputs(y0, missing_y, hs * xs, n)
-        _refill_force(x0, y0, predicted, hs, missing_x, ~missing_y, n)
+        _refill_outputs(y0, missing_y, hs * xs, n)
     return (x0 + x_mean)[None, :], y0 + y_mean
 
 
@@ -179,33 +162,59 @@ def _smoothed_power(signals: np.ndarray, lines: int) -> np.ndarray:
     return uniform_filter1d(power, size=lines, axis=-1, mode="nearest")
 
 
+def _lost_share(signal: np.ndarray, known: np.ndarray, lines: int) -> np.ndarray:
+    """Smoothed energy of ``signal`` over that of its samples where ``known``, >= 1."""
+    centred = signal - signal.mean(axis=-1, keepdims=True)
+    whole = _smoothed_power(centred, lines)
+    kept = _smoothed_power(np.where(known, centred, 0.0), lines)
+    return np.clip(whole / np.maximum(kept, np.finfo(float).tiny), 1.0, MAX_RATIO)
+
+
 def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
                        outputs_known: np.ndarray, sample_rate_hz: float,
-                       frequency_hz: np.ndarray, smoothing_hz: float = 0.5) -> np.ndarray:
+                       frequency_hz: np.ndarray, smoothing_hz: float = 0.25) -> np.ndarray:
     """By how much the gaps raise the FRF variance, ``[channel, line]`` at ``frequency_hz``.
 
-    For each record, the ratio of its energy spectrum to that of its recorded samples
-    only (both smoothed over ``smoothing_hz``, at least 1): the share of the information
-    at each frequency that was measured rather than re-estimated. The response's and
-    the force's ratios multiply (an FRF's variance scales as ``1 / |X|^2`` and with the
-    response's noise share). Random single drops of a fraction ``p`` give about
-    ``1 / (1 - p)^2``; a burst gives a local rise where the record's content was then.
+    The share of the information at each frequency that was measured rather than
+    re-estimated, from energy spectra smoothed over ``smoothing_hz`` (at least 1 line):
+
+    - the force's gaps: the larger of its energy over that of its recorded samples and
+      each response's energy over that while the force was recorded (the response
+      tells what the force did then);
+    - a channel's gaps: the larger of the force's energy over that of the force while
+      the channel recorded (a sweep that loses the second in which it crossed 24 Hz
+      loses its information at 24 Hz) and the response's energy over that of its
+      recorded samples (an impact's lost decay).
+
+    The two multiply (the variance scales as ``1 / |X|^2`` and with the response's noise
+    share). Random single drops of a fraction ``p`` give about ``1 / (1 - p)^2``.
     """
     n = inputs.shape[1]
     lines = max(int(round(smoothing_hz * n / sample_rate_hz)), 1)
     grid = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
-    tiny = np.finfo(float).tiny
+    x_known = np.asarray(inputs_known[0], bool)
+    y_known = np.asarray(outputs_known, bool)
     ratio = np.ones((outputs.shape[0], grid.size))
-    for signal, known, rows in ((inputs[:1], inputs_known[:1], slice(None)), (outputs, outputs_known, None)):
-        gapped = np.flatnonzero(~np.asarray(known, bool).all(axis=1))
-        if gapped.size == 0:
-            continue
-        centred = signal[gapped] - signal[gapped].mean(axis=-1, keepdims=True)
-        whole = _smoothed_power(centred, lines)
-        kept = _smoothed_power(np.where(known[gapped], centred, 0.0), lines)
-        part = np.maximum(whole / np.maximum(kept, tiny), 1.0)
-        if rows is None:
-            ratio[gapped] *= part
-        else:
-            ratio *= part[0]
+    if not x_known.all():
+        ratio *= np.maximum(_lost_share(inputs[:1], x_known, lines),
+                            _lost_share(outputs, x_known, lines))
+    for mask in np.unique(y_known[~y_known.all(axis=1)], axis=0):
+        rows = np.flatnonzero((y_known == mask).all(axis=1))
+        by_force = _lost_share(inputs[:1], mask | ~x_known, lines)
+        by_response = _lost_share(outputs[rows], mask, lines)
+        ratio[rows] *= np.maximum(by_force, by_response)
+    # a re-estimated stretch of T seconds errs over about 1/T Hz around what it held
+    spread = max(int(round(2.0 * n / _longest_run(x_known, y_known))), 1)
+    ratio = maximum_filter1d(ratio, size=spread, axis=-1, mode="nearest")
     return np.stack([np.interp(frequency_hz, grid, r) for r in ratio])
+
+
+def _longest_run(*known: np.ndarray) -> int:
+    """Longest run of missing samples in any row of the masks [samples], >= 1."""
+    longest = 1
+    for mask in known:
+        for row in np.atleast_2d(~mask):
+            edges = np.flatnonzero(np.diff(np.r_[0, row.astype(np.int8), 0]))
+            if edges.size:
+                longest = max(longest, int(np.max(edges[1::2] - edges[::2])))
+    return longest

@@ -192,6 +192,29 @@ def _select_impacts(
     return detection.segment_starts[keep], counts
 
 
+#: Missing force samples up to this long after a trigger make the impact unusable [s].
+PULSE_GUARD_S = 0.05
+#: A run of this many missing force samples in a segment could hide a hit [samples].
+HIDDEN_HIT_SAMPLES = 5
+
+
+def _known_force_impacts(starts: np.ndarray, counts: dict[str, Any], known: np.ndarray,
+                         n: int, n_guard: int) -> tuple[np.ndarray, dict[str, Any]]:
+    """Leave out impacts whose force is not known (see ``force_known``); count them."""
+    missing = ~known
+    runs = np.flatnonzero(np.diff(np.r_[0, missing.astype(np.int8), 0]))
+    long_runs = [(a, b) for a, b in zip(runs[::2], runs[1::2]) if b - a >= HIDDEN_HIT_SAMPLES]
+    keep = np.array([not missing[s:s + n_guard].any()
+                     and not any(a < s + n and b > s for a, b in long_runs) for s in starts], bool)
+    if not keep.all():
+        where = ", ".join(str(int(s)) for s in starts[~keep][:10])
+        warn(f"{int((~keep).sum())} impact(s) left out: force samples missing at the pulse or "
+             f"in a run of >= {HIDDEN_HIT_SAMPLES} (segments starting at samples {where})")
+    counts = counts | dict(n_impacts_force_missing=int((~keep).sum()),
+                           n_impacts_used=int(keep.sum()))
+    return starts[keep], counts
+
+
 def _impact_segments(
     x: np.ndarray,
     y: np.ndarray,
@@ -262,6 +285,7 @@ def estimate_frf_impact(
     exponential_end_fraction: float = 0.01,
     tau_s: float | None = None,
     double_hits: str = "drop",
+    force_known: np.ndarray | None = None,
     **options: Any,
 ) -> FrfEstimate:
     """Averaged H1 over the impacts of a hammer test.
@@ -289,6 +313,12 @@ def estimate_frf_impact(
         The exponential window's time constant [s]; ``inf`` for none.
     double_hits : {"drop", "keep", "error"}
         What to do with impacts that have a second hit; always warned and counted.
+    force_known : array_like of bool, shape (n_samples,), optional
+        Which force samples were recorded (a log that dropped messages). An impact is left
+        out (warned, counted) when a force sample is missing near its pulse (from the
+        segment start to :data:`PULSE_GUARD_S` after the trigger) or its segment holds a
+        run of :data:`HIDDEN_HIT_SAMPLES` or more missing force samples (a hit could hide
+        there): its force is then unknown.
     **options
         ``frequency_range_hz``, ``excitation_floor_db``, ``min_coherence`` of
         :func:`~hopperid.frf.estimators.frf_from_spectra`.
@@ -309,6 +339,10 @@ def estimate_frf_impact(
         trigger_fraction=trigger_fraction,
     )
     starts, counts = _select_impacts(detection, double_hits)
+    if force_known is not None:
+        starts, counts = _known_force_impacts(starts, counts, np.asarray(force_known, bool),
+                                              int(round(window_s * sample_rate_hz)),
+                                              int(round((pre_trigger_s + PULSE_GUARD_S) * sample_rate_hz)))
     if starts.size == 0:
         raise IdentificationError(f"no usable impact in the force record ({counts})")
     timing = (window_s, pre_trigger_s, force_window_s)

@@ -95,14 +95,17 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
     window (then the FRF is that of the structure itself, comparable with a sweep's);
     otherwise the estimator's exponential window, whose damping the modal step removes.
     """
+    inputs, outputs = m.inputs, m.outputs
+    if m.inputs_known is not None and inputs.shape[0] == 1:
+        inputs, outputs = refill_gaps(inputs, outputs, m.inputs_known, m.outputs_known)
+        m = dataclasses.replace(m, inputs=inputs, outputs=outputs)
     options: dict = {"frequency_range_hz": band_hz}
     if excitation == "hammer":
         options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
         if decayed_within(m, options["window_s"]):
             options["tau_s"] = np.inf
-    inputs, outputs = m.inputs, m.outputs
-    if m.inputs_known is not None and inputs.shape[0] == 1:
-        inputs, outputs = refill_gaps(inputs, outputs, m.inputs_known, m.outputs_known)
+        if m.inputs_known is not None:
+            options["force_known"] = m.inputs_known[0]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         estimate = estimate_frf(inputs, outputs, m.sample_rate_hz, excitation, **options)
