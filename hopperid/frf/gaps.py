@@ -44,8 +44,14 @@ IMPULSE_FRACTION = 0.25
 PRECURSOR_FRACTION = 1.0 / 32
 #: Regularization of the force spectrum, relative to its peak power [-].
 REGULARIZATION = 1e-4
-#: Largest variance ratio of a line [-] (its information is then as good as gone).
+#: Runs of missing samples this long or longer are bursts, not bridged band-limited [samples].
+LONG_RUN = 5
+#: Variance ratio of a line whose information is as good as gone [-].
 MAX_RATIO = 1e6
+#: A line with more than half its record's energy re-estimated carries no information:
+#: its ratio becomes :data:`MAX_RATIO` (the re-estimate there is a guess, and an error
+#: of the guess is not noise: it is a bias of the order of the signal) [-].
+LOST_RATIO = 2.0
 
 
 @dataclass(frozen=True)
@@ -66,27 +72,46 @@ class GapCost:
     frequency_hz: np.ndarray
 
     @property
+    def lost(self) -> np.ndarray:
+        """``[channel, line]``: lines whose information is as good as gone (ratio
+        :data:`MAX_RATIO`)."""
+        return self.variance_ratio >= MAX_RATIO
+
+    @property
     def mean_rise(self) -> float:
-        """Average relative rise of the variance over channels and lines [-]."""
-        finite = self.variance_ratio[np.isfinite(self.variance_ratio)]
-        return float(np.mean(finite) - 1.0) if finite.size else 0.0
+        """Average relative rise of the variance over the channels' lines not lost [-]."""
+        kept = self.variance_ratio[~self.lost]
+        return float(np.mean(kept) - 1.0) if kept.size else float("nan")
 
     def worst(self) -> tuple[float, float, int]:
-        """``(largest relative rise [-], its frequency [Hz], its channel)``."""
-        ratio = np.where(np.isfinite(self.variance_ratio), self.variance_ratio, np.inf)
+        """``(largest relative rise [-], its frequency [Hz], its channel)`` of the lines
+        not lost."""
+        ratio = np.where(self.lost, 0.0, self.variance_ratio)
         c, k = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
         return float(ratio[c, k] - 1.0), float(self.frequency_hz[k]), int(c)
 
+    def lost_bands_hz(self) -> list[tuple[float, float]]:
+        """Frequency bands [Hz] where some channel's lines are lost."""
+        any_lost = np.r_[False, self.lost.any(axis=0), False]
+        edges = np.flatnonzero(np.diff(any_lost.astype(np.int8)))
+        return [(float(self.frequency_hz[a]), float(self.frequency_hz[b - 1]))
+                for a, b in zip(edges[::2], edges[1::2])]
+
     def describe(self, channels: tuple[str, ...] | None = None) -> str:
-        """One sentence: samples missing and how much the variance rose, where."""
+        """One sentence: samples missing, lines lost, how much the variance rose, where."""
         total = sum(self.missing_samples.values())
         streams = sum(1 for v in self.missing_samples.values() if v)
         rise, f, c = self.worst()
         name = channels[c] if channels else f"outputs[{c}]"
-        return (f"{total} samples missing across {streams} streams "
-                f"({', '.join(f'{k}: {v}' for k, v in self.missing_samples.items() if v)}); "
-                f"the FRF variance rose by {100 * self.mean_rise:.2g} % on average (at most "
-                f"{100 * rise:.3g} % near {f:.2f} Hz, {name})")
+        text = (f"{total} samples missing across {streams} streams "
+                f"({', '.join(f'{k}: {v}' for k, v in self.missing_samples.items() if v)}); ")
+        if self.lost.any():
+            bands = ", ".join(f"{a:.2f}-{b:.2f} Hz" for a, b in self.lost_bands_hz()[:6])
+            text += (f"{100 * self.lost.mean():.2g} % of the FRF lines (channels x lines) carry no "
+                     f"information any more (more than half their record re-estimated), at "
+                     f"{bands}; on the others ")
+        return text + (f"the FRF variance rose by {100 * self.mean_rise:.2g} % on average (at "
+                       f"most {100 * rise:.3g} % near {f:.2f} Hz, {name})")
 
 
 def _support_mask(n: int, impulse_fraction: float, precursor_fraction: float) -> np.ndarray:
@@ -170,42 +195,68 @@ def _lost_share(signal: np.ndarray, known: np.ndarray, lines: int) -> np.ndarray
     return np.clip(whole / np.maximum(kept, np.finfo(float).tiny), 1.0, MAX_RATIO)
 
 
+def _long_runs_only(known: np.ndarray) -> np.ndarray:
+    """``known`` with runs of missing samples shorter than :data:`LONG_RUN` marked known."""
+    out = np.array(known, bool, copy=True)
+    for row in np.atleast_2d(out):
+        edges = np.flatnonzero(np.diff(np.r_[0, (~row).astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if b - a < LONG_RUN:
+                row[a:b] = True
+    return out
+
+
+def _ratio_on_grid(inputs: np.ndarray, outputs: np.ndarray, x_known: np.ndarray,
+                   y_known: np.ndarray, lines: int) -> np.ndarray:
+    n = inputs.shape[1]
+    ratio = np.ones((outputs.shape[0], n // 2 + 1))
+    if not x_known.all():
+        ratio *= np.maximum(n / x_known.sum(), np.maximum(
+            _lost_share(inputs[:1], x_known, lines),
+            _lost_share(outputs, _long_runs_only(x_known), lines)))
+    for mask in np.unique(y_known[~y_known.all(axis=1)], axis=0):
+        rows = np.flatnonzero((y_known == mask).all(axis=1))
+        by_force = _lost_share(inputs[:1], mask | ~x_known, lines)
+        by_response = _lost_share(outputs[rows], _long_runs_only(mask), lines)
+        ratio[rows] *= np.maximum(n / mask.sum(), np.maximum(by_force, by_response))
+    return ratio
+
+
 def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
                        outputs_known: np.ndarray, sample_rate_hz: float,
                        frequency_hz: np.ndarray, smoothing_hz: float = 0.25) -> np.ndarray:
     """By how much the gaps raise the FRF variance, ``[channel, line]`` at ``frequency_hz``.
 
     The share of the information at each frequency that was measured rather than
-    re-estimated, from energy spectra smoothed over ``smoothing_hz`` (at least 1 line):
+    re-estimated, from energy spectra smoothed over ``smoothing_hz`` (at least 1 line),
+    at least ``n / n_recorded`` (the record is shorter by what is missing):
 
     - the force's gaps: the larger of its energy over that of its recorded samples and
-      each response's energy over that while the force was recorded (the response
-      tells what the force did then);
+      each response's energy over that while the force was recorded, runs of
+      :data:`LONG_RUN` samples or more (the response tells what the force did then);
     - a channel's gaps: the larger of the force's energy over that of the force while
       the channel recorded (a sweep that loses the second in which it crossed 24 Hz
       loses its information at 24 Hz) and the response's energy over that of its
-      recorded samples (an impact's lost decay).
+      samples outside runs of :data:`LONG_RUN` or more (an impact's lost decay; shorter
+      runs are bridged band-limited, their loss is the record's length).
 
     The two multiply (the variance scales as ``1 / |X|^2`` and with the response's noise
-    share). Random single drops of a fraction ``p`` give about ``1 / (1 - p)^2``.
+    share); when some run is long, the ratio is spread over that run's resolution
+    (``2 / T`` Hz for a run of ``T`` s: a re-estimated stretch errs over its sidelobes);
+    a line whose ratio reaches :data:`LOST_RATIO` gets :data:`MAX_RATIO`. Random single
+    drops of a fraction ``p`` give about ``1 / (1 - p)^2``.
     """
     n = inputs.shape[1]
     lines = max(int(round(smoothing_hz * n / sample_rate_hz)), 1)
     grid = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
     x_known = np.asarray(inputs_known[0], bool)
     y_known = np.asarray(outputs_known, bool)
-    ratio = np.ones((outputs.shape[0], grid.size))
-    if not x_known.all():
-        ratio *= np.maximum(_lost_share(inputs[:1], x_known, lines),
-                            _lost_share(outputs, x_known, lines))
-    for mask in np.unique(y_known[~y_known.all(axis=1)], axis=0):
-        rows = np.flatnonzero((y_known == mask).all(axis=1))
-        by_force = _lost_share(inputs[:1], mask | ~x_known, lines)
-        by_response = _lost_share(outputs[rows], mask, lines)
-        ratio[rows] *= np.maximum(by_force, by_response)
-    # a re-estimated stretch of T seconds errs over about 1/T Hz around what it held
-    spread = max(int(round(2.0 * n / _longest_run(x_known, y_known))), 1)
-    ratio = maximum_filter1d(ratio, size=spread, axis=-1, mode="nearest")
+    ratio = _ratio_on_grid(inputs, outputs, x_known, y_known, lines)
+    longest = _longest_run(x_known, y_known)
+    if longest >= LONG_RUN:
+        spread = max(int(round(2.0 * n / longest)), 1)
+        ratio = maximum_filter1d(ratio, size=spread, axis=-1, mode="nearest")
+    ratio[ratio >= LOST_RATIO] = MAX_RATIO
     return np.stack([np.interp(frequency_hz, grid, r) for r in ratio])
 
 

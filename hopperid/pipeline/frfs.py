@@ -128,7 +128,8 @@ def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
     settings = dict(estimate.settings) | dict(
         missing_samples=dict(m.missing_samples), gaps_reestimated="frf.gaps.refill_gaps",
         gap_variance_rise_mean=cost.mean_rise, gap_variance_rise_max=rise,
-        gap_variance_rise_max_at_hz=at_hz, gap_variance_rise_max_channel=m.channel_names[channel])
+        gap_variance_rise_max_at_hz=at_hz, gap_variance_rise_max_channel=m.channel_names[channel],
+        gap_lines_lost_fraction=float(cost.lost.mean()), gap_lost_bands_hz=cost.lost_bands_hz())
     variance = np.asarray(estimate.H_variance) * ratio[:, None, :]
     return dataclasses.replace(estimate, H_variance=variance, settings=settings), cost
 
