@@ -207,13 +207,14 @@ def _long_runs_only(known: np.ndarray) -> np.ndarray:
 
 
 def _ratio_on_grid(inputs: np.ndarray, outputs: np.ndarray, x_known: np.ndarray,
-                   y_known: np.ndarray, lines: int) -> np.ndarray:
+                   y_known: np.ndarray, lines: int, impacts: bool) -> np.ndarray:
     n = inputs.shape[1]
     ratio = np.ones((outputs.shape[0], n // 2 + 1))
     if not x_known.all():
-        ratio *= np.maximum(n / x_known.sum(), np.maximum(
-            _lost_share(inputs[:1], x_known, lines),
-            _lost_share(outputs, _long_runs_only(x_known), lines)))
+        ratio *= n / x_known.sum()
+        if not impacts:
+            ratio *= np.maximum(_lost_share(inputs[:1], x_known, lines),
+                                _lost_share(outputs, _long_runs_only(x_known), lines))
     for mask in np.unique(y_known[~y_known.all(axis=1)], axis=0):
         rows = np.flatnonzero((y_known == mask).all(axis=1))
         by_force = _lost_share(inputs[:1], mask | ~x_known, lines)
@@ -224,7 +225,8 @@ def _ratio_on_grid(inputs: np.ndarray, outputs: np.ndarray, x_known: np.ndarray,
 
 def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
                        outputs_known: np.ndarray, sample_rate_hz: float,
-                       frequency_hz: np.ndarray, smoothing_hz: float = 0.25) -> np.ndarray:
+                       frequency_hz: np.ndarray, smoothing_hz: float = 0.25,
+                       impacts: bool = False) -> np.ndarray:
     """By how much the gaps raise the FRF variance, ``[channel, line]`` at ``frequency_hz``.
 
     The share of the information at each frequency that was measured rather than
@@ -233,7 +235,10 @@ def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np
 
     - the force's gaps: the larger of its energy over that of its recorded samples and
       each response's energy over that while the force was recorded, runs of
-      :data:`LONG_RUN` samples or more (the response tells what the force did then);
+      :data:`LONG_RUN` samples or more (the response tells what the force did then),
+      except for ``impacts`` (a hammer test, whose estimator leaves out the impacts
+      with missing force, so that its variance counts them already: then only the
+      record's length);
     - a channel's gaps: the larger of the force's energy over that of the force while
       the channel recorded (a sweep that loses the second in which it crossed 24 Hz
       loses its information at 24 Hz) and the response's energy over that of its
@@ -251,7 +256,7 @@ def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np
     grid = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
     x_known = np.asarray(inputs_known[0], bool)
     y_known = np.asarray(outputs_known, bool)
-    ratio = _ratio_on_grid(inputs, outputs, x_known, y_known, lines)
+    ratio = _ratio_on_grid(inputs, outputs, x_known, y_known, lines, impacts)
     longest = _longest_run(x_known, y_known)
     if longest >= LONG_RUN:
         spread = max(int(round(2.0 * n / longest)), 1)

@@ -122,7 +122,8 @@ def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
                   outputs: np.ndarray) -> tuple[FrfEstimate, GapCost]:
     """The estimate with its variance raised by what the gaps took, and that cost."""
     ratio = gap_variance_ratio(inputs, outputs, m.inputs_known, m.outputs_known,
-                               m.sample_rate_hz, estimate.frequency_hz)
+                               m.sample_rate_hz, estimate.frequency_hz,
+                               impacts=estimate.settings.get("excitation") == "hammer")
     cost = GapCost(dict(m.missing_samples), ratio, estimate.frequency_hz)
     rise, at_hz, channel = cost.worst()
     settings = dict(estimate.settings) | dict(
