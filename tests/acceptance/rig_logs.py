@@ -17,10 +17,14 @@ Scenarios (:data:`LOGS`)
 - ``soft_sweep`` / ``soft_hammer``: the same tests with support 3 30 % softer in z.
 - Bad input: ``narrow_sweep`` (a 2-10 Hz chirp) and ``noisy_sweep`` (sensors 1000 x noisier
   than the bundled ones, :data:`NOISY`).
+- Dropped messages (issue 10): ``sweep_drops`` / ``hammer_drops`` are ``sweep`` / ``hammer``
+  (same seeds, so the same noise) with 0.2 % of each stream's messages dropped at random,
+  each stream its own; :func:`burst_log` makes bursts of a given length in one stream.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 import warnings
 from collections.abc import Mapping
@@ -36,6 +40,7 @@ from hopperid.model import assemble, modal_analysis, read_model, set_parameters
 from hopperid.model.response import decompose
 from hopperid.model.spec import Model
 from hopperid.pipeline.identify import Identification, identify_logs
+from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import RigOptions, simulate_test
 from hopperid.rig.truth import Truth, write_truth
 
@@ -72,6 +77,7 @@ class LogSpec:
     rate_hz: float = 200.0
     band_hz: tuple[float, float] = (2.0, 45.0)
     options: RigOptions = field(default_factory=RigOptions)
+    drops: DropPattern = field(default_factory=DropPattern)
 
 
 LOGS = {
@@ -85,6 +91,25 @@ LOGS = {
     "narrow_sweep": LogSpec("chirp", 5, TRUE, band_hz=(2.0, 10.0)),
     "noisy_sweep": LogSpec("chirp", 6, TRUE, setup="noisy"),
 }
+#: 0.2 % of the messages dropped at random, each stream its own (issue 10).
+RANDOM_DROPS = DropPattern(fraction=0.002)
+LOGS |= {f"{name}_drops": dataclasses.replace(LOGS[name], drops=RANDOM_DROPS)
+         for name in ("sweep", "hammer")}
+#: Burst places [s] per base log, one tuple per placement (empty: seeded random). The
+#: sweep's first places are where the chirp crosses about 4, 13.7 and 24 Hz.
+BURSTS_AT_S = {"sweep": ((2.2, 13.8, 25.2), (8.0, 19.5, 31.0)), "hammer": ((), (12.0, 47.0, 83.0))}
+
+
+def burst_log(base: str, samples: int, topic: str, placement: int = 0) -> str:
+    """Name of the log ``base`` (same seed and noise) with 3 bursts of ``samples``
+    dropped messages in ``topic`` at :data:`BURSTS_AT_S` ``[base][placement]``
+    (registered in :data:`LOGS` on first use)."""
+    name = f"{base}_burst{samples}_{topic.strip('/').replace('/', '_')}_{placement}"
+    LOGS.setdefault(name, dataclasses.replace(LOGS[base], drops=DropPattern(
+        burst_samples=samples, bursts=3, topics=(topic,),
+        burst_starts_s=BURSTS_AT_S[base][placement])))
+    return name
+
 
 
 def setup_text(sensors: slice = slice(None), noise_density_m_s2_rt_hz: float | None = None,
@@ -119,7 +144,8 @@ def simulate_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path) -> T
     """Simulate ``spec``, write the log (ROS 2 MCAP) and its truth sidecar; return the truth."""
     recording, truth = simulate_test(model, setup, spec.test, duration_s=spec.duration_s,
                                      rate_hz=spec.rate_hz, band_hz=spec.band_hz, seed=spec.seed,
-                                     true_parameters=spec.true, options=spec.options)
+                                     true_parameters=spec.true, options=spec.options,
+                                     drops=spec.drops)
     write_log(recording, path, format="ros2")
     write_truth(truth, path)
     return truth
