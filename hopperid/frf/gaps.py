@@ -7,22 +7,20 @@ response, which no interpolation from neighbours can restore, and a spectrum bui
 such a guess carries an invented transient (a made-up mode).
 
 Here the missing samples are *unknowns* of the linear system the test measures,
+``y_c = h_c * x + n_c``, wherever the other samples determine them:
 
-    y_c = h_c * x + n_c,
+- a hammer test's response lost in a burst: :func:`refill_impact_gaps` puts there the
+  segment's force through the channel's H1 over the impacts it recorded completely
+  (what the other impacts say of ``h_c``, not a guess from the burst's edges);
+- an impact whose force is missing at its pulse (or in a run that could hide a hit) is
+  left out by the impact estimator (``force_known``);
+- runs shorter than :data:`LONG_RUN` keep the band-limited fill, near exact for a band
+  well below the Nyquist frequency.
 
-with ``h_c`` an impulse response short against the record (it has decayed within
-``impulse_fraction`` of it). :func:`refill_gaps` alternates (an expectation-maximization
-of the least-squares problem on the samples that exist):
-
-1. ``h_c`` from the current record: the regularized ratio ``Y X^* / (|X|^2 + eps)``,
-   truncated in time to ``[-P, L)`` (the response's support);
-2. missing response samples <- ``(h_c * x)`` there (the response the force predicts);
-Only the samples that exist constrain the result: a burst in a hammer test's response is
-bridged by what the other impacts say of ``h_c``, not by a guess from its own edges.
-Missing force samples keep ingest's fill (solving for them through ``h_c`` was tried:
-where a sweep loses its force the FRF there is unknown too, and the problem is singular).
-What cannot be bridged (a sweep's response while it crossed a band) is lost, and the
-variance says so.
+A sweep maps time to frequency: the second in which it crossed 24 Hz holds nearly all
+its information at 24 Hz, which the rest of the record cannot give back (fitting a
+truncated impulse response to the rest was tried: that band stays undetermined). The
+estimate keeps the fill there and the variance says the lines are lost.
 
 The information the gaps took is not given back: :func:`gap_variance_ratio` says, per
 channel and line, by how much the FRF variance rises, as the ratio of the smoothed
@@ -38,10 +36,6 @@ import numpy as np
 from scipy import fft as sfft
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
-#: Support of the impulse responses: causal part as a fraction of the record [-].
-IMPULSE_FRACTION = 0.25
-#: Acausal part (band-limit ringing, sub-sample delays) as a fraction of the record [-].
-PRECURSOR_FRACTION = 1.0 / 32
 #: Regularization of the force spectrum, relative to its peak power [-].
 REGULARIZATION = 1e-4
 #: Runs of missing samples this long or longer are bursts, not bridged band-limited [samples].
@@ -114,72 +108,51 @@ class GapCost:
                        f"most {100 * rise:.3g} % near {f:.2f} Hz, {name})")
 
 
-def _support_mask(n: int, impulse_fraction: float, precursor_fraction: float) -> np.ndarray:
-    keep = np.zeros(n, bool)
-    keep[: max(int(impulse_fraction * n), 1)] = True
-    keep[n - int(precursor_fraction * n):] = True
-    return keep
+def refill_impact_gaps(inputs: np.ndarray, outputs: np.ndarray, outputs_known: np.ndarray,
+                       segment_starts: np.ndarray, n_segment: int) -> np.ndarray:
+    """Missing response samples of a hammer test re-estimated from the other impacts.
 
-
-def impulse_spectra(x_spectrum: np.ndarray, y_spectra: np.ndarray, n: int,
-                    support: np.ndarray) -> np.ndarray:
-    """Spectra of the impulse responses ``h_c`` on their support, ``[channel, line]``.
-
-    ``Y X^* / (|X|^2 + eps)`` (``eps`` :data:`REGULARIZATION` of the peak force power, so
-    lines the force does not excite give ~0), then truncated in time to ``support``.
-    """
-    power = np.abs(x_spectrum) ** 2
-    ratio = y_spectra * np.conj(x_spectrum) / (power + REGULARIZATION * power.max())
-    h = sfft.irfft(ratio, n=n, axis=-1)
-    h[:, ~support] = 0.0
-    return sfft.rfft(h, axis=-1)
-
-
-def _refill_outputs(y: np.ndarray, missing: np.ndarray, hx: np.ndarray, n: int) -> None:
-    rows = np.flatnonzero(missing.any(axis=1))
-    predicted = sfft.irfft(hx[rows], n=n, axis=-1)
-    y[rows] = np.where(missing[rows], predicted, y[rows])
-
-
-def refill_gaps(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
-                outputs_known: np.ndarray, iterations: int = 3,
-                impulse_fraction: float = IMPULSE_FRACTION) -> tuple[np.ndarray, np.ndarray]:
-    """Missing samples of a single-input record re-estimated from the samples that exist.
+    For each channel and each impact segment (``n_segment`` samples from each of
+    ``segment_starts``) holding a run of :data:`LONG_RUN` or more missing samples, the
+    response there becomes ``irfft(H X_w)``: the segment's force ``X_w`` through the H1
+    estimate ``H`` of the same channel over the segments it recorded completely (boxcar;
+    the responses decay within a segment). Shorter runs keep their band-limited fill.
 
     Parameters
     ----------
     inputs : ndarray, shape (1, n)
-        Force [N] with its missing samples filled by a first guess (e.g. ingest's Wiener fill).
+        Hammer force [N].
     outputs : ndarray, shape (n_out, n)
-        Responses [output unit], first guess likewise.
-    inputs_known, outputs_known : ndarray of bool, same shapes
-        Which samples were recorded.
-    iterations : int
-        Alternations of impulse-response fit and refill (see the module notes).
-    impulse_fraction : float
-        Causal support of the impulse responses as a fraction of the record [-].
+        Responses [output unit], mean removed, missing samples first-guessed.
+    outputs_known : ndarray of bool, shape (n_out, n)
+    segment_starts : ndarray of int
+    n_segment : int
 
     Returns
     -------
-    (inputs, outputs) : ndarrays
-        Copies with only the missing response samples changed.
+    ndarray, shape (n_out, n)
+        A copy with only missing samples inside the impact segments changed.
     """
-    x = np.array(inputs, dtype=float, copy=True)
     y = np.array(outputs, dtype=float, copy=True)
-    if x.shape[0] != 1:
-        raise ValueError(f"refill_gaps takes one input, got {x.shape[0]}")
-    missing_y = ~np.asarray(outputs_known, bool)
-    if not missing_y.any():
-        return x, y
-    n = x.shape[1]
-    support = _support_mask(n, impulse_fraction, PRECURSOR_FRACTION)
-    x_mean, y_mean = x.mean(), y.mean(axis=1, keepdims=True)
-    x0, y0 = x[0] - x_mean, y - y_mean
-    xs = sfft.rfft(x0)
-    for _ in range(iterations):
-        hs = impulse_spectra(xs, sfft.rfft(y0, axis=-1), n, support)
-        _refill_outputs(y0, missing_y, hs * xs, n)
-    return (x0 + x_mean)[None, :], y0 + y_mean
+    missing = ~_long_runs_only(np.asarray(outputs_known, bool))
+    starts = [int(s) for s in segment_starts if s >= 0 and s + n_segment <= y.shape[1]]
+    if not missing.any() or not starts:
+        return y
+    xs = sfft.rfft(np.stack([inputs[0, s:s + n_segment] for s in starts]), axis=-1)
+    for c in np.flatnonzero(missing.any(axis=1)):
+        holed = np.array([missing[c, s:s + n_segment].any() for s in starts])
+        if holed.all() or not holed.any():
+            continue
+        ys = sfft.rfft(np.stack([y[c, s:s + n_segment] for s in starts]), axis=-1)
+        power = np.sum(np.abs(xs[~holed]) ** 2, axis=0)
+        h = np.sum(ys[~holed] * np.conj(xs[~holed]), axis=0) / np.maximum(
+            power, REGULARIZATION * power.max())
+        for k in np.flatnonzero(holed):
+            s = starts[k]
+            predicted = sfft.irfft(h * xs[k], n=n_segment)
+            gap = missing[c, s:s + n_segment]
+            y[c, s:s + n_segment][gap] = predicted[gap]
+    return y
 
 
 def _smoothed_power(signals: np.ndarray, lines: int) -> np.ndarray:
@@ -212,15 +185,28 @@ def _ratio_on_grid(inputs: np.ndarray, outputs: np.ndarray, x_known: np.ndarray,
     ratio = np.ones((outputs.shape[0], n // 2 + 1))
     if not x_known.all():
         ratio *= n / x_known.sum()
+        long_only = _long_runs_only(x_known)
         if not impacts:
-            ratio *= np.maximum(_lost_share(inputs[:1], x_known, lines),
-                                _lost_share(outputs, _long_runs_only(x_known), lines))
-    for mask in np.unique(y_known[~y_known.all(axis=1)], axis=0):
-        rows = np.flatnonzero((y_known == mask).all(axis=1))
-        by_force = _lost_share(inputs[:1], mask | ~x_known, lines)
-        by_response = _lost_share(outputs[rows], _long_runs_only(mask), lines)
-        ratio[rows] *= np.maximum(n / mask.sum(), np.maximum(by_force, by_response))
+            share = _lost_share(inputs[:1], x_known, lines)
+            if not long_only.all():
+                share = np.maximum(share, _lost_share(outputs, long_only, lines))
+            ratio *= share
+    for rows in _rows_by_mask(y_known):
+        mask = y_known[rows[0]]
+        share = np.maximum(n / mask.sum(), _lost_share(inputs[:1], mask | ~x_known, lines))
+        long_only = _long_runs_only(mask)
+        if not long_only.all():
+            share = np.maximum(share, _lost_share(outputs[rows], long_only, lines))
+        ratio[rows] *= share
     return ratio
+
+
+def _rows_by_mask(known: np.ndarray) -> list[np.ndarray]:
+    """Rows of ``known`` with gaps, grouped by identical masks (a stream's channels)."""
+    groups: dict[bytes, list[int]] = {}
+    for row in np.flatnonzero(~known.all(axis=1)):
+        groups.setdefault(np.packbits(known[row]).tobytes(), []).append(int(row))
+    return [np.array(g) for g in groups.values()]
 
 
 def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,

@@ -17,7 +17,7 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
-from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_gaps
+from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_gaps
 from hopperid.frf.impact import detect_impacts
 from hopperid.pipeline.measurement import Measurement
 
@@ -95,10 +95,6 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
     window (then the FRF is that of the structure itself, comparable with a sweep's);
     otherwise the estimator's exponential window, whose damping the modal step removes.
     """
-    inputs, outputs = m.inputs, m.outputs
-    if m.inputs_known is not None and inputs.shape[0] == 1:
-        inputs, outputs = refill_gaps(inputs, outputs, m.inputs_known, m.outputs_known)
-        m = dataclasses.replace(m, inputs=inputs, outputs=outputs)
     options: dict = {"frequency_range_hz": band_hz}
     if excitation == "hammer":
         options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
@@ -106,6 +102,8 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
             options["tau_s"] = np.inf
         if m.inputs_known is not None:
             options["force_known"] = m.inputs_known[0]
+            m = _refilled_impacts(m, options["window_s"])
+    inputs, outputs = m.inputs, m.outputs
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         estimate = estimate_frf(inputs, outputs, m.sample_rate_hz, excitation, **options)
@@ -118,6 +116,16 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
     return estimate
 
 
+def _refilled_impacts(m: Measurement, window_s: float) -> Measurement:
+    """``m`` with responses lost in bursts within impact segments re-estimated from the
+    other impacts (:func:`hopperid.frf.gaps.refill_impact_gaps`)."""
+    fs = m.sample_rate_hz
+    starts = detect_impacts(m.inputs[0], fs, window_s=window_s, pre_trigger_s=0.01).segment_starts
+    outputs = refill_impact_gaps(m.inputs, m.outputs, m.outputs_known, starts,
+                                 int(round(window_s * fs)))
+    return dataclasses.replace(m, outputs=outputs)
+
+
 def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
                   outputs: np.ndarray) -> tuple[FrfEstimate, GapCost]:
     """The estimate with its variance raised by what the gaps took, and that cost."""
@@ -127,7 +135,8 @@ def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
     cost = GapCost(dict(m.missing_samples), ratio, estimate.frequency_hz)
     rise, at_hz, channel = cost.worst()
     settings = dict(estimate.settings) | dict(
-        missing_samples=dict(m.missing_samples), gaps_reestimated="frf.gaps.refill_gaps",
+        missing_samples=dict(m.missing_samples), gaps_reestimated=(
+            "refill_impact_gaps" if estimate.settings.get("excitation") == "hammer" else "none"),
         gap_variance_rise_mean=cost.mean_rise, gap_variance_rise_max=rise,
         gap_variance_rise_max_at_hz=at_hz, gap_variance_rise_max_channel=m.channel_names[channel],
         gap_lines_lost_fraction=float(cost.lost.mean()), gap_lost_bands_hz=cost.lost_bands_hz())
