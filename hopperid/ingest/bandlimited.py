@@ -12,6 +12,10 @@ import numpy as np
 from scipy.signal import welch
 
 
+#: Welch segment of the local spectrum behind a fill [samples] (at least twice the lags).
+NPERSEG = 256
+
+
 def autocorrelation(x: np.ndarray, known: np.ndarray, max_lag: int, nperseg: int = 512
                     ) -> np.ndarray:
     """Autocorrelation at lags ``0..max_lag`` [samples] from a Welch PSD of ``x``.
@@ -34,14 +38,19 @@ def _gap_runs(known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return miss[np.r_[True, breaks]], miss[np.r_[breaks, True]] + 1
 
 
-def fill_gaps(values: np.ndarray, known: np.ndarray, half_window: int = 16,
-              context: int = 256) -> np.ndarray:
+def fill_gaps(values: np.ndarray, known: np.ndarray, half_window: int = 32,
+              context: int = 1024) -> np.ndarray:
     """Fill missing samples (``known`` False) of ``values[channel, sample]``.
 
     Each run of missing samples is the Wiener estimate from the known samples within
     ``half_window`` on either side, under the autocorrelation of the ``context`` samples
     around it (the local spectrum: a sweep's content moves): the linear estimate of least
     mean-square error for a signal with that spectrum.
+
+    The defaults matter: with 16 neighbours and 256 samples of context, the fill of a
+    clean force (a sweep's) erred by about 3 % of its RMS, far above its noise, and 0.2 %
+    of dropped samples moved an update's damping parameters by 2-3 of their standard
+    deviations; with 32 and 1024 by at most 0.6 (tests/acceptance/test_drops_acceptance.py).
     """
     known = np.asarray(known, bool)
     # the covariance model is that of a zero-mean signal (the PSD is detrended): an
@@ -60,11 +69,13 @@ def fill_gaps(values: np.ndarray, known: np.ndarray, half_window: int = 16,
         c_lo, c_hi = max(0, a - context), min(n, b + context)
         lags = 2 * half_window + (b - a)
         for c in range(out.shape[0]):
-            r = autocorrelation(out[c, c_lo:c_hi], known[c_lo:c_hi], lags, nperseg=128)
+            r = autocorrelation(out[c, c_lo:c_hi], known[c_lo:c_hi], lags, nperseg=NPERSEG)
             gram = r[np.abs(j[:, None] - j[None, :])]
             cross = r[np.abs(j[:, None] - m[None, :])]
             out[c, a:b] = out[c, j] @ np.linalg.lstsq(gram, cross, rcond=None)[0]
-    return out + mean
+    filled = np.array(values, dtype=float, copy=True)
+    filled[:, ~known] = (out + mean)[:, ~known]
+    return filled
 
 
 def fractional_delay(values: np.ndarray, shift: float) -> np.ndarray:
