@@ -267,9 +267,11 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         ``build_basis(model).chain``.
     time_base : {"interpolate", "strict"}
         Streams that do not share their stamps (gaps, clock offsets, other rates or start
-        times): ``"interpolate"`` puts them on the first sensor's rate by linear
-        interpolation over the span they all cover, saying so in the warnings and the
-        history; ``"strict"`` refuses them.
+        times): ``"interpolate"`` puts them on the first sensor's rate over the span they
+        all cover (band-limited: gaps filled by Wiener interpolation, shifts by FFT delay;
+        other rates linearly), saying so in the warnings and the history, and marks which
+        samples were recorded (``inputs_known``, ``outputs_known``, ``missing_samples``)
+        for the FRF stage; ``"strict"`` refuses them.
     drop_clipped : bool
         Leave accelerometer channels with clipped samples out of the measurement (a
         clipped channel is not a linear response); each is named in the warnings and the
