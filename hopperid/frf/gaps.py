@@ -12,8 +12,10 @@ Here the missing samples are *unknowns* of the linear system the test measures,
 - a hammer test's response lost in a burst: :func:`refill_impact_gaps` puts there the
   segment's force through the channel's H1 over the impacts it recorded completely
   (what the other impacts say of ``h_c``, not a guess from the burst's edges);
-- an impact whose force is missing at its pulse (or in a run that could hide a hit) is
-  left out by the impact estimator (``force_known``);
+- a hammer's force samples missing in short runs: :func:`refill_impact_force` solves
+  them from every response through the H1 of the complete impacts; an impact whose
+  force is missing in a run that could hide a hit is left out by the impact estimator
+  (``force_known``);
 - runs shorter than :data:`LONG_RUN` keep the band-limited fill, near exact for a band
   well below the Nyquist frequency.
 
@@ -153,6 +155,58 @@ def refill_impact_gaps(inputs: np.ndarray, outputs: np.ndarray, outputs_known: n
             gap = missing[c, s:s + n_segment]
             y[c, s:s + n_segment][gap] = predicted[gap]
     return y
+
+
+def _segments(signal: np.ndarray, starts: list[int], n: int) -> np.ndarray:
+    """``[segment, row, line]`` spectra of ``n``-sample segments of ``signal[row, sample]``."""
+    return sfft.rfft(np.stack([signal[:, s:s + n] for s in starts]), axis=-1)
+
+
+def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
+                        outputs_known: np.ndarray, segment_starts: np.ndarray,
+                        n_segment: int) -> tuple[np.ndarray, np.ndarray]:
+    """Force samples of a hammer test missing in short runs, solved from the responses.
+
+    In each impact segment with force samples missing in runs shorter than
+    :data:`LONG_RUN` (a single drop at the pulse changes the impact's force spectrum), the
+    missing samples are the unknowns ``d`` of the weighted least squares
+    ``sum_c w_c sum_f |R_c - H_c sum_m d_m exp(-i omega m)|^2``, with ``H_c`` the H1 of
+    channel ``c`` over the segments recorded completely, ``R_c`` the segment's residual
+    ``Y_c - H_c X`` and ``w_c`` its inverse residual power there: every response says
+    what the force did.
+
+    Returns
+    -------
+    (inputs, inputs_known) : ndarrays
+        Copies, the solved samples changed and marked known.
+    """
+    x = np.array(inputs, dtype=float, copy=True)
+    known = np.array(inputs_known, bool, copy=True)
+    short = ~known[0] & _long_runs_only(known[0])
+    starts = [int(s) for s in segment_starts if s >= 0 and s + n_segment <= x.shape[1]]
+    holed = np.array([short[s:s + n_segment].any() for s in starts], bool)
+    complete = np.array([known[0, s:s + n_segment].all()
+                         and np.asarray(outputs_known)[:, s:s + n_segment].all() for s in starts], bool)
+    if not holed.any() or not complete.any():
+        return x, known
+    xs, ys = _segments(x, starts, n_segment)[:, 0], _segments(outputs, starts, n_segment)
+    power = np.sum(np.abs(xs[complete]) ** 2, axis=0)
+    h = np.sum(ys[complete] * np.conj(xs[complete])[:, None], axis=0) / np.maximum(
+        power, REGULARIZATION * power.max())                                     # (ch, f)
+    weight = 1.0 / np.maximum(np.mean(np.sum(np.abs(ys[complete] - h * xs[complete][:, None]) ** 2,
+                                             axis=-1), axis=0), np.finfo(float).tiny)
+    lines = np.full(h.shape[1], 2.0)
+    lines[[0, -1]] = 1.0
+    p = lines * np.sum(weight[:, None] * np.abs(h) ** 2, axis=0)
+    omega = 2 * np.pi * np.arange(h.shape[1]) / n_segment
+    for k in np.flatnonzero(holed):
+        m = np.flatnonzero(short[starts[k]:starts[k] + n_segment])
+        e = np.exp(-1j * np.outer(omega, m))                                      # (f, M)
+        q = lines * np.sum(weight[:, None] * np.conj(h) * (ys[k] - h * xs[k]), axis=0)
+        a = np.real(e.conj().T @ (p[:, None] * e))
+        x[0, starts[k] + m] += np.linalg.solve(a, np.real(e.conj().T @ q))
+        known[0, starts[k] + m] = True
+    return x, known
 
 
 def _smoothed_power(signals: np.ndarray, lines: int) -> np.ndarray:

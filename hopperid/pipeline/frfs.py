@@ -17,7 +17,7 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
-from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_gaps
+from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
 from hopperid.frf.impact import detect_impacts
 from hopperid.pipeline.measurement import Measurement
 
@@ -101,8 +101,8 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
         if decayed_within(m, options["window_s"]):
             options["tau_s"] = np.inf
         if m.inputs_known is not None:
-            options["force_known"] = m.inputs_known[0]
             m = _refilled_impacts(m, options["window_s"])
+            options["force_known"] = m.inputs_known[0]
     inputs, outputs = m.inputs, m.outputs
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -118,12 +118,16 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
 
 def _refilled_impacts(m: Measurement, window_s: float) -> Measurement:
     """``m`` with responses lost in bursts within impact segments re-estimated from the
-    other impacts (:func:`hopperid.frf.gaps.refill_impact_gaps`)."""
+    other impacts and force samples lost in short runs solved from the responses
+    (:func:`hopperid.frf.gaps.refill_impact_gaps`, :func:`~hopperid.frf.gaps.refill_impact_force`);
+    the solved force samples count as known."""
     fs = m.sample_rate_hz
     starts = detect_impacts(m.inputs[0], fs, window_s=window_s, pre_trigger_s=0.01).segment_starts
-    outputs = refill_impact_gaps(m.inputs, m.outputs, m.outputs_known, starts,
-                                 int(round(window_s * fs)))
-    return dataclasses.replace(m, outputs=outputs)
+    n = int(round(window_s * fs))
+    outputs = refill_impact_gaps(m.inputs, m.outputs, m.outputs_known, starts, n)
+    inputs, known = refill_impact_force(m.inputs, outputs, m.inputs_known, m.outputs_known,
+                                        starts, n)
+    return dataclasses.replace(m, inputs=inputs, outputs=outputs, inputs_known=known)
 
 
 def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,

@@ -15,6 +15,7 @@ from hopperid.frf.gaps import (
     MAX_RATIO,
     GapCost,
     gap_variance_ratio,
+    refill_impact_force,
     refill_impact_gaps,
 )
 from hopperid.ingest.bandlimited import fill_gaps
@@ -116,3 +117,17 @@ def test_no_gap_means_no_change(hammer_record):
     x, y = hammer_record
     known = np.ones(y.shape, bool)
     assert np.array_equal(refill_impact_gaps(x, y, known, STARTS, 2300), y)
+
+
+def test_a_force_sample_dropped_at_a_pulse_is_solved_from_the_responses(hammer_record):
+    """Oracle: the whole force record; the dropped sample is a pulse's peak."""
+    x, y = hammer_record
+    known = np.ones(x.shape, bool)
+    peak = 2400 * 4 + 600 + 1
+    known[0, [peak, 2400 * 6 + 700]] = False                 # a peak and a quiet sample
+    first_guess = guess(x, known)
+    assert abs(first_guess[0, peak] - x[0, peak]) > 0.1 * x[0, peak]
+    solved, now_known = refill_impact_force(first_guess, y, known, np.ones(y.shape, bool),
+                                            STARTS, 2300)
+    assert abs(solved[0, peak] - x[0, peak]) < 0.01 * x[0, peak]            # guess: > 10 %
+    assert now_known.all()
