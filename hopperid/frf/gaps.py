@@ -164,14 +164,16 @@ def _segments(signal: np.ndarray, starts: list[int], n: int) -> np.ndarray:
 
 def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
                         outputs_known: np.ndarray, segment_starts: np.ndarray,
-                        n_segment: int) -> tuple[np.ndarray, np.ndarray]:
+                        n_segment: int, n_pulse: int) -> tuple[np.ndarray, np.ndarray]:
     """Force samples of a hammer test missing in short runs, solved from the responses.
 
     In each impact segment with force samples missing in runs shorter than
-    :data:`LONG_RUN` (a single drop at the pulse changes the impact's force spectrum), the
-    missing samples are the unknowns ``d`` of the weighted least squares
+    :data:`LONG_RUN` within its first ``n_pulse`` samples (a single drop at the pulse
+    changes the impact's force spectrum; later, the force is quiet and the band-limited
+    fill holds), those samples are the unknowns ``d`` of the weighted least squares
     ``sum_c w_c sum_f |R_c - H_c sum_m d_m exp(-i omega m)|^2``, with ``H_c`` the H1 of
-    channel ``c`` over the segments recorded completely, ``R_c`` the segment's residual
+    channel ``c`` over the segments whose pulse was recorded completely and which miss
+    no run of :data:`LONG_RUN` or more, ``R_c`` the segment's residual
     ``Y_c - H_c X`` and ``w_c`` its inverse residual power there: every response says
     what the force did.
 
@@ -184,9 +186,10 @@ def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: n
     known = np.array(inputs_known, bool, copy=True)
     short = ~known[0] & _long_runs_only(known[0])
     starts = [int(s) for s in segment_starts if s >= 0 and s + n_segment <= x.shape[1]]
-    holed = np.array([short[s:s + n_segment].any() for s in starts], bool)
-    complete = np.array([known[0, s:s + n_segment].all()
-                         and np.asarray(outputs_known)[:, s:s + n_segment].all() for s in starts], bool)
+    holed = np.array([short[s:s + n_pulse].any() for s in starts], bool)
+    long_runs = ~_long_runs_only(np.vstack([known, np.asarray(outputs_known, bool)]))
+    complete = np.array([known[0, s:s + n_pulse].all() and not long_runs[:, s:s + n_segment].any()
+                         for s in starts], bool)
     if not holed.any() or not complete.any():
         return x, known
     xs, ys = _segments(x, starts, n_segment)[:, 0], _segments(outputs, starts, n_segment)
@@ -200,7 +203,7 @@ def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: n
     p = lines * np.sum(weight[:, None] * np.abs(h) ** 2, axis=0)
     omega = 2 * np.pi * np.arange(h.shape[1]) / n_segment
     for k in np.flatnonzero(holed):
-        m = np.flatnonzero(short[starts[k]:starts[k] + n_segment])
+        m = np.flatnonzero(short[starts[k]:starts[k] + n_pulse])
         e = np.exp(-1j * np.outer(omega, m))                                      # (f, M)
         q = lines * np.sum(weight[:, None] * np.conj(h) * (ys[k] - h * xs[k]), axis=0)
         a = np.real(e.conj().T @ (p[:, None] * e))

@@ -18,7 +18,7 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
-from hopperid.frf.impact import detect_impacts
+from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
 from hopperid.pipeline.measurement import Measurement
 
 EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
@@ -126,7 +126,7 @@ def _refilled_impacts(m: Measurement, window_s: float) -> Measurement:
     n = int(round(window_s * fs))
     outputs = refill_impact_gaps(m.inputs, m.outputs, m.outputs_known, starts, n)
     inputs, known = refill_impact_force(m.inputs, outputs, m.inputs_known, m.outputs_known,
-                                        starts, n)
+                                        starts, n, int(round((0.01 + PULSE_GUARD_S) * fs)))
     return dataclasses.replace(m, inputs=inputs, outputs=outputs, inputs_known=known)
 
 

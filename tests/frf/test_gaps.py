@@ -124,10 +124,12 @@ def test_a_force_sample_dropped_at_a_pulse_is_solved_from_the_responses(hammer_r
     x, y = hammer_record
     known = np.ones(x.shape, bool)
     peak = 2400 * 4 + 600 + 1
-    known[0, [peak, 2400 * 6 + 700]] = False                 # a peak and a quiet sample
+    quiet = 2400 * 6 + 700
+    known[0, [peak, quiet, 2400 * 5 + 1000]] = False         # a peak and quiet samples
     first_guess = guess(x, known)
     assert abs(first_guess[0, peak] - x[0, peak]) > 0.1 * x[0, peak]
     solved, now_known = refill_impact_force(first_guess, y, known, np.ones(y.shape, bool),
-                                            STARTS, 2300)
+                                            STARTS, 2300, 12)
     assert abs(solved[0, peak] - x[0, peak]) < 0.01 * x[0, peak]            # guess: > 10 %
-    assert now_known.all()
+    assert not now_known[0, quiet] and now_known[0, peak]    # the quiet ones keep the fill
+    assert solved[0, quiet] == first_guess[0, quiet]
