@@ -8,6 +8,7 @@ stepped sine harmonic fits (:mod:`hopperid.frf`).
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import warnings
 from collections.abc import Sequence
@@ -16,7 +17,8 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
-from hopperid.frf.impact import detect_impacts
+from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
+from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
 from hopperid.pipeline.measurement import Measurement
 
 EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
@@ -98,12 +100,52 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
         options["window_s"] = _impact_window_s(m.inputs[0], m.sample_rate_hz)
         if decayed_within(m, options["window_s"]):
             options["tau_s"] = np.inf
+        if m.inputs_known is not None:
+            m = _refilled_impacts(m, options["window_s"])
+            options["force_known"] = m.inputs_known[0]
+    inputs, outputs = m.inputs, m.outputs
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        estimate = estimate_frf(m.inputs, m.outputs, m.sample_rate_hz, excitation, **options)
+        estimate = estimate_frf(inputs, outputs, m.sample_rate_hz, excitation, **options)
     for text in summarize_warnings([str(w.message) for w in caught], m.channel_names):
         warnings.warn(f"{', '.join(m.sources)}: {text}", stacklevel=2)
+    if m.inputs_known is None:
+        return estimate
+    estimate, cost = with_gap_cost(estimate, m, inputs, outputs)
+    warnings.warn(f"{', '.join(m.sources)}: {cost.describe(m.channel_names)}", stacklevel=2)
     return estimate
+
+
+def _refilled_impacts(m: Measurement, window_s: float) -> Measurement:
+    """``m`` with responses lost in bursts within impact segments re-estimated from the
+    other impacts and force samples lost in short runs solved from the responses
+    (:func:`hopperid.frf.gaps.refill_impact_gaps`, :func:`~hopperid.frf.gaps.refill_impact_force`);
+    the solved force samples count as known."""
+    fs = m.sample_rate_hz
+    starts = detect_impacts(m.inputs[0], fs, window_s=window_s, pre_trigger_s=0.01).segment_starts
+    n = int(round(window_s * fs))
+    outputs = refill_impact_gaps(m.inputs, m.outputs, m.outputs_known, starts, n)
+    inputs, known = refill_impact_force(m.inputs, outputs, m.inputs_known, m.outputs_known,
+                                        starts, n, int(round((0.01 + PULSE_GUARD_S) * fs)))
+    return dataclasses.replace(m, inputs=inputs, outputs=outputs, inputs_known=known)
+
+
+def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
+                  outputs: np.ndarray) -> tuple[FrfEstimate, GapCost]:
+    """The estimate with its variance raised by what the gaps took, and that cost."""
+    ratio = gap_variance_ratio(inputs, outputs, m.inputs_known, m.outputs_known,
+                               m.sample_rate_hz, estimate.frequency_hz,
+                               impacts=estimate.settings.get("excitation") == "hammer")
+    cost = GapCost(dict(m.missing_samples), ratio, estimate.frequency_hz)
+    rise, at_hz, channel = cost.worst()
+    settings = dict(estimate.settings) | dict(
+        missing_samples=dict(m.missing_samples), gaps_reestimated=(
+            "refill_impact_gaps" if estimate.settings.get("excitation") == "hammer" else "none"),
+        gap_variance_rise_mean=cost.mean_rise, gap_variance_rise_max=rise,
+        gap_variance_rise_max_at_hz=at_hz, gap_variance_rise_max_channel=m.channel_names[channel],
+        gap_lines_lost_fraction=float(cost.lost.mean()), gap_lost_bands_hz=cost.lost_bands_hz())
+    variance = np.asarray(estimate.H_variance) * ratio[:, None, :]
+    return dataclasses.replace(estimate, H_variance=variance, settings=settings), cost
 
 
 def summarize_warnings(messages: Sequence[str], channels: Sequence[str]) -> list[str]:

@@ -14,9 +14,10 @@ from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log
 from hopperid.model import read_model
 from hopperid.rig.sensors import PanelResonance, random_lab_faults
+from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import TESTS, RigOptions, simulate_test
 from hopperid.rig.truth import write_truth
-from hopperid.options import number, positive
+from hopperid.options import non_negative, number, positive
 
 
 def parse_assignments(text: str | None, what: str) -> dict[str, float]:
@@ -62,8 +63,8 @@ def _panel(text: str | None) -> PanelResonance | None:
         values = [float(v) for v in numbers]
         return PanelResonance(channel, *values)
     except (TypeError, ValueError):
-        raise SystemExit(f"hopperid simulate: --panel expects SENSOR.AXIS:FREQUENCY_HZ[:DAMPING_RATIO] "
-                         f"(e.g. s3.z:41), got {text!r}") from None
+        raise OptionError(f"--panel expects SENSOR.AXIS:FREQUENCY_HZ[:DAMPING_RATIO] "
+                          f"(e.g. s3.z:41), got {text!r}") from None
 
 
 def _faults(args: argparse.Namespace):
@@ -71,12 +72,23 @@ def _faults(args: argparse.Namespace):
     sensors = {s.name: len(s.fields) for s in setup.sensors}
     panel = _panel(args.panel)
     if panel is not None and panel.channel not in {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}:
-        raise SystemExit(f"hopperid simulate: --panel channel {panel.channel!r} is no sensor axis of {args.setup}")
+        raise OptionError(f"--panel channel {panel.channel!r} is no sensor axis of {args.setup}")
     for name in ("position_error_m", "sensitivity_error", "max_delay_s"):
         if getattr(args, name) < 0:
-            raise SystemExit(f"hopperid simulate: --{name.replace('_', '-')} must be >= 0")
+            raise OptionError(f"--{name.replace('_', '-')} must be >= 0")
     return random_lab_faults(sensors, args.fault_seed, args.position_error_m, args.sensitivity_error,
                              args.max_delay_s, panel)
+
+
+def _drops(args: argparse.Namespace) -> DropPattern:
+    starts = _floats(args.drop_burst_at_s, len(args.drop_burst_at_s.split(",")), "--drop-burst-at-s") \
+        if args.drop_burst_at_s else ()
+    try:
+        return DropPattern(fraction=args.drop_fraction, burst_samples=args.drop_burst,
+                           bursts=args.drop_bursts, burst_starts_s=starts,
+                           topics=tuple(args.drop_topic or ()))
+    except ValueError as err:
+        raise OptionError(f"--drop-*: {err}") from None
 
 
 def run_simulate(args: argparse.Namespace) -> int:
@@ -93,7 +105,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         recording, truth = simulate_test(
             model, setup, args.test, duration_s=args.duration_s, rate_hz=args.rate_hz,
             band_hz=_floats(args.band, 2, "--band"), seed=args.seed,  # type: ignore[arg-type]
-            true_parameters=parse_assignments(args.true, "--true"), drop_fraction=args.drop_fraction,
+            true_parameters=parse_assignments(args.true, "--true"), drops=_drops(args),
             clock_offsets_s=offsets, excitation=args.excitation, options=_options(args))
     except ValueError as exc:   # an option the test cannot be simulated with (it names it)
         raise OptionError(f"{exc}") from None
@@ -125,7 +137,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=number(0, integer=True), default=0, help="random seed of noise and drops (default 0)")
     p.add_argument("--true", help="true parameters differing from the model, NAME=VALUE,... "
                    "(e.g. support.3.c_z=56000,rod.b=1.4)")
-    p.add_argument("--drop-fraction", type=number(0.0, 1.0), default=0.0, help="fraction of messages dropped per stream")
+    p.add_argument("--drop-fraction", type=number(0.0, 1.0), default=0.0,
+                   help="fraction of messages dropped at random, each stream its own (default 0)")
+    p.add_argument("--drop-burst", type=number(0, integer=True), default=0, metavar="SAMPLES",
+                   help="also drop bursts of this many consecutive messages (default 0: none)")
+    p.add_argument("--drop-bursts", type=number(1, integer=True), default=1, metavar="COUNT",
+                   help="bursts per stream, at seeded random places (default 1)")
+    p.add_argument("--drop-burst-at-s", metavar="T,T...", help="burst start times [s] instead")
+    p.add_argument("--drop-topic", action="append", metavar="TOPIC",
+                   help="drop only in this stream (repeatable; default every stream)")
     p.add_argument("--clock-offset", action="append", metavar="TOPIC=SECONDS",
                    help="offset added to a topic's stamps [s] (repeatable)")
     p.add_argument("--format", choices=FORMATS, default=None, help="log format (default from the extension)")
@@ -138,11 +158,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--oversample", type=number(1, 64, integer=True), default=4, help="simulation rate / output rate (default 4)")
     p.add_argument("--ideal", action="store_true", help="no noise, quantization or clipping")
     lab = p.add_argument_group("lab faults (random per sensor, seeded by --fault-seed; in the truth sidecar)")
-    lab.add_argument("--position-error-m", type=float, default=0.0,
+    lab.add_argument("--position-error-m", type=non_negative, default=0.0,
                      help="std of each sensor's mounting offset per hopper axis [m] (e.g. 0.003)")
-    lab.add_argument("--sensitivity-error", type=float, default=0.0,
+    lab.add_argument("--sensitivity-error", type=non_negative, default=0.0,
                      help="std of each channel's relative sensitivity error (e.g. 0.015)")
-    lab.add_argument("--max-delay-s", type=float, default=0.0,
+    lab.add_argument("--max-delay-s", type=non_negative, default=0.0,
                      help="DAQ delay per sensor, uniform in [0, this] [s] (e.g. 0.00025)")
     lab.add_argument("--panel", metavar="SENSOR.AXIS:HZ[:ZETA]",
                      help="a local panel resonance under one sensor axis, e.g. s3.z:41:0.02")

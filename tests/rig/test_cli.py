@@ -53,6 +53,5 @@ def test_lab_fault_flags_reach_the_truth(tmp_path):
     assert faults["panel"] == {"channel": "s3.z", "frequency_hz": 25.0, "damping_ratio": 0.03}
     assert len(faults["sensitivity"]) == 18 and len(faults["delays_s"]) == 6
     assert 0.005 < max(abs(g - 1) for g in faults["sensitivity"].values()) < 0.1
-    with pytest.raises(SystemExit, match="--panel"):
-        main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
-              "--panel", "s9.z:25", "--out", str(tmp_path / "x.mcap")])
+    assert main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup", str(DATA / "setup.toml"),
+                 "--panel", "s9.z:25", "--out", str(tmp_path / "x.mcap")]) == 2
