@@ -19,6 +19,19 @@ from hopperid.pipeline.settings import PipelineSettings
 from hopperid.updating.update import UpdateResult
 
 
+def model_frequency_hz(modes) -> np.ndarray:
+    """The model modes' frequency ``|lambda| / 2 pi`` [Hz], from the poles (so that a
+    rename of the Modes frequency fields does not reach the review)."""
+    return np.abs(np.asarray(modes.poles)) / (2 * np.pi)
+
+
+def parameter_unit(name: str) -> str:
+    """SI unit of an updating parameter (hopperid.model.parameters names)."""
+    leaf = name.rsplit(".", 1)[-1]
+    kind = leaf.split("_", 1)[0]
+    return {"c": "N/m", "b": "N s/m", "m": "kg", "J": "kg m^2"}.get(kind, "")
+
+
 def _frf_reviews(arrays: dict[str, np.ndarray], frfs: list[dict[str, Any]]):
     from hopperid.review.inputs import FrfReview
 
@@ -60,22 +73,24 @@ def _modal(identification: Identification):
                        np.array([m.mpc for m in modes]),
                        np.array([-1 if m.model_mode is None else m.model_mode for m in modes]),
                        np.nan_to_num(identification.mac.reshape(len(modes), -1)),
-                       identification.model_modes.damped_natural_frequency_hz)
+                       model_frequency_hz(identification.model_modes),
+                       identification.model_modes.damping_ratio)
 
 
 def _shapes(model: Model, geometry, identification: Identification):
     from hopperid.review.build import shape_animation
 
     modes = identification.model_modes
-    animations = [shape_animation(model, geometry, "model", modes.damped_natural_frequency_hz,
-                                  modes.shapes, modes.coordinates)]
+    animations = [shape_animation(model, geometry, "model", model_frequency_hz(modes),
+                                  modes.shapes, modes.coordinates, damping_ratio=modes.damping_ratio)]
     measured = [m for m in identification.modes if m.shape is not None]
     if measured:
         # coordinates the sensors do not resolve (NaN) are drawn at rest
         shapes = np.column_stack([np.nan_to_num(m.shape) for m in measured])
         animations.append(shape_animation(model, geometry, "measured",
                                           np.array([m.frequency_hz for m in measured]),
-                                          shapes, modes.coordinates))
+                                          shapes, modes.coordinates,
+                                          damping_ratio=np.array([m.damping_ratio for m in measured])))
     return tuple(animations)
 
 
@@ -92,7 +107,8 @@ def _update_history(update: UpdateResult, model: Model, identification: Identifi
             specific_force_frf(assemble(set_parameters(model, dict(zip(names, row))), basis), f,
                                m.input_vectors, m.sensors) for row in params]))
     return UpdateHistory(names, params, np.array([it.cost for it in update.history]),
-                         tuple(model_frf))
+                         tuple(model_frf), parameter_units=tuple(parameter_unit(n) for n in names),
+                         parameter_std=np.array([update.parameters[n].std for n in names]))
 
 
 def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequence[Recording],
@@ -102,10 +118,11 @@ def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequ
     from hopperid.review.build import model_geometry, recording_traces
     from hopperid.review.inputs import ReviewInputs
 
-    first = model.bodies[0].name     # the geometry draws sensors riding on the hopper
-    on_hopper = [s for s in setup.sensors if s.body == first]
-    geometry = model_geometry(model, [s.name for s in on_hopper],
-                              np.array([s.position_m for s in on_hopper]).reshape(-1, 3))
+    points = [(e.name, e.point_m, ()) for e in setup.excitations if len(e.point_m) == 3]
+    geometry = model_geometry(model, [s.name for s in setup.sensors],
+                              np.array([s.position_m for s in setup.sensors]).reshape(-1, 3),
+                              sensor_axes=[s.axes for s in setup.sensors],
+                              sensor_bodies=[s.body for s in setup.sensors], excitations=points)
     streams = tuple(t for r in recordings for t in recording_traces(r))
     notes = [f"pipeline `{settings.pipeline.name}` ({settings.path})", "",
              *[f"- warning: {w}" for w in identification.warnings[:20]]]

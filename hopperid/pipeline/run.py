@@ -108,17 +108,24 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
 
 
 def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path | None:
-    """Write ``review.rrd`` with ``hopperid.review.write_review``; skip with a warning if absent."""
+    """Write ``review.rrd`` with ``hopperid.review.write_review`` and, beside it, the
+    ``review-inputs.npz`` that ``hopperid review DIR`` reads; skip with a warning if absent."""
     try:
-        from hopperid.review import write_review  # type: ignore[attr-defined]
+        review = importlib.import_module("hopperid.review")
     except ImportError as exc:
-        _warn(notes, f"review.rrd not written: hopperid.review.write_review is not available ({exc})")
+        _warn(notes, f"review.rrd not written: hopperid.review is not available ({exc})")
+        return None
+    write_review, save_inputs = getattr(review, "write_review", None), getattr(review, "save_inputs", None)
+    if write_review is None:
+        _warn(notes, "review.rrd not written: hopperid.review.write_review is not available")
         return None
     if result.review_inputs is None:
         _warn(notes, "review.rrd not written: the result carries no review inputs")
         return None
     try:
         write_review(result.review_inputs, path)
+        if save_inputs is not None:
+            save_inputs(result.review_inputs, path.with_name("review-inputs.npz"))
     except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
         _warn(notes, f"review.rrd not written: {type(exc).__name__}: {exc}")
         return None

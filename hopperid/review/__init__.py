@@ -8,7 +8,8 @@ layout). Timelines and entity paths are documented in :mod:`.paths`.
 
 from hopperid.review.inputs import FrfReview, Geometry, ModalReview, ReviewInputs, ShapeAnimation, \
     StabilizationReview, StreamTrace, UpdateHistory
+from hopperid.review.store import INPUTS_FILE, load_inputs, save_inputs
 from hopperid.review.write import write_review
 
 __all__ = ["FrfReview", "Geometry", "ModalReview", "ReviewInputs", "ShapeAnimation", "StabilizationReview",
-           "StreamTrace", "UpdateHistory", "write_review"]
+           "StreamTrace", "UpdateHistory", "INPUTS_FILE", "load_inputs", "save_inputs", "write_review"]

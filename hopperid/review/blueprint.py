@@ -1,108 +1,172 @@
-"""The default layout: tabs, each readable as it opens.
+"""The default layout: tabs, each readable as it opens, on whatever timeline is active.
 
-Static content (overview, FRFs, stabilization, modal table, MAC, the rig at rest, the
-update's cost and parameters) shows whatever timeline is active. The time panel starts on
-``time`` (raw signals); tab names say which timeline animates the rest: ``mode_phase``
-(press play) for the mode shapes, ``iteration`` for the converging FRF.
+FRFs, the stabilization diagram, the MAC, the update's plots and the rig are static 2D/3D
+drawings; the mode animations are on ``mode_phase`` and on ``time`` (a cycle over the first
+second), so they are right on either; the signals are on ``time``, where the viewer opens.
+Every 3D view has a fixed camera (the eye does not refit per frame).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
 import rerun.blueprint as rrb
 
-from hopperid.review.inputs import ReviewInputs
-from hopperid.review.paths import ITERATION, MODE_PHASE, TIME, mode_path, pair_path, slug, stream_path
+from hopperid.review.frfs import magnitude_plot, output_order, pair_bounds
+from hopperid.review.geometry import camera
+from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
+from hopperid.review.modal import mac_bounds, stabilization_plot
+from hopperid.review.numbers import plain
+from hopperid.review.paths import MODE_PHASE, TIME, mode_path, pair_path, slug, stream_path
+from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
+from hopperid.review.update import cost_plot, ratio_plot
 
 
-def _pair_view(base: str, name: str) -> rrb.Vertical:
-    return rrb.Vertical(
-        rrb.BarChartView(origin=f"{base}/magnitude", name=f"{name}: magnitude [dB] vs frequency [Hz]"),
-        rrb.BarChartView(origin=f"{base}/phase", name=f"{name}: phase [deg] vs frequency [Hz]"),
-        rrb.BarChartView(origin=f"{base}/coherence", name=f"{name}: coherence vs frequency [Hz]"),
-        row_shares=[3, 2, 1], name=name)
+@dataclass(frozen=True)
+class Start:
+    """Where the viewer opens: top tab, the tab inside it, timeline, playing or paused."""
+
+    tab: int = 0
+    inner: int = 0
+    timeline: str = TIME
+    playing: bool = False
 
 
-def frf_tab(inputs: ReviewInputs) -> rrb.Tabs:
-    """One tab per (output, excitation): magnitude, phase, coherence."""
-    views = [_pair_view(pair_path(o, i), f"{o} / {i}")
-             for frf in inputs.frfs for o in frf.outputs for i in frf.inputs]
-    return rrb.Tabs(*views, name="FRF (static)")
+def _bounds(x: tuple[float, float], y: tuple[float, float]) -> rrb.VisualBounds2D:
+    return rrb.VisualBounds2D(x_range=list(x), y_range=list(y))
 
 
-def signals_tab(inputs: ReviewInputs) -> rrb.Tabs:
+def plot_view(origin: str, name: str, plot: Plot) -> rrb.Spatial2DView:
+    """A 2D view framed on ``plot`` with its labels."""
+    return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=_bounds(*plot.bounds()), background=(255, 255, 255))
+
+
+def eye(geometry: Geometry) -> rrb.EyeControls3D:
+    """The fixed camera of every rig view."""
+    position, target = camera(geometry)
+    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target, eye_up=(0, 0, 1))
+
+
+def rig_view(origin: str, name: str, geometry: Geometry) -> rrb.Spatial3DView:
+    return rrb.Spatial3DView(origin=origin, name=name, eye_controls=eye(geometry), background=(250, 250, 250))
+
+
+def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
+    """One tab per test, in it one view per output (largest response first) and input."""
+    tests = []
+    for frf in inputs.frfs:
+        x, y = pair_bounds(frf)
+        views = [rrb.Spatial2DView(origin=pair_path(frf.outputs[o], i), name=f"{frf.outputs[o]} / {i}",
+                                   visual_bounds=_bounds(x, y), background=(255, 255, 255))
+                 for o in output_order(frf) for i in frf.inputs]
+        tests.append(rrb.Tabs(*views, name=", ".join(frf.inputs)))
+    return rrb.Tabs(*tests, name="FRFs (dB over Hz)", active_tab=min(inner, max(len(tests) - 1, 0)))
+
+
+def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
     """One tab per stream: a time plot per quantity and the gap log."""
     tabs = []
     full = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                                                  end=rrb.TimeRangeBoundary.infinite()))
     for trace in inputs.streams:
-        plots = [rrb.TimeSeriesView(origin=g, name=f"{trace.topic}: {g.rsplit('/', 1)[1]}", axis_x=full)
-                 for g in quantity_groups(trace)]
+        plots = [rrb.TimeSeriesView(origin=g, name=f"{trace.topic}: {g.rsplit('/', 1)[1]} vs time [s]", axis_x=full,
+                                    plot_legend=rrb.Corner2D.RightTop) for g in quantity_groups(trace)]
         if trace.gap_index.size:
             plots.append(rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps"))
         tabs.append(rrb.Vertical(*plots, name=f"{trace.log}: {trace.topic}"))
-    return rrb.Tabs(*tabs, name=f"Signals (timeline {TIME})")
+    return rrb.Tabs(*tabs, name=f"Signals (timeline {TIME})", active_tab=min(inner, max(len(tabs) - 1, 0)))
 
 
-def modes_tab(inputs: ReviewInputs) -> rrb.Tabs:
-    """One tab per mode: the shape sets side by side."""
+def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str:
+    """``model mode 3: 12.27 Hz, ζ 9.79 %, MAC 1.00 (identified 3), peak drawn 40 mm``."""
+    text = f"{shapes.label} mode {k + 1}: {plain(shapes.frequency_hz[k])} Hz"
+    if np.isfinite(shapes.damping_ratio[k]):
+        text += f", ζ {plain(100 * shapes.damping_ratio[k], 3)} %"
+    if modal is not None:
+        pairs = [(r, int(m)) for r, m in enumerate(modal.model_mode) if m >= 0]
+        match = [(r, m) for r, m in pairs if (m if shapes.label == "model" else r) == k]
+        if match:
+            r, m = match[0]
+            other = f"identified {r + 1}" if shapes.label == "model" else f"model {m + 1}"
+            text += f", MAC {modal.mac[r, m]:.2f} ({other})"
+    return text + f", largest motion drawn {1000 * shapes.peak_m:.0f} mm"
+
+
+def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
+    """One tab per mode: the shape sets side by side, the same fixed camera."""
     count = max(s.frequency_hz.size for s in inputs.shapes)
     tabs = []
     for k in range(count):
-        views = [rrb.Spatial3DView(origin=mode_path(k, s.label), name=f"{s.label} {s.frequency_hz[k]:.2f} Hz")
+        views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry)
                  for s in inputs.shapes if k < s.frequency_hz.size]
         tabs.append(rrb.Horizontal(*views, name=f"mode {k + 1}"))
-    return rrb.Tabs(*tabs, name=f"Modes (timeline {MODE_PHASE}, play)")
+    return rrb.Tabs(*tabs, name="Modes (press play)", active_tab=min(inner, count - 1))
 
 
-def update_tab(inputs: ReviewInputs) -> rrb.Vertical:
-    """Cost, parameters / initial, their table, and the converging FRF per pair."""
+def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
+    """Cost and parameter lines, the table, and the model FRF of every iteration per pair."""
     update = inputs.update
-    top = rrb.Horizontal(
-        rrb.BarChartView(origin="update/cost", name="cost vs iteration"),
-        rrb.BarChartView(origin="update/parameters", name="parameter / initial vs iteration"),
-        rrb.TextDocumentView(origin="update/table", name="values"))
+    top = rrb.Horizontal(plot_view("update/cost", "cost vs iteration (log)", cost_plot(update)),
+                         plot_view("update/parameters", "parameter / initial vs iteration", ratio_plot(update)),
+                         rrb.TextDocumentView(origin="update/table", name="updated parameters"),
+                         column_shares=[2, 2, 3])
     parts: list[rrb.Container | rrb.View] = [top]
     if update.model_frf is not None and inputs.frfs:
-        parts.append(rrb.Tabs(*[
-            rrb.BarChartView(origin=f"update/frf/{pair_path(o, i).removeprefix('frf/')}",
-                             name=f"{o} / {i}: magnitude [dB] at the iteration (timeline {ITERATION})")
-            for frf in inputs.frfs for o in frf.outputs for i in frf.inputs]))
-    return rrb.Vertical(*parts, name="Update")
+        views = []
+        for frf in inputs.frfs:
+            views += [plot_view(f"update/frf/{pair_path(frf.outputs[o], i).removeprefix('frf/')}",
+                                f"{frf.outputs[o]} / {i}: model at each iteration", magnitude_plot(frf, o, 0))
+                      for o in output_order(frf)[:3] for i in frf.inputs]
+        parts.append(rrb.Tabs(*views))
+    return rrb.Vertical(*parts, name="Update", row_shares=[1, 1][: len(parts)])
 
 
 def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
-    """Notes, modal table and MAC, the rig at rest, the first FRF."""
-    left = [rrb.TextDocumentView(origin="overview", name=inputs.title)]
+    """Modal table and notes; the MAC and the rig at rest."""
+    left: list[rrb.View] = []
     if inputs.modal is not None:
-        left += [rrb.TextDocumentView(origin="modal/table", name="modal table"),
-                 rrb.TensorView(origin="modal/mac", name="MAC (identified x model)")]
-    right: list[rrb.Container | rrb.View] = []
+        left.append(rrb.TextDocumentView(origin="modal/table", name="modal table"))
+    left.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
+    right: list[rrb.View] = []
+    if inputs.modal is not None:
+        right.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
+                                       contents=["$origin/**", "- $origin/matrix"],
+                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
     if inputs.geometry is not None:
-        right.append(rrb.Spatial3DView(origin="geometry", name="rig at rest"))
-    if inputs.frfs:
-        o, i = inputs.frfs[0].outputs[0], inputs.frfs[0].inputs[0]
-        right.append(rrb.BarChartView(origin=f"{pair_path(o, i)}/magnitude", name=f"{o} / {i} [dB] vs [Hz]"))
-    return rrb.Horizontal(rrb.Vertical(*left), *([rrb.Vertical(*right)] if right else []), name="Overview")
+        right.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
+    columns = [rrb.Vertical(*left, row_shares=[3, 2][: len(left)])] + ([rrb.Vertical(*right)] if right else [])
+    return rrb.Horizontal(*columns, name="Overview")
 
 
-def review_blueprint(inputs: ReviewInputs) -> rrb.Blueprint:
+def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Blueprint:
     """The default blueprint for ``inputs``: an overview tab first, then one tab per stage."""
-    tabs: list[rrb.Container] = [overview_tab(inputs)]
+    tabs: list[rrb.Container | rrb.View] = [overview_tab(inputs)]
+    inner = start.inner
     if inputs.frfs:
-        tabs.append(frf_tab(inputs))
+        tabs.append(frf_tab(inputs, inner))
     if inputs.stabilization is not None:
-        tabs.append(rrb.Spatial2DView(origin="stabilization", name="Stabilization (order vs frequency [Hz])"))
+        tabs.append(plot_view("stabilization", "Stabilization (order vs frequency [Hz])",
+                              stabilization_plot(inputs.stabilization)))
     if inputs.shapes:
-        tabs.append(modes_tab(inputs))
+        tabs.append(modes_tab(inputs, inner))
     if inputs.update is not None:
-        tabs.append(update_tab(inputs))
+        tabs.append(update_tab(inputs, inner))
     if inputs.streams:
-        tabs.append(signals_tab(inputs))
-    start = TIME if inputs.streams else (MODE_PHASE if inputs.shapes else ITERATION)
-    return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=0), rrb.TimePanel(timeline=start, play_state="paused"),
+        tabs.append(signals_tab(inputs, inner))
+    play = "playing" if start.playing else "paused"
+    return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=min(start.tab, len(tabs) - 1)),
+                         rrb.TimePanel(timeline=start.timeline, play_state=play, loop_mode="all"),
                          rrb.SelectionPanel(state="collapsed"), rrb.BlueprintPanel(state="collapsed"),
                          auto_views=False)
 
 
-__all__ = ["review_blueprint", "slug"]
+def tab_names(inputs: ReviewInputs) -> list[str]:
+    """Names of the top tabs, in order (for tests and screenshots)."""
+    names = ["Overview"] + (["FRFs"] if inputs.frfs else []) + (["Stabilization"] if inputs.stabilization else [])
+    names += (["Modes"] if inputs.shapes else []) + (["Update"] if inputs.update else [])
+    return names + (["Signals"] if inputs.streams else [])
+
+
+__all__ = ["Start", "review_blueprint", "slug", "tab_names"]

@@ -1,7 +1,9 @@
-"""FRFs as bar charts over frequency [Hz]: magnitude [dB], phase [deg], coherence.
+"""FRFs as line plots over frequency [Hz]: magnitude [dB] with the measured, initial-model
+and updated-model curves in distinct colours and widths, coherence beneath.
 
-A bar chart's abscissa is the frequency itself, so the axis reads in Hz and the charts are
-static (readable whatever timeline is active). Curves of one pair overlay in one view.
+Drawn as static 2D plots (:mod:`hopperid.review.plot2d`): readable whatever timeline is
+active. A model curve of a channel the model does not excite (below ``NO_RESPONSE_DB``
+under the test's largest response) is not drawn; the legend says so.
 """
 
 from __future__ import annotations
@@ -11,9 +13,14 @@ import rerun as rr
 
 from hopperid.review.inputs import FrfReview
 from hopperid.review.paths import FRF_CURVES, pair_path
+from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
 
-COLOURS = {"measured": (40, 110, 230, 150), "model_initial": (150, 150, 150, 110),
-           "model_updated": (230, 110, 20, 130), "coherence": (40, 160, 80, 160)}
+COLOURS = {"measured": (30, 100, 220), "model_initial": (150, 150, 150),
+           "model_updated": (235, 100, 0), "coherence": (30, 150, 70)}
+WIDTHS = {"measured": 1.5, "model_initial": 1.2, "model_updated": 2.0}
+LABELS = {"measured": "measured", "model_initial": "initial model", "model_updated": "updated model"}
+NO_RESPONSE_DB = 120.0
+RANGE_DB = 80.0
 
 
 def magnitude_db(h: np.ndarray) -> np.ndarray:
@@ -26,32 +33,63 @@ def phase_deg(h: np.ndarray) -> np.ndarray:
     return np.degrees(np.angle(h))
 
 
-def bin_widths(frequency_hz: np.ndarray) -> np.ndarray:
-    """Bar widths [Hz]: the spacing to the neighbouring lines (1 for a single line)."""
-    if frequency_hz.size < 2:
-        return np.ones_like(frequency_hz)
-    return np.gradient(frequency_hz)
-
-
-def bar(values: np.ndarray, frequency_hz: np.ndarray, colour: tuple[int, ...]) -> rr.BarChart:
-    """A bar chart of ``values`` against ``frequency_hz`` [Hz]."""
-    return rr.BarChart(np.asarray(values, np.float64), abscissa=frequency_hz, widths=bin_widths(frequency_hz),
-                       color=colour)
-
-
 def curves(frf: FrfReview) -> dict[str, np.ndarray]:
     """The FRF arrays present, by curve name (measured first)."""
     found = {"measured": frf.measured, "model_initial": frf.model_initial, "model_updated": frf.model_updated}
     return {k: found[k] for k in FRF_CURVES if found[k] is not None}
 
 
+def responding(frf: FrfReview, h: np.ndarray) -> np.ndarray:
+    """``[output, input]``: whether ``h`` responds within ``NO_RESPONSE_DB`` of the test's peak."""
+    peak = magnitude_db(h).max(axis=-1)
+    return peak > peak.max() - NO_RESPONSE_DB
+
+
+def output_order(frf: FrfReview) -> list[int]:
+    """Outputs by decreasing peak measured response (the most telling first)."""
+    return list(np.argsort(-magnitude_db(frf.measured).max(axis=(1, 2)), kind="stable"))
+
+
+def magnitude_plot(frf: FrfReview, o: int, i: int, height: float = 100.0) -> Plot:
+    """The pair's magnitude plot: the top ``RANGE_DB`` below its largest measured value."""
+    top = float(np.ceil((magnitude_db(frf.measured[o, i]).max() + 5) / 10) * 10)
+    f = frf.frequency_hz
+    unit = f" re 1 {frf.unit}" if frf.unit else ""
+    return Plot((float(f.min()), float(f.max())), (top - RANGE_DB, top), "frequency [Hz]",
+                f"|H| [dB{unit}]", height=height)
+
+
+def coherence_plot(frf: FrfReview, magnitude: Plot) -> Plot:
+    """The coherence plot under ``magnitude``."""
+    return Plot(magnitude.x_range, (0.0, 1.0), "frequency [Hz]", "coherence", height=magnitude.height * 0.3,
+                origin=(0.0, magnitude.height * 0.3 + 22.0))
+
+
 def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> None:
-    """Magnitude, phase and coherence of output ``o`` per input ``i``, every curve."""
+    """Magnitude (every curve) and coherence of output ``o`` per input ``i``."""
     base, f = pair_path(frf.outputs[o], frf.inputs[i]), frf.frequency_hz
-    for name, h in curves(frf).items():
-        rr.log(f"{base}/magnitude/{name}", bar(magnitude_db(h[o, i]), f, COLOURS[name]), static=True, recording=rec)
-        rr.log(f"{base}/phase/{name}", bar(phase_deg(h[o, i]), f, COLOURS[name]), static=True, recording=rec)
-    rr.log(f"{base}/coherence", bar(frf.coherence[o, i], f, COLOURS["coherence"]), static=True, recording=rec)
+    plot = magnitude_plot(frf, o, i)
+    log_axes(rec, f"{base}/magnitude", plot, f"{frf.outputs[o]} / {frf.inputs[i]}")
+    names, colours = [], []
+    for order, (name, h) in enumerate(curves(frf).items()):
+        drawn = name == "measured" or bool(responding(frf, h)[o, i])
+        if drawn:
+            log_curves(rec, f"{base}/magnitude/{name}", plot, [(f, magnitude_db(h[o, i]))], [COLOURS[name]],
+                       width_pt=WIDTHS[name], draw_order=float(order))
+        names.append(LABELS[name] + ("" if drawn else ": no modelled response"))
+        colours.append(COLOURS[name])
+    log_legend(rec, f"{base}/magnitude", plot, names, colours)
+    coh = coherence_plot(frf, plot)
+    log_axes(rec, f"{base}/coherence", coh)
+    log_curves(rec, f"{base}/coherence/curve", coh, [(f, frf.coherence[o, i])], [COLOURS["coherence"]])
+
+
+def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of one pair's view (magnitude and coherence plots)."""
+    plot = magnitude_plot(frf, 0, 0)
+    (x0, x1), (y0, _) = plot.bounds()
+    _, (_, y1) = coherence_plot(frf, plot).bounds()
+    return (x0, x1), (y0, y1)
 
 
 def log_frfs(rec: rr.RecordingStream, frf: FrfReview) -> None:

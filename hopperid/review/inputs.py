@@ -162,6 +162,9 @@ class ModalReview:
     mac : ndarray, shape (n_id, n_model)
         MAC of identified (rows) against model (columns) shapes.
     model_frequency_hz : ndarray, shape (n_model,)
+        ``|lambda| / 2 pi`` of the model's modes [Hz].
+    model_damping_ratio : ndarray, shape (n_model,), optional
+        The model's damping ratios (nan when not given).
     """
 
     frequency_hz: np.ndarray
@@ -172,9 +175,13 @@ class ModalReview:
     model_mode: np.ndarray
     mac: np.ndarray
     model_frequency_hz: np.ndarray
+    model_damping_ratio: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name in ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_std", "mpc", "model_frequency_hz"):
+        if self.model_damping_ratio is None:
+            object.__setattr__(self, "model_damping_ratio", np.full(np.size(self.model_frequency_hz), np.nan))
+        for name in ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_std", "mpc", "model_frequency_hz",
+                     "model_damping_ratio"):
             object.__setattr__(self, name, _array(getattr(self, name)).reshape(-1))
         object.__setattr__(self, "model_mode", _array(self.model_mode, np.int64).reshape(-1))
         object.__setattr__(self, "mac", _array(self.mac))
@@ -182,6 +189,7 @@ class ModalReview:
         for name in ("damping_ratio", "frequency_std_hz", "damping_std", "mpc", "model_mode"):
             _check(getattr(self, name).size == n, f"modal {name}: {getattr(self, name).size} values for {n} modes")
         _check(self.mac.shape == (n, self.model_frequency_hz.size), f"MAC {self.mac.shape} != (identified, model)")
+        _check(self.model_damping_ratio.size == self.model_frequency_hz.size, "modal model_damping_ratio: one per model mode")
 
 
 @dataclass(frozen=True)
@@ -201,6 +209,20 @@ class Geometry:
     sensor_positions_m : ndarray, shape (n_sensors, 3)
         Sensor positions at rest; sensors ride on body 0.
     sensor_names : tuple of str
+    sensor_axes : ndarray, shape (n_sensors, 3, 3), optional
+        Row ``a`` is the unit direction of the sensor's axis ``a`` (x, y, z) in the reference
+        frame; default the reference axes.
+    sensor_bodies : tuple of str, optional
+        The body each sensor rides on (default the first body).
+    excitation_names : tuple of str
+    excitation_points_m : ndarray, shape (n_excitations, 3)
+        Where each excitation acts (the magnet's point, the hammer's) [m].
+    excitation_directions : ndarray, shape (n_excitations, 3)
+        Unit direction of each excitation (zero when it has none, e.g. a 3-axis hammer).
+    joint_points_m : ndarray, shape (n_bodies, 3), optional
+        Each body's joint origin on its parent [m] (drawn as the link from the parent).
+    joint_axes : ndarray, shape (n_bodies, 3), optional
+        A prismatic joint's axis (zero for a free body).
     """
 
     body_names: tuple[str, ...]
@@ -211,13 +233,36 @@ class Geometry:
     support_names: tuple[str, ...]
     sensor_positions_m: np.ndarray
     sensor_names: tuple[str, ...]
+    sensor_axes: np.ndarray | None = None
+    sensor_bodies: tuple[str, ...] = ()
+    excitation_names: tuple[str, ...] = ()
+    excitation_points_m: np.ndarray | None = None
+    excitation_directions: np.ndarray | None = None
+    joint_points_m: np.ndarray | None = None
+    joint_axes: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        nb = len(self.body_names)
+        nb, ns, ne = len(self.body_names), len(self.sensor_names), len(self.excitation_names)
+        defaults = {"sensor_axes": np.broadcast_to(np.eye(3), (ns, 3, 3)), "excitation_points_m": np.zeros((ne, 3)),
+                    "excitation_directions": np.zeros((ne, 3)), "joint_points_m": self.box_centre_m,
+                    "joint_axes": np.zeros((nb, 3))}
+        for name, value in defaults.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        if not self.sensor_bodies:
+            object.__setattr__(self, "sensor_bodies", (self.body_names[0],) * ns if nb else ())
         for name, shape in (("rest_transforms", (nb, 4, 4)), ("box_centre_m", (nb, 3)), ("box_half_size_m", (nb, 3)),
                             ("support_points_m", (len(self.support_names), 3)),
-                            ("sensor_positions_m", (len(self.sensor_names), 3))):
+                            ("sensor_positions_m", (ns, 3)), ("sensor_axes", (ns, 3, 3)),
+                            ("excitation_points_m", (ne, 3)), ("excitation_directions", (ne, 3)),
+                            ("joint_points_m", (nb, 3)), ("joint_axes", (nb, 3))):
             object.__setattr__(self, name, _array(getattr(self, name)).reshape(shape))
+        _check(len(self.sensor_bodies) == ns and set(self.sensor_bodies) <= set(self.body_names),
+               f"geometry sensor_bodies {self.sensor_bodies} must name one body per sensor")
+
+    def body_index(self, name: str) -> int:
+        """Index of body ``name``."""
+        return self.body_names.index(name)
 
 
 @dataclass(frozen=True)
@@ -236,6 +281,10 @@ class ShapeAnimation:
         Body frames displaced by the exaggerated shape at phases ``2 pi k / n_frames``.
     scale : ndarray, shape (n_modes,)
         Exaggeration applied to each unit shape [m or rad per unit shape].
+    damping_ratio : ndarray, shape (n_modes,), optional
+        Damping ratio of each mode (nan when not given).
+    peak_m : float
+        The largest point displacement drawn for every mode [m] (the stated amplitude).
     """
 
     label: str
@@ -244,9 +293,14 @@ class ShapeAnimation:
     shapes: np.ndarray
     transforms: np.ndarray
     scale: np.ndarray
+    damping_ratio: np.ndarray | None = None
+    peak_m: float = 0.04
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "frequency_hz", _array(self.frequency_hz).reshape(-1))
+        damping = np.full(self.frequency_hz.size, np.nan) if self.damping_ratio is None else self.damping_ratio
+        object.__setattr__(self, "damping_ratio", _array(damping).reshape(-1))
+        _check(self.damping_ratio.size == self.frequency_hz.size, f"{self.label} damping_ratio: one per mode")
         object.__setattr__(self, "shapes", _array(self.shapes, complex))
         object.__setattr__(self, "transforms", _array(self.transforms))
         object.__setattr__(self, "scale", _array(self.scale).reshape(-1))
@@ -271,6 +325,11 @@ class UpdateHistory:
     parameters : ndarray, shape (n_iterations, n_parameters)
         Parameter values [their SI units].
     cost : ndarray, shape (n_iterations,)
+        The update's cost (sum of squared weighted residuals) at each iteration.
+    parameter_units : tuple of str, optional
+        SI unit of each parameter (``"N/m"``, ``"N s/m"``).
+    parameter_std : ndarray, shape (n_parameters,), optional
+        Standard deviation of each final value [its unit] (nan when unknown).
     model_frf : tuple of ndarray, complex, shape (n_iterations, n_out, n_in, n_f), or None
         The model FRF at each iteration, one array per ``ReviewInputs.frfs`` entry, on
         its ``frequency_hz``.
@@ -280,10 +339,16 @@ class UpdateHistory:
     parameters: np.ndarray
     cost: np.ndarray
     model_frf: tuple[np.ndarray, ...] | None = None
+    parameter_units: tuple[str, ...] = ()
+    parameter_std: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cost", _array(self.cost).reshape(-1))
-        n = self.cost.size
+        n, p = self.cost.size, len(self.parameter_names)
+        object.__setattr__(self, "parameter_units", tuple(self.parameter_units) or ("",) * p)
+        std = np.full(p, np.nan) if self.parameter_std is None else self.parameter_std
+        object.__setattr__(self, "parameter_std", _array(std).reshape(p))
+        _check(len(self.parameter_units) == p, f"update: {len(self.parameter_units)} units for {p} parameters")
         object.__setattr__(self, "parameters", _array(self.parameters).reshape(n, len(self.parameter_names)))
         if self.model_frf is not None:
             object.__setattr__(self, "model_frf", tuple(_array(h, complex) for h in self.model_frf))

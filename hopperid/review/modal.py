@@ -1,7 +1,10 @@
 """Modal identification: the stabilization diagram, the modal table and the MAC matrix.
 
-The stabilization diagram is a 2D scene drawn as a plot: x is the frequency [Hz] (1 scene
-unit = 1 Hz), y the model order (upwards), with its own axes and tick labels.
+The stabilization diagram is a static 2D plot (:mod:`hopperid.review.plot2d`): frequency
+[Hz] across, model order up, stable poles green over unstable grey ones, the selected
+modes as faint red lines labelled in staggered rows, and the sum of the FRF magnitudes
+behind (its own dB scale, right). The MAC is an image, one cell per mode pair, with its
+value written in every cell, mode numbers on both axes and a colour scale.
 """
 
 from __future__ import annotations
@@ -9,77 +12,134 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from hopperid.review.inputs import ModalReview, StabilizationReview
+from hopperid.review.frfs import magnitude_db
+from hopperid.review.inputs import FrfReview, ModalReview, StabilizationReview
+from hopperid.review.numbers import plain, with_uncertainty
+from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
 
-STABLE, UNSTABLE, SELECTED, AXES = (30, 170, 60), (170, 170, 170), (230, 40, 40), (90, 90, 90)
-
-
-def nice_step(span: float, ticks: int = 8) -> float:
-    """A 1-2-5 tick step giving about ``ticks`` ticks over ``span``."""
-    raw = max(span, 1e-12) / ticks
-    power = 10.0 ** np.floor(np.log10(raw))
-    return float(power * min((m for m in (1, 2, 5, 10) if m * power >= raw), default=10))
+STABLE, UNSTABLE, SELECTED, BACKGROUND = (20, 160, 50), (175, 175, 175), (235, 120, 120), (120, 150, 200)
+LABEL_ROWS = 3
 
 
-def plot_frame(f_max: float, order_max: int, y_per_order: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Axis box, tick positions and tick labels of the diagram (scene coordinates, y down)."""
-    top = -order_max * y_per_order
-    box = np.array([[0.0, 0.0], [f_max, 0.0], [f_max, top], [0.0, top], [0.0, 0.0]])
-    fx = np.arange(0.0, f_max + 1e-9, nice_step(f_max))
-    oy = np.arange(0, order_max + 1, max(1, int(nice_step(order_max, 6))))
-    pad = 0.04 * f_max
-    at = np.concatenate([np.column_stack([fx, np.full(fx.size, pad)]),
-                         np.column_stack([np.full(oy.size, -pad), -oy * y_per_order])])
-    labels = [f"{v:g} Hz" for v in fx] + [f"n={v}" for v in oy]
-    return box, at, labels
-
-
-def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview) -> None:
-    """Poles as points (stable green, others grey), selected poles as red vertical lines."""
+def stabilization_plot(stab: StabilizationReview) -> Plot:
+    """Frequency up to 5 % beyond the highest pole; orders from 0 to one above the highest."""
     every = np.concatenate(stab.frequency_hz + (stab.selected_hz, np.ones(1)))
-    f_max = float(np.nanmax(every)) * 1.05
-    order_max = int(stab.orders.max()) + 1
-    dy = f_max / (1.6 * order_max)
-    for name, colour, want in (("stable", STABLE, True), ("unstable", UNSTABLE, False)):
-        xy = [np.column_stack([f[s == want], np.full(int(np.sum(s == want)), -n * dy)])
-              for f, s, n in zip(stab.frequency_hz, stab.stable, stab.orders)]
-        pts = np.concatenate(xy) if xy else np.zeros((0, 2))
-        rr.log(f"stabilization/{name}", rr.Points2D(pts, colors=colour, radii=f_max / 400), static=True, recording=rec)
-    lines = [np.array([[f, 0.0], [f, -order_max * dy]]) for f in stab.selected_hz]
-    rr.log("stabilization/selected", rr.LineStrips2D(lines, colors=SELECTED, radii=f_max / 800,
-                                                     labels=[f"{f:.2f} Hz" for f in stab.selected_hz]),
+    return Plot((0.0, float(np.nanmax(every)) * 1.05), (0.0, float(stab.orders.max()) * 1.12), "frequency [Hz]",
+                "model order")
+
+
+def background(frfs: tuple[FrfReview, ...]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Sum of |H| over every pair of the test with the most lines: (frequency [Hz], dB)."""
+    if not frfs:
+        return None
+    frf = max(frfs, key=lambda r: r.frequency_hz.size)
+    return frf.frequency_hz, magnitude_db(np.abs(frf.measured).sum(axis=(0, 1)))
+
+
+def log_background(rec: rr.RecordingStream, plot: Plot, frfs: tuple[FrfReview, ...]) -> None:
+    """The FRF sum scaled into the plot's lower 90 % of the order axis."""
+    found = background(frfs)
+    if found is None:
+        return
+    f, db = found
+    lo, hi = float(np.percentile(db, 1)), float(db.max())
+    y = plot.y_range[0] + (db - lo) / max(hi - lo, 1e-9) * 0.9 * (plot.y_range[1] - plot.y_range[0])
+    log_curves(rec, "stabilization/sum_of_frfs", plot, [(f, y)], [BACKGROUND], width_pt=1.0, draw_order=-2.0)
+
+
+def _poles(stab: StabilizationReview, want: bool) -> tuple[np.ndarray, np.ndarray]:
+    f = [fr[s == want] for fr, s in zip(stab.frequency_hz, stab.stable)]
+    n = [np.full(x.size, o, float) for x, o in zip(f, stab.orders)]
+    return (np.concatenate(f), np.concatenate(n)) if f else (np.zeros(0), np.zeros(0))
+
+
+def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview, frfs: tuple[FrfReview, ...] = ()) -> None:
+    """Poles (stable over unstable), selected modes, legend, axes and the FRF sum behind."""
+    plot = stabilization_plot(stab)
+    log_axes(rec, "stabilization", plot, "stabilization diagram")
+    log_background(rec, plot, frfs)
+    top = plot.y_range[1]
+    lines = [plot.scene([f, f], [0.0, top]) for f in stab.selected_hz]
+    rr.log("stabilization/selected", rr.LineStrips2D(lines, colors=SELECTED, radii=-0.75, draw_order=-1.0),
            static=True, recording=rec)
-    box, at, labels = plot_frame(f_max, order_max, dy)
-    rr.log("stabilization/axes/frame", rr.LineStrips2D([box], colors=AXES, radii=f_max / 1500), static=True,
-           recording=rec)
-    rr.log("stabilization/axes/ticks", rr.Points2D(at, labels=labels, colors=AXES, radii=f_max / 1000,
-                                                   show_labels=True), static=True, recording=rec)
+    rows = np.arange(stab.selected_hz.size) % LABEL_ROWS   # staggered, so that close modes do not overlap
+    at = plot.scene(stab.selected_hz, np.full(stab.selected_hz.size, top)) - np.column_stack(
+        [np.zeros(rows.size), 4.0 + 6.0 * rows])
+    rr.log("stabilization/selected_labels", rr.Points2D(at, labels=[f"{k + 1}: {plain(f)} Hz" for k, f in
+                                                                    enumerate(stab.selected_hz)],
+                                                        colors=(190, 30, 30), radii=-0.01, show_labels=True),
+           static=True, recording=rec)
+    for name, colour, want, radius, order in (("unstable", UNSTABLE, False, 2.0, 1.0), ("stable", STABLE, True, 3.0, 2.0)):
+        f, n = _poles(stab, want)
+        rr.log(f"stabilization/{name}", rr.Points2D(plot.scene(f, n), colors=colour, radii=-radius,
+                                                     draw_order=order), static=True, recording=rec)
+    names = ["stable pole", "unstable pole", "selected mode"] + (["sum of |H| (dB, scaled)"] if frfs else [])
+    log_legend(rec, "stabilization", plot, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)])
 
 
-def _fmt(v: float, spec: str) -> str:
-    return "-" if not np.isfinite(v) else format(v, spec)
+def _pct(value: float, std: float) -> tuple[str, str]:
+    return with_uncertainty(100 * value, 100 * std)
 
 
 def modal_table(modal: ModalReview) -> str:
-    """Markdown table of the identified modes and their model partners."""
-    rows = ["## Identified modes", "",
-            "| mode | f [Hz] | σf [Hz] | ζ [%] | σζ [%] | MPC | model mode | f model [Hz] | MAC |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    """Markdown table of every identified mode, rounded to its uncertainty, and its model partner."""
+    rows = [f"## Identified modes ({modal.frequency_hz.size})", "",
+            "| mode | f [Hz] | σf [Hz] | ζ [%] | σζ [%] | MPC | model mode | f model [Hz] | ζ model [%] | MAC |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in range(modal.frequency_hz.size):
         m = int(modal.model_mode[r])
-        head = (f"| {r + 1} | {modal.frequency_hz[r]:.3f} | {_fmt(modal.frequency_std_hz[r], '.3f')} "
-                f"| {100 * modal.damping_ratio[r]:.2f} | {_fmt(100 * modal.damping_std[r], '.2f')} "
-                f"| {_fmt(modal.mpc[r], '.3f')} ")
+        f, sf = with_uncertainty(modal.frequency_hz[r], modal.frequency_std_hz[r])
+        z, sz = _pct(modal.damping_ratio[r], modal.damping_std[r])
+        head = f"| {r + 1} | {f} | {sf} | {z} | {sz} | {plain(modal.mpc[r], 3)} "
         if 0 <= m < modal.model_frequency_hz.size:
-            rows.append(head + f"| {m + 1} | {modal.model_frequency_hz[m]:.3f} | {modal.mac[r, m]:.3f} |")
+            rows.append(head + f"| {m + 1} | {plain(modal.model_frequency_hz[m], 5)} "
+                        f"| {plain(100 * modal.model_damping_ratio[m], 3)} | {modal.mac[r, m]:.3f} |")
         else:
-            rows.append(head + "| - | - | - |")
+            rows.append(head + "| - | - | - | - |")
     return "\n".join(rows)
 
 
+def mac_colours(mac: np.ndarray) -> np.ndarray:
+    """White (0) to dark blue (1), RGB uint8 per cell."""
+    white, blue = np.array([255.0, 255.0, 255.0]), np.array([20.0, 60.0, 160.0])
+    t = np.clip(np.nan_to_num(mac), 0, 1)[..., None]
+    return np.rint(white + t * (blue - white)).astype(np.uint8)
+
+
+def log_mac(rec: rr.RecordingStream, modal: ModalReview) -> None:
+    """The MAC as cells with values, mode numbers on both axes and a colour scale."""
+    mac = modal.mac
+    n_id, n_model = mac.shape
+    rr.log("modal/mac/cells", rr.Image(mac_colours(mac)), static=True, recording=rec)
+    rows, cols = np.meshgrid(np.arange(n_id), np.arange(n_model), indexing="ij")
+    rr.log("modal/mac/values", rr.Points2D(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5]),
+                                           labels=[f"{v:.2f}" for v in mac.ravel()], radii=-0.01,
+                                           colors=(0, 0, 0), show_labels=True), static=True, recording=rec)
+    ticks = [[c + 0.5, -0.25] for c in range(n_model)] + [[-0.35, r + 0.5] for r in range(n_id)]
+    labels = [f"{c + 1}" for c in range(n_model)] + [f"{r + 1}" for r in range(n_id)]
+    titles = [[n_model / 2, -0.7], [-1.1, n_id / 2], [n_model + 0.75, -0.25]]
+    rr.log("modal/mac/ticks", rr.Points2D(ticks + titles, labels=labels + ["model mode", "identified\nmode", "MAC"],
+                                          radii=-0.01, colors=(40, 40, 40), show_labels=True), static=True,
+           recording=rec)
+    scale = np.linspace(1.0, 0.0, 11)[:, None].repeat(2, axis=1)
+    rr.log("modal/mac/scale", rr.Transform3D(translation=[n_model + 0.5, 0.0, 0.0], scale=[0.25, n_id / 11, 1.0]),
+           static=True, recording=rec)
+    rr.log("modal/mac/scale/bar", rr.Image(mac_colours(scale)), static=True, recording=rec)
+    rr.log("modal/mac/scale_labels", rr.Points2D([[n_model + 1.3, 0.1], [n_model + 1.3, n_id / 2],
+                                                  [n_model + 1.3, n_id - 0.1]], labels=["1.0", "0.5", "0.0"],
+                                                 radii=-0.01, colors=(40, 40, 40), show_labels=True),
+           static=True, recording=rec)
+
+
+def mac_bounds(modal: ModalReview) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of the MAC view (cells, ticks, titles and scale)."""
+    n_id, n_model = modal.mac.shape
+    return (-1.8, n_model + 1.8), (-1.1, n_id + 0.3)
+
+
 def log_modal(rec: rr.RecordingStream, modal: ModalReview) -> None:
-    """The modal table (markdown) and the MAC matrix (tensor, identified x model, 0..1)."""
+    """The modal table (markdown) and the MAC matrix."""
     rr.log("modal/table", rr.TextDocument(modal_table(modal), media_type="text/markdown"), static=True,
            recording=rec)
-    rr.log("modal/mac", rr.Tensor(modal.mac, dim_names=("identified", "model"), value_range=(0.0, 1.0)),
-           static=True, recording=rec)
+    rr.log("modal/mac/matrix", rr.Tensor(modal.mac, dim_names=("identified", "model")), static=True, recording=rec)
+    log_mac(rec, modal)

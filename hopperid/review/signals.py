@@ -1,4 +1,15 @@
-"""Raw signals on the ``time`` timeline, with gaps and clipped samples marked."""
+"""Raw signals on the ``time`` timeline, with gaps and clipped samples marked.
+
+What no one can see is not sent: a channel longer than ``2 * BUCKETS`` samples is logged as
+its min/max envelope (each bucket of consecutive samples keeps its smallest and largest
+sample, at their own times and in time order), so the drawn envelope is the data's at any
+zoom down to a bucket. The raw samples stay in the results (``review-inputs.npz``). The
+viewer's aggregation is min/max too: it never averages vibration away.
+
+A channel whose mean dominates its variation (an accelerometer axis reading gravity) is
+plotted as its dynamic part, ``value - mean``; the series name states the mean removed.
+Axis colours are x red, y green, z blue in every plot (as the 3D sensor axes).
+"""
 
 from __future__ import annotations
 
@@ -6,10 +17,14 @@ import numpy as np
 import rerun as rr
 
 from hopperid.review.inputs import StreamTrace
+from hopperid.review.numbers import plain
 from hopperid.review.paths import TIME, channel_path, split_channel, stream_path
 
 CLIP_COLOUR = (230, 40, 40)
 GAP_COLOUR = (255, 160, 0)
+AXIS_COLOURS = {"x": (220, 40, 40), "y": (30, 160, 60), "z": (40, 90, 230)}
+OTHER_COLOURS = ((120, 60, 170), (20, 20, 20), (150, 110, 0))
+BUCKETS = 4000
 
 
 def time_index(time_s: np.ndarray) -> rr.TimeColumn:
@@ -17,26 +32,70 @@ def time_index(time_s: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIME, duration=np.rint(np.asarray(time_s) * 1e9).astype("timedelta64[ns]"))
 
 
-def _groups(trace: StreamTrace) -> dict[str, list[int]]:
-    groups: dict[str, list[int]] = {}
-    for c, channel in enumerate(trace.channels):
-        groups.setdefault(split_channel(channel)[0], []).append(c)
-    return groups
+def envelope_index(values: np.ndarray, buckets: int = BUCKETS) -> np.ndarray:
+    """Sample indices of the min/max envelope: per bucket of consecutive samples its argmin
+    and argmax, in time order, with the first and last sample (every index when there are
+    at most ``2 * buckets``). Non-finite samples are never chosen over finite ones."""
+    n = values.size
+    if n <= 2 * buckets:
+        return np.arange(n)
+    width = -(-n // buckets)
+    rows = -(-n // width)
+    padded = np.full(rows * width, np.nan)
+    padded[:n] = values
+    padded = padded.reshape(rows, width)
+    finite = np.isfinite(padded)
+    lo = np.argmin(np.where(finite, padded, np.inf), axis=1)
+    hi = np.argmax(np.where(finite, padded, -np.inf), axis=1)
+    starts = np.arange(rows) * width
+    picked = np.concatenate([starts + lo, starts + hi, [0, n - 1]])
+    return np.unique(picked[picked < n])
+
+
+def dynamic_offset(values: np.ndarray) -> float:
+    """The mean removed before plotting (0 unless it exceeds the standard deviation)."""
+    finite = values[np.isfinite(values)]
+    if finite.size < 2:
+        return 0.0
+    mean = float(finite.mean())
+    return mean if abs(mean) > finite.std() else 0.0
+
+
+def channel_colour(channel: str, c: int) -> tuple[int, int, int]:
+    """x red, y green, z blue; other channels distinct fixed colours."""
+    return AXIS_COLOURS.get(split_channel(channel)[1], OTHER_COLOURS[c % len(OTHER_COLOURS)])
+
+
+def series_name(trace: StreamTrace, c: int, offset: float) -> str:
+    leaf = split_channel(trace.channels[c])[1]
+    unit = f" [{trace.units[c]}]" if trace.units[c] else ""
+    return f"{leaf} - {plain(offset)}{unit} (mean)" if offset else f"{leaf}{unit}"
 
 
 def log_channel(rec: rr.RecordingStream, trace: StreamTrace, c: int) -> None:
-    """One channel as a line series, in bulk, and its clipped samples as red crosses."""
+    """One channel's envelope as a line series (min/max aggregated), its clipped samples as
+    red crosses."""
     path = channel_path(trace.log, trace.topic, trace.channels[c])
-    unit = f" [{trace.units[c]}]" if trace.units[c] else ""
-    rr.log(path, rr.SeriesLines(names=f"{split_channel(trace.channels[c])[1]}{unit}"), static=True, recording=rec)
-    rr.send_columns(path, indexes=[time_index(trace.time_s)],
-                    columns=rr.Scalars.columns(scalars=trace.values[c]), recording=rec)
+    values = trace.values[c]
+    offset = dynamic_offset(values)
+    rr.log(path, rr.SeriesLines(names=series_name(trace, c, offset), colors=channel_colour(trace.channels[c], c),
+                                aggregation_policy=rr.components.AggregationPolicy.MinMax), static=True, recording=rec)
+    keep = envelope_index(values)
+    rr.send_columns(path, indexes=[time_index(trace.time_s[keep])],
+                    columns=rr.Scalars.columns(scalars=values[keep] - offset), recording=rec)
     clipped = trace.clipped_index[c]
     if clipped.size:
         rr.log(f"{path}_clipped", rr.SeriesPoints(names=f"{trace.channels[c]} clipped", colors=CLIP_COLOUR,
                                                    markers="cross", marker_sizes=4.0), static=True, recording=rec)
         rr.send_columns(f"{path}_clipped", indexes=[time_index(trace.time_s[clipped])],
-                        columns=rr.Scalars.columns(scalars=trace.values[c, clipped]), recording=rec)
+                        columns=rr.Scalars.columns(scalars=values[clipped] - offset), recording=rec)
+
+
+def _groups(trace: StreamTrace) -> dict[str, list[int]]:
+    groups: dict[str, list[int]] = {}
+    for c, channel in enumerate(trace.channels):
+        groups.setdefault(split_channel(channel)[0], []).append(c)
+    return groups
 
 
 def log_gaps(rec: rr.RecordingStream, trace: StreamTrace) -> None:
@@ -48,10 +107,11 @@ def log_gaps(rec: rr.RecordingStream, trace: StreamTrace) -> None:
     times = trace.time_s[before]
     for group, members in _groups(trace).items():
         path = f"{channel_path(trace.log, trace.topic, trace.channels[members[0]]).rsplit('/', 1)[0]}/gaps"
+        first = trace.values[members[0]]
         rr.log(path, rr.SeriesPoints(names="gap", colors=GAP_COLOUR, markers="down", marker_sizes=6.0),
                static=True, recording=rec)
         rr.send_columns(path, indexes=[time_index(times)],
-                        columns=rr.Scalars.columns(scalars=trace.values[members[0], before]), recording=rec)
+                        columns=rr.Scalars.columns(scalars=first[before] - dynamic_offset(first)), recording=rec)
     text = [f"gap: {m} samples missing after t = {t:.6f} s (sample {i})"
             for m, t, i in zip(trace.gap_missing, times, trace.gap_index)]
     rr.send_columns(f"{stream_path(trace.log, trace.topic)}/events", indexes=[time_index(times)],

@@ -1,5 +1,6 @@
-"""The model update: cost and parameters per iteration (static bar charts over the
-iteration number), a value table, and the model FRF converging on the ``iteration`` timeline.
+"""The model update: the cost (log axis) and each parameter / its initial value as lines
+over the iteration, a complete table (units, initial, final ± std, % change), and the model
+FRF of every iteration over the measured one. All static 2D plots (any timeline).
 """
 
 from __future__ import annotations
@@ -7,46 +8,93 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from hopperid.review.frfs import COLOURS, bar, magnitude_db
+from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot
 from hopperid.review.inputs import FrfReview, UpdateHistory
-from hopperid.review.paths import ITERATION, pair_path, slug
+from hopperid.review.numbers import plain, with_uncertainty
+from hopperid.review.paths import pair_path
+from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
+
+#: Distinct line colours (Okabe-Ito, then tab10) for the parameters.
+PALETTE = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (213, 94, 0),
+           (120, 120, 120), (240, 228, 66), (148, 103, 189), (140, 86, 75))
 
 
 def parameter_table(update: UpdateHistory) -> str:
-    """Markdown: one row per iteration, the cost and every parameter value."""
-    head = "| iteration | cost | " + " | ".join(update.parameter_names) + " |"
-    rule = "|---" * (2 + len(update.parameter_names)) + "|"
-    rows = [f"| {k} | {update.cost[k]:.6g} | " + " | ".join(f"{v:.6g}" for v in update.parameters[k]) + " |"
-            for k in range(update.iterations)]
-    return "\n".join(["## Model update", "", head, rule, *rows])
+    """Markdown: one row per parameter (unit, initial, final ± std, change [%]), then the cost."""
+    rows = ["## Model update", "", f"{update.iterations - 1} iterations; cost {plain(update.cost[0])} -> "
+            f"{plain(update.cost[-1])} ({100 * (update.cost[-1] / update.cost[0] - 1):+.1f} %)", "",
+            "| parameter | unit | initial | final | ± std | change [%] |", "|---|---|---|---|---|---|"]
+    for p, name in enumerate(update.parameter_names):
+        first, last = update.parameters[0, p], update.parameters[-1, p]
+        value, std = with_uncertainty(last, update.parameter_std[p])
+        change = f"{100 * (last / first - 1):+.2f}" if first else "-"
+        rows.append(f"| {name} | {update.parameter_units[p] or '-'} | {plain(first)} | {value} | {std} | {change} |")
+    return "\n".join(rows)
+
+
+def iteration_plot(update: UpdateHistory, y_range: tuple[float, float], y_label: str, log: bool = False,
+                   height: float = 100.0) -> Plot:
+    """A plot over the iteration number (0 = initial model)."""
+    return Plot((0.0, float(max(update.iterations - 1, 1))), y_range, "iteration", y_label, y_log=log,
+                height=height)
+
+
+def cost_plot(update: UpdateHistory) -> Plot:
+    """The cost on a log axis, whole decades."""
+    positive = update.cost[update.cost > 0]
+    lo, hi = (np.log10(positive.min()), np.log10(positive.max())) if positive.size else (0.0, 1.0)
+    return iteration_plot(update, (float(np.floor(lo)), float(max(np.ceil(hi), np.floor(lo) + 1))), "cost",
+                          log=True)
+
+
+def ratio_plot(update: UpdateHistory) -> Plot:
+    """Each parameter / its initial value."""
+    ratios = update.parameters / np.where(update.parameters[0] != 0, update.parameters[0], 1.0)
+    lo, hi = float(np.nanmin(ratios)), float(np.nanmax(ratios))
+    pad = max(0.05 * (hi - lo), 0.01)
+    return iteration_plot(update, (lo - pad, hi + pad), "parameter / initial")
 
 
 def log_history(rec: rr.RecordingStream, update: UpdateHistory) -> None:
-    """Cost and each parameter relative to its initial value, against the iteration."""
+    """Cost and parameter ratios as lines over the iteration, and the table."""
     k = np.arange(update.iterations, dtype=np.float64)
-    rr.log("update/cost", rr.BarChart(update.cost, abscissa=k, color=(200, 60, 60)), static=True, recording=rec)
+    cost = cost_plot(update)
+    log_axes(rec, "update/cost", cost, "cost vs iteration (log axis)")
+    log_curves(rec, "update/cost/line", cost, [(k, update.cost)], [(200, 40, 40)], width_pt=2.0)
+    ratio = ratio_plot(update)
+    log_axes(rec, "update/parameters", ratio, "parameter / initial vs iteration")
     initial = np.where(update.parameters[0] != 0, update.parameters[0], 1.0)
-    for p, name in enumerate(update.parameter_names):
-        rr.log(f"update/parameters/{slug(name)}", rr.BarChart(update.parameters[:, p] / initial[p], abscissa=k),
-               static=True, recording=rec)
+    colours = [PALETTE[p % len(PALETTE)] for p in range(len(update.parameter_names))]
+    log_curves(rec, "update/parameters/lines", ratio, [(k, update.parameters[:, p] / initial[p])
+                                                       for p in range(len(update.parameter_names))],
+               colours, width_pt=2.0)
+    log_legend(rec, "update/parameters", ratio, update.parameter_names, colours)
     rr.log("update/table", rr.TextDocument(parameter_table(update), media_type="text/markdown"), static=True,
            recording=rec)
 
 
-def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview,
-                   model_frf: np.ndarray) -> None:
-    """Per pair: the measured magnitude (static) and the model's at each iteration."""
+def iteration_colour(it: int, iterations: int) -> tuple[int, int, int]:
+    """Grey (the initial model) to orange (the last iteration)."""
+    t = it / max(iterations - 1, 1)
+    grey, orange = np.array(COLOURS["model_initial"]), np.array(COLOURS["model_updated"])
+    return tuple(int(v) for v in np.rint(grey + t * (orange - grey)))
+
+
+def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview, model_frf: np.ndarray) -> None:
+    """Per pair: the measured magnitude and the model's at every iteration (grey to orange)."""
     f = frf.frequency_hz
     for o, out in enumerate(frf.outputs):
         for i, inp in enumerate(frf.inputs):
             base = f"update/frf/{pair_path(out, inp).removeprefix('frf/')}"
-            rr.log(f"{base}/measured", bar(magnitude_db(frf.measured[o, i]), f, COLOURS["measured"]), static=True,
-                   recording=rec)
-            for it in range(update.iterations):
-                rec.set_time(ITERATION, sequence=it)
-                rr.log(f"{base}/model", bar(magnitude_db(model_frf[it, o, i]), f, COLOURS["model_updated"]),
-                       recording=rec)
-    rec.reset_time()
+            plot = magnitude_plot(frf, o, i)
+            log_axes(rec, base, plot, f"{out} / {inp}: model at each iteration")
+            colours = [iteration_colour(it, update.iterations) for it in range(update.iterations)]
+            log_curves(rec, f"{base}/model", plot, [(f, magnitude_db(model_frf[it, o, i]))
+                                                    for it in range(update.iterations)], colours, width_pt=1.2)
+            log_curves(rec, f"{base}/measured", plot, [(f, magnitude_db(frf.measured[o, i]))],
+                       [COLOURS["measured"]], width_pt=1.5, draw_order=5.0)
+            log_legend(rec, base, plot, ["measured", "initial model", f"iteration {update.iterations - 1}"],
+                       [COLOURS["measured"], colours[0], colours[-1]])
 
 
 def log_update(rec: rr.RecordingStream, update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> None:

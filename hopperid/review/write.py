@@ -6,24 +6,31 @@ from pathlib import Path
 
 import rerun as rr
 
-from hopperid.review.blueprint import review_blueprint
+from hopperid.review.blueprint import Start, review_blueprint
 from hopperid.review.frfs import log_frfs
 from hopperid.review.geometry import log_rest, log_shapes
 from hopperid.review.inputs import ReviewInputs
 from hopperid.review.modal import log_modal, log_stabilization
-from hopperid.review.paths import ITERATION, MODE_PHASE, TIME
+from hopperid.review.paths import MODE_PHASE, TIME
 from hopperid.review.signals import log_stream
 from hopperid.review.update import log_update
 
 APPLICATION_ID = "hopperid_review"
 
 GUIDE = f"""### Reading this recording
-- **Overview, FRF, Stabilization, Update** (cost, parameters): static, any timeline.
-  FRFs are bar charts over frequency [Hz]: measured (blue), model initial (grey), updated (orange).
-- **Signals**: timeline `{TIME}` (s since each log's first sample); orange triangles mark
-  gaps, red crosses clipped samples.
-- **Modes**: timeline `{MODE_PHASE}` (one cycle), press play; shapes are exaggerated.
-- **Update, converging FRF**: timeline `{ITERATION}` (0 = initial model).
+- **Overview**: the modal table (numbers rounded to their uncertainty), the MAC with its
+  values, the rig at rest as the model file and the setup draw it.
+- **FRFs**: magnitude [dB] over frequency [Hz] per channel, largest response first:
+  measured (blue), initial model (grey), updated model (orange); coherence beneath.
+- **Stabilization**: stable poles green, unstable grey, selected modes red; the sum of the
+  FRF magnitudes behind.
+- **Modes**: each mode over one cycle (press play; timeline `{MODE_PHASE}`, or the first
+  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed.
+- **Update**: cost (log) and parameters over the iterations, the table, the model FRF of
+  every iteration (grey to orange) over the measured one.
+- **Signals**: timeline `{TIME}` (s since the log's first sample), min/max envelopes;
+  orange triangles mark gaps, red crosses clipped samples; a mean that dominates (gravity)
+  is removed and named in the legend.
 """
 
 
@@ -38,25 +45,26 @@ def overview_text(inputs: ReviewInputs) -> str:
 
 
 def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
-    """Log every part of ``inputs`` present to ``rec``."""
+    """Log every part of ``inputs`` present to ``rec``: the summary first (overview, modal
+    table, MAC, rig), then FRFs, stabilization, update and mode animations, the signals last."""
     rr.log("overview", rr.TextDocument(overview_text(inputs), media_type="text/markdown"), static=True, recording=rec)
-    for trace in inputs.streams:
-        log_stream(rec, trace)
-    for frf in inputs.frfs:
-        log_frfs(rec, frf)
-    if inputs.stabilization is not None:
-        log_stabilization(rec, inputs.stabilization)
     if inputs.modal is not None:
         log_modal(rec, inputs.modal)
     if inputs.geometry is not None:
         log_rest(rec, inputs.geometry)
-        for shapes in inputs.shapes:
-            log_shapes(rec, inputs.geometry, shapes)
+    for frf in inputs.frfs:
+        log_frfs(rec, frf)
+    if inputs.stabilization is not None:
+        log_stabilization(rec, inputs.stabilization, inputs.frfs)
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
+    for shapes in inputs.shapes:
+        log_shapes(rec, inputs.geometry, shapes)
+    for trace in inputs.streams:
+        log_stream(rec, trace)
 
 
-def write_review(inputs: ReviewInputs, path: str | Path) -> Path:
+def write_review(inputs: ReviewInputs, path: str | Path, start: Start = Start()) -> Path:
     """Write the review of ``inputs`` to ``path`` (an ``.rrd`` file) and return the path.
 
     Parameters
@@ -64,6 +72,8 @@ def write_review(inputs: ReviewInputs, path: str | Path) -> Path:
     inputs : ReviewInputs
     path : str or Path
         Output file; its folder is created.
+    start : Start
+        Where the viewer opens (default: the overview, timeline ``time``, paused).
 
     Returns
     -------
@@ -74,7 +84,7 @@ def write_review(inputs: ReviewInputs, path: str | Path) -> Path:
     rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
     rec.set_log_tick_enabled(False)
     rec.set_log_time_enabled(False)
-    rec.save(path, default_blueprint=review_blueprint(inputs))
+    rec.save(path, default_blueprint=review_blueprint(inputs, start))
     try:
         log_review(rec, inputs)
         rec.flush()

@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
-import socket
 import subprocess
 import tempfile
 import time
-import urllib.parse
 from collections.abc import Callable
 from pathlib import Path
+
+from hopperid.review.serve import serving, stop_group
 
 HERE = Path(__file__).resolve().parent
 SCRIPT = HERE / "screenshot.mjs"
@@ -43,53 +42,30 @@ def missing() -> str:
     return ""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _wait_port(port: int, timeout_s: float) -> None:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        time.sleep(0.2)
-    raise TimeoutError(f"rerun web viewer did not listen on port {port}")
-
-
 def screenshot(rrd: Path, out: Path, wait_ms: int = 8000, size: tuple[int, int] = (1600, 1000),
-               until: Callable[[Path], bool] | None = None, timeout_s: float = 90.0) -> Path:
-    """Serve ``rrd`` with ``rerun --serve-web`` and save a headless-chromium screenshot.
+               until: Callable[[Path], bool] | None = None, timeout_s: float = 90.0,
+               count: int | None = None, interval_ms: int = 3000) -> Path:
+    """Serve ``rrd`` (:func:`hopperid.review.serve.serving`) and save a headless-chromium
+    screenshot.
 
-    With ``until``, screenshots are taken every 3 s after ``wait_ms`` and the first one for
-    which ``until(png)`` holds is returned (the last one if none does within ``timeout_s``).
+    With ``until``, screenshots are taken every ``interval_ms`` after ``wait_ms`` and the
+    first one for which ``until(png)`` holds is returned (the last one if none does within
+    ``timeout_s``). With ``count`` (no ``until``), ``count`` shots ``out-<k>.png`` are kept.
     """
-    subprocess.run(["rerun", "analytics", "disable"], capture_output=True, check=False)
-    web, grpc = free_port(), free_port()
-    server = subprocess.Popen(
-        ["rerun", str(rrd), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(web), "--port", str(grpc)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    try:
-        _wait_port(web, 30)
-        _wait_port(grpc, 30)
-        proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
-        count = 1 if until is None else max(1, int((timeout_s - wait_ms / 1000) / 3))
+    with serving(rrd) as (url, _):
+        shots = count or (1 if until is None else max(1, int((timeout_s - wait_ms / 1000) / (interval_ms / 1000))))
         with tempfile.TemporaryDirectory() as profile:
             env = {**os.environ, "HOPPERID_PLAYWRIGHT_DIR": str(playwright_dir()), "HOPPERID_CHROMIUM_PROFILE": profile}
-            node = subprocess.Popen(["node", str(SCRIPT), f"http://127.0.0.1:{web}/?url={proxy}", str(out), str(wait_ms),
-                                     str(size[0]), str(size[1]), str(count), "3000"], env=env,
+            node = subprocess.Popen(["node", str(SCRIPT), url, str(out), str(wait_ms), str(size[0]), str(size[1]),
+                                     str(shots), str(interval_ms)], env=env,
                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
             try:
-                return _collect(node, out, count, until, timeout_s + 30)
+                if count:
+                    node.wait(timeout=timeout_s + 30)
+                    return out
+                return _collect(node, out, shots, until, timeout_s + 30)
             finally:
-                if node.poll() is None:
-                    os.killpg(node.pid, signal.SIGTERM)
-                node.wait(timeout=10)
-    finally:
-        os.killpg(server.pid, signal.SIGTERM)
-        server.wait(timeout=10)
+                stop_group(node)
 
 
 def _collect(node: subprocess.Popen, out: Path, count: int, until: Callable[[Path], bool] | None,
