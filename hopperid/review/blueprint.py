@@ -14,14 +14,14 @@ import numpy as np
 import rerun.blueprint as rrb
 
 from hopperid.review.frfs import magnitude_plot, output_order, pair_bounds
-from hopperid.review.geometry import camera
+from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.review.numbers import plain
 from hopperid.review.paths import MODE_PHASE, TIME, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
-from hopperid.review.update import cost_plot, ratio_plot
+from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
 
 
 @dataclass(frozen=True)
@@ -49,8 +49,11 @@ def eye(geometry: Geometry) -> rrb.EyeControls3D:
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target, eye_up=(0, 0, 1))
 
 
-def rig_view(origin: str, name: str, geometry: Geometry) -> rrb.Spatial3DView:
-    return rrb.Spatial3DView(origin=origin, name=name, eye_controls=eye(geometry), background=(250, 250, 250))
+def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False) -> rrb.Spatial3DView:
+    """A 3D view of the rig with the fixed camera (and the undeformed ghost)."""
+    contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry),
+                             background=(250, 250, 250))
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
@@ -99,7 +102,7 @@ def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
     count = max(s.frequency_hz.size for s in inputs.shapes)
     tabs = []
     for k in range(count):
-        views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry)
+        views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry, ghost=True)
                  for s in inputs.shapes if k < s.frequency_hz.size]
         tabs.append(rrb.Horizontal(*views, name=f"mode {k + 1}"))
     return rrb.Tabs(*tabs, name="Modes (press play)", active_tab=min(inner, count - 1))
@@ -118,7 +121,7 @@ def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
         for frf in inputs.frfs:
             views += [plot_view(f"update/frf/{pair_path(frf.outputs[o], i).removeprefix('frf/')}",
                                 f"{frf.outputs[o]} / {i}: model at each iteration", magnitude_plot(frf, o, 0))
-                      for o in output_order(frf)[:3] for i in frf.inputs]
+                      for o in output_order(frf)[:CONVERGING_OUTPUTS] for i in frf.inputs]
         parts.append(rrb.Tabs(*views))
     return rrb.Vertical(*parts, name="Update", row_shares=[1, 1][: len(parts)])
 

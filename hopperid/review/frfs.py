@@ -13,7 +13,8 @@ import rerun as rr
 
 from hopperid.review.inputs import FrfReview
 from hopperid.review.paths import FRF_CURVES, pair_path
-from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
+from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
+from hopperid.review.plot2d import curves as draw_curves
 
 COLOURS = {"measured": (30, 100, 220), "model_initial": (150, 150, 150),
            "model_updated": (235, 100, 0), "coherence": (30, 150, 70)}
@@ -66,22 +67,22 @@ def coherence_plot(frf: FrfReview, magnitude: Plot) -> Plot:
 
 
 def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> None:
-    """Magnitude (every curve) and coherence of output ``o`` per input ``i``."""
-    base, f = pair_path(frf.outputs[o], frf.inputs[i]), frf.frequency_hz
-    plot = magnitude_plot(frf, o, i)
-    log_axes(rec, f"{base}/magnitude", plot, f"{frf.outputs[o]} / {frf.inputs[i]}")
-    names, colours = [], []
-    for order, (name, h) in enumerate(curves(frf).items()):
+    """Magnitude (every curve) and coherence of output ``o`` per input ``i``: one view,
+    three entities (:func:`hopperid.review.plot2d.log_plot`)."""
+    f = frf.frequency_hz
+    plot, frame, labels, data = magnitude_plot(frf, o, i), Lines(), Labels(), Lines()
+    axes(plot, frame, labels, f"{frf.outputs[o]} / {frf.inputs[i]}")
+    names = []
+    for name, h in curves(frf).items():
         drawn = name == "measured" or bool(responding(frf, h)[o, i])
         if drawn:
-            log_curves(rec, f"{base}/magnitude/{name}", plot, [(f, magnitude_db(h[o, i]))], [COLOURS[name]],
-                       width_pt=WIDTHS[name], draw_order=float(order))
+            draw_curves(plot, data, [(f, magnitude_db(h[o, i]))], COLOURS[name], WIDTHS[name])
         names.append(LABELS[name] + ("" if drawn else ": no modelled response"))
-        colours.append(COLOURS[name])
-    log_legend(rec, f"{base}/magnitude", plot, names, colours)
+    legend(plot, frame, labels, names, [COLOURS[n] for n in curves(frf)])
     coh = coherence_plot(frf, plot)
-    log_axes(rec, f"{base}/coherence", coh)
-    log_curves(rec, f"{base}/coherence/curve", coh, [(f, frf.coherence[o, i])], [COLOURS["coherence"]])
+    axes(coh, frame, labels)
+    draw_curves(coh, data, [(f, frf.coherence[o, i])], COLOURS["coherence"], 1.0)
+    log_plot(rec, pair_path(frf.outputs[o], frf.inputs[i]), frame, labels, data)
 
 
 def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:

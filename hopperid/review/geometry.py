@@ -1,18 +1,22 @@
 """The rig in 3D from the model file, at rest and animated per mode.
 
-Drawn: each body as a box in its own frame (the hopper from its supports' plane up to its
-sensors), the supports as springs from their attachment points down to the ground, the
-rod on its joint (an arm from the hopper to the joint and the slide axis), the sensors with
-their x/y/z axes (red/green/blue, as in the signal plots), the excitation points (magnet,
-hammer; drawn on the hopper) and an axis triad. Colours are the same in every view and mode.
+Drawn: each body as a box (the hopper from its supports' plane up to its sensors), the
+supports as springs from their attachment points down to the ground, the rod on its joint
+(an arm from the hopper to the joint and the slide axis), the sensors with their x/y/z axes
+(red/green/blue, as in the signal plots), the excitation points (magnet, hammer; drawn on
+the hopper) and an axis triad. Colours are the same in every view and mode.
 
-Per mode and label the tree is ``modes/mode_<k>/<label>/``: ``ghost/...`` the undeformed
-rig (static, translucent), ``<body>`` a transform per frame with the body's drawing static
-below it, ``supports`` the springs per frame. Frames are indexed on ``mode_phase`` and also
-on ``time`` (one cycle over the first second), so the view is right on either timeline.
+``geometry/{boxes,lines,points,arrows}`` is the rig at rest; ``modes/rig/...`` the same
+in translucent grey, the ghost every mode view includes. Per mode and label,
+``modes/mode_<k>/<label>/<body>`` holds a transform per frame with the body's drawing
+static in its own frame, and ``.../supports`` the springs per frame. Frames are indexed on
+``mode_phase`` and also on ``time`` (one cycle over the first second), so the views are
+right on either timeline.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import rerun as rr
@@ -27,6 +31,8 @@ AXIS_COLOURS = ((220, 40, 40), (30, 160, 60), (40, 90, 230))
 EXCITATION_COLOUR = (200, 0, 160)
 SUPPORT_DROP_M = 0.08
 SENSOR_AXIS_M = 0.05
+#: The undeformed rig, drawn once and shown in every mode view.
+GHOST_ROOT = "modes/rig"
 
 
 def local_points(transform: np.ndarray, points_m: np.ndarray) -> np.ndarray:
@@ -56,79 +62,98 @@ def arm_points(geometry: Geometry, b: int) -> list[np.ndarray]:
     return strips
 
 
-def _log_sensors(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tuple | None) -> None:
-    for b, body in enumerate(geometry.body_names):
-        on = [s for s, sb in enumerate(geometry.sensor_bodies) if sb == body]
-        if not on:
-            continue
-        rot = geometry.rest_transforms[b, :3, :3]
-        pos = local_points(geometry.rest_transforms[b], geometry.sensor_positions_m[on])
-        rr.log(f"{root}/{slug(body)}/sensors", rr.Points3D(pos, labels=[geometry.sensor_names[s] for s in on],
-                                                           colors=colour or (20, 20, 20), radii=0.008,
-                                                           show_labels=colour is None), static=True, recording=rec)
-        axes = np.concatenate([geometry.sensor_axes[s] @ rot for s in on]) * SENSOR_AXIS_M
-        rr.log(f"{root}/{slug(body)}/sensor_axes", rr.Arrows3D(origins=np.repeat(pos, 3, axis=0), vectors=axes,
-                                                               colors=[colour or c for _ in on for c in AXIS_COLOURS],
-                                                               radii=0.0025), static=True, recording=rec)
+@dataclass(frozen=True)
+class BodyParts:
+    """What is drawn fixed in one body, in the body's frame [m]."""
+
+    box_centre: np.ndarray
+    box_half: np.ndarray
+    points: np.ndarray
+    point_labels: tuple[str, ...]
+    point_colours: tuple[tuple[int, ...], ...]
+    arrow_origins: np.ndarray
+    arrows: np.ndarray
+    arrow_colours: tuple[tuple[int, ...], ...]
+    arms: tuple[np.ndarray, ...]
 
 
-def _log_extras(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tuple | None) -> None:
-    """Arms of jointed bodies and the excitation points, fixed in body 0."""
-    hopper = f"{root}/{slug(geometry.body_names[0])}"
-    rest0 = geometry.rest_transforms[0]
-    arms = [local_points(rest0, s) for b in range(1, len(geometry.body_names)) for s in arm_points(geometry, b)]
-    if arms:
-        rr.log(f"{hopper}/arms", rr.LineStrips3D(arms, colors=colour or ARM_COLOUR, radii=0.004), static=True,
-               recording=rec)
-    if geometry.excitation_names:
-        pts = local_points(rest0, geometry.excitation_points_m)
-        rr.log(f"{hopper}/excitations", rr.Points3D(pts, labels=geometry.excitation_names, radii=0.012,
-                                                    colors=colour or EXCITATION_COLOUR, show_labels=colour is None),
-               static=True, recording=rec)
-        pushes = geometry.excitation_directions @ rest0[:3, :3] * 0.08
-        rr.log(f"{hopper}/excitation_directions", rr.Arrows3D(origins=pts - pushes, vectors=pushes, radii=0.004,
-                                                              colors=colour or EXCITATION_COLOUR),
-               static=True, recording=rec)
+def body_parts(geometry: Geometry, b: int) -> BodyParts:
+    """Box, sensors (points and x/y/z axes), and for body 0 the arms and excitation points."""
+    rest = geometry.rest_transforms[b]
+    rot = rest[:3, :3]
+    on = [s for s, body in enumerate(geometry.sensor_bodies) if body == geometry.body_names[b]]
+    pts = local_points(rest, geometry.sensor_positions_m[on])
+    labels, colours = [geometry.sensor_names[s] for s in on], [(20, 20, 20)] * len(on)
+    origins, arrows = np.repeat(pts, 3, axis=0), np.concatenate([geometry.sensor_axes[s] @ rot for s in on] +
+                                                                 [np.zeros((0, 3))]) * SENSOR_AXIS_M
+    arrow_colours = [c for _ in on for c in AXIS_COLOURS]
+    arms: list[np.ndarray] = []
+    if b == 0:
+        arms = [local_points(rest, a) for j in range(1, len(geometry.body_names)) for a in arm_points(geometry, j)]
+        exc = local_points(rest, geometry.excitation_points_m)
+        push = geometry.excitation_directions @ rot * 0.08
+        pts, origins, arrows = np.vstack([pts, exc]), np.vstack([origins, exc - push]), np.vstack([arrows, push])
+        labels += list(geometry.excitation_names)
+        colours += [EXCITATION_COLOUR] * len(exc)
+        arrow_colours += [EXCITATION_COLOUR] * len(exc)
+    centre = local_points(rest, geometry.box_centre_m[b:b + 1])[0]
+    return BodyParts(centre, geometry.box_half_size_m[b], pts.reshape(-1, 3), tuple(labels), tuple(colours),
+                     origins.reshape(-1, 3), arrows.reshape(-1, 3), tuple(arrow_colours), tuple(arms))
 
 
-def log_bodies(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tuple | None = None) -> None:
-    """Static drawings in each body's frame (boxes, sensors, arms, excitations) and the
-    ground points; ``colour`` draws all of it in one colour, unlabelled (the ghost)."""
-    for b, name in enumerate(geometry.body_names):
-        centre = local_points(geometry.rest_transforms[b], geometry.box_centre_m[b:b + 1])
-        rr.log(f"{root}/{slug(name)}/box", rr.Boxes3D(centers=centre, half_sizes=geometry.box_half_size_m[b:b + 1],
-                                                      colors=colour or BODY_COLOURS[min(b, 2)],
-                                                      labels=None if colour else name, radii=0.002),
-               static=True, recording=rec)
-    _log_sensors(rec, geometry, root, colour)
-    _log_extras(rec, geometry, root, colour)
-    rr.log(f"{root}/ground", rr.Points3D(ground_points(geometry), colors=GROUND_COLOUR, radii=0.012), static=True,
-           recording=rec)
+def _world(transform: np.ndarray, local: np.ndarray) -> np.ndarray:
+    return local.reshape(-1, 3) @ transform[:3, :3].T + transform[:3, 3]
 
 
-def log_triad(rec: rr.RecordingStream, geometry: Geometry, root: str) -> None:
-    """Reference axes x, y, z (red, green, blue) beside the rig's lowest corner."""
-    corner = geometry.box_centre_m[0] - geometry.box_half_size_m[0] - (0.15, 0.0, SUPPORT_DROP_M)
-    rr.log(f"{root}/axes", rr.Arrows3D(origins=np.repeat(corner[None], 3, 0), vectors=np.eye(3) * 0.1,
-                                       colors=AXIS_COLOURS, labels=["x", "y", "z"], radii=0.004, show_labels=True),
+def log_world(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tuple | None = None) -> None:
+    """The rig at rest in the reference frame, static, as four entities (boxes, lines,
+    points, arrows with the axis triad); ``colour`` draws it all in one colour, unlabelled."""
+    parts = [body_parts(geometry, b) for b in range(len(geometry.body_names))]
+    rest = geometry.rest_transforms
+    rr.log(f"{root}/boxes", rr.Boxes3D(centers=[_world(rest[b], p.box_centre) for b, p in enumerate(parts)],
+                                       half_sizes=[p.box_half for p in parts], radii=0.002,
+                                       colors=colour or [BODY_COLOURS[min(b, 2)] for b in range(len(parts))],
+                                       labels=None if colour else list(geometry.body_names)),
            static=True, recording=rec)
+    springs = list(np.stack([geometry.support_points_m, ground_points(geometry)], 1))
+    arms = [_world(rest[0], a) for a in parts[0].arms]
+    rr.log(f"{root}/lines", rr.LineStrips3D(springs + arms, radii=0.004,
+                                            colors=colour or [SUPPORT_COLOUR] * len(springs) + [ARM_COLOUR] * len(arms)),
+           static=True, recording=rec)
+    pts = [_world(rest[b], p.points) for b, p in enumerate(parts)] + [ground_points(geometry)]
+    labels = [t for p in parts for t in p.point_labels] + list(geometry.support_names)
+    colours = [c for p in parts for c in p.point_colours] + [GROUND_COLOUR] * len(geometry.support_names)
+    rr.log(f"{root}/points", rr.Points3D(np.vstack(pts), radii=0.009, colors=colour or colours,
+                                         labels=None if colour else labels), static=True, recording=rec)
+    shown = parts if colour is None else []   # the ghost has the triad only
+    corner = geometry.box_centre_m[0] - geometry.box_half_size_m[0] - (0.15, 0.0, SUPPORT_DROP_M)
+    origins = [_world(rest[b], p.arrow_origins) for b, p in enumerate(shown)] + [np.repeat(corner[None], 3, 0)]
+    vectors = [p.arrows @ rest[b, :3, :3].T for b, p in enumerate(shown)] + [np.eye(3) * 0.1]
+    rr.log(f"{root}/arrows", rr.Arrows3D(origins=np.vstack(origins), vectors=np.vstack(vectors), radii=0.0025,
+                                         colors=[c for p in shown for c in p.arrow_colours] + list(AXIS_COLOURS),
+                                         labels=[""] * sum(len(p.arrows) for p in shown) + ["x", "y", "z"],
+                                         show_labels=True), static=True, recording=rec)
 
 
-def _log_rest_pose(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tuple | None = None) -> None:
-    log_bodies(rec, geometry, root, colour)
-    for b, name in enumerate(geometry.body_names):
-        rest = geometry.rest_transforms[b]
-        rr.log(f"{root}/{slug(name)}", rr.Transform3D(translation=rest[:3, 3], mat3x3=rest[:3, :3]),
-               static=True, recording=rec)
-    rr.log(f"{root}/supports", rr.LineStrips3D(np.stack([geometry.support_points_m, ground_points(geometry)], 1),
-                                               colors=colour or SUPPORT_COLOUR, radii=0.004), static=True,
-           recording=rec)
+def log_body(rec: rr.RecordingStream, geometry: Geometry, root: str, b: int) -> None:
+    """Body ``b`` drawn in its own frame under ``root/<body>`` (the caller logs its transform)."""
+    parts, path = body_parts(geometry, b), f"{root}/{slug(geometry.body_names[b])}"
+    rr.log(path, rr.Boxes3D(centers=[parts.box_centre], half_sizes=[parts.box_half], radii=0.002,
+                            colors=BODY_COLOURS[min(b, 2)]), static=True, recording=rec)
+    if len(parts.points):
+        rr.log(f"{path}/points", rr.Points3D(parts.points, radii=0.009, colors=parts.point_colours,
+                                             labels=parts.point_labels, show_labels=False), static=True, recording=rec)
+        rr.log(f"{path}/arrows", rr.Arrows3D(origins=parts.arrow_origins, vectors=parts.arrows, radii=0.0025,
+                                             colors=parts.arrow_colours), static=True, recording=rec)
+    if parts.arms:
+        rr.log(f"{path}/arms", rr.LineStrips3D(parts.arms, colors=ARM_COLOUR, radii=0.004), static=True,
+               recording=rec)
 
 
 def log_rest(rec: rr.RecordingStream, geometry: Geometry, root: str = "geometry") -> None:
-    """The rig at rest, all static, with the axis triad."""
-    _log_rest_pose(rec, geometry, root)
-    log_triad(rec, geometry, root)
+    """The rig at rest (static) and, under ``modes/rig``, the ghost every mode view shows."""
+    log_world(rec, geometry, root)
+    log_world(rec, geometry, GHOST_ROOT, GHOST_COLOUR)
 
 
 def frame_index(frames: int) -> list[rr.TimeColumn]:
@@ -139,13 +164,11 @@ def frame_index(frames: int) -> list[rr.TimeColumn]:
 
 
 def log_mode(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation, k: int) -> None:
-    """Mode ``k`` of ``shapes``: the ghost, static drawings and one transform per body per frame."""
+    """Mode ``k`` of ``shapes``: each body's drawing and its transform per frame, the springs."""
     root, frames = mode_path(k, shapes.label), shapes.frames
-    _log_rest_pose(rec, geometry, f"{root}/ghost", GHOST_COLOUR)
-    log_bodies(rec, geometry, root)
-    log_triad(rec, geometry, root)
     index = frame_index(frames)
     for b, name in enumerate(geometry.body_names):
+        log_body(rec, geometry, root, b)
         t = shapes.transforms[k, :, b]
         rr.send_columns(f"{root}/{slug(name)}", indexes=index,
                         columns=rr.Transform3D.columns(translation=t[:, :3, 3], mat3x3=t[:, :3, :3]), recording=rec)

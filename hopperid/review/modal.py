@@ -15,7 +15,8 @@ import rerun as rr
 from hopperid.review.frfs import magnitude_db
 from hopperid.review.inputs import FrfReview, ModalReview, StabilizationReview
 from hopperid.review.numbers import plain, with_uncertainty
-from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
+from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
+from hopperid.review.plot2d import curves as draw_curves
 
 STABLE, UNSTABLE, SELECTED, BACKGROUND = (20, 160, 50), (175, 175, 175), (235, 120, 120), (120, 150, 200)
 LABEL_ROWS = 3
@@ -36,15 +37,14 @@ def background(frfs: tuple[FrfReview, ...]) -> tuple[np.ndarray, np.ndarray] | N
     return frf.frequency_hz, magnitude_db(np.abs(frf.measured).sum(axis=(0, 1)))
 
 
-def log_background(rec: rr.RecordingStream, plot: Plot, frfs: tuple[FrfReview, ...]) -> None:
-    """The FRF sum scaled into the plot's lower 90 % of the order axis."""
+def background_curve(plot: Plot, frfs: tuple[FrfReview, ...]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The FRF sum scaled into the lower 90 % of the order axis: (frequency [Hz], order units)."""
     found = background(frfs)
     if found is None:
-        return
+        return None
     f, db = found
     lo, hi = float(np.percentile(db, 1)), float(db.max())
-    y = plot.y_range[0] + (db - lo) / max(hi - lo, 1e-9) * 0.9 * (plot.y_range[1] - plot.y_range[0])
-    log_curves(rec, "stabilization/sum_of_frfs", plot, [(f, y)], [BACKGROUND], width_pt=1.0, draw_order=-2.0)
+    return f, plot.y_range[0] + (db - lo) / max(hi - lo, 1e-9) * 0.9 * (plot.y_range[1] - plot.y_range[0])
 
 
 def _poles(stab: StabilizationReview, want: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -55,26 +55,24 @@ def _poles(stab: StabilizationReview, want: bool) -> tuple[np.ndarray, np.ndarra
 
 def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview, frfs: tuple[FrfReview, ...] = ()) -> None:
     """Poles (stable over unstable), selected modes, legend, axes and the FRF sum behind."""
-    plot = stabilization_plot(stab)
-    log_axes(rec, "stabilization", plot, "stabilization diagram")
-    log_background(rec, plot, frfs)
+    plot, frame, labels, data = stabilization_plot(stab), Lines(), Labels(), Lines()
+    axes(plot, frame, labels, "stabilization diagram")
+    curve = background_curve(plot, frfs)
+    if curve is not None:
+        draw_curves(plot, data, [curve], BACKGROUND, 1.0)
     top = plot.y_range[1]
-    lines = [plot.scene([f, f], [0.0, top]) for f in stab.selected_hz]
-    rr.log("stabilization/selected", rr.LineStrips2D(lines, colors=SELECTED, radii=-0.75, draw_order=-1.0),
-           static=True, recording=rec)
+    data.add([plot.scene([f, f], [0.0, top]) for f in stab.selected_hz], SELECTED, 1.0)
     rows = np.arange(stab.selected_hz.size) % LABEL_ROWS   # staggered, so that close modes do not overlap
     at = plot.scene(stab.selected_hz, np.full(stab.selected_hz.size, top)) - np.column_stack(
         [np.zeros(rows.size), 4.0 + 6.0 * rows])
-    rr.log("stabilization/selected_labels", rr.Points2D(at, labels=[f"{k + 1}: {plain(f)} Hz" for k, f in
-                                                                    enumerate(stab.selected_hz)],
-                                                        colors=(190, 30, 30), radii=-0.01, show_labels=True),
-           static=True, recording=rec)
+    labels.add(at, [f"{k + 1}: {plain(f)} Hz" for k, f in enumerate(stab.selected_hz)], (190, 30, 30))
+    names = ["stable pole", "unstable pole", "selected mode"] + (["sum of |H| (dB, scaled)"] if curve else [])
+    legend(plot, frame, labels, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)], at=(0.02, 0.95))
+    log_plot(rec, "stabilization", frame, labels, data)
     for name, colour, want, radius, order in (("unstable", UNSTABLE, False, 2.0, 1.0), ("stable", STABLE, True, 3.0, 2.0)):
         f, n = _poles(stab, want)
         rr.log(f"stabilization/{name}", rr.Points2D(plot.scene(f, n), colors=colour, radii=-radius,
                                                      draw_order=order), static=True, recording=rec)
-    names = ["stable pole", "unstable pole", "selected mode"] + (["sum of |H| (dB, scaled)"] if frfs else [])
-    log_legend(rec, "stabilization", plot, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)])
 
 
 def _pct(value: float, std: float) -> tuple[str, str]:
@@ -112,23 +110,19 @@ def log_mac(rec: rr.RecordingStream, modal: ModalReview) -> None:
     n_id, n_model = mac.shape
     rr.log("modal/mac/cells", rr.Image(mac_colours(mac)), static=True, recording=rec)
     rows, cols = np.meshgrid(np.arange(n_id), np.arange(n_model), indexing="ij")
-    rr.log("modal/mac/values", rr.Points2D(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5]),
-                                           labels=[f"{v:.2f}" for v in mac.ravel()], radii=-0.01,
-                                           colors=(0, 0, 0), show_labels=True), static=True, recording=rec)
-    ticks = [[c + 0.5, -0.25] for c in range(n_model)] + [[-0.35, r + 0.5] for r in range(n_id)]
-    labels = [f"{c + 1}" for c in range(n_model)] + [f"{r + 1}" for r in range(n_id)]
-    titles = [[n_model / 2, -0.7], [-1.1, n_id / 2], [n_model + 0.75, -0.25]]
-    rr.log("modal/mac/ticks", rr.Points2D(ticks + titles, labels=labels + ["model mode", "identified\nmode", "MAC"],
-                                          radii=-0.01, colors=(40, 40, 40), show_labels=True), static=True,
-           recording=rec)
+    labels = Labels().add(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5]),
+                          [f"{v:.2f}" for v in mac.ravel()], (0, 0, 0))
+    labels.add([[c + 0.5, -0.25] for c in range(n_model)], [f"{c + 1}" for c in range(n_model)], (40, 40, 40))
+    labels.add([[-0.35, r + 0.5] for r in range(n_id)], [f"{r + 1}" for r in range(n_id)], (40, 40, 40))
+    labels.add([[n_model / 2, -0.7], [-1.1, n_id / 2], [n_model + 0.75, -0.25]],
+               ["model mode", "identified\nmode", "MAC"], (20, 20, 20))
+    labels.add([[n_model + 1.3, 0.1], [n_model + 1.3, n_id / 2], [n_model + 1.3, n_id - 0.1]],
+               ["1.0", "0.5", "0.0"], (40, 40, 40))
+    rr.log("modal/mac/labels", rr.Points2D(np.array(labels.points), labels=labels.texts, colors=labels.colours,
+                                           radii=-0.01, show_labels=True), static=True, recording=rec)
     scale = np.linspace(1.0, 0.0, 11)[:, None].repeat(2, axis=1)
     rr.log("modal/mac/scale", rr.Transform3D(translation=[n_model + 0.5, 0.0, 0.0], scale=[0.25, n_id / 11, 1.0]),
-           static=True, recording=rec)
-    rr.log("modal/mac/scale/bar", rr.Image(mac_colours(scale)), static=True, recording=rec)
-    rr.log("modal/mac/scale_labels", rr.Points2D([[n_model + 1.3, 0.1], [n_model + 1.3, n_id / 2],
-                                                  [n_model + 1.3, n_id - 0.1]], labels=["1.0", "0.5", "0.0"],
-                                                 radii=-0.01, colors=(40, 40, 40), show_labels=True),
-           static=True, recording=rec)
+           rr.Image(mac_colours(scale)), static=True, recording=rec)
 
 
 def mac_bounds(modal: ModalReview) -> tuple[tuple[float, float], tuple[float, float]]:

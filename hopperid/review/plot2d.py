@@ -5,17 +5,23 @@ or over the iteration would show empty on the ``time`` timeline. These plots are
 :class:`rerun.LineStrips2D` in a 2D view instead: readable on every timeline. A plot maps
 data ``(x, y)`` into a ``width x height`` box of scene units (y up on screen: the scene's
 y axis points down, so y is negated); line widths and label sizes are in UI points.
+
+One view is three entities whatever it holds (the viewer's load time grows with the
+number of entities): ``<root>/frame`` (grid, box, legend lines), ``<root>/labels`` (every
+text) and ``<root>/data`` (every curve, in drawing order).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import rerun as rr
 
-AXES_COLOUR, GRID_COLOUR = (70, 70, 70), (215, 215, 215)
+AXES_COLOUR, GRID_COLOUR, TEXT_COLOUR = (70, 70, 70), (215, 215, 215), (20, 20, 20)
+#: A curve longer than twice this is drawn as its min/max envelope over this many buckets.
+CURVE_BUCKETS = 600
 
 
 @dataclass(frozen=True)
@@ -47,17 +53,75 @@ class Plot:
 
     def scene(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Scene points (n, 2) of data ``x``, ``y``; y clipped to the plot's range."""
-        y = np.log10(np.maximum(y, 1e-300)) if self.y_log else np.asarray(y, float)
+        y = np.log10(np.maximum(np.asarray(y, float), 1e-300)) if self.y_log else np.asarray(y, float)
         (x0, x1), (y0, y1) = self.x_range, self.y_range
         sx = (np.asarray(x, float) - x0) / (x1 - x0) * self.width
         sy = (np.clip(y, y0, y1) - y0) / (y1 - y0) * self.height
         return np.column_stack([self.origin[0] + sx, self.origin[1] - sy])
+
+    def data(self, scene: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Data ``(x, y)`` of scene points (the inverse of :meth:`scene` inside the range)."""
+        (x0, x1), (y0, y1) = self.x_range, self.y_range
+        x = x0 + (scene[:, 0] - self.origin[0]) / self.width * (x1 - x0)
+        y = y0 + (self.origin[1] - scene[:, 1]) / self.height * (y1 - y0)
+        return x, (10 ** y if self.y_log else y)
 
     def bounds(self, pad: float = 0.16) -> tuple[tuple[float, float], tuple[float, float]]:
         """Scene x and y ranges that hold the box, its tick labels and titles."""
         x, y = self.origin
         return ((x - pad * 1.3 * self.width, x + (1 + pad * 0.4) * self.width),
                 (y - (1 + pad) * self.height, y + pad * self.height))
+
+
+@dataclass
+class Lines:
+    """Strips with a colour and a width [UI points] each."""
+
+    strips: list[np.ndarray] = field(default_factory=list)
+    colours: list[tuple[int, ...]] = field(default_factory=list)
+    widths: list[float] = field(default_factory=list)
+
+    def add(self, strips: Sequence[np.ndarray], colour: tuple[int, ...], width: float) -> Lines:
+        self.strips += [np.asarray(s, float) for s in strips]
+        self.colours += [colour] * len(strips)
+        self.widths += [width] * len(strips)
+        return self
+
+
+@dataclass
+class Labels:
+    """Texts at scene points, each with a colour."""
+
+    points: list[np.ndarray] = field(default_factory=list)
+    texts: list[str] = field(default_factory=list)
+    colours: list[tuple[int, ...]] = field(default_factory=list)
+
+    def add(self, points: np.ndarray, texts: Sequence[str], colour: tuple[int, ...] | Sequence) -> Labels:
+        points = np.asarray(points, float).reshape(-1, 2)
+        self.points += list(points)
+        self.texts += list(texts)
+        self.colours += list(colour) if isinstance(colour, list) else [colour] * len(points)
+        return self
+
+
+def envelope_index(values: np.ndarray, buckets: int) -> np.ndarray:
+    """Sample indices of the min/max envelope: per bucket of consecutive samples its argmin
+    and argmax, in time order, with the first and last sample (every index when there are
+    at most ``2 * buckets``). Non-finite samples are never chosen over finite ones."""
+    n = values.size
+    if n <= 2 * buckets:
+        return np.arange(n)
+    width = -(-n // buckets)
+    rows = -(-n // width)
+    padded = np.full(rows * width, np.nan)
+    padded[:n] = values
+    padded = padded.reshape(rows, width)
+    finite = np.isfinite(padded)
+    lo = np.argmin(np.where(finite, padded, np.inf), axis=1)
+    hi = np.argmax(np.where(finite, padded, -np.inf), axis=1)
+    starts = np.arange(rows) * width
+    picked = np.concatenate([starts + lo, starts + hi, [0, n - 1]])
+    return np.unique(picked[picked < n])
 
 
 def nice_ticks(lo: float, hi: float, count: int = 6) -> np.ndarray:
@@ -68,66 +132,58 @@ def nice_ticks(lo: float, hi: float, count: int = 6) -> np.ndarray:
     return np.arange(np.ceil(lo / step) * step, hi + 1e-9 * step, step)
 
 
-def _tick_label(v: float, log: bool) -> str:
-    return f"{10 ** v:.0e}" if log else f"{v:g}"
-
-
-def _ticks(plot: Plot) -> tuple[np.ndarray, np.ndarray]:
-    xt = nice_ticks(*plot.x_range)
-    yt = np.arange(np.ceil(plot.y_range[0]), np.floor(plot.y_range[1]) + 1) if plot.y_log else nice_ticks(*plot.y_range)
-    return xt, yt
-
-
-def log_axes(rec: rr.RecordingStream, root: str, plot: Plot, title: str = "") -> None:
-    """Box, grid, tick labels and axis titles of ``plot`` under ``root/axes``."""
+def axes(plot: Plot, frame: Lines, labels: Labels, title: str = "") -> None:
+    """Add the box, grid, tick labels and axis titles of ``plot``."""
     (x0, x1), (y0, y1) = plot.x_range, plot.y_range
-    xt, yt = _ticks(plot)
-    y_data = (lambda v: 10 ** v) if plot.y_log else (lambda v: v)
-    grid = [plot.scene([x, x], [y_data(y0), y_data(y1)]) for x in xt]
-    grid += [plot.scene([x0, x1], [y_data(y), y_data(y)]) for y in yt]
-    box = plot.scene([x0, x1, x1, x0, x0], [y_data(v) for v in (y0, y0, y1, y1, y0)])
-    rr.log(f"{root}/axes/grid", rr.LineStrips2D(grid, colors=GRID_COLOUR, radii=-0.5, draw_order=-10.0),
-           static=True, recording=rec)
-    rr.log(f"{root}/axes/box", rr.LineStrips2D([box], colors=AXES_COLOUR, radii=-0.75, draw_order=-5.0),
-           static=True, recording=rec)
+    xt = nice_ticks(x0, x1)
+    yt = np.arange(np.ceil(y0), np.floor(y1) + 1) if plot.y_log else nice_ticks(y0, y1)
+    to_data = (lambda v: 10.0 ** np.asarray(v)) if plot.y_log else (lambda v: np.asarray(v))
+    lo, hi = to_data(y0), to_data(y1)
+    frame.add([plot.scene([x, x], [lo, hi]) for x in xt] + [plot.scene([x0, x1], to_data([y, y])) for y in yt],
+              GRID_COLOUR, 0.5)
+    frame.add([plot.scene([x0, x1, x1, x0, x0], [lo, lo, hi, hi, lo])], AXES_COLOUR, 1.0)
     dx, dy = 0.035 * plot.width, 0.05 * plot.height
-    at = np.vstack([plot.scene(xt, np.full(xt.size, y_data(y0))) + (0, dy),
-                    plot.scene(np.full(yt.size, x0), [y_data(v) for v in yt]) - (dx * 1.6, 0)])
-    labels = [_tick_label(v, False) for v in xt] + [_tick_label(v, plot.y_log) for v in yt]
-    rr.log(f"{root}/axes/ticks", rr.Points2D(at, labels=labels, colors=AXES_COLOUR, radii=-0.01, show_labels=True),
-           static=True, recording=rec)
+    labels.add(plot.scene(xt, np.full(xt.size, lo)) + (0, dy), [f"{v:g}" for v in xt], AXES_COLOUR)
+    labels.add(plot.scene(np.full(yt.size, x0), to_data(yt)) - (dx * 1.6, 0),
+               [f"{10 ** v:.0e}" if plot.y_log else f"{v:g}" for v in yt], AXES_COLOUR)
     ox, oy = plot.origin
-    titles = np.array([[ox + plot.width / 2, oy + 2.6 * dy], [ox - 0.2 * plot.width, oy - plot.height / 2],
-                       [ox + plot.width / 2, oy - plot.height - 1.2 * dy]])
-    names = [plot.x_label, plot.y_label, title]
-    keep = [k for k, n in enumerate(names) if n]
-    rr.log(f"{root}/axes/titles", rr.Points2D(titles[keep], labels=[names[k] for k in keep], colors=(20, 20, 20),
-                                              radii=-0.01, show_labels=True), static=True, recording=rec)
+    titles = [((ox + plot.width / 2, oy + 2.6 * dy), plot.x_label), ((ox - 0.21 * plot.width, oy - plot.height / 2),
+                                                                     plot.y_label),
+              ((ox + plot.width / 2, oy - plot.height - 1.3 * dy), title)]
+    for at, text in titles:
+        if text:
+            labels.add(np.array(at), [text], TEXT_COLOUR)
 
 
-def log_curves(rec: rr.RecordingStream, path: str, plot: Plot, curves: Sequence[tuple[np.ndarray, np.ndarray]],
-               colours: Sequence[tuple[int, ...]], width_pt: float = 1.0, draw_order: float = 0.0) -> None:
-    """Curves ``(x, y)`` as line strips; non-finite values break a line."""
-    strips, cols = [], []
-    for (x, y), colour in zip(curves, colours):
+def curves(plot: Plot, data: Lines, xy: Sequence[tuple[np.ndarray, np.ndarray]], colour: tuple[int, ...],
+           width: float = 1.0) -> None:
+    """Add curves ``(x, y)``; non-finite values break a line."""
+    for x, y in xy:
+        keep = envelope_index(np.asarray(y, float), CURVE_BUCKETS)   # no more than the screen shows
+        x, y = np.asarray(x, float)[keep], np.asarray(y, float)[keep]
         pts = plot.scene(x, y)
         ok = np.isfinite(np.asarray(y, float)) & np.isfinite(np.asarray(x, float))
-        for run in np.split(np.arange(ok.size), np.flatnonzero(np.diff(ok.astype(int))) + 1):
-            if run.size > 1 and ok[run[0]]:
-                strips.append(pts[run])
-                cols.append(colour)
-    rr.log(path, rr.LineStrips2D(strips, colors=cols, radii=-width_pt / 2, draw_order=draw_order), static=True,
-           recording=rec)
+        runs = np.split(np.arange(ok.size), np.flatnonzero(np.diff(ok.astype(int))) + 1)
+        data.add([pts[r] for r in runs if r.size > 1 and ok[r[0]]], colour, width)
 
 
-def log_legend(rec: rr.RecordingStream, root: str, plot: Plot, names: Sequence[str],
-               colours: Sequence[tuple[int, ...]]) -> None:
-    """A legend: a short line per name, top right inside the box."""
+def legend(plot: Plot, frame: Lines, labels: Labels, names: Sequence[str], colours: Sequence[tuple[int, ...]],
+           at: tuple[float, float] = (0.66, 0.93)) -> None:
+    """Add a legend: a short line per name, from ``at`` (fractions of the box) downwards."""
     ox, oy = plot.origin
-    x0, x1 = ox + 0.70 * plot.width, ox + 0.76 * plot.width
-    ys = [oy - plot.height * (0.94 - 0.075 * k) for k in range(len(names))]
-    rr.log(f"{root}/legend/lines", rr.LineStrips2D([[[x0, y], [x1, y]] for y in ys], colors=list(colours),
-                                                   radii=-1.5, draw_order=20.0), static=True, recording=rec)
-    rr.log(f"{root}/legend/names", rr.Points2D([[x1 + 0.01 * plot.width, y] for y in ys], labels=list(names),
-                                               colors=list(colours), radii=-0.01, show_labels=True, draw_order=20.0),
+    x0, x1 = ox + at[0] * plot.width, ox + (at[0] + 0.05) * plot.width
+    for k, (name, colour) in enumerate(zip(names, colours)):
+        y = oy - plot.height * (at[1] - 0.07 * k)
+        frame.add([np.array([[x0, y], [x1, y]])], colour, 2.5)
+        labels.add(np.array([x1 + 0.01 * plot.width, y]), [name], colour)
+
+
+def log_plot(rec: rr.RecordingStream, root: str, frame: Lines, labels: Labels, data: Lines) -> None:
+    """The three entities of one plot view (static)."""
+    rr.log(f"{root}/frame", rr.LineStrips2D(frame.strips, colors=frame.colours, radii=[-w / 2 for w in frame.widths],
+                                            draw_order=-10.0), static=True, recording=rec)
+    rr.log(f"{root}/data", rr.LineStrips2D(data.strips, colors=data.colours, radii=[-w / 2 for w in data.widths],
+                                           draw_order=0.0), static=True, recording=rec)
+    rr.log(f"{root}/labels", rr.Points2D(np.array(labels.points).reshape(-1, 2), labels=labels.texts,
+                                         colors=labels.colours, radii=-0.01, show_labels=True, draw_order=20.0),
            static=True, recording=rec)

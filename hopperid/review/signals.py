@@ -19,37 +19,18 @@ import rerun as rr
 from hopperid.review.inputs import StreamTrace
 from hopperid.review.numbers import plain
 from hopperid.review.paths import TIME, channel_path, split_channel, stream_path
+from hopperid.review.plot2d import envelope_index
 
 CLIP_COLOUR = (230, 40, 40)
 GAP_COLOUR = (255, 160, 0)
 AXIS_COLOURS = {"x": (220, 40, 40), "y": (30, 160, 60), "z": (40, 90, 230)}
 OTHER_COLOURS = ((120, 60, 170), (20, 20, 20), (150, 110, 0))
-BUCKETS = 4000
+BUCKETS = 1000
 
 
 def time_index(time_s: np.ndarray) -> rr.TimeColumn:
     """The ``time`` index of samples at ``time_s`` [s], rounded to whole ns (rerun truncates floats)."""
     return rr.TimeColumn(TIME, duration=np.rint(np.asarray(time_s) * 1e9).astype("timedelta64[ns]"))
-
-
-def envelope_index(values: np.ndarray, buckets: int = BUCKETS) -> np.ndarray:
-    """Sample indices of the min/max envelope: per bucket of consecutive samples its argmin
-    and argmax, in time order, with the first and last sample (every index when there are
-    at most ``2 * buckets``). Non-finite samples are never chosen over finite ones."""
-    n = values.size
-    if n <= 2 * buckets:
-        return np.arange(n)
-    width = -(-n // buckets)
-    rows = -(-n // width)
-    padded = np.full(rows * width, np.nan)
-    padded[:n] = values
-    padded = padded.reshape(rows, width)
-    finite = np.isfinite(padded)
-    lo = np.argmin(np.where(finite, padded, np.inf), axis=1)
-    hi = np.argmax(np.where(finite, padded, -np.inf), axis=1)
-    starts = np.arange(rows) * width
-    picked = np.concatenate([starts + lo, starts + hi, [0, n - 1]])
-    return np.unique(picked[picked < n])
 
 
 def dynamic_offset(values: np.ndarray) -> float:
@@ -80,7 +61,7 @@ def log_channel(rec: rr.RecordingStream, trace: StreamTrace, c: int) -> None:
     offset = dynamic_offset(values)
     rr.log(path, rr.SeriesLines(names=series_name(trace, c, offset), colors=channel_colour(trace.channels[c], c),
                                 aggregation_policy=rr.components.AggregationPolicy.MinMax), static=True, recording=rec)
-    keep = envelope_index(values)
+    keep = envelope_index(values, BUCKETS)
     rr.send_columns(path, indexes=[time_index(trace.time_s[keep])],
                     columns=rr.Scalars.columns(scalars=values[keep] - offset), recording=rec)
     clipped = trace.clipped_index[c]

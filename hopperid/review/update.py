@@ -8,12 +8,15 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot
+from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, output_order
 from hopperid.review.inputs import FrfReview, UpdateHistory
 from hopperid.review.numbers import plain, with_uncertainty
 from hopperid.review.paths import pair_path
-from hopperid.review.plot2d import Plot, log_axes, log_curves, log_legend
+from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
+from hopperid.review.plot2d import curves as draw_curves
 
+#: Outputs per test whose model FRF is drawn at every iteration (largest responses).
+CONVERGING_OUTPUTS = 3
 #: Distinct line colours (Okabe-Ito, then tab10) for the parameters.
 PALETTE = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (213, 94, 0),
            (120, 120, 120), (240, 228, 66), (148, 103, 189), (140, 86, 75))
@@ -58,17 +61,18 @@ def ratio_plot(update: UpdateHistory) -> Plot:
 def log_history(rec: rr.RecordingStream, update: UpdateHistory) -> None:
     """Cost and parameter ratios as lines over the iteration, and the table."""
     k = np.arange(update.iterations, dtype=np.float64)
-    cost = cost_plot(update)
-    log_axes(rec, "update/cost", cost, "cost vs iteration (log axis)")
-    log_curves(rec, "update/cost/line", cost, [(k, update.cost)], [(200, 40, 40)], width_pt=2.0)
-    ratio = ratio_plot(update)
-    log_axes(rec, "update/parameters", ratio, "parameter / initial vs iteration")
+    cost, frame, labels, data = cost_plot(update), Lines(), Labels(), Lines()
+    axes(cost, frame, labels, "cost vs iteration (log axis)")
+    draw_curves(cost, data, [(k, update.cost)], (200, 40, 40), 2.0)
+    log_plot(rec, "update/cost", frame, labels, data)
+    ratio, frame, labels, data = ratio_plot(update), Lines(), Labels(), Lines()
+    axes(ratio, frame, labels, "parameter / initial vs iteration")
     initial = np.where(update.parameters[0] != 0, update.parameters[0], 1.0)
     colours = [PALETTE[p % len(PALETTE)] for p in range(len(update.parameter_names))]
-    log_curves(rec, "update/parameters/lines", ratio, [(k, update.parameters[:, p] / initial[p])
-                                                       for p in range(len(update.parameter_names))],
-               colours, width_pt=2.0)
-    log_legend(rec, "update/parameters", ratio, update.parameter_names, colours)
+    for p, colour in enumerate(colours):
+        draw_curves(ratio, data, [(k, update.parameters[:, p] / initial[p])], colour, 2.0)
+    legend(ratio, frame, labels, update.parameter_names, colours, at=(0.62, 0.95))
+    log_plot(rec, "update/parameters", frame, labels, data)
     rr.log("update/table", rr.TextDocument(parameter_table(update), media_type="text/markdown"), static=True,
            recording=rec)
 
@@ -81,20 +85,21 @@ def iteration_colour(it: int, iterations: int) -> tuple[int, int, int]:
 
 
 def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview, model_frf: np.ndarray) -> None:
-    """Per pair: the measured magnitude and the model's at every iteration (grey to orange)."""
+    """For the ``CONVERGING_OUTPUTS`` largest responses: the measured magnitude and the
+    model's at every iteration (grey to orange)."""
     f = frf.frequency_hz
-    for o, out in enumerate(frf.outputs):
+    colours = [iteration_colour(it, update.iterations) for it in range(update.iterations)]
+    for o in output_order(frf)[:CONVERGING_OUTPUTS]:
+        out = frf.outputs[o]
         for i, inp in enumerate(frf.inputs):
-            base = f"update/frf/{pair_path(out, inp).removeprefix('frf/')}"
-            plot = magnitude_plot(frf, o, i)
-            log_axes(rec, base, plot, f"{out} / {inp}: model at each iteration")
-            colours = [iteration_colour(it, update.iterations) for it in range(update.iterations)]
-            log_curves(rec, f"{base}/model", plot, [(f, magnitude_db(model_frf[it, o, i]))
-                                                    for it in range(update.iterations)], colours, width_pt=1.2)
-            log_curves(rec, f"{base}/measured", plot, [(f, magnitude_db(frf.measured[o, i]))],
-                       [COLOURS["measured"]], width_pt=1.5, draw_order=5.0)
-            log_legend(rec, base, plot, ["measured", "initial model", f"iteration {update.iterations - 1}"],
-                       [COLOURS["measured"], colours[0], colours[-1]])
+            plot, frame, labels, data = magnitude_plot(frf, o, i), Lines(), Labels(), Lines()
+            axes(plot, frame, labels, f"{out} / {inp}: model at each iteration")
+            for it, colour in enumerate(colours):
+                draw_curves(plot, data, [(f, magnitude_db(model_frf[it, o, i]))], colour, 1.2)
+            draw_curves(plot, data, [(f, magnitude_db(frf.measured[o, i]))], COLOURS["measured"], 1.5)
+            legend(plot, frame, labels, ["measured", "initial model", f"iteration {update.iterations - 1}"],
+                   [COLOURS["measured"], colours[0], colours[-1]])
+            log_plot(rec, f"update/frf/{pair_path(out, inp).removeprefix('frf/')}", frame, labels, data)
 
 
 def log_update(rec: rr.RecordingStream, update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> None:

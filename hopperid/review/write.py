@@ -45,21 +45,27 @@ def overview_text(inputs: ReviewInputs) -> str:
 
 
 def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
-    """Log every part of ``inputs`` present to ``rec``: the summary first (overview, modal
-    table, MAC, rig), then FRFs, stabilization, update and mode animations, the signals last."""
+    """Log every part of ``inputs`` present to ``rec``, in the order the viewer should get
+    them: the summary (overview, modal table, MAC, rig), then FRFs, stabilization and
+    update, then the mode animations, the signals last. ``rr.log`` goes through rerun's
+    batcher while ``send_columns`` goes straight to the file, so each part is flushed
+    before the next."""
     rr.log("overview", rr.TextDocument(overview_text(inputs), media_type="text/markdown"), static=True, recording=rec)
     if inputs.modal is not None:
         log_modal(rec, inputs.modal)
     if inputs.geometry is not None:
         log_rest(rec, inputs.geometry)
+    rec.flush()
     for frf in inputs.frfs:
         log_frfs(rec, frf)
     if inputs.stabilization is not None:
         log_stabilization(rec, inputs.stabilization, inputs.frfs)
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
+    rec.flush()
     for shapes in inputs.shapes:
         log_shapes(rec, inputs.geometry, shapes)
+    rec.flush()
     for trace in inputs.streams:
         log_stream(rec, trace)
 

@@ -16,7 +16,8 @@ const context = await chromium.launchPersistentContext(userDataDir, {
   headless: true,
   viewport: { width: Number(width), height: Number(height) },
   args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-         "--disable-background-networking", "--disable-component-update", "--no-first-run"],
+         "--disable-background-networking", "--disable-component-update", "--no-first-run",
+         "--disable-breakpad", "--disable-crash-reporter"],
 });
 await context.route("**/*", (route) => {
   const host = new URL(route.request().url()).hostname;

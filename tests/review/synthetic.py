@@ -16,6 +16,8 @@ from hopperid.review.inputs import FrfReview, ModalReview, ReviewInputs, Stabili
 MODEL_FILE = Path(__file__).resolve().parents[2] / "data" / "models" / "scaled_hopper.toml"
 SENSORS = {"s1": (0.15, 0.25, 0.17), "s2": (-0.15, 0.25, 0.17), "s3": (0.15, -0.25, 0.17)}
 PARAMETER = "support.c_z"
+FORCE_N = 0.51
+AXES = {"s1": ("x", "y", "z"), "s2": ("x", "y", "z"), "s3": ("z", "y", "-x")}
 
 
 def streams(seed: int = 0, samples: int = 2000, rate_hz: float = 1000.0) -> tuple[StreamTrace, ...]:
@@ -30,9 +32,16 @@ def streams(seed: int = 0, samples: int = 2000, rate_hz: float = 1000.0) -> tupl
                       channels=tuple(f"linear_acceleration.{a}" for a in "xyz"), units=("m/s^2",) * 3,
                       values=acc[:, keep], gap_index=[500], gap_missing=[20],
                       clipped_index=(np.flatnonzero(np.abs(acc[0, keep]) >= 0.9), [], []))
-    force = StreamTrace(log="test", topic="/rig/force", time_s=t, channels=("wrench.force.x",), units=("N",),
-                        values=50 * np.sin(2 * np.pi * 8 * t)[None], gap_index=[], gap_missing=[], clipped_index=([],))
-    return imu, force
+    return imu, chirp_force()
+
+
+def chirp_force(duration_s: float = 60.0, rate_hz: float = 2000.0, amplitude_n: float = FORCE_N) -> StreamTrace:
+    """A constant-amplitude linear chirp 2 -> 45 Hz: many samples per screen pixel, so an
+    averaging plot would draw it decaying."""
+    t = np.arange(int(duration_s * rate_hz)) / rate_hz
+    phase = 2 * np.pi * (2.0 * t + 0.5 * (43.0 / duration_s) * t ** 2)
+    return StreamTrace(log="test", topic="/rig/force", time_s=t, channels=("wrench.force.x",), units=("N",),
+                       values=amplitude_n * np.sin(phase)[None], gap_index=[], gap_missing=[], clipped_index=([],))
 
 
 def review(seed: int = 0, iterations: int = 4) -> ReviewInputs:
@@ -63,12 +72,16 @@ def review(seed: int = 0, iterations: int = 4) -> ReviewInputs:
     mac_m = mac(measured_shapes, modes.shapes)
     modal = ModalReview(frequency_hz=fr[:5] * 1.01, damping_ratio=modes.damping_ratio[:5], frequency_std_hz=np.full(5, 0.01),
                         damping_std=np.full(5, np.nan), mpc=np.full(5, 0.98), model_mode=np.arange(5), mac=mac_m,
-                        model_frequency_hz=fr)
-    geometry = model_geometry(model, tuple(SENSORS), np.array(list(SENSORS.values())))
-    anims = (shape_animation(model, geometry, "model", fr, modes.shapes, modes.coordinates, frames=12),
-             shape_animation(model, geometry, "measured", fr[:5] * 1.01, measured_shapes, modes.coordinates, frames=12))
+                        model_frequency_hz=fr, model_damping_ratio=modes.damping_ratio)
+    geometry = model_geometry(model, tuple(SENSORS), np.array(list(SENSORS.values())),
+                              sensor_axes=[AXES[s] for s in SENSORS], excitations=[("hammer", (0.1, 0.2, 0.3), ())])
+    anims = (shape_animation(model, geometry, "model", fr, modes.shapes, modes.coordinates, frames=12,
+                             damping_ratio=modes.damping_ratio),
+             shape_animation(model, geometry, "measured", fr[:5] * 1.01, measured_shapes, modes.coordinates, frames=12,
+                             damping_ratio=modes.damping_ratio[:5]))
     update = UpdateHistory(parameter_names=(PARAMETER,), parameters=np.array(history)[:, None],
-                           cost=np.geomspace(1.0, 1e-3, iterations), model_frf=(h_hist,))
+                           cost=np.geomspace(1.0, 1e-3, iterations), model_frf=(h_hist,), parameter_units=("N/m",),
+                           parameter_std=np.array([12.0]))
     frf_review = FrfReview(frequency_hz=f, measured=measured, coherence=coherence, outputs=names, inputs=("magnet",),
                            unit="m/(N s^2)", model_initial=h_hist[0], model_updated=h_hist[-1])
     return ReviewInputs(title="synthetic review", streams=streams(seed), frfs=(frf_review,), stabilization=stab,

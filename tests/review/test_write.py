@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+import rerun as rr
 
 from hopperid.errors import SignalError
-from hopperid.review import FrfReview, ReviewInputs, StreamTrace, write_review
-from hopperid.review.frfs import magnitude_db, phase_deg
+from hopperid.review import FrfReview, ReviewInputs, StreamTrace, load_inputs, save_inputs, write_review
+from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, responding
+from hopperid.review.modal import SELECTED, stabilization_plot
 from hopperid.review.paths import FRF_CURVES, channel_path, mode_path, pair_path, slug, stream_path
+from hopperid.review.plot2d import envelope_index
+from hopperid.review.signals import dynamic_offset
+from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
 from tests.review.readback import column, index, read_entities, tensor
 from tests.review.synthetic import review
 
@@ -20,13 +27,43 @@ def written(tmp_path_factory):
     return inputs, read_entities(path)
 
 
-def test_every_channel_is_one_series_on_the_time_timeline(written):
+def test_every_channel_is_its_min_max_envelope_on_the_time_timeline(written):
     inputs, ents = written
     for trace in inputs.streams:
         for c, ch in enumerate(trace.channels):
             b = ents[channel_path(trace.log, trace.topic, ch)]
-            np.testing.assert_array_equal(index(b, "time"), np.rint(trace.time_s * 1e9).astype(np.int64))
-            np.testing.assert_array_equal(np.concatenate(column(b, "Scalars:scalars")), trace.values[c])
+            t = index(b, "time")
+            v = np.concatenate(column(b, "Scalars:scalars")) + dynamic_offset(trace.values[c])
+            keep = np.searchsorted(np.rint(trace.time_s * 1e9).astype(np.int64), t)
+            np.testing.assert_allclose(v, trace.values[c, keep], atol=1e-9)   # every point drawn is a sample
+            assert v.max() == pytest.approx(trace.values[c].max()) and v.min() == pytest.approx(trace.values[c].min())
+
+
+def test_envelope_keeps_every_bucket_extreme():
+    rng = np.random.default_rng(0)
+    x = np.sin(np.linspace(0, 400 * np.pi, 50_000)) * np.linspace(1, 2, 50_000) + 0.01 * rng.standard_normal(50_000)
+    keep = envelope_index(x, 500)
+    assert keep.size <= 1002 and np.all(np.diff(keep) > 0)
+    for bucket in np.array_split(np.arange(x.size), 500)[::37]:   # linspace edges ~ array_split
+        inside = keep[(keep >= bucket[0]) & (keep <= bucket[-1])]
+        assert x[inside].max() >= x[bucket].max() - 1e-12 or x[inside].min() <= x[bucket].min() + 1e-12
+    assert x[keep].max() == x.max() and x[keep].min() == x.min()
+    np.testing.assert_array_equal(envelope_index(x[:900], 500), np.arange(900))
+
+
+def test_gravity_is_removed_and_named_colours_differ(written):
+    inputs, ents = written
+    imu = inputs.streams[0]
+    z = ents[channel_path(imu.log, imu.topic, imu.channels[2])]
+    name = column(z, "SeriesLines:names")[0][0]
+    assert "9.8" in name and "mean" in name
+    assert abs(np.mean(np.concatenate(column(z, "Scalars:scalars")))) < 0.05
+    x = ents[channel_path(imu.log, imu.topic, imu.channels[0])]
+    assert "mean" not in column(x, "SeriesLines:names")[0][0]
+    colours = {column(ents[channel_path(imu.log, imu.topic, ch)], "SeriesLines:colors")[0][0] for ch in imu.channels}
+    assert len(colours) == 3
+    policy = column(x, "SeriesLines:aggregation_policy")[0][0]
+    assert policy == int(rr.components.AggregationPolicy.MinMax.value)
 
 
 def test_gaps_and_clipping_are_marked_where_they_are(written):
@@ -43,21 +80,45 @@ def test_gaps_and_clipping_are_marked_where_they_are(written):
     assert not any(k.startswith(stream_path(force.log, force.topic) + "/events") for k in ents)
 
 
-def test_one_frf_per_channel_and_excitation_with_every_curve(written):
+def curves_of(ents: dict, path: str) -> list[tuple[np.ndarray, int]]:
+    """(scene points, colour) of every strip of a plot's data entity."""
+    strips = column(ents[f"{path}/data"], "LineStrips2D:strips")[0]
+    colours = column(ents[f"{path}/data"], "LineStrips2D:colors")[0]
+    return [(np.array(s), c) for s, c in zip(strips, colours)]
+
+
+def rgba(colour: tuple[int, ...]) -> int:
+    r, g, b = colour[:3]
+    return (r << 24) | (g << 16) | (b << 8) | 0xFF
+
+
+def test_one_frf_line_plot_per_channel_and_excitation_with_every_curve(written):
     inputs, ents = written
     frf = inputs.frfs[0]
     pairs = {k.split("/")[1] + "/" + k.split("/")[2] for k in ents if k.startswith("frf/")}
     assert len(pairs) == len(frf.outputs) * len(frf.inputs)
     for o, out in enumerate(frf.outputs):
-        base = pair_path(out, frf.inputs[0])
+        plot = magnitude_plot(frf, o, 0)
+        drawn = curves_of(ents, pair_path(out, frf.inputs[0]))
         for name, h in zip(FRF_CURVES, (frf.measured, frf.model_initial, frf.model_updated)):
-            bar = column(ents[f"{base}/magnitude/{name}"], "BarChart:values")
-            np.testing.assert_allclose(tensor(bar[0]), magnitude_db(h[o, 0]))
-            np.testing.assert_allclose(tensor(column(ents[f"{base}/phase/{name}"], "BarChart:values")[0]),
-                                       phase_deg(h[o, 0]))
-        x = tensor(column(ents[f"{base}/magnitude/measured"], "BarChart:abscissa")[0])
-        np.testing.assert_array_equal(x, frf.frequency_hz)   # the axis is the frequency in Hz
-        np.testing.assert_allclose(tensor(column(ents[f"{base}/coherence"], "BarChart:values")[0]), frf.coherence[o, 0])
+            found = [p for p, c in drawn if c == rgba(COLOURS[name])]
+            if name != "measured" and not responding(frf, h)[o, 0]:
+                assert not found      # no model curve where the model has no response
+                continue
+            pts, = found
+            f, db = plot.data(pts)
+            want = np.clip(magnitude_db(h[o, 0]), *plot.y_range)
+            np.testing.assert_allclose(db, np.interp(f, frf.frequency_hz, want), atol=1e-3)   # dB over Hz
+            assert f[0] == pytest.approx(frf.frequency_hz[0]) and f[-1] == pytest.approx(frf.frequency_hz[-1])
+
+
+def test_frf_of_an_unexcited_channel_has_no_model_curve():
+    base = review(seed=1)
+    frf = base.frfs[0]
+    model = frf.model_updated.copy()
+    model[1] = 1e-12 * model[1]      # the model does not excite output 1
+    frf = dataclasses.replace(frf, model_updated=model, model_initial=None)
+    assert not responding(frf, model)[1, 0] and responding(frf, model)[0, 0]
 
 
 def test_one_animation_per_mode_and_shape_set(written):
@@ -86,25 +147,31 @@ def test_animations_move_the_hopper_by_the_shape(written):
                                atol=1e-12)
 
 
-def test_one_step_per_update_iteration(written):
+def test_update_lines_log_cost_and_table(written):
     inputs, ents = written
     update, frf = inputs.update, inputs.frfs[0]
-    rows = ents[f"update/frf/{pair_path(frf.outputs[2], frf.inputs[0]).removeprefix('frf/')}/model"]
-    np.testing.assert_array_equal(index(rows, "iteration"), np.arange(update.iterations))
-    for it, bar in enumerate(column(rows, "BarChart:values")):
-        np.testing.assert_allclose(tensor(bar), magnitude_db(update.model_frf[0][it, 2, 0]))
-    np.testing.assert_allclose(tensor(column(ents["update/cost"], "BarChart:values")[0]), update.cost)
-    rel = tensor(column(ents[f"update/parameters/{slug(update.parameter_names[0])}"], "BarChart:values")[0])
-    np.testing.assert_allclose(rel, update.parameters[:, 0] / update.parameters[0, 0])
-    assert rel[-1] == pytest.approx(1 / 0.7)
+    (pts, _), = curves_of(ents, "update/cost")
+    k, cost = cost_plot(update).data(pts)
+    np.testing.assert_allclose(k, np.arange(update.iterations))
+    np.testing.assert_allclose(cost, update.cost, rtol=1e-5)      # log axis: read back through 10**y
+    (ratio_pts, _), = curves_of(ents, "update/parameters")
+    np.testing.assert_allclose(ratio_plot(update).data(ratio_pts)[1], update.parameters[:, 0] / update.parameters[0, 0],
+                               rtol=1e-5)
+    table = column(ents["update/table"], "TextDocument:text")[0][0]
+    assert "| support.c_z | N/m |" in table and "+42.86" in table     # 0.7 k -> k: +42.86 %
+    converging = [k for k in ents if k.startswith("update/frf/") and k.endswith("/data")]
+    assert len(converging) == min(CONVERGING_OUTPUTS, len(frf.outputs)) * len(frf.inputs)
+    assert len(curves_of(ents, converging[0].removesuffix("/data"))) == update.iterations + 1
 
 
 def test_modal_table_and_mac(written):
     inputs, ents = written
-    np.testing.assert_allclose(tensor(column(ents["modal/mac"], "Tensor:data")[0]), inputs.modal.mac)
+    np.testing.assert_allclose(tensor(column(ents["modal/mac/matrix"], "Tensor:data")[0]), inputs.modal.mac)
     text = column(ents["modal/table"], "TextDocument:text")[0][0]
     assert text.count("\n| ") == inputs.modal.frequency_hz.size + 1
-    assert f"{inputs.modal.frequency_hz[0]:.3f}" in text
+    assert f"| 1 | {inputs.modal.frequency_hz[0]:.3f} | 0.010 |" in text     # rounded to its std
+    labels = column(ents["modal/mac/labels"], "Points2D:labels")[0]
+    assert [f"{v:.2f}" for v in inputs.modal.mac.ravel()] == labels[: inputs.modal.mac.size]
 
 
 def test_stabilization_points_are_every_pole(written):
@@ -115,12 +182,16 @@ def test_stabilization_points_are_every_pole(written):
     stable = column(ents["stabilization/stable"], "Points2D:positions")[0]
     unstable = column(ents["stabilization/unstable"], "Points2D:positions")[0]
     assert (len(stable), len(unstable)) == (n_stable, n_all - n_stable)
-    lines = column(ents["stabilization/selected"], "LineStrips2D:strips")[0]
-    assert [s[0][0] for s in lines] == pytest.approx(stab.selected_hz)   # x is the frequency in Hz
+    plot = stabilization_plot(stab)
+    f, order = plot.data(np.array(stable))
+    assert set(np.round(order).astype(int)) <= set(stab.orders)
+    selected = [np.array(p) for p, c in curves_of(ents, "stabilization") if c == rgba(SELECTED)]
+    assert [plot.data(p)[0][0] for p in selected] == pytest.approx(stab.selected_hz)   # x is the frequency in Hz
+    labels = column(ents["stabilization/labels"], "Points2D:labels")[0]
+    assert "stable pole" in labels and "model order" in labels and "frequency [Hz]" in labels
 
 
 def test_default_blueprint_opens_on_the_time_timeline(tmp_path):
-    import rerun as rr
     path = write_review(review(seed=2), tmp_path / "r.rrd")
     reader = rr.chunk.RrdReader(path)
     blueprints = list(reader.blueprints())
@@ -135,6 +206,27 @@ def test_raw_logs_only_review(tmp_path):
     ents = read_entities(write_review(inputs, tmp_path / "raw.rrd"))
     assert not any(k.startswith(("frf/", "modes/", "update/")) for k in ents)
     assert sum(k.startswith("signals/") for k in ents) >= 4
+
+
+def test_summary_first_signals_last(tmp_path):
+    path = write_review(review(seed=2), tmp_path / "r.rrd")
+    order = [str(c.entity_path).lstrip("/").split("/")[0] for c in rr.chunk.RrdReader(path).stream()]   # file order
+    order = [k for k in order if not k.startswith("__")]
+    last_summary = max(i for i, k in enumerate(order) if k in ("overview", "modal", "geometry"))
+    first_signal = order.index("signals")
+    assert last_summary < order.index("frf") < first_signal
+    assert all(k == "signals" for k in order[first_signal:])
+
+
+def test_inputs_round_trip_through_the_results_file(tmp_path):
+    inputs = review(seed=5)
+    back = load_inputs(save_inputs(inputs, tmp_path / "review-inputs.npz"))
+    np.testing.assert_array_equal(back.streams[0].values, inputs.streams[0].values)   # raw, not decimated
+    np.testing.assert_array_equal(back.shapes[1].transforms, inputs.shapes[1].transforms)
+    assert back.update.parameter_names == inputs.update.parameter_names
+    assert back.geometry.sensor_names == inputs.geometry.sensor_names
+    with np.load(tmp_path / "review-inputs.npz", allow_pickle=False) as npz:   # nothing pickled
+        assert all(npz[k].dtype != object for k in npz.files)
 
 
 def test_malformed_inputs_are_refused():
