@@ -160,7 +160,7 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
         tabs.append(signals_tab(inputs, inner))
     play = "playing" if start.playing else "paused"
     return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=min(start.tab, len(tabs) - 1)),
-                         rrb.TimePanel(timeline=start.timeline, play_state=play, loop_mode="all"),
+                         rrb.TimePanel(timeline=start.timeline, play_state=play, loop_mode="all", state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"), rrb.BlueprintPanel(state="collapsed"),
                          auto_views=False)
 

@@ -18,7 +18,7 @@ from hopperid.review.plot2d import curves as draw_curves
 
 COLOURS = {"measured": (30, 100, 220), "model_initial": (150, 150, 150),
            "model_updated": (235, 100, 0), "coherence": (30, 150, 70)}
-WIDTHS = {"measured": 1.5, "model_initial": 1.2, "model_updated": 2.0}
+WIDTHS = {"measured": 1.2, "model_initial": 1.5, "model_updated": 3.0}
 LABELS = {"measured": "measured", "model_initial": "initial model", "model_updated": "updated model"}
 NO_RESPONSE_DB = 120.0
 RANGE_DB = 80.0
@@ -72,12 +72,12 @@ def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> Non
     f = frf.frequency_hz
     plot, frame, labels, data = magnitude_plot(frf, o, i), Lines(), Labels(), Lines()
     axes(plot, frame, labels, f"{frf.outputs[o]} / {frf.inputs[i]}")
-    names = []
-    for name, h in curves(frf).items():
-        drawn = name == "measured" or bool(responding(frf, h)[o, i])
-        if drawn:
-            draw_curves(plot, data, [(f, magnitude_db(h[o, i]))], COLOURS[name], WIDTHS[name])
-        names.append(LABELS[name] + ("" if drawn else ": no modelled response"))
+    present = curves(frf)
+    drawn = {name: name == "measured" or bool(responding(frf, h)[o, i]) for name, h in present.items()}
+    for name in sorted(present, key=lambda n: n == "measured"):   # the measured curve on top
+        if drawn[name]:
+            draw_curves(plot, data, [(f, magnitude_db(present[name][o, i]))], COLOURS[name], WIDTHS[name])
+    names = [LABELS[n] + ("" if drawn[n] else ": no modelled response") for n in present]
     legend(plot, frame, labels, names, [COLOURS[n] for n in curves(frf)])
     coh = coherence_plot(frf, plot)
     axes(coh, frame, labels)

@@ -121,9 +121,9 @@ def log_world(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tu
                                             colors=colour or [SUPPORT_COLOUR] * len(springs) + [ARM_COLOUR] * len(arms)),
            static=True, recording=rec)
     pts = [_world(rest[b], p.points) for b, p in enumerate(parts)] + [ground_points(geometry)]
-    labels = [t for p in parts for t in p.point_labels] + list(geometry.support_names)
-    colours = [c for p in parts for c in p.point_colours] + [GROUND_COLOUR] * len(geometry.support_names)
-    rr.log(f"{root}/points", rr.Points3D(np.vstack(pts), radii=0.009, colors=colour or colours,
+    labels = [t for p in parts for t in p.point_labels] + [""] * len(geometry.support_names)
+    colours = [colour or c for p in parts for c in p.point_colours] + [GROUND_COLOUR] * len(geometry.support_names)
+    rr.log(f"{root}/points", rr.Points3D(np.vstack(pts), radii=0.009, colors=colours,
                                          labels=None if colour else labels), static=True, recording=rec)
     shown = parts if colour is None else []   # the ghost has the triad only
     corner = geometry.box_centre_m[0] - geometry.box_half_size_m[0] - (0.15, 0.0, SUPPORT_DROP_M)
@@ -198,4 +198,4 @@ def camera(geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
     centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
     radius = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) / 2
     direction = np.array([0.55, -1.0, 0.55])
-    return centre + direction / np.linalg.norm(direction) * radius * 2.6, centre
+    return centre + direction / np.linalg.norm(direction) * radius * 2.1, centre

@@ -20,6 +20,7 @@ from hopperid.review.plot2d import curves as draw_curves
 
 STABLE, UNSTABLE, SELECTED, BACKGROUND = (20, 160, 50), (175, 175, 175), (235, 120, 120), (120, 150, 200)
 LABEL_ROWS = 3
+LABEL_LIFT = 0.2
 
 
 def stabilization_plot(stab: StabilizationReview) -> Plot:
@@ -110,11 +111,12 @@ def log_mac(rec: rr.RecordingStream, modal: ModalReview) -> None:
     n_id, n_model = mac.shape
     rr.log("modal/mac/cells", rr.Image(mac_colours(mac)), static=True, recording=rec)
     rows, cols = np.meshgrid(np.arange(n_id), np.arange(n_model), indexing="ij")
-    labels = Labels().add(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5]),
+    lift = LABEL_LIFT * max(n_id, 1) / 7   # rerun draws a label below its point
+    labels = Labels().add(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5 - lift]),
                           [f"{v:.2f}" for v in mac.ravel()], (0, 0, 0))
-    labels.add([[c + 0.5, -0.25] for c in range(n_model)], [f"{c + 1}" for c in range(n_model)], (40, 40, 40))
-    labels.add([[-0.35, r + 0.5] for r in range(n_id)], [f"{r + 1}" for r in range(n_id)], (40, 40, 40))
-    labels.add([[n_model / 2, -0.7], [-1.1, n_id / 2], [n_model + 0.75, -0.25]],
+    labels.add([[c + 0.5, -0.35 - lift] for c in range(n_model)], [f"{c + 1}" for c in range(n_model)], (40, 40, 40))
+    labels.add([[-0.35, r + 0.5 - lift] for r in range(n_id)], [f"{r + 1}" for r in range(n_id)], (40, 40, 40))
+    labels.add([[n_model / 2, -0.85 - lift], [-1.3, n_id / 2 - lift], [n_model + 0.75, -0.35 - lift]],
                ["model mode", "identified\nmode", "MAC"], (20, 20, 20))
     labels.add([[n_model + 1.3, 0.1], [n_model + 1.3, n_id / 2], [n_model + 1.3, n_id - 0.1]],
                ["1.0", "0.5", "0.0"], (40, 40, 40))
@@ -128,7 +130,7 @@ def log_mac(rec: rr.RecordingStream, modal: ModalReview) -> None:
 def mac_bounds(modal: ModalReview) -> tuple[tuple[float, float], tuple[float, float]]:
     """Scene ranges of the MAC view (cells, ticks, titles and scale)."""
     n_id, n_model = modal.mac.shape
-    return (-1.8, n_model + 1.8), (-1.1, n_id + 0.3)
+    return (-2.0, n_model + 1.8), (-1.3, n_id + 0.3)
 
 
 def log_modal(rec: rr.RecordingStream, modal: ModalReview) -> None:

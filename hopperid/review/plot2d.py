@@ -162,7 +162,8 @@ def curves(plot: Plot, data: Lines, xy: Sequence[tuple[np.ndarray, np.ndarray]],
         keep = envelope_index(np.asarray(y, float), CURVE_BUCKETS)   # no more than the screen shows
         x, y = np.asarray(x, float)[keep], np.asarray(y, float)[keep]
         pts = plot.scene(x, y)
-        ok = np.isfinite(np.asarray(y, float)) & np.isfinite(np.asarray(x, float))
+        y_plot = np.log10(np.maximum(y, 1e-300)) if plot.y_log else y
+        ok = np.isfinite(y) & np.isfinite(x) & (y_plot >= plot.y_range[0])   # below the axis: not drawn
         runs = np.split(np.arange(ok.size), np.flatnonzero(np.diff(ok.astype(int))) + 1)
         data.add([pts[r] for r in runs if r.size > 1 and ok[r[0]]], colour, width)
 

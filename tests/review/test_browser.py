@@ -1,38 +1,157 @@
-"""Open the review in the rerun web viewer (headless Debian chromium) and look at it."""
+"""Open the review in the rerun web viewer (headless Debian chromium) and look at every tab
+as a person would: each view drawn on its default timeline, the force's drawn envelope
+that of its data, the MAC values written, the camera still while a mode plays.
+
+Slow (one viewer start per tab): marked ``slow`` and ``browser``. Screenshots go to
+``HOPPERID_SCREENSHOT_DIR`` when set (to look at them), else to a temporary folder.
+"""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hopperid.review import write_review
+from hopperid.review.blueprint import Start, tab_names
+from hopperid.review.frfs import COLOURS
+from hopperid.review.geometry import BODY_COLOURS, GROUND_COLOUR
+from hopperid.review.modal import STABLE
+from hopperid.review.signals import AXIS_COLOURS
 from tests.review.browser import missing, screenshot
-from tests.review.synthetic import review
+from tests.review.synthetic import FORCE_N, review
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow,
+              pytest.mark.skipif(bool(missing()), reason=missing() or "browser available")]
 
-WAIT_MS = int(os.environ.get("HOPPERID_BROWSER_WAIT_MS", "8000"))
-TIMEOUT_S = float(os.environ.get("HOPPERID_BROWSER_TIMEOUT_S", "60"))
-
-
-def mac_yellow(rgb: np.ndarray) -> int:
-    """Pixels of the MAC's diagonal (viridis yellow, MAC ~ 1): the welcome page has none."""
-    r, g, b = (rgb[..., k].astype(int) for k in range(3))
-    return int(np.sum((r > 220) & (g > 200) & (b < 90)))
+WAIT_MS = int(os.environ.get("HOPPERID_BROWSER_WAIT_MS", "6000"))
+TIMEOUT_S = float(os.environ.get("HOPPERID_BROWSER_TIMEOUT_S", "150"))
 
 
-@pytest.mark.skipif(bool(missing()), reason=missing() or "browser available")
-def test_review_opens_in_the_web_viewer(tmp_path):
+def rgb(png: Path) -> np.ndarray:
     from PIL import Image
 
-    rrd = write_review(review(seed=4, iterations=3), tmp_path / "review.rrd")
-    def drawn(png):
-        return mac_yellow(np.asarray(Image.open(png).convert("RGB"))) > 2000
+    return np.asarray(Image.open(png).convert("RGB")).astype(int)
 
-    png = screenshot(rrd, tmp_path / "review.png", wait_ms=WAIT_MS, until=drawn, timeout_s=TIMEOUT_S)
-    rgb = np.asarray(Image.open(png).convert("RGB"))
-    colours = np.unique(rgb.reshape(-1, 3), axis=0).shape[0]
-    assert rgb.std() > 8 and colours > 100, f"blank page: std {rgb.std():.1f}, {colours} colours ({png})"
-    assert mac_yellow(rgb) > 2000, f"the overview's MAC matrix is not drawn: recording not opened? ({png})"
+
+def near(image: np.ndarray, colour: tuple[int, ...], tol: int = 25) -> np.ndarray:
+    """Mask of pixels within ``tol`` of ``colour`` in every channel."""
+    return np.all(np.abs(image - np.array(colour[:3])) <= tol, axis=-1)
+
+
+def mac_cells(image: np.ndarray) -> np.ndarray:
+    """Pixels of MAC cells near 1 (dark blue)."""
+    return near(image, (20, 60, 160), 30)
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return review(seed=4, iterations=3)
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory) -> Path:
+    out = Path(os.environ.get("HOPPERID_SCREENSHOT_DIR") or tmp_path_factory.mktemp("shots"))
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def shoot(inputs, shots: Path, name: str, until, start: Start | None = None, **kw) -> Path:
+    """Screenshot the tab ``name`` (opened by the blueprint) once ``until(image)`` holds."""
+    start = start or Start(tab=tab_names(inputs).index(name.split("-")[0]))
+    rrd = write_review(inputs, shots / f"{name}.rrd", start)
+    png = screenshot(rrd, shots / f"{name}.png", wait_ms=WAIT_MS, until=lambda p: bool(until(rgb(p))),
+                     timeout_s=TIMEOUT_S, interval_ms=2000, **kw)
+    return png
+
+
+def test_overview_shows_the_modal_table_and_the_mac_values(inputs, shots):
+    def drawn(image):
+        return mac_cells(image).sum() > 3000 and near(image, (20, 20, 20), 40)[: image.shape[0] // 2].sum() > 2000
+
+    image = rgb(shoot(inputs, shots, "Overview", drawn))
+    cells = mac_cells(image)
+    assert cells.sum() > 3000, "the MAC is not drawn"
+    rows, cols = np.nonzero(cells)
+    box = image[rows.min():rows.max(), cols.min():cols.max()]
+    text = np.all(box < 80, axis=-1).sum()      # black value labels inside the cells' box
+    assert text > 25 * inputs.modal.mac.size, f"MAC values missing: {text} text pixels"
+    left = image[:, : image.shape[1] // 2]
+    assert np.all(left[: left.shape[0] // 2] < 80, axis=-1).sum() > 2000, "modal table empty"
+
+
+def test_frf_tab_draws_measured_and_model_lines(inputs, shots):
+    def drawn(image):
+        return near(image, COLOURS["measured"]).sum() > 500 and near(image, COLOURS["model_updated"]).sum() > 500
+
+    image = rgb(shoot(inputs, shots, "FRFs", drawn))
+    for name in ("measured", "model_updated", "coherence"):
+        assert near(image, COLOURS[name]).sum() > 300, f"no {name} line on the FRF tab"
+
+
+def test_stabilization_tab_draws_poles(inputs, shots):
+    image = rgb(shoot(inputs, shots, "Stabilization", lambda im: near(im, STABLE).sum() > 300))
+    assert near(image, STABLE).sum() > 300, "no stable poles drawn"
+
+
+def test_update_tab_draws_cost_and_parameters(inputs, shots):
+    image = rgb(shoot(inputs, shots, "Update", lambda im: near(im, (200, 40, 40)).sum() > 200))
+    assert near(image, (200, 40, 40)).sum() > 200, "no cost line"
+    assert near(image, COLOURS["measured"]).sum() > 200, "no converging FRF"
+
+
+def plot_columns(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per image column with line pixels: column, top and bottom row of the line."""
+    cols = np.flatnonzero(mask.any(axis=0))
+    top = np.array([np.flatnonzero(mask[:, c])[0] for c in cols])
+    bottom = np.array([np.flatnonzero(mask[:, c])[-1] for c in cols])
+    return cols, top, bottom
+
+
+def test_force_trace_envelope_is_the_datas(inputs, shots):
+    force = [k for k, t in enumerate(inputs.streams) if t.topic == "/rig/force"][0]
+    start = Start(tab=tab_names(inputs).index("Signals"), inner=force)
+    red = AXIS_COLOURS["x"]
+    image = rgb(shoot(inputs, shots, "Signals-force", lambda im: near(im, red).sum() > 5000, start))
+    mask = near(image, red)
+    cols, top, bottom = plot_columns(mask)
+    main = cols[(cols > cols.min() + 20) & (cols < cols.max() - 120)]   # beside the legend swatch
+    spans = (bottom - top)[np.isin(cols, main)]
+    early, late = np.median(spans[: spans.size // 4]), np.median(spans[-spans.size // 4:])
+    data = inputs.streams[force].values[0]
+    quarter = data.size // 4
+    want = np.ptp(data[-quarter:]) / np.ptp(data[:quarter])          # the data's late/early envelope: 1
+    assert want == pytest.approx(1.0, abs=0.01) and np.ptp(data) == pytest.approx(2 * FORCE_N, rel=0.01)
+    assert late / early == pytest.approx(want, abs=0.15), f"drawn envelope {early:.0f} px early, {late:.0f} px late"
+    assert early > 0.5 * image.shape[0] * 0.5, f"force drawn {early:.0f} px tall: flattened?"
+
+
+def test_signals_draw_distinct_axis_colours(inputs, shots):
+    start = Start(tab=tab_names(inputs).index("Signals"), inner=0)
+    image = rgb(shoot(inputs, shots, "Signals-imu", lambda im: near(im, AXIS_COLOURS["z"]).sum() > 500, start))
+    for axis, colour in AXIS_COLOURS.items():
+        assert near(image, colour).sum() > 300, f"no {axis} line"
+
+
+def test_camera_is_fixed_across_animation_frames(inputs, shots):
+    k = tab_names(inputs).index("Modes")
+    start = Start(tab=k, inner=inputs.shapes[0].frequency_hz.size - 1, timeline="mode_phase", playing=True)
+    rrd = write_review(inputs, shots / "Modes.rrd", start)
+    count = int(TIMEOUT_S / 4)
+    screenshot(rrd, shots / "Modes.png", wait_ms=WAIT_MS, count=count, interval_ms=2000, timeout_s=TIMEOUT_S)
+    body = BODY_COLOURS[1]       # the rod, which moves most in the last mode
+
+    def drawn(image):
+        return near(image, GROUND_COLOUR, 12).sum() > 100 and near(image, body, 30).sum() > 100
+
+    frames = [rgb(f) for f in (shots / f"Modes-{i}.png" for i in range(count)) if f.exists()]
+    frames = [f for f in frames if drawn(f)]
+    assert len(frames) >= 3, f"the mode view was drawn in {len(frames)} of {count} screenshots"
+    first, later = frames[0], frames[-1]
+    ground_a, ground_b = near(first, GROUND_COLOUR, 12), near(later, GROUND_COLOUR, 12)
+    overlap = (ground_a & ground_b).sum() / max((ground_a | ground_b).sum(), 1)
+    assert overlap > 0.9, f"the ground points moved between frames (overlap {overlap:.2f}): the camera refits"
+    moved = max((near(first, body, 30) ^ near(f, body, 30)).sum() for f in frames[1:])
+    assert moved > 50, f"the rod did not move between frames ({moved} px): not playing?"

@@ -105,11 +105,12 @@ def test_one_frf_line_plot_per_channel_and_excitation_with_every_curve(written):
             if name != "measured" and not responding(frf, h)[o, 0]:
                 assert not found      # no model curve where the model has no response
                 continue
-            pts, = found
-            f, db = plot.data(pts)
-            want = np.clip(magnitude_db(h[o, 0]), *plot.y_range)
-            np.testing.assert_allclose(db, np.interp(f, frf.frequency_hz, want), atol=1e-3)   # dB over Hz
-            assert f[0] == pytest.approx(frf.frequency_hz[0]) and f[-1] == pytest.approx(frf.frequency_hz[-1])
+            f, db = plot.data(np.vstack(found))
+            want = magnitude_db(h[o, 0])
+            np.testing.assert_allclose(db, np.minimum(np.interp(f, frf.frequency_hz, want), plot.y_range[1]),
+                                       atol=1e-3)   # dB over Hz; nothing drawn below the axis
+            shown = frf.frequency_hz[want >= plot.y_range[0]]
+            assert f.min() == pytest.approx(shown.min()) and f.max() == pytest.approx(shown.max())
 
 
 def test_frf_of_an_unexcited_channel_has_no_model_curve():
