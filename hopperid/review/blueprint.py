@@ -18,7 +18,7 @@ from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.review.numbers import plain
-from hopperid.review.paths import MODE_PHASE, TIME, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import TIME, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
@@ -89,7 +89,10 @@ def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str
         text += f", ζ {plain(100 * shapes.damping_ratio[k], 3)} %"
     if modal is not None:
         pairs = [(r, int(m)) for r, m in enumerate(modal.model_mode) if m >= 0]
-        match = [(r, m) for r, m in pairs if (m if shapes.label == "model" else r) == k]
+        if shapes.label == "model":
+            match = [(r, m) for r, m in pairs if m == k]
+        else:   # the identified mode of this frequency (modes without a shape have no animation)
+            match = [(r, m) for r, m in pairs if np.isclose(modal.frequency_hz[r], shapes.frequency_hz[k])]
         if match:
             r, m = match[0]
             other = f"identified {r + 1}" if shapes.label == "model" else f"model {m + 1}"

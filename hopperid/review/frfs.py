@@ -89,8 +89,8 @@ def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float
     """Scene ranges of one pair's view (magnitude and coherence plots)."""
     plot = magnitude_plot(frf, 0, 0)
     (x0, x1), (y0, _) = plot.bounds()
-    _, (_, y1) = coherence_plot(frf, plot).bounds()
-    return (x0, x1), (y0, y1)
+    coh = coherence_plot(frf, plot)
+    return (x0, x1), (y0, coh.origin[1] + 0.1 * plot.height)   # room for the coherence's tick labels
 
 
 def log_frfs(rec: rr.RecordingStream, frf: FrfReview) -> None:

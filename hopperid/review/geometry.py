@@ -136,18 +136,18 @@ def log_world(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tu
 
 
 def log_body(rec: rr.RecordingStream, geometry: Geometry, root: str, b: int) -> None:
-    """Body ``b`` drawn in its own frame under ``root/<body>`` (the caller logs its transform)."""
+    """Body ``b`` drawn in its own frame on ``root/<body>`` (the caller logs its transform):
+    box, sensors and excitation points, their axes, the arms, all in one static row."""
     parts, path = body_parts(geometry, b), f"{root}/{slug(geometry.body_names[b])}"
-    rr.log(path, rr.Boxes3D(centers=[parts.box_centre], half_sizes=[parts.box_half], radii=0.002,
-                            colors=BODY_COLOURS[min(b, 2)]), static=True, recording=rec)
+    drawing: list = [rr.Boxes3D(centers=[parts.box_centre], half_sizes=[parts.box_half], radii=0.002,
+                                colors=BODY_COLOURS[min(b, 2)])]
     if len(parts.points):
-        rr.log(f"{path}/points", rr.Points3D(parts.points, radii=0.009, colors=parts.point_colours,
-                                             labels=parts.point_labels, show_labels=False), static=True, recording=rec)
-        rr.log(f"{path}/arrows", rr.Arrows3D(origins=parts.arrow_origins, vectors=parts.arrows, radii=0.0025,
-                                             colors=parts.arrow_colours), static=True, recording=rec)
+        drawing += [rr.Points3D(parts.points, radii=0.009, colors=parts.point_colours),
+                    rr.Arrows3D(origins=parts.arrow_origins, vectors=parts.arrows, radii=0.0025,
+                                colors=parts.arrow_colours)]
     if parts.arms:
-        rr.log(f"{path}/arms", rr.LineStrips3D(parts.arms, colors=ARM_COLOUR, radii=0.004), static=True,
-               recording=rec)
+        drawing.append(rr.LineStrips3D(parts.arms, colors=ARM_COLOUR, radii=0.004))
+    rr.log(path, *drawing, static=True, recording=rec)
 
 
 def log_rest(rec: rr.RecordingStream, geometry: Geometry, root: str = "geometry") -> None:

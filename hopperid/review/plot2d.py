@@ -6,9 +6,9 @@ or over the iteration would show empty on the ``time`` timeline. These plots are
 data ``(x, y)`` into a ``width x height`` box of scene units (y up on screen: the scene's
 y axis points down, so y is negated); line widths and label sizes are in UI points.
 
-One view is three entities whatever it holds (the viewer's load time grows with the
-number of entities): ``<root>/frame`` (grid, box, legend lines), ``<root>/labels`` (every
-text) and ``<root>/data`` (every curve, in drawing order).
+One view is two entities whatever it holds (the viewer's load time grows with the
+number of chunks): ``<root>/frame`` (grid, box, legend lines and every text) and
+``<root>/data`` (every curve, in drawing order).
 """
 
 from __future__ import annotations
@@ -40,6 +40,8 @@ class Plot:
         y is drawn as log10 (ticks labelled in data units).
     origin : tuple of 2 float
         Scene position of the box's lower left corner (stack plots in one view).
+    integer_x : bool
+        Ticks on whole numbers only (iterations).
     """
 
     x_range: tuple[float, float]
@@ -50,6 +52,7 @@ class Plot:
     height: float = 100.0
     y_log: bool = False
     origin: tuple[float, float] = (0.0, 0.0)
+    integer_x: bool = False
 
     def scene(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Scene points (n, 2) of data ``x``, ``y``; y clipped to the plot's range."""
@@ -69,8 +72,8 @@ class Plot:
     def bounds(self, pad: float = 0.16) -> tuple[tuple[float, float], tuple[float, float]]:
         """Scene x and y ranges that hold the box, its tick labels and titles."""
         x, y = self.origin
-        return ((x - pad * 1.3 * self.width, x + (1 + pad * 0.4) * self.width),
-                (y - (1 + pad) * self.height, y + pad * self.height))
+        return ((x - pad * 2.0 * self.width, x + (1 + pad * 0.4) * self.width),
+                (y - (1 + pad * 1.3) * self.height, y + pad * 1.6 * self.height))
 
 
 @dataclass
@@ -136,6 +139,8 @@ def axes(plot: Plot, frame: Lines, labels: Labels, title: str = "") -> None:
     """Add the box, grid, tick labels and axis titles of ``plot``."""
     (x0, x1), (y0, y1) = plot.x_range, plot.y_range
     xt = nice_ticks(x0, x1)
+    if plot.integer_x:
+        xt = np.unique(np.round(nice_ticks(x0, x1, 6) if x1 - x0 > 6 else np.arange(np.ceil(x0), x1 + 1e-9)))
     yt = np.arange(np.ceil(y0), np.floor(y1) + 1) if plot.y_log else nice_ticks(y0, y1)
     to_data = (lambda v: 10.0 ** np.asarray(v)) if plot.y_log else (lambda v: np.asarray(v))
     lo, hi = to_data(y0), to_data(y1)
@@ -149,7 +154,7 @@ def axes(plot: Plot, frame: Lines, labels: Labels, title: str = "") -> None:
     ox, oy = plot.origin
     titles = [((ox + plot.width / 2, oy + 2.6 * dy), plot.x_label), ((ox - 0.21 * plot.width, oy - plot.height / 2),
                                                                      plot.y_label),
-              ((ox + plot.width / 2, oy - plot.height - 1.3 * dy), title)]
+              ((ox + plot.width / 2, oy - plot.height - 2.4 * dy), title)]
     for at, text in titles:
         if text:
             labels.add(np.array(at), [text], TEXT_COLOUR)
@@ -176,15 +181,15 @@ def legend(plot: Plot, frame: Lines, labels: Labels, names: Sequence[str], colou
     for k, (name, colour) in enumerate(zip(names, colours)):
         y = oy - plot.height * (at[1] - 0.07 * k)
         frame.add([np.array([[x0, y], [x1, y]])], colour, 2.5)
-        labels.add(np.array([x1 + 0.01 * plot.width, y]), [name], colour)
+        labels.add(np.array([x1 + 0.01 * plot.width, y - 0.02 * plot.height]), [name], colour)   # drawn below its point
 
 
 def log_plot(rec: rr.RecordingStream, root: str, frame: Lines, labels: Labels, data: Lines) -> None:
-    """The three entities of one plot view (static)."""
+    """One plot view as two static entities: ``<root>/frame`` (grid, box, legend lines and
+    every text) and ``<root>/data`` (the curves, over the frame)."""
     rr.log(f"{root}/frame", rr.LineStrips2D(frame.strips, colors=frame.colours, radii=[-w / 2 for w in frame.widths],
-                                            draw_order=-10.0), static=True, recording=rec)
+                                            draw_order=-10.0),
+           rr.Points2D(np.array(labels.points).reshape(-1, 2), labels=labels.texts, colors=labels.colours, radii=-0.01,
+                       show_labels=True, draw_order=20.0), static=True, recording=rec)
     rr.log(f"{root}/data", rr.LineStrips2D(data.strips, colors=data.colours, radii=[-w / 2 for w in data.widths],
                                            draw_order=0.0), static=True, recording=rec)
-    rr.log(f"{root}/labels", rr.Points2D(np.array(labels.points).reshape(-1, 2), labels=labels.texts,
-                                         colors=labels.colours, radii=-0.01, show_labels=True, draw_order=20.0),
-           static=True, recording=rec)

@@ -53,23 +53,31 @@ def series_name(trace: StreamTrace, c: int, offset: float) -> str:
     return f"{leaf} - {plain(offset)}{unit} (mean)" if offset else f"{leaf}{unit}"
 
 
-def log_channel(rec: rr.RecordingStream, trace: StreamTrace, c: int) -> None:
-    """One channel's envelope as a line series (min/max aggregated), its clipped samples as
-    red crosses."""
-    path = channel_path(trace.log, trace.topic, trace.channels[c])
-    values = trace.values[c]
-    offset = dynamic_offset(values)
-    rr.log(path, rr.SeriesLines(names=series_name(trace, c, offset), colors=channel_colour(trace.channels[c], c),
+def group_path(trace: StreamTrace, members: list[int]) -> str:
+    """Entity of one quantity group (``.../linear_acceleration``): one plot, one series per axis."""
+    return channel_path(trace.log, trace.topic, trace.channels[members[0]]).rsplit("/", 1)[0]
+
+
+def log_group(rec: rr.RecordingStream, trace: StreamTrace, members: list[int]) -> None:
+    """The channels of one quantity as the series of one entity (min/max aggregated): the
+    samples kept are the union of every member's envelope, so each keeps its extremes."""
+    path = group_path(trace, members)
+    values = trace.values[members]
+    offsets = np.array([dynamic_offset(v) for v in values])
+    rr.log(path, rr.SeriesLines(names=[series_name(trace, c, o) for c, o in zip(members, offsets)],
+                                colors=[channel_colour(trace.channels[c], c) for c in members],
                                 aggregation_policy=rr.components.AggregationPolicy.MinMax), static=True, recording=rec)
-    keep = envelope_index(values, BUCKETS)
+    keep = np.unique(np.concatenate([envelope_index(v, BUCKETS) for v in values]))
     rr.send_columns(path, indexes=[time_index(trace.time_s[keep])],
-                    columns=rr.Scalars.columns(scalars=values[keep] - offset), recording=rec)
-    clipped = trace.clipped_index[c]
-    if clipped.size:
-        rr.log(f"{path}_clipped", rr.SeriesPoints(names=f"{trace.channels[c]} clipped", colors=CLIP_COLOUR,
-                                                   markers="cross", marker_sizes=4.0), static=True, recording=rec)
-        rr.send_columns(f"{path}_clipped", indexes=[time_index(trace.time_s[clipped])],
-                        columns=rr.Scalars.columns(scalars=values[clipped] - offset), recording=rec)
+                    columns=rr.Scalars.columns(scalars=(values[:, keep] - offsets[:, None]).T), recording=rec)
+    for c, offset in zip(members, offsets):
+        clipped = trace.clipped_index[c]
+        if clipped.size:
+            mark = f"{channel_path(trace.log, trace.topic, trace.channels[c])}_clipped"
+            rr.log(mark, rr.SeriesPoints(names=f"{trace.channels[c]} clipped", colors=CLIP_COLOUR, markers="cross",
+                                         marker_sizes=4.0), static=True, recording=rec)
+            rr.send_columns(mark, indexes=[time_index(trace.time_s[clipped])],
+                            columns=rr.Scalars.columns(scalars=trace.values[c, clipped] - offset), recording=rec)
 
 
 def _groups(trace: StreamTrace) -> dict[str, list[int]]:
@@ -86,8 +94,8 @@ def log_gaps(rec: rr.RecordingStream, trace: StreamTrace) -> None:
         return
     before = trace.gap_index - 1
     times = trace.time_s[before]
-    for group, members in _groups(trace).items():
-        path = f"{channel_path(trace.log, trace.topic, trace.channels[members[0]]).rsplit('/', 1)[0]}/gaps"
+    for members in _groups(trace).values():
+        path = f"{group_path(trace, members)}/gaps"
         first = trace.values[members[0]]
         rr.log(path, rr.SeriesPoints(names="gap", colors=GAP_COLOUR, markers="down", marker_sizes=6.0),
                static=True, recording=rec)
@@ -100,16 +108,15 @@ def log_gaps(rec: rr.RecordingStream, trace: StreamTrace) -> None:
 
 
 def log_stream(rec: rr.RecordingStream, trace: StreamTrace) -> None:
-    """Every channel of one stream, its gaps and its clipped samples."""
-    for c in range(len(trace.channels)):
-        log_channel(rec, trace, c)
+    """Every channel of one stream (a plot per quantity), its gaps and its clipped samples."""
+    for members in _groups(trace).values():
+        log_group(rec, trace, members)
     log_gaps(rec, trace)
 
 
 def quantity_groups(trace: StreamTrace) -> tuple[str, ...]:
     """Entity paths of the stream's quantity groups (one time-series plot each)."""
-    return tuple(channel_path(trace.log, trace.topic, trace.channels[m[0]]).rsplit("/", 1)[0]
-                 for m in _groups(trace).values())
+    return tuple(group_path(trace, m) for m in _groups(trace).values())
 
 
 def sample_count(trace: StreamTrace) -> int:

@@ -39,7 +39,7 @@ def iteration_plot(update: UpdateHistory, y_range: tuple[float, float], y_label:
                    height: float = 100.0) -> Plot:
     """A plot over the iteration number (0 = initial model)."""
     return Plot((0.0, float(max(update.iterations - 1, 1))), y_range, "iteration", y_label, y_log=log,
-                height=height)
+                height=height, integer_x=True)
 
 
 def cost_plot(update: UpdateHistory) -> Plot:

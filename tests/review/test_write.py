@@ -14,7 +14,7 @@ from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, respondi
 from hopperid.review.modal import SELECTED, stabilization_plot
 from hopperid.review.paths import FRF_CURVES, channel_path, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import envelope_index
-from hopperid.review.signals import dynamic_offset
+from hopperid.review.signals import BUCKETS, dynamic_offset
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
 from tests.review.readback import column, index, read_entities, tensor
 from tests.review.synthetic import review
@@ -27,16 +27,26 @@ def written(tmp_path_factory):
     return inputs, read_entities(path)
 
 
+def series(ents: dict, trace, c: int) -> tuple[np.ndarray, np.ndarray, str, int]:
+    """Time [ns], values, name and colour of channel ``c`` in its quantity's entity."""
+    group = [k for k, ch in enumerate(trace.channels) if ch.rsplit(".", 1)[0] == trace.channels[c].rsplit(".", 1)[0]]
+    b = ents[channel_path(trace.log, trace.topic, trace.channels[c]).rsplit("/", 1)[0]]
+    rows = np.array(column(b, "Scalars:scalars"))
+    k = group.index(c)
+    return (index(b, "time"), rows[:, k], column(b, "SeriesLines:names")[0][k], column(b, "SeriesLines:colors")[0][k])
+
+
 def test_every_channel_is_its_min_max_envelope_on_the_time_timeline(written):
     inputs, ents = written
     for trace in inputs.streams:
-        for c, ch in enumerate(trace.channels):
-            b = ents[channel_path(trace.log, trace.topic, ch)]
-            t = index(b, "time")
-            v = np.concatenate(column(b, "Scalars:scalars")) + dynamic_offset(trace.values[c])
+        for c in range(len(trace.channels)):
+            t, v, _, _ = series(ents, trace, c)
+            v = v + dynamic_offset(trace.values[c])
             keep = np.searchsorted(np.rint(trace.time_s * 1e9).astype(np.int64), t)
             np.testing.assert_allclose(v, trace.values[c, keep], atol=1e-9)   # every point drawn is a sample
             assert v.max() == pytest.approx(trace.values[c].max()) and v.min() == pytest.approx(trace.values[c].min())
+    force = inputs.streams[1]
+    assert series(ents, force, 0)[0].size <= 2 * BUCKETS + 2 < force.time_s.size     # decimated
 
 
 def test_envelope_keeps_every_bucket_extreme():
@@ -54,16 +64,13 @@ def test_envelope_keeps_every_bucket_extreme():
 def test_gravity_is_removed_and_named_colours_differ(written):
     inputs, ents = written
     imu = inputs.streams[0]
-    z = ents[channel_path(imu.log, imu.topic, imu.channels[2])]
-    name = column(z, "SeriesLines:names")[0][0]
+    _, z, name, _ = series(ents, imu, 2)
     assert "9.8" in name and "mean" in name
-    assert abs(np.mean(np.concatenate(column(z, "Scalars:scalars")))) < 0.05
-    x = ents[channel_path(imu.log, imu.topic, imu.channels[0])]
-    assert "mean" not in column(x, "SeriesLines:names")[0][0]
-    colours = {column(ents[channel_path(imu.log, imu.topic, ch)], "SeriesLines:colors")[0][0] for ch in imu.channels}
-    assert len(colours) == 3
-    policy = column(x, "SeriesLines:aggregation_policy")[0][0]
-    assert policy == int(rr.components.AggregationPolicy.MinMax.value)
+    assert abs(np.mean(z)) < 0.05
+    assert "mean" not in series(ents, imu, 0)[2]
+    assert len({series(ents, imu, c)[3] for c in range(3)}) == 3
+    group = ents[channel_path(imu.log, imu.topic, imu.channels[0]).rsplit("/", 1)[0]]
+    assert column(group, "SeriesLines:aggregation_policy")[0][0] == int(rr.components.AggregationPolicy.MinMax.value)
 
 
 def test_gaps_and_clipping_are_marked_where_they_are(written):
@@ -188,7 +195,7 @@ def test_stabilization_points_are_every_pole(written):
     assert set(np.round(order).astype(int)) <= set(stab.orders)
     selected = [np.array(p) for p, c in curves_of(ents, "stabilization") if c == rgba(SELECTED)]
     assert [plot.data(p)[0][0] for p in selected] == pytest.approx(stab.selected_hz)   # x is the frequency in Hz
-    labels = column(ents["stabilization/labels"], "Points2D:labels")[0]
+    labels = column(ents["stabilization/frame"], "Points2D:labels")[0]
     assert "stable pole" in labels and "model order" in labels and "frequency [Hz]" in labels
 
 
