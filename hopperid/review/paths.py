@@ -4,14 +4,13 @@ Timelines
 ---------
 ``time``
     Raw signals, a duration timeline: seconds since each log's first sample.
-``iteration``
-    Model update, a sequence timeline: 0 is the initial model.
 ``mode_phase``
     Mode animations, a sequence timeline: frame ``k`` of ``n`` is the phase ``2 pi k / n``.
 
 FRFs, the stabilization diagram, the modal table, the MAC and the update's cost and
-parameters are static (they show on every timeline): FRFs and histories are bar charts
-whose abscissa is the frequency [Hz] or the iteration, so their axes read in those units.
+parameters are static (they show on every timeline): line plots drawn as 2D scenes with
+their own axes in Hz, dB, iterations (:mod:`hopperid.review.plot2d`). Mode frames are on
+``mode_phase`` and on the first second of ``time``.
 """
 
 from __future__ import annotations
@@ -19,7 +18,6 @@ from __future__ import annotations
 import re
 
 TIME = "time"
-ITERATION = "iteration"
 MODE_PHASE = "mode_phase"
 
 #: Curves of one FRF pair, in drawing order.

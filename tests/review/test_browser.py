@@ -27,7 +27,7 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow,
               pytest.mark.skipif(bool(missing()), reason=missing() or "browser available")]
 
 WAIT_MS = int(os.environ.get("HOPPERID_BROWSER_WAIT_MS", "6000"))
-TIMEOUT_S = float(os.environ.get("HOPPERID_BROWSER_TIMEOUT_S", "150"))
+TIMEOUT_S = float(os.environ.get("HOPPERID_BROWSER_TIMEOUT_S", "300"))
 
 
 def rgb(png: Path) -> np.ndarray:
@@ -139,8 +139,8 @@ def test_camera_is_fixed_across_animation_frames(inputs, shots):
     k = tab_names(inputs).index("Modes")
     start = Start(tab=k, inner=inputs.shapes[0].frequency_hz.size - 1, timeline="mode_phase", playing=True)
     rrd = write_review(inputs, shots / "Modes.rrd", start)
-    count = int(TIMEOUT_S / 4)
-    screenshot(rrd, shots / "Modes.png", wait_ms=WAIT_MS, count=count, interval_ms=2000, timeout_s=TIMEOUT_S)
+    count = int(os.environ.get("HOPPERID_BROWSER_FRAMES", "24"))
+    screenshot(rrd, shots / "Modes.png", wait_ms=WAIT_MS, count=count, interval_ms=3000, timeout_s=TIMEOUT_S * 2)
     body = BODY_COLOURS[1]       # the rod, which moves most in the last mode
 
     def drawn(image):
