@@ -26,7 +26,8 @@ from hopperid.review.paths import MODE_PHASE, TIME, mode_path, slug
 
 BODY_COLOURS = ((110, 150, 215, 150), (225, 120, 40, 255), (160, 160, 160, 255))
 GHOST_COLOUR = (150, 150, 150, 70)
-SUPPORT_COLOUR, GROUND_COLOUR, ARM_COLOUR = (40, 40, 40), (90, 90, 90), (70, 70, 70)
+SUPPORT_COLOUR, ARM_COLOUR = (40, 40, 40), (70, 70, 70)
+GROUND_COLOUR = (120, 72, 24)   # earth brown, used nowhere else: the fixed reference of every view
 AXIS_COLOURS = ((220, 40, 40), (30, 160, 60), (40, 90, 230))
 EXCITATION_COLOUR = (200, 0, 160)
 SUPPORT_DROP_M = 0.08

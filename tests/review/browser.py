@@ -52,6 +52,9 @@ def screenshot(rrd: Path, out: Path, wait_ms: int = 8000, size: tuple[int, int] 
     first one for which ``until(png)`` holds is returned (the last one if none does within
     ``timeout_s``). With ``count`` (no ``until``), ``count`` shots ``out-<k>.png`` are kept.
     """
+    for stale in out.parent.glob(f"{out.stem}-*.png"):   # shots of an earlier run are not this one's
+        if stale.stem.rsplit("-", 1)[1].isdigit() and stale.stem.rsplit("-", 1)[0] == out.stem:
+            stale.unlink()
     with serving(rrd) as (url, _):
         shots = count or (1 if until is None else max(1, int((timeout_s - wait_ms / 1000) / (interval_ms / 1000))))
         with tempfile.TemporaryDirectory() as profile:

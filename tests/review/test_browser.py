@@ -102,12 +102,14 @@ def test_update_tab_draws_cost_and_parameters(inputs, shots):
     assert near(image, COLOURS["measured"]).sum() > 200, "no converging FRF"
 
 
-def plot_columns(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per image column with line pixels: column, top and bottom row of the line."""
+def window_spans(mask: np.ndarray, width: int = 40) -> np.ndarray:
+    """Drawn envelope height [px] per window of ``width`` image columns with line pixels."""
     cols = np.flatnonzero(mask.any(axis=0))
-    top = np.array([np.flatnonzero(mask[:, c])[0] for c in cols])
-    bottom = np.array([np.flatnonzero(mask[:, c])[-1] for c in cols])
-    return cols, top, bottom
+    spans = []
+    for start in range(cols.min(), cols.max() - width, width):
+        rows = np.flatnonzero(mask[:, start:start + width].any(axis=1))
+        spans.append(rows.max() - rows.min() if rows.size else 0)
+    return np.array(spans)
 
 
 def test_force_trace_envelope_is_the_datas(inputs, shots):
@@ -116,16 +118,15 @@ def test_force_trace_envelope_is_the_datas(inputs, shots):
     red = AXIS_COLOURS["x"]
     image = rgb(shoot(inputs, shots, "Signals-force", lambda im: near(im, red).sum() > 5000, start))
     mask = near(image, red)
-    cols, top, bottom = plot_columns(mask)
-    main = cols[(cols > cols.min() + 20) & (cols < cols.max() - 120)]   # beside the legend swatch
-    spans = (bottom - top)[np.isin(cols, main)]
+    mask[:, -160:] = False                                   # the legend
+    spans = window_spans(mask)
     early, late = np.median(spans[: spans.size // 4]), np.median(spans[-spans.size // 4:])
     data = inputs.streams[force].values[0]
     quarter = data.size // 4
     want = np.ptp(data[-quarter:]) / np.ptp(data[:quarter])          # the data's late/early envelope: 1
     assert want == pytest.approx(1.0, abs=0.01) and np.ptp(data) == pytest.approx(2 * FORCE_N, rel=0.01)
-    assert late / early == pytest.approx(want, abs=0.15), f"drawn envelope {early:.0f} px early, {late:.0f} px late"
-    assert early > 0.5 * image.shape[0] * 0.5, f"force drawn {early:.0f} px tall: flattened?"
+    assert late / early == pytest.approx(want, abs=0.1), f"drawn envelope {early:.0f} px early, {late:.0f} px late"
+    assert early > 0.4 * image.shape[0], f"force drawn {early:.0f} px tall: flattened?"
 
 
 def test_signals_draw_distinct_axis_colours(inputs, shots):
@@ -144,14 +145,27 @@ def test_camera_is_fixed_across_animation_frames(inputs, shots):
     body = BODY_COLOURS[1]       # the rod, which moves most in the last mode
 
     def drawn(image):
-        return near(image, GROUND_COLOUR, 12).sum() > 100 and near(image, body, 30).sum() > 100
+        return near(image, GROUND_COLOUR, 10).sum() > 100 and near(image, body, 30).sum() > 100
 
     frames = [rgb(f) for f in (shots / f"Modes-{i}.png" for i in range(count)) if f.exists()]
     frames = [f for f in frames if drawn(f)]
-    assert len(frames) >= 3, f"the mode view was drawn in {len(frames)} of {count} screenshots"
+    assert len(frames) >= 4, f"the mode view was drawn in {len(frames)} of {count} screenshots"
+    frames = frames[len(frames) // 2:]     # once loaded (the time panel appears and resizes the view)
     first, later = frames[0], frames[-1]
-    ground_a, ground_b = near(first, GROUND_COLOUR, 12), near(later, GROUND_COLOUR, 12)
+    ground_a, ground_b = near(first, GROUND_COLOUR, 10), near(later, GROUND_COLOUR, 10)
     overlap = (ground_a & ground_b).sum() / max((ground_a | ground_b).sum(), 1)
     assert overlap > 0.9, f"the ground points moved between frames (overlap {overlap:.2f}): the camera refits"
     moved = max((near(first, body, 30) ^ near(f, body, 30)).sum() for f in frames[1:])
     assert moved > 50, f"the rod did not move between frames ({moved} px): not playing?"
+
+
+def test_mode_view_is_whole_on_the_time_timeline(inputs, shots):
+    """Paused on ``time`` (the default), a mode view still draws every body and the ghost."""
+    start = Start(tab=tab_names(inputs).index("Modes"), inner=inputs.shapes[0].frequency_hz.size - 1)
+
+    def drawn(image):
+        return near(image, GROUND_COLOUR, 10).sum() > 100 and near(image, BODY_COLOURS[1], 30).sum() > 100
+
+    image = rgb(shoot(inputs, shots, "Modes-time", drawn, start))
+    assert near(image, BODY_COLOURS[1], 30).sum() > 100, "the rod is not drawn on the time timeline"
+    assert near(image, GROUND_COLOUR, 10).sum() > 100, "no ground points on the time timeline"
