@@ -83,8 +83,9 @@ def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 
 
 def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str:
-    """``model mode 3: 12.27 Hz, ζ 9.79 %, MAC 1.00 (identified 3), peak drawn 40 mm``."""
-    text = f"{shapes.label} mode {k + 1}: {plain(shapes.frequency_hz[k])} Hz"
+    """``initial-model mode 3: 12.58 Hz, ζ 10.5 %, MAC 1.00 (identified 3), largest motion drawn 40 mm``."""
+    label = "initial-model" if shapes.label == "model" else shapes.label   # the pipeline pairs with the nominal model
+    text = f"{label} mode {k + 1}: {plain(shapes.frequency_hz[k])} Hz"
     if np.isfinite(shapes.damping_ratio[k]):
         text += f", ζ {plain(100 * shapes.damping_ratio[k], 3)} %"
     if modal is not None:

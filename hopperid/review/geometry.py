@@ -124,7 +124,8 @@ def log_world(rec: rr.RecordingStream, geometry: Geometry, root: str, colour: tu
     pts = [_world(rest[b], p.points) for b, p in enumerate(parts)] + [ground_points(geometry)]
     labels = [t for p in parts for t in p.point_labels] + [""] * len(geometry.support_names)
     colours = [colour or c for p in parts for c in p.point_colours] + [GROUND_COLOUR] * len(geometry.support_names)
-    rr.log(f"{root}/points", rr.Points3D(np.vstack(pts), radii=0.009, colors=colours,
+    radii = [0.009] * (len(labels) - len(geometry.support_names)) + [0.014] * len(geometry.support_names)
+    rr.log(f"{root}/points", rr.Points3D(np.vstack(pts), radii=radii, colors=colours,
                                          labels=None if colour else labels), static=True, recording=rec)
     shown = parts if colour is None else []   # the ghost has the triad only
     corner = geometry.box_centre_m[0] - geometry.box_half_size_m[0] - (0.15, 0.0, SUPPORT_DROP_M)

@@ -83,7 +83,7 @@ def _pct(value: float, std: float) -> tuple[str, str]:
 def modal_table(modal: ModalReview) -> str:
     """Markdown table of every identified mode, rounded to its uncertainty, and its model partner."""
     rows = [f"## Identified modes ({modal.frequency_hz.size})", "",
-            "| mode | f [Hz] | σf [Hz] | ζ [%] | σζ [%] | MPC | model mode | f model [Hz] | ζ model [%] | MAC |",
+            "| mode | f [Hz] | σf [Hz] | ζ [%] | σζ [%] | MPC | initial-model mode | its f [Hz] | its ζ [%] | MAC |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in range(modal.frequency_hz.size):
         m = int(modal.model_mode[r])
