@@ -116,7 +116,13 @@ def test_force_trace_envelope_is_the_datas(inputs, shots):
     force = [k for k, t in enumerate(inputs.streams) if t.topic == "/rig/force"][0]
     start = Start(tab=tab_names(inputs).index("Signals"), inner=force)
     red = AXIS_COLOURS["x"]
-    image = rgb(shoot(inputs, shots, "Signals-force", lambda im: near(im, red).sum() > 5000, start))
+
+    def settled(image):   # drawn at its full height (while loading the viewer may draw it smaller)
+        mask = near(image, red)
+        mask[:, -160:] = False
+        return mask.sum() > 5000 and np.median(window_spans(mask)) > 0.6 * image.shape[0]
+
+    image = rgb(shoot(inputs, shots, "Signals-force", settled, start))
     mask = near(image, red)
     mask[:, -160:] = False                                   # the legend
     spans = window_spans(mask)
@@ -126,7 +132,7 @@ def test_force_trace_envelope_is_the_datas(inputs, shots):
     want = np.ptp(data[-quarter:]) / np.ptp(data[:quarter])          # the data's late/early envelope: 1
     assert want == pytest.approx(1.0, abs=0.01) and np.ptp(data) == pytest.approx(2 * FORCE_N, rel=0.01)
     assert late / early == pytest.approx(want, abs=0.1), f"drawn envelope {early:.0f} px early, {late:.0f} px late"
-    assert early > 0.4 * image.shape[0], f"force drawn {early:.0f} px tall: flattened?"
+    assert early > 0.6 * image.shape[0], f"force drawn {early:.0f} px tall of {image.shape[0]}: flattened?"
 
 
 def test_signals_draw_distinct_axis_colours(inputs, shots):
