@@ -200,4 +200,4 @@ def camera(geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
     centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
     radius = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) / 2
     direction = np.array([0.55, -1.0, 0.55])
-    return centre + direction / np.linalg.norm(direction) * radius * 2.1, centre
+    return centre + direction / np.linalg.norm(direction) * radius * 2.8, centre   # room for half-width views
