@@ -21,7 +21,7 @@ import rerun as rr
 
 AXES_COLOUR, GRID_COLOUR, TEXT_COLOUR = (70, 70, 70), (215, 215, 215), (20, 20, 20)
 #: A curve longer than twice this is drawn as its min/max envelope over this many buckets.
-CURVE_BUCKETS = 600
+CURVE_BUCKETS = 400
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ CLIP_COLOUR = (230, 40, 40)
 GAP_COLOUR = (255, 160, 0)
 AXIS_COLOURS = {"x": (220, 40, 40), "y": (30, 160, 60), "z": (40, 90, 230)}
 OTHER_COLOURS = ((120, 60, 170), (20, 20, 20), (150, 110, 0))
-BUCKETS = 1000
+BUCKETS = 500
 
 
 def time_index(time_s: np.ndarray) -> rr.TimeColumn:
