@@ -102,8 +102,11 @@ def _chi2_lines(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
 
 
 def _blocks(f: np.ndarray, band: tuple[float, float], block_hz: float) -> np.ndarray:
-    """Block number of each line."""
-    return np.floor((f - band[0]) / block_hz).astype(int)
+    """Block number of each line. A partial block at the band's top (e.g. the single line
+    at 45 Hz of a 2-45 Hz band in 1 Hz blocks) joins the block below it: one line's
+    residual is no evidence of a fault, and at a sweep's end it carries the most leakage."""
+    full = max(int(np.floor((band[1] - band[0]) / block_hz + 1e-9)), 1)
+    return np.minimum(np.floor((f - band[0]) / block_hz).astype(int), full - 1)
 
 
 def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:

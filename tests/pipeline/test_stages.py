@@ -93,6 +93,8 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
 def test_the_clean_bundled_run_warns_nothing(bundled):
     _, result, _ = bundled
     assert result.warnings == () and result.document["warnings"] == []
+    # nor does the update leave a clean channel out (a lone band-edge line once was)
+    assert result.document["update"]["exclusions"] == []
 
 
 def test_the_same_model_modes_are_the_same_numbers_in_every_output(bundled, capsys):
