@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT))
 from hopperid.ingest import load_setup, read_log  # noqa: E402
 from hopperid.model import read_model  # noqa: E402
 from hopperid.modal.lsfd import real_basis, solve_real  # noqa: E402
-from hopperid.pipeline.identify import identify_recordings  # noqa: E402
+from hopperid.experiment.identify import identify_recordings  # noqa: E402
 
 MODEL = ROOT / "data" / "models" / "scaled_hopper.toml"
 SETUP = ROOT / "data" / "setup.toml"

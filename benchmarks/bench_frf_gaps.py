@@ -2,7 +2,7 @@
 
 The same virtual-rig sweep (60 s at 1 kHz, the bundled setup's 6 sensors = 18 channels)
 logged whole and with 0.2 % of each stream's messages dropped at random: the pipeline's
-FRF step (:func:`hopperid.pipeline.frfs.estimate_test_frf`) on each. The dropped log's
+FRF step (:func:`hopperid.measurement.frfs.estimate_test_frf`) on each. The dropped log's
 includes re-estimating the missing samples (:func:`hopperid.frf.gaps.refill_gaps`) and
 the variance cost (:func:`hopperid.frf.gaps.gap_variance_ratio`). Prints both times
 (best of 5), their ratio (goal <= 1.5) and the largest FRF difference over its std.
@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.model import build_chain, read_model
-from hopperid.pipeline.frfs import estimate_test_frf
-from hopperid.pipeline.measurement import measurement_from_recording
+from hopperid.measurement.frfs import estimate_test_frf
+from hopperid.measurement.measurement import measurement_from_recording
 from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import simulate_test
 from tests.acceptance.rig_logs import MODEL_FILE, TRUE, setup_text, write_setup

@@ -8,7 +8,7 @@ chirp of the magnet and a 120 s hammer test on the worn rig, fixed seeds), simul
 a temporary folder. Every method gets the same FRFs: those of the Identification's tests
 (``Identification.tests[i].frf``), band 2-45 Hz.
 
-- hopperid: :func:`hopperid.pipeline.identify.identify_logs` (logs -> FRFs -> pLSCF,
+- hopperid: :func:`hopperid.experiment.identify.identify_logs` (logs -> FRFs -> pLSCF,
   automatic selection, merging of the tests); also its modal step alone on the FRFs.
 - sdypy-EMA: ``Model(frf, freq, lower=2, upper=45, pol_order_high=20)`` (polynomial orders
   2..40, the range hopperid uses), ``get_poles("lscf")``, ``select_closest_poles`` given the
@@ -50,8 +50,8 @@ sys.path.insert(0, str(ROOT))
 from hopperid.model import assemble, get_parameter, modal_analysis, set_parameters  # noqa: E402
 from hopperid.modal.plscf import plscf_diagram, plscf_poles  # noqa: E402
 from hopperid.modal.era import frf_to_irf  # noqa: E402
-from hopperid.pipeline.identify import identify_frf, identify_logs  # noqa: E402
-from hopperid.pipeline.update import update_from_identification  # noqa: E402
+from hopperid.experiment.identify import identify_frf, identify_logs  # noqa: E402
+from hopperid.experiment.update import update_from_identification  # noqa: E402
 from tests.acceptance.rig_logs import SHARED, Campaign, modal_snr, true_modes  # noqa: E402
 
 BAND = (2.0, 45.0)

@@ -22,7 +22,7 @@ from bench_updating import _best  # noqa: E402  (benchmarks/ is on sys.path when
 from hopperid.cli import main as cli  # noqa: E402
 from hopperid.ingest import load_setup  # noqa: E402
 from hopperid.model import read_model  # noqa: E402
-from hopperid.pipeline.update import update_from_logs  # noqa: E402
+from hopperid.experiment.update import update_from_logs  # noqa: E402
 from tests.acceptance.coverage import MODEL_FILE, SHARED, _setup_path, logs, rig  # noqa: E402
 
 

@@ -3,7 +3,7 @@
 The virtual rig (:func:`hopperid.rig.simulate.simulate_test`, with its sensor noise,
 quantization and anti-alias filter) runs a magnet sweep and a hammer test on the proposed
 model; the tests are identified as a lab test would be
-(:func:`hopperid.pipeline.identify.identify_recordings`), and every identified mode is
+(:func:`hopperid.experiment.identify.identify_recordings`), and every identified mode is
 checked against the design's criteria. A proposal sits on its binding limit by design, so a
 mode within two identified standard deviations of a limit, or within the identification's
 accuracy on the virtual rig (0.2 % in frequency, 3 % in decay rate, as the identification
@@ -114,7 +114,7 @@ def verify_design(d: Design, setup: str | Path | None = None, seed: int = 0) -> 
         Seeds the two simulated tests (``seed``, ``seed + 1``).
     """
     from hopperid.ingest import load_setup
-    from hopperid.pipeline.identify import identify_recordings
+    from hopperid.experiment.identify import identify_recordings
     from hopperid.rig.simulate import RigOptions, simulate_test
 
     rig = load_setup(setup or default_setup())

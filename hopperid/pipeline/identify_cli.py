@@ -11,10 +11,10 @@ from hopperid.formatting import format_uncertain
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.pipeline.frfs import EXCITATIONS
-from hopperid.pipeline.measurement import TIME_BASES
+from hopperid.measurement.frfs import EXCITATIONS
+from hopperid.measurement.measurement import TIME_BASES
 from hopperid.options import band, number
-from hopperid.pipeline.identify import METHODS, Identification, \
+from hopperid.experiment.identify import METHODS, Identification, \
     identification_document, identify_logs
 from hopperid.pipeline.settings import FrfSettings, IdentifySettings
 
@@ -67,7 +67,7 @@ def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], 
 
 def run_identify(args: argparse.Namespace) -> int:
     """Identify the modes of the logs (or universal files) and print them."""
-    from hopperid.pipeline.uff_identify import is_uff, run_identify_uff
+    from hopperid.experiment.uff_identify import is_uff, run_identify_uff
 
     if any(is_uff(p) for p in args.logs):
         return run_identify_uff(args)

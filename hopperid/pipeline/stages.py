@@ -25,11 +25,11 @@ from hopperid.model import Model, assemble, build_basis, modal_analysis, read_mo
     resonance_margins
 from hopperid.model.sensors import specific_force_frf
 from hopperid.model.spec import model_to_dict
-from hopperid.pipeline.identify import Identification, identification_document, \
+from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.update import update_from_identification
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import UpdateResult, accepted_iterations, result_json
 

@@ -18,7 +18,7 @@ from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
 from hopperid.pipeline.settings import MarginSettings, UpdateSettings
 from hopperid.pipeline.outputs import refuse_input_as_output
-from hopperid.pipeline.update import update_from_logs
+from hopperid.experiment.update import update_from_logs
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import result_json, write_updated_model
 from hopperid.options import non_negative, positive

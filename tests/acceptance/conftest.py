@@ -10,8 +10,8 @@ import warnings
 
 import pytest
 
-from hopperid.pipeline.identify import Identification
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.identify import Identification
+from hopperid.experiment.update import update_from_identification
 from tests.acceptance.rig_logs import SHARED, Campaign, identify
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from hopperid.ingest import load_setup
 from hopperid.model import get_parameter, read_model, set_parameters
-from hopperid.pipeline.update import update_from_logs
+from hopperid.experiment.update import update_from_logs
 from hopperid.rig.sensors import LabFaults, PanelResonance, random_lab_faults
 from hopperid.rig.simulate import RigOptions
 from hopperid.rig.truth import read_truth

@@ -44,7 +44,7 @@ from hopperid.ingest.setup import TestSetup
 from hopperid.model import assemble, modal_analysis, read_model, set_parameters
 from hopperid.model.response import decompose
 from hopperid.model.spec import Model
-from hopperid.pipeline.identify import Identification, identify_logs
+from hopperid.experiment.identify import Identification, identify_logs
 from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import RigOptions, simulate_test
 from hopperid.rig.truth import Truth, truth_path, write_truth

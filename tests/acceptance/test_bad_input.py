@@ -15,8 +15,8 @@ import pytest
 from hopperid.cli import main
 from hopperid.errors import IdentificationError, ParameterError, StreamError, UpdateError
 from hopperid.ingest import read_log, write_log
-from hopperid.pipeline.identify import identify_logs
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.identify import identify_logs
+from hopperid.experiment.update import update_from_identification
 from tests.acceptance.rig_logs import identify, nominal_mode_of, true_modes
 
 

@@ -16,7 +16,7 @@ from hopperid.design import design
 from hopperid.design.output import design_json
 from hopperid.design.verify import verify_design
 from hopperid.model import set_parameters
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.update import update_from_identification
 from hopperid.updating.update import result_json
 from tests.acceptance.rig_logs import SOFT, TRUE
 from tests.acceptance.test_update_acceptance import FREE

@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.update import update_from_identification
 from tests.acceptance.rig_logs import SHARED, burst_log, identify
 
 #: Relative tolerances against the same test without drops: frequency, damping ratio.

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hopperid.model import assemble, get_parameter, set_parameters
-from hopperid.pipeline.update import update_from_identification
+from hopperid.experiment.update import update_from_identification
 from tests.acceptance.rig_logs import SHARED
 
 #: Relative tolerance of stiffnesses (c) and dampings (b) from sweep + hammer.

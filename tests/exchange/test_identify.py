@@ -15,7 +15,7 @@ from hopperid.exchange.identify import identify_frf_set
 from hopperid.exchange.functions import frf_set
 from hopperid.exchange.read import read_uff
 from hopperid.modal import mac
-from hopperid.pipeline.uff_identify import identify_uff
+from hopperid.experiment.uff_identify import identify_uff
 from tests.exchange.uff_system import (make_system, true_damping_ratio, true_frequency_hz,
                                        write_with_pyuff)
 
@@ -101,7 +101,7 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     from hopperid.model.lagrange import generalized_force
     from hopperid.model.response import excitation_vector
     from hopperid.model.sensors import specific_force_frf
-    from hopperid.pipeline.measurement import channel_names, sensor_map
+    from hopperid.measurement.measurement import channel_names, sensor_map
     from hopperid.pipeline.results import TestResult
     from hopperid.pipeline.uff_results import write_results_uff
 

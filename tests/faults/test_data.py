@@ -20,9 +20,9 @@ from hopperid.ingest import load_setup, read_log
 from hopperid.ingest.recording import make_stream
 from hopperid.ingest.writers import write_log
 from hopperid.model import build_basis, read_model
-from hopperid.pipeline.data_checks import gravity_unit_warnings, match_force_rate
-from hopperid.pipeline.identify import identify_recordings
-from hopperid.pipeline.measurement import measurement_from_recording, sensor_map
+from hopperid.measurement.checks import gravity_unit_warnings, match_force_rate
+from hopperid.experiment.identify import identify_recordings
+from hopperid.measurement.measurement import measurement_from_recording, sensor_map
 from tests.faults.conftest import DATA, FAST
 
 LOG = str(DATA / "logs" / "chirp.mcap")

@@ -8,9 +8,9 @@ import pytest
 
 from hopperid.ingest import load_setup, read_log
 from hopperid.model import assemble, build_basis, read_model
-from hopperid.pipeline.frfs import test_frf as estimate_for_test
-from hopperid.pipeline.measurement import measurement_from_recording
-from hopperid.pipeline.quality import coherence_warnings, is_estimator_coherence_warning, \
+from hopperid.measurement.frfs import test_frf as estimate_for_test
+from hopperid.measurement.measurement import measurement_from_recording
+from hopperid.experiment.quality import coherence_warnings, is_estimator_coherence_warning, \
     screened_warnings
 
 ROOT = Path(__file__).parents[2]

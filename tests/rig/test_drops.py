@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hopperid.model import build_chain
-from hopperid.pipeline.measurement import known_on_grid, measurement_from_recording
+from hopperid.measurement.measurement import known_on_grid, measurement_from_recording
 from hopperid.rig import DropPattern, simulate_test
 from hopperid.rig.drops import pattern_indices
 from tests.rig.conftest import TRUE

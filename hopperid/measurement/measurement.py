@@ -24,7 +24,7 @@ from hopperid.model.kinematics import Chain
 from hopperid.model.lagrange import generalized_force
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 from hopperid.model.spec import model_extent_m
-from hopperid.pipeline.data_checks import check_finite, gravity_unit_warnings, match_force_rate
+from hopperid.measurement.checks import check_finite, gravity_unit_warnings, match_force_rate
 
 TIME_BASES = ("strict", "interpolate")
 

@@ -20,7 +20,7 @@ from hopperid.frf import FrfEstimate
 from hopperid.frf._checks import contiguous_bands, describe_bands
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.sensors import specific_force_frf
-from hopperid.pipeline.measurement import Measurement
+from hopperid.measurement.measurement import Measurement
 
 #: Coherence below this on a line where a response is expected is a problem.
 MIN_COHERENCE = 0.5
@@ -97,12 +97,12 @@ def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
 
 def screened_frf(m: Measurement, lm: LinearModel, band_hz: tuple[float, float],
                  excitation: str = "auto") -> tuple[str, FrfEstimate]:
-    """:func:`~hopperid.pipeline.frfs.test_frf` whose warnings are screened against the
+    """:func:`~hopperid.measurement.frfs.test_frf` whose warnings are screened against the
     model (re-emitted with ``warnings.warn``): the estimator's model-blind coherence warning
     becomes the model-aware one."""
     import warnings
 
-    from hopperid.pipeline.frfs import test_frf
+    from hopperid.measurement.frfs import test_frf
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -19,7 +19,7 @@ from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
 from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
-from hopperid.pipeline.measurement import Measurement
+from hopperid.measurement.measurement import Measurement
 
 EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
 

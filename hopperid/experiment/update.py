@@ -13,9 +13,9 @@ from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
-from hopperid.pipeline.frfs import stabilized_variance
-from hopperid.pipeline.identify import Identification, check_record_length, naming_the_log
-from hopperid.pipeline.measurement import Measurement, measurement_from_recording
+from hopperid.measurement.frfs import stabilized_variance
+from hopperid.experiment.identify import Identification, check_record_length, naming_the_log
+from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
@@ -24,7 +24,7 @@ from hopperid.updating.update import UpdateResult, update_model
 def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
     """One FrfTest per (measurement, FRF estimate), named ``<log>:<references>``.
 
-    Weighted by :func:`~hopperid.pipeline.frfs.stabilized_variance`. A hammer FRF taken
+    Weighted by :func:`~hopperid.measurement.frfs.stabilized_variance`. A hammer FRF taken
     under an exponential window is predicted at ``s = 1/tau + i omega``, where the window
     puts it.
     """
@@ -74,7 +74,7 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      time_base: str = "interpolate", excitation: str = "auto", **options
                      ) -> UpdateResult:
     """Read the logs, estimate each test's FRF and update the model (no modal step)."""
-    from hopperid.pipeline.quality import screened_frf
+    from hopperid.experiment.quality import screened_frf
 
     basis = build_basis(model)
     lm = assemble(model, basis)

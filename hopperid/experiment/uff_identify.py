@@ -36,7 +36,7 @@ def is_uff(path: str | Path) -> bool:
 
 @dataclass(frozen=True)
 class _SensorView:
-    """What :func:`hopperid.pipeline.identify.coordinate_shapes` reads of a measurement."""
+    """What :func:`hopperid.experiment.identify.coordinate_shapes` reads of a measurement."""
 
     sensors: AccelerometerMap
     sources: tuple[str, ...]
@@ -122,7 +122,7 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     files = tuple(str(p) for p in paths)
     if setup is None:
         return UffIdentification(files, found)
-    from hopperid.pipeline.identify import coordinate_shapes
+    from hopperid.experiment.identify import coordinate_shapes
 
     basis = build_basis(model)
     model_modes = modal_analysis(assemble(model, basis))
