@@ -9,6 +9,7 @@ from hopperid.frf.api import estimate_frf
 from hopperid.frf.estimators import (
     estimate_frf_random,
     frf_from_spectra,
+    coherence_variance,
     frf_variance,
     h1,
     h2,
@@ -48,6 +49,7 @@ __all__ = [
     "estimate_frf_stepped_sine",
     "estimate_frf_sweep",
     "frf_from_spectra",
+    "coherence_variance",
     "frf_variance",
     "h1",
     "h2",

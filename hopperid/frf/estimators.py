@@ -202,6 +202,44 @@ def frf_variance(spectra: SpectralMatrices, unexcited: np.ndarray | None = None)
     return variance
 
 
+def coherence_variance(H: np.ndarray, coherence: np.ndarray, n_averages: float | None,
+                       n_inputs: int = 1) -> np.ndarray:
+    """Variance of ``H`` from its coherence, the one formula every stage uses.
+
+    ``var = |H|^2 (1 - g2) / (2 (n - n_in) g2)``. Derivation: H1 is the least-squares fit of
+    ``n`` averaged segments with ``n_in`` inputs, so the residual (output noise,
+    ``Gnn = (1 - g2) Gyy``) keeps ``n - n_in`` complex degrees of freedom, and
+    ``var H = Gnn / (2 (n - n_in) Gxx)``; with ``|H|^2 = g2 Gyy / Gxx`` this is the formula
+    above (Bendat & Piersol's ``(1 - g2) / (2 (n - 1) g2)`` for one input). For one input it
+    equals :func:`frf_variance` exactly; for several it uses the multiple coherence in place
+    of the diagonal of ``Gxx^-1`` (exact with uncorrelated inputs of equal power).
+
+    Parameters
+    ----------
+    H : ndarray, complex
+        FRF [output unit / input unit], any shape.
+    coherence : ndarray
+        Multiple coherence [-], broadcastable to ``H`` (clipped to ``[1e-12, 1 - 1e-9]``).
+    n_averages : float or None
+        Averages behind each line (``n``; effective, so not always whole). None: the variance of one degree of freedom,
+        for relative line weights only.
+    n_inputs : int
+        Inputs fitted together (``n_in``).
+
+    Returns
+    -------
+    ndarray, float
+        Variance of ``H`` [(output unit / input unit)^2], shape of ``H``; ``inf`` where
+        ``n <= n_in`` (the coherence is 1 by construction).
+    """
+    h2 = np.abs(np.asarray(H)) ** 2
+    dof = 1.0 if n_averages is None else float(n_averages) - n_inputs
+    if dof <= 0:
+        return np.full(h2.shape, np.inf)
+    g2 = np.clip(np.asarray(coherence, dtype=float), 1e-12, 1.0 - 1e-9)
+    return h2 * (1.0 - g2) / (2.0 * dof * g2)
+
+
 def frf_from_spectra(
     spectra: SpectralMatrices,
     estimator: str = "H1",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.frf.estimators import coherence_variance
 
 
 def check_frf(where: str, frequency_hz: np.ndarray, H: np.ndarray,
@@ -68,12 +69,12 @@ def line_weights(H: np.ndarray, variance: np.ndarray | None,
                  coherence: np.ndarray | None) -> np.ndarray:
     """Per output and line weights ``w[output, frequency]`` (inverse standard deviation).
 
-    The variance is averaged over the inputs; from the coherence the H1 variance
-    ``|H|^2 (1 - g^2) / g^2`` is used up to a constant; without either all weights are 1.
+    The variance is averaged over the inputs; from the coherence it is
+    :func:`hopperid.frf.coherence_variance` up to a constant (the weights are relative);
+    without either all weights are 1.
     """
     if variance is None and coherence is not None:
-        g2 = np.clip(np.asarray(coherence, dtype=float), 1e-6, 1.0 - 1e-9)
-        variance = np.abs(H) ** 2 * (1.0 - g2) / g2 + 1e-30
+        variance = coherence_variance(H, coherence, None) + 1e-30
     if variance is None:
         return np.ones((H.shape[0], H.shape[2]))
     w = 1.0 / np.sqrt(np.mean(variance, axis=1))

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import UpdateError
+from hopperid.frf.estimators import coherence_variance
 from hopperid.model.lagrange import Basis, LinearModel, assemble, build_basis, \
     parameter_derivative
 from hopperid.model.sensors import AccelerometerMap
@@ -189,9 +190,11 @@ def _sigma2(test: FrfTest, weighting: str) -> np.ndarray:
         return np.asarray(test.variance, float)
     if test.coherence is None:
         raise UpdateError(f"test {test.name!r}: coherence weighting needs a coherence")
-    g2 = np.clip(np.asarray(test.coherence, float), 1e-12, 1.0)[:, None, :]
-    # random error of |H| (Bendat & Piersol): var = |H|^2 (1 - g2) / (2 n g2)
-    return np.abs(h) ** 2 * (1.0 - g2) / (2.0 * max(test.n_averages, 1) * g2)
+    if test.n_averages <= h.shape[1]:
+        raise UpdateError(f"test {test.name!r}: coherence weighting needs n_averages > "
+                          f"{h.shape[1]} inputs (got {test.n_averages})")
+    g2 = np.asarray(test.coherence, float)[:, None, :]
+    return coherence_variance(h, g2, test.n_averages, n_inputs=h.shape[1])
 
 
 def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArrays:

@@ -6,7 +6,7 @@ import pytest
 import scipy.signal
 
 from hopperid.errors import IdentificationError
-from hopperid.frf import estimate_frf_random, h1, h2, hv, multiple_coherence
+from hopperid.frf import coherence_variance, estimate_frf_random, h1, h2, hv, multiple_coherence
 from hopperid.frf.spectra import cross_spectral_matrices
 from tests.frf.simulate import three_dof
 
@@ -82,6 +82,10 @@ def test_variance_is_bendat_piersol_for_one_input(random_test):
     expected = np.abs(estimate.H) ** 2 * (1 - g2) / (2 * (n_eff - 1) * g2)
     band = estimate.frequency_hz < 60
     np.testing.assert_allclose(estimate.H_variance[..., band], expected[..., band], rtol=1e-8)
+    # the one coherence formula (updating's and modal's weights) is the same variance
+    from_coherence = coherence_variance(estimate.H, g2, n_eff)
+    np.testing.assert_allclose(from_coherence[..., band], expected[..., band], rtol=1e-6)
+    assert np.all(np.isinf(coherence_variance(estimate.H, g2, 1)))
 
 
 def test_coherence_is_one_without_noise_and_follows_theory_with_noise(periodic_test):
