@@ -82,19 +82,48 @@ def harmonic_fit(signals: np.ndarray, sample_rate_hz: float, frequency_hz: float
     return HarmonicFit(amplitude, sigma2 * (covariance[0, 0] + covariance[1, 1]), sigma2)
 
 
+def block_peak_frequencies(blocks: np.ndarray, sample_rate_hz: float, zero_padding: int = 1
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """Dominant frequency of each block and its share of the block's power.
+
+    Each block loses its mean, is Hann-windowed and transformed (``zero_padding`` times its
+    length); the largest line between DC and Nyquist is refined by a parabola through the
+    log power of it and its neighbours.
+
+    Parameters
+    ----------
+    blocks : ndarray, shape (n_blocks, n_block)
+        Equal blocks of one signal.
+    sample_rate_hz : float
+        Sampling rate [Hz].
+    zero_padding : int
+        Transform length over block length (finer lines for the parabola to refine).
+
+    Returns
+    -------
+    frequency_hz : ndarray, shape (n_blocks,)
+        Dominant frequency [Hz].
+    share : ndarray, shape (n_blocks,)
+        That line's power over the block's total power [-] (1 for a pure tone without
+        leakage; meaningful with ``zero_padding=1``).
+    """
+    n_block = blocks.shape[1]
+    n_fft = zero_padding * n_block
+    centred = blocks - blocks.mean(axis=1, keepdims=True)
+    power = np.abs(np.fft.rfft(centred * np.hanning(n_block), n_fft, axis=1)) ** 2
+    k = np.clip(np.argmax(power[:, 1:-1], axis=1) + 1, 1, power.shape[1] - 2)
+    a, b, c = (np.log(power[np.arange(k.size), k + d] + 1e-300) for d in (-1, 0, 1))
+    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1.0, a - 2 * b + c)
+    share = power.max(axis=1) / np.maximum(power.sum(axis=1), 1e-300)
+    return (k + offset) * sample_rate_hz / n_fft, share
+
+
 def _block_frequencies(x: np.ndarray, sample_rate_hz: float, n_block: int) -> np.ndarray:
-    """Dominant frequency of each block [Hz] (Hann, 8x zero padding, parabolic peak);
-    NaN for blocks under 1 % of the loudest block's RMS."""
+    """Dominant frequency of each block [Hz] (8x zero padding); NaN for blocks under 1 % of
+    the loudest block's RMS."""
     blocks = x[: x.size // n_block * n_block].reshape(-1, n_block)
     rms = np.sqrt(np.mean(blocks**2, axis=1))
-    n_fft = 8 * n_block
-    spectrum = np.abs(
-        np.fft.rfft((blocks - blocks.mean(axis=1, keepdims=True)) * np.hanning(n_block), n_fft)
-    )
-    k = np.clip(np.argmax(spectrum, axis=1), 1, spectrum.shape[1] - 2)
-    a, b, c = (np.log(spectrum[np.arange(k.size), k + d] + 1e-300) for d in (-1, 0, 1))
-    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1.0, a - 2 * b + c)
-    frequency = (k + offset) * sample_rate_hz / n_fft
+    frequency, _ = block_peak_frequencies(blocks, sample_rate_hz, zero_padding=8)
     return np.where(rms > 0.01 * rms.max(), frequency, np.nan)
 
 

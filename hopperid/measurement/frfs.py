@@ -19,21 +19,10 @@ from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
 from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
+from hopperid.frf.stepped import block_peak_frequencies
 from hopperid.measurement.measurement import Measurement
 
 EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
-
-
-def _peak_frequencies(blocks: np.ndarray, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Dominant frequency [Hz] of each block (parabolic interpolation) and its power share."""
-    n = blocks.shape[1]
-    spectra = np.abs(np.fft.rfft(blocks * np.hanning(n), axis=1)) ** 2
-    k = np.clip(np.argmax(spectra[:, 1:-1], axis=1) + 1, 1, spectra.shape[1] - 2)
-    rows = np.arange(len(k))
-    a, b, c = (np.log(spectra[rows, k + d] + 1e-300) for d in (-1, 0, 1))
-    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1e-300, a - 2 * b + c)
-    share = spectra.max(1) / np.maximum(spectra.sum(1), 1e-300)
-    return (k + offset) * sample_rate_hz / n, share
 
 
 def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
@@ -54,7 +43,7 @@ def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
     blocks = x[: len(x) // n * n].reshape(-1, n)
     power = np.sum(blocks ** 2, axis=1)
     active = blocks[power > 0.1 * power.max()]
-    lines, share = _peak_frequencies(active, sample_rate_hz)
+    lines, share = block_peak_frequencies(active, sample_rate_hz)
     if len(active) < 3 or np.median(share) < 0.2:
         return "random"
     steps = np.abs(np.diff(lines))
