@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hopperid.modal.indicators import mac
 from hopperid.modal.results import (StabilizationDiagram, StabilizationOrder,
                                     pole_damping_ratio, pole_frequency_hz)
 
@@ -20,10 +21,7 @@ def _flags(f: np.ndarray, z: np.ndarray, L: np.ndarray, prev: StabilizationOrder
     near = np.argmin(np.abs(f[:, None] - prev.frequency_hz[None, :]), axis=1)
     df = np.abs(f - prev.frequency_hz[near]) / f
     dz = np.abs(z - prev.damping_ratio[near]) / np.maximum(np.abs(z), 1e-12)
-    a, b = L, prev.participation[:, near]                      # column k against its match
-    num = np.abs(np.sum(np.conj(a) * b, axis=0)) ** 2
-    den = np.sum(np.abs(a) ** 2, axis=0) * np.sum(np.abs(b) ** 2, axis=0)
-    macs = num / np.where(den > 0, den, np.inf)                 # the MAC of each pair
+    macs = np.diagonal(mac(L, prev.participation[:, near]))     # column k against its match
     return df < tols[0], dz < tols[1], (1.0 - macs) < tols[2]
 
 
