@@ -22,6 +22,7 @@ from hopperid.ingest.setup import check_positions
 from hopperid.model import Model
 from hopperid.model.kinematics import Chain
 from hopperid.model.lagrange import generalized_force
+from hopperid.model.response import signed_axis
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 from hopperid.model.spec import model_extent_m
 from hopperid.measurement.checks import check_finite, gravity_unit_warnings, match_force_rate
@@ -105,8 +106,8 @@ def _direction(force: np.ndarray, exc: SetupExcitation) -> tuple[np.ndarray, np.
     axes = _field_axes(exc)
     vectors = np.zeros((3, force.shape[0]))
     for k, axis in enumerate(axes):
-        sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis)
-        vectors["xyz".index(name), k] = sign
+        sign, row = signed_axis(axis)
+        vectors[row, k] = sign
     hopper_axes = vectors @ force                                   # (3, n_t)
     u, s, _ = np.linalg.svd(hopper_axes, full_matrices=False)
     d = u[:, 0] * np.sign(u[np.argmax(np.abs(u[:, 0])), 0])

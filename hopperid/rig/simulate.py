@@ -50,7 +50,7 @@ from hopperid.ingest.setup import Excitation, Sensor, TestSetup, check_positions
 from hopperid.model import assemble, build_chain, get_parameter, modal_analysis, set_parameters, simulate
 from hopperid.model.kinematics import Chain, angular_jacobian, point_jacobian
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.response import decompose
+from hopperid.model.response import decompose, signed_axis
 from hopperid.model.sensors import accelerometer_map, specific_force
 from hopperid.model.spec import Model, model_extent_m
 from hopperid.rig import signals
@@ -150,8 +150,8 @@ def _axis_rows(rows3: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
     """Rows of a (3, n) map along signed hopper axes."""
     out = []
     for axis in axes:
-        sign = -1.0 if axis.startswith("-") else 1.0
-        out.append(sign * rows3[_AXES.index(axis[-1])])
+        sign, k = signed_axis(axis)
+        out.append(sign * rows3[k])
     return np.array(out)
 
 
