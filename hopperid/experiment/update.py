@@ -42,12 +42,17 @@ def tolerances(setup: TestSetup) -> dict[str, Tolerance]:
     return {s.name: Tolerance(s.sensitivity_tolerance, s.delay_tolerance_s) for s in setup.sensors}
 
 
-def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
+def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
                      free: Sequence, *, band_hz: tuple[float, float],
                      operating_band_hz: tuple[float, float] | None = None,
                      required_margin: float = 0.15, regularization: float = 0.0,
                      **options) -> UpdateResult:
-    """Update ``model``'s free parameters to the FRFs of the tests.
+    """Update ``model``'s free parameters to the FRFs of measured tests.
+
+    Unlike :func:`hopperid.updating.update_from_frfs` (FRF estimates as they are), each test
+    comes with its :class:`~hopperid.measurement.Measurement` (names, inputs, sensor maps),
+    is weighted by its smoothed variance (:func:`frf_tests`) and the sensors' declared
+    tolerances are priors by default.
 
     Raises
     ------
@@ -86,16 +91,16 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
             check_record_length(m, band_hz)
             pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
     options.setdefault("tolerances", tolerances(setup))
-    return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
+    return update_from_measurements(pairs, model, free, band_hz=band_hz, **options)
 
 
 def update_from_identification(identification: Identification, model: Model,
                                free: Sequence, *, band_hz: tuple[float, float] | None = None,
                                **options) -> UpdateResult:
-    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_frfs`)."""
+    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_measurements`)."""
     pairs = [(t.measurement, t.frf) for t in identification.tests]
     band = identification.band_hz if band_hz is None else tuple(band_hz)
-    result = update_from_frfs(pairs, model, free, band_hz=band, **options)
+    result = update_from_measurements(pairs, model, free, band_hz=band, **options)
     return with_unpaired_modes(result, identification.modes)
 
 
