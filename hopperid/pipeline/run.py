@@ -7,14 +7,13 @@ files, report with plots, review recording. The science is in the stages
 
 from __future__ import annotations
 
-import importlib
 import json
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from hopperid.errors import HopperidError, PipelineFileError
+from hopperid.errors import PipelineFileError
 from hopperid.pipeline.cache import cache_key, load_cached, model_file, store_cached
 from hopperid.pipeline.outputs import OUTPUTS_MARKER, check_out_dir, remove_leftovers, up_to_date, \
     write_output_set
@@ -25,10 +24,6 @@ from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_
 #: ``process_test(settings, logs) -> TestResult``: the stages of one test.
 ProcessTest = Callable[[PipelineSettings, list[Path]], TestResult]
 CACHE_DIR = ".cache"
-
-
-class StagesUnavailableError(HopperidError, RuntimeError):
-    """``hopperid.pipeline.stages.process_test`` cannot be imported."""
 
 
 @dataclass(frozen=True)
@@ -57,21 +52,6 @@ class RunOutcome:
     cache_key: str
     logs: tuple[Path, ...]
     warnings: tuple[str, ...]
-
-
-def default_process() -> ProcessTest:
-    """The lead's ``hopperid.pipeline.stages.process_test``.
-
-    Raises
-    ------
-    StagesUnavailableError
-        The stages module is not there (yet).
-    """
-    try:
-        module = importlib.import_module("hopperid.pipeline.stages")
-    except ImportError as exc:
-        raise StagesUnavailableError(f"the pipeline stages are not available: {exc}") from exc
-    return module.process_test
 
 
 def _warn(notes: list[str], text: str) -> None:
@@ -108,12 +88,9 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
 
 
 def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path | None:
-    """Write ``review.rrd`` with ``hopperid.review.write_review``; skip with a warning if absent."""
-    try:
-        from hopperid.review import write_review  # type: ignore[attr-defined]
-    except ImportError as exc:
-        _warn(notes, f"review.rrd not written: hopperid.review.write_review is not available ({exc})")
-        return None
+    """Write ``review.rrd`` with ``hopperid.review.write_review``; a failure is a warning."""
+    from hopperid.review import write_review  # rerun only when a review is written
+
     if result.review_inputs is None:
         _warn(notes, "review.rrd not written: the result carries no review inputs")
         return None
@@ -183,7 +160,8 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     out_dir : str or Path
         Empty, missing, or written by hopperid before (unless ``force``).
     process : callable, optional
-        ``process_test(settings, logs) -> TestResult``; default :func:`default_process`.
+        ``process_test(settings, logs) -> TestResult``; default
+        :func:`hopperid.pipeline.stages.process_test`.
     cache_dir : Path, optional
         Where cached results live; None disables the cache.
     progress : Progress
@@ -202,7 +180,8 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     inputs = run_inputs(settings, logs)
     check_out_dir(out, inputs, force, "--out (pipeline.out)")
     notes: list[str] = []
-    process = process or default_process()
+    if process is None:
+        from hopperid.pipeline.stages import process_test as process  # the stages: numpy, scipy
     result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
     if out.is_dir():
         remove_leftovers(out)

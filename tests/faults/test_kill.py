@@ -24,8 +24,8 @@ from hopperid.pipeline.outputs import OUTPUTS_MARKER
 from tests.pipeline.conftest import write_project
 
 ROOT = Path(__file__).resolve().parents[2]
-DRIVER = ("import sys, hopperid.pipeline.run as r; from tests.pipeline.standin import "
-          "process_test; r.default_process = lambda: process_test; "
+DRIVER = ("import sys, hopperid.pipeline.stages as s; from tests.pipeline.standin import "
+          "process_test; s.process_test = process_test; "
           "from hopperid.cli import main; sys.exit(main(sys.argv[1:]))")
 
 

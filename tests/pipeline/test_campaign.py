@@ -89,10 +89,10 @@ def test_campaign_table_holds_modes_and_parameters(tmp_path):
 
 
 def test_campaign_cli(tmp_path, monkeypatch, capsys):
-    import hopperid.pipeline.run as run_module
+    import hopperid.pipeline.stages as stages_module
     from hopperid.cli import main
 
-    monkeypatch.setattr(run_module, "default_process", lambda: process_test)
+    monkeypatch.setattr(stages_module, "process_test", process_test)
     path = write_campaign(tmp_path, [1.0, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7], broken=1)
     assert main(["campaign", str(path), "--serial", "--no-plots"]) == 1
     out, err = capsys.readouterr()

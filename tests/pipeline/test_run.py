@@ -12,10 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import hopperid.pipeline.run as run_module
+import hopperid.pipeline.stages as stages_module
 from hopperid.cli import main
 from hopperid.pipeline.results import read_results
-from hopperid.pipeline.run import StagesUnavailableError, run
+from hopperid.pipeline.run import run
 from tests.pipeline.standin import process_test, write_fake_log
 
 pytestmark = pytest.mark.filterwarnings("ignore:review.rrd not written")
@@ -106,22 +106,21 @@ def test_out_overrides_and_review_written_when_available(project, tmp_path, monk
     assert written == [outcome.result.review_inputs]
 
 
-def test_review_unavailable_is_a_warning_not_a_failure(project, monkeypatch):
-    monkeypatch.setitem(sys.modules, "hopperid.review", types.ModuleType("hopperid.review"))
+def test_a_failing_review_is_a_warning_not_a_failure(project, monkeypatch):
+    def fail(inputs, path):
+        raise OSError("disk full")
+
+    fake = types.ModuleType("hopperid.review")
+    fake.write_review = fail
+    monkeypatch.setitem(sys.modules, "hopperid.review", fake)
     project.write_text(project.read_text().replace("enabled = false", "enabled = true"))
-    with pytest.warns(UserWarning, match="review.rrd not written"):
+    with pytest.warns(UserWarning, match="review.rrd not written: OSError: disk full"):
         outcome = run(project, process=process_test, plots=False)
     assert "review" not in outcome.files and (outcome.out_dir / "results.json").exists()
 
 
-def test_missing_stages_is_a_clear_error(project, monkeypatch):
-    monkeypatch.setitem(sys.modules, "hopperid.pipeline.stages", None)
-    with pytest.raises(StagesUnavailableError, match="pipeline stages are not available"):
-        run(project)
-
-
 def test_cli_summary_json_and_cache(project, monkeypatch, capsys):
-    monkeypatch.setattr(run_module, "default_process", lambda: process_test)
+    monkeypatch.setattr(stages_module, "process_test", process_test)
     assert main(["run", str(project), "--no-plots"]) == 0
     out, err = capsys.readouterr()
     assert "processing 2 log(s)" in err
