@@ -8,7 +8,29 @@ be verified.
 
 from __future__ import annotations
 
+import importlib
 import struct
+from types import ModuleType
+
+#: Chunk compression -> the module that decompresses it (declared in pyproject.toml).
+CODECS = {"zstd": "zstandard", "lz4": "lz4.frame"}
+
+
+def codec(compression: str) -> ModuleType:
+    """The decompressor module of ``compression`` (``"zstd"`` or ``"lz4"``).
+
+    Raises
+    ------
+    ImportError
+        The package is not installed: an environment fault, never reported as damage.
+    """
+    name = CODECS[compression]
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        package = name.split(".")[0]
+        raise ImportError(f"{compression} MCAP chunks need the {package} package "
+                          f"(pip install {package}): {exc}") from exc
 
 
 def inflate_prefix(compression: str, raw: bytes) -> bytes:
@@ -18,15 +40,13 @@ def inflate_prefix(compression: str, raw: bytes) -> bytes:
     ------
     ValueError
         An unsupported compression; the decompressors' own errors pass through.
+    ImportError
+        The decompressor's package is missing (:func:`codec`).
     """
     if compression == "zstd":
-        import zstandard
-
-        return zstandard.ZstdDecompressor().decompressobj().decompress(raw)
+        return codec("zstd").ZstdDecompressor().decompressobj().decompress(raw)
     if compression == "lz4":
-        import lz4.frame
-
-        return lz4.frame.LZ4FrameDecompressor().decompress(raw)
+        return codec("lz4").LZ4FrameDecompressor().decompress(raw)
     if compression == "":
         return raw
     raise ValueError(f"unsupported chunk compression {compression!r}")

@@ -25,7 +25,7 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Schema
 
 from hopperid.errors import LogFormatError
-from hopperid.ingest.cut_chunk import cut_chunk_data
+from hopperid.ingest.cut_chunk import CODECS, codec, cut_chunk_data
 from hopperid.ingest.recording import ReadReport
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -197,22 +197,19 @@ def _decompress(body: bytes) -> tuple[bytes, bool]:
     if 40 + clen + dlen > len(body):
         raise _Damaged(f"chunk data length {dlen} exceeds the record")
     raw = body[40 + clen: 40 + clen + dlen]
+    module = codec(compression) if compression in CODECS else None  # missing: not damage
     try:
         if compression == "zstd":
-            import zstandard
-
-            data = zstandard.ZstdDecompressor().decompress(raw, max_output_size=usize)
+            data = module.ZstdDecompressor().decompress(raw, max_output_size=usize)
         elif compression == "lz4":
-            import lz4.frame
-
-            data = lz4.frame.decompress(raw)
+            data = module.decompress(raw)
         elif compression == "":
             data = raw
         else:
             raise _Damaged(f"unsupported chunk compression {compression!r}")
     except _Damaged:
         raise
-    except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError, ImportError
+    except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError
         raise _Damaged(f"chunk cannot be decompressed ({type(exc).__name__}: {exc})") from None
     if len(data) != usize:
         raise _Damaged(f"chunk decompresses to {len(data)} bytes, header says {usize}")
@@ -527,6 +524,8 @@ def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
         data = cut_chunk_data(body)
         records, _ = _walk(data, 0, len(data))
         offsets = np.asarray(_messages_from_walk(scan, data, records), dtype=np.int64)
+    except ImportError:
+        raise  # a missing decompressor is the environment's fault, not the file's
     except Exception as exc:  # zstandard.ZstdError, lz4 RuntimeError, a damaged header  # noqa: BLE001
         scan.warnings.append(f"{scan.path}: {origin} is cut short and cannot be decompressed "
                              f"({type(exc).__name__}: {exc})")

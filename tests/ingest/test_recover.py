@@ -166,3 +166,10 @@ def test_read_log_warns_once_about_a_damaged_file(tmp_path):
     with pytest.warns(UserWarning, match=r"cut\.mcap: damaged or incomplete: .* at byte \d+; recovered \d+ messages"):
         rec = read_log(path)
     assert rec.reads[0].messages_recovered == sum(len(v) for v in _expected(chunks, lambda k: k <= 3).values())
+
+
+def test_a_missing_decompressor_is_an_import_error_not_damage(tmp_path, small, monkeypatch):
+    data, _ = small
+    monkeypatch.setitem(__import__("sys").modules, "zstandard", None)
+    with pytest.raises(ImportError, match="pip install zstandard"):
+        _read(tmp_path, data)
