@@ -176,7 +176,7 @@ def _aligned(recording: Recording, topics: list[str], time_base: str) -> tuple[R
     if time_base == "strict":
         raise StreamError(f"{', '.join(recording.sources)}: streams are not on one time base: "
                           f"{problem}; use time_base='interpolate' to put them on one grid "
-                          "(linear interpolation, recorded)")
+                          "(band-limited: gaps Wiener-filled, offsets by FFT delay; recorded)")
     rate = get_stream(recording, topics[0]).checks.sample_rate_hz
     note = (f"streams not on one time base ({problem}): put on one {rate:.6g} Hz grid of "
             f"{topics[0]} over the span they all cover (missing samples first filled by Wiener "

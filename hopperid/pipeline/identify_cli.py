@@ -34,8 +34,8 @@ def add_band(p: argparse.ArgumentParser, default: tuple[float, float], what: str
 def add_time_base(p: argparse.ArgumentParser) -> None:
     """The ``--time-base`` option of the commands that read logs."""
     p.add_argument("--time-base", choices=TIME_BASES, default="interpolate",
-                   help="streams off one time base: interpolate onto one grid (warned, "
-                   "recorded) or refuse (strict)")
+                   help="streams off one time base: put them on one grid, band-limited "
+                   "(Wiener-filled gaps, FFT delays; warned, recorded), or refuse (strict)")
 
 
 def print_table(result: Identification) -> None:
