@@ -405,15 +405,45 @@ def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
                                   f"too poorly excited ({type(exc).__name__}: {exc})") from None
 
 
-def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, **options
+def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
+                  method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
+                  orders: Sequence[int] = range(2, 41), time_base: str = "interpolate",
+                  excitation: str = "auto", gate: QualityGate = QualityGate()
                   ) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
 
     Reads each log (:func:`hopperid.ingest.logcache.read_log_cached`: decoded once, then
-    from the cache beside it) and calls :func:`identify_recordings`, whose keyword options
-    it takes.
+    from the cache beside it) and calls :func:`identify_recordings`.
+
+    Parameters
+    ----------
+    logs : sequence of str or Path
+        Log files (MCAP, CSV, Parquet), one test each.
+    setup : TestSetup
+        Topics, sensors and excitations (:func:`hopperid.ingest.load_setup`).
+    model : Model
+        The model whose modes the identified ones are paired with.
+    method : {"plscf", "era", "peak"}
+        Modal estimator of each test.
+    band_hz : (float, float)
+        Identification band [Hz].
+    orders : sequence of int
+        Model orders of the stabilization diagram.
+    time_base : {"interpolate", "strict"}
+        Streams off one time base: put on one grid (band-limited, recorded) or refused.
+    excitation : str
+        "auto" (classified from the force) or one of ``EXCITATIONS``.
+    gate : QualityGate
+        Modes more uncertain than this are reported as not resolved, with the reason.
+
+    Returns
+    -------
+    Identification
+        Per-test FRFs and modes, the merged modes paired with the model's, the notes.
     """
-    return identify_recordings([read_log_cached(log) for log in logs], setup, model, **options)
+    return identify_recordings([read_log_cached(log) for log in logs], setup, model,
+                               method=method, band_hz=band_hz, orders=orders,
+                               time_base=time_base, excitation=excitation, gate=gate)
 
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,

@@ -78,7 +78,28 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
                      time_base: str = "interpolate", excitation: str = "auto", **options
                      ) -> UpdateResult:
-    """Read the logs, estimate each test's FRF and update the model (no modal step)."""
+    """Read the logs, estimate each test's FRF and update the model (no modal step).
+
+    Parameters
+    ----------
+    logs : sequence of str or Path
+        Log files, one test each.
+    setup : TestSetup
+        Topics, sensors (with their tolerances, the default priors) and excitations.
+    model : Model
+        The model to update (not modified).
+    free : sequence of str or mapping
+        Free parameters; see :func:`hopperid.updating.update_model`.
+    band_hz : (float, float)
+        Update band [Hz].
+    time_base : {"interpolate", "strict"}
+        Streams off one time base: put on one grid (band-limited, recorded) or refused.
+    excitation : str
+        ``"auto"`` or one of ``EXCITATIONS``.
+    **options
+        Passed to :func:`update_from_measurements` and on to
+        :func:`hopperid.updating.update_model`.
+    """
     from hopperid.experiment.quality import screened_frf
 
     basis = build_basis(model)
@@ -97,7 +118,31 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
 def update_from_identification(identification: Identification, model: Model,
                                free: Sequence, *, band_hz: tuple[float, float] | None = None,
                                **options) -> UpdateResult:
-    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_measurements`)."""
+    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_measurements`).
+
+    Parameters
+    ----------
+    identification : Identification
+        From :func:`hopperid.experiment.identify_logs`: its tests' measurements and FRFs
+        are the data, its modes the ones the result's margins report.
+    model : Model
+        The model to update (not modified).
+    free : sequence of str or mapping
+        Free parameter names (``"support.c_x"``), or name -> bounds; see
+        :func:`hopperid.updating.update_model`.
+    band_hz : (float, float), optional
+        Update band [Hz]; default the identification's band.
+    **options
+        Passed to :func:`update_from_measurements` (``operating_band_hz``,
+        ``required_margin``, ``regularization``) and on to
+        :func:`hopperid.updating.update_model` (``weighting``, ``tolerances``,
+        ``gross_errors``, ``exclusions``, ``max_evaluations``, ``on_failure`` ...).
+
+    Returns
+    -------
+    UpdateResult
+        Updated parameters with std, margins, the modes no model mode pairs with.
+    """
     pairs = [(t.measurement, t.frf) for t in identification.tests]
     band = identification.band_hz if band_hz is None else tuple(band_hz)
     result = update_from_measurements(pairs, model, free, band_hz=band, **options)

@@ -32,6 +32,18 @@ def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
     test has one dominant line per 2 s block; that line is piecewise constant for a
     stepped sine (most block-to-block changes are tiny next to the jumps between steps)
     and moves steadily for a chirp. Anything else is random.
+
+    Parameters
+    ----------
+    force : ndarray, shape (n_samples,)
+        Reference force record [N].
+    sample_rate_hz : float
+        Sampling rate [Hz].
+
+    Returns
+    -------
+    str
+        ``"hammer"``, ``"stepped-sine"``, ``"chirp"`` or ``"random"``.
     """
     x = np.asarray(force, dtype=float) - np.mean(force)
     peak = np.max(np.abs(x))
@@ -167,6 +179,18 @@ def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
     smooth in truth but, from a few averages, as noisy as the FRF itself; weighting a fit
     by that raw estimate biases it (lines whose noise came out low count too much). Whole
     record (sweep) variances come from a smooth noise spectrum already and are kept.
+
+    Parameters
+    ----------
+    estimate : FrfEstimate
+        The FRF whose ``H_variance`` is smoothed.
+    lines : int
+        Width of the running median [frequency lines].
+
+    Returns
+    -------
+    ndarray, shape of ``estimate.H``
+        Smoothed variance of H [(output unit / input unit)^2].
     """
     from scipy.ndimage import median_filter
 
@@ -177,7 +201,22 @@ def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
 
 def test_frf(m: Measurement, band_hz: tuple[float, float], excitation: str = "auto"
              ) -> tuple[str, FrfEstimate]:
-    """The test's excitation type (classified from the force when "auto") and its FRF."""
+    """The test's excitation type (classified from the force when "auto") and its FRF.
+
+    Parameters
+    ----------
+    m : Measurement
+        The test's aligned channels and inputs.
+    band_hz : (float, float)
+        Band of interest [Hz].
+    excitation : str
+        ``"auto"`` or one of ``EXCITATIONS``.
+
+    Returns
+    -------
+    (str, FrfEstimate)
+        The excitation type and the FRF estimate.
+    """
     kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
     if kind not in EXCITATIONS:
         raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")

@@ -86,7 +86,22 @@ def channel_names(setup: TestSetup) -> tuple[str, ...]:
 
 
 def sensor_map(setup: TestSetup, model: Model, chain: Chain) -> AccelerometerMap:
-    """The model map of every accelerometer channel of ``setup``."""
+    """The model map of every accelerometer channel of ``setup``.
+
+    Parameters
+    ----------
+    setup : TestSetup
+        Sensors with positions [m] and signed axes.
+    model : Model
+        The model the sensors sit on.
+    chain : Chain
+        The model's kinematic chain (``build_basis(model).chain``).
+
+    Returns
+    -------
+    AccelerometerMap
+        Rows in the order of :func:`channel_names`.
+    """
     bodies = {b.name for b in model.bodies}
     for s in setup.sensors:
         if s.body not in bodies:

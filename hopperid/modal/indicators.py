@@ -21,7 +21,13 @@ from hopperid.model.modes import mac  # the one MAC implementation
 
 
 def mpc(phi: np.ndarray) -> np.ndarray:
-    """Modal phase collinearity [-] of each shape column (1 for a real mode) [2]_."""
+    """Modal phase collinearity [-] of each shape column (1 for a real mode) [2]_.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (n_dof,) or (n_dof, n_modes)
+        Complex shapes (columns).
+    """
     p = np.asarray(phi, dtype=complex)
     p = p[:, None] if p.ndim == 1 else p
     sxx = np.sum(p.real**2, 0)
@@ -37,6 +43,11 @@ def mpd(phi: np.ndarray) -> np.ndarray:
 
     The magnitude-weighted mean angle between each component and the best straight
     line through the components in the complex plane.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (n_dof,) or (n_dof, n_modes)
+        Complex shapes (columns).
     """
     p = np.asarray(phi, dtype=complex)
     single = p.ndim == 1

@@ -202,10 +202,18 @@ def plscf_diagram(frequency_hz: np.ndarray, H: np.ndarray, *,
                   mac_tol: float = 0.02) -> StabilizationDiagram:
     """Stabilization diagram of pLSCF poles over a range of orders.
 
-    Parameters are those of :func:`plscf_poles`, plus the stability tolerances:
-    relative frequency change ``frequency_tol`` [-], relative damping change
-    ``damping_tol`` [-], and ``1 - MAC`` of participation vectors ``mac_tol`` [-], each
-    against the nearest pole of the previous order.
+    Each pole is compared with the nearest pole of the previous order.
+
+    Parameters
+    ----------
+    frequency_hz, H, band_hz, orders, variance, coherence
+        As in :func:`plscf_poles`.
+    frequency_tol : float
+        Largest relative frequency change of a stable pole [-].
+    damping_tol : float
+        Largest relative damping change [-].
+    mac_tol : float
+        Largest ``1 - MAC`` of the participation vectors [-].
     """
     f = np.asarray(frequency_hz, dtype=float)
     per_order = plscf_poles(f, H, orders, band_hz=band_hz, variance=variance,

@@ -108,6 +108,16 @@ def modal_analysis(lm: LinearModel) -> Modes:
     the pairing is one to one. A mode without an under-damped pole is legal: it is
     reported overdamped (a pair of real poles) or rigid-body (zero natural frequency), see
     :attr:`Modes.kind`.
+
+    Parameters
+    ----------
+    lm : LinearModel
+        The assembled model (M, B, C; :func:`assemble`).
+
+    Returns
+    -------
+    Modes
+        Natural frequencies [Hz], damping ratios [-], shapes and poles, ascending.
     """
     omega2, phi = _generalized_eigh(lm.C, lm.M)
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)

@@ -246,6 +246,8 @@ def to_statespace(lm: LinearModel, inputs: dict[str, np.ndarray],
 
     Parameters
     ----------
+    lm : LinearModel
+        The assembled model (M, B, C).
     inputs : dict of name -> ndarray, shape (n,)
         Generalized-force vectors [per N].
     outputs : dict of name -> ndarray, shape (n,), optional
