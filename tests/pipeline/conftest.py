@@ -1,4 +1,5 @@
-"""Fixtures: a small pipeline project on disk (setup, model, fake logs, pipeline file)."""
+"""Fixtures: a small pipeline project on disk (setup, model, fake logs, pipeline file), and
+the bundled pipeline run once with the real stages."""
 
 from __future__ import annotations
 
@@ -7,6 +8,16 @@ from pathlib import Path
 import pytest
 
 from tests.pipeline.standin import write_fake_log
+
+BUNDLED = Path(__file__).parents[2] / "pipelines" / "scaled_hopper.toml"
+
+
+@pytest.fixture(scope="session")
+def bundled_run(tmp_path_factory):
+    """``run`` of pipelines/scaled_hopper.toml with the real stages (no plots), once."""
+    from hopperid.pipeline.run import run
+
+    return run(BUNDLED, tmp_path_factory.mktemp("bundled") / "results", plots=False)
 
 PIPELINE = """
 [pipeline]

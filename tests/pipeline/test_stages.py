@@ -10,21 +10,32 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopperid.pipeline.results import read_results, write_results
-from hopperid.pipeline.settings import load_pipeline, resolve_logs
-from hopperid.pipeline.stages import process_test
+from hopperid.pipeline.results import read_results
+from hopperid.pipeline.settings import load_pipeline
 
 ROOT = Path(__file__).parents[2]
 PIPELINE = ROOT / "pipelines" / "scaled_hopper.toml"
 
 
 @pytest.fixture(scope="module")
-def bundled(tmp_path_factory):
-    settings = load_pipeline(PIPELINE)
-    result = process_test(settings, list(resolve_logs(settings)))
-    out = tmp_path_factory.mktemp("bundled")
-    write_results(result, out)
-    return settings, result, out
+def bundled(bundled_run):
+    """(settings, result, results folder) of the real run on the bundled data."""
+    return load_pipeline(PIPELINE), bundled_run.result, bundled_run.out_dir
+
+
+def test_run_with_the_real_stages_writes_every_output(bundled_run):
+    assert not bundled_run.cache_hit
+    for name in ("document", "modes", "arrays", "model", "review"):
+        assert bundled_run.files[name].is_file(), name
+    assert [p.name for p in bundled_run.logs] == ["chirp.mcap", "hammer.mcap"]
+
+
+def test_a_second_run_is_a_cache_hit_with_the_same_results(bundled_run):
+    from hopperid.pipeline.run import run
+
+    again = run(PIPELINE, bundled_run.out_dir, plots=False)
+    assert again.cache_hit and again.cache_key == bundled_run.cache_key
+    assert read_results(again.out_dir).document == read_results(bundled_run.out_dir).document
 
 
 def truth(name):
