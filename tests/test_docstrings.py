@@ -10,21 +10,6 @@ import pytest
 
 import hopperid
 
-#: Exported functions whose Parameters section is still to be written (issue 15 left them;
-#: shrink this list, never grow it).
-NOT_YET = {
-    "design": {"check", "meets", "modes_at", "read_catalogue", "read_uncertainty",
-               "uncertainty_from_results"},
-    "model": {"body_transforms", "build_basis", "build_chain", "coordinate_outputs",
-              "excitation_vector", "generalized_force", "get_parameter", "harmonic_response",
-              "model_from_dict", "model_to_dict", "parameter_derivative",
-              "parameter_names", "point_outputs", "set_parameters", "with_provenance",
-              "write_model"},
-    "rig": {"decay_time_s", "read_truth", "truth_path", "with_ideal", "write_truth"},
-    "updating": {"frf_error_db", "frf_residuals", "frf_test_from_estimate", "residuals",
-                 "result_json", "write_updated_model"},
-}
-
 
 def _exported():
     out = [(f"hopperid.{name}", getattr(hopperid, name)) for name in hopperid.__all__]
@@ -33,8 +18,7 @@ def _exported():
             continue
         module = importlib.import_module(f"hopperid.{info.name}")
         for name in getattr(module, "__all__", ()):
-            if name not in NOT_YET.get(info.name, ()):
-                out.append((f"hopperid.{info.name}.{name}", getattr(module, name)))
+            out.append((f"hopperid.{info.name}.{name}", getattr(module, name)))
     return [(name, f) for name, f in out if inspect.isfunction(f)]
 
 
@@ -48,11 +32,3 @@ def test_exported_function_documents_its_arguments(name, function):
     section = doc.split("Parameters\n----------", 1)[1]
     for parameter in inspect.signature(function).parameters:
         assert parameter in section, f"{name} does not document {parameter!r}"
-
-
-def test_the_allowlist_names_only_exported_functions_without_parameters():
-    for package, names in NOT_YET.items():
-        module = importlib.import_module(f"hopperid.{package}")
-        for name in names:
-            doc = inspect.getdoc(getattr(module, name)) or ""
-            assert "Parameters\n----------" not in doc, f"{package}.{name} is done: unlist it"

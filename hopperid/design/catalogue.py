@@ -108,6 +108,11 @@ def _axes(table, where: str, key: str) -> tuple[float, float, float]:
 def read_catalogue(path: str | Path) -> Catalogue:
     """Read a catalogue file (format in the module docstring).
 
+    Parameters
+    ----------
+    path : str or Path
+        The catalogue TOML file.
+
     Raises
     ------
     DesignError

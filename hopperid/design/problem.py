@@ -352,7 +352,17 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
 
 
 def modes_at(space: Space, values: np.ndarray, gradients: bool = False) -> ModeSet:
-    """Modes (and optionally gradients w.r.t. the varied parameters) at ``values`` [SI]."""
+    """Modes (and optionally gradients w.r.t. the varied parameters) at ``values`` [SI].
+
+    Parameters
+    ----------
+    space : Space
+        The varied parameters and their model.
+    values : ndarray, shape (n_p,)
+        Parameter values [SI].
+    gradients : bool
+        Also the gradients of the modes w.r.t. the parameters.
+    """
     m, b, c = space.matrices(values)
     return mode_set(m, b, c, (space.dM, space.dB, space.dC) if gradients else None)
 
@@ -361,6 +371,15 @@ def meets(modes: ModeSet, criteria: Criteria, rtol: float = 0.0) -> tuple[bool, 
     """``(clear, settles)``: whether every mode meets clearance and settling.
 
     ``rtol`` loosens each limit by that fraction (for checking a solver's answer).
+
+    Parameters
+    ----------
+    modes : ModeSet
+        The modes to check.
+    criteria : Criteria
+        Clearance and settling limits.
+    rtol : float
+        Fraction by which each limit is loosened [-].
     """
     f = modes.frequency_hz
     clear = bool(np.all((f <= criteria.below_hz * (1 + rtol)) | (f >= criteria.above_hz * (1 - rtol))))

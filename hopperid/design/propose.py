@@ -236,7 +236,13 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
 
 
 def check(design_: Design) -> tuple[bool, bool]:
-    """``(clear, settles)`` of the proposal, from a fresh modal analysis of its model."""
+    """``(clear, settles)`` of the proposal, from a fresh modal analysis of its model.
+
+    Parameters
+    ----------
+    design_ : Design
+        A proposal from :func:`design`.
+    """
     lm = assemble(design_.model)
     return meets(mode_set(lm.M, lm.B, lm.C), design_.criteria)
 

@@ -90,6 +90,13 @@ def _parameters(document: Mapping, path: str) -> Mapping:
 def uncertainty_from_results(document: Mapping, source: str = "") -> Uncertainty:
     """Read the parameter stds of an update's results document.
 
+    Parameters
+    ----------
+    document : mapping
+        The parsed results document.
+    source : str
+        Its file name, for messages.
+
     Raises
     ------
     DesignError
@@ -111,7 +118,13 @@ def uncertainty_from_results(document: Mapping, source: str = "") -> Uncertainty
 
 
 def read_uncertainty(path: str | Path) -> Uncertainty:
-    """Read an update's results file (see :func:`uncertainty_from_results`)."""
+    """Read an update's results file (see :func:`uncertainty_from_results`).
+
+    Parameters
+    ----------
+    path : str or Path
+        An update's results JSON (``hopperid update --json`` or a pipeline's results.json).
+    """
     text = Path(path).read_text(encoding="utf-8")
     try:
         document = json.loads(text)

@@ -113,6 +113,11 @@ def build_chain(model: Model) -> Chain:
     The second derivatives of one joint's transform vanish (eqs. 3, 4 and 6 are linear in
     their coordinates), so those of a body come from products of first derivatives of
     different joints along its chain.
+
+    Parameters
+    ----------
+    model : Model
+        The model (its bodies and joints).
     """
     coords: list[str] = []
     owner: list[tuple[int, int]] = []
@@ -142,7 +147,15 @@ def build_chain(model: Model) -> Chain:
 
 
 def body_transforms(model: Model, q: np.ndarray) -> np.ndarray:
-    """Evaluate every body's transform ``A_i^0(q)`` (eqs. 2-6), shape (n_bodies, 4, 4)."""
+    """Evaluate every body's transform ``A_i^0(q)`` (eqs. 2-6), shape (n_bodies, 4, 4).
+
+    Parameters
+    ----------
+    model : Model
+        The model (its bodies and joints).
+    q : ndarray, shape (n,)
+        Generalized coordinates [m, rad].
+    """
     q = np.asarray(q, dtype=float)
     out, names, start = [], [b.name for b in model.bodies], 0
     for number, body in enumerate(model.bodies, start=1):

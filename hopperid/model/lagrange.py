@@ -103,7 +103,13 @@ def element_jacobian(chain: Chain, body: str, other: str, point_m: np.ndarray) -
 
 
 def build_basis(model: Model) -> Basis:
-    """Derive the unit matrices of ``model``'s geometry (bodies, joints, attachment points)."""
+    """Derive the unit matrices of ``model``'s geometry (bodies, joints, attachment points).
+
+    Parameters
+    ----------
+    model : Model
+        The model file's content.
+    """
     chain = build_chain(model)
     mass, inertia, weight = _body_basis(chain, model)
     n = len(chain.coordinates)
@@ -158,7 +164,17 @@ def _target_derivative(model: Model, basis: Basis, target: Target) -> tuple[np.n
 
 
 def parameter_derivative(model: Model, basis: Basis, name: str) -> tuple[np.ndarray, ...]:
-    """Exact derivatives ``(dM, dB, dC)`` with respect to parameter ``name`` (SI units)."""
+    """Exact derivatives ``(dM, dB, dC)`` with respect to parameter ``name`` (SI units).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    basis : Basis
+        Its unit matrices (:func:`build_basis`).
+    name : str
+        A parameter name.
+    """
     parts = [_target_derivative(model, basis, t) for t in resolve(model, name)]
     return tuple(sum(p[k] for p in parts) for k in range(3))  # type: ignore[return-value]
 
@@ -169,6 +185,19 @@ def generalized_force(chain: Chain, body: str, point_m: np.ndarray, direction: n
 
     With ``reaction_body`` the opposite force acts on that body at the same point (a force
     between two bodies, e.g. the electromagnet: the paper's eq. 20). Shape (n,) [N, N m].
+
+    Parameters
+    ----------
+    chain : Chain
+        The model's kinematic chain.
+    body : str
+        The body the force acts on.
+    point_m : ndarray, shape (3,)
+        Point of application in the reference frame at rest [m].
+    direction : ndarray, shape (3,)
+        Force direction in reference axes (a unit vector for 1 N).
+    reaction_body : str
+        The body the opposite force acts on (``"ground"``: none).
     """
     d = element_jacobian(chain, body, reaction_body, point_m)
     return d.T @ np.asarray(direction, dtype=float)

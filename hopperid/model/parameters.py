@@ -96,7 +96,13 @@ def resolve(model: Model, name: str) -> tuple[Target, ...]:
 
 
 def parameter_names(model: Model) -> tuple[str, ...]:
-    """Return every valid parameter name of ``model``, group names first."""
+    """Return every valid parameter name of ``model``, group names first.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    """
     names: list[str] = []
     for group, indices in _groups(model).items():
         first: Element = model.elements[indices[0]]
@@ -125,6 +131,13 @@ def _value(model: Model, target: Target) -> float:
 
 def get_parameter(model: Model, name: str) -> float:
     """Return the value of parameter ``name`` (SI units, see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    name : str
+        A parameter name (:func:`parameter_names`).
 
     Raises
     ------
@@ -163,6 +176,13 @@ def _set_element(model: Model, target: Target, value: float) -> Model:
 
 def set_parameters(model: Model, values: Mapping[str, float]) -> Model:
     """Return a new model with the named parameters set.
+
+    Parameters
+    ----------
+    model : Model
+        The model (not modified).
+    values : mapping of str to float
+        Parameter name -> value [SI].
 
     Raises
     ------

@@ -24,14 +24,32 @@ FRF_KINDS = ("receptance", "mobility", "accelerance")
 # ------------------------------------------------------------------ input and output maps
 
 def excitation_vector(model: Model, chain: Chain, name: str) -> np.ndarray:
-    """Generalized force of 1 N of the model file's excitation ``name``, shape (n,)."""
+    """Generalized force of 1 N of the model file's excitation ``name``, shape (n,).
+
+    Parameters
+    ----------
+    model : Model
+        The model file's content.
+    chain : Chain
+        Its kinematic chain (:func:`build_chain`).
+    name : str
+        An ``[[excitation]]`` name of the model file.
+    """
     exc = model.excitation(name)
     return generalized_force(chain, exc.body, np.asarray(exc.point_m),
                              np.asarray(exc.direction), exc.reaction_body)
 
 
 def coordinate_outputs(lm: LinearModel, names: Sequence[str] | None = None) -> np.ndarray:
-    """Output map selecting generalized coordinates (all by default), shape (n_out, n)."""
+    """Output map selecting generalized coordinates (all by default), shape (n_out, n).
+
+    Parameters
+    ----------
+    lm : LinearModel
+        The assembled model.
+    names : sequence of str, optional
+        Coordinate names (``"x1"``, ``"theta_y1"`` ...); all by default.
+    """
     names = lm.coordinates if names is None else names
     unknown = [c for c in names if c not in lm.coordinates]
     if unknown:
@@ -45,6 +63,17 @@ def point_outputs(chain: Chain, body: str, point_m: Sequence[float],
     """Output map of a body point's displacement along reference axes, (len(axes), n).
 
     Axes may carry a sign (``"-y"``) for a sensor mounted the other way round.
+
+    Parameters
+    ----------
+    chain : Chain
+        The model's kinematic chain.
+    body : str
+        The body the point belongs to.
+    point_m : sequence of float
+        The point's position in the reference frame at rest [m].
+    axes : sequence of str
+        Reference axes, optionally signed (``"-y"``).
     """
     jac = point_jacobian(chain, body, np.asarray(point_m, dtype=float))
     rows = []
@@ -233,7 +262,19 @@ def simulate(lm: LinearModel, time_s: np.ndarray, force: np.ndarray | None = Non
 
 def harmonic_response(lm: LinearModel, frequency_hz: float, amplitude: np.ndarray,
                       time_s: np.ndarray) -> np.ndarray:
-    """Steady state under ``Q sin(2 pi f t)`` (the forced term of eq. 22), shape (n, n_t)."""
+    """Steady state under ``Q sin(2 pi f t)`` (the forced term of eq. 22), shape (n, n_t).
+
+    Parameters
+    ----------
+    lm : LinearModel
+        The assembled model.
+    frequency_hz : float
+        Forcing frequency [Hz].
+    amplitude : ndarray, shape (n,)
+        Generalized force amplitude ``Q`` [N, N m].
+    time_s : ndarray, shape (n_t,)
+        Times [s].
+    """
     h = frf(lm, np.array([frequency_hz]), np.asarray(amplitude, float), method="direct")[:, 0, 0]
     return np.imag(h[:, None] * np.exp(2j * np.pi * frequency_hz * np.asarray(time_s))[None])
 

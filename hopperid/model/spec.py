@@ -362,6 +362,13 @@ def _check_masses(bodies: list[Body], where: _Where) -> None:
 def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     """Build and validate a :class:`Model` from a parsed model-file mapping.
 
+    Parameters
+    ----------
+    raw : mapping
+        The parsed model file.
+    source : str
+        Its file name, for messages.
+
     Raises
     ------
     ModelFileError
@@ -468,7 +475,13 @@ def _excitation_dict(exc: Excitation) -> dict[str, Any]:
 
 
 def model_to_dict(model: Model) -> dict[str, Any]:
-    """Return the model-file mapping of ``model`` (the inverse of :func:`model_from_dict`)."""
+    """Return the model-file mapping of ``model`` (the inverse of :func:`model_from_dict`).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    """
     out: dict[str, Any] = {
         "model": {"name": model.name, "description": model.description,
                   "gravity_m_s2": model.gravity_m_s2},
@@ -482,14 +495,30 @@ def model_to_dict(model: Model) -> dict[str, Any]:
 
 
 def write_model(model: Model, path: str | Path) -> Path:
-    """Write ``model`` as a model file (TOML) that :func:`read_model` reads back identically."""
+    """Write ``model`` as a model file (TOML) that :func:`read_model` reads back identically.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    path : str or Path
+        The model file to write.
+    """
     path = Path(path)
     path.write_text(tomli_w.dumps(model_to_dict(model)), encoding="utf-8")
     return path
 
 
 def with_provenance(model: Model, **entries: str) -> Model:
-    """Return ``model`` with provenance entries added (e.g. logs, band, date of an update)."""
+    """Return ``model`` with provenance entries added (e.g. logs, band, date of an update).
+
+    Parameters
+    ----------
+    model : Model
+        The model (not modified).
+    **entries : str
+        Provenance key -> text.
+    """
     merged = dict(model.provenance)
     merged.update({k: str(v) for k, v in entries.items()})
     return replace(model, provenance=tuple(merged.items()))

@@ -141,7 +141,15 @@ class _Drive:
 # ------------------------------------------------------------------ small pure helpers
 
 def decay_time_s(model: Model, level: float = 1e-3) -> float:
-    """Time [s] for the slowest-decaying mode of ``model`` to fall to ``level`` of its amplitude."""
+    """Time [s] for the slowest-decaying mode of ``model`` to fall to ``level`` of its amplitude.
+
+    Parameters
+    ----------
+    model : Model
+        The simulated model.
+    level : float
+        Fraction of the initial amplitude left [-].
+    """
     poles = decompose(assemble(model)).poles
     return float(np.log(1.0 / level) / np.min(-poles.real))
 
@@ -469,5 +477,11 @@ def _recording(streams: list[Stream], truth: Truth) -> Recording:
 
 
 def with_ideal(options: RigOptions = RigOptions()) -> RigOptions:
-    """``options`` with noise, quantization and clipping switched off."""
+    """``options`` with noise, quantization and clipping switched off.
+
+    Parameters
+    ----------
+    options : RigOptions
+        The rig options to copy.
+    """
     return replace(options, ideal=True)

@@ -121,19 +121,39 @@ def truth_to_dict(truth: Truth) -> dict[str, Any]:
 
 
 def truth_path(log_path: str | Path) -> Path:
-    """The sidecar path of a log: its suffix replaced by ``.truth.json``."""
+    """The sidecar path of a log: its suffix replaced by ``.truth.json``.
+
+    Parameters
+    ----------
+    log_path : str or Path
+        The log file.
+    """
     return Path(log_path).with_suffix(TRUTH_SUFFIX)
 
 
 def write_truth(truth: Truth, log_path: str | Path) -> Path:
-    """Write ``truth`` next to ``log_path`` (sorted keys, deterministic); return the path."""
+    """Write ``truth`` next to ``log_path`` (sorted keys, deterministic); return the path.
+
+    Parameters
+    ----------
+    truth : Truth
+        The simulated test's true parameters and modes.
+    log_path : str or Path
+        The log the sidecar describes.
+    """
     path = truth_path(log_path)
     path.write_text(json.dumps(truth_to_dict(truth), indent=1, sort_keys=True) + "\n", encoding="utf-8")
     return path
 
 
 def read_truth(path: str | Path) -> Truth:
-    """Read a sidecar written by :func:`write_truth` (or the log path beside it)."""
+    """Read a sidecar written by :func:`write_truth` (or the log path beside it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.truth.json`` sidecar, or the log it sits beside.
+    """
     path = Path(path)
     if not path.name.endswith(TRUTH_SUFFIX):
         path = truth_path(path)

@@ -85,6 +85,21 @@ def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
 
     ``variance`` replaces the estimate's ``H_variance`` (e.g. a smoothed one); an
     exponential window becomes the test's ``decay_rad_s``.
+
+    Parameters
+    ----------
+    name : str
+        Test name.
+    estimate : FrfEstimate
+        Accelerometer FRFs [m/s^2 per N], ``H[channel, reference, frequency]``.
+    inputs : ndarray, shape (n, n_ref)
+        Generalized-force vectors of the references.
+    sensors : AccelerometerMap
+        The channels' model map.
+    variance : ndarray, optional
+        Replaces the estimate's ``H_variance``.
+    channel_names : sequence of str, optional
+        Names of the channels (rows of H).
     """
     tau = estimate.exponential_window_tau_s
     variance = estimate.H_variance if variance is None else variance
@@ -342,6 +357,15 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray,
                   jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
+    Parameters
+    ----------
+    problem : UpdateProblem
+        The update's tests and free parameters.
+    theta : ndarray, shape (n_p,)
+        ``ln p`` of the free parameters, then the nuisance terms.
+    jacobian : bool
+        Also return the Jacobian.
+
     Returns
     -------
     r : ndarray, shape (m,)
@@ -403,7 +427,17 @@ def prior_residuals(problem: UpdateProblem,
 
 def residuals(problem: UpdateProblem, theta: np.ndarray,
               jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """Every residual (FRFs, then priors and regularization) and its Jacobian."""
+    """Every residual (FRFs, then priors and regularization) and its Jacobian.
+
+    Parameters
+    ----------
+    problem : UpdateProblem
+        The update's tests, priors and regularization.
+    theta : ndarray, shape (n_p,)
+        ``ln p`` of the free parameters, then the nuisance terms.
+    jacobian : bool
+        Also return the Jacobian.
+    """
     r, j = frf_residuals(problem, theta, jacobian)
     rp, jp = prior_residuals(problem, theta)
     return np.concatenate([r, rp]), (np.vstack([j, jp]) if jacobian else None)

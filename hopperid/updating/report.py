@@ -28,6 +28,13 @@ def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
     sigma) / max(|H|, sigma))``), so a line that only holds noise scores about 0 dB whatever
     the model predicts there, and every line with data is scored the same way before and
     after an update.
+
+    Parameters
+    ----------
+    problem : UpdateProblem
+        The update's tests and free parameters.
+    theta : ndarray, shape (n_p,)
+        ``ln p`` of the free parameters, then the nuisance terms.
     """
     lm = linear_model(problem, theta)
     out, num, den = {}, 0.0, 0.0

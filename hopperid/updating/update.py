@@ -401,7 +401,15 @@ def update_from_frfs(model: Model, estimates: Mapping[str, object],
 
 
 def write_updated_model(result: UpdateResult, path: str | Path) -> None:
-    """Write the result's model (with its provenance) to a model file."""
+    """Write the result's model (with its provenance) to a model file.
+
+    Parameters
+    ----------
+    result : UpdateResult
+        An update's result (its model and provenance).
+    path : str or Path
+        The model file to write (TOML).
+    """
     write_model(result.model, path)
 
 
@@ -411,7 +419,13 @@ def _finite(x: float) -> float | None:
 
 def result_json(result: UpdateResult) -> dict:
     """The ``hopperid update --json`` document of a result (JSON-ready; ``null`` std for an
-    undetermined parameter)."""
+    undetermined parameter).
+
+    Parameters
+    ----------
+    result : UpdateResult
+        An update's result.
+    """
     ident = result.identifiability
     return {
         "converged": result.converged, "message": result.message,
