@@ -15,8 +15,9 @@ import hopperid
 LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "exchange",
           "experiment", "design", "review", "pipeline")
 
-#: Top-level modules any subpackage may import (the command line's shared helpers, errors).
-SHARED = {"errors", "options", "formatting", "cli"}
+#: Top-level modules any subpackage may import (the command line's shared helpers, errors,
+#: the TOML file reader).
+SHARED = {"errors", "options", "formatting", "cli", "tomlfile"}
 
 #: Known upward imports, each owned by an open issue. Issue 18 removes review's use of the
 #: pipeline's cache and run (the review <-> pipeline cycle).

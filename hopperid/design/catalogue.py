@@ -20,7 +20,6 @@ lower confidence bound, is the answer.
 from __future__ import annotations
 
 import itertools
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from hopperid.errors import DesignError
 from hopperid.model import Model
 from hopperid.model.parameters import resolve
 from hopperid.model.spec import AXES
+from hopperid.tomlfile import read_toml
 
 #: Enumerate at most this many part assignments.
 MAX_ASSIGNMENTS = 50_000
@@ -118,10 +118,7 @@ def read_catalogue(path: str | Path) -> Catalogue:
     DesignError
         Not TOML, no ``[[mount]]``, a missing or bad key (named with file and entry).
     """
-    try:
-        table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError(f"{path}: not TOML ({exc})") from None
+    table = read_toml(path, DesignError)
     mounts = table.get("mount")
     if not isinstance(mounts, list) or not mounts:
         raise DesignError(f"{path}: no [[mount]] entries")

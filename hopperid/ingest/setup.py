@@ -8,13 +8,13 @@ strings: they are checked against the model later, by the stages that use the mo
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from hopperid.errors import SetupFileError
+from hopperid.tomlfile import read_toml
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
@@ -273,14 +273,7 @@ def load_setup(path: str | Path) -> TestSetup:
         and the key (e.g. ``sensor[1].axes``).
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SetupFileError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise SetupFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); "
-                             "save the setup file as UTF-8") from None
-    return parse_setup(raw, path)
+    return parse_setup(read_toml(path, SetupFileError), path)
 
 
 def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:

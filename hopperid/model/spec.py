@@ -10,7 +10,6 @@ parallel to the reference frame at rest. See ``docs/model-file.md`` for the form
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 import tomli_w
 
 from hopperid.errors import ModelFileError
+from hopperid.tomlfile import read_toml
 
 AXES = ("x", "y", "z")
 JOINTS = ("free", "prismatic", "fixed")
@@ -417,13 +417,7 @@ def read_model(path: str | Path) -> Model:
         The file does not exist.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"{path}: not valid TOML: {exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ModelFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    return model_from_dict(raw, source=str(path))
+    return model_from_dict(read_toml(path, ModelFileError), source=str(path))
 
 
 def model_extent_m(model: Model) -> tuple[tuple[float, float, float], float]:

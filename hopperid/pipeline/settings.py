@@ -11,13 +11,13 @@ from __future__ import annotations
 import glob
 import math
 import os
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from hopperid.errors import PipelineFileError
+from hopperid.tomlfile import read_toml
 
 TIME_BASES = ("strict", "interpolate")
 METHODS = ("plscf", "era", "peak")
@@ -399,13 +399,7 @@ def load_pipeline(path: str | Path) -> PipelineSettings:
         The file does not exist.
     """
     path = Path(path).resolve()
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise PipelineFileError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise PipelineFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    return parse_pipeline(raw, path)
+    return parse_pipeline(read_toml(path, PipelineFileError), path)
 
 
 def expand(pattern: str, file: Path, what: str = "glob") -> list[Path]:
