@@ -193,3 +193,24 @@ def test_the_truth_sidecars_use_the_same_frequency_definition(bundled):
     modes = modal_analysis(assemble(true_model))
     np.testing.assert_allclose(modes.frequency_hz, t["frequency_hz"], rtol=1e-9)
     np.testing.assert_allclose(modes.damping_ratio, t["damping_ratio"], rtol=1e-9)
+
+
+def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
+    from hopperid.pipeline.campaign import run_campaign
+
+    folder = tmp_path / "campaign" / "2025-03-01_full"
+    folder.mkdir(parents=True)
+    for name in ("chirp.mcap", "hammer.mcap"):
+        (folder / name).symlink_to(ROOT / "data" / "logs" / name)
+    text = PIPELINE.read_text().replace('"../', f'"{ROOT}/').replace("enabled = true",
+                                                                     "enabled = false")
+    pipeline = tmp_path / "campaign.toml"
+    pipeline.write_text(text + f'\n[campaign]\ntests = "{tmp_path}/campaign/*/"\n'
+                               'logs = ["*.mcap"]\n')
+    outcome = run_campaign(pipeline, tmp_path / "out", serial=True, plots=False)
+    assert not outcome.failed and len(outcome.records) == 1
+    table = outcome.table
+    frequencies = table[(table.kind == "mode") & (table.quantity == "frequency_hz")]
+    expected = {f"mode{m['model_mode']}": m["frequency_hz"]
+                for m in bundled_run.result.document["modes"]}
+    assert dict(zip(frequencies["item"], frequencies["value"])) == expected  # same as `run`
