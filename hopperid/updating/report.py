@@ -31,10 +31,8 @@ def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
 
     Parameters
     ----------
-    problem : UpdateProblem
-        The update's tests and free parameters.
-    theta : ndarray, shape (n_p,)
-        ``ln p`` of the free parameters, then the nuisance terms.
+    problem, theta
+        As in :func:`hopperid.updating.problem.frf_residuals`.
     """
     lm = linear_model(problem, theta)
     out, num, den = {}, 0.0, 0.0
