@@ -7,6 +7,7 @@ lazy ones inside functions, so an import deferred for start-up time still counts
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import hopperid
@@ -24,6 +25,12 @@ SHARED = {"errors", "options", "formatting", "cli", "tomlfile"}
 KNOWN = {("review", "pipeline")}
 
 ROOT = Path(hopperid.__file__).parent
+
+
+@functools.cache
+def _modules() -> tuple[tuple[Path, ast.AST], ...]:
+    """Every module of the package and its syntax tree (parsed once for all the tests)."""
+    return tuple((path, ast.parse(path.read_text())) for path in sorted(ROOT.rglob("*.py")))
 
 
 def _imported(tree: ast.AST, package: str) -> set[str]:
@@ -45,13 +52,13 @@ def upward_imports() -> list[tuple[str, str, str]]:
     """(module path, its subpackage, the higher subpackage it imports), for every offence."""
     rank = {name: i for i, name in enumerate(LAYERS)}
     found = []
-    for path in sorted(ROOT.rglob("*.py")):
+    for path, tree in _modules():
         parts = path.relative_to(ROOT).with_suffix("").parts
         if len(parts) < 2:
             continue  # a top-level module (cli, errors, ...): shared by all
         layer = parts[0]
         package = ".".join(("hopperid",) + parts[:-1])
-        for name in _imported(ast.parse(path.read_text()), package):
+        for name in _imported(tree, package):
             target = name.split(".")[0]
             if target in SHARED or target == layer or (layer, target) in KNOWN:
                 continue
@@ -80,9 +87,9 @@ CONFINED = {"mcap": "ingest", "mcap_ros2": "ingest", "rerun": "review"}
 
 def test_mcap_only_in_ingest_and_rerun_only_in_review():
     found = []
-    for path in sorted(ROOT.rglob("*.py")):
+    for path, tree in _modules():
         layer = path.relative_to(ROOT).parts[0]
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
