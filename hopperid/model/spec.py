@@ -10,7 +10,6 @@ parallel to the reference frame at rest. See ``docs/model-file.md`` for the form
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 import tomli_w
 
 from hopperid.errors import ModelFileError
+from hopperid.tomlfile import read_toml
 
 AXES = ("x", "y", "z")
 JOINTS = ("free", "prismatic", "fixed")
@@ -362,6 +362,13 @@ def _check_masses(bodies: list[Body], where: _Where) -> None:
 def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     """Build and validate a :class:`Model` from a parsed model-file mapping.
 
+    Parameters
+    ----------
+    raw : mapping
+        The parsed model file.
+    source : str
+        Its file name, for messages.
+
     Raises
     ------
     ModelFileError
@@ -410,13 +417,7 @@ def read_model(path: str | Path) -> Model:
         The file does not exist.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"{path}: not valid TOML: {exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ModelFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    return model_from_dict(raw, source=str(path))
+    return model_from_dict(read_toml(path, ModelFileError), source=str(path))
 
 
 def model_extent_m(model: Model) -> tuple[tuple[float, float, float], float]:
@@ -468,7 +469,13 @@ def _excitation_dict(exc: Excitation) -> dict[str, Any]:
 
 
 def model_to_dict(model: Model) -> dict[str, Any]:
-    """Return the model-file mapping of ``model`` (the inverse of :func:`model_from_dict`)."""
+    """Return the model-file mapping of ``model`` (the inverse of :func:`model_from_dict`).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    """
     out: dict[str, Any] = {
         "model": {"name": model.name, "description": model.description,
                   "gravity_m_s2": model.gravity_m_s2},
@@ -482,14 +489,30 @@ def model_to_dict(model: Model) -> dict[str, Any]:
 
 
 def write_model(model: Model, path: str | Path) -> Path:
-    """Write ``model`` as a model file (TOML) that :func:`read_model` reads back identically."""
+    """Write ``model`` as a model file (TOML) that :func:`read_model` reads back identically.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    path : str or Path
+        The model file to write.
+    """
     path = Path(path)
     path.write_text(tomli_w.dumps(model_to_dict(model)), encoding="utf-8")
     return path
 
 
 def with_provenance(model: Model, **entries: str) -> Model:
-    """Return ``model`` with provenance entries added (e.g. logs, band, date of an update)."""
+    """Return ``model`` with provenance entries added (e.g. logs, band, date of an update).
+
+    Parameters
+    ----------
+    model : Model
+        The model (not modified).
+    **entries : str
+        Provenance key -> text.
+    """
     merged = dict(model.provenance)
     merged.update({k: str(v) for k, v in entries.items()})
     return replace(model, provenance=tuple(merged.items()))

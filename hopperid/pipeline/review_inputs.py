@@ -15,7 +15,7 @@ from hopperid.formatting import parameter_unit
 from hopperid.ingest import Recording, TestSetup
 from hopperid.model import Model, assemble, build_basis, set_parameters
 from hopperid.model.sensors import specific_force_frf
-from hopperid.pipeline.identify import Identification
+from hopperid.experiment.identify import Identification
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.updating.update import UpdateResult
 

@@ -7,14 +7,13 @@ files, report with plots, review recording. The science is in the stages
 
 from __future__ import annotations
 
-import importlib
 import json
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from hopperid.errors import HopperidError, PipelineFileError
+from hopperid.errors import PipelineFileError
 from hopperid.pipeline.cache import cache_key, load_cached, model_file, store_cached
 from hopperid.pipeline.outputs import OUTPUTS_MARKER, check_out_dir, remove_leftovers, up_to_date, \
     write_output_set
@@ -25,10 +24,6 @@ from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_
 #: ``process_test(settings, logs) -> TestResult``: the stages of one test.
 ProcessTest = Callable[[PipelineSettings, list[Path]], TestResult]
 CACHE_DIR = ".cache"
-
-
-class StagesUnavailableError(HopperidError, RuntimeError):
-    """``hopperid.pipeline.stages.process_test`` cannot be imported."""
 
 
 @dataclass(frozen=True)
@@ -57,21 +52,6 @@ class RunOutcome:
     cache_key: str
     logs: tuple[Path, ...]
     warnings: tuple[str, ...]
-
-
-def default_process() -> ProcessTest:
-    """The lead's ``hopperid.pipeline.stages.process_test``.
-
-    Raises
-    ------
-    StagesUnavailableError
-        The stages module is not there (yet).
-    """
-    try:
-        module = importlib.import_module("hopperid.pipeline.stages")
-    except ImportError as exc:
-        raise StagesUnavailableError(f"the pipeline stages are not available: {exc}") from exc
-    return module.process_test
 
 
 def _warn(notes: list[str], text: str) -> None:
@@ -109,23 +89,15 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
 
 def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path | None:
     """Write ``review.rrd`` with ``hopperid.review.write_review`` and, beside it, the
-    ``review-inputs.npz`` that ``hopperid review DIR`` reads; skip with a warning if absent."""
-    try:
-        review = importlib.import_module("hopperid.review")
-    except ImportError as exc:
-        _warn(notes, f"review.rrd not written: hopperid.review is not available ({exc})")
-        return None
-    write_review, save_inputs = getattr(review, "write_review", None), getattr(review, "save_inputs", None)
-    if write_review is None:
-        _warn(notes, "review.rrd not written: hopperid.review.write_review is not available")
-        return None
+    ``review-inputs.npz`` that ``hopperid review DIR`` reads; a failure is a warning."""
+    from hopperid.review import save_inputs, write_review  # rerun only when a review is written
+
     if result.review_inputs is None:
         _warn(notes, "review.rrd not written: the result carries no review inputs")
         return None
     try:
         write_review(result.review_inputs, path)
-        if save_inputs is not None:
-            save_inputs(result.review_inputs, path.with_name("review-inputs.npz"))
+        save_inputs(result.review_inputs, path.with_name("review-inputs.npz"))
     except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
         _warn(notes, f"review.rrd not written: {type(exc).__name__}: {exc}")
         return None
@@ -190,7 +162,8 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     out_dir : str or Path
         Empty, missing, or written by hopperid before (unless ``force``).
     process : callable, optional
-        ``process_test(settings, logs) -> TestResult``; default :func:`default_process`.
+        ``process_test(settings, logs) -> TestResult``; default
+        :func:`hopperid.pipeline.stages.process_test`.
     cache_dir : Path, optional
         Where cached results live; None disables the cache.
     progress : Progress
@@ -209,7 +182,8 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     inputs = run_inputs(settings, logs)
     check_out_dir(out, inputs, force, "--out (pipeline.out)")
     notes: list[str] = []
-    process = process or default_process()
+    if process is None:
+        from hopperid.pipeline.stages import process_test as process  # the stages: numpy, scipy
     result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
     if out.is_dir():
         remove_leftovers(out)

@@ -58,9 +58,21 @@ def _decode(node: Any, npz: Any) -> Any:
 
 
 def save_inputs(inputs: _inputs.ReviewInputs, path: str | Path) -> Path:
-    """Write ``inputs`` to ``path`` (compressed ``.npz``, no pickled objects); returns the path.
+    """Write ``inputs`` to ``path`` (compressed ``.npz``, no pickled objects).
 
     Written to a temporary name and renamed, so a reader never sees half a file.
+
+    Parameters
+    ----------
+    inputs : ReviewInputs
+        What the recording shows (signals, FRFs, modes, update).
+    path : str or Path
+        The ``.npz`` file to write (``review-inputs.npz`` beside a run's ``review.rrd``).
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     arrays: dict[str, np.ndarray] = {}
@@ -73,6 +85,15 @@ def save_inputs(inputs: _inputs.ReviewInputs, path: str | Path) -> Path:
 
 def load_inputs(path: str | Path) -> _inputs.ReviewInputs:
     """Read what :func:`save_inputs` wrote.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``review-inputs.npz`` file.
+
+    Returns
+    -------
+    ReviewInputs
 
     Raises
     ------

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import UpdateError
+from hopperid.frf.estimators import coherence_variance
 from hopperid.model.lagrange import Basis, LinearModel, assemble, build_basis, \
     parameter_derivative
 from hopperid.model.sensors import AccelerometerMap
@@ -84,6 +85,21 @@ def frf_test_from_estimate(name: str, estimate, inputs: np.ndarray,
 
     ``variance`` replaces the estimate's ``H_variance`` (e.g. a smoothed one); an
     exponential window becomes the test's ``decay_rad_s``.
+
+    Parameters
+    ----------
+    name : str
+        Test name.
+    estimate : FrfEstimate
+        Accelerometer FRFs [m/s^2 per N], ``H[channel, reference, frequency]``.
+    inputs : ndarray, shape (n, n_ref)
+        Generalized-force vectors of the references.
+    sensors : AccelerometerMap
+        The channels' model map.
+    variance : ndarray, optional
+        Replaces the estimate's ``H_variance``.
+    channel_names : sequence of str, optional
+        Names of the channels (rows of H).
     """
     tau = estimate.exponential_window_tau_s
     variance = estimate.H_variance if variance is None else variance
@@ -189,9 +205,11 @@ def _sigma2(test: FrfTest, weighting: str) -> np.ndarray:
         return np.asarray(test.variance, float)
     if test.coherence is None:
         raise UpdateError(f"test {test.name!r}: coherence weighting needs a coherence")
-    g2 = np.clip(np.asarray(test.coherence, float), 1e-12, 1.0)[:, None, :]
-    # random error of |H| (Bendat & Piersol): var = |H|^2 (1 - g2) / (2 n g2)
-    return np.abs(h) ** 2 * (1.0 - g2) / (2.0 * max(test.n_averages, 1) * g2)
+    if test.n_averages <= h.shape[1]:
+        raise UpdateError(f"test {test.name!r}: coherence weighting needs n_averages > "
+                          f"{h.shape[1]} inputs (got {test.n_averages})")
+    g2 = np.asarray(test.coherence, float)[:, None, :]
+    return coherence_variance(h, g2, test.n_averages, n_inputs=h.shape[1])
 
 
 def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArrays:
@@ -339,6 +357,15 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray,
                   jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
+    Parameters
+    ----------
+    problem : UpdateProblem
+        The update's tests and free parameters.
+    theta : ndarray, shape (n_p,)
+        ``ln p`` of the free parameters, then the nuisance terms.
+    jacobian : bool
+        Also return the Jacobian.
+
     Returns
     -------
     r : ndarray, shape (m,)
@@ -400,7 +427,17 @@ def prior_residuals(problem: UpdateProblem,
 
 def residuals(problem: UpdateProblem, theta: np.ndarray,
               jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """Every residual (FRFs, then priors and regularization) and its Jacobian."""
+    """Every residual (FRFs, then priors and regularization) and its Jacobian.
+
+    Parameters
+    ----------
+    problem : UpdateProblem
+        The update's tests, priors and regularization.
+    theta : ndarray, shape (n_p,)
+        ``ln p`` of the free parameters, then the nuisance terms.
+    jacobian : bool
+        Also return the Jacobian.
+    """
     r, j = frf_residuals(problem, theta, jacobian)
     rp, jp = prior_residuals(problem, theta)
     return np.concatenate([r, rp]), (np.vstack([j, jp]) if jacobian else None)

@@ -28,6 +28,11 @@ def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
     sigma) / max(|H|, sigma))``), so a line that only holds noise scores about 0 dB whatever
     the model predicts there, and every line with data is scored the same way before and
     after an update.
+
+    Parameters
+    ----------
+    problem, theta
+        As in :func:`hopperid.updating.problem.frf_residuals`.
     """
     lm = linear_model(problem, theta)
     out, num, den = {}, 0.0, 0.0

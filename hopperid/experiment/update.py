@@ -13,9 +13,9 @@ from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
-from hopperid.pipeline.frfs import stabilized_variance
-from hopperid.pipeline.identify import Identification, check_record_length, naming_the_log
-from hopperid.pipeline.measurement import Measurement, measurement_from_recording
+from hopperid.measurement.frfs import stabilized_variance
+from hopperid.experiment.identify import Identification, check_record_length, naming_the_log
+from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.update import UpdateResult, update_model
@@ -24,7 +24,7 @@ from hopperid.updating.update import UpdateResult, update_model
 def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
     """One FrfTest per (measurement, FRF estimate), named ``<log>:<references>``.
 
-    Weighted by :func:`~hopperid.pipeline.frfs.stabilized_variance`. A hammer FRF taken
+    Weighted by :func:`~hopperid.measurement.frfs.stabilized_variance`. A hammer FRF taken
     under an exponential window is predicted at ``s = 1/tau + i omega``, where the window
     puts it.
     """
@@ -42,12 +42,17 @@ def tolerances(setup: TestSetup) -> dict[str, Tolerance]:
     return {s.name: Tolerance(s.sensitivity_tolerance, s.delay_tolerance_s) for s in setup.sensors}
 
 
-def update_from_frfs(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
+def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
                      free: Sequence, *, band_hz: tuple[float, float],
                      operating_band_hz: tuple[float, float] | None = None,
                      required_margin: float = 0.15, regularization: float = 0.0,
                      **options) -> UpdateResult:
-    """Update ``model``'s free parameters to the FRFs of the tests.
+    """Update ``model``'s free parameters to the FRFs of measured tests.
+
+    Unlike :func:`hopperid.updating.update_from_frfs` (FRF estimates as they are), each test
+    comes with its :class:`~hopperid.measurement.Measurement` (names, inputs, sensor maps),
+    is weighted by its smoothed variance (:func:`frf_tests`) and the sensors' declared
+    tolerances are priors by default.
 
     Raises
     ------
@@ -73,8 +78,29 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
                      time_base: str = "interpolate", excitation: str = "auto", **options
                      ) -> UpdateResult:
-    """Read the logs, estimate each test's FRF and update the model (no modal step)."""
-    from hopperid.pipeline.quality import screened_frf
+    """Read the logs, estimate each test's FRF and update the model (no modal step).
+
+    Parameters
+    ----------
+    logs : sequence of str or Path
+        Log files, one test each.
+    setup : TestSetup
+        Topics, sensors (with their tolerances, the default priors) and excitations.
+    model : Model
+        The model to update (not modified).
+    free : sequence of str or mapping
+        Free parameters; see :func:`hopperid.updating.update_model`.
+    band_hz : (float, float)
+        Update band [Hz].
+    time_base : {"interpolate", "strict"}
+        Streams off one time base: put on one grid (band-limited, recorded) or refused.
+    excitation : str
+        ``"auto"`` or one of ``EXCITATIONS``.
+    **options
+        Passed to :func:`update_from_measurements` and on to
+        :func:`hopperid.updating.update_model`.
+    """
+    from hopperid.experiment.quality import screened_frf
 
     basis = build_basis(model)
     lm = assemble(model, basis)
@@ -86,16 +112,40 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
             check_record_length(m, band_hz)
             pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
     options.setdefault("tolerances", tolerances(setup))
-    return update_from_frfs(pairs, model, free, band_hz=band_hz, **options)
+    return update_from_measurements(pairs, model, free, band_hz=band_hz, **options)
 
 
 def update_from_identification(identification: Identification, model: Model,
                                free: Sequence, *, band_hz: tuple[float, float] | None = None,
                                **options) -> UpdateResult:
-    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_frfs`)."""
+    """Update ``model`` to the FRFs of identified tests (see :func:`update_from_measurements`).
+
+    Parameters
+    ----------
+    identification : Identification
+        From :func:`hopperid.experiment.identify_logs`: its tests' measurements and FRFs
+        are the data, its modes the ones the result's margins report.
+    model : Model
+        The model to update (not modified).
+    free : sequence of str or mapping
+        Free parameter names (``"support.c_x"``), or name -> bounds; see
+        :func:`hopperid.updating.update_model`.
+    band_hz : (float, float), optional
+        Update band [Hz]; default the identification's band.
+    **options
+        Passed to :func:`update_from_measurements` (``operating_band_hz``,
+        ``required_margin``, ``regularization``) and on to
+        :func:`hopperid.updating.update_model` (``weighting``, ``tolerances``,
+        ``gross_errors``, ``exclusions``, ``max_evaluations``, ``on_failure`` ...).
+
+    Returns
+    -------
+    UpdateResult
+        Updated parameters with std, margins, the modes no model mode pairs with.
+    """
     pairs = [(t.measurement, t.frf) for t in identification.tests]
     band = identification.band_hz if band_hz is None else tuple(band_hz)
-    result = update_from_frfs(pairs, model, free, band_hz=band, **options)
+    result = update_from_measurements(pairs, model, free, band_hz=band, **options)
     return with_unpaired_modes(result, identification.modes)
 
 

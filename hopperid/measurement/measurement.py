@@ -22,9 +22,10 @@ from hopperid.ingest.setup import check_positions
 from hopperid.model import Model
 from hopperid.model.kinematics import Chain
 from hopperid.model.lagrange import generalized_force
+from hopperid.model.response import signed_axis
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 from hopperid.model.spec import model_extent_m
-from hopperid.pipeline.data_checks import check_finite, gravity_unit_warnings, match_force_rate
+from hopperid.measurement.checks import check_finite, gravity_unit_warnings, match_force_rate
 
 TIME_BASES = ("strict", "interpolate")
 
@@ -85,7 +86,22 @@ def channel_names(setup: TestSetup) -> tuple[str, ...]:
 
 
 def sensor_map(setup: TestSetup, model: Model, chain: Chain) -> AccelerometerMap:
-    """The model map of every accelerometer channel of ``setup``."""
+    """The model map of every accelerometer channel of ``setup``.
+
+    Parameters
+    ----------
+    setup : TestSetup
+        Sensors with positions [m] and signed axes.
+    model : Model
+        The model the sensors sit on.
+    chain : Chain
+        The model's kinematic chain (``build_basis(model).chain``).
+
+    Returns
+    -------
+    AccelerometerMap
+        Rows in the order of :func:`channel_names`.
+    """
     bodies = {b.name for b in model.bodies}
     for s in setup.sensors:
         if s.body not in bodies:
@@ -105,8 +121,8 @@ def _direction(force: np.ndarray, exc: SetupExcitation) -> tuple[np.ndarray, np.
     axes = _field_axes(exc)
     vectors = np.zeros((3, force.shape[0]))
     for k, axis in enumerate(axes):
-        sign, name = (-1.0, axis[1:]) if axis.startswith("-") else (1.0, axis)
-        vectors["xyz".index(name), k] = sign
+        sign, row = signed_axis(axis)
+        vectors[row, k] = sign
     hopper_axes = vectors @ force                                   # (3, n_t)
     u, s, _ = np.linalg.svd(hopper_axes, full_matrices=False)
     d = u[:, 0] * np.sign(u[np.argmax(np.abs(u[:, 0])), 0])
@@ -175,7 +191,7 @@ def _aligned(recording: Recording, topics: list[str], time_base: str) -> tuple[R
     if time_base == "strict":
         raise StreamError(f"{', '.join(recording.sources)}: streams are not on one time base: "
                           f"{problem}; use time_base='interpolate' to put them on one grid "
-                          "(linear interpolation, recorded)")
+                          "(band-limited: gaps Wiener-filled, offsets by FFT delay; recorded)")
     rate = get_stream(recording, topics[0]).checks.sample_rate_hz
     note = (f"streams not on one time base ({problem}): put on one {rate:.6g} Hz grid of "
             f"{topics[0]} over the span they all cover (missing samples first filled by Wiener "

@@ -19,21 +19,10 @@ from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
 from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
-from hopperid.pipeline.measurement import Measurement
+from hopperid.frf.stepped import block_peak_frequencies
+from hopperid.measurement.measurement import Measurement
 
 EXCITATIONS = ("chirp", "random", "hammer", "stepped-sine")
-
-
-def _peak_frequencies(blocks: np.ndarray, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Dominant frequency [Hz] of each block (parabolic interpolation) and its power share."""
-    n = blocks.shape[1]
-    spectra = np.abs(np.fft.rfft(blocks * np.hanning(n), axis=1)) ** 2
-    k = np.clip(np.argmax(spectra[:, 1:-1], axis=1) + 1, 1, spectra.shape[1] - 2)
-    rows = np.arange(len(k))
-    a, b, c = (np.log(spectra[rows, k + d] + 1e-300) for d in (-1, 0, 1))
-    offset = 0.5 * (a - c) / np.where(a - 2 * b + c == 0, -1e-300, a - 2 * b + c)
-    share = spectra.max(1) / np.maximum(spectra.sum(1), 1e-300)
-    return (k + offset) * sample_rate_hz / n, share
 
 
 def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
@@ -43,6 +32,18 @@ def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
     test has one dominant line per 2 s block; that line is piecewise constant for a
     stepped sine (most block-to-block changes are tiny next to the jumps between steps)
     and moves steadily for a chirp. Anything else is random.
+
+    Parameters
+    ----------
+    force : ndarray, shape (n_samples,)
+        Reference force record [N].
+    sample_rate_hz : float
+        Sampling rate [Hz].
+
+    Returns
+    -------
+    str
+        ``"hammer"``, ``"stepped-sine"``, ``"chirp"`` or ``"random"``.
     """
     x = np.asarray(force, dtype=float) - np.mean(force)
     peak = np.max(np.abs(x))
@@ -54,7 +55,7 @@ def classify_excitation(force: np.ndarray, sample_rate_hz: float) -> str:
     blocks = x[: len(x) // n * n].reshape(-1, n)
     power = np.sum(blocks ** 2, axis=1)
     active = blocks[power > 0.1 * power.max()]
-    lines, share = _peak_frequencies(active, sample_rate_hz)
+    lines, share = block_peak_frequencies(active, sample_rate_hz)
     if len(active) < 3 or np.median(share) < 0.2:
         return "random"
     steps = np.abs(np.diff(lines))
@@ -178,6 +179,18 @@ def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
     smooth in truth but, from a few averages, as noisy as the FRF itself; weighting a fit
     by that raw estimate biases it (lines whose noise came out low count too much). Whole
     record (sweep) variances come from a smooth noise spectrum already and are kept.
+
+    Parameters
+    ----------
+    estimate : FrfEstimate
+        The FRF whose ``H_variance`` is smoothed.
+    lines : int
+        Width of the running median [frequency lines].
+
+    Returns
+    -------
+    ndarray, shape of ``estimate.H``
+        Smoothed variance of H [(output unit / input unit)^2].
     """
     from scipy.ndimage import median_filter
 
@@ -188,7 +201,22 @@ def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
 
 def test_frf(m: Measurement, band_hz: tuple[float, float], excitation: str = "auto"
              ) -> tuple[str, FrfEstimate]:
-    """The test's excitation type (classified from the force when "auto") and its FRF."""
+    """The test's excitation type (classified from the force when "auto") and its FRF.
+
+    Parameters
+    ----------
+    m : Measurement
+        The test's aligned channels and inputs.
+    band_hz : (float, float)
+        Band of interest [Hz].
+    excitation : str
+        ``"auto"`` or one of ``EXCITATIONS``.
+
+    Returns
+    -------
+    (str, FrfEstimate)
+        The excitation type and the FRF estimate.
+    """
     kind = classify_excitation(m.inputs[0], m.sample_rate_hz) if excitation == "auto" else excitation
     if kind not in EXCITATIONS:
         raise IdentificationError(f"{excitation=} must be 'auto' or one of {EXCITATIONS}")
