@@ -107,8 +107,31 @@ def format_uncertain(value: Any, std: Any, unit: str = "", *, digits: int = 4) -
         return format_value(value, unit, digits=digits)
     if not _finite(std):
         return _with_unit(f"{format_value(value, digits=digits)} ± ?", unit)
+    return _with_unit(" ± ".join(uncertain_parts(value, std)), unit)
+
+
+def uncertain_parts(value: Any, std: Any, *, digits: int = 4) -> tuple[str, str]:
+    """``(value, std)`` as two strings rounded as :func:`format_uncertain` does, for tables
+    with a value column and a std column; the std reads ``-`` where it is missing, zero or
+    not finite (the value then keeps ``digits`` significant digits).
+
+    Parameters
+    ----------
+    value, std : float or None
+    digits : int
+        Significant digits of a value without a usable std.
+
+    Examples
+    --------
+    >>> uncertain_parts(83996.756, 1.507)
+    ('83 997', '2')
+    """
+    if value is None or not _finite(value):
+        return "-", "-"
+    if std is None or not _finite(std) or float(std) == 0:
+        return format_value(value, digits=digits), "-"
     d = _decimals_of(abs(float(std)))
-    return _with_unit(f"{_fixed(float(value), d)} ± {_fixed(abs(float(std)), d)}", unit)
+    return _fixed(float(value), d), _fixed(abs(float(std)), d)
 
 
 def parameter_unit(name: str) -> str:

@@ -17,7 +17,7 @@ from hopperid.review.frfs import magnitude_plot, output_order, pair_bounds
 from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
-from hopperid.review.numbers import plain
+from hopperid.formatting import format_value
 from hopperid.review.paths import TIME, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
@@ -85,9 +85,9 @@ def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str:
     """``initial-model mode 3: 12.58 Hz, ζ 10.5 %, MAC 1.00 (identified 3), largest motion drawn 40 mm``."""
     label = "initial-model" if shapes.label == "model" else shapes.label   # the pipeline pairs with the nominal model
-    text = f"{label} mode {k + 1}: {plain(shapes.frequency_hz[k])} Hz"
+    text = f"{label} mode {k + 1}: {format_value(shapes.frequency_hz[k])} Hz"
     if np.isfinite(shapes.damping_ratio[k]):
-        text += f", ζ {plain(100 * shapes.damping_ratio[k], 3)} %"
+        text += f", ζ {format_value(100 * shapes.damping_ratio[k], digits=3)} %"
     if modal is not None:
         pairs = [(r, int(m)) for r, m in enumerate(modal.model_mode) if m >= 0]
         if shapes.label == "model":

@@ -14,7 +14,7 @@ import rerun as rr
 
 from hopperid.review.frfs import magnitude_db
 from hopperid.review.inputs import FrfReview, ModalReview, StabilizationReview
-from hopperid.review.numbers import plain, with_uncertainty
+from hopperid.formatting import format_value, uncertain_parts
 from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
 from hopperid.review.plot2d import curves as draw_curves
 
@@ -66,7 +66,7 @@ def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview, frfs: 
     rows = np.arange(stab.selected_hz.size) % LABEL_ROWS   # staggered, so that close modes do not overlap
     at = plot.scene(stab.selected_hz, np.full(stab.selected_hz.size, top)) - np.column_stack(
         [np.zeros(rows.size), 4.0 + 6.0 * rows])
-    labels.add(at, [f"{k + 1}: {plain(f)} Hz" for k, f in enumerate(stab.selected_hz)], (190, 30, 30))
+    labels.add(at, [f"{k + 1}: {format_value(f)} Hz" for k, f in enumerate(stab.selected_hz)], (190, 30, 30))
     names = ["stable pole", "unstable pole", "selected mode"] + (["sum of |H| (dB, scaled)"] if curve else [])
     legend(plot, frame, labels, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)], at=(0.02, 0.95))
     log_plot(rec, "stabilization", frame, labels, data)
@@ -77,7 +77,7 @@ def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview, frfs: 
 
 
 def _pct(value: float, std: float) -> tuple[str, str]:
-    return with_uncertainty(100 * value, 100 * std)
+    return uncertain_parts(100 * value, 100 * std)
 
 
 def modal_table(modal: ModalReview) -> str:
@@ -87,12 +87,12 @@ def modal_table(modal: ModalReview) -> str:
             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in range(modal.frequency_hz.size):
         m = int(modal.model_mode[r])
-        f, sf = with_uncertainty(modal.frequency_hz[r], modal.frequency_std_hz[r])
+        f, sf = uncertain_parts(modal.frequency_hz[r], modal.frequency_std_hz[r])
         z, sz = _pct(modal.damping_ratio[r], modal.damping_std[r])
-        head = f"| {r + 1} | {f} | {sf} | {z} | {sz} | {plain(modal.mpc[r], 3)} "
+        head = f"| {r + 1} | {f} | {sf} | {z} | {sz} | {format_value(modal.mpc[r], digits=3)} "
         if 0 <= m < modal.model_frequency_hz.size:
-            rows.append(head + f"| {m + 1} | {plain(modal.model_frequency_hz[m], 5)} "
-                        f"| {plain(100 * modal.model_damping_ratio[m], 3)} | {modal.mac[r, m]:.3f} |")
+            rows.append(head + f"| {m + 1} | {format_value(modal.model_frequency_hz[m], digits=5)} "
+                        f"| {format_value(100 * modal.model_damping_ratio[m], digits=3)} | {modal.mac[r, m]:.3f} |")
         else:
             rows.append(head + "| - | - | - | - |")
     return "\n".join(rows)

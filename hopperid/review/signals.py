@@ -17,7 +17,7 @@ import numpy as np
 import rerun as rr
 
 from hopperid.review.inputs import StreamTrace
-from hopperid.review.numbers import plain
+from hopperid.formatting import format_value
 from hopperid.review.paths import TIME, channel_path, split_channel, stream_path
 from hopperid.review.plot2d import envelope_index
 
@@ -50,7 +50,7 @@ def channel_colour(channel: str, c: int) -> tuple[int, int, int]:
 def series_name(trace: StreamTrace, c: int, offset: float) -> str:
     leaf = split_channel(trace.channels[c])[1]
     unit = f" [{trace.units[c]}]" if trace.units[c] else ""
-    return f"{leaf} - {plain(offset)}{unit} (mean)" if offset else f"{leaf}{unit}"
+    return f"{leaf} - {format_value(offset)}{unit} (mean)" if offset else f"{leaf}{unit}"
 
 
 def group_path(trace: StreamTrace, members: list[int]) -> str:

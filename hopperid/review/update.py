@@ -10,7 +10,7 @@ import rerun as rr
 
 from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, output_order
 from hopperid.review.inputs import FrfReview, UpdateHistory
-from hopperid.review.numbers import plain, with_uncertainty
+from hopperid.formatting import format_value, uncertain_parts
 from hopperid.review.paths import pair_path
 from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
 from hopperid.review.plot2d import curves as draw_curves
@@ -24,14 +24,14 @@ PALETTE = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (86, 18
 
 def parameter_table(update: UpdateHistory) -> str:
     """Markdown: one row per parameter (unit, initial, final ± std, change [%]), then the cost."""
-    rows = ["## Model update", "", f"{update.iterations - 1} iterations; cost {plain(update.cost[0])} -> "
-            f"{plain(update.cost[-1])} ({100 * (update.cost[-1] / update.cost[0] - 1):+.1f} %)", "",
+    rows = ["## Model update", "", f"{update.iterations - 1} iterations; cost {format_value(update.cost[0])} -> "
+            f"{format_value(update.cost[-1])} ({100 * (update.cost[-1] / update.cost[0] - 1):+.1f} %)", "",
             "| parameter | unit | initial | final | ± std | change [%] |", "|---|---|---|---|---|---|"]
     for p, name in enumerate(update.parameter_names):
         first, last = update.parameters[0, p], update.parameters[-1, p]
-        value, std = with_uncertainty(last, update.parameter_std[p])
+        value, std = uncertain_parts(last, update.parameter_std[p])
         change = f"{100 * (last / first - 1):+.2f}" if first else "-"
-        rows.append(f"| {name} | {update.parameter_units[p] or '-'} | {plain(first)} | {value} | {std} | {change} |")
+        rows.append(f"| {name} | {update.parameter_units[p] or '-'} | {format_value(first)} | {value} | {std} | {change} |")
     return "\n".join(rows)
 
 

@@ -177,7 +177,8 @@ def test_modal_table_and_mac(written):
     np.testing.assert_allclose(tensor(column(ents["modal/mac/matrix"], "Tensor:data")[0]), inputs.modal.mac)
     text = column(ents["modal/table"], "TextDocument:text")[0][0]
     assert text.count("\n| ") == inputs.modal.frequency_hz.size + 1
-    assert f"| 1 | {inputs.modal.frequency_hz[0]:.3f} | 0.010 |" in text     # rounded to its std
+    # rounded to its std's first significant digit, as in every other output
+    assert f"| 1 | {inputs.modal.frequency_hz[0]:.2f} | 0.01 |" in text
     labels = column(ents["modal/mac/labels"], "Points2D:labels")[0]
     assert [f"{v:.2f}" for v in inputs.modal.mac.ravel()] == labels[: inputs.modal.mac.size]
 
