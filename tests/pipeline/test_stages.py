@@ -92,9 +92,9 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
     # the modal table shows the identified values
     row = column(ents["modal/table"], "TextDocument:text")[0]
     table = row[0] if isinstance(row, list) else row
-    from hopperid.review.numbers import with_uncertainty
+    from hopperid.formatting import uncertain_parts
     for m in doc["modes"]:   # rounded to its std
-        assert f"| {with_uncertainty(m['frequency_hz'], m['frequency_std_hz'] or float('nan'))[0]} |" in table
+        assert f"| {uncertain_parts(m['frequency_hz'], m['frequency_std_hz'] or float('nan'))[0]} |" in table
     # one step per update iteration
     update = result.review_inputs.update
     assert update.iterations == len(doc["update"]["iterations"])
