@@ -87,21 +87,23 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
     return result, False, key
 
 
-def write_review_file(result: TestResult, path: Path, notes: list[str]) -> Path | None:
+def write_review_files(result: TestResult, out_dir: Path, notes: list[str]) -> dict[str, Path]:
     """Write ``review.rrd`` with ``hopperid.review.write_review`` and, beside it, the
-    ``review-inputs.npz`` that ``hopperid review DIR`` reads; a failure is a warning."""
-    from hopperid.review import save_inputs, write_review  # rerun only when a review is written
+    ``review-inputs.npz`` that ``hopperid review DIR`` reads; ``{}`` with a warning when
+    they cannot be written (an optional output must not lose the results)."""
+    from hopperid.review import INPUTS_FILE, save_inputs, write_review  # rerun only here
 
     if result.review_inputs is None:
         _warn(notes, "review.rrd not written: the result carries no review inputs")
-        return None
+        return {}
     try:
-        write_review(result.review_inputs, path)
-        save_inputs(result.review_inputs, path.with_name("review-inputs.npz"))
-    except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
+        rrd = out_dir / "review.rrd"
+        write_review(result.review_inputs, rrd)
+        inputs = save_inputs(result.review_inputs, out_dir / INPUTS_FILE)
+    except Exception as exc:  # noqa: BLE001
         _warn(notes, f"review.rrd not written: {type(exc).__name__}: {exc}")
-        return None
-    return path
+        return {}
+    return {"review": rrd, "review_inputs": Path(inputs)}
 
 
 def write_uff_file(result: TestResult, settings: PipelineSettings, out_dir: Path,
@@ -133,9 +135,7 @@ def write_outputs(result: TestResult, settings: PipelineSettings, out_dir: Path,
     files.update({f"plot.{p.stem}": p for p in pngs})
     if settings.review.enabled:
         with progress.step("writing review.rrd"):
-            review = write_review_file(result, out_dir / "review.rrd", notes)
-        if review is not None:
-            files["review"] = review
+            files.update(write_review_files(result, out_dir, notes))
     return files
 
 

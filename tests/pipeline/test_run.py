@@ -99,7 +99,8 @@ def test_out_overrides_and_review_written_when_available(project, tmp_path, monk
     written = []
     fake = types.ModuleType("hopperid.review")
     fake.write_review = lambda inputs, path: (written.append(inputs), Path(path).write_bytes(b"rrd"))
-    fake.save_inputs = lambda inputs, path: Path(path).write_bytes(b"npz")
+    fake.INPUTS_FILE = "review-inputs.npz"
+    fake.save_inputs = lambda inputs, path: (Path(path).write_bytes(b"npz"), Path(path))[1]
     monkeypatch.setitem(sys.modules, "hopperid.review", fake)
     project.write_text(project.read_text().replace("enabled = false", "enabled = true"))
     outcome = run(project, tmp_path / "elsewhere", process=process_test, plots=False)
@@ -113,7 +114,8 @@ def test_a_failing_review_is_a_warning_not_a_failure(project, monkeypatch):
 
     fake = types.ModuleType("hopperid.review")
     fake.write_review = fail
-    fake.save_inputs = lambda inputs, path: Path(path).write_bytes(b"npz")
+    fake.INPUTS_FILE = "review-inputs.npz"
+    fake.save_inputs = lambda inputs, path: (Path(path).write_bytes(b"npz"), Path(path))[1]
     monkeypatch.setitem(sys.modules, "hopperid.review", fake)
     project.write_text(project.read_text().replace("enabled = false", "enabled = true"))
     with pytest.warns(UserWarning, match="review.rrd not written: OSError: disk full"):

@@ -25,9 +25,22 @@ def bundled(bundled_run):
 
 def test_run_with_the_real_stages_writes_every_output(bundled_run):
     assert not bundled_run.cache_hit
-    for name in ("document", "modes", "arrays", "model", "review"):
+    for name in ("document", "modes", "arrays", "model", "review", "review_inputs"):
         assert bundled_run.files[name].is_file(), name
     assert [p.name for p in bundled_run.logs] == ["chirp.mcap", "hammer.mcap"]
+
+
+def test_review_of_the_run_folder_works_from_its_files(bundled_run, tmp_path):
+    """``hopperid review DIR`` on what ``run`` wrote (its review-inputs.npz survives the
+    output set being moved into place)."""
+    import shutil
+
+    from hopperid.cli import main
+
+    folder = tmp_path / "copy"
+    shutil.copytree(bundled_run.out_dir, folder)
+    assert main(["review", str(folder)]) == 0
+    assert (folder / "review-1.rrd").stat().st_size > 100_000
 
 
 def test_a_second_run_is_a_cache_hit_with_the_same_results(bundled_run):
