@@ -17,9 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Default tolerances: 5 % sensitivity (calibration, cable, mislabelled range), 1 ms delay.
-DEFAULT_SENSITIVITY_TOLERANCE = 0.05
-DEFAULT_DELAY_TOLERANCE_S = 1e-3
+from hopperid.ingest.setup import DEFAULT_TOLERANCES
+
+#: Default tolerances, the setup file's (5 % sensitivity: calibration, cable, mislabelled
+#: range; 1 ms delay), so that an update without a setup assumes what a setup would.
+DEFAULT_SENSITIVITY_TOLERANCE = DEFAULT_TOLERANCES["sensitivity_tolerance"]
+DEFAULT_DELAY_TOLERANCE_S = DEFAULT_TOLERANCES["delay_tolerance_s"]
 #: Delays are carried in ms.
 DELAY_UNIT_S = 1e-3
 
