@@ -177,15 +177,12 @@ def _sensor(path: Path, i: int, raw: Any) -> Sensor:
     fields = _strings(path, f"{where}.fields", t.get("fields", list(DEFAULT_SENSOR_FIELDS)))
     if len(fields) != 3:
         raise _fail(path, f"{where}.fields", f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
-    for key in ("full_scale_m_s2", "bits"):
+    for key in ("full_scale_m_s2", "bits", *DEFAULT_TOLERANCES):
         if key in t and not (t[key] > 0 and math.isfinite(t[key])):
             raise _fail(path, f"{where}.{key}", f"must be finite and > 0, got {t[key]!r}")
     density = t.get("noise_density_m_s2_rt_hz", 0.0)
     if not (density >= 0 and math.isfinite(density)):
         raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", f"must be finite and >= 0, got {density!r}")
-    for key in DEFAULT_TOLERANCES:
-        if key in t and not (t[key] > 0 and math.isfinite(t[key])):
-            raise _fail(path, f"{where}.{key}", f"must be finite and > 0, got {t[key]!r}")
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=_vector(path, f"{where}.position_m", t["position_m"]),
         axes=_axes(path, f"{where}.axes", t["axes"], 3), fields=fields,  # type: ignore[arg-type]
