@@ -14,19 +14,23 @@ from pathlib import Path
 from typing import Any
 
 from hopperid.errors import SetupFileError
-from hopperid.tomlfile import read_toml
+from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
-_SENSOR_KEYS = {"name": str, "topic": str, "body": str, "position_m": list, "axes": list, "fields": list,
-                "full_scale_m_s2": float, "noise_density_m_s2_rt_hz": float, "bits": int,
-                "sensitivity_tolerance": float, "mounting_tolerance_m": float, "delay_tolerance_s": float}
 #: Declared tolerances by default: 5 % sensitivity, 5 mm mounting, 1 ms DAQ delay (1 sigma).
 DEFAULT_TOLERANCES = {"sensitivity_tolerance": 0.05, "mounting_tolerance_m": 0.005,
                       "delay_tolerance_s": 1e-3}
-_SENSOR_REQUIRED = ("name", "topic", "body", "position_m", "axes")
-_EXCITATION_KEYS = {"name": str, "topic": str, "fields": list, "dof": str, "body": str, "point_m": list, "axes": list}
-_EXCITATION_REQUIRED = ("name", "topic", "fields")
+_SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(float, 3),
+                 "axes": ListOf(OneOf(AXES)), "fields": ListOf(str), "full_scale_m_s2": float,
+                 "noise_density_m_s2_rt_hz": float, "bits": int,
+                 **dict.fromkeys(DEFAULT_TOLERANCES, float)},
+                required=("name", "topic", "body", "position_m", "axes"))
+_EXCITATION = Table({"name": str, "topic": str, "fields": ListOf(str), "dof": str, "body": str,
+                     "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES))},
+                    required=("name", "topic", "fields"))
+_SETUP = Table({"rig": Table({"model": str}, required=("model",)), "sensor": ListOf(_SENSOR),
+                "excitation": ListOf(_EXCITATION)}, required=("rig",))
 
 
 @dataclass(frozen=True)
@@ -129,87 +133,50 @@ def _fail(path: Path, where: str, why: str) -> SetupFileError:
     return SetupFileError(f"{path}: {where}: {why}")
 
 
-def _typed(path: Path, where: str, value: Any, kind: type) -> Any:
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if not isinstance(value, kind) or isinstance(value, bool):
-        raise _fail(path, where, f"must be {kind.__name__}, got {value!r}")
-    return value
-
-
-def _table(path: Path, where: str, raw: Any, keys: Mapping[str, type], required: tuple[str, ...]) -> dict[str, Any]:
-    if not isinstance(raw, dict):
-        raise _fail(path, where, "must be a table")
-    for key in raw:
-        if key not in keys:
-            raise _fail(path, f"{where}.{key}", f"unknown key (allowed: {', '.join(keys)})")
-    for key in required:
-        if key not in raw:
-            raise _fail(path, f"{where}.{key}", "missing")
-    return {k: _typed(path, f"{where}.{k}", v, keys[k]) for k, v in raw.items()}
-
-
-def _strings(path: Path, where: str, value: list, allowed: tuple[str, ...] | None = None) -> tuple[str, ...]:
-    for v in value:
-        if not isinstance(v, str) or (allowed is not None and v not in allowed):
-            raise _fail(path, where, f"{v!r} is not one of {allowed}" if allowed else f"{v!r} is not a string")
-    return tuple(value)
-
-
-def _vector(path: Path, where: str, value: list) -> tuple[float, float, float]:
-    if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        raise _fail(path, where, f"must be 3 numbers [m], got {value!r}")
-    if not all(math.isfinite(v) for v in value):
-        raise _fail(path, where, f"must be finite [m], got {value!r}")
-    return tuple(float(v) for v in value)  # type: ignore[return-value]
-
-
-def _axes(path: Path, where: str, value: list, count: int) -> tuple[str, ...]:
-    axes = _strings(path, where, value, AXES)
+def _axes(where: Where, axes: list[str], count: int) -> tuple[str, ...]:
     if len(axes) != count or len({a[-1] for a in axes}) != len(axes):
-        raise _fail(path, where, f"must be {count} distinct hopper axes from {AXES}, got {list(value)!r}")
-    return axes
+        raise where.fail(f"must be {count} distinct hopper axes from {AXES}, got {axes!r}")
+    return tuple(axes)
 
 
-def _sensor(path: Path, i: int, raw: Any) -> Sensor:
-    where = f"sensor[{i}]"
-    t = _table(path, where, raw, _SENSOR_KEYS, _SENSOR_REQUIRED)
-    fields = _strings(path, f"{where}.fields", t.get("fields", list(DEFAULT_SENSOR_FIELDS)))
+def _positive(where: Where, t: dict[str, Any], keys: Sequence[str], strict: bool = True) -> None:
+    for key in keys:
+        if key in t and not (t[key] > 0 or (not strict and t[key] == 0)):
+            raise where.at(key).fail(f"must be {'>' if strict else '>='} 0, got {t[key]!r}")
+
+
+def _sensor(where: Where, t: dict[str, Any]) -> Sensor:
+    fields = tuple(t.get("fields", DEFAULT_SENSOR_FIELDS))
     if len(fields) != 3:
-        raise _fail(path, f"{where}.fields", f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
-    for key in ("full_scale_m_s2", "bits", *DEFAULT_TOLERANCES):
-        if key in t and not (t[key] > 0 and math.isfinite(t[key])):
-            raise _fail(path, f"{where}.{key}", f"must be finite and > 0, got {t[key]!r}")
-    density = t.get("noise_density_m_s2_rt_hz", 0.0)
-    if not (density >= 0 and math.isfinite(density)):
-        raise _fail(path, f"{where}.noise_density_m_s2_rt_hz", f"must be finite and >= 0, got {density!r}")
+        raise where.at("fields").fail(f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
+    _positive(where, t, ("full_scale_m_s2", "bits", *DEFAULT_TOLERANCES))
+    _positive(where, t, ("noise_density_m_s2_rt_hz",), strict=False)
     return Sensor(
-        name=t["name"], topic=t["topic"], body=t["body"], position_m=_vector(path, f"{where}.position_m", t["position_m"]),
-        axes=_axes(path, f"{where}.axes", t["axes"], 3), fields=fields,  # type: ignore[arg-type]
+        name=t["name"], topic=t["topic"], body=t["body"], position_m=tuple(t["position_m"]),  # type: ignore[arg-type]
+        axes=_axes(where.at("axes"), t["axes"], 3), fields=fields,  # type: ignore[arg-type]
         full_scale_m_s2=t.get("full_scale_m_s2", float("nan")),
         noise_density_m_s2_rt_hz=t.get("noise_density_m_s2_rt_hz", float("nan")), bits=t.get("bits", 0),
-        **{k: float(t.get(k, v)) for k, v in DEFAULT_TOLERANCES.items()},
+        **{k: t.get(k, v) for k, v in DEFAULT_TOLERANCES.items()},
     )
 
 
-def _excitation(path: Path, i: int, raw: Any) -> Excitation:
-    where = f"excitation[{i}]"
-    t = _table(path, where, raw, _EXCITATION_KEYS, _EXCITATION_REQUIRED)
-    fields = _strings(path, f"{where}.fields", t["fields"])
+def _excitation(where: Where, t: dict[str, Any]) -> Excitation:
+    fields = tuple(t["fields"])
     if not fields:
-        raise _fail(path, f"{where}.fields", "must name at least one channel")
+        raise where.at("fields").fail("must name at least one channel")
     point = "point_m" in t or "body" in t
     if ("dof" in t) == point:
-        raise _fail(path, where, "give either dof (a force on a coordinate) or body + point_m (a force at a point), not both" if point else "give dof, or body + point_m")
+        raise where.fail("give either dof (a force on a coordinate) or body + point_m (a force at a point), not both" if point else "give dof, or body + point_m")
     if "dof" in t:
         if "axes" in t:
-            raise _fail(path, f"{where}.axes", "only for point forces (body + point_m)")
+            raise where.at("axes").fail("only for point forces (body + point_m)")
         return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"])
     if "body" not in t or "point_m" not in t:
-        raise _fail(path, where, "a point force needs both body and point_m")
+        raise where.fail("a point force needs both body and point_m")
     default = [f.rsplit(".", 1)[-1] for f in fields]
-    axes = _axes(path, f"{where}.axes", t.get("axes", default), len(fields))
-    return Excitation(name=t["name"], topic=t["topic"], fields=fields, body=t["body"], point_m=_vector(path, f"{where}.point_m", t["point_m"]), axes=axes)
+    axes = check(t.get("axes", default), ListOf(OneOf(AXES)), where.at("axes"))
+    return Excitation(name=t["name"], topic=t["topic"], fields=fields, body=t["body"],
+                      point_m=tuple(t["point_m"]), axes=_axes(where.at("axes"), axes, len(fields)))
 
 
 def _unique(path: Path, items: list[tuple[str, str]], what: str) -> None:
@@ -230,16 +197,14 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
     path : Path
         The file it came from: named in errors; ``rig.model`` is resolved against its folder.
     """
-    for key in raw:
-        if key not in ("rig", "sensor", "excitation"):
-            raise _fail(path, key, "unknown key (allowed: rig, sensor, excitation)")
-    rig = _table(path, "rig", raw.get("rig", {}), {"model": str}, ("model",))
-    sensors = [_sensor(path, i, s) for i, s in enumerate(_typed(path, "sensor", raw.get("sensor", []), list))]
-    excitations = [_excitation(path, i, e) for i, e in enumerate(_typed(path, "excitation", raw.get("excitation", []), list))]
+    top = Where(path, SetupFileError)
+    doc = check(raw, _SETUP, top)
+    sensors = [_sensor(top.at("sensor").at(i), s) for i, s in enumerate(doc.get("sensor", []))]
+    excitations = [_excitation(top.at("excitation").at(i), e) for i, e in enumerate(doc.get("excitation", []))]
     named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
     _unique(path, named, "name")
     _unique(path, [(w.replace(".name", ".topic"), x.topic) for (w, _), x in zip(named, [*sensors, *excitations])], "topic")
-    return TestSetup(path=path, model=_model_path(path, rig["model"]), sensors=tuple(sensors),
+    return TestSetup(path=path, model=_model_path(path, doc["rig"]["model"]), sensors=tuple(sensors),
                      excitations=tuple(excitations))
 
 

@@ -64,7 +64,7 @@ def test_optional_sensor_keys(tmp_path):
 
 @pytest.mark.parametrize("old,new,message", [
     ('body = "hopper"                       # or "rod"', 'body = "hopper"\ncolour = "red"', r"sensor\[0\]\.colour: unknown key"),
-    ('axes = ["x", "y", "z"] ', 'axes = ["x", "q", "z"] ', r"sensor\[0\]\.axes: 'q' is not one of"),
+    ('axes = ["x", "y", "z"] ', 'axes = ["x", "q", "z"] ', r"sensor\[0\]\.axes\[1\]: 'q' is not one of x, y, z, -x, -y, -z"),
     ('axes = ["x", "y", "z"] ', 'axes = ["x", "-x", "z"] ', r"sensor\[0\]\.axes: must be 3 distinct hopper axes"),
     ("position_m = [0.110, 0.260, -0.153]", "position_m = [0.110, 0.260]", r"sensor\[0\]\.position_m: must be 3 numbers"),
     ('dof = "x2"', 'dof = "x2"\npoint_m = [0, 0, 0]', r"excitation\[0\]: give either dof .* not both"),
