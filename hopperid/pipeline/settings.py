@@ -9,7 +9,6 @@ raise when a glob matches nothing.
 from __future__ import annotations
 
 import glob
-import math
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hopperid.errors import PipelineFileError
-from hopperid.tomlfile import read_toml
+from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
 
 TIME_BASES = ("strict", "interpolate")
 METHODS = ("plscf", "era", "peak")
@@ -189,64 +188,18 @@ class PipelineSettings:
         return self.pipeline.file
 
 
-class _Reader:
-    """Typed access to one TOML table, failing with the file and the dotted key."""
+def _strings(t: dict[str, Any], key: str, default: tuple[str, ...]) -> tuple[str, ...]:
+    value = t.get(key, default)
+    return (value,) if isinstance(value, str) else tuple(value)
 
-    def __init__(self, path: Path, where: str, raw: Any, allowed: tuple[str, ...]):
-        self.path, self.where = path, where
-        if not isinstance(raw, Mapping):
-            raise self.fail("", f"must be a table, got {type(raw).__name__}")
-        for key in raw:
-            if key not in allowed:
-                raise self.fail(key, f"unknown key (allowed: {', '.join(allowed)})")
-        self.raw = raw
 
-    def fail(self, key: str, why: str) -> PipelineFileError:
-        name = f"{self.where}.{key}" if key else self.where
-        return PipelineFileError(f"{self.path}: [{name}]: {why}" if not key
-                                 else f"{self.path}: {name}: {why}")
-
-    def get(self, key: str, kind: type | tuple[type, ...], default: Any = None) -> Any:
-        if key not in self.raw:
-            return default
-        value = self.raw[key]
-        ok = isinstance(value, kind) and not (isinstance(value, bool) and kind in (int, float, (int, float)))
-        if not ok:
-            names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
-            raise self.fail(key, f"must be {names}, got {type(value).__name__} {value!r}")
-        if isinstance(value, float) and not math.isfinite(value):
-            raise self.fail(key, f"must be a finite number, got {value!r}")
-        return value
-
-    def required(self, key: str, kind: type | tuple[type, ...]) -> Any:
-        if key not in self.raw:
-            raise self.fail(key, "missing (required)")
-        return self.get(key, kind)
-
-    def strings(self, key: str, default: tuple[str, ...]) -> tuple[str, ...]:
-        value = self.get(key, (str, list), default)
-        items = (value,) if isinstance(value, str) else tuple(value)
-        if not all(isinstance(v, str) for v in items):
-            raise self.fail(key, f"must be a list of strings, got {value!r}")
-        return items
-
-    def pair(self, key: str, kind: type, default: tuple) -> tuple:
-        value = self.get(key, list, None)
-        if value is None:
-            return default
-        if len(value) != 2 or not all(isinstance(v, kind if kind is int else (int, float))
-                                      and not isinstance(v, bool) for v in value):
-            raise self.fail(key, f"must be two {kind.__name__}s [lo, hi], got {value!r}")
-        lo, hi = kind(value[0]), kind(value[1])
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
-            raise self.fail(key, f"must satisfy 0 <= lo < hi, got {value!r}")
-        return lo, hi
-
-    def choice(self, key: str, choices: tuple[str, ...], default: str) -> str:
-        value = self.get(key, str, default)
-        if value not in choices:
-            raise self.fail(key, f"{value!r} is not one of {', '.join(choices)}")
-        return value
+def _pair(t: dict[str, Any], w: Where, key: str, default: Any) -> Any:
+    if key not in t:
+        return default
+    lo, hi = t[key]
+    if not 0 <= lo < hi:
+        raise w.at(key).fail(f"must satisfy 0 <= lo < hi, got {t[key]!r}")
+    return lo, hi
 
 
 def _rel(base: Path, text: str) -> Path:
@@ -257,129 +210,137 @@ def _pattern(base: Path, text: str) -> str:
     return os.path.normpath(text if os.path.isabs(text) else base / text)
 
 
-def _pipeline(r: _Reader) -> PipelineSection:
-    base = r.path.parent
-    model = r.get("model", str)
-    out = r.get("out", str)
-    logs = r.strings("logs", ())
+def _pipeline(t: dict[str, Any], w: Where) -> PipelineSection:
+    base = Path(w.file).parent
+    model, out = t.get("model"), t.get("out")
     return PipelineSection(
-        name=r.required("name", str), file=r.path, setup=_rel(base, r.required("setup", str)),
+        name=t["name"], file=Path(w.file), setup=_rel(base, t["setup"]),
         model=_rel(base, model) if model else None,
-        logs=tuple(_pattern(base, p) for p in logs), out=_rel(base, out) if out else None)
+        logs=tuple(_pattern(base, p) for p in _strings(t, "logs", ())),
+        out=_rel(base, out) if out else None)
 
 
-def _identify(r: _Reader) -> IdentifySettings:
-    orders = r.pair("orders", int, IdentifySettings.orders)
+def _identify(t: dict[str, Any], w: Where) -> IdentifySettings:
+    orders = _pair(t, w, "orders", IdentifySettings.orders)
     if orders[0] < 1:
-        raise r.fail("orders", f"the lowest order must be >= 1, got {orders[0]}")
-    return IdentifySettings(method=r.choice("method", METHODS, "plscf"), orders=orders)
+        raise w.at("orders").fail(f"the lowest order must be >= 1, got {orders[0]}")
+    return IdentifySettings(method=t.get("method", "plscf"), orders=orders)
 
 
-def _update(r: _Reader) -> UpdateSettings:
-    reg = float(r.get("regularization", (int, float), 0.0))
+def _update(t: dict[str, Any], w: Where) -> UpdateSettings:
+    reg = t.get("regularization", 0.0)
     if reg < 0:
-        raise r.fail("regularization", f"must be >= 0, got {reg}")
-    free = r.strings("free", DEFAULT_FREE)
+        raise w.at("regularization").fail(f"must be >= 0, got {reg}")
+    free = _strings(t, "free", DEFAULT_FREE)
     if len(set(free)) != len(free):
-        raise r.fail("free", f"duplicate parameter names in {list(free)}")
-    return UpdateSettings(free=free, band_hz=r.pair("band_hz", float, UpdateSettings.band_hz),
-                          regularization=reg, exclude=r.strings("exclude", ()),
-                          gross_errors=bool(r.get("gross_errors", bool, True)))
+        raise w.at("free").fail(f"duplicate parameter names in {list(free)}")
+    return UpdateSettings(free=free, band_hz=_pair(t, w, "band_hz", UpdateSettings.band_hz),
+                          regularization=reg, exclude=_strings(t, "exclude", ()),
+                          gross_errors=t.get("gross_errors", True))
 
 
-def _margins(r: _Reader) -> MarginSettings:
-    if "operating_hz" in r.raw and "band_hz" in r.raw:
-        raise r.fail("operating_hz", "give operating_hz or band_hz, not both")
-    ratio = float(r.get("required_ratio", (int, float), 0.15))
+def _operating_band(t: dict[str, Any], w: Where, default: Any) -> Any:
+    """``operating_hz`` (a single frequency > 0) or ``band_hz``, not both."""
+    if "operating_hz" in t and "band_hz" in t:
+        raise w.at("operating_hz").fail("give operating_hz or band_hz, not both")
+    f = _positive(t, w, "operating_hz")
+    return (f, f) if f is not None else _pair(t, w, "band_hz", default)
+
+
+def _margins(t: dict[str, Any], w: Where) -> MarginSettings:
+    ratio = t.get("required_ratio", 0.15)
     if not 0 < ratio < 1:
-        raise r.fail("required_ratio", f"must be in (0, 1), got {ratio}")
-    if "operating_hz" in r.raw:
-        f = float(r.get("operating_hz", (int, float)))
-        if f <= 0:
-            raise r.fail("operating_hz", f"must be > 0, got {f}")
-        return MarginSettings(band_hz=(f, f), required_ratio=ratio)
-    return MarginSettings(band_hz=r.pair("band_hz", float, MarginSettings.band_hz),
-                          required_ratio=ratio)
+        raise w.at("required_ratio").fail(f"must be in (0, 1), got {ratio}")
+    return MarginSettings(band_hz=_operating_band(t, w, MarginSettings.band_hz), required_ratio=ratio)
 
 
-def _positive(r: _Reader, key: str, below: float | None = None) -> float | None:
-    if key not in r.raw:
+def _positive(t: dict[str, Any], w: Where, key: str, below: float | None = None) -> float | None:
+    if key not in t:
         return None
-    value = float(r.get(key, (int, float)))
+    value = t[key]
     if not value > 0 or (below is not None and not value < below):
-        raise r.fail(key, f"must be > 0{'' if below is None else f' and < {below:g}'}, got {value}")
+        raise w.at(key).fail(f"must be > 0{'' if below is None else f' and < {below:g}'}, got {value}")
     return value
 
 
-def _design(r: _Reader) -> DesignSettings:
-    if "operating_hz" in r.raw and "band_hz" in r.raw:
-        raise r.fail("operating_hz", "give operating_hz or band_hz, not both")
-    f = _positive(r, "operating_hz")
-    band = (f, f) if f is not None else r.pair("band_hz", float, None)
-    bounds = r.get("bounds", Mapping, {})
+def _design(t: dict[str, Any], w: Where) -> DesignSettings:
+    bounds = t.get("bounds", {})
     for name, pair in bounds.items():
-        if not (isinstance(pair, list) and len(pair) == 2 and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in pair)):
-            raise r.fail(f"bounds.{name}", f"must be [lo, hi] > 0, got {pair!r}")
-    catalogue = r.get("catalogue", str)
+        if not all(v > 0 for v in pair):
+            raise w.at("bounds").at(name).fail(f"must be [lo, hi] > 0, got {pair!r}")
+    catalogue = t.get("catalogue")
     return DesignSettings(
-        band_hz=band, clearance=_positive(r, "clearance", 1.0), settle_s=_positive(r, "settle_s"),
-        vary=r.strings("vary", DesignSettings.vary),
-        bounds=tuple((k, float(v[0]), float(v[1])) for k, v in bounds.items()),
-        robust=r.get("robust", bool, False),
-        catalogue=_rel(r.path.parent, catalogue) if catalogue else None)
+        band_hz=_operating_band(t, w, None), clearance=_positive(t, w, "clearance", 1.0),
+        settle_s=_positive(t, w, "settle_s"), vary=_strings(t, "vary", DesignSettings.vary),
+        bounds=tuple((k, v[0], v[1]) for k, v in bounds.items()),
+        robust=t.get("robust", False),
+        catalogue=_rel(Path(w.file).parent, catalogue) if catalogue else None)
 
 
-def _campaign(r: _Reader) -> CampaignSettings:
-    base = r.path.parent
-    raw = r.required("tests", (str, list))
+def _campaign(t: dict[str, Any], w: Where) -> CampaignSettings:
+    base = Path(w.file).parent
+    raw = t["tests"]
     if isinstance(raw, str):
         tests: tuple[tuple[str, ...], ...] = (("dir:", _pattern(base, raw)),)
     else:
-        tests = tuple(_test_spec(r, base, i, item) for i, item in enumerate(raw))
-    workers = r.get("workers", int, 2)
+        tests = tuple(_test_spec(w.at("tests").at(i), base, item) for i, item in enumerate(raw))
+    workers = t.get("workers", 2)
     if workers < 1:
-        raise r.fail("workers", f"must be >= 1, got {workers}")
-    return CampaignSettings(tests=tests, logs=r.strings("logs", ("*.mcap",)),
-                            scheduler=r.get("scheduler", str, ""), workers=workers)
+        raise w.at("workers").fail(f"must be >= 1, got {workers}")
+    return CampaignSettings(tests=tests, logs=_strings(t, "logs", ("*.mcap",)),
+                            scheduler=t.get("scheduler", ""), workers=workers)
 
 
-def _test_spec(r: _Reader, base: Path, i: int, item: Any) -> tuple[str, ...]:
+def _test_spec(w: Where, base: Path, item: str | list[str]) -> tuple[str, ...]:
     if isinstance(item, str):
         return ("dir:", _pattern(base, item))
-    if isinstance(item, list) and item and all(isinstance(p, str) for p in item):
-        return tuple(_pattern(base, p) for p in item)
-    raise r.fail(f"tests[{i}]", f"must be a folder glob or a list of log globs, got {item!r}")
+    if not item:
+        raise w.fail("must be a folder glob or a non-empty list of log globs, got []")
+    return tuple(_pattern(base, p) for p in item)
 
 
-_SECTIONS: dict[str, tuple[tuple[str, ...], Callable[[_Reader], Any]]] = {
-    "pipeline": (("name", "setup", "model", "logs", "out"), _pipeline),
-    "ingest": (("time_base",), lambda r: IngestSettings(r.choice("time_base", TIME_BASES, "interpolate"))),
-    "frf": (("band_hz",), lambda r: FrfSettings(r.pair("band_hz", float, FrfSettings.band_hz))),
-    "identify": (("method", "orders"), _identify),
-    "update": (("free", "band_hz", "regularization", "exclude", "gross_errors"), _update),
-    "margins": (("operating_hz", "band_hz", "required_ratio"), _margins),
-    "campaign": (("tests", "logs", "scheduler", "workers"), _campaign),
-    "review": (("enabled",), lambda r: ReviewSettings(r.get("enabled", bool, True))),
-    "design": (("operating_hz", "band_hz", "clearance", "settle_s", "vary", "bounds", "robust",
-                "catalogue"), _design),
-    "report": (("log_frequency", "all_channels"),
-               lambda r: ReportSettings(r.get("log_frequency", bool, False),
-                                        r.get("all_channels", bool, True))),
+_GLOBS = (str, ListOf(str))
+_BAND = ListOf(float, 2)
+_SECTIONS: dict[str, tuple[Table, Callable[[dict[str, Any], Where], Any]]] = {
+    "pipeline": (Table({"name": str, "setup": str, "model": str, "logs": _GLOBS, "out": str},
+                       required=("name", "setup")), _pipeline),
+    "ingest": (Table({"time_base": OneOf(TIME_BASES)}),
+               lambda t, w: IngestSettings(t.get("time_base", "interpolate"))),
+    "frf": (Table({"band_hz": _BAND}),
+            lambda t, w: FrfSettings(_pair(t, w, "band_hz", FrfSettings.band_hz))),
+    "identify": (Table({"method": OneOf(METHODS), "orders": ListOf(int, 2)}), _identify),
+    "update": (Table({"free": _GLOBS, "band_hz": _BAND, "regularization": float,
+                      "exclude": _GLOBS, "gross_errors": bool}), _update),
+    "margins": (Table({"operating_hz": float, "band_hz": _BAND, "required_ratio": float}),
+                _margins),
+    "campaign": (Table({"tests": (str, ListOf(_GLOBS)), "logs": _GLOBS, "scheduler": str,
+                        "workers": int}, required=("tests",)), _campaign),
+    "review": (Table({"enabled": bool}), lambda t, w: ReviewSettings(t.get("enabled", True))),
+    "design": (Table({"operating_hz": float, "band_hz": _BAND, "clearance": float,
+                      "settle_s": float, "vary": _GLOBS, "bounds": Table(values=_BAND),
+                      "robust": bool, "catalogue": str}), _design),
+    "report": (Table({"log_frequency": bool, "all_channels": bool}),
+               lambda t, w: ReportSettings(t.get("log_frequency", False),
+                                           t.get("all_channels", True))),
 }
+_FILE = Table({name: table for name, (table, _) in _SECTIONS.items()}, required=("pipeline",))
 
 
 def parse_pipeline(raw: Mapping[str, Any], path: Path) -> PipelineSettings:
-    """Validate a loaded TOML document (see :func:`load_pipeline`)."""
-    for key in raw:
-        if key not in _SECTIONS:
-            raise PipelineFileError(f"{path}: {key}: unknown key (allowed sections: "
-                                    f"{', '.join(_SECTIONS)})")
-    if "pipeline" not in raw:
-        raise PipelineFileError(f"{path}: [pipeline]: missing (required)")
-    parsed = {name: parse(_Reader(path, name, raw[name], keys))
-              for name, (keys, parse) in _SECTIONS.items() if name in raw}
-    return PipelineSettings(**parsed)
+    """Validate a loaded TOML document (see :func:`load_pipeline`).
+
+    Parameters
+    ----------
+    raw : mapping
+        The document as ``tomllib`` returns it.
+    path : Path
+        The file it came from: named in errors; relative paths are resolved against its
+        folder.
+    """
+    top = Where(path, PipelineFileError)
+    doc = check(raw, _FILE, top)
+    return PipelineSettings(**{name: parse(doc[name], top.at(name))
+                               for name, (_, parse) in _SECTIONS.items() if name in doc})
 
 
 def load_pipeline(path: str | Path) -> PipelineSettings:
