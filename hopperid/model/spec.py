@@ -19,7 +19,7 @@ import numpy as np
 import tomli_w
 
 from hopperid.errors import ModelFileError
-from hopperid.tomlfile import read_toml
+from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
 
 AXES = ("x", "y", "z")
 JOINTS = ("free", "prismatic", "fixed")
@@ -177,97 +177,65 @@ class Model:
 
 # --------------------------------------------------------------------------- reading
 
-_TOP_KEYS = {"model", "body", "element", "excitation", "provenance"}
-_MODEL_KEYS = {"name", "description", "gravity_m_s2"}
-_BODY_KEYS = {"name", "mass_kg", "inertia_kg_m2", "mass_centre_m", "joint", "parent",
-              "origin_m", "axis"}
-_INERTIA_KEYS = {"xx", "yy", "zz", "xy", "xz", "yz"}
-_ELEMENT_KEYS = {"name", "body", "other", "point_m", "stiffness_n_m", "damping_n_s_m"}
-_EXCITATION_KEYS = {"name", "body", "reaction_body", "point_m", "direction", "amplitude_n",
-                    "frequency_hz"}
+_VECTOR = ListOf(float, 3)
+_AXIS_VALUES = Table(dict.fromkeys(AXES, float))
+_BODY = Table({"name": str, "mass_kg": float,
+               "inertia_kg_m2": Table({"xx": float, "yy": float, "zz": float, "xy": float,
+                                       "xz": float, "yz": float}, required=("xx", "yy", "zz")),
+               "mass_centre_m": _VECTOR, "joint": OneOf(JOINTS), "parent": str,
+               "origin_m": _VECTOR, "axis": OneOf(AXES)},
+              required=("name", "mass_kg", "inertia_kg_m2", "joint"))
+_ELEMENT = Table({"name": str, "body": str, "other": str, "point_m": _VECTOR,
+                  "stiffness_n_m": _AXIS_VALUES, "damping_n_s_m": _AXIS_VALUES},
+                 required=("name", "body", "point_m", "stiffness_n_m"))
+_EXCITATION = Table({"name": str, "body": str, "reaction_body": str, "point_m": _VECTOR,
+                     "direction": _VECTOR, "amplitude_n": float, "frequency_hz": float},
+                    required=("name", "body", "point_m", "direction"))
+_FILE = Table({"model": Table({"name": str, "description": str, "gravity_m_s2": float},
+                              required=("name",)),
+               "body": ListOf(_BODY), "element": ListOf(_ELEMENT),
+               "excitation": ListOf(_EXCITATION), "provenance": Table(values=str)},
+              required=("model", "body"))
 
 
-class _Where:
-    """The file and key path being read, for error messages."""
-
-    def __init__(self, source: str, path: str = "") -> None:
-        self.source, self.path = source, path
-
-    def at(self, key: str | int) -> _Where:
-        sub = f"[{key}]" if isinstance(key, int) else (f".{key}" if self.path else key)
-        return _Where(self.source, f"{self.path}{sub}")
-
-    def error(self, message: str) -> ModelFileError:
-        return ModelFileError(f"{self.source}: {self.path or 'top level'}: {message}")
+def _at_least(value: float, where: Where, minimum: float) -> float:
+    if value < minimum:
+        raise where.fail(f"must be >= {minimum:g}, got {value!r}")
+    return value
 
 
-def _table(raw: Any, where: _Where, allowed: set[str], required: set[str]) -> dict:
-    if not isinstance(raw, Mapping):
-        raise where.error(f"expected a table, got {type(raw).__name__}")
-    unknown = sorted(set(raw) - allowed)
-    if unknown:
-        raise where.error(f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
-    missing = sorted(required - set(raw))
-    if missing:
-        raise where.error(f"missing key {missing[0]!r}")
-    return dict(raw)
-
-
-def _number(raw: Any, where: _Where, *, minimum: float | None = None) -> float:
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
-        raise where.error(f"expected a finite number, got {raw!r}")
-    if minimum is not None and raw < minimum:
-        raise where.error(f"must be >= {minimum:g}, got {raw!r}")
-    return float(raw)
-
-
-def _vector(raw: Any, where: _Where) -> tuple[float, float, float]:
-    if not isinstance(raw, list) or len(raw) != 3:
-        raise where.error(f"expected a list of 3 numbers, got {raw!r}")
-    x, y, z = (_number(v, where.at(i)) for i, v in enumerate(raw))
-    return (x, y, z)
-
-
-def _name(raw: Any, where: _Where) -> str:
-    if not isinstance(raw, str) or not raw.strip():
-        raise where.error(f"expected a non-empty string, got {raw!r}")
+def _name(raw: str, where: Where) -> str:
+    if not raw.strip():
+        raise where.fail(f"must be a non-empty string, got {raw!r}")
     return raw
 
 
-def _read_inertia(raw: Any, where: _Where) -> Inertia:
-    table = _table(raw, where, _INERTIA_KEYS, {"xx", "yy", "zz"})
-    values = {k: _number(v, where.at(k)) for k, v in table.items()}
+def _read_inertia(values: dict[str, float], where: Where) -> Inertia:
     inertia = Inertia(**values)
     eigenvalues = np.linalg.eigvalsh(inertia.tensor())
     if eigenvalues.min() <= 0.0:
-        raise where.error(f"inertia tensor is not positive definite "
-                          f"(eigenvalues {np.array2string(eigenvalues, precision=4)} kg m^2)")
+        raise where.fail(f"inertia tensor is not positive definite "
+                         f"(eigenvalues {np.array2string(eigenvalues, precision=4)} kg m^2)")
     return inertia
 
 
-def _read_body(raw: Any, where: _Where, known: list[str]) -> Body:
-    table = _table(raw, where, _BODY_KEYS, {"name", "mass_kg", "inertia_kg_m2", "joint"})
+def _read_body(table: dict[str, Any], where: Where, known: list[str]) -> Body:
     name = _name(table["name"], where.at("name"))
     if name in known or name == GROUND:
-        raise where.at("name").error(f"duplicate body name {name!r}")
-    joint = table["joint"]
-    if joint not in JOINTS:
-        raise where.at("joint").error(f"unknown joint {joint!r} (one of {', '.join(JOINTS)})")
+        raise where.at("name").fail(f"duplicate body name {name!r}")
     parent = table.get("parent", GROUND)
     if parent != GROUND and parent not in known:
-        raise where.at("parent").error(
+        raise where.at("parent").fail(
             f"parent {parent!r} is not an earlier body (known: {', '.join([GROUND, *known])})")
-    axis = table.get("axis", "x")
-    if axis not in AXES:
-        raise where.at("axis").error(f"axis must be one of x, y, z, got {axis!r}")
-    mass = _number(table["mass_kg"], where.at("mass_kg"))
+    mass = table["mass_kg"]
     if mass <= 0.0:
-        raise where.at("mass_kg").error(f"mass must be positive, got {mass!r}")
-    origin = _vector(table.get("origin_m", [0.0, 0.0, 0.0]), where.at("origin_m"))
-    centre = _vector(table.get("mass_centre_m", list(origin)), where.at("mass_centre_m"))
+        raise where.at("mass_kg").fail(f"mass must be positive, got {mass!r}")
+    origin = tuple(table.get("origin_m", (0.0, 0.0, 0.0)))
     return Body(name=name, mass_kg=mass,
                 inertia_kg_m2=_read_inertia(table["inertia_kg_m2"], where.at("inertia_kg_m2")),
-                mass_centre_m=centre, joint=joint, parent=parent, origin_m=origin, axis=axis)
+                mass_centre_m=tuple(table.get("mass_centre_m", origin)),  # type: ignore[arg-type]
+                joint=table["joint"], parent=parent, origin_m=origin,  # type: ignore[arg-type]
+                axis=table.get("axis", "x"))
 
 
 #: Largest stiffness [N/m] and damping [N s/m] accepted: beyond any element of a rig (a
@@ -279,82 +247,74 @@ MAX_DAMPING_N_S_M = 1e9
 MIN_MASS_RATIO = 1e-6
 
 
-def _read_axis_values(raw: Any, where: _Where, maximum: float = math.inf) -> dict[str, float]:
-    table = _table(raw, where, set(AXES), set())
-    if not table:
-        raise where.error("needs at least one of x, y, z")
-    values = {axis: _number(table[axis], where.at(axis), minimum=0.0)
-              for axis in AXES if axis in table}
+def _read_axis_values(values: dict[str, float], where: Where, maximum: float) -> dict[str, float]:
+    if not values:
+        raise where.fail("needs at least one of x, y, z")
     for axis, value in values.items():
+        _at_least(value, where.at(axis), 0.0)
         if value > maximum:
-            raise where.at(axis).error(f"{value:g} is beyond any physical element "
-                                       f"(at most {maximum:g}): a typo?")
+            raise where.at(axis).fail(f"{value:g} is beyond any physical element "
+                                      f"(at most {maximum:g}): a typo?")
     return values
 
 
-def _read_element(raw: Any, where: _Where, bodies: list[str]) -> Element:
-    table = _table(raw, where, _ELEMENT_KEYS, {"name", "body", "point_m", "stiffness_n_m"})
-    for key in ("body", "other"):
+def _known_bodies(table: dict[str, Any], where: Where, keys: tuple[str, str],
+                  bodies: list[str], what: str) -> None:
+    """``keys[0]`` must name a body, ``keys[1]`` a body or the ground."""
+    for key in keys:
         name = table.get(key, GROUND)
-        if name not in bodies and not (key == "other" and name == GROUND):
-            raise where.at(key).error(
-                f"element attached to unknown body {name!r} (bodies: {', '.join(bodies)})")
+        if name not in bodies and not (key == keys[1] and name == GROUND):
+            raise where.at(key).fail(f"{what}unknown body {name!r} (bodies: {', '.join(bodies)})")
+
+
+def _read_element(table: dict[str, Any], where: Where, bodies: list[str]) -> Element:
+    _known_bodies(table, where, ("body", "other"), bodies, "element attached to ")
     stiffness = _read_axis_values(table["stiffness_n_m"], where.at("stiffness_n_m"),
                                   MAX_STIFFNESS_N_M)
     damping = _read_axis_values(table.get("damping_n_s_m", dict.fromkeys(stiffness, 0.0)),
                                 where.at("damping_n_s_m"), MAX_DAMPING_N_S_M)
     if set(damping) - set(stiffness):
         extra = sorted(set(damping) - set(stiffness))[0]
-        raise where.at("damping_n_s_m").error(f"axis {extra!r} has damping but no stiffness")
+        raise where.at("damping_n_s_m").fail(f"axis {extra!r} has damping but no stiffness")
     axes = tuple(a for a in AXES if a in stiffness)
     return Element(name=_name(table["name"], where.at("name")), body=table["body"],
                    other=table.get("other", GROUND),
-                   point_m=_vector(table["point_m"], where.at("point_m")), axes=axes,
+                   point_m=tuple(table["point_m"]), axes=axes,  # type: ignore[arg-type]
                    stiffness_n_m=tuple(stiffness[a] for a in axes),
                    damping_n_s_m=tuple(damping.get(a, 0.0) for a in axes))
 
 
-def _read_excitation(raw: Any, where: _Where, bodies: list[str]) -> Excitation:
-    table = _table(raw, where, _EXCITATION_KEYS, {"name", "body", "point_m", "direction"})
-    for key in ("body", "reaction_body"):
-        name = table.get(key, GROUND)
-        if name not in bodies and not (key == "reaction_body" and name == GROUND):
-            raise where.at(key).error(f"unknown body {name!r} (bodies: {', '.join(bodies)})")
-    direction = np.array(_vector(table["direction"], where.at("direction")))
+def _read_excitation(table: dict[str, Any], where: Where, bodies: list[str]) -> Excitation:
+    _known_bodies(table, where, ("body", "reaction_body"), bodies, "")
+    direction = np.array(table["direction"])
     if np.linalg.norm(direction) == 0.0:
-        raise where.at("direction").error("direction must not be zero")
+        raise where.at("direction").fail("direction must not be zero")
     unit = tuple(float(v) for v in direction / np.linalg.norm(direction))
     return Excitation(name=_name(table["name"], where.at("name")), body=table["body"],
-                      point_m=_vector(table["point_m"], where.at("point_m")),
+                      point_m=tuple(table["point_m"]),  # type: ignore[arg-type]
                       direction=(unit[0], unit[1], unit[2]),
                       reaction_body=table.get("reaction_body", GROUND),
-                      amplitude_n=_number(table.get("amplitude_n", 0.0), where.at("amplitude_n"),
-                                          minimum=0.0),
-                      frequency_hz=_number(table.get("frequency_hz", 0.0),
-                                           where.at("frequency_hz"), minimum=0.0))
+                      amplitude_n=_at_least(table.get("amplitude_n", 0.0),
+                                            where.at("amplitude_n"), 0.0),
+                      frequency_hz=_at_least(table.get("frequency_hz", 0.0),
+                                             where.at("frequency_hz"), 0.0))
 
 
-def _read_list(raw: Any, where: _Where) -> list:
-    if not isinstance(raw, list):
-        raise where.error("expected an array of tables ([[...]])")
-    return raw
-
-
-def _unique(names: list[str], where: _Where, what: str) -> None:
+def _unique(names: list[str], where: Where, what: str) -> None:
     seen: set[str] = set()
     for i, name in enumerate(names):
         if name in seen:
-            raise where.at(i).at("name").error(f"duplicate {what} name {name!r}")
+            raise where.at(i).at("name").fail(f"duplicate {what} name {name!r}")
         seen.add(name)
 
 
-def _check_masses(bodies: list[Body], where: _Where) -> None:
+def _check_masses(bodies: list[Body], where: Where) -> None:
     if not bodies:
-        raise where.error("needs at least one [[body]]")
+        raise where.fail("needs at least one [[body]]")
     heaviest = max(b.mass_kg for b in bodies)
     for i, body in enumerate(bodies):
         if body.mass_kg < MIN_MASS_RATIO * heaviest:
-            raise where.at(i).at("mass_kg").error(
+            raise where.at(i).at("mass_kg").fail(
                 f"{body.mass_kg:g} kg is less than {MIN_MASS_RATIO:g} of the heaviest body's "
                 f"{heaviest:g} kg: the model would be numerically singular (a unit error?)")
 
@@ -374,30 +334,26 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     ModelFileError
         On any missing, unknown or invalid key; the message names ``source`` and the key.
     """
-    top = _Where(source)
-    table = _table(raw, top, _TOP_KEYS, {"model", "body"})
-    meta = _table(table["model"], top.at("model"), _MODEL_KEYS, {"name"})
+    top = Where(source, ModelFileError)
+    doc = check(raw, _FILE, top)
     bodies: list[Body] = []
-    for i, item in enumerate(_read_list(table["body"], top.at("body"))):
+    for i, item in enumerate(doc["body"]):
         bodies.append(_read_body(item, top.at("body").at(i), [b.name for b in bodies]))
     _check_masses(bodies, top.at("body"))
     names = [b.name for b in bodies]
     elements = [_read_element(item, top.at("element").at(i), names)
-                for i, item in enumerate(_read_list(table.get("element", []), top.at("element")))]
+                for i, item in enumerate(doc.get("element", []))]
     _unique([e.name for e in elements], top.at("element"), "element")
-    excitations = [_read_excitation(item, top.at("excitation").at(i), names) for i, item in
-                   enumerate(_read_list(table.get("excitation", []), top.at("excitation")))]
+    excitations = [_read_excitation(item, top.at("excitation").at(i), names)
+                   for i, item in enumerate(doc.get("excitation", []))]
     _unique([e.name for e in excitations], top.at("excitation"), "excitation")
-    provenance = table.get("provenance", {})
-    if not isinstance(provenance, Mapping):
-        raise top.at("provenance").error("expected a table of strings")
+    meta = doc["model"]
     return Model(name=_name(meta["name"], top.at("model").at("name")),
-                 description=str(meta.get("description", "")),
-                 gravity_m_s2=_number(meta.get("gravity_m_s2", 9.81),
-                                      top.at("model").at("gravity_m_s2"), minimum=0.0),
+                 description=meta.get("description", ""),
+                 gravity_m_s2=_at_least(meta.get("gravity_m_s2", 9.81),
+                                        top.at("model").at("gravity_m_s2"), 0.0),
                  bodies=tuple(bodies), elements=tuple(elements), excitations=tuple(excitations),
-                 provenance=tuple((str(k), str(v)) for k, v in provenance.items()),
-                 source=source)
+                 provenance=tuple(doc.get("provenance", {}).items()), source=source)
 
 
 def read_model(path: str | Path) -> Model:

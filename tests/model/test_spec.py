@@ -35,8 +35,8 @@ def test_written_model_reads_back_identical(tmp_path):
 
 
 @pytest.mark.parametrize("edit, match", [
-    (lambda r: r["body"][0].pop("mass_kg"), r"body\[0\]: missing key 'mass_kg'"),
-    (lambda r: r["body"][1].update(colour="red"), r"body\[1\]: unknown key 'colour'"),
+    (lambda r: r["body"][0].pop("mass_kg"), r"body\[0\]\.mass_kg: missing \(required\)"),
+    (lambda r: r["body"][1].update(colour="red"), r"body\[1\]\.colour: unknown key \(allowed: name, mass_kg, "),
     (lambda r: r["body"][0].update(mass_kg=-1.0), r"body\[0\].mass_kg: mass must be positive"),
     (lambda r: r["element"][2]["stiffness_n_m"].update(z=-5.0),
      r"element\[2\].stiffness_n_m.z: must be >= 0"),
@@ -46,10 +46,10 @@ def test_written_model_reads_back_identical(tmp_path):
      r"element\[0\].other: element attached to unknown body 'frame'"),
     (lambda r: r["element"][4].update(body="piston"),
      r"element\[4\].body: element attached to unknown body 'piston'"),
-    (lambda r: r.pop("model"), r"top level: missing key 'model'"),
+    (lambda r: r.pop("model"), r"bad\.toml: model: missing \(required\)"),
     (lambda r: r["body"][1].update(parent="chassis"), r"body\[1\].parent: parent 'chassis'"),
     (lambda r: r["element"][1].update(name="support.1"), r"duplicate element name 'support.1'"),
-    (lambda r: r["body"][0].update(joint="ball"), r"body\[0\].joint: unknown joint 'ball'"),
+    (lambda r: r["body"][0].update(joint="ball"), r"body\[0\]\.joint: 'ball' is not one of free, prismatic, fixed"),
 ])
 def test_bad_model_file_names_file_and_key(tmp_path, raw, edit, match):
     edit(raw)
