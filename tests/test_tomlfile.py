@@ -8,6 +8,7 @@ from hopperid.errors import DesignError, ModelFileError, PipelineFileError, Setu
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.settings import load_pipeline
+from hopperid.tomlfile import ListOf, OneOf, Table, Where, check
 
 LOADERS = [(read_model, ModelFileError), (load_setup, SetupFileError),
            (load_pipeline, PipelineFileError), (read_catalogue, DesignError)]
@@ -23,3 +24,52 @@ def test_not_toml_and_not_utf8_name_the_file(tmp_path, load, error):
     latin.write_bytes("# é\n".encode("latin-1"))
     with pytest.raises(error, match=r"latin\.toml: not UTF-8 text \(byte 2: .*save the file"):
         load(latin)
+
+
+# One checker: the same mistake reads the same in every file kind.
+UNKNOWN = [(read_model, ModelFileError, 'body = []\n[model]\nname = "m"\ncolour = 1\n', "model.colour",
+            "name, description, gravity_m_s2"),
+           (load_setup, SetupFileError, '[rig]\nmodel = "m.toml"\ncolour = 1\n', "rig.colour",
+            "model"),
+           (load_pipeline, PipelineFileError, '[pipeline]\nname = "p"\nsetup = "s.toml"\n'
+            'colour = 1\n', "pipeline.colour", "name, setup, model, logs, out"),
+           (read_catalogue, DesignError, '[[mount]]\npart = "A"\ncolour = 1\n', r"mount\[0\].colour",
+            "part, stiffness_n_m, damping_n_s_m, tolerance")]
+
+
+@pytest.mark.parametrize("load, error, text, key, allowed", UNKNOWN)
+def test_unknown_key_reads_the_same_in_every_file_kind(tmp_path, load, error, text, key, allowed):
+    path = tmp_path / "f.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(error, match=rf"f\.toml: {key}: unknown key \(allowed: {allowed}\)$"):
+        load(path)
+
+
+SCHEMA = Table({"name": str, "band_hz": ListOf(float, 2), "method": OneOf(("a", "b")),
+                "inner": Table({"n": int}, required=("n",)), "items": ListOf(Table({"x": float})),
+                "free": Table(values=str)}, required=("name",))
+
+
+@pytest.mark.parametrize("doc, message", [
+    ({}, r"name: missing \(required\)"),
+    ({"name": 3}, "name: must be str, got int 3"),
+    ({"name": "n", "band_hz": [1]}, r"band_hz: must be 2 numbers, got \[1\]"),
+    ({"name": "n", "band_hz": [1, True]}, r"band_hz\[1\]: must be int or float, got bool True"),
+    ({"name": "n", "band_hz": [1, float("nan")]}, r"band_hz\[1\]: must be a finite number, got nan"),
+    ({"name": "n", "method": "c"}, "method: 'c' is not one of a, b"),
+    ({"name": "n", "inner": {}}, r"inner\.n: missing \(required\)"),
+    ({"name": "n", "inner": {"n": 1.5}}, r"inner\.n: must be int, got float 1\.5"),
+    ({"name": "n", "items": [{"x": 1}, {"y": 2}]}, r"items\[1\]\.y: unknown key \(allowed: x\)"),
+    ({"name": "n", "free": {"k": 1}}, r"free\.k: must be str, got int 1"),
+    ({"name": "n", "inner": 5}, r"inner: must be table, got int 5"),
+])
+def test_check_names_file_and_key(doc, message):
+    with pytest.raises(SetupFileError, match=rf"^x\.toml: {message}$"):
+        check(doc, SCHEMA, Where("x.toml", SetupFileError))
+
+
+def test_check_returns_floats_and_keeps_the_rest():
+    doc = check({"name": "n", "band_hz": [1, 2.5], "items": [{"x": 3}], "free": {"a": "b"}},
+                SCHEMA, Where("x.toml", SetupFileError))
+    assert doc == {"name": "n", "band_hz": [1.0, 2.5], "items": [{"x": 3.0}], "free": {"a": "b"}}
+    assert isinstance(doc["band_hz"][0], float) and isinstance(doc["items"][0]["x"], float)

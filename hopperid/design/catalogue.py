@@ -33,7 +33,7 @@ from hopperid.errors import DesignError
 from hopperid.model import Model
 from hopperid.model.parameters import resolve
 from hopperid.model.spec import AXES
-from hopperid.tomlfile import read_toml
+from hopperid.tomlfile import ListOf, Table, Where, check, read_toml
 
 #: Enumerate at most this many part assignments.
 MAX_ASSIGNMENTS = 50_000
@@ -90,19 +90,31 @@ class CatalogueChoice:
     excluded: int
 
 
-def _axes(table, where: str, key: str) -> tuple[float, float, float]:
-    if not isinstance(table, dict) or not table:
-        raise DesignError(f"{where}: {key} must be a table of axes, e.g. {{ x = 35e3 }}")
-    bad = [k for k in table if k not in AXES]
-    if bad:
-        raise DesignError(f"{where}: {key}.{bad[0]} is not an axis (x, y, z)")
-    values = []
-    for axis in AXES:
-        v = table.get(axis, 0.0)
-        if not isinstance(v, (int, float)) or not v >= 0:
-            raise DesignError(f"{where}: {key}.{axis} must be a number >= 0, got {v!r}")
-        values.append(float(v))
-    return tuple(values)  # type: ignore[return-value]
+_AXIS_VALUES = Table(dict.fromkeys(AXES, float))
+_FILE = Table({"mount": ListOf(Table({"part": str, "stiffness_n_m": _AXIS_VALUES,
+                                      "damping_n_s_m": _AXIS_VALUES, "tolerance": float},
+                                     required=("part", "stiffness_n_m", "damping_n_s_m")))},
+              required=("mount",))
+
+
+def _axes(table: dict[str, float], where: Where) -> tuple[float, float, float]:
+    if not table:
+        raise where.fail("must be a table of axes, e.g. { x = 35e3 }")
+    for axis, v in table.items():
+        if not v >= 0:
+            raise where.at(axis).fail(f"must be >= 0, got {v!r}")
+    x, y, z = (table.get(axis, 0.0) for axis in AXES)
+    return x, y, z
+
+
+def _part(entry: dict, where: Where) -> Part:
+    if not entry["part"]:
+        raise where.at("part").fail("must be a part number, got ''")
+    tol = entry.get("tolerance", 0.0)
+    if not 0 <= tol < 1:
+        raise where.at("tolerance").fail(f"must be in [0, 1), got {tol!r}")
+    return Part(entry["part"], _axes(entry["stiffness_n_m"], where.at("stiffness_n_m")),
+                _axes(entry["damping_n_s_m"], where.at("damping_n_s_m")), tol)
 
 
 def read_catalogue(path: str | Path) -> Catalogue:
@@ -118,23 +130,11 @@ def read_catalogue(path: str | Path) -> Catalogue:
     DesignError
         Not TOML, no ``[[mount]]``, a missing or bad key (named with file and entry).
     """
-    table = read_toml(path, DesignError)
-    mounts = table.get("mount")
-    if not isinstance(mounts, list) or not mounts:
-        raise DesignError(f"{path}: no [[mount]] entries")
-    parts = []
-    for i, entry in enumerate(mounts):
-        where = f"{path}: mount[{i}]"
-        unknown = set(entry) - {"part", "stiffness_n_m", "damping_n_s_m", "tolerance"}
-        if unknown:
-            raise DesignError(f"{where}: unknown key {sorted(unknown)[0]!r}")
-        if not isinstance(entry.get("part"), str) or not entry["part"]:
-            raise DesignError(f"{where}: 'part' (the part number) is required")
-        tol = entry.get("tolerance", 0.0)
-        if not isinstance(tol, (int, float)) or not 0 <= tol < 1:
-            raise DesignError(f"{where}: tolerance must be in [0, 1), got {tol!r}")
-        parts.append(Part(entry["part"], _axes(entry.get("stiffness_n_m"), where, "stiffness_n_m"),
-                          _axes(entry.get("damping_n_s_m"), where, "damping_n_s_m"), float(tol)))
+    top = Where(path, DesignError)
+    mounts = check(read_toml(path, DesignError), _FILE, top)["mount"]
+    if not mounts:
+        raise top.at("mount").fail("no [[mount]] entries")
+    parts = [_part(entry, top.at("mount").at(i)) for i, entry in enumerate(mounts)]
     names = [p.part for p in parts]
     if len(set(names)) != len(names):
         raise DesignError(f"{path}: a part number appears twice")

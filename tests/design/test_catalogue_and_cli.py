@@ -93,7 +93,7 @@ def test_bad_catalogue_entry_is_named(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('[[mount]]\npart = "A"\nstiffness_n_m = { x = -1 }\n'
                     'damping_n_s_m = { x = 1 }\n', encoding="utf-8")
-    with pytest.raises(DesignError, match=r"bad\.toml: mount\[0\]: stiffness_n_m\.x"):
+    with pytest.raises(DesignError, match=r"bad\.toml: mount\[0\]\.stiffness_n_m\.x: must be >= 0"):
         read_catalogue(path)
 
 
