@@ -25,7 +25,7 @@ from hopperid.ingest import Recording, TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.modal.era import identify_era
 from hopperid.modal.identify import identify_plscf
-from hopperid.modal.indicators import pair_modes
+from hopperid.modal.indicators import mac, pair_modes
 from hopperid.modal.peak import identify_peaks
 from hopperid.modal.results import ModalResult, ModeEstimate, pole_from_modal
 from hopperid.modal.shapes import shapes_to_coordinates
@@ -283,8 +283,6 @@ def merge_tests(tests: Sequence[TestIdentification], frequency_tol: float = 0.02
 
 
 def _same_shape(tests, a: tuple[int, int], b: tuple[int, int], min_mac: float) -> bool:
-    from hopperid.model import mac
-
     sa, sb = tests[a[0]].coordinate_shapes, tests[b[0]].coordinate_shapes
     if sa is None or sb is None:
         return True
@@ -319,8 +317,6 @@ def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
                     tests: Sequence[TestIdentification], unresolved: Sequence[dict] = (),
                     min_mac: float = 0.5):
     """Pair merged modes with model modes by MAC; explain the model modes not observed."""
-    from hopperid.model import mac
-
     with_shape = [i for i, m in enumerate(modes) if m.shape is not None]
     mac_matrix = np.full((len(modes), len(model_modes.frequency_hz)), np.nan)
     paired = list(modes)

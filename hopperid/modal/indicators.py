@@ -17,7 +17,34 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from hopperid.model.modes import mac  # the one MAC implementation
+
+
+def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion matrix ``MAC[a, b]`` [-] between shape columns [1]_.
+
+    The one MAC of hopperid (the modal, updating, experiment and review stages use it).
+
+    Parameters
+    ----------
+    phi_a : ndarray, shape (n_dof,) or (n_dof, n_a)
+        Shapes (columns, complex or real).
+    phi_b : ndarray, shape (n_dof,) or (n_dof, n_b)
+        Shapes (columns) at the same DOFs.
+
+    Returns
+    -------
+    ndarray, shape (n_a, n_b)
+        ``|a^H b|^2 / ((a^H a)(b^H b))``: 1 for collinear shapes, 0 against a zero shape.
+    """
+    a = np.asarray(phi_a, dtype=complex)
+    b = np.asarray(phi_b, dtype=complex)
+    a = a[:, None] if a.ndim == 1 else a
+    b = b[:, None] if b.ndim == 1 else b
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"mac: shapes have {a.shape[0]} and {b.shape[0]} DOFs")
+    num = np.abs(a.conj().T @ b) ** 2
+    den = np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
+    return num / np.where(den > 0, den, np.inf)
 
 
 def mpc(phi: np.ndarray) -> np.ndarray:

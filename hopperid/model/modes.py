@@ -69,30 +69,32 @@ def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
     return out.real if np.isrealobj(shapes) else out
 
 
-def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion matrix ``MAC[a, b]`` [-] between shape columns.
+def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Share [-] of each vector in each undamped mode, by mass-orthogonality.
+
+    With M-orthonormal undamped shapes (``phi^T M phi = I``) every vector is
+    ``psi = phi c`` with modal coordinates ``c = phi^T M psi``; the share of mode ``r`` is
+    ``|c_r|^2 / sum_s |c_s|^2``. The shares of a vector sum to 1, so a damped eigenvector
+    is attributed to the undamped mode that carries it (unlike a MAC against each mode
+    apart, which ignores the mass and the other modes).
 
     Parameters
     ----------
-    phi_a : ndarray, shape (n_dof,) or (n_dof, n_a)
-        Shapes (columns, complex or real).
-    phi_b : ndarray, shape (n_dof,) or (n_dof, n_b)
-        Shapes (columns) at the same DOFs.
+    phi : ndarray, shape (n_dof, n_dof)
+        Undamped shapes, M-orthonormal (as :func:`_generalized_eigh` returns them).
+    M : ndarray, shape (n_dof, n_dof)
+        Mass matrix [kg, kg m, kg m^2].
+    psi : ndarray, shape (n_dof, n_vectors)
+        Vectors (complex or real), e.g. displacement parts of state-space eigenvectors.
 
     Returns
     -------
-    ndarray, shape (n_a, n_b)
-        ``|a^H b|^2 / ((a^H a)(b^H b))``: 1 for collinear shapes, 0 against a zero shape.
+    ndarray, shape (n_dof, n_vectors)
+        ``share[r, k]`` of vector ``k`` in mode ``r``; 0 for a zero vector.
     """
-    a = np.asarray(phi_a, dtype=complex)
-    b = np.asarray(phi_b, dtype=complex)
-    a = a[:, None] if a.ndim == 1 else a
-    b = b[:, None] if b.ndim == 1 else b
-    if a.shape[0] != b.shape[0]:
-        raise ValueError(f"mac: shapes have {a.shape[0]} and {b.shape[0]} DOFs")
-    num = np.abs(a.conj().T @ b) ** 2
-    den = np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
-    return num / np.where(den > 0, den, np.inf)
+    c2 = np.abs(phi.T @ M @ np.asarray(psi)) ** 2
+    total = c2.sum(axis=0)
+    return c2 / np.where(total > 0, total, np.inf)
 
 
 def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
@@ -104,8 +106,9 @@ def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
 def modal_analysis(lm: LinearModel) -> Modes:
     """Undamped and damped modes of ``lm``.
 
-    Damped modes are paired with undamped ones by MAC; for light or proportional damping
-    the pairing is one to one. A mode without an under-damped pole is legal: it is
+    Damped modes are paired with undamped ones by their mass-weighted participation
+    (:func:`participation`) and frequency; for light or proportional damping the pairing
+    is one to one. A mode without an under-damped pole is legal: it is
     reported overdamped (a pair of real poles) or rigid-body (zero natural frequency), see
     :attr:`Modes.kind`.
 
@@ -126,7 +129,8 @@ def modal_analysis(lm: LinearModel) -> Modes:
     poles, psi = state_space_poles(lm)
     upper = poles.imag > 1e-9 * np.maximum(np.abs(poles), 1e-300)
     real = np.abs(poles.imag) <= 1e-9 * np.maximum(np.abs(poles), 1e-300)
-    cols, rows = _pair(shapes, normalise_shapes(psi[:, upper]), frequency_hz, poles[upper])
+    share = participation(phi, lm.M, psi)
+    cols, rows = _pair(share[:, upper], frequency_hz, poles[upper])
     n = shapes.shape[1]
     pole, vec = np.zeros(n, complex), np.zeros(shapes.shape, complex)
     pole[rows], vec[:, rows] = poles[upper][cols], normalise_shapes(psi[:, upper])[:, cols]
@@ -135,7 +139,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
         zeta = -pole.real / wn
     rest = np.setdiff1d(np.arange(n), rows)
     pole[rest], wn[rest], zeta[rest], vec[:, rest] = _real_pairs(
-        shapes[:, rest], poles[real].real, normalise_shapes(psi[:, real].real))
+        share[rest][:, real], poles[real].real, normalise_shapes(psi[:, real].real))
     zeta[rigid] = np.nan
     kind = tuple("rigid-body" if rigid[k] else "under-damped" if k in rows else "overdamped"
                  for k in range(n))
@@ -167,14 +171,15 @@ def _assignment(cost: np.ndarray) -> np.ndarray:
     return linear_sum_assignment(cost)[1]
 
 
-def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
+def _pair(share: np.ndarray, frequency_hz: np.ndarray,
           poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Columns of ``psi`` and the undamped modes (rows) they pair with, by MAC and frequency."""
-    if psi.shape[1] == 0:
+    """Damped eigenvectors (columns of ``share``, their participation in each undamped
+    mode) and the undamped modes (rows) they pair with, by participation and frequency."""
+    if share.shape[1] == 0:
         return np.zeros(0, int), np.zeros(0, int)
     with np.errstate(divide="ignore"):
         distance = np.abs(np.log(np.abs(poles)[None, :] / (2 * np.pi * frequency_hz[:, None])))
-    cost = (1.0 - mac(shapes, psi)) + np.minimum(distance, 1e6)
+    cost = (1.0 - share) + np.minimum(distance, 1e6)
     if cost.shape[0] == cost.shape[1]:
         return _assignment(cost), np.arange(cost.shape[0])
     from scipy.optimize import linear_sum_assignment
@@ -183,22 +188,24 @@ def _pair(shapes: np.ndarray, psi: np.ndarray, frequency_hz: np.ndarray,
     return cols, rows
 
 
-def _real_pairs(shapes: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
+def _real_pairs(share: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
     """Pole, natural frequency, damping ratio and shape of modes without an under-damped pole.
 
-    Each mode takes the two real poles whose vectors match its shape best (MAC):
+    ``share[r, k]``: the participation of real pole ``k``'s vector in mode ``r`` (rows: the
+    modes without an under-damped pole). Each mode takes the two real poles whose vectors
+    it carries most:
     ``omega = sqrt(lambda_1 lambda_2)`` [rad/s], ``zeta = -(lambda_1 + lambda_2) / (2 omega)``
     (>= 1); its pole is the slower of the two (the one that dominates the response).
     """
-    m = shapes.shape[1]
+    m = share.shape[0]
     if real_poles.size < 2 * m:
         raise ValueError(f"modal analysis: {real_poles.size} real poles for {m} modes "
                          "without an under-damped pole")
     if m == 0:
-        return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((shapes.shape[0], 0))
+        return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((vectors.shape[0], 0))
     from scipy.optimize import linear_sum_assignment
 
-    _, cols = linear_sum_assignment(1.0 - np.repeat(mac(shapes, vectors), 2, axis=0))
+    _, cols = linear_sum_assignment(1.0 - np.repeat(share, 2, axis=0))
     pairs = real_poles[cols].reshape(m, 2)
     omega = np.sqrt(np.clip(pairs[:, 0] * pairs[:, 1], 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):

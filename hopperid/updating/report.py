@@ -78,7 +78,7 @@ def compare_modes(before: LinearModel, after: LinearModel) -> tuple[ModeChange, 
     """Modes of the starting and the updated model, paired by MAC."""
     from scipy.optimize import linear_sum_assignment
 
-    from hopperid.model.modes import mac
+    from hopperid.modal.indicators import mac
 
     mb, ma = modal_analysis(before), modal_analysis(after)
     m = mac(ma.shapes, mb.shapes)

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from hopperid.cli import main
-from hopperid.model import assemble, mac, modal_analysis, read_model
+from hopperid.modal import mac
+from hopperid.model import assemble, modal_analysis, read_model
 
 MODEL = Path(__file__).parents[2] / "data" / "models" / "scaled_hopper.toml"
 

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.model import assemble, excitation_vector, frf, mac, modal_analysis, point_outputs, read_model, \
+from hopperid.modal import mac
+from hopperid.model import assemble, excitation_vector, frf, modal_analysis, point_outputs, read_model, \
     set_parameters, build_chain
 from hopperid.review.build import model_geometry, shape_animation
 from hopperid.review.inputs import FrfReview, ModalReview, ReviewInputs, StabilizationReview, StreamTrace, \
