@@ -14,9 +14,9 @@ It imports the stages below it (``model``, ``ingest``, ``frf``, ``measurement``,
 ``updating``, ``exchange``), never ``pipeline``.
 """
 
-from hopperid.experiment.identify import Identification, IdentifiedMode, TestIdentification, \
-    identify_logs, identify_recordings
+from hopperid.experiment.identify import Identification, IdentifiedMode, MergedMode, \
+    TestIdentification, identify_logs, identify_recordings
 from hopperid.experiment.update import update_from_identification, update_from_logs
 
-__all__ = ["Identification", "IdentifiedMode", "TestIdentification", "identify_logs",
+__all__ = ["Identification", "IdentifiedMode", "MergedMode", "TestIdentification", "identify_logs",
            "identify_recordings", "update_from_identification", "update_from_logs"]

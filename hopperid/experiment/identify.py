@@ -51,8 +51,8 @@ class TestIdentification:
 
 
 @dataclass(frozen=True)
-class IdentifiedMode:
-    """A mode merged over the tests that found it.
+class MergedMode:
+    """A mode merged over the tests that found it (not yet compared with the model).
 
     Attributes
     ----------
@@ -68,10 +68,6 @@ class IdentifiedMode:
         Of the sensor shape [-], [deg].
     shape : ndarray, shape (n_dof,) or None
         Real shape on the model coordinates (None if the sensors cannot resolve them).
-    model_mode : int or None
-        Index of the paired model mode (ascending frequency), None when unpaired.
-    mac : float
-        MAC with that model mode (nan when unpaired).
     tests : tuple of int
         Tests that found the mode; its values come from ``tests[0]``.
     test_frequencies_hz : tuple of float
@@ -87,10 +83,25 @@ class IdentifiedMode:
     mpc: float
     mpd: float
     shape: np.ndarray | None
-    model_mode: int | None
-    mac: float
     tests: tuple[int, ...]
     test_frequencies_hz: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class IdentifiedMode(MergedMode):
+    """A merged mode and its pairing with the model (built complete by
+    :func:`pair_with_model`).
+
+    Attributes
+    ----------
+    model_mode : int or None
+        Index of the paired model mode (ascending frequency), None when unpaired.
+    mac : float
+        MAC with that model mode (nan when unpaired).
+    """
+
+    model_mode: int | None
+    mac: float
 
 
 @dataclass(frozen=True)
@@ -261,7 +272,7 @@ def _candidates(tests: Sequence[TestIdentification]) -> list[tuple[int, int]]:
 
 def merge_tests(tests: Sequence[TestIdentification], frequency_tol: float = 0.02,
                 min_mac: float = 0.8, keep: set[tuple[int, int]] | None = None
-                ) -> list[IdentifiedMode]:
+                ) -> list[MergedMode]:
     """Merge the modes of several tests: the same mode (frequency within ``frequency_tol``
     and, where shapes are known, MAC >= ``min_mac``) is reported once, from the test that
     determines it best (smallest relative spread of its damping over stable orders)."""
@@ -290,15 +301,15 @@ def _same_shape(tests, a: tuple[int, int], b: tuple[int, int], min_mac: float) -
     return float(mac(sa[rows][:, [a[1]]], sb[rows][:, [b[1]]])[0, 0]) >= min_mac
 
 
-def _merged_mode(tests, group: list[tuple[int, int]]) -> IdentifiedMode:
+def _merged_mode(tests, group: list[tuple[int, int]]) -> MergedMode:
     t, k = group[0]
     mode = tests[t].modal.modes[k]
     shapes = tests[t].coordinate_shapes
     f_std, z_std = estimate_std(mode)
-    return IdentifiedMode(
+    return MergedMode(
         mode.frequency_hz, mode.damping_ratio, float(f_std), float(z_std),
         float(mode.frequency_std_hz), float(mode.damping_ratio_std),
-        mode.mpc, mode.mpd, None if shapes is None else shapes[:, k], None, float("nan"),
+        mode.mpc, mode.mpd, None if shapes is None else shapes[:, k],
         tuple(u for u, _ in group), tuple(tests[u].modal.modes[j].frequency_hz for u, j in group))
 
 
@@ -313,52 +324,85 @@ def _excited(model_modes: Modes, tests: Sequence[TestIdentification], k: int) ->
     return sorted(set(names))
 
 
-def pair_with_model(modes: list[IdentifiedMode], model_modes: Modes,
+def pair_with_model(modes: Sequence[MergedMode], model_modes: Modes,
                     tests: Sequence[TestIdentification], unresolved: Sequence[dict] = (),
-                    min_mac: float = 0.5):
-    """Pair merged modes with model modes by MAC; explain the model modes not observed."""
+                    min_mac: float = 0.5
+                    ) -> tuple[list[IdentifiedMode], tuple[dict, ...], np.ndarray]:
+    """Pair merged modes with model modes by MAC; explain the model modes not observed.
+
+    Parameters
+    ----------
+    modes : sequence of MergedMode
+        The modes merged over the tests (:func:`merge_tests`).
+    model_modes : Modes
+        The model's modes.
+    tests : sequence of TestIdentification
+        The tests (their inputs tell which model modes were excited).
+    unresolved : sequence of dict
+        Candidates the quality gate did not resolve (``frequency_hz``, ``log``, ``reason``).
+    min_mac : float
+        Least MAC [-] of a pair.
+
+    Returns
+    -------
+    paired : list of IdentifiedMode
+        Each merged mode with its model mode and MAC (None and nan when unpaired).
+    not_observed : tuple of dict
+        ``model_mode`` (0-based), ``frequency_hz`` and ``reason`` of each model mode no
+        identified mode pairs with.
+    mac : ndarray, shape (n_modes, n_model_modes)
+        MAC of every identified mode with a shape against every model mode (nan rows
+        for modes without one).
+    """
     with_shape = [i for i, m in enumerate(modes) if m.shape is not None]
     mac_matrix = np.full((len(modes), len(model_modes.frequency_hz)), np.nan)
-    paired = list(modes)
-    observed: set[int] = set()
+    pairs: dict[int, tuple[int, float]] = {}
     if with_shape:
         shapes = np.column_stack([modes[i].shape for i in with_shape])
         rows = np.all(np.isfinite(shapes), axis=1)       # coordinates every test resolves
         shapes, reference = shapes[rows], model_modes.shapes[rows]
         mac_matrix[with_shape] = mac(shapes, reference)
         pairing = pair_modes(shapes, reference, min_mac=min_mac)
-        for row, ref, value in zip(pairing.identified, pairing.reference, pairing.mac):
-            i = with_shape[row]
-            paired[i] = dataclasses.replace(modes[i], model_mode=int(ref), mac=float(value))
-            observed.add(int(ref))
-    not_observed = []
-    for k in range(len(model_modes.frequency_hz)):
-        if k in observed:
-            continue
-        excited = _excited(model_modes, tests, k)
-        f_k = model_modes.frequency_hz[k]
-        near = sorted((u for u in unresolved if abs(u["frequency_hz"] / f_k - 1) < 0.15),
-                      key=lambda u: abs(u["frequency_hz"] - f_k))
-        unpaired = sorted((m for m in paired if m.model_mode is None
-                           and abs(m.frequency_hz / f_k - 1) < 0.1),
-                          key=lambda m: abs(m.frequency_hz - f_k))
-        all_refs = ", ".join(sorted({n for t in tests for n in t.measurement.input_names}))
-        if unpaired:
-            why = ("its shape is not known on the model coordinates (too few sensors)"
-                   if unpaired[0].shape is None else f"its shape's MAC is below {min_mac:g}")
-            reason = (f"a mode identified at {unpaired[0].frequency_hz:.3f} Hz may be this one "
-                      f"but is not paired: {why}")
-        elif not excited:
-            reason = f"not excited by {all_refs}"
-        elif near:
-            reason = (f"excited by {', '.join(excited)} but not resolved: candidate at "
-                      f"{near[0]['frequency_hz']:.2f} Hz in {near[0]['log']}: {near[0]['reason']}")
-        else:
-            reason = (f"excited by {', '.join(excited)} but not identified (too weak against "
-                      "the noise, or not separated)")
-        not_observed.append({"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]),
-                             "reason": reason})
-    return paired, tuple(not_observed), mac_matrix
+        pairs = {with_shape[row]: (int(ref), float(value))
+                 for row, ref, value in zip(pairing.identified, pairing.reference, pairing.mac)}
+    paired = [_paired(m, *pairs.get(i, (None, float("nan")))) for i, m in enumerate(modes)]
+    observed = {ref for ref, _ in pairs.values()}
+    not_observed = tuple(_not_observed(k, paired, model_modes, tests, unresolved, min_mac)
+                         for k in range(len(model_modes.frequency_hz)) if k not in observed)
+    return paired, not_observed, mac_matrix
+
+
+def _paired(mode: MergedMode, model_mode: int | None, value: float) -> IdentifiedMode:
+    merged = {f.name: getattr(mode, f.name) for f in dataclasses.fields(MergedMode)}
+    return IdentifiedMode(**merged, model_mode=model_mode, mac=value)
+
+
+def _not_observed(k: int, paired: Sequence[IdentifiedMode], model_modes: Modes,
+                  tests: Sequence[TestIdentification], unresolved: Sequence[dict],
+                  min_mac: float) -> dict:
+    """Why model mode ``k`` is not observed: ``model_mode``, ``frequency_hz``, ``reason``."""
+    excited = _excited(model_modes, tests, k)
+    f_k = model_modes.frequency_hz[k]
+    near = sorted((u for u in unresolved if abs(u["frequency_hz"] / f_k - 1) < 0.15),
+                  key=lambda u: abs(u["frequency_hz"] - f_k))
+    unpaired = sorted((m for m in paired if m.model_mode is None
+                       and abs(m.frequency_hz / f_k - 1) < 0.1),
+                      key=lambda m: abs(m.frequency_hz - f_k))
+    all_refs = ", ".join(sorted({n for t in tests for n in t.measurement.input_names}))
+    if unpaired:
+        why = ("its shape is not known on the model coordinates (too few sensors)"
+               if unpaired[0].shape is None else f"its shape's MAC is below {min_mac:g}")
+        reason = (f"a mode identified at {unpaired[0].frequency_hz:.3f} Hz may be this one "
+                  f"but is not paired: {why}")
+    elif not excited:
+        reason = f"not excited by {all_refs}"
+    elif near:
+        reason = (f"excited by {', '.join(excited)} but not resolved: candidate at "
+                  f"{near[0]['frequency_hz']:.2f} Hz in {near[0]['log']}: {near[0]['reason']}")
+    else:
+        reason = (f"excited by {', '.join(excited)} but not identified (too weak against "
+                  "the noise, or not separated)")
+    return {"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]), "reason": reason}
 
 
 #: A record must span this many periods of the band's lowest frequency.
