@@ -1,8 +1,10 @@
-"""One consistent set of outputs: stale files, foreign folders, changed files, inputs."""
+"""One consistent set of outputs: stale files, foreign folders, changed files, inputs
+(the real stages on the bundled hammer log, each distinct input computed once)."""
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
@@ -10,7 +12,9 @@ from hopperid.errors import OutputError
 from hopperid.pipeline.cache import file_sha256
 from hopperid.pipeline.outputs import OUTPUTS_MARKER
 from hopperid.pipeline.run import run
-from tests.pipeline.standin import process_test
+from tests.pipeline.conftest import model_text, stages_once
+
+process_test = stages_once
 
 pytestmark = pytest.mark.filterwarnings("ignore:review.rrd not written")
 
@@ -29,11 +33,12 @@ def test_marker_hashes_every_file_and_a_changed_file_is_rewritten(project):
     assert again.cache_hit and json.loads((again.out_dir / "results.json").read_text())
 
 
-def test_no_stale_file_from_an_earlier_set(project):
-    first = run(project, process=process_test)
-    pngs = {p.name for p in first.out_dir.glob("*.png")}
+def test_no_stale_file_from_an_earlier_set(project, plotted):
+    out = project.parent / "results"
+    shutil.copytree(plotted[1].out_dir, out)     # an earlier set, with plots
+    shutil.rmtree(out / ".cache")                # ... whose result is not cached here
+    pngs = {p.name for p in out.glob("*.png")}
     assert pngs
-    project.write_text(project.read_text().replace("band_hz = [2.0, 45.0]", "band_hz = [3.0, 40.0]"))
     second = run(project, process=process_test, plots=False)     # a new set, without plots
     assert not second.cache_hit and not list(second.out_dir.glob("*.png"))
     assert set(p.name for p in second.out_dir.iterdir()) == \
@@ -56,9 +61,10 @@ def test_a_foreign_folder_is_refused_unless_forced(project):
 def test_an_input_inside_the_output_set_is_never_written(project):
     model = project.parent / "results" / "updated_model.toml"
     model.parent.mkdir()
-    model.write_text("[model]\nname = 'stand-in'\n")
-    (project.parent / "setup.toml").write_text('[rig]\nmodel = "results/updated_model.toml"\n')
+    model.write_text(model_text())
+    setup = project.parent / "setup.toml"
+    setup.write_text(setup.read_text().replace('"model.toml"', '"results/updated_model.toml"'))
     with pytest.raises(OutputError, match="updated_model.toml: an output of the run is also "
                                           "one of its inputs"):
         run(project, process=process_test, plots=False, force=True)
-    assert model.read_text() == "[model]\nname = 'stand-in'\n"
+    assert model.read_text() == model_text()
