@@ -23,6 +23,7 @@ import pytest
 from hopperid.pipeline.cache import cache_key
 from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
+from hopperid.pipeline.stages import process_test as real_process_test
 
 REPO = Path(__file__).parents[2]
 BUNDLED = REPO / "pipelines" / "scaled_hopper.toml"
@@ -38,11 +39,9 @@ _RESULTS: dict[str, TestResult] = {}
 
 def stages_once(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     """:func:`hopperid.pipeline.stages.process_test`, once per cache key (a copy each call)."""
-    from hopperid.pipeline.stages import process_test
-
     key = cache_key(settings, logs)
     if key not in _RESULTS:
-        _RESULTS[key] = process_test(settings, logs)
+        _RESULTS[key] = real_process_test(settings, logs)
     return copy.deepcopy(_RESULTS[key])
 
 

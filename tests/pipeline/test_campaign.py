@@ -1,4 +1,5 @@
-"""Campaigns: Dask vs serial, a broken log, the table and the campaign files."""
+"""Campaigns: Dask vs serial, a broken log, the table and the campaign files, with the
+real stages on hammer logs of the virtual rig whose supports soften from test to test."""
 
 from __future__ import annotations
 
@@ -12,8 +13,11 @@ from hopperid.errors import PipelineFileError
 from hopperid.pipeline.campaign import resolve_tests, run_campaign
 from hopperid.pipeline.results import read_results
 from hopperid.pipeline.settings import load_pipeline
-from tests.pipeline.conftest import write_campaign
-from tests.pipeline.standin import process_test
+from tests.pipeline.conftest import BROKEN, SCALES, stages_once, write_campaign
+from tests.acceptance.rig_logs import TRUE
+
+process_test = stages_once
+OK = [s for i, s in enumerate(SCALES) if i != BROKEN]
 
 pytestmark = pytest.mark.filterwarnings("ignore:review.rrd not written")
 
@@ -38,77 +42,77 @@ def assert_same_campaign(a, b) -> None:
                 np.testing.assert_array_equal(xa[k], xb[k])
 
 
-def test_resolve_tests_orders_folders_and_names_them(tmp_path):
-    path = write_campaign(tmp_path, [1.0, 0.99, 0.98])
-    specs = resolve_tests(load_pipeline(path))
-    assert [(s.name, s.order) for s in specs] == [("test000", 0), ("test001", 1), ("test002", 2)]
-    assert all(s.logs[0].name == "sweep.json" for s in specs)
+def test_resolve_tests_orders_folders_and_names_them(campaign_project):
+    specs = resolve_tests(load_pipeline(campaign_project))
+    assert [(s.name, s.order) for s in specs] == [(f"test{i:03d}", i) for i in range(len(SCALES))]
+    assert all(s.logs[0].name == "hammer.mcap" for s in specs)
 
 
-def test_tests_glob_matching_nothing_names_glob_and_file(tmp_path):
-    path = write_campaign(tmp_path, [1.0])
+def test_tests_glob_matching_nothing_names_glob_and_file(campaign_project):
+    path = campaign_project
     path.write_text(path.read_text().replace('"campaign/*/"', '"nowhere/*/"'))
     with pytest.raises(PipelineFileError, match=r"pipeline\.toml: campaign\.tests glob '.*nowhere/\*' matches nothing"):
         resolve_tests(load_pipeline(path))
 
 
-def test_dask_campaign_with_broken_log_equals_serial(tmp_path):
-    path = write_campaign(tmp_path, [1.0, 0.98, 0.96, 0.94], broken=2)
-    dask = run_campaign(path, tmp_path / "dask", workers=2, use_cache=False, process=process_test,
-                        plots=False)
-    serial = run_campaign(path, tmp_path / "serial", serial=True, use_cache=False,
-                          process=process_test, plots=False)
+@pytest.mark.slow
+def test_dask_campaign_with_broken_log_equals_serial(campaign_project, tmp_path):
+    path = campaign_project
+    dask = run_campaign(path, tmp_path / "dask", workers=2, use_cache=False, plots=False)
+    serial = run_campaign(path, tmp_path / "serial", serial=True, use_cache=False, plots=False)
     assert dask.mode.startswith("dask local cluster") and serial.mode == "serial"
     assert_same_campaign(dask, serial)
     [failed] = dask.failed
-    assert failed.name == "test002" and "LogFormatError" in failed.error
-    assert "test002/sweep.json" in failed.error
+    assert failed.name == "test002" and "test002/hammer.mcap" in failed.error
     ok = [r for r in dask.records if r.status == "ok"]
-    assert len(ok) == 3 and all((tmp_path / "dask" / "tests" / r.name / "report.md").exists() for r in ok)
+    assert len(ok) == len(OK)
+    assert all((tmp_path / "dask" / "tests" / r.name / "report.md").exists() for r in ok)
     table = pd.read_parquet(dask.files["table"])
     row = table[(table["test"] == "test002")]
-    assert list(row["status"]) == ["failed"] and "sweep.json" in row["error"].iloc[0]
+    assert list(row["status"]) == ["failed"] and "hammer.mcap" in row["error"].iloc[0]
     summary = json.loads(dask.files["summary"].read_text())
     assert summary["failed"] == ["test002"]
     assert "test002" in dask.files["report"].read_text()
 
 
-def test_campaign_table_holds_modes_and_parameters(tmp_path):
-    path = write_campaign(tmp_path, [1.0, 0.9, 0.8, 0.7, 0.6, 0.5])
-    outcome = run_campaign(path, serial=True, process=process_test, plots=False)
+def test_campaign_table_holds_modes_and_parameters(campaign_project, tmp_path):
+    outcome = run_campaign(campaign_project, tmp_path / "out", serial=True, process=process_test,
+                           plots=False)
+    [failed] = outcome.failed
+    assert failed.name == "test002" and "test002/hammer.mcap" in failed.error
     t = outcome.table
-    cx = t[(t["kind"] == "parameter") & (t["item"] == "support.c_x") & (t["quantity"] == "value")]
-    ratio = cx["value"].to_numpy() / 2.0e4
-    np.testing.assert_allclose(ratio, [1.0, 0.9, 0.8, 0.7, 0.6, 0.5], rtol=0.01)
+    for key in ("support.c_x", "support.c_y", "support.c_z"):    # the rig's true values
+        row = t[(t["kind"] == "parameter") & (t["item"] == key) & (t["quantity"] == "value")]
+        np.testing.assert_allclose(row["value"].to_numpy() / TRUE[key], OK, rtol=0.01)
     f1 = t[(t["kind"] == "mode") & (t["item"] == "mode1") & (t["quantity"] == "frequency_hz")]
-    assert len(f1) == 6 and f1["value"].is_monotonic_decreasing
+    assert len(f1) == len(OK) and f1["value"].is_monotonic_decreasing
     assert any(tr.flagged and tr.item == "support.c_x" for tr in outcome.trends)
-    again = run_campaign(path, serial=True, process=process_test, plots=False)
-    assert all(r.cache_hit for r in again.records)
+    again = run_campaign(campaign_project, tmp_path / "out", serial=True, process=process_test,
+                         plots=False)
+    assert all(r.cache_hit for r in again.records if r.status == "ok")
     pd.testing.assert_frame_equal(again.table, outcome.table)
 
 
-def test_campaign_cli(tmp_path, monkeypatch, capsys):
+def test_campaign_cli(campaign_project, tmp_path, monkeypatch, capsys):
     import hopperid.pipeline.stages as stages_module
     from hopperid.cli import main
 
     monkeypatch.setattr(stages_module, "process_test", process_test)
-    path = write_campaign(tmp_path, [1.0, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7], broken=1)
-    assert main(["campaign", str(path), "--serial", "--no-plots"]) == 1
+    assert main(["campaign", str(campaign_project), "--out", str(tmp_path / "out"), "--serial",
+                 "--no-plots"]) == 1
     out, err = capsys.readouterr()
-    assert "7 tests on serial" in out and "FAILED test001" in out and "LogFormatError" in out
-    assert "7/7 (100 %)" in err
+    n = len(SCALES)
+    assert f"{n} tests on serial" in out and "FAILED test002" in out and "LogFormatError" in out
+    assert f"{n}/{n} (100 %)" in err
     assert "support.c_x value changes" in out
 
 
 @pytest.mark.slow
-def test_fifty_test_campaign_on_dask_equals_serial(tmp_path):
-    scales = list(0.995 ** np.arange(50))
-    path = write_campaign(tmp_path, scales, broken=17)
-    dask = run_campaign(path, tmp_path / "dask", workers=2, use_cache=False, process=process_test,
-                        plots=False)
-    serial = run_campaign(path, tmp_path / "serial", serial=True, use_cache=False,
-                          process=process_test, plots=False)
+def test_twelve_test_campaign_on_dask_equals_serial(tmp_path, rig_campaign):
+    scales = list(0.97 ** np.arange(12))
+    path = write_campaign(tmp_path / "twelve", rig_campaign, scales, broken=7)
+    dask = run_campaign(path, tmp_path / "dask", workers=2, use_cache=False, plots=False)
+    serial = run_campaign(path, tmp_path / "serial", serial=True, use_cache=False, plots=False)
     assert_same_campaign(dask, serial)
-    assert [r.name for r in dask.failed] == ["test017"]
-    assert sum(r.status == "ok" for r in dask.records) == 49
+    assert [r.name for r in dask.failed] == ["test007"]
+    assert sum(r.status == "ok" for r in dask.records) == 11
