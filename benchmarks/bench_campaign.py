@@ -1,12 +1,13 @@
-"""Campaign of N stand-in tests: Dask local cluster (2 workers) vs serial.
+"""Campaign of N real tests: Dask local cluster (2 workers) vs serial.
 
-Run: ``python benchmarks/bench_campaign.py [--tests 50] [--work 20] [--no-plots]``
+Run: ``python benchmarks/bench_campaign.py [--tests 12] [--no-plots]``
 
-Each test is the stand-in ``process_test`` of tests/pipeline/standin.py (a seeded 7-mode
-system; ``--work`` adds that many 120x120 eigenvalue solves as CPU load) plus writing its
-results files, report.md and (unless ``--no-plots``) its four PNG plots. One log is broken
-on purpose. Prints the wall times, the speed ratio, and whether the two runs agree (the
-table and every test's document but its creation time, and arrays).
+Each test is a 50 s hammer log of the virtual rig with its support stiffnesses softened by
+3 % per test (simulated once with fixed seeds and kept in the rig-log cache,
+``tests/pipeline/conftest.py``), run through the real stages (ingest, FRF, pLSCF, update)
+and written out: results files, report.md and (unless ``--no-plots``) its plots. One log is
+broken on purpose. Prints the wall times, the speed ratio, and whether the two runs agree
+(the table and every test's document but its creation time, and arrays).
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from hopperid.pipeline.campaign import run_campaign  # noqa: E402
+from tests.acceptance.rig_logs import Campaign  # noqa: E402
 from tests.pipeline.conftest import write_campaign  # noqa: E402
-from tests.pipeline.standin import process_test  # noqa: E402
 from tests.pipeline.test_campaign import assert_same_campaign  # noqa: E402
 
 
@@ -43,20 +44,20 @@ def dask_vs_serial(path: Path, root: Path, workers: int, **kw):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tests", type=int, default=50)
-    parser.add_argument("--work", type=int, default=20)
+    parser.add_argument("--tests", type=int, default=12)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        scales = [0.995 ** i for i in range(args.tests)]
-        path = write_campaign(root, scales, broken=args.tests // 3, work=args.work)
-        kw = dict(use_cache=False, process=process_test, plots=not args.no_plots)
+        scales = [0.97 ** i for i in range(args.tests)]
+        rig = Campaign(root / "rig")
+        path = write_campaign(root / "project", rig, scales, broken=args.tests // 3)
+        kw = dict(use_cache=False, plots=not args.no_plots)
         dask, serial, t_dask, t_serial = dask_vs_serial(path, root, args.workers, **kw)
     per_test = sum(r.seconds for r in serial.records) / len(serial.records)
-    print(f"{args.tests} tests (work={args.work}, plots={not args.no_plots}), "
+    print(f"{args.tests} tests (plots={not args.no_plots}), "
           f"{per_test:.2f} s per test serially")
     print(f"dask, local cluster of {args.workers} workers (incl. start-up): {t_dask:.1f} s")
     print(f"serial: {t_serial:.1f} s")

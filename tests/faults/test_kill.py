@@ -3,7 +3,8 @@
 Two pipelines share one output folder; pipeline B is killed at a random moment, then A is
 run to completion. The folder must then hold exactly A's outputs, each with the hash its
 marker records, and nothing of B's (the bug of issue 12: B killed just after results.json
-was rewritten, A's re-run trusted the mixed folder).
+was rewritten, A's re-run trusted the mixed folder). The runs use the real stages on the
+bundled hammer log (``tests/pipeline/conftest.py``).
 """
 
 from __future__ import annotations
@@ -21,24 +22,21 @@ import pytest
 
 from hopperid.pipeline.cache import file_sha256
 from hopperid.pipeline.outputs import OUTPUTS_MARKER
-from tests.pipeline.conftest import write_project
+from tests.pipeline.conftest import fresh, stages_once, write_project
 
 ROOT = Path(__file__).resolve().parents[2]
-DRIVER = ("import sys, hopperid.pipeline.stages as s; from tests.pipeline.standin import "
-          "process_test; s.process_test = process_test; "
-          "from hopperid.cli import main; sys.exit(main(sys.argv[1:]))")
 
 
 def _start(pipeline: Path, out: Path) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
-    return subprocess.Popen([sys.executable, "-c", DRIVER, "run", str(pipeline), "--out",
+    return subprocess.Popen([sys.executable, "-m", "hopperid", "run", str(pipeline), "--out",
                              str(out), "--quiet"], cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
 def _projects(root: Path) -> tuple[Path, Path]:
-    a = write_project(root / "a")
-    b = write_project(root / "b")
+    a = write_project(fresh(root, "a"))
+    b = write_project(fresh(root, "b"))
     b.write_text(b.read_text().replace('name = "test_hopper"', 'name = "other_hopper"'))
     return a, b
 
@@ -82,14 +80,14 @@ class Killed(BaseException):
     """Stands for SIGKILL inside the process (not caught by ``except Exception``)."""
 
 
-def test_interrupted_at_every_file_operation_then_rerun(tmp_path, monkeypatch):
+def test_interrupted_at_every_file_operation_then_rerun(tmp_path, tmp_path_factory, monkeypatch):
     """Stop pipeline B at its k-th ``os.replace`` (cache entry, results files, staged files
     moved into place, marker), for every k, then re-run A."""
     import hopperid.pipeline.outputs as outputs
     from hopperid.pipeline.run import run
-    from tests.pipeline.standin import process_test
 
-    a, b = _projects(tmp_path)
+    process_test = stages_once
+    a, b = _projects(tmp_path_factory.getbasetemp() / "kill")   # fixed paths: computed once
     out = tmp_path / "out"
     run(a, out, process=process_test, plots=False)
     real_replace = os.replace
