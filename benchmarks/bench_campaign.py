@@ -52,6 +52,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         scales = [0.97 ** i for i in range(args.tests)]
+        (root / "rig").mkdir()
         rig = Campaign(root / "rig")
         path = write_campaign(root / "project", rig, scales, broken=args.tests // 3)
         kw = dict(use_cache=False, plots=not args.no_plots)

@@ -23,7 +23,7 @@ def test_loads_and_resolves_paths_relative_to_the_file(project):
     assert s.pipeline.out == project.parent / "results"
     assert s.margins.band_hz == (7.957747, 7.957747)
     assert s.identify.method == "plscf" and s.identify.orders == (2, 60)
-    assert [p.name for p in resolve_logs(s)] == ["sweep.json", "hammer.json"]
+    assert resolve_logs(s) == [REPO / "data" / "logs" / "hammer.mcap"]    # absolute: as given
 
 
 def test_unknown_key_names_key_and_file(project):
@@ -58,9 +58,9 @@ def test_bad_choice_lists_the_allowed(project):
 
 
 def test_glob_matching_nothing_names_glob_and_file(project):
-    _edit(project, "logs/hammer.json", "logs/impact*.json")
+    _edit(project, "logs/hammer.mcap", "logs/impact*.mcap")
     s = load_pipeline(project)
-    with pytest.raises(PipelineFileError, match=r"pipeline\.toml: pipeline\.logs glob '.*logs/impact\*\.json' matches nothing"):
+    with pytest.raises(PipelineFileError, match=r"pipeline\.toml: pipeline\.logs glob '.*logs/impact\*\.mcap' matches nothing"):
         resolve_logs(s)
 
 
