@@ -12,12 +12,17 @@ broken on purpose. Prints the wall times, the speed ratio, and whether the two r
 
 from __future__ import annotations
 
-import argparse
-import sys
-import tempfile
-import time
-import warnings
-from pathlib import Path
+import os
+
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_name] = "1"     # one BLAS thread per process: Dask and serial compute alike
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
