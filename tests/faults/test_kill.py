@@ -22,7 +22,7 @@ import pytest
 
 from hopperid.pipeline.cache import file_sha256
 from hopperid.pipeline.outputs import OUTPUTS_MARKER
-from tests.pipeline.conftest import fresh, stages_once, write_project
+from tests.pipeline.conftest import fixed_project, fresh, stages_once, write_project
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -87,7 +87,8 @@ def test_interrupted_at_every_file_operation_then_rerun(tmp_path, tmp_path_facto
     from hopperid.pipeline.run import run
 
     process_test = stages_once
-    a, b = _projects(tmp_path_factory.getbasetemp() / "kill")   # fixed paths: computed once
+    a = fixed_project(tmp_path_factory)     # the pipeline tests' project: computed once
+    b = _projects(tmp_path_factory.getbasetemp() / "kill")[1]
     out = tmp_path / "out"
     run(a, out, process=process_test, plots=False)
     real_replace = os.replace
