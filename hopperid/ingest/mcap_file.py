@@ -10,6 +10,7 @@ import numpy as np
 from mcap.records import Channel, Schema
 
 from hopperid.ingest.json_mcap import decode_json
+from hopperid.ingest.mcap_fast import scan_clean
 from hopperid.ingest.recording import KNOWN_CHANNELS, Recording, Stream, make_stream
 from hopperid.ingest.recover import MessageBlock, scan_mcap
 from hopperid.ingest.ros2 import Part, decode_cdr, normalize_type
@@ -133,12 +134,14 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
         Not an MCAP file; damaged with nothing recoverable; a malformed JSON block.
     """
     path = str(path)
-    # Decode each batch of chunks in a worker thread while the scan reads and decompresses
-    # the next (zstd, crc32 and numpy's gathers release the GIL); results keep file order.
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        futures, report, warnings, channels, schemas = scan_mcap(
-            path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
-        results = [f.result() for f in futures]
+    clean = scan_clean(path, lambda b, s, c: _decode_block(b, s, c, path))
+    if clean is not None:
+        results, report, warnings, channels, schemas = clean
+    else:  # damaged or unusual: the recovering scanner, decoding in a worker thread
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            futures, report, warnings, channels, schemas = scan_mcap(
+                path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
+            results = [f.result() for f in futures]
     per_id: dict[int, list[tuple[Part, str]]] = {}
     for res in results:
         for cid, got in res.items():

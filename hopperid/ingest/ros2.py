@@ -26,7 +26,7 @@ FIXED_LAYOUTS: dict[str, tuple[int, tuple[tuple[str, int], ...]]] = {
     IMU: (296, tuple((f"{g}.{a}", o + 8 * i) for g, o in _IMU_OFF.items() for i, a in enumerate("xyz"))),
     WRENCH: (48, tuple((f"wrench.{g}.{a}", 24 * j + 8 * i) for j, g in enumerate(("force", "torque")) for i, a in enumerate("xyz"))),
 }
-CDR_LE = np.array([0, 1], dtype=np.uint8)
+CDR_LE = 0x0100  # encapsulation bytes 00 01 (CDR, little-endian) read as a little-endian uint16
 
 
 @dataclass(frozen=True)
@@ -55,16 +55,20 @@ def normalize_type(name: str) -> str:
 
 def _fixed(buf: np.ndarray, start: np.ndarray, length: np.ndarray, log_time: np.ndarray, mtype: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Decode fixed-layout payloads; returns (ok mask, stamp_ns, values[channel, sample])."""
-    enc_ok = (gather_as(buf, start, "u1", 2) == CDR_LE).all(axis=1)
     if mtype == FLOAT64:
-        ok = enc_ok & (length == 12)
+        ok = (gather_as(buf, start, "<u2")[:, 0] == CDR_LE) & (length == 12)
         return ok, log_time, gather_as(buf, start + 4, "<f8")[:, 0][None, :]
     tail, fields = FIXED_LAYOUTS[mtype]
-    head = gather_as(buf, start + 4, "<u4", 3).astype(np.int64)
-    align = (12 + head[:, 2] + 7) // 8 * 8
-    ok = enc_ok & (length >= 16) & (length == 4 + align + tail)
-    sec = head[:, 0].astype(np.uint32).view(np.int32).astype(np.int64)
-    stamp = sec * 1_000_000_000 + head[:, 1]
+    head = gather_as(buf, start, "<u4", 4)  # encapsulation, header sec, nanosec, frame_id length
+    align = (12 + head[:, 3].astype(np.int64) + 7) // 8 * 8
+    ok = ((head[:, 0] & 0xFFFF) == CDR_LE) & (length >= 16) & (length == 4 + align + tail)
+    stamp = head[:, 1].view(np.int32).astype(np.int64) * 1_000_000_000 + head[:, 2]
+    offsets = np.array([off for _, off in fields])
+    lo = int(offsets.min())
+    if ok.all() and (align == align[0]).all():  # the usual case: one frame_id, one gather
+        base = start + 4 + int(align[0]) + lo
+        words = gather_as(buf, base, "<f8", (int(offsets.max()) + 8 - lo) // 8)
+        return ok, stamp, np.ascontiguousarray(words[:, (offsets - lo) // 8].T)
     base = start + 4 + np.where(ok, align, 0)
     values = np.empty((len(fields), start.size), dtype=np.float64)
     for c0, c1, off in _runs(fields):  # consecutive float64 fields in one gather

@@ -1,0 +1,110 @@
+"""The fast path for clean MCAP files (``ingest.mcap_fast``) against the recovering scanner.
+
+Files from mcap's own writer with other chunk sizes, compressions, without CRCs, message
+indexes or chunks, and with another message order, are read both ways: the fast path must
+give the very same Recording where it applies, and hand every other file (and every
+damaged one) to the scanner, which counts the damage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import struct
+import warnings
+
+import numpy as np
+import pytest
+from mcap.writer import CompressionType, IndexType, Writer
+
+from hopperid.ingest import mcap_file, read_log
+from hopperid.ingest.mcap_fast import scan_clean
+from hopperid.ingest.ros2 import encode_cdr
+from hopperid.ingest.writers import ROS2MSG
+from tests.ingest.rig_files import synthetic_recording
+
+WRITERS = {  # name: (Writer options, the fast path applies, time-ordered messages)
+    "zstd, 1 MiB chunks": ({}, True, True),
+    "lz4, 4 KiB chunks": ({"compression": CompressionType.LZ4, "chunk_size": 4096}, True, True),
+    "no compression, no CRC": ({"compression": CompressionType.NONE, "enable_crcs": False, "chunk_size": 20000}, True, True),
+    "topic after topic": ({"chunk_size": 8192}, True, False),
+    "no message indexes": ({"index_types": IndexType.NONE, "chunk_size": 8192}, False, True),
+    "no chunks": ({"use_chunking": False}, False, True),
+    "no summary": ({"repeat_channels": False, "repeat_schemas": False, "use_statistics": False, "use_summary_offsets": False,
+                    "index_types": IndexType.MESSAGE}, True, True),
+}
+
+
+def _write(path, options: dict, time_ordered: bool) -> None:
+    rec = synthetic_recording(samples=700)
+    with open(path, "wb") as f:
+        w = Writer(f, **options)
+        w.start("ros2", "test")
+        events = []
+        for s in rec.streams:
+            sid = w.register_schema(s.message_type, "ros2msg", ROS2MSG[s.message_type].encode())
+            cid = w.register_channel(s.topic, "cdr", sid)
+            rows = encode_cdr(s.message_type, s.stamp_ns, s.channels, s.values, f"frame{cid}")
+            events += [(int(t), cid, i, row.tobytes()) for i, (t, row) in enumerate(zip(s.stamp_ns.tolist(), rows))]
+        for t, cid, i, data in sorted(events) if time_ordered else events:
+            w.add_message(cid, log_time=t, data=data, publish_time=t, sequence=i)
+        w.finish()
+
+
+def _same(a, b) -> None:
+    assert a.warnings == b.warnings and a.reads == b.reads and a.history == b.history
+    assert len(a.streams) == len(b.streams)
+    for x, y in zip(a.streams, b.streams):
+        for f in dataclasses.fields(x):
+            u, v = getattr(x, f.name), getattr(y, f.name)
+            assert (np.array_equal(u, v) and u.dtype == v.dtype) if isinstance(u, np.ndarray) else u == v, f.name
+
+
+@pytest.mark.parametrize("name", WRITERS)
+def test_fast_path_equals_the_scanner(name, tmp_path, monkeypatch):
+    options, fast, time_ordered = WRITERS[name]
+    path = str(tmp_path / "log.mcap")
+    _write(path, options, time_ordered)
+    taken = scan_clean(path, lambda b, s, c: b.channel_id.size)
+    assert (taken is not None) == fast
+    if taken is not None:
+        assert sum(taken[0]) == taken[1].messages_read == 4 * 700
+    got = mcap_file.read_mcap(path)
+    monkeypatch.setattr(mcap_file, "scan_clean", lambda *a: None)
+    _same(got, mcap_file.read_mcap(path))
+    assert got.reads[0].complete and got.reads[0].messages_read == 4 * 700
+    assert any("have no CRC" in w for w in got.warnings) == (name == "no compression, no CRC")
+
+
+def _records(data: bytes) -> dict[int, int]:
+    """Top-level record opcode -> the byte offset of its last record (a walk from the magic)."""
+    out, pos = {}, 8
+    while pos + 9 <= len(data) - 8:
+        out[data[pos]] = pos
+        pos += 9 + struct.unpack_from("<Q", data, pos + 1)[0]
+    return out
+
+
+def _damage(data: bytearray, how: str) -> bytearray:
+    records = _records(bytes(data))
+    if how == "cut":
+        return data[: len(data) * 2 // 3]
+    if how == "flipped byte in a chunk":
+        data[records[0x06] + 200] ^= 0xFF
+    elif how == "garbage opcode":
+        data[records[0x06]] = 0x55
+    elif how == "statistics count":
+        data[records[0x0B] + 9] ^= 1  # the Statistics record's message count
+    return data
+
+
+@pytest.mark.parametrize("how", ["cut", "flipped byte in a chunk", "garbage opcode", "statistics count"])
+def test_damage_goes_to_the_scanner(how, tmp_path):
+    path = tmp_path / "log.mcap"
+    _write(str(path), {"compression": CompressionType.NONE, "chunk_size": 8192}, True)
+    path.write_bytes(bytes(_damage(bytearray(path.read_bytes()), how)))
+    assert scan_clean(str(path), lambda b, s, c: None) is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec = read_log(path)
+    assert rec.warnings  # the scanner says what it found
+    assert rec.reads[0].complete == (how == "statistics count")
