@@ -14,9 +14,21 @@ It imports the stages below it (``model``, ``ingest``, ``frf``, ``measurement``,
 ``updating``, ``exchange``), never ``pipeline``.
 """
 
+from typing import Any
+
 from hopperid.experiment.identify import Identification, IdentifiedMode, TestIdentification, \
     identify_logs, identify_recordings
-from hopperid.experiment.update import update_from_identification, update_from_logs
+
+
+def __getattr__(name: str) -> Any:
+    """The updating entry points, imported on first use: ``hopperid identify`` needs
+    neither the updating stage nor the scipy.stats it loads."""
+    if name in ("update_from_identification", "update_from_logs"):
+        from hopperid.experiment import update
+
+        return getattr(update, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Identification", "IdentifiedMode", "TestIdentification", "identify_logs",
            "identify_recordings", "update_from_identification", "update_from_logs"]
