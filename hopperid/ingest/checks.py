@@ -147,11 +147,13 @@ def _flat_extreme_runs(x: np.ndarray, min_run: int) -> np.ndarray:
     be clipped at: nothing in it is flagged.
     """
     mask = np.zeros(x.shape, dtype=bool)
-    finite = np.isfinite(x)
-    if not finite.any() or np.max(x[finite]) == np.min(x[finite]):
+    finite = x if np.isfinite(x).all() else x[np.isfinite(x)]
+    if finite.size == 0 or np.max(finite) == np.min(finite):
         return mask
-    for extreme in (np.max(x[finite]), np.min(x[finite])):
+    for extreme in (np.max(finite), np.min(finite)):
         at = x == extreme
+        if np.count_nonzero(at) < min_run:  # the usual case: no run can be long enough
+            continue
         edges = np.diff(np.concatenate(([0], at.view(np.int8), [0])))
         starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         for a, b in zip(starts, stops):

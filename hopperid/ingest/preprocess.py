@@ -43,9 +43,12 @@ def remove_mean(recording: Recording, topics: Sequence[str] | None = None) -> Re
         if s.topic not in wanted or s.samples == 0:
             streams.append(s)
             continue
-        finite = np.where(np.isfinite(s.values), s.values, np.nan)
-        mean = np.nanmean(finite, axis=1) if np.isfinite(finite).any() else np.zeros(len(s.channels))
-        mean = np.nan_to_num(mean)
+        if np.isfinite(s.values).all():  # the usual case: a plain mean
+            mean = s.values.mean(axis=1)
+        else:
+            finite = np.where(np.isfinite(s.values), s.values, np.nan)
+            mean = np.nanmean(finite, axis=1) if np.isfinite(finite).any() else np.zeros(len(s.channels))
+            mean = np.nan_to_num(mean)
         streams.append(_restream(s, s.stamp_ns, s.values - mean[:, None]))
         desc = ", ".join(f"{c} {m:.6g} {u}" for c, m, u in zip(s.channels, mean, s.units))
         history.append(f"removed mean from {s.topic} (gravity/DC): {desc}")

@@ -15,7 +15,8 @@ import dataclasses
 import numpy as np
 
 from hopperid.errors import IdentificationError
-from hopperid.modal.lsfd import fit_weights, lsfd
+from hopperid.modal._checks import band_mask
+from hopperid.modal.lsfd import fit_weights, real_basis, solve_real
 from hopperid.modal.modes import ModeFilters, detectability
 from hopperid.modal.refine import RefinedPoles, refine_poles
 from hopperid.modal.results import StabilizationDiagram
@@ -71,15 +72,6 @@ def merge_selections(a: PoleSelection, b: PoleSelection) -> PoleSelection:
     return PoleSelection(**cat, rejected=a.rejected)
 
 
-def _weighted_cost(f: np.ndarray, H: np.ndarray, band_hz: tuple[float, float],
-                   variance: np.ndarray | None, poles: np.ndarray) -> float:
-    """Weighted LSFD cost (as in the refinement) at fixed poles."""
-    fit = lsfd(f, H, poles, band_hz=band_hz, variance=variance)
-    mask = (f >= fit.frequency_hz[0]) & (f <= fit.frequency_hz[-1])
-    w = fit_weights(H[:, :, mask], None if variance is None else variance[:, :, mask])
-    return float(np.sum(np.abs(w * (H[:, :, mask] - fit.reconstructed)) ** 2))
-
-
 def _likelihood_gain(base: RefinedPoles, cost: float, n_poles: int, n_ch: int) -> float:
     """Cost drop over the noise level, per added parameter (about 1 for noise alone)."""
     n_lines = 2 * base.fit.frequency_hz.size * n_ch
@@ -93,10 +85,15 @@ def _best_candidate(f: np.ndarray, H: np.ndarray, diagram: StabilizationDiagram,
     """Likelihood gain (current poles held fixed) of the best group, and its index."""
     flat = diagram.flattened()
     n_ch = H.shape[0] * H.shape[1]
+    # what every candidate shares (lines, weights) once; then one solve per candidate,
+    # whose weighted residual is the refinement's cost at fixed poles
+    mask = band_mask("augment", f, diagram.band_hz, min_lines=2 * base.fit.poles_rad_s.size + 6)
+    Hb, omega = H[:, :, mask], 2 * np.pi * f[mask]
+    w = fit_weights(Hb, None if variance is None else variance[:, :, mask])
     best = (-np.inf, -1)
     for j, g in enumerate(groups):
         poles = np.r_[base.fit.poles_rad_s, _group_selection(flat, g).poles_rad_s]
-        cost = _weighted_cost(f, H, diagram.band_hz, variance, poles)
+        cost = float(np.sum(solve_real(real_basis(omega, poles), Hb, w)[1] ** 2))
         best = max(best, (_likelihood_gain(base, cost, poles.size, n_ch), j))
     return best
 
