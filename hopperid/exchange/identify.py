@@ -35,6 +35,7 @@ from hopperid.modal.modes import ModeFilters
 from hopperid.modal.plscf import plscf_diagram
 from hopperid.modal.results import ModalResult, ModeEstimate, RejectedCandidate
 from hopperid.modal.selection import select_poles
+from hopperid.modal.settings import Bootstrap, PoleChoice
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,9 +214,9 @@ def _identify(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
                 "noise_model": variance is not None}
     if not inner:
         return ModalResult((), diagram, tuple(sel.rejected) + edge, {**settings, "refined": False})
-    found = modes_from_diagram(f, H, diagram, variance=variance, refine=True, near_hz=inner,
-                               min_stable=None, filters=ModeFilters(), n_bootstrap=0, seed=0,
-                               settings=settings)
+    found = modes_from_diagram(f, H, diagram, variance=variance, refine=True,
+                               choice=PoleChoice(near_hz=tuple(inner)), filters=ModeFilters(),
+                               bootstrap=Bootstrap(), settings=settings)
     # the selection's own rejections (small clusters) were made before near_hz was applied;
     # modes the refinement or the weak-mode search moved to the edge are left out too
     kept = tuple(sorted((m for m in found.modes

@@ -16,12 +16,14 @@ from hopperid.modal.refine import RefinedPoles, refine_poles
 from hopperid.modal.results import (ModalResult, ModeEstimate, RejectedCandidate,
                                     StabilizationDiagram, StabilizationOrder)
 from hopperid.modal.selection import PoleSelection, select_poles
+from hopperid.modal.settings import Bootstrap, HankelSize, PoleChoice, StabilityTolerances
 from hopperid.modal.shapes import shapes_to_coordinates
 
 __all__ = [
-    "LsfdResult", "ModalResult", "ModeEstimate", "ModeFilters", "ModePairing",
-    "PoleSelection", "RefinedPoles", "RejectedCandidate", "StabilizationDiagram",
-    "StabilizationOrder", "circle_fit", "frf_to_irf", "half_power", "identify_era",
-    "identify_peaks", "identify_plscf", "lsfd", "mac", "mpc", "mpd", "pair_modes",
-    "plscf_diagram", "plscf_poles", "refine_poles", "select_poles", "shapes_to_coordinates",
+    "Bootstrap", "HankelSize", "LsfdResult", "ModalResult", "ModeEstimate", "ModeFilters",
+    "ModePairing", "PoleChoice", "PoleSelection", "RefinedPoles", "RejectedCandidate",
+    "StabilityTolerances", "StabilizationDiagram", "StabilizationOrder", "circle_fit",
+    "frf_to_irf", "half_power", "identify_era", "identify_peaks", "identify_plscf", "lsfd",
+    "mac", "mpc", "mpd", "pair_modes", "plscf_diagram", "plscf_poles", "refine_poles",
+    "select_poles", "shapes_to_coordinates",
 ]

@@ -25,6 +25,7 @@ from hopperid.modal.modes import ModeFilters
 from hopperid.modal.results import (ModalResult, ModeEstimate, RejectedCandidate,
                                     pole_damping_ratio, pole_frequency_hz)
 from hopperid.modal.selection import PoleSelection, select_poles
+from hopperid.modal.settings import HankelSize, PoleChoice, StabilityTolerances
 from hopperid.modal.shapes import normalise_shape
 from hopperid.modal.stabilization import build_diagram
 
@@ -129,10 +130,9 @@ def _modes(sel: PoleSelection, per_order: list[tuple], flt: ModeFilters
 def identify_era(frequency_hz: np.ndarray | None = None, H: np.ndarray | None = None, *,
                  band_hz: tuple[float, float], irf: np.ndarray | None = None,
                  dt_s: float | None = None, orders: Sequence[int] = range(8, 61, 2),
-                 hankel_rows: int | None = None, hankel_cols: int | None = None,
-                 near_hz: Sequence[float] | None = None, min_stable: int | None = None,
-                 filters: ModeFilters = ModeFilters(), frequency_tol: float = 0.005,
-                 damping_tol: float = 0.05, mac_tol: float = 0.02) -> ModalResult:
+                 hankel: HankelSize = HankelSize(), choice: PoleChoice = PoleChoice(),
+                 filters: ModeFilters = ModeFilters(),
+                 tolerances: StabilityTolerances = StabilityTolerances()) -> ModalResult:
     """Identify modes with ERA (python-control) over a range of state orders.
 
     Parameters
@@ -148,9 +148,9 @@ def identify_era(frequency_hz: np.ndarray | None = None, H: np.ndarray | None = 
         Sample interval of ``irf`` [s].
     orders : sequence of int
         State dimensions (two per mode).
-    hankel_rows, hankel_cols : int, optional
+    hankel : HankelSize
         Block rows and columns of the Hankel matrix; default ``max(2 r / n, 40)``.
-    near_hz, min_stable, filters, frequency_tol, damping_tol, mac_tol
+    choice, filters, tolerances
         As in :func:`hopperid.modal.identify_plscf` (no detectability filter: ERA
         gives no residues).
 
@@ -167,13 +167,12 @@ def identify_era(frequency_hz: np.ndarray | None = None, H: np.ndarray | None = 
         raise IdentificationError("identify_era: irf needs dt_s > 0")
     YY = np.asarray(irf, dtype=float)
     orders = check_orders("identify_era", orders)
-    per_order = era_poles(YY, dt_s, orders, band_hz, hankel_rows, hankel_cols)
+    per_order = era_poles(YY, dt_s, orders, band_hz, hankel.rows, hankel.cols)
     diagram = build_diagram([(r, p, L) for r, p, L, _ in per_order], band_hz,
-                            frequency_tol=frequency_tol, damping_tol=damping_tol,
-                            mac_tol=mac_tol, method="era")
-    sel = select_poles(diagram, near_hz=near_hz, min_stable=min_stable,
+                            tolerances=tolerances, method="era")
+    sel = select_poles(diagram, near_hz=choice.near_hz, min_stable=choice.min_stable,
                        damping_range=filters.damping_range)
     modes, rejected = _modes(sel, per_order, filters)
     settings = {"method": "era", "band_hz": tuple(band_hz), "orders": orders,
-                "hankel_rows": hankel_rows, "hankel_cols": hankel_cols, "dt_s": dt_s}
+                "hankel_rows": hankel.rows, "hankel_cols": hankel.cols, "dt_s": dt_s}
     return ModalResult(tuple(modes), diagram, tuple(sel.rejected) + tuple(rejected), settings)

@@ -17,6 +17,7 @@ from hopperid.modal.augment import augment
 from hopperid.modal.refine import RefinedPoles, refine_poles
 from hopperid.modal.results import ModalResult, StabilizationDiagram
 from hopperid.modal.selection import PoleSelection, select_poles
+from hopperid.modal.settings import Bootstrap, PoleChoice, StabilityTolerances
 
 
 def _subset(sel: PoleSelection, keep: np.ndarray) -> PoleSelection:
@@ -72,10 +73,9 @@ def fit_selected(f: np.ndarray, H: np.ndarray, sel: PoleSelection,
 def identify_plscf(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[float, float],
                    orders: Sequence[int] = range(2, 41), variance: np.ndarray | None = None,
                    coherence: np.ndarray | None = None, refine: bool = True,
-                   near_hz: Sequence[float] | None = None, min_stable: int | None = None,
-                   filters: ModeFilters = ModeFilters(), n_bootstrap: int = 0,
-                   seed: int = 0, frequency_tol: float = 0.005, damping_tol: float = 0.05,
-                   mac_tol: float = 0.02) -> ModalResult:
+                   choice: PoleChoice = PoleChoice(), filters: ModeFilters = ModeFilters(),
+                   tolerances: StabilityTolerances = StabilityTolerances(),
+                   bootstrap: Bootstrap = Bootstrap()) -> ModalResult:
     """Identify modes with pLSCF, automatic pole selection, refinement and LSFD.
 
     Parameters
@@ -96,18 +96,15 @@ def identify_plscf(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[fl
     refine : bool
         Refine the selected poles by weighted output-error least squares (recommended:
         pLSCF is biased on heavily damped modes at low signal-to-noise ratio).
-    near_hz : sequence of float, optional
-        Manual override of the selection: the modes nearest these frequencies [Hz].
-    min_stable : int, optional
-        Smallest cluster of stable poles reported (see :func:`select_poles`).
+    choice : PoleChoice
+        Manual override of the selection (the modes nearest ``near_hz`` [Hz]) and the
+        smallest cluster of stable poles reported (see :func:`select_poles`).
     filters : ModeFilters
         Damping, MPC, MPD, detectability and separation filters.
-    n_bootstrap : int
-        Parametric bootstrap replicates over the FRF noise (0: none).
-    seed : int
-        Seed of the bootstrap.
-    frequency_tol, damping_tol, mac_tol : float
+    tolerances : StabilityTolerances
         Stability tolerances of the diagram [-].
+    bootstrap : Bootstrap
+        Parametric bootstrap replicates over the FRF noise (0: none) and their seed.
 
     Returns
     -------
@@ -115,32 +112,29 @@ def identify_plscf(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[fl
     """
     f, H, variance = check_frf("identify_plscf", frequency_hz, H, variance)
     diagram = plscf_diagram(f, H, band_hz=band_hz, orders=orders, variance=variance,
-                            coherence=coherence, frequency_tol=frequency_tol,
-                            damping_tol=damping_tol, mac_tol=mac_tol)
+                            coherence=coherence, tolerances=tolerances)
     settings = {"method": "plscf", "band_hz": tuple(band_hz), "orders": list(orders),
-                "refine": refine, "near_hz": near_hz, "min_stable": min_stable,
-                "filters": dataclasses.asdict(filters), "n_bootstrap": n_bootstrap,
-                "seed": seed, "weighted": variance is not None or coherence is not None}
-    return modes_from_diagram(f, H, diagram, variance=variance, refine=refine,
-                              near_hz=near_hz, min_stable=min_stable, filters=filters,
-                              n_bootstrap=n_bootstrap, seed=seed, settings=settings)
+                "refine": refine, "near_hz": choice.near_hz, "min_stable": choice.min_stable,
+                "filters": dataclasses.asdict(filters), "n_bootstrap": bootstrap.replicates,
+                "seed": bootstrap.seed, "weighted": variance is not None or coherence is not None}
+    return modes_from_diagram(f, H, diagram, variance=variance, refine=refine, choice=choice,
+                              filters=filters, bootstrap=bootstrap, settings=settings)
 
 
 def modes_from_diagram(f: np.ndarray, H: np.ndarray, diagram: StabilizationDiagram, *,
-                       variance: np.ndarray | None, refine: bool,
-                       near_hz: Sequence[float] | None, min_stable: int | None,
-                       filters: ModeFilters, n_bootstrap: int, seed: int,
+                       variance: np.ndarray | None, refine: bool, choice: PoleChoice,
+                       filters: ModeFilters, bootstrap: Bootstrap,
                        settings: dict) -> ModalResult:
     """Select, fit, filter and bootstrap the modes of a diagram (see identify_plscf)."""
-    sel = select_poles(diagram, near_hz=near_hz, min_stable=min_stable,
+    sel = select_poles(diagram, near_hz=choice.near_hz, min_stable=choice.min_stable,
                        damping_range=filters.damping_range)
     if sel.poles_rad_s.size == 0:
         return ModalResult((), diagram, sel.rejected, settings)
     modes, rejected, fit, var_b, refined = fit_selected(f, H, sel, diagram, variance,
                                                         refine, filters)
-    if n_bootstrap > 1 and modes:
+    if bootstrap.replicates > 1 and modes:
         keep = [int(np.argmin(np.abs(fit.poles_rad_s - m.pole_rad_s))) for m in modes]
-        f_std, z_std = bootstrap_std(f, fit, var_b, n_bootstrap, seed)
+        f_std, z_std = bootstrap_std(f, fit, var_b, bootstrap.replicates, bootstrap.seed)
         modes = [dataclasses.replace(m, bootstrap_frequency_std_hz=float(f_std[k]),
                                      bootstrap_damping_ratio_std=float(z_std[k]))
                  for m, k in zip(modes, keep)]

@@ -30,6 +30,7 @@ from scipy.linalg import lapack
 
 from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weights
 from hopperid.modal.results import StabilizationDiagram
+from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
 
 
@@ -198,8 +199,7 @@ def plscf_diagram(frequency_hz: np.ndarray, H: np.ndarray, *,
                   orders: Sequence[int] = range(2, 41),
                   variance: np.ndarray | None = None,
                   coherence: np.ndarray | None = None,
-                  frequency_tol: float = 0.005, damping_tol: float = 0.05,
-                  mac_tol: float = 0.02) -> StabilizationDiagram:
+                  tolerances: StabilityTolerances = StabilityTolerances()) -> StabilizationDiagram:
     """Stabilization diagram of pLSCF poles over a range of orders.
 
     Each pole is compared with the nearest pole of the previous order.
@@ -208,16 +208,12 @@ def plscf_diagram(frequency_hz: np.ndarray, H: np.ndarray, *,
     ----------
     frequency_hz, H, band_hz, orders, variance, coherence
         As in :func:`plscf_poles`.
-    frequency_tol : float
-        Largest relative frequency change of a stable pole [-].
-    damping_tol : float
-        Largest relative damping change [-].
-    mac_tol : float
-        Largest ``1 - MAC`` of the participation vectors [-].
+    tolerances : StabilityTolerances
+        Largest relative frequency [-] and damping [-] changes and ``1 - MAC`` [-] of a
+        stable pole.
     """
     f = np.asarray(frequency_hz, dtype=float)
     per_order = plscf_poles(f, H, orders, band_hz=band_hz, variance=variance,
                             coherence=coherence)
     band = (float(f[0]), float(f[-1])) if band_hz is None else tuple(map(float, band_hz))
-    return build_diagram(per_order, band, frequency_tol=frequency_tol,
-                         damping_tol=damping_tol, mac_tol=mac_tol, method="plscf")
+    return build_diagram(per_order, band, tolerances=tolerances, method="plscf")

@@ -9,6 +9,7 @@ import numpy as np
 from hopperid.modal.indicators import mac
 from hopperid.modal.results import (StabilizationDiagram, StabilizationOrder,
                                     pole_damping_ratio, pole_frequency_hz)
+from hopperid.modal.settings import StabilityTolerances
 
 
 def _flags(f: np.ndarray, z: np.ndarray, L: np.ndarray, prev: StabilizationOrder | None,
@@ -26,8 +27,8 @@ def _flags(f: np.ndarray, z: np.ndarray, L: np.ndarray, prev: StabilizationOrder
 
 
 def build_diagram(per_order: Sequence[tuple[int, np.ndarray, np.ndarray]],
-                  band_hz: tuple[float, float], *, frequency_tol: float,
-                  damping_tol: float, mac_tol: float, method: str) -> StabilizationDiagram:
+                  band_hz: tuple[float, float], *, tolerances: StabilityTolerances,
+                  method: str) -> StabilizationDiagram:
     """Stabilization diagram from poles and participation vectors per order.
 
     Parameters
@@ -36,12 +37,12 @@ def build_diagram(per_order: Sequence[tuple[int, np.ndarray, np.ndarray]],
         Ascending orders.
     band_hz : (float, float)
         Band the poles were estimated on [Hz].
-    frequency_tol, damping_tol, mac_tol : float
+    tolerances : StabilityTolerances
         Relative frequency [-], relative damping [-] and ``1 - MAC`` [-] tolerances.
     method : str
         Estimator name recorded in the diagram.
     """
-    tols = (frequency_tol, damping_tol, mac_tol)
+    tols = (tolerances.frequency, tolerances.damping, tolerances.mac)
     orders: list[StabilizationOrder] = []
     for order, poles, L in per_order:
         f = pole_frequency_hz(poles)
@@ -50,4 +51,4 @@ def build_diagram(per_order: Sequence[tuple[int, np.ndarray, np.ndarray]],
         sf, sd, sv = _flags(f, z, L, prev, tols)
         orders.append(StabilizationOrder(int(order), poles, f, z, L, sf, sd, sv))
     return StabilizationDiagram(tuple(orders), (float(band_hz[0]), float(band_hz[1])),
-                                frequency_tol, damping_tol, mac_tol, method)
+                                *tols, method)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hopperid.errors import IdentificationError
-from hopperid.modal import identify_plscf, lsfd, mac, plscf_diagram, select_poles
+from hopperid.modal import Bootstrap, identify_plscf, lsfd, mac, plscf_diagram, select_poles
 from modal_synthetic import (XZ_MODES, Y_MODES, make_frf, true_damping_ratio,
                              true_frequency_hz)
 
@@ -104,7 +104,7 @@ def test_diagram_flags_and_cluster_spread(two_refs, result_two):
 
 def test_bootstrap_std_is_seeded_and_plausible(electromagnet):
     d = electromagnet
-    kw = dict(band_hz=BAND, variance=d.variance, n_bootstrap=4, seed=11)
+    kw = dict(band_hz=BAND, variance=d.variance, bootstrap=Bootstrap(replicates=4, seed=11))
     a = identify_plscf(d.frequency_hz, d.H, **kw)
     b = identify_plscf(d.frequency_hz, d.H, **kw)
     fa = [m.bootstrap_frequency_std_hz for m in a.modes]
