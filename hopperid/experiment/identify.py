@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import types
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ from hopperid.modal.peak import identify_peaks
 from hopperid.modal.results import ModalResult, ModeEstimate, pole_from_modal
 from hopperid.modal.shapes import shapes_to_coordinates
 from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
+from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance, test_frf
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 
@@ -408,8 +410,8 @@ def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
 def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
                   method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
                   orders: Sequence[int] = range(2, 41), time_base: str = "interpolate",
-                  excitation: str = "auto", gate: QualityGate = QualityGate()
-                  ) -> Identification:
+                  excitation: str = "auto", gate: QualityGate = QualityGate(),
+                  workers: int = 1) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
 
     Reads each log (:func:`hopperid.ingest.logcache.read_log_cached`: decoded once, then
@@ -435,12 +437,21 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         "auto" (classified from the force) or one of ``EXCITATIONS``.
     gate : QualityGate
         Modes more uncertain than this are reported as not resolved, with the reason.
+    workers : int
+        Logs read and identified at once, in forked processes (each test is independent;
+        the result is the same, and the warnings are re-issued here in log order). 1: one
+        after the other, in this process.
 
     Returns
     -------
     Identification
         Per-test FRFs and modes, the merged modes paired with the model's, the notes.
     """
+    options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
+    if workers > 1 and len(logs) > 1:
+        ctx = _context(setup, model)
+        tests = _tests_in_processes([str(p) for p in logs], ctx, options, workers)
+        return _combined(tests, ctx, gate, options)
     return identify_recordings([read_log_cached(log) for log in logs], setup, model,
                                method=method, band_hz=band_hz, orders=orders,
                                time_base=time_base, excitation=excitation, gate=gate)
@@ -471,26 +482,106 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
     gate : QualityGate
         Modes more uncertain than this are reported as not resolved, with the reason.
     """
-    from hopperid.experiment.quality import screened_warnings
+    ctx = _context(setup, model)
+    options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
+    return _combined([_identified(r, ctx, options) for r in recordings], ctx, gate, options)
 
+
+@dataclass(frozen=True)
+class _Options:
+    method: str
+    band_hz: tuple[float, float]
+    orders: tuple[int, ...]
+    time_base: str
+    excitation: str
+
+
+@dataclass(frozen=True)
+class _Context:
+    """The setup and model with what every test needs of the model."""
+
+    setup: TestSetup
+    model: Model
+    basis: Basis
+    lm: LinearModel
+    model_modes: Modes
+
+
+def _context(setup: TestSetup, model: Model) -> _Context:
     basis = build_basis(model)
     lm = assemble(model, basis)
-    model_modes = modal_analysis(lm)
-    tests = []
-    for recording in recordings:
-        with naming_the_log(recording.sources):
-            m = measurement_from_recording(recording, setup, model, basis.chain, time_base)
-            check_record_length(m, band_hz)
-            test = identify_test(m, basis.chain.coordinates, method=method, band_hz=band_hz,
-                                 orders=orders, excitation=excitation)
-            tests.append(dataclasses.replace(
-                test, warnings=screened_warnings(test.warnings, m, test.frf, lm)))
+    return _Context(setup, model, basis, lm, modal_analysis(lm))
+
+
+def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentification:
+    """One test: measurement, FRF, modes, shapes; its warnings screened against the model."""
+    from hopperid.experiment.quality import screened_warnings
+
+    with naming_the_log(recording.sources):
+        m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain, o.time_base)
+        check_record_length(m, o.band_hz)
+        test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=o.band_hz,
+                             orders=o.orders, excitation=o.excitation)
+        return dataclasses.replace(test, warnings=screened_warnings(test.warnings, m, test.frf, ctx.lm))
+
+
+def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,
+              o: _Options) -> Identification:
+    """The tests' modes merged and paired with the model's."""
     keep, unresolved = resolved_modes(tests, gate)
     merged = merge_tests(tests, keep=keep)
-    paired, not_observed, mac_matrix = pair_with_model(merged, model_modes, tests, unresolved)
+    paired, not_observed, mac_matrix = pair_with_model(merged, ctx.model_modes, tests, unresolved)
     notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
     return Identification(tuple(tests), tuple(paired), not_observed, tuple(unresolved),
-                          model_modes, mac_matrix, method, tuple(band_hz), notes)
+                          ctx.model_modes, mac_matrix, o.method, o.band_hz, notes)
+
+
+#: What a forked worker identifies: (logs, context, options), set only while the pool runs.
+_FORKED: tuple[list[str], _Context, _Options] | None = None
+_REISSUED: dict = {}  # warning registry of the re-issued warnings (shown once, as here)
+
+
+def _mapping_proxy(items: dict) -> types.MappingProxyType:
+    return types.MappingProxyType(items)
+
+
+def _test_of_log(k: int) -> tuple[TestIdentification, list[tuple[str, type, str, int]]]:
+    """Log ``k`` of :data:`_FORKED` identified, and the warnings it raised (recorded)."""
+    from multiprocessing.reduction import ForkingPickler
+
+    assert _FORKED is not None
+    # read-only settings mappings (e.g. FrfEstimate.settings) go back as plain copies
+    ForkingPickler.register(types.MappingProxyType, lambda m: (_mapping_proxy, (dict(m),)))
+    logs, ctx, options = _FORKED
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        test = _identified(read_log_cached(logs[k]), ctx, options)
+    return test, [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
+
+
+def _tests_in_processes(logs: list[str], ctx: _Context, options: _Options,
+                        workers: int) -> list[TestIdentification]:
+    """Every log's test, the first here and the others in forked processes at once."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    global _FORKED
+    _FORKED = (logs, ctx, options)
+    try:
+        with ProcessPoolExecutor(min(workers, len(logs)) - 1,
+                                 mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_test_of_log, k) for k in range(1, len(logs))]
+            try:
+                results = [_test_of_log(0)] + [f.result() for f in futures]
+            except BaseException:
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
+    finally:
+        _FORKED = None
+    for _, caught in results:
+        for message, category, filename, lineno in caught:
+            warnings.warn_explicit(message, category, filename, lineno, registry=_REISSUED)
+    return [test for test, _ in results]
 
 
 def identification_document(result: Identification) -> dict:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from hopperid.cli import required_options
@@ -77,7 +78,8 @@ def run_identify(args: argparse.Namespace) -> int:
     model = read_model(args.model or setup.model)
     band_hz, orders = log_band_and_orders(args)
     result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
-                           orders=orders, time_base=args.time_base, excitation=args.excitation)
+                           orders=orders, time_base=args.time_base, excitation=args.excitation,
+                           workers=os.cpu_count() or 1)
     if args.json:
         print(json.dumps(identification_document(result), indent=2))
     else:
