@@ -1,7 +1,7 @@
 """The fast path for an undamaged, indexed MCAP file (the common case).
 
-The whole file is read at once; its top-level records are walked with ``struct`` (a few
-hundred chunks and message indexes, not one step per message), each chunk is
+The top-level records are walked with ``struct`` (a few hundred chunks and message
+indexes, not one step per message; chunk bodies are skipped), then each chunk is read,
 decompressed and CRC-checked, and its messages are located from the chunk's MessageIndex
 records, checked against the bytes with numpy in one gather per chunk (opcode, length,
 channel and log time of every message record). Batches of chunks are then handed to the
@@ -19,10 +19,11 @@ which reports and counts the damage. A file read here is undamaged and complete,
 
 from __future__ import annotations
 
+import os
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 from mcap.exceptions import McapError
@@ -41,7 +42,7 @@ except ImportError:  # pragma: no cover - isal is a dependency; zlib gives the s
 #: publish times (packed, 31 bytes; the payload follows).
 RECORD = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
 #: Decompressed bytes decoded at once (several chunks joined): fewer, larger numpy steps.
-BATCH_BYTES = 8 * 2**20
+BATCH_BYTES = 4 * 2**20
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _INDEX, _CHUNK_INDEX, _STATS, _FOOTER = 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x0B, 0x02
 
 
@@ -52,7 +53,7 @@ class _NotClean(Exception):
 @dataclass
 class _ChunkRecord:
     position: int
-    body: bytes
+    length: int  # of the body [bytes]
     indexes: list[tuple[int, np.ndarray]] = field(default_factory=list)
 
 
@@ -68,8 +69,6 @@ def _top_record(scan: _Scan, layout: _Layout, op: int, body: bytes, pos: int, op
         raise _NotClean(f"record {op:#04x} at byte {pos}")
     if op == _INDEX and open_chunk:
         layout.chunks[-1].indexes.append(_parse_index(body))
-    elif op == _CHUNK:
-        layout.chunks.append(_ChunkRecord(pos, body))
     elif op in (_SCHEMA, _CHANNEL):
         _register(scan, op, body)
     elif op == _CHUNK_INDEX:
@@ -79,17 +78,21 @@ def _top_record(scan: _Scan, layout: _Layout, op: int, body: bytes, pos: int, op
         (layout.statistics_count,) = struct.unpack_from("<Q", body, 0)
 
 
-def _layout(scan: _Scan, data: bytes) -> _Layout:
-    """Walk the top-level records from the magic to the footer (schemas and channels are
-    registered into ``scan``); raises :class:`_NotClean` on anything unusual."""
-    size = len(data)
-    if size < 8 + 9 + 20 + 8 or data[:8] != MAGIC or data[-8:] != MAGIC:
+def _layout(scan: _Scan, f: BinaryIO, size: int) -> _Layout:
+    """Walk the top-level records from the magic to the footer, reading every body but the
+    chunks' (schemas and channels are registered into ``scan``); raises
+    :class:`_NotClean` on anything unusual."""
+    head = f.read(8)
+    f.seek(max(size - 8, 0))
+    if size < 8 + 9 + 20 + 8 or head != MAGIC or f.read(8) != MAGIC:
         raise _NotClean("no MCAP magic at both ends")
     layout, pos, open_chunk = _Layout(), 8, False
+    f.seek(pos)
     while True:
-        if pos + 9 > size - 8:
+        header = f.read(9)
+        if pos + 9 > size - 8 or len(header) < 9:
             raise _NotClean("no footer")
-        op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        op, length = header[0], struct.unpack_from("<Q", header, 1)[0]
         end = pos + 9 + length
         if end > size - 8:
             raise _NotClean(f"record at byte {pos} runs past the end")
@@ -97,13 +100,17 @@ def _layout(scan: _Scan, data: bytes) -> _Layout:
             if end != size - 8:
                 raise _NotClean("footer not at the end")
             return layout
-        _top_record(scan, layout, op, data[pos + 9: end], pos, open_chunk)
+        if op == _CHUNK:
+            layout.chunks.append(_ChunkRecord(pos, length))
+            f.seek(end)
+        else:
+            _top_record(scan, layout, op, f.read(length), pos, open_chunk)
         open_chunk = op == _CHUNK or (open_chunk and op == _INDEX)
         pos = end
 
 
 def _check_summary(layout: _Layout) -> None:
-    walked = {c.position: len(c.body) + 9 for c in layout.chunks}
+    walked = {c.position: c.length + 9 for c in layout.chunks}
     if any(walked.get(start) != length for start, length in layout.summary_chunks.items()):
         raise _NotClean("the summary's chunk index disagrees with the chunks")
 
@@ -140,9 +147,9 @@ def _record_windows(arr: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return windows[offsets].view(RECORD)[:, 0]
 
 
-def _indexed_block(scan: _Scan, chunk: _ChunkRecord, number: int) -> tuple[MessageBlock, bool]:
+def _indexed_block(scan: _Scan, chunk: _ChunkRecord, body: bytes, number: int) -> tuple[MessageBlock, bool]:
     """The chunk's messages from its indexes, checked against its bytes; and whether it has a CRC."""
-    data, has_crc = _inflate(chunk.body)
+    data, has_crc = _inflate(body)
     arr = np.frombuffer(data, dtype=np.uint8)
     if not chunk.indexes:
         raise _NotClean("a chunk without message indexes")
@@ -169,7 +176,7 @@ def _indexed_block(scan: _Scan, chunk: _ChunkRecord, number: int) -> tuple[Messa
     return block, has_crc
 
 
-def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], int, int]:
+def _decode_chunks(scan: _Scan, layout: _Layout, f: BinaryIO, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], int, int]:
     """Decode the chunks in batches: (decode's results, messages, chunks without a CRC)."""
     results, queued, messages, unchecked = [], [], 0, 0
 
@@ -181,7 +188,8 @@ def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock,
         results.append(decode(block, dict(scan.schemas), dict(scan.channels)))
 
     for number, chunk in enumerate(layout.chunks, 1):
-        block, has_crc = _indexed_block(scan, chunk, number)
+        f.seek(chunk.position + 9)
+        block, has_crc = _indexed_block(scan, chunk, f.read(chunk.length), number)
         messages += block.channel_id.size
         unchecked += not has_crc
         queued.append(block)
@@ -198,13 +206,12 @@ def scan_clean(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> 
     Parameters and results as for :func:`hopperid.ingest.recover.scan_mcap`, which gives
     the same results for every file this function reads.
     """
-    with open(path, "rb") as f:
-        data = f.read()
     scan = _Scan(path=str(path))
     try:
-        layout = _layout(scan, data)
-        _check_summary(layout)
-        results, messages, unchecked = _decode_chunks(scan, layout, decode)
+        with open(path, "rb") as f:
+            layout = _layout(scan, f, os.fstat(f.fileno()).st_size)
+            _check_summary(layout)
+            results, messages, unchecked = _decode_chunks(scan, layout, f, decode)
     except (_NotClean, _Damaged, McapError, struct.error, UnicodeDecodeError, ValueError, EOFError):
         return None
     if messages == 0 or (layout.statistics_count >= 0 and layout.statistics_count != messages):
