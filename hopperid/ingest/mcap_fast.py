@@ -1,12 +1,12 @@
 """The fast path for an undamaged, indexed MCAP file (the common case).
 
-The top-level records are walked with ``struct`` (a few hundred chunks and message
-indexes, not one step per message; chunk bodies are skipped), then each chunk is read,
-decompressed and CRC-checked, and its messages are located from the chunk's MessageIndex
-records, checked against the bytes with numpy in one gather per chunk (opcode, length,
-channel and log time of every message record). Batches of chunks are then handed to the
-decoder as :class:`~hopperid.ingest.recover.MessageBlock` s, as the recovering scanner
-does.
+The file is memory-mapped; its top-level records are walked with ``struct`` (the chunks
+and message indexes: not one step per message), each chunk is decompressed and
+CRC-checked, and the chunks are then taken in batches of about :data:`BATCH_BYTES`: the
+messages of a batch are located from its MessageIndex records and checked against the
+bytes with numpy, in one gather (opcode, length, channel and log time of every message
+record), and handed to the decoder as one :class:`~hopperid.ingest.recover.MessageBlock`,
+as the recovering scanner does. Small chunks cost no numpy step of their own.
 
 Anything unusual (a record cut short, an invalid opcode, messages outside chunks, a chunk
 without message indexes or whose indexes disagree with its bytes, a chunk that does not
@@ -19,11 +19,12 @@ which reports and counts the damage. A file read here is undamaged and complete,
 
 from __future__ import annotations
 
+import mmap
 import os
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, BinaryIO
+from typing import Any
 
 import numpy as np
 from mcap.exceptions import McapError
@@ -31,7 +32,7 @@ from mcap.records import Channel, Schema
 
 from hopperid.ingest.cut_chunk import CODECS, codec
 from hopperid.ingest.recording import ReadReport
-from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _known, _merge, _messages_from_walk, _parse_index, _register, _Scan, _walk
+from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _known, _messages_from_walk, _register, _Scan, _walk
 
 try:  # ISA-L's crc32 (the same CRC-32 as zlib's) is about 5x faster
     from isal.isal_zlib import crc32
@@ -53,8 +54,9 @@ class _NotClean(Exception):
 @dataclass
 class _ChunkRecord:
     position: int
-    length: int  # of the body [bytes]
-    indexes: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    body: memoryview
+    #: (channel id, the bytes of its (log time, offset) u64 pairs), from the MessageIndex records
+    indexes: list[tuple[int, memoryview]] = field(default_factory=list)
 
 
 @dataclass
@@ -64,11 +66,20 @@ class _Layout:
     statistics_count: int = -1
 
 
-def _top_record(scan: _Scan, layout: _Layout, op: int, body: bytes, pos: int, open_chunk: bool) -> None:
+def _index_pairs(body: memoryview) -> tuple[int, memoryview]:
+    cid, nbytes = struct.unpack_from("<HI", body, 0)
+    if 6 + nbytes > len(body) or nbytes % 16:
+        raise _NotClean("a message index that does not fit its record")
+    return cid, body[6: 6 + nbytes]
+
+
+def _top_record(scan: _Scan, layout: _Layout, op: int, body: memoryview, pos: int, open_chunk: bool) -> None:
     if op == _MESSAGE or op == 0 or 0x10 <= op < 0x80:
         raise _NotClean(f"record {op:#04x} at byte {pos}")
     if op == _INDEX and open_chunk:
-        layout.chunks[-1].indexes.append(_parse_index(body))
+        layout.chunks[-1].indexes.append(_index_pairs(body))
+    elif op == _CHUNK:
+        layout.chunks.append(_ChunkRecord(pos, body))
     elif op in (_SCHEMA, _CHANNEL):
         _register(scan, op, body)
     elif op == _CHUNK_INDEX:
@@ -78,21 +89,17 @@ def _top_record(scan: _Scan, layout: _Layout, op: int, body: bytes, pos: int, op
         (layout.statistics_count,) = struct.unpack_from("<Q", body, 0)
 
 
-def _layout(scan: _Scan, f: BinaryIO, size: int) -> _Layout:
-    """Walk the top-level records from the magic to the footer, reading every body but the
-    chunks' (schemas and channels are registered into ``scan``); raises
-    :class:`_NotClean` on anything unusual."""
-    head = f.read(8)
-    f.seek(max(size - 8, 0))
-    if size < 8 + 9 + 20 + 8 or head != MAGIC or f.read(8) != MAGIC:
+def _layout(scan: _Scan, data: memoryview) -> _Layout:
+    """Walk the top-level records from the magic to the footer (schemas and channels are
+    registered into ``scan``); raises :class:`_NotClean` on anything unusual."""
+    size = len(data)
+    if size < 8 + 9 + 20 + 8 or data[:8] != MAGIC or data[size - 8:] != MAGIC:
         raise _NotClean("no MCAP magic at both ends")
     layout, pos, open_chunk = _Layout(), 8, False
-    f.seek(pos)
     while True:
-        header = f.read(9)
-        if pos + 9 > size - 8 or len(header) < 9:
+        if pos + 9 > size - 8:
             raise _NotClean("no footer")
-        op, length = header[0], struct.unpack_from("<Q", header, 1)[0]
+        op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
         end = pos + 9 + length
         if end > size - 8:
             raise _NotClean(f"record at byte {pos} runs past the end")
@@ -100,38 +107,48 @@ def _layout(scan: _Scan, f: BinaryIO, size: int) -> _Layout:
             if end != size - 8:
                 raise _NotClean("footer not at the end")
             return layout
-        if op == _CHUNK:
-            layout.chunks.append(_ChunkRecord(pos, length))
-            f.seek(end)
-        else:
-            _top_record(scan, layout, op, f.read(length), pos, open_chunk)
+        _top_record(scan, layout, op, data[pos + 9: end], pos, open_chunk)
         open_chunk = op == _CHUNK or (open_chunk and op == _INDEX)
         pos = end
 
 
 def _check_summary(layout: _Layout) -> None:
-    walked = {c.position: c.length + 9 for c in layout.chunks}
+    walked = {c.position: len(c.body) + 9 for c in layout.chunks}
     if any(walked.get(start) != length for start, length in layout.summary_chunks.items()):
         raise _NotClean("the summary's chunk index disagrees with the chunks")
 
 
-def _inflate(body: bytes) -> tuple[bytes, bool]:
+_ZSTD: dict[int, Any] = {}  # id(zstandard module) -> its decompressor
+
+
+def _zstd() -> Any:
+    """One zstd decompression context for every chunk (making one per chunk costs more than
+    decompressing a small chunk); the module is looked up each time, so a missing package
+    is always an ImportError (never damage)."""
+    module = codec("zstd")
+    if id(module) not in _ZSTD:
+        _ZSTD.clear()
+        _ZSTD[id(module)] = module.ZstdDecompressor()
+    return _ZSTD[id(module)]
+
+
+def _inflate(body: memoryview) -> tuple[bytes | memoryview, bool]:
     """A chunk record's decompressed records, size- and CRC-checked; and whether it has a CRC.
 
     Body layout: message start/end time, uncompressed size (u64 each), CRC (u32),
     compression (u32 length + string), records (u64 length + bytes).
     """
     usize, crc, clen = struct.unpack_from("<QII", body, 16)
-    compression = body[32: 32 + clen].decode()
+    compression = bytes(body[32: 32 + clen]).decode()
     (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
-    raw = memoryview(body)[40 + clen: 40 + clen + dlen]
+    raw = body[40 + clen: 40 + clen + dlen]
     if 40 + clen + dlen > len(body) or compression not in ("", *CODECS):
         raise _NotClean("chunk records past the record, or an unknown compression")
     try:
         if compression == "zstd":
-            data = codec("zstd").ZstdDecompressor().decompress(raw, max_output_size=usize)
+            data = _zstd().decompress(raw, max_output_size=usize)
         else:
-            data = codec("lz4").decompress(raw) if compression == "lz4" else bytes(raw)
+            data = codec("lz4").decompress(raw) if compression == "lz4" else raw
     except ImportError:
         raise
     except Exception as exc:  # zstandard.ZstdError, lz4's RuntimeError: the scanner reports it
@@ -147,55 +164,93 @@ def _record_windows(arr: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return windows[offsets].view(RECORD)[:, 0]
 
 
-def _indexed_block(scan: _Scan, chunk: _ChunkRecord, body: bytes, number: int) -> tuple[MessageBlock, bool]:
-    """The chunk's messages from its indexes, checked against its bytes; and whether it has a CRC."""
-    data, has_crc = _inflate(body)
-    arr = np.frombuffer(data, dtype=np.uint8)
-    if not chunk.indexes:
-        raise _NotClean("a chunk without message indexes")
-    offs = np.concatenate([o for _, o in chunk.indexes]).astype(np.int64)
-    cids = np.repeat(np.array([c for c, _ in chunk.indexes], np.int64), [o.size for _, o in chunk.indexes])
-    order = np.argsort(offs, kind="stable")
-    offs, cids = offs[order], cids[order]
-    if offs.size == 0 or offs[0] < 0 or offs[-1] + RECORD.itemsize > arr.size:
+@dataclass
+class _Batch:
+    """Decompressed chunks waiting to be located and decoded together."""
+
+    datas: list[bytes | memoryview] = field(default_factory=list)
+    chunks: list[tuple[int, _ChunkRecord]] = field(default_factory=list)  # (number, chunk)
+    size: int = 0
+
+
+def _indexed(batch: _Batch) -> tuple[bytes, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The batch's bytes joined, its chunks' start offsets in them, and every indexed
+    message's offset, channel id and chunk number (within the batch), in offset order."""
+    data = b"".join(batch.datas)
+    sizes = np.array([len(d) for d in batch.datas], np.int64)
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    views = [v for _, c in batch.chunks for _, v in c.indexes]
+    per_index = [len(v) // 16 for v in views]
+    cids = np.repeat(np.array([cid for _, c in batch.chunks for cid, _ in c.indexes], np.int64), per_index)
+    chunk_of = np.repeat(np.arange(len(batch.chunks)), [sum(len(v) // 16 for _, v in c.indexes) for _, c in batch.chunks])
+    offs = np.frombuffer(b"".join(views), "<u8").reshape(-1, 2)[:, 1].astype(np.int64)
+    if (offs < 0).any() or (offs + RECORD.itemsize > sizes[chunk_of]).any():
         raise _NotClean("message indexes out of the chunk")
-    rec = _record_windows(arr, offs)
+    offs = offs + starts[chunk_of]
+    order = np.argsort(offs, kind="stable")
+    return data, starts, offs[order], cids[order], chunk_of[order]
+
+
+def _gaps(starts: np.ndarray, stops: np.ndarray, offs: np.ndarray, ends: np.ndarray, chunk_of: np.ndarray) -> list[tuple[int, int]]:
+    """Byte ranges of the chunks that no indexed message covers (chunk-local record runs)."""
+    first = np.ones(offs.size, bool)
+    first[1:] = chunk_of[1:] != chunk_of[:-1]
+    before = np.where(first, starts[chunk_of], np.concatenate(([0], ends[:-1])))
+    tail = starts.copy()
+    last = np.flatnonzero(np.concatenate((chunk_of[1:] != chunk_of[:-1], [True]))) if offs.size else offs
+    tail[chunk_of[last]] = ends[last]
+    a, b = np.concatenate((before, tail)), np.concatenate((offs, stops))
+    keep = a < b
+    return list(zip(a[keep].tolist(), b[keep].tolist()))
+
+
+def _located(scan: _Scan, batch: _Batch) -> MessageBlock:
+    """The batch's messages from the indexes, checked against the bytes: every record an
+    index lists is a message of that channel inside its chunk, none overlap, and the bytes
+    between them hold no message (only Schema or Channel records, registered)."""
+    data, starts, offs, cids, chunk_of = _indexed(batch)
+    arr = np.frombuffer(data, dtype=np.uint8)
+    stops = starts + np.array([len(d) for d in batch.datas], np.int64)
+    rec = _record_windows(arr, offs) if offs.size else np.zeros(0, RECORD)
     length = rec["length"].astype(np.int64)
     ends = offs + 9 + length
     if (rec["op"] != _MESSAGE).any() or (rec["channel"] != cids).any() or (length < 22).any() \
-            or ends[-1] > arr.size or (ends[:-1] > offs[1:]).any():
+            or (ends > stops[chunk_of]).any() or (ends[:-1] > offs[1:]).any():
         raise _NotClean("message indexes disagree with the chunk")
-    starts, stops = np.concatenate(([0], ends)), np.concatenate((offs, [arr.size]))
-    for a, b in zip(*(x[starts < stops].tolist() for x in (starts, stops))):  # bytes no index covers
+    for a, b in _gaps(starts, stops, offs, ends, chunk_of):
         records, error = _walk(data, a, b)
         if error or _messages_from_walk(scan, data, records):
             raise _NotClean("messages the indexes do not list")
-    block = MessageBlock(buffer=arr, channel_id=rec["channel"].astype(np.int64), log_time_ns=rec["log_time"].astype(np.int64),
-                         payload_start=offs + RECORD.itemsize, payload_length=length - 22,
-                         origin=f"Chunk #{number} at byte {chunk.position}", position=chunk.position)
-    return block, has_crc
+    (n0, c0), (n1, c1) = batch.chunks[0], batch.chunks[-1]
+    origin = f"Chunk #{n0} at byte {c0.position}" + (f" to Chunk #{n1} at byte {c1.position}" if n1 != n0 else "")
+    return MessageBlock(buffer=arr, channel_id=rec["channel"].astype(np.int64), log_time_ns=rec["log_time"].astype(np.int64),
+                        payload_start=offs + RECORD.itemsize, payload_length=length - 22, origin=origin, position=c0.position)
 
 
-def _decode_chunks(scan: _Scan, layout: _Layout, f: BinaryIO, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], int, int]:
+def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], int, int]:
     """Decode the chunks in batches: (decode's results, messages, chunks without a CRC)."""
-    results, queued, messages, unchecked = [], [], 0, 0
+    results, batch, messages, unchecked = [], _Batch(), 0, 0
 
     def release() -> None:
-        block = _merge(queued)
-        queued.clear()
+        nonlocal batch, messages
+        block = _located(scan, batch)
+        batch = _Batch()
+        if not block.channel_id.size:
+            return
         if not _known(scan, block):
             raise _NotClean("a channel without its Channel or Schema record")
+        messages += block.channel_id.size
         results.append(decode(block, dict(scan.schemas), dict(scan.channels)))
 
     for number, chunk in enumerate(layout.chunks, 1):
-        f.seek(chunk.position + 9)
-        block, has_crc = _indexed_block(scan, chunk, f.read(chunk.length), number)
-        messages += block.channel_id.size
+        data, has_crc = _inflate(chunk.body)
         unchecked += not has_crc
-        queued.append(block)
-        if sum(b.buffer.size for b in queued) >= BATCH_BYTES:
+        batch.datas.append(data)
+        batch.chunks.append((number, chunk))
+        batch.size += len(data)
+        if batch.size >= BATCH_BYTES:
             release()
-    if queued:
+    if batch.chunks:
         release()
     return results, messages, unchecked
 
@@ -207,11 +262,14 @@ def scan_clean(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> 
     the same results for every file this function reads.
     """
     scan = _Scan(path=str(path))
+    with open(path, "rb") as f:
+        if os.fstat(f.fileno()).st_size == 0:
+            return None
+        mapped = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)  # closed once unused
     try:
-        with open(path, "rb") as f:
-            layout = _layout(scan, f, os.fstat(f.fileno()).st_size)
-            _check_summary(layout)
-            results, messages, unchecked = _decode_chunks(scan, layout, f, decode)
+        layout = _layout(scan, memoryview(mapped))
+        _check_summary(layout)
+        results, messages, unchecked = _decode_chunks(scan, layout, decode)
     except (_NotClean, _Damaged, McapError, struct.error, UnicodeDecodeError, ValueError, EOFError):
         return None
     if messages == 0 or (layout.statistics_count >= 0 and layout.statistics_count != messages):

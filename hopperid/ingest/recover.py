@@ -485,7 +485,8 @@ def _indexes_at(f: Any, offsets: dict[int, int]) -> list[tuple[int, np.ndarray]]
         if len(header) < 9 or header[0] != _INDEX:
             continue
         try:
-            out.append(_parse_index(f.read(struct.unpack_from("<Q", header, 1)[0])))
+            length = min(struct.unpack_from("<Q", header, 1)[0], os.fstat(f.fileno()).st_size)  # a damaged length
+            out.append(_parse_index(f.read(length)))
         except (_Damaged, struct.error, ValueError):
             continue
     return out
@@ -502,7 +503,7 @@ def _resync(scan: _Scan, f: Any, summary: _Summary, decode: Callable[..., Any]) 
         scan.damaged = True
         origin = f"Chunk #{n} at byte {ci.chunk_start_offset} (found from the summary's chunk index)"
         f.seek(ci.chunk_start_offset + 9)
-        body = f.read(max(ci.chunk_length - 9, 0))
+        body = f.read(max(min(ci.chunk_length, os.fstat(f.fileno()).st_size) - 9, 0))  # a damaged length
         indexes = _indexes_at(f, ci.message_index_offsets)
         block = _chunk(scan, body, origin, indexes, off) if len(body) >= 40 else None
         if block is not None:

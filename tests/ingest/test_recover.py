@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
@@ -116,6 +116,8 @@ def test_flipped_byte_in_chunk_data_loses_that_chunk_only(tmp_path, which, where
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(pos=st.integers(8, 10**9), value=st.integers(0, 255))
+@example(pos=74907, value=128)  # a summary chunk index's length: read bounded by the file
+@example(pos=74905, value=1)
 def test_any_corrupted_byte_never_crashes_nor_invents_messages(tmp_path, pos, value):
     data, chunks = _small()
     damaged = bytearray(data)
