@@ -1,7 +1,7 @@
 """End-to-end command benchmark on two 1 kHz ROS 2 logs (sweep + hammer, 60 s, 420,000
 messages each): ``hopperid identify``, ``hopperid update`` and ``hopperid run``.
 
-    python benchmarks/bench_commands.py [--runs 3] [--skip-run]
+    python benchmarks/bench_commands.py [--runs 3] [--skip-run] [--skip-update]
 
 Simulates the logs with ``hopperid simulate`` (1 kHz, 60 s, seeds 1 and 2) into a temporary
 folder, then times each command as a subprocess (start-up included), best of ``--runs``:
@@ -70,7 +70,7 @@ def simulate(folder: Path) -> list[Path]:
     return logs
 
 
-def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool) -> None:
+def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool, with_update: bool = True) -> None:
     base = {**os.environ, "PYTHONPATH": str(ROOT)}
     names = [str(p) for p in logs]
     commands = {
@@ -79,6 +79,8 @@ def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool) -> Non
         "update (8 parameters)": hopperid("update", *names, "--setup", str(SETUP), "--free", FREE,
                                           "--out", str(tmp / "updated.toml")),
     }
+    if not with_update:
+        commands.pop("update (8 parameters)")
     rows = []
     for name, argv in commands.items():
         cold, warm = [], []
@@ -155,6 +157,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--skip-run", action="store_true", help="leave out hopperid run (plots and review: issues 14, 18)")
+    parser.add_argument("--skip-update", action="store_true", help="leave out hopperid update")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (a shared machine: compare the ratios)")
     tmp = Path(tempfile.mkdtemp())
@@ -162,7 +165,7 @@ def main() -> None:
     print(f"logs: {', '.join(f'{p.name} {p.stat().st_size / 1e6:.1f} MB' for p in logs)}")
     lsfd_solve(args.runs)
     in_process(logs, args.runs)
-    command_times(logs, tmp, args.runs, not args.skip_run)
+    command_times(logs, tmp, args.runs, not args.skip_run, not args.skip_update)
 
 
 if __name__ == "__main__":
