@@ -77,14 +77,23 @@ class _Problem:
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         self._evaluate(x)
         n = self.poles.size
-        s = 1j * self.omega[None, :]
-        a2 = 1.0 / (s - self.poles[:, None]) ** 2  # (k, f)
-        b2 = 1.0 / (s - np.conj(self.poles)[:, None]) ** 2
+        s = 1j * self.omega[:, None]
+        a2 = 1.0 / (s - self.poles[None, :]) ** 2  # (f, k)
+        b2 = 1.0 / (s - np.conj(self.poles)[None, :]) ** 2
         R = self.c[..., 0:2 * n:2] + 1j * self.c[..., 1:2 * n:2]  # (o, i, k)
-        Ra, Rb = R[..., None] * a2, np.conj(R)[..., None] * b2  # (o, i, k, f)
-        d = np.stack([Ra + Rb, 1j * (Ra - Rb)], axis=3)  # (o, i, k, 2, f)
-        d = self.w[..., None] * np.swapaxes(d.reshape(R.shape[0], R.shape[1], 2 * n, -1), 2, 3)
-        V = self.proj.residual(d, self.proj.coefficients(d))  # (o, i, f, 2k), projected
+        Ra, Rb = R[:, :, None, :] * a2, np.conj(R)[:, :, None, :] * b2  # (o, i, f, k)
+        w = self.w[..., None]
+        d = np.empty(Ra.shape[:3] + (2 * n,), dtype=complex)  # weighted d model / d (Re, Im) of each pole
+        d[..., 0::2], d[..., 1::2] = w * (Ra + Rb), w * (1j * (Ra - Rb))
+        # its projection onto the design: basis^H (w^2 d) from two products of the squared
+        # weights with the lines' basis x pole-derivative outer products (not per channel)
+        B, w2 = self.proj.basis, (self.w ** 2).reshape(-1, self.omega.size)
+        P = (w2 @ (B.conj()[:, :, None] * a2[:, None, :]).reshape(self.omega.size, -1)).reshape(*R.shape[:2], B.shape[1], n)
+        Q = (w2 @ (B.conj()[:, :, None] * b2[:, None, :]).reshape(self.omega.size, -1)).reshape(*R.shape[:2], B.shape[1], n)
+        Rp, Rq = R[:, :, None, :] * P, np.conj(R)[:, :, None, :] * Q  # (o, i, p, k)
+        At = np.empty(P.shape[:3] + (2 * n,))
+        At[..., 0::2], At[..., 1::2] = (Rp + Rq).real, (1j * (Rp - Rq)).real
+        V = d - w * (B @ (self.proj.G_inv @ At))  # (o, i, f, 2k), projected
         return -np.concatenate([V.real, V.imag], axis=2).reshape(-1, 2 * n)
 
 
