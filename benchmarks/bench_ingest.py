@@ -1,7 +1,7 @@
 """Ingest benchmark: hopperid's MCAP reader against mcap_ros2's generic reader and
 rerun's Rust MCAP loader.
 
-    python benchmarks/bench_ingest.py [--samples 60000] [--runs 3]
+    python benchmarks/bench_ingest.py [--samples 60000] [--runs 3] [--writers]
 
 Writes 6 Imu + 1 WrenchStamped topics at 1 kHz (60 s: 420,000 messages) with
 ``mcap_ros2.writer``, then, in this one process, times ``hopperid.ingest.read_log`` (best
@@ -12,6 +12,8 @@ peak memory of ``read_log`` (tracemalloc, and the RSS of a fresh process) agains
 size of the decoded arrays. End to end (subprocesses, start-up included, interleaved):
 ``hopperid ingest FILE`` against rerun's own loader ``rerun mcap convert FILE -o x.rrd``.
 Then the decoded-log cache (``read_log_cached``): its first read (read + store) and a hit.
+With ``--writers``, the same messages written by mcap's own ``Writer`` (zstd or lz4 or no
+compression, 64 KiB to 1 MiB chunks, time or topic order) are read too.
 """
 
 from __future__ import annotations
@@ -65,13 +67,16 @@ def _baseline(path: Path) -> tuple[float, dict[str, np.ndarray]]:
     return time.perf_counter() - t, {k: np.array(v).T for k, v in out.items()}
 
 
-def _times(n: int, path: Path) -> tuple[list[float], object]:
-    times, rec = [], None
+def _times(n: int, path: Path) -> tuple[list[float], object, float]:
+    """Wall times of ``n`` reads, the Recording, and the least CPU time of a read [s]
+    (what the read costs when the machine is not shared)."""
+    times, rec, cpu = [], None, float("inf")
     for _ in range(n):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         rec = read_log(path)
         times.append(time.perf_counter() - t)
-    return times, rec
+        cpu = min(cpu, time.process_time() - c)
+    return times, rec, cpu
 
 
 def _rerun_times(n: int, path: Path, messages: int) -> list[float]:
@@ -110,6 +115,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=60_000, help="samples per topic (60,000: 60 s at 1 kHz)")
     parser.add_argument("--runs", type=int, default=3, help="timed runs of each reader (best taken)")
+    parser.add_argument("--writers", action="store_true", help="also read the messages as written by mcap's own "
+                        "writer with other chunk sizes, compressions and message orders")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (a shared machine: compare the ratios)")
     tmp = Path(tempfile.mkdtemp())
@@ -120,7 +127,7 @@ def main() -> None:
     n = truth.messages
     print(f"file: {n} messages, {path.stat().st_size / 1e6:.1f} MB; written by mcap_ros2.writer in {t_write_generic:.1f} s")
 
-    times, rec = _times(args.runs, path)
+    times, rec, cpu = _times(args.runs, path)
     t_ours = min(times)
     t_rr = min(_rerun_times(args.runs, path, n))
     (t_base, base), (t_base2, _) = _baseline(path), _baseline(path)
@@ -128,7 +135,7 @@ def main() -> None:
     for s in rec.streams:
         assert np.array_equal(s.values, base[s.topic]) and np.array_equal(s.values, truth.values[s.topic]), s.topic
     print(f"hopperid read_log:             {t_ours:7.3f} s  {n / t_ours / 1e6:6.3f} M messages/s "
-          f"(best of 3; first {times[0]:.3f} s)")
+          f"(best of 3; first {times[0]:.3f} s); CPU {cpu:.3f} s = {n / cpu / 1e6:.2f} M messages/s")
     print(f"rerun rr.chunk.McapReader:     {t_rr:7.3f} s  {n / t_rr / 1e6:6.3f} M messages/s (best of {args.runs}); "
           f"hopperid is {t_rr / t_ours:.2f}x rerun's speed (goal > 1; >= 1 M msg/s, <= 0.4 s)")
     print(f"mcap_ros2 read_ros2_messages:  {t_base:7.3f} s  {n / t_base / 1e6:6.3f} M messages/s (best of 2)")
@@ -166,6 +173,55 @@ def main() -> None:
     print(f"decoded-log cache: first read + store {t_store:.3f} s; hit (content hash + .npz) {t_hit:.3f} s = "
           f"{t_ours / t_hit:.1f}x faster than decoding")
     print(f"hopperid write_log (ROS 2 MCAP): {t_own:.2f} s, {t_write_generic / t_own:.1f}x faster than mcap_ros2.writer; read back identical")
+    if args.writers:
+        other_writers(rec, tmp, args.runs)
+
+
+#: Other writers' settings (mcap's own ``Writer``): chunk size, compression, message order.
+WRITERS = {
+    "zstd, 1 MiB chunks, time order": ({}, True),
+    "zstd, 64 KiB chunks": ({"chunk_size": 65536}, True),
+    "lz4, 768 KiB chunks (rosbag2's size)": ({"compression": "lz4", "chunk_size": 786432}, True),
+    "no compression, 1 MiB chunks": ({"compression": "none"}, True),
+    "zstd, 1 MiB chunks, topic after topic": ({}, False),
+}
+
+
+def _write_with_mcap(rec, path: Path, options: dict, time_ordered: bool) -> None:
+    from mcap.writer import CompressionType, Writer
+
+    from hopperid.ingest.ros2 import encode_cdr
+    from hopperid.ingest.writers import ROS2MSG
+
+    opts = dict(options)
+    if "compression" in opts:
+        opts["compression"] = {"lz4": CompressionType.LZ4, "none": CompressionType.NONE}[opts["compression"]]
+    with open(path, "wb") as f:
+        w = Writer(f, **opts)
+        w.start("ros2", "bench_ingest")
+        events = []
+        for s in rec.streams:
+            cid = w.register_channel(s.topic, "cdr", w.register_schema(s.message_type, "ros2msg", ROS2MSG[s.message_type].encode()))
+            rows = encode_cdr(s.message_type, s.stamp_ns, s.channels, s.values, s.topic.rsplit("/", 1)[-1])
+            events += [(t, cid, row) for t, row in zip(s.stamp_ns.tolist(), rows)]
+        if time_ordered:
+            events.sort(key=lambda e: (e[0], e[1]))
+        for t, cid, row in events:
+            w.add_message(cid, log_time=t, data=row.tobytes(), publish_time=t)
+        w.finish()
+
+
+def other_writers(rec, tmp: Path, runs: int) -> None:
+    """read_log on the same messages written by mcap's own writer with other settings."""
+    print("same messages, mcap's own writer (read_log, best of {}):".format(runs))
+    for name, (options, ordered) in WRITERS.items():
+        path = tmp / "writer.mcap"
+        _write_with_mcap(rec, path, options, ordered)
+        times, back, cpu = _times(runs, path)
+        n = back.reads[0].messages_read
+        assert all(np.array_equal(a.values, b.values) for a, b in zip(rec.streams, back.streams))
+        print(f"  {name:<40} {min(times):6.3f} s {n / min(times) / 1e6:6.2f} M msg/s (CPU {cpu:.3f} s, "
+              f"{n / cpu / 1e6:.2f} M msg/s), {path.stat().st_size / 1e6:.0f} MB")
 
 
 if __name__ == "__main__":
