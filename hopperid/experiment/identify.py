@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import types
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -20,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
+from hopperid.experiment.forked import map_forked
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup
@@ -450,7 +450,7 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
     options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
     if workers > 1 and len(logs) > 1:
         ctx = _context(setup, model)
-        tests = _tests_in_processes([str(p) for p in logs], ctx, options, workers)
+        tests = map_forked(lambda k: _identified(read_log_cached(logs[k]), ctx, options), len(logs), workers)
         return _combined(tests, ctx, gate, options)
     return identify_recordings([read_log_cached(log) for log in logs], setup, model,
                                method=method, band_hz=band_hz, orders=orders,
@@ -534,54 +534,6 @@ def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,
     notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
     return Identification(tuple(tests), tuple(paired), not_observed, tuple(unresolved),
                           ctx.model_modes, mac_matrix, o.method, o.band_hz, notes)
-
-
-#: What a forked worker identifies: (logs, context, options), set only while the pool runs.
-_FORKED: tuple[list[str], _Context, _Options] | None = None
-_REISSUED: dict = {}  # warning registry of the re-issued warnings (shown once, as here)
-
-
-def _mapping_proxy(items: dict) -> types.MappingProxyType:
-    return types.MappingProxyType(items)
-
-
-def _test_of_log(k: int) -> tuple[TestIdentification, list[tuple[str, type, str, int]]]:
-    """Log ``k`` of :data:`_FORKED` identified, and the warnings it raised (recorded)."""
-    from multiprocessing.reduction import ForkingPickler
-
-    assert _FORKED is not None
-    # read-only settings mappings (e.g. FrfEstimate.settings) go back as plain copies
-    ForkingPickler.register(types.MappingProxyType, lambda m: (_mapping_proxy, (dict(m),)))
-    logs, ctx, options = _FORKED
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        test = _identified(read_log_cached(logs[k]), ctx, options)
-    return test, [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
-
-
-def _tests_in_processes(logs: list[str], ctx: _Context, options: _Options,
-                        workers: int) -> list[TestIdentification]:
-    """Every log's test, the first here and the others in forked processes at once."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    global _FORKED
-    _FORKED = (logs, ctx, options)
-    try:
-        with ProcessPoolExecutor(min(workers, len(logs)) - 1,
-                                 mp_context=multiprocessing.get_context("fork")) as pool:
-            futures = [pool.submit(_test_of_log, k) for k in range(1, len(logs))]
-            try:
-                results = [_test_of_log(0)] + [f.result() for f in futures]
-            except BaseException:
-                pool.shutdown(wait=True, cancel_futures=True)
-                raise
-    finally:
-        _FORKED = None
-    for _, caught in results:
-        for message, category, filename, lineno in caught:
-            warnings.warn_explicit(message, category, filename, lineno, registry=_REISSUED)
-    return [test for test, _ in results]
 
 
 def identification_document(result: Identification) -> dict:
