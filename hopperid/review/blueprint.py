@@ -13,12 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 import rerun.blueprint as rrb
 
-from hopperid.review.frfs import magnitude_plot, output_order, pair_bounds
+from hopperid.review.frfs import grid_bounds, magnitude_plot, output_order, pair_bounds, shown_outputs
 from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import TIME, grid_path, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
@@ -57,14 +57,17 @@ def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False) ->
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per test, in it one view per output (largest response first) and input."""
+    """One tab per test: the largest responses, a plot each in a grid, then every pair small."""
     tests = []
     for frf in inputs.frfs:
         x, y = pair_bounds(frf)
         views = [rrb.Spatial2DView(origin=pair_path(frf.outputs[o], i), name=f"{frf.outputs[o]} / {i}",
                                    visual_bounds=_bounds(x, y), background=(255, 255, 255))
-                 for o in output_order(frf) for i in frf.inputs]
-        tests.append(rrb.Tabs(*views, name=", ".join(frf.inputs)))
+                 for o in shown_outputs(frf) for i in frf.inputs]
+        every = rrb.Spatial2DView(origin=grid_path(frf.inputs), name=f"every channel / {', '.join(frf.inputs)}",
+                                  visual_bounds=_bounds(*grid_bounds(frf)), background=(255, 255, 255))
+        tests.append(rrb.Tabs(rrb.Grid(*views, name="largest responses", grid_columns=2), every,
+                              name=", ".join(frf.inputs)))
     return rrb.Tabs(*tests, name="FRFs (dB over Hz)", active_tab=min(inner, max(len(tests) - 1, 0)))
 
 
@@ -101,15 +104,32 @@ def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str
     return text + f", largest motion drawn {1000 * shapes.peak_m:.0f} mm"
 
 
+def mac_rig_views(inputs: ReviewInputs) -> list[rrb.View]:
+    """The MAC drawn as cells and the rig at rest (the Modes tab's last sub-tab)."""
+    views: list[rrb.View] = []
+    if inputs.modal is not None:
+        views.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
+                                       contents=["$origin/**", "- $origin/matrix"],
+                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
+    if inputs.geometry is not None:
+        views.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
+    return views
+
+
 def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per mode: the shape sets side by side, the same fixed camera."""
-    count = max(s.frequency_hz.size for s in inputs.shapes)
-    tabs = []
+    """One tab per mode: the shape sets side by side, the same fixed camera; then the MAC and
+    the rig at rest."""
+    count = max((s.frequency_hz.size for s in inputs.shapes), default=0)
+    tabs: list[rrb.Container] = []
     for k in range(count):
         views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry, ghost=True)
                  for s in inputs.shapes if k < s.frequency_hz.size]
         tabs.append(rrb.Horizontal(*views, name=f"mode {k + 1}"))
-    return rrb.Tabs(*tabs, name="Modes (press play)", active_tab=min(inner, count - 1))
+    extra = mac_rig_views(inputs)
+    if extra:
+        tabs.append(rrb.Horizontal(*extra, name="MAC, rig at rest"))
+    name = "Modes (press play)" if count else "MAC, rig at rest"
+    return rrb.Tabs(*tabs, name=name, active_tab=min(inner, len(tabs) - 1))
 
 
 def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
@@ -131,20 +151,14 @@ def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
 
 
 def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
-    """Modal table and notes; the MAC and the rig at rest."""
-    left: list[rrb.View] = []
+    """The modal table with the MAC values, and the notes: text only, so that the tab the
+    viewer opens on is drawn without compiling any 2D or 3D renderer (seconds in a
+    software-rendered browser)."""
+    views: list[rrb.View] = []
     if inputs.modal is not None:
-        left.append(rrb.TextDocumentView(origin="modal/table", name="modal table"))
-    left.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
-    right: list[rrb.View] = []
-    if inputs.modal is not None:
-        right.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
-                                       contents=["$origin/**", "- $origin/matrix"],
-                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
-    if inputs.geometry is not None:
-        right.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
-    columns = [rrb.Vertical(*left, row_shares=[3, 2][: len(left)])] + ([rrb.Vertical(*right)] if right else [])
-    return rrb.Horizontal(*columns, name="Overview")
+        views.append(rrb.TextDocumentView(origin="modal/table", name="modal table and MAC"))
+    views.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
+    return rrb.Horizontal(*views, name="Overview")
 
 
 def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Blueprint:
@@ -156,7 +170,7 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
     if inputs.stabilization is not None:
         tabs.append(plot_view("stabilization", "Stabilization (order vs frequency [Hz])",
                               stabilization_plot(inputs.stabilization)))
-    if inputs.shapes:
+    if inputs.shapes or mac_rig_views(inputs):
         tabs.append(modes_tab(inputs, inner))
     if inputs.update is not None:
         tabs.append(update_tab(inputs, inner))
@@ -172,7 +186,8 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
 def tab_names(inputs: ReviewInputs) -> list[str]:
     """Names of the top tabs, in order (for tests and screenshots)."""
     names = ["Overview"] + (["FRFs"] if inputs.frfs else []) + (["Stabilization"] if inputs.stabilization else [])
-    names += (["Modes"] if inputs.shapes else []) + (["Update"] if inputs.update else [])
+    names += (["Modes"] if inputs.shapes or inputs.modal or inputs.geometry else [])
+    names += ["Update"] if inputs.update else []
     return names + (["Signals"] if inputs.streams else [])
 
 

@@ -4,6 +4,12 @@ and updated-model curves in distinct colours and widths, coherence beneath.
 Drawn as static 2D plots (:mod:`hopperid.review.plot2d`): readable whatever timeline is
 active. A model curve of a channel the model does not excite (below ``NO_RESPONSE_DB``
 under the test's largest response) is not drawn; the legend says so.
+
+Per test, the ``SHOWN`` outputs with the largest measured response get a plot of their own
+(``frf/<output>/<input>``); every pair is also drawn, small, in one grid scene
+(``frf_grid/<inputs>``: a row per sensor, a column per axis, in the test's output order).
+Few entities and views keep the recording quick to open: the viewer's load time grows with
+the number of chunks and views, not with the points of a curve.
 """
 
 from __future__ import annotations
@@ -12,7 +18,7 @@ import numpy as np
 import rerun as rr
 
 from hopperid.review.inputs import FrfReview
-from hopperid.review.paths import FRF_CURVES, pair_path
+from hopperid.review.paths import FRF_CURVES, grid_path, pair_path
 from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
 from hopperid.review.plot2d import curves as draw_curves
 
@@ -22,6 +28,11 @@ WIDTHS = {"measured": 1.2, "model_initial": 1.5, "model_updated": 3.0}
 LABELS = {"measured": "measured", "model_initial": "initial model", "model_updated": "updated model"}
 NO_RESPONSE_DB = 120.0
 RANGE_DB = 80.0
+#: Outputs per test with a plot of their own (largest measured response first).
+SHOWN = 4
+#: Columns of the small-multiples grid (x, y, z of one sensor per row).
+GRID_COLUMNS = 3
+GRID_WIDTH, GRID_HEIGHT = 160.0, 45.0
 
 
 def magnitude_db(h: np.ndarray) -> np.ndarray:
@@ -66,23 +77,73 @@ def coherence_plot(frf: FrfReview, magnitude: Plot) -> Plot:
                 origin=(0.0, magnitude.height * 0.3 + 22.0))
 
 
-def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> None:
-    """Magnitude (every curve) and coherence of output ``o`` per input ``i``: one view,
-    three entities (:func:`hopperid.review.plot2d.log_plot`)."""
+def draw_pair(frf: FrfReview, o: int, i: int, plot: Plot, frame: Lines, labels: Labels, data: Lines,
+              title: str, coherence: bool = True) -> None:
+    """Add the pair's magnitude curves (measured on top), legend and coherence to ``plot``."""
     f = frf.frequency_hz
-    plot, frame, labels, data = magnitude_plot(frf, o, i), Lines(), Labels(), Lines()
-    axes(plot, frame, labels, f"{frf.outputs[o]} / {frf.inputs[i]}")
+    axes(plot, frame, labels, title)
     present = curves(frf)
     drawn = {name: name == "measured" or bool(responding(frf, h)[o, i]) for name, h in present.items()}
     for name in sorted(present, key=lambda n: n == "measured"):   # the measured curve on top
         if drawn[name]:
             draw_curves(plot, data, [(f, magnitude_db(present[name][o, i]))], COLOURS[name], WIDTHS[name])
-    names = [LABELS[n] + ("" if drawn[n] else ": no modelled response") for n in present]
-    legend(plot, frame, labels, names, [COLOURS[n] for n in curves(frf)])
-    coh = coherence_plot(frf, plot)
-    axes(coh, frame, labels)
-    draw_curves(coh, data, [(f, frf.coherence[o, i])], COLOURS["coherence"], 1.0)
+    if coherence:
+        names = [LABELS[n] + ("" if drawn[n] else ": no modelled response") for n in present]
+        legend(plot, frame, labels, names, [COLOURS[n] for n in curves(frf)])
+        coh = coherence_plot(frf, plot)
+        axes(coh, frame, labels)
+        draw_curves(coh, data, [(f, frf.coherence[o, i])], COLOURS["coherence"], 1.0)
+    elif not all(drawn.values()):
+        labels.add(plot.scene([plot.x_range[0]], [plot.y_range[1]]) + (0.02 * plot.width, 0.08 * plot.height),
+                   ["no modelled response"], COLOURS["model_updated"])
+
+
+def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> None:
+    """Magnitude (every curve) and coherence of output ``o`` per input ``i``: one view,
+    two entities (:func:`hopperid.review.plot2d.log_plot`)."""
+    frame, labels, data = Lines(), Labels(), Lines()
+    draw_pair(frf, o, i, magnitude_plot(frf, o, i), frame, labels, data, f"{frf.outputs[o]} / {frf.inputs[i]}")
     log_plot(rec, pair_path(frf.outputs[o], frf.inputs[i]), frame, labels, data)
+
+
+def grid_plot(frf: FrfReview, o: int, i: int, cell: int) -> Plot:
+    """The magnitude plot of pair ``(o, i)`` in grid cell ``cell`` (row-major, ``GRID_COLUMNS`` wide)."""
+    row, col = divmod(cell, GRID_COLUMNS)
+    full = magnitude_plot(frf, o, i)
+    return Plot(full.x_range, full.y_range, "", "", width=GRID_WIDTH, height=GRID_HEIGHT,
+                origin=(col * 1.35 * GRID_WIDTH, row * 1.7 * GRID_HEIGHT))
+
+
+def grid_cells(frf: FrfReview) -> list[tuple[int, int]]:
+    """``(output, input)`` of every grid cell, in the test's output order, inputs innermost."""
+    return [(o, i) for o in range(len(frf.outputs)) for i in range(len(frf.inputs))]
+
+
+def log_frf_grid(rec: rr.RecordingStream, frf: FrfReview) -> None:
+    """Every pair of the test as a small plot (magnitude only) in one scene, two entities."""
+    frame, labels, data = Lines(), Labels(), Lines()
+    for cell, (o, i) in enumerate(grid_cells(frf)):
+        draw_pair(frf, o, i, grid_plot(frf, o, i, cell), frame, labels, data,
+                  f"{frf.outputs[o]} / {frf.inputs[i]}", coherence=False)
+    top = grid_plot(frf, 0, 0, 0)
+    for k, name in enumerate(curves(frf)):   # one row above the grid
+        x, y = top.origin[0] + k * 0.9 * GRID_WIDTH, top.origin[1] - 1.75 * GRID_HEIGHT
+        frame.add([np.array([[x, y], [x + 0.12 * GRID_WIDTH, y]])], COLOURS[name], 2.5)
+        labels.add(np.array([x + 0.14 * GRID_WIDTH, y - 0.05 * GRID_HEIGHT]), [LABELS[name]], COLOURS[name])
+    log_plot(rec, grid_path(frf.inputs), frame, labels, data)
+
+
+def grid_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of the grid view (every cell, its ticks and title, the legend above)."""
+    cells = grid_cells(frf)
+    first, last = grid_plot(frf, *cells[0], 0).bounds(), grid_plot(frf, *cells[-1], len(cells) - 1).bounds()
+    right = grid_plot(frf, 0, 0, GRID_COLUMNS - 1).bounds()
+    return (first[0][0], right[0][1]), (first[1][0] - 1.0 * GRID_HEIGHT, last[1][1])
+
+
+def shown_outputs(frf: FrfReview) -> list[int]:
+    """The outputs with a plot of their own: the ``SHOWN`` largest measured responses."""
+    return output_order(frf)[:SHOWN]
 
 
 def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -94,7 +155,8 @@ def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float
 
 
 def log_frfs(rec: rr.RecordingStream, frf: FrfReview) -> None:
-    """Every (output, input) pair."""
-    for o in range(len(frf.outputs)):
+    """The largest responses' plots, then the grid of every pair."""
+    for o in shown_outputs(frf):
         for i in range(len(frf.inputs)):
             log_frf_pair(rec, frf, o, i)
+    log_frf_grid(rec, frf)

@@ -4,7 +4,9 @@ The stabilization diagram is a static 2D plot (:mod:`hopperid.review.plot2d`): f
 [Hz] across, model order up, stable poles green over unstable grey ones, the selected
 modes as faint red lines labelled in staggered rows, and the sum of the FRF magnitudes
 behind (its own dB scale, right). The MAC is an image, one cell per mode pair, with its
-value written in every cell, mode numbers on both axes and a colour scale.
+value written in every cell, mode numbers on both axes and a colour scale (in the Modes
+tab); the Overview shows the MAC as a table under the modal table, text only, so that the
+first tab draws without any 2D or 3D view.
 """
 
 from __future__ import annotations
@@ -98,6 +100,17 @@ def modal_table(modal: ModalReview) -> str:
     return "\n".join(rows)
 
 
+def mac_table(mac: np.ndarray) -> str:
+    """Markdown table of the MAC, identified modes down, model modes across; 0.9 and above bold."""
+    n_id, n_model = mac.shape
+    rows = ["## MAC (identified x initial model)", "",
+            "| identified \\ model | " + " | ".join(str(m + 1) for m in range(n_model)) + " |",
+            "|---" * (n_model + 1) + "|"]
+    rows += [f"| {r + 1} | " + " | ".join(f"**{v:.2f}**" if v >= 0.9 else f"{v:.2f}" for v in mac[r]) + " |"
+             for r in range(n_id)]
+    return "\n".join(rows)
+
+
 def mac_colours(mac: np.ndarray) -> np.ndarray:
     """White (0) to dark blue (1), RGB uint8 per cell."""
     white, blue = np.array([255.0, 255.0, 255.0]), np.array([20.0, 60.0, 160.0])
@@ -135,7 +148,7 @@ def mac_bounds(modal: ModalReview) -> tuple[tuple[float, float], tuple[float, fl
 
 def log_modal(rec: rr.RecordingStream, modal: ModalReview) -> None:
     """The modal table (markdown) and the MAC matrix."""
-    rr.log("modal/table", rr.TextDocument(modal_table(modal), media_type="text/markdown"), static=True,
-           recording=rec)
+    rr.log("modal/table", rr.TextDocument(modal_table(modal) + "\n\n" + mac_table(modal.mac), media_type="text/markdown"),
+           static=True, recording=rec)
     rr.log("modal/mac/matrix", rr.Tensor(modal.mac, dim_names=("identified", "model")), static=True, recording=rec)
     log_mac(rec, modal)

@@ -53,6 +53,11 @@ def pair_path(output: str, input_: str) -> str:
     return f"frf/{slug(output)}/{slug(input_)}"
 
 
+def grid_path(inputs: tuple[str, ...] | list[str]) -> str:
+    """Entity of one test's grid of every FRF pair (named by the test's excitations)."""
+    return f"frf_grid/{slug('_'.join(inputs))}"
+
+
 def mode_path(k: int, label: str) -> str:
     """Entity of mode ``k`` (0-based) drawn with the ``label`` ("model"/"measured") shapes."""
     return f"modes/mode_{k + 1}/{slug(label)}"

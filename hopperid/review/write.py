@@ -18,14 +18,15 @@ from hopperid.review.update import log_update
 APPLICATION_ID = "hopperid_review"
 
 GUIDE = f"""### Reading this recording
-- **Overview**: the modal table (numbers rounded to their uncertainty), the MAC with its
-  values, the rig at rest as the model file and the setup draw it.
-- **FRFs**: magnitude [dB] over frequency [Hz] per channel, largest response first:
-  measured (blue), initial model (grey), updated model (orange); coherence beneath.
+- **Overview**: the modal table (numbers rounded to their uncertainty) and the MAC values.
+- **FRFs**: per test, the largest responses: magnitude [dB] over frequency [Hz], measured
+  (blue), initial model (grey), updated model (orange), coherence beneath; then every
+  channel as a small plot (scroll to zoom).
 - **Stabilization**: stable poles green, unstable grey, selected modes red; the sum of the
   FRF magnitudes behind.
 - **Modes**: each mode over one cycle (press play; timeline `{MODE_PHASE}`, or the first
-  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed.
+  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed. Last: the MAC
+  drawn as cells and the rig at rest as the model file and the setup draw it.
 - **Update**: cost (log) and parameters over the iterations, the table, the model FRF of
   every iteration (grey to orange) over the measured one.
 - **Signals**: timeline `{TIME}` (s since the log's first sample), min/max envelopes;

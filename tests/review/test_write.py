@@ -10,9 +10,10 @@ import rerun as rr
 
 from hopperid.errors import SignalError
 from hopperid.review import FrfReview, ReviewInputs, StreamTrace, load_inputs, save_inputs, write_review
-from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, responding
+from hopperid.review.frfs import (COLOURS, SHOWN, grid_cells, grid_plot, magnitude_db, magnitude_plot,
+                                  responding, shown_outputs)
 from hopperid.review.modal import SELECTED, stabilization_plot
-from hopperid.review.paths import FRF_CURVES, channel_path, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import FRF_CURVES, channel_path, grid_path, mode_path, pair_path, slug, stream_path
 from hopperid.review.plot2d import envelope_index
 from hopperid.review.signals import BUCKETS, dynamic_offset
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
@@ -99,25 +100,56 @@ def rgba(colour: tuple[int, ...]) -> int:
     return (r << 24) | (g << 16) | (b << 8) | 0xFF
 
 
-def test_one_frf_line_plot_per_channel_and_excitation_with_every_curve(written):
+def inside(points: np.ndarray, plot) -> bool:
+    """Whether scene ``points`` lie in ``plot``'s box."""
+    (x0, y0), (w, h) = plot.origin, (plot.width, plot.height)
+    return bool(np.all((points[:, 0] >= x0 - 1e-9) & (points[:, 0] <= x0 + w + 1e-9)
+                       & (points[:, 1] <= y0 + 1e-9) & (points[:, 1] >= y0 - h - 1e-9)))
+
+
+def assert_curves(frf, o: int, drawn: list, plot) -> None:
+    """Every curve of output ``o`` in ``plot`` is its dB over Hz (none where the model has no
+    response, nothing below the axis)."""
+    for name, h in zip(FRF_CURVES, (frf.measured, frf.model_initial, frf.model_updated)):
+        found = [p for p, c in drawn if c == rgba(COLOURS[name]) and inside(p, plot)]
+        if name != "measured" and not responding(frf, h)[o, 0]:
+            assert not found      # no model curve where the model has no response
+            continue
+        f, db = plot.data(np.vstack(found))
+        want = magnitude_db(h[o, 0])
+        np.testing.assert_allclose(db, np.minimum(np.interp(f, frf.frequency_hz, want), plot.y_range[1]),
+                                   atol=1e-3)   # dB over Hz; nothing drawn below the axis
+        shown = frf.frequency_hz[want >= plot.y_range[0]]
+        tol = 1e-5 * np.ptp(frf.frequency_hz)      # scene points are float32
+        assert f.min() == pytest.approx(shown.min(), abs=tol) and f.max() == pytest.approx(shown.max(), abs=tol)
+
+
+def test_largest_responses_have_a_line_plot_each_with_every_curve(written):
     inputs, ents = written
     frf = inputs.frfs[0]
     pairs = {k.split("/")[1] + "/" + k.split("/")[2] for k in ents if k.startswith("frf/")}
-    assert len(pairs) == len(frf.outputs) * len(frf.inputs)
-    for o, out in enumerate(frf.outputs):
-        plot = magnitude_plot(frf, o, 0)
-        drawn = curves_of(ents, pair_path(out, frf.inputs[0]))
-        for name, h in zip(FRF_CURVES, (frf.measured, frf.model_initial, frf.model_updated)):
-            found = [p for p, c in drawn if c == rgba(COLOURS[name])]
-            if name != "measured" and not responding(frf, h)[o, 0]:
-                assert not found      # no model curve where the model has no response
-                continue
-            f, db = plot.data(np.vstack(found))
-            want = magnitude_db(h[o, 0])
-            np.testing.assert_allclose(db, np.minimum(np.interp(f, frf.frequency_hz, want), plot.y_range[1]),
-                                       atol=1e-3)   # dB over Hz; nothing drawn below the axis
-            shown = frf.frequency_hz[want >= plot.y_range[0]]
-            assert f.min() == pytest.approx(shown.min()) and f.max() == pytest.approx(shown.max())
+    peaks = magnitude_db(frf.measured).max(axis=(1, 2))
+    largest = np.argsort(-peaks)[:SHOWN]
+    assert pairs == {f"{frf.outputs[o]}/{frf.inputs[0]}" for o in largest}
+    assert shown_outputs(frf) == list(largest) and SHOWN < len(frf.outputs)
+    for o in largest:
+        assert_curves(frf, o, curves_of(ents, pair_path(frf.outputs[o], frf.inputs[0])), magnitude_plot(frf, o, 0))
+
+
+def test_grid_draws_every_pair_with_every_curve(written):
+    inputs, ents = written
+    frf = inputs.frfs[0]
+    drawn = curves_of(ents, grid_path(frf.inputs))
+    titles = column(ents[f"{grid_path(frf.inputs)}/frame"], "Points2D:labels")[0]
+    for cell, (o, i) in enumerate(grid_cells(frf)):
+        assert f"{frf.outputs[o]} / {frf.inputs[i]}" in titles
+        assert_curves(frf, o, drawn, grid_plot(frf, o, i, cell))
+    boxes = [grid_plot(frf, o, i, c) for c, (o, i) in enumerate(grid_cells(frf))]
+    for a in range(len(boxes)):      # cells apart
+        for b in range(a):
+            apart_x = abs(boxes[a].origin[0] - boxes[b].origin[0]) >= 1.2 * boxes[a].width
+            apart_y = abs(boxes[a].origin[1] - boxes[b].origin[1]) >= 1.5 * boxes[a].height
+            assert apart_x or apart_y
 
 
 def test_frf_of_an_unexcited_channel_has_no_model_curve():
@@ -176,7 +208,11 @@ def test_modal_table_and_mac(written):
     inputs, ents = written
     np.testing.assert_allclose(tensor(column(ents["modal/mac/matrix"], "Tensor:data")[0]), inputs.modal.mac)
     text = column(ents["modal/table"], "TextDocument:text")[0][0]
-    assert text.count("\n| ") == inputs.modal.frequency_hz.size + 1
+    modes, mac = text.split("## MAC")
+    assert modes.count("\n| ") == inputs.modal.frequency_hz.size + 1
+    rows = [r.split(" | ")[1:] for r in mac.splitlines() if r.startswith("| ") and r[2].isdigit()]
+    shown = np.array([[float(v.strip(" |*")) for v in r] for r in rows])   # the Overview's MAC, text only
+    np.testing.assert_allclose(shown, inputs.modal.mac, atol=0.005)
     # rounded to its std's first significant digit, as in every other output
     assert f"| 1 | {inputs.modal.frequency_hz[0]:.2f} | 0.01 |" in text
     labels = column(ents["modal/mac/labels"], "Points2D:labels")[0]
