@@ -18,7 +18,7 @@ from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, grid_path, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import TIME, grid_path, mode_root, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
@@ -43,16 +43,16 @@ def plot_view(origin: str, name: str, plot: Plot) -> rrb.Spatial2DView:
     return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=_bounds(*plot.bounds()), background=(255, 255, 255))
 
 
-def eye(geometry: Geometry) -> rrb.EyeControls3D:
-    """The fixed camera of every rig view."""
-    position, target = camera(geometry)
+def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
+    """The fixed camera of a rig view (``slots`` rigs side by side)."""
+    position, target = camera(geometry, slots)
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target, eye_up=(0, 0, 1))
 
 
-def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False) -> rrb.Spatial3DView:
-    """A 3D view of the rig with the fixed camera (and the undeformed ghost)."""
+def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False, slots: int = 1) -> rrb.Spatial3DView:
+    """A 3D view of the rig with the fixed camera (and the undeformed ghosts)."""
     contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
-    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry),
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots),
                              background=(250, 250, 250))
 
 
@@ -72,13 +72,14 @@ def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 
 
 def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per stream: a time plot per quantity and the gap log."""
+    """One tab per stream: one time plot (every quantity) and the gap log."""
     tabs = []
     full = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                                                  end=rrb.TimeRangeBoundary.infinite()))
     for trace in inputs.streams:
-        plots = [rrb.TimeSeriesView(origin=g, name=f"{trace.topic}: {g.rsplit('/', 1)[1]} vs time [s]", axis_x=full,
-                                    plot_legend=rrb.Corner2D.RightTop) for g in quantity_groups(trace)]
+        quantities = ", ".join(g.rsplit("/", 1)[1] for g in quantity_groups(trace))
+        plots = [rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic), name=f"{trace.topic}: {quantities} vs time [s]",
+                                    axis_x=full, plot_legend=rrb.Corner2D.RightTop)]
         if trace.gap_index.size:
             plots.append(rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps"))
         tabs.append(rrb.Vertical(*plots, name=f"{trace.log}: {trace.topic}"))
@@ -117,14 +118,15 @@ def mac_rig_views(inputs: ReviewInputs) -> list[rrb.View]:
 
 
 def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per mode: the shape sets side by side, the same fixed camera; then the MAC and
-    the rig at rest."""
+    """One tab per mode, one view: the shape sets side by side (one view per mode: the viewer's
+    load time grows with views times entities), the same fixed camera; then the MAC and the
+    rig at rest."""
     count = max((s.frequency_hz.size for s in inputs.shapes), default=0)
     tabs: list[rrb.Container] = []
+    sides = " and ".join(("initial model" if s.label == "model" else s.label) for s in inputs.shapes)
     for k in range(count):
-        views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry, ghost=True)
-                 for s in inputs.shapes if k < s.frequency_hz.size]
-        tabs.append(rrb.Horizontal(*views, name=f"mode {k + 1}"))
+        tabs.append(rig_view(mode_root(k), f"mode {k + 1}: {sides}, side by side", inputs.geometry,
+                             ghost=True, slots=len(inputs.shapes)))
     extra = mac_rig_views(inputs)
     if extra:
         tabs.append(rrb.Horizontal(*extra, name="MAC, rig at rest"))

@@ -58,6 +58,11 @@ def grid_path(inputs: tuple[str, ...] | list[str]) -> str:
     return f"frf_grid/{slug('_'.join(inputs))}"
 
 
+def mode_root(k: int) -> str:
+    """Entity of mode ``k`` (0-based): every shape set of it, side by side in one view."""
+    return f"modes/mode_{k + 1}"
+
+
 def mode_path(k: int, label: str) -> str:
     """Entity of mode ``k`` (0-based) drawn with the ``label`` ("model"/"measured") shapes."""
-    return f"modes/mode_{k + 1}/{slug(label)}"
+    return f"{mode_root(k)}/{slug(label)}"

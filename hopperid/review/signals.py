@@ -8,7 +8,10 @@ viewer's aggregation is min/max too: it never averages vibration away.
 
 A channel whose mean dominates its variation (an accelerometer axis reading gravity) is
 plotted as its dynamic part, ``value - mean``; the series name states the mean removed.
-Axis colours are x red, y green, z blue in every plot (as the 3D sensor axes).
+Axis colours are x red, y green, z blue in every plot (as the 3D sensor axes). A stream is
+one plot (one view: the viewer's load time grows with views times entities); when it holds
+several quantities (acceleration and angular velocity), the series are named by quantity
+and the second quantity's colours are darker.
 """
 
 from __future__ import annotations
@@ -42,13 +45,17 @@ def dynamic_offset(values: np.ndarray) -> float:
     return mean if abs(mean) > finite.std() else 0.0
 
 
-def channel_colour(channel: str, c: int) -> tuple[int, int, int]:
-    """x red, y green, z blue; other channels distinct fixed colours."""
-    return AXIS_COLOURS.get(split_channel(channel)[1], OTHER_COLOURS[c % len(OTHER_COLOURS)])
+def channel_colour(channel: str, c: int, group: int = 0) -> tuple[int, int, int]:
+    """x red, y green, z blue; other channels distinct fixed colours; darker for the
+    stream's second and later quantity ``group``."""
+    colour = AXIS_COLOURS.get(split_channel(channel)[1], OTHER_COLOURS[c % len(OTHER_COLOURS)])
+    return colour if group == 0 else tuple(int(v * 0.55) for v in colour)
 
 
 def series_name(trace: StreamTrace, c: int, offset: float) -> str:
-    leaf = split_channel(trace.channels[c])[1]
+    """``x [m/s²]``, ``x - 9.81 [m/s²] (mean)``; prefixed by the quantity when the stream has several."""
+    group, leaf = split_channel(trace.channels[c])
+    leaf = f"{group} {leaf}" if len(_groups(trace)) > 1 and group != leaf else leaf
     unit = f" [{trace.units[c]}]" if trace.units[c] else ""
     return f"{leaf} - {format_value(offset)}{unit} (mean)" if offset else f"{leaf}{unit}"
 
@@ -58,14 +65,14 @@ def group_path(trace: StreamTrace, members: list[int]) -> str:
     return channel_path(trace.log, trace.topic, trace.channels[members[0]]).rsplit("/", 1)[0]
 
 
-def log_group(rec: rr.RecordingStream, trace: StreamTrace, members: list[int]) -> None:
+def log_group(rec: rr.RecordingStream, trace: StreamTrace, members: list[int], group: int = 0) -> None:
     """The channels of one quantity as the series of one entity (min/max aggregated): the
     samples kept are the union of every member's envelope, so each keeps its extremes."""
     path = group_path(trace, members)
     values = trace.values[members]
     offsets = np.array([dynamic_offset(v) for v in values])
     rr.log(path, rr.SeriesLines(names=[series_name(trace, c, o) for c, o in zip(members, offsets)],
-                                colors=[channel_colour(trace.channels[c], c) for c in members],
+                                colors=[channel_colour(trace.channels[c], c, group) for c in members],
                                 aggregation_policy=rr.components.AggregationPolicy.MinMax), static=True, recording=rec)
     keep = np.unique(np.concatenate([envelope_index(v, BUCKETS) for v in values]))
     rr.send_columns(path, indexes=[time_index(trace.time_s[keep])],
@@ -109,8 +116,8 @@ def log_gaps(rec: rr.RecordingStream, trace: StreamTrace) -> None:
 
 def log_stream(rec: rr.RecordingStream, trace: StreamTrace) -> None:
     """Every channel of one stream (a plot per quantity), its gaps and its clipped samples."""
-    for members in _groups(trace).values():
-        log_group(rec, trace, members)
+    for g, members in enumerate(_groups(trace).values()):
+        log_group(rec, trace, members, g)
     log_gaps(rec, trace)
 
 

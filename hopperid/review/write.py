@@ -6,7 +6,7 @@ from pathlib import Path
 
 import rerun as rr
 
-from hopperid.review.blueprint import Start, review_blueprint
+from hopperid.review.blueprint import Start, mode_title, review_blueprint
 from hopperid.review.frfs import log_frfs
 from hopperid.review.geometry import log_rest, log_shapes
 from hopperid.review.inputs import ReviewInputs
@@ -55,7 +55,7 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.modal is not None:
         log_modal(rec, inputs.modal)
     if inputs.geometry is not None:
-        log_rest(rec, inputs.geometry)
+        log_rest(rec, inputs.geometry, slots=max(len(inputs.shapes), 1))
     rec.flush()
     for frf in inputs.frfs:
         log_frfs(rec, frf)
@@ -64,8 +64,9 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
     rec.flush()
-    for shapes in inputs.shapes:
-        log_shapes(rec, inputs.geometry, shapes)
+    for slot, shapes in enumerate(inputs.shapes):
+        titles = tuple(mode_title(shapes, k, inputs.modal) for k in range(shapes.frequency_hz.size))
+        log_shapes(rec, inputs.geometry, shapes, slot, titles)
     rec.flush()
     for trace in inputs.streams:
         log_stream(rec, trace)
