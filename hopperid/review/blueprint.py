@@ -78,8 +78,8 @@ def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
                                                  end=rrb.TimeRangeBoundary.infinite()))
     for trace in inputs.streams:
         quantities = ", ".join(g.rsplit("/", 1)[1] for g in quantity_groups(trace))
-        plots = [rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic), name=f"{trace.topic}: {quantities} vs time [s]",
-                                    axis_x=full, plot_legend=rrb.Corner2D.RightTop)]
+        plots = [rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic), axis_x=full,
+                                    name=f"{trace.topic}: {quantities} vs time [s]", plot_legend=rrb.Corner2D.RightTop)]
         if trace.gap_index.size:
             plots.append(rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps"))
         tabs.append(rrb.Vertical(*plots, name=f"{trace.log}: {trace.topic}"))
@@ -123,10 +123,8 @@ def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
     rig at rest."""
     count = max((s.frequency_hz.size for s in inputs.shapes), default=0)
     tabs: list[rrb.Container] = []
-    sides = " and ".join(("initial model" if s.label == "model" else s.label) for s in inputs.shapes)
-    for k in range(count):
-        tabs.append(rig_view(mode_root(k), f"mode {k + 1}: {sides}, side by side", inputs.geometry,
-                             ghost=True, slots=len(inputs.shapes)))
+    for k in range(count):   # the sets' titles are in the scene, above each rig
+        tabs.append(rig_view(mode_root(k), f"mode {k + 1}", inputs.geometry, ghost=True, slots=len(inputs.shapes)))
     extra = mac_rig_views(inputs)
     if extra:
         tabs.append(rrb.Horizontal(*extra, name="MAC, rig at rest"))

@@ -228,4 +228,5 @@ def camera(geometry: Geometry, slots: int = 1) -> tuple[np.ndarray, np.ndarray]:
     last = slot_offset(geometry, slots - 1)
     centre, radius = centre + last / 2, radius + float(np.linalg.norm(last)) / 2
     direction = np.array([0.55, -1.0, 0.55])
-    return centre + direction / np.linalg.norm(direction) * radius * 2.8, centre   # room for half-width views
+    distance = 2.8 if slots == 1 else 1.9   # one rig: room for half-width views; several: a full-width view
+    return centre + direction / np.linalg.norm(direction) * radius * distance, centre

@@ -148,7 +148,7 @@ def mac_bounds(modal: ModalReview) -> tuple[tuple[float, float], tuple[float, fl
 
 def log_modal(rec: rr.RecordingStream, modal: ModalReview) -> None:
     """The modal table (markdown) and the MAC matrix."""
-    rr.log("modal/table", rr.TextDocument(modal_table(modal) + "\n\n" + mac_table(modal.mac), media_type="text/markdown"),
-           static=True, recording=rec)
+    text = modal_table(modal) + "\n\n" + mac_table(modal.mac)
+    rr.log("modal/table", rr.TextDocument(text, media_type="text/markdown"), static=True, recording=rec)
     rr.log("modal/mac/matrix", rr.Tensor(modal.mac, dim_names=("identified", "model")), static=True, recording=rec)
     log_mac(rec, modal)

@@ -67,19 +67,33 @@ def shoot(inputs, shots: Path, name: str, until, start: Start | None = None, **k
     return png
 
 
-def test_overview_shows_the_modal_table_and_the_mac_values(inputs, shots):
+def welcome(image: np.ndarray) -> bool:
+    """rerun's welcome page (shown until the recording is): its blue "Welcome" source button."""
+    box = image[66:84, 8:191]
+    return int(((box[..., 2] > 180) & (box[..., 0] < 90)).sum()) > 1000
+
+
+def test_overview_shows_the_modal_table_and_the_mac_values_as_text(inputs, shots):
     def drawn(image):
-        return mac_cells(image).sum() > 3000 and near(image, (20, 20, 20), 40)[: image.shape[0] // 2].sum() > 2000
+        left = image[100: image.shape[0] * 3 // 4, : image.shape[1] // 2]
+        return image.mean() > 150 and not welcome(image) and np.all(left < 80, axis=-1).sum() > 4000
 
     image = rgb(shoot(inputs, shots, "Overview", drawn))
-    cells = mac_cells(image)
-    assert cells.sum() > 3000, "the MAC is not drawn"
-    rows, cols = np.nonzero(cells)
-    box = image[rows.min():rows.max(), cols.min():cols.max()]
-    text = np.all(box < 80, axis=-1).sum()      # black value labels inside the cells' box
-    assert text > 25 * inputs.modal.mac.size, f"MAC values missing: {text} text pixels"
-    left = image[:, : image.shape[1] // 2]
-    assert np.all(left[: left.shape[0] // 2] < 80, axis=-1).sum() > 2000, "modal table empty"
+    assert drawn(image), "modal table and MAC values not drawn"
+    assert mac_cells(image).sum() < 100, "the Overview draws no 2D view (it opens without compiling renderers)"
+
+
+def test_modes_tab_ends_with_the_mac_cells_and_values(inputs, shots):
+    start = Start(tab=tab_names(inputs).index("Modes"), inner=inputs.shapes[0].frequency_hz.size)
+
+    def values(image) -> int:   # black value labels inside the cells' box
+        rows, cols = np.nonzero(mac_cells(image))
+        return int(np.all(image[rows.min():rows.max(), cols.min():cols.max()] < 80, axis=-1).sum()) if rows.size else 0
+
+    want = 25 * inputs.modal.mac.size
+    image = rgb(shoot(inputs, shots, "Modes-mac", lambda im: mac_cells(im).sum() > 3000 and values(im) > want, start))
+    assert mac_cells(image).sum() > 3000, "the MAC is not drawn"
+    assert values(image) > want, f"MAC values missing: {values(image)} text pixels"
 
 
 def test_frf_tab_draws_measured_and_model_lines(inputs, shots):
