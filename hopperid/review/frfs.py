@@ -94,7 +94,8 @@ def draw_pair(frf: FrfReview, o: int, i: int, plot: Plot, frame: Lines, labels: 
         axes(coh, frame, labels)
         draw_curves(coh, data, [(f, frf.coherence[o, i])], COLOURS["coherence"], 1.0)
     elif not all(drawn.values()):
-        labels.add(plot.scene([plot.x_range[0]], [plot.y_range[1]]) + (0.02 * plot.width, 0.08 * plot.height),
+        x0, x1 = plot.x_range   # inside the box, clear of the tick labels
+        labels.add(plot.scene([x0 + 0.3 * (x1 - x0)], [plot.y_range[1]]) + (0.0, 0.05 * plot.height),
                    ["no modelled response"], COLOURS["model_updated"])
 
 
