@@ -95,10 +95,11 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
     path = write_review(result.review_inputs, tmp_path / "review.rrd")
     ents = read_entities(path)
     doc = result.document
-    # one FRF per channel and excitation, for every test
-    pairs = {"/".join(k.split("/")[1:3]) for k in ents if k.startswith("frf/")}
-    expected = sum(len(f["channels"]) * len(f["inputs"]) for f in doc["frfs"])
-    assert len(pairs) == expected
+    # one FRF plot per channel and excitation, for every test (in its grid of small plots)
+    titles = [t for k in ents if k.startswith("frf_grid/") and k.endswith("/frame")
+              for t in column(ents[k], "Points2D:labels")[0] if " / " in t]
+    expected = {f"{c} / {i}" for f in doc["frfs"] for c in f["channels"] for i in f["inputs"]}
+    assert set(titles) == expected and len(titles) == sum(len(f["channels"]) * len(f["inputs"]) for f in doc["frfs"])
     # one animation per mode (model and measured)
     model_modes = {k.split("/")[1] for k in ents if k.startswith("modes/") and "/model" in k}
     assert len(model_modes) == len(doc["model_modes"]["before"])
