@@ -13,12 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 import rerun.blueprint as rrb
 
-from hopperid.review.frfs import magnitude_plot, output_order, pair_bounds
+from hopperid.review.frfs import grid_bounds, magnitude_plot, output_order, pair_bounds, shown_outputs
 from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import TIME, grid_path, mode_root, pair_path, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
 from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
@@ -43,39 +43,43 @@ def plot_view(origin: str, name: str, plot: Plot) -> rrb.Spatial2DView:
     return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=_bounds(*plot.bounds()), background=(255, 255, 255))
 
 
-def eye(geometry: Geometry) -> rrb.EyeControls3D:
-    """The fixed camera of every rig view."""
-    position, target = camera(geometry)
+def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
+    """The fixed camera of a rig view (``slots`` rigs side by side)."""
+    position, target = camera(geometry, slots)
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target, eye_up=(0, 0, 1))
 
 
-def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False) -> rrb.Spatial3DView:
-    """A 3D view of the rig with the fixed camera (and the undeformed ghost)."""
+def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False, slots: int = 1) -> rrb.Spatial3DView:
+    """A 3D view of the rig with the fixed camera (and the undeformed ghosts)."""
     contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
-    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry),
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots),
                              background=(250, 250, 250))
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per test, in it one view per output (largest response first) and input."""
+    """One tab per test: the largest responses, a plot each in a grid, then every pair small."""
     tests = []
     for frf in inputs.frfs:
         x, y = pair_bounds(frf)
         views = [rrb.Spatial2DView(origin=pair_path(frf.outputs[o], i), name=f"{frf.outputs[o]} / {i}",
                                    visual_bounds=_bounds(x, y), background=(255, 255, 255))
-                 for o in output_order(frf) for i in frf.inputs]
-        tests.append(rrb.Tabs(*views, name=", ".join(frf.inputs)))
+                 for o in shown_outputs(frf) for i in frf.inputs]
+        every = rrb.Spatial2DView(origin=grid_path(frf.inputs), name=f"every channel / {', '.join(frf.inputs)}",
+                                  visual_bounds=_bounds(*grid_bounds(frf)), background=(255, 255, 255))
+        tests.append(rrb.Tabs(rrb.Grid(*views, name="largest responses", grid_columns=2), every,
+                              name=", ".join(frf.inputs)))
     return rrb.Tabs(*tests, name="FRFs (dB over Hz)", active_tab=min(inner, max(len(tests) - 1, 0)))
 
 
 def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per stream: a time plot per quantity and the gap log."""
+    """One tab per stream: one time plot (every quantity) and the gap log."""
     tabs = []
     full = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                                                  end=rrb.TimeRangeBoundary.infinite()))
     for trace in inputs.streams:
-        plots = [rrb.TimeSeriesView(origin=g, name=f"{trace.topic}: {g.rsplit('/', 1)[1]} vs time [s]", axis_x=full,
-                                    plot_legend=rrb.Corner2D.RightTop) for g in quantity_groups(trace)]
+        quantities = ", ".join(g.rsplit("/", 1)[1] for g in quantity_groups(trace))
+        plots = [rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic), axis_x=full,
+                                    name=f"{trace.topic}: {quantities} vs time [s]", plot_legend=rrb.Corner2D.RightTop)]
         if trace.gap_index.size:
             plots.append(rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps"))
         tabs.append(rrb.Vertical(*plots, name=f"{trace.log}: {trace.topic}"))
@@ -101,15 +105,31 @@ def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str
     return text + f", largest motion drawn {1000 * shapes.peak_m:.0f} mm"
 
 
+def mac_rig_views(inputs: ReviewInputs) -> list[rrb.View]:
+    """The MAC drawn as cells and the rig at rest (the Modes tab's last sub-tab)."""
+    views: list[rrb.View] = []
+    if inputs.modal is not None:
+        views.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
+                                       contents=["$origin/**", "- $origin/matrix"],
+                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
+    if inputs.geometry is not None:
+        views.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
+    return views
+
+
 def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per mode: the shape sets side by side, the same fixed camera."""
-    count = max(s.frequency_hz.size for s in inputs.shapes)
-    tabs = []
-    for k in range(count):
-        views = [rig_view(mode_path(k, s.label), mode_title(s, k, inputs.modal), inputs.geometry, ghost=True)
-                 for s in inputs.shapes if k < s.frequency_hz.size]
-        tabs.append(rrb.Horizontal(*views, name=f"mode {k + 1}"))
-    return rrb.Tabs(*tabs, name="Modes (press play)", active_tab=min(inner, count - 1))
+    """One tab per mode, one view: the shape sets side by side (one view per mode: the viewer's
+    load time grows with views times entities), the same fixed camera; then the MAC and the
+    rig at rest."""
+    count = max((s.frequency_hz.size for s in inputs.shapes), default=0)
+    tabs: list[rrb.Container] = []
+    for k in range(count):   # the sets' titles are in the scene, above each rig
+        tabs.append(rig_view(mode_root(k), f"mode {k + 1}", inputs.geometry, ghost=True, slots=len(inputs.shapes)))
+    extra = mac_rig_views(inputs)
+    if extra:
+        tabs.append(rrb.Horizontal(*extra, name="MAC, rig at rest"))
+    name = "Modes (press play)" if count else "MAC, rig at rest"
+    return rrb.Tabs(*tabs, name=name, active_tab=min(inner, len(tabs) - 1))
 
 
 def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
@@ -131,20 +151,14 @@ def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
 
 
 def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
-    """Modal table and notes; the MAC and the rig at rest."""
-    left: list[rrb.View] = []
+    """The modal table with the MAC values, and the notes: text only, so that the tab the
+    viewer opens on is drawn without compiling any 2D or 3D renderer (seconds in a
+    software-rendered browser)."""
+    views: list[rrb.View] = []
     if inputs.modal is not None:
-        left.append(rrb.TextDocumentView(origin="modal/table", name="modal table"))
-    left.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
-    right: list[rrb.View] = []
-    if inputs.modal is not None:
-        right.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
-                                       contents=["$origin/**", "- $origin/matrix"],
-                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
-    if inputs.geometry is not None:
-        right.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
-    columns = [rrb.Vertical(*left, row_shares=[3, 2][: len(left)])] + ([rrb.Vertical(*right)] if right else [])
-    return rrb.Horizontal(*columns, name="Overview")
+        views.append(rrb.TextDocumentView(origin="modal/table", name="modal table and MAC"))
+    views.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
+    return rrb.Horizontal(*views, name="Overview")
 
 
 def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Blueprint:
@@ -156,7 +170,7 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
     if inputs.stabilization is not None:
         tabs.append(plot_view("stabilization", "Stabilization (order vs frequency [Hz])",
                               stabilization_plot(inputs.stabilization)))
-    if inputs.shapes:
+    if inputs.shapes or mac_rig_views(inputs):
         tabs.append(modes_tab(inputs, inner))
     if inputs.update is not None:
         tabs.append(update_tab(inputs, inner))
@@ -172,7 +186,8 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
 def tab_names(inputs: ReviewInputs) -> list[str]:
     """Names of the top tabs, in order (for tests and screenshots)."""
     names = ["Overview"] + (["FRFs"] if inputs.frfs else []) + (["Stabilization"] if inputs.stabilization else [])
-    names += (["Modes"] if inputs.shapes else []) + (["Update"] if inputs.update else [])
+    names += (["Modes"] if inputs.shapes or inputs.modal or inputs.geometry else [])
+    names += ["Update"] if inputs.update else []
     return names + (["Signals"] if inputs.streams else [])
 
 

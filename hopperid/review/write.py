@@ -6,7 +6,7 @@ from pathlib import Path
 
 import rerun as rr
 
-from hopperid.review.blueprint import Start, review_blueprint
+from hopperid.review.blueprint import Start, mode_title, review_blueprint
 from hopperid.review.frfs import log_frfs
 from hopperid.review.geometry import log_rest, log_shapes
 from hopperid.review.inputs import ReviewInputs
@@ -18,14 +18,15 @@ from hopperid.review.update import log_update
 APPLICATION_ID = "hopperid_review"
 
 GUIDE = f"""### Reading this recording
-- **Overview**: the modal table (numbers rounded to their uncertainty), the MAC with its
-  values, the rig at rest as the model file and the setup draw it.
-- **FRFs**: magnitude [dB] over frequency [Hz] per channel, largest response first:
-  measured (blue), initial model (grey), updated model (orange); coherence beneath.
+- **Overview**: the modal table (numbers rounded to their uncertainty) and the MAC values.
+- **FRFs**: per test, the largest responses: magnitude [dB] over frequency [Hz], measured
+  (blue), initial model (grey), updated model (orange), coherence beneath; then every
+  channel as a small plot (scroll to zoom).
 - **Stabilization**: stable poles green, unstable grey, selected modes red; the sum of the
   FRF magnitudes behind.
 - **Modes**: each mode over one cycle (press play; timeline `{MODE_PHASE}`, or the first
-  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed.
+  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed. Last: the MAC
+  drawn as cells and the rig at rest as the model file and the setup draw it.
 - **Update**: cost (log) and parameters over the iterations, the table, the model FRF of
   every iteration (grey to orange) over the measured one.
 - **Signals**: timeline `{TIME}` (s since the log's first sample), min/max envelopes;
@@ -54,7 +55,7 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.modal is not None:
         log_modal(rec, inputs.modal)
     if inputs.geometry is not None:
-        log_rest(rec, inputs.geometry)
+        log_rest(rec, inputs.geometry, slots=max(len(inputs.shapes), 1))
     rec.flush()
     for frf in inputs.frfs:
         log_frfs(rec, frf)
@@ -63,8 +64,9 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
     rec.flush()
-    for shapes in inputs.shapes:
-        log_shapes(rec, inputs.geometry, shapes)
+    for slot, shapes in enumerate(inputs.shapes):
+        titles = tuple(mode_title(shapes, k, inputs.modal) for k in range(shapes.frequency_hz.size))
+        log_shapes(rec, inputs.geometry, shapes, slot, titles)
     rec.flush()
     for trace in inputs.streams:
         log_stream(rec, trace)
