@@ -111,16 +111,16 @@ def factor(lay: NuisanceLayout, test: int, omega: np.ndarray,
     return np.exp(a[None, :] - 1j * omega[:, None] * tau[None, :])
 
 
-def jacobian(lay: NuisanceLayout, test: int, omega: np.ndarray,
-             h: np.ndarray) -> np.ndarray:
-    """``dH/d(nuisance)[f, ch, in, k]`` of the (already scaled) prediction ``h[f, ch, in]``."""
-    n_f, n_ch, n_in = h.shape
-    out = np.zeros((n_f, n_ch, n_in, lay.size), complex)
-    rows = np.arange(n_ch)
-    out[:, rows, :, lay.channel_index[test]] = np.moveaxis(h, 1, 0)
-    tau_col = len(lay.channels) + lay.sensor_index[test]
-    out[:, rows, :, tau_col] = np.moveaxis(-1j * omega[:, None, None] * DELAY_UNIT_S * h, 1, 0)
-    return out
+def fill_jacobian(lay: NuisanceLayout, test: int, omega: np.ndarray, h: np.ndarray,
+                  out: np.ndarray) -> None:
+    """Write ``dH/d(nuisance)`` of the (already scaled and weighted) prediction
+    ``h[f, ch, in]`` into the zero-filled ``out[part, f, ch, in, k]`` (part 0 real, 1
+    imaginary): each channel has two non-zero columns, its gain and its sensor's delay."""
+    rows = np.arange(h.shape[1])
+    delay = -1j * DELAY_UNIT_S * omega[:, None, None] * h
+    for col, z in ((lay.channel_index[test], h),
+                   (len(lay.channels) + lay.sensor_index[test], delay)):
+        out[:, :, rows, :, col] = np.moveaxis(np.stack([z.real, z.imag]), 2, 0)
 
 
 def prior_rows(lay: NuisanceLayout, nuisance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

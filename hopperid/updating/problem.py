@@ -121,7 +121,8 @@ class LineArrays:
     H: np.ndarray                   # (n_f, n_ch, n_in)
     weight: np.ndarray              # (n_f, n_ch, n_in) = 1 / sigma, 0 where no information
     coherence: np.ndarray           # (n_f, n_ch, n_in) weight of the dB error in [0, 1]
-    S: np.ndarray                   # (n_f, n_ch, n) sensor map s^2 D + T
+    D: np.ndarray                   # (n_ch, n) sensor map S = s^2 D + T: displacement
+    T: np.ndarray                   # (n_ch, n) and tilt (gravity) parts
     Q: np.ndarray                   # (n, n_in)
     channel_names: tuple[str, ...] = ()
     sigma2: np.ndarray | None = None  # (n_f, n_ch, n_in) noise variance (before any floor)
@@ -229,12 +230,12 @@ def _arrays(test: FrfTest, band: tuple[float, float], weighting: str) -> LineArr
         coh = np.abs(h) ** 2 / (np.abs(h) ** 2 + 2.0 * np.where(weight > 0, sigma2, np.inf))
     omega = 2 * np.pi * f[keep]
     lap = float(test.decay_rad_s) + 1j * omega
-    sensor = ((lap ** 2)[:, None, None] * test.sensors.displacement[None]
-              + test.sensors.tilt[None])
     names = test.channel_names or tuple(f"channel {k}" for k in range(h.shape[0]))
     return LineArrays(test.name, f[keep], omega, lap, np.moveaxis(h, -1, 0),
-                      np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0), sensor,
-                      np.asarray(test.inputs, float), tuple(names), np.moveaxis(sigma2, -1, 0))
+                      np.moveaxis(weight, -1, 0), np.moveaxis(coh, -1, 0),
+                      np.asarray(test.sensors.displacement, float),
+                      np.asarray(test.sensors.tilt, float), np.asarray(test.inputs, float),
+                      tuple(names), np.moveaxis(sigma2, -1, 0))
 
 
 def build_problem(model: Model, tests: Sequence[FrfTest], free: Sequence,
@@ -324,72 +325,101 @@ def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
 
 
 def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Predicted FRFs ``H[f, ch, in]`` with ``G = S Z^-1`` and ``H_q = Z^-1 Q``."""
+    """Predicted FRFs ``H[f, ch, in] = S Z^-1 Q``, with ``Z^-1`` (one batched inverse over
+    every line, reused by the Jacobian) and ``H_q = Z^-1 Q``."""
     s = arrays.s[:, None, None]
-    z = lm.C[None] + s ** 2 * lm.M[None] + s * lm.B[None]
-    zinv = np.linalg.inv(z)
+    zinv = np.linalg.inv(lm.C[None] + s * (lm.B[None] + s * lm.M[None]))
     hq = zinv @ arrays.Q
-    g = arrays.S @ zinv
-    return g @ arrays.Q, g, hq
+    return _sensed(arrays, hq), zinv, hq
 
 
-def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, g: np.ndarray,
-                   hq: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``dH/dtheta[f, ch, in, k] = -p_k G dZ_k H_q``."""
+def _sensed(arrays: LineArrays, x: np.ndarray) -> np.ndarray:
+    """``S x = s^2 D x + T x`` at every line, ``x[f, n, k]`` -> ``[f, n_ch, k]`` (real
+    products on the real view of ``x``: D and T are real)."""
+    xr = np.ascontiguousarray(x).view(float)
+    return ((arrays.s ** 2)[:, None, None] * (arrays.D @ xr).view(complex)
+            + (arrays.T @ xr).view(complex))
+
+
+def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
+                   hq: np.ndarray, p: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    """``dH/dtheta[f, ch, in, k] = -p_k S Z^-1 dZ_k H_q`` times ``factor[f, ch, in]`` (the
+    weight and nuisance scale; ``dZ_k H_q`` of every line and parameter in three matrix
+    products)."""
     n_p, n = problem.dC.shape[:2]
     n_f, n_in = hq.shape[0], hq.shape[2]
-    s = arrays.s[:, None, None]
+    flat = np.moveaxis(hq, 1, 0).reshape(n, n_f * n_in)
 
-    def times(d: np.ndarray) -> np.ndarray:                    # (f, k n, in)
-        return np.matmul(d.reshape(n_p * n, n)[None], hq)
+    def times(d: np.ndarray) -> np.ndarray:                    # (k, n, f, in)
+        return (d.reshape(n_p * n, n) @ flat).reshape(n_p, n, n_f, n_in)
 
-    x = times(problem.dC) + s ** 2 * times(problem.dM) + s * times(problem.dB)
-    x = x.reshape(n_f, n_p, n, n_in).transpose(0, 2, 3, 1).reshape(n_f, n, n_in * n_p)
-    dh = -(g @ x).reshape(n_f, g.shape[1], n_in, n_p)
-    return dh * p
-
-
-def _stack(z: np.ndarray) -> np.ndarray:
-    return np.concatenate([z.real.reshape(-1, *z.shape[3:]), z.imag.reshape(-1, *z.shape[3:])])
+    s = arrays.s[None, None, :, None]
+    x = times(problem.dC) + s * (times(problem.dB) + s * times(problem.dM))
+    x = x.transpose(2, 1, 3, 0).reshape(n_f, n, n_in * n_p)
+    dh = _sensed(arrays, zinv @ x).reshape(n_f, arrays.D.shape[0], n_in, n_p)
+    return dh * (factor[..., None] * -p)
 
 
-def frf_residuals(problem: UpdateProblem, theta: np.ndarray,
-                  jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def _put(out: np.ndarray, z: np.ndarray) -> None:
+    """Real parts into ``out[0]``, imaginary parts into ``out[1]``."""
+    out[0] = z.real
+    out[1] = z.imag
+
+
+def n_frf_residuals(problem: UpdateProblem) -> int:
+    """Number of FRF residuals (real and imaginary parts of every line, channel, input)."""
+    return sum(2 * a.H.size for a in problem.tests)
+
+
+def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
+                  out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
     Parameters
     ----------
     problem : UpdateProblem
         The update's tests and free parameters.
-    theta : ndarray, shape (n_p,)
+    theta : ndarray, shape (n_p + n_nuisance,)
         ``ln p`` of the free parameters, then the nuisance terms.
     jacobian : bool
         Also return the Jacobian.
+    out : ndarray, shape (m, n_p + n_nuisance), optional
+        Zero-filled array the Jacobian is written into (and returned).
 
     Returns
     -------
     r : ndarray, shape (m,)
         ``(H_model - H_meas) / sigma``, real parts then imaginary parts, test by test.
-    J : ndarray, shape (m, n_p) or None
+    J : ndarray, shape (m, n_p + n_nuisance) or None
     """
+    theta = np.asarray(theta, float)
     lm = linear_model(problem, theta)
     n_p = len(problem.free)
-    p = np.exp(np.asarray(theta)[:n_p])
-    rs, js = [], []
+    p = np.exp(theta[:n_p])
+    m = n_frf_residuals(problem)
+    r = np.empty(m)
+    j = None
+    if jacobian:
+        j = np.zeros((m, n_p + problem.n_nuisance)) if out is None else out
+    at = 0
     for k, arrays in enumerate(problem.tests):
-        h, g, hq = predict(lm, arrays)
+        h, zinv, hq = predict(lm, arrays)
+        rows = slice(at, at + 2 * arrays.H.size)
+        at = rows.stop
         scale = (None if problem.nuisance is None else
-                 nz.factor(problem.nuisance, k, arrays.omega, np.asarray(theta)[n_p:])[..., None])
+                 nz.factor(problem.nuisance, k, arrays.omega, theta[n_p:])[..., None])
         if scale is not None:
             h = scale * h
-        rs.append(_stack((arrays.weight * (h - arrays.H))[..., None])[:, 0])
-        if jacobian:
-            dh = _test_jacobian(problem, arrays, g, hq, p)
-            if scale is not None:
-                dh = np.concatenate([scale[..., None] * dh,
-                                     nz.jacobian(problem.nuisance, k, arrays.omega, h)], axis=-1)
-            js.append(_stack(dh * arrays.weight[..., None]))
-    return np.concatenate(rs), (np.concatenate(js) if jacobian else None)
+        _put(r[rows].reshape(2, *h.shape), arrays.weight * (h - arrays.H))
+        if not jacobian:
+            continue
+        block = j[rows].reshape(2, *h.shape, j.shape[1])
+        factor = arrays.weight if scale is None else arrays.weight * scale
+        _put(block[..., :n_p], _test_jacobian(problem, arrays, zinv, hq, p, factor))
+        if scale is not None:
+            nz.fill_jacobian(problem.nuisance, k, arrays.omega, arrays.weight * h,
+                             block[..., n_p:])
+    return r, j
 
 
 def predicted(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
@@ -433,11 +463,16 @@ def residuals(problem: UpdateProblem, theta: np.ndarray,
     ----------
     problem : UpdateProblem
         The update's tests, priors and regularization.
-    theta : ndarray, shape (n_p,)
+    theta : ndarray, shape (n_p + n_nuisance,)
         ``ln p`` of the free parameters, then the nuisance terms.
     jacobian : bool
         Also return the Jacobian.
     """
-    r, j = frf_residuals(problem, theta, jacobian)
     rp, jp = prior_residuals(problem, theta)
-    return np.concatenate([r, rp]), (np.vstack([j, jp]) if jacobian else None)
+    m = n_frf_residuals(problem)
+    j = None
+    if jacobian:            # one array: the FRF rows written in place, then the priors'
+        j = np.zeros((m + len(rp), len(problem.free) + problem.n_nuisance))
+        j[m:] = jp
+    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m])
+    return np.concatenate([r, rp]), j

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -35,6 +37,21 @@ def test_jacobian_matches_central_differences(tests_small):
         fd = (residuals(problem, theta + step, False)[0]
               - residuals(problem, theta - step, False)[0]) / 2e-6
         assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), free[k]
+
+
+def test_jacobian_with_gains_and_delays_matches_central_differences(tests_small):
+    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+    named = [replace(t, channel_names=names) for t in tests_small]
+    problem = build_problem(nominal_model(), named, ["support.c_x", "rod.b"], tolerances=True)
+    theta = problem.theta0 + 0.05 * np.cos(np.arange(problem.theta0.size))
+    _, jac = residuals(problem, theta)
+    assert jac.shape[1] == 2 + 18 + 6
+    for k in range(jac.shape[1]):
+        step = np.zeros_like(theta)
+        step[k] = 1e-6
+        fd = (residuals(problem, theta + step, False)[0]
+              - residuals(problem, theta - step, False)[0]) / 2e-6
+        assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), k
 
 
 def test_prediction_is_the_model_sensor_frf(tests_small):
