@@ -23,11 +23,18 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from hopperid.errors import OutputError
-from hopperid.pipeline.cache import file_sha256
 
 #: Records which cache key the files in an output folder were written from, and their hashes.
 OUTPUTS_MARKER = ".outputs.json"
 STAGING_PREFIX = ".staging-"
+
+
+def _sha256(path: Path) -> str:
+    """:func:`hopperid.pipeline.cache.file_sha256`, imported when a file is hashed (the
+    cache module loads pandas, which ``hopperid update`` does not need)."""
+    from hopperid.pipeline.cache import file_sha256
+
+    return file_sha256(path)
 
 
 def read_marker(out_dir: Path) -> dict | None:
@@ -57,7 +64,7 @@ def up_to_date(out_dir: Path, key: str, plots: bool) -> dict[str, Path] | None:
     hashes = raw.get("sha256", {})
     for rel in raw.get("files", {}).values():
         path = out_dir / rel
-        if not path.is_file() or file_sha256(path) != hashes.get(rel):
+        if not path.is_file() or _sha256(path) != hashes.get(rel):
             return None
     return files
 
@@ -120,7 +127,7 @@ def _check_swap(out_dir: Path, names: set[str], raw: dict | None, inputs: set[Pa
         if rel not in known:
             raise OutputError(f"{path}: exists and hopperid did not write it; move it or "
                               "pass --force")
-        if file_sha256(path) not in known[rel]:
+        if _sha256(path) not in known[rel]:
             raise OutputError(f"{path}: changed since hopperid wrote it; move it or pass "
                               "--force")
 
@@ -151,7 +158,7 @@ def write_output_set(out_dir: Path, write: Callable[[Path], dict[str, Path]], ke
     try:
         staged = write(stage)
         rel = {name: str(p.relative_to(stage)) for name, p in staged.items()}
-        hashes = {r: file_sha256(stage / r) for r in rel.values()}
+        hashes = {r: _sha256(stage / r) for r in rel.values()}
         raw = read_marker(out_dir)
         old = _ours(raw)
         stale = set(old) - set(hashes)

@@ -28,8 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.optimize
-import scipy.stats
+import scipy.special
 
 from hopperid.updating.problem import UpdateProblem, predicted
 
@@ -183,7 +182,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         np.add.at(counts, block, used * arrays.H.shape[2])
         means = sums / np.maximum(counts, 1) * arrays.H.shape[2]
         level = np.median(means[counts > 0])
-        critical = scipy.stats.chi2.ppf(0.999, 2 * np.maximum(counts, 1)) / (2 * np.maximum(counts, 1))
+        critical = scipy.special.chdtri(2 * np.maximum(counts, 1), 0.001) / (2 * np.maximum(counts, 1))
         num, den = np.zeros((n_b, c.shape[1])), np.zeros((n_b, c.shape[1]))
         np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
         np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
@@ -310,12 +309,30 @@ def excluded_mask(problem: UpdateProblem, exclusions: Sequence[Exclusion]) -> li
     return masks
 
 
+def nnls2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Non-negative least squares ``min |a x - b|, x >= 0`` of two columns, exactly: the
+    best of the unconstrained solution (when non-negative), each column alone and zero (the
+    KKT points of a two-variable problem; what :func:`scipy.optimize.nnls` returns, without
+    importing scipy.optimize)."""
+    candidates = [np.zeros(2)]
+    for k in (0, 1):
+        norm = float(a[:, k] @ a[:, k])
+        if norm > 0:
+            x = np.zeros(2)
+            x[k] = max(float(a[:, k] @ b) / norm, 0.0)
+            candidates.append(x)
+    x = np.linalg.lstsq(a, b, rcond=None)[0]
+    if np.all(x >= 0):
+        candidates.append(x)
+    return min(candidates, key=lambda x: float(np.sum((a @ x - b) ** 2)))
+
+
 def _components(d2: np.ndarray, s2: np.ndarray, h2: np.ndarray) -> tuple[float, float]:
     """Weighted NNLS of ``d2 ~ kappa s2 + eps2 h2``; returns ``(kappa >= 1, eps2)``."""
     kappa, eps2 = 1.0, 0.0
     for _ in range(4):
         w = 1.0 / (kappa * s2 + eps2 * h2)
-        x, _ = scipy.optimize.nnls(np.column_stack([s2 * w, h2 * w]), d2 * w)
+        x = nnls2(np.column_stack([s2 * w, h2 * w]), d2 * w)
         kappa, eps2 = max(x[0], 1.0), x[1]
     return float(kappa), float(eps2)
 

@@ -126,3 +126,17 @@ def test_std_covers_the_truth_over_seeds():
     z = _z_scores(range(8), GRID)
     assert np.mean(z <= 2) >= 0.9, np.round(z, 2)
     assert np.median(z) >= 0.3, np.round(z, 2)
+
+
+def test_two_column_nnls_is_scipys():
+    import scipy.optimize
+
+    from hopperid.updating.reconcile import nnls2
+
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        a = rng.standard_normal((30, 2)) * rng.uniform(0.1, 10, 2)
+        if k % 7 == 0:
+            a[:, k % 2] = 0.0        # a column without information
+        b = a @ rng.normal(0, 1, 2) + 0.3 * rng.standard_normal(30)
+        np.testing.assert_allclose(nnls2(a, b), scipy.optimize.nnls(a, b)[0], atol=1e-10)
