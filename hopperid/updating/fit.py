@@ -17,6 +17,7 @@ from types import MappingProxyType
 import numpy as np
 
 from hopperid.updating.free import log_bounds
+from hopperid.updating.normal import all_normal_equations, normal_equations
 from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
 
 
@@ -58,8 +59,9 @@ class FitOutcome:
         descent step).
     message : str
     n_evaluations : int
-    frf_jacobian : ndarray, shape (m_frf, n_p)
-        Jacobian of the FRF residuals at ``theta``.
+    frf_jacobian : ndarray, shape (m_frf, n_p) or None
+        Jacobian of the FRF residuals at ``theta`` (None when the fit was asked not to
+        return it).
     prior_jacobian : ndarray, shape (m_prior, n_p)
     residual_variance : float
         ``s^2 = sum r_frf^2 / (m_frf - rank)``.
@@ -74,27 +76,30 @@ class FitOutcome:
     status: int
     message: str
     n_evaluations: int
-    frf_jacobian: np.ndarray
+    frf_jacobian: np.ndarray | None
     prior_jacobian: np.ndarray
     residual_variance: float
     n_residuals: int
 
 
 class _Cached:
-    """Residual and Jacobian computed together, the Jacobian kept for ``jac``."""
+    """Residuals (and, at accepted points, the normal equations) with the history."""
 
     def __init__(self, problem: UpdateProblem) -> None:
         self.problem = problem
-        self.theta: np.ndarray | None = None
-        self.jac: np.ndarray | None = None
-        self.r: np.ndarray | None = None
         self.history: list[Iterate] = []
         self.best = np.inf
 
-    def residuals(self, theta: np.ndarray, jacobian: bool = True) -> np.ndarray:
-        r, j = residuals(self.problem, theta, jacobian)
-        if jacobian:
-            self.theta, self.jac, self.r = theta.copy(), j, r
+    def residuals(self, theta: np.ndarray) -> np.ndarray:
+        """Every residual at ``theta``, recorded in the history."""
+        return self._record(theta, residuals(self.problem, theta, False)[0])
+
+    def normal(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every residual, ``J^T J`` and ``J^T r`` at ``theta``, recorded in the history."""
+        r, a, g = all_normal_equations(self.problem, theta)
+        return self._record(theta, r), a, g
+
+    def _record(self, theta: np.ndarray, r: np.ndarray) -> np.ndarray:
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
         accepted = cost < self.best
         self.best = min(self.best, cost)
@@ -102,11 +107,6 @@ class _Cached:
                                                              np.exp(theta))})
         self.history.append(Iterate(len(self.history), cost, values, accepted))
         return r
-
-    def jacobian(self, theta: np.ndarray) -> np.ndarray:
-        if self.theta is None or not np.array_equal(theta, self.theta):
-            self.residuals(theta)
-        return self.jac
 
 
 def theta_bounds(problem: UpdateProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -119,13 +119,12 @@ def theta_bounds(problem: UpdateProblem) -> tuple[np.ndarray, np.ndarray]:
 def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                          max_evaluations: int, tolerance: float) -> tuple[np.ndarray, int, str]:
     """Bounded Levenberg-Marquardt on the normal equations (few columns, many rows: the
-    ``n_theta x n_theta`` system replaces an SVD of the tall Jacobian)."""
+    ``n_theta x n_theta`` system replaces an SVD of the tall Jacobian, and is formed
+    without it, :mod:`hopperid.updating.normal`)."""
     theta = np.clip(theta0, lo, hi)
-    r = cached.residuals(theta)
-    j = cached.jac
+    r, a, g = cached.normal(theta)
     cost, lam = 0.5 * float(r @ r), 1e-3
     for _ in range(max_evaluations - 1):
-        a, g = j.T @ j, j.T @ r
         scale = np.maximum(np.diag(a), 1e-300)
         if np.max(np.abs(g) / np.sqrt(scale)) <= tolerance * max(np.sqrt(2 * cost), 1.0):
             return theta, 1, "the gradient vanishes (gtol)"
@@ -135,14 +134,13 @@ def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi
             lam *= 10.0
             continue
         trial = np.clip(theta + step, lo, hi)
-        r_new = cached.residuals(trial, jacobian=False)   # the Jacobian only if accepted
+        r_new = cached.residuals(trial)   # the normal equations only if accepted
         cost_new = 0.5 * float(r_new @ r_new) if np.all(np.isfinite(r_new)) else np.inf
         if cost_new < cost:
-            cached.theta, cached.jac, cached.r = (trial.copy(),
-                                                  residuals(cached.problem, trial)[1], r_new)
+            _, a, g = all_normal_equations(cached.problem, trial)
             done = (cost - cost_new <= tolerance * cost
                     or np.max(np.abs(trial - theta)) <= tolerance * (1 + np.max(np.abs(theta))))
-            theta, r, j, cost = trial, r_new, cached.jac, cost_new
+            theta, r, cost = trial, r_new, cost_new
             lam = max(lam / 3.0, 1e-12)
             if done:
                 return theta, 2, "the cost no longer decreases (ftol/xtol)"
@@ -154,7 +152,7 @@ def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi
 
 
 def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1e-10,
-        theta_start: np.ndarray | None = None) -> FitOutcome:
+        theta_start: np.ndarray | None = None, jacobian: bool = True) -> FitOutcome:
     """Minimise the weighted FRF (and prior) residuals over ``theta`` (``ln p`` and any
     nuisance terms) by bounded Levenberg-Marquardt.
 
@@ -167,20 +165,23 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
         Relative decrease of the cost, step and scaled gradient below which it stops.
     theta_start : ndarray, optional
         Start other than the nominal ``theta`` (clipped into the bounds).
+    jacobian : bool
+        Return the FRF residuals' Jacobian at the fit (``frf_jacobian``; None if False:
+        an intermediate fit that only needs ``theta``).
     """
     cached = _Cached(problem)
     theta0 = problem.theta0 if theta_start is None else np.asarray(theta_start, float)
     lo, hi = theta_bounds(problem)
     x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
                                               tolerance)
-    if cached.theta is not None and np.array_equal(cached.theta, x):
-        m = sum(2 * a.H.size for a in problem.tests)
-        r_all, j_all = cached.r, cached.jac
-        r, j, rp, prior_rows = r_all[:m], j_all[:m], r_all[m:], j_all[m:]
-    else:
+    if jacobian:
         r, j = frf_residuals(problem, x)
-        rp, prior_rows = prior_residuals(problem, x)
-    s = np.sqrt(np.clip(np.linalg.eigvalsh(j.T @ j), 0, None))
+        info = j.T @ j
+    else:
+        r, info, _ = normal_equations(problem, x)
+        j = None
+    rp, prior_rows = prior_residuals(problem, x)
+    s = np.sqrt(np.clip(np.linalg.eigvalsh(info), 0, None))
     rank = int(np.sum(s > 1e-7 * s.max())) if s.size and s.max() > 0 else 0
     dof = max(len(r) - rank, 1)
     cost = 0.5 * float(r @ r + rp @ rp)

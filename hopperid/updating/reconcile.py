@@ -412,7 +412,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
     masks = excluded_mask(problem, excl)
     # a short first fit: a gross error dominates the cost and slows the descent until it
     # is left out, and the detection compares channels within a band, not with the model
-    out = fit(without(problem, masks), min(max_evaluations, FIRST_EVALUATIONS))
+    out = fit(without(problem, masks), min(max_evaluations, FIRST_EVALUATIONS), jacobian=False)
     first = out
     history = list(out.history)
     weighted = without(problem, masks)
@@ -424,7 +424,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
         excl = merged(excl + new)
         masks = excluded_mask(problem, excl)
         weighted, found = discrepancy(problem, out.theta, masks)
-        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        out = fit(weighted, max_evaluations, theta_start=out.theta, jacobian=False)
         history += [replace(it, evaluation=len(history) + k)
                     for k, it in enumerate(out.history)]
         if not new:
@@ -434,15 +434,16 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
         excl = [e for e in excl if e not in readmit]
         masks = excluded_mask(problem, excl)
         weighted, found = discrepancy(problem, out.theta, masks)
-        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        out = fit(weighted, max_evaluations, theta_start=out.theta, jacobian=False)
         history += [replace(it, evaluation=len(history) + k) for k, it in enumerate(out.history)]
     # costs of earlier rounds are under other weights: only the last round's iterates count
     last = len(history) - len(out.history)
     history = [replace(it, accepted=False) if k < last else it for k, it in enumerate(history)]
-    out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
-                  n_evaluations=len(history))
-    plain = without(problem, masks)
     from hopperid.updating.problem import frf_residuals
+
+    out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
+                  n_evaluations=len(history), frf_jacobian=frf_residuals(weighted, out.theta)[1])
+    plain = without(problem, masks)
     r, _ = frf_residuals(plain, out.theta, jacobian=False)
     n_used = int(sum(np.count_nonzero(a.weight) for a in plain.tests)) * 2
     s2 = float(r @ r) / max(n_used - len(out.theta), 1)

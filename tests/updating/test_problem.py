@@ -54,6 +54,21 @@ def test_jacobian_with_gains_and_delays_matches_central_differences(tests_small)
         assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), k
 
 
+def test_normal_equations_are_the_jacobians(tests_small):
+    from hopperid.updating.normal import all_normal_equations
+
+    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+    named = [replace(t, channel_names=names) for t in tests_small]
+    free = ["support.c_x", "rod.b", {"name": "rod.c", "prior_mean": 9e4, "prior_std": 1e4}]
+    problem = build_problem(nominal_model(), named, free, tolerances=True, regularization=0.1)
+    theta = problem.theta0 + 0.05 * np.sin(np.arange(problem.theta0.size))
+    r, jac = residuals(problem, theta)
+    r2, a, b = all_normal_equations(problem, theta)
+    np.testing.assert_array_equal(r2, r)
+    np.testing.assert_allclose(a, jac.T @ jac, rtol=1e-12, atol=1e-12 * np.abs(a).max())
+    np.testing.assert_allclose(b, jac.T @ r, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+
+
 def test_prediction_is_the_model_sensor_frf(tests_small):
     problem = build_problem(nominal_model(), tests_small, ["support.c_x", "rod.b"])
     theta = np.log([31e3, 2.0])
