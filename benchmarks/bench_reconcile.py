@@ -23,6 +23,7 @@ from hopperid.cli import main as cli  # noqa: E402
 from hopperid.ingest import load_setup  # noqa: E402
 from hopperid.model import read_model  # noqa: E402
 from hopperid.experiment.update import update_from_logs  # noqa: E402
+from hopperid.updating import ReconcileOptions  # noqa: E402
 from tests.acceptance.coverage import MODEL_FILE, SHARED, _setup_path, logs, rig  # noqa: E402
 
 
@@ -44,7 +45,7 @@ def main() -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             update_from_logs(paths, setup, model, list(SHARED), tolerances=None,
-                             gross_errors=False)
+                             reconcile=ReconcileOptions(gross_errors=False))
 
     t_cli = _best(command)
     t_plain = _best(plain)

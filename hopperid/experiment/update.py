@@ -3,7 +3,8 @@ become one :class:`~hopperid.updating.FrfTest`."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from hopperid.experiment.identify import Identification, check_record_length, na
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
+from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.update import UpdateResult, update_model
 
 
@@ -43,16 +45,35 @@ def tolerances(setup: TestSetup) -> dict[str, Tolerance]:
 
 
 def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], model: Model,
-                     free: Sequence, *, band_hz: tuple[float, float],
-                     operating_band_hz: tuple[float, float] | None = None,
-                     required_margin: float = 0.15, regularization: float = 0.0,
-                     **options) -> UpdateResult:
+                             free: Sequence, *, band_hz: tuple[float, float],
+                             fit: FitOptions = FitOptions(),
+                             reconcile: ReconcileOptions = ReconcileOptions(),
+                             margins: MarginOptions = MarginOptions(),
+                             tolerances: Mapping[str, Tolerance] | bool | None = True
+                             ) -> UpdateResult:
     """Update ``model``'s free parameters to the FRFs of measured tests.
 
     Unlike :func:`hopperid.updating.update_from_frfs` (FRF estimates as they are), each test
     comes with its :class:`~hopperid.measurement.Measurement` (names, inputs, sensor maps),
     is weighted by its smoothed variance (:func:`frf_tests`) and the sensors' declared
     tolerances are priors by default.
+
+    Parameters
+    ----------
+    pairs : sequence of (Measurement, FrfEstimate)
+        Each test's measurement and FRF estimate.
+    model : Model
+        The model to update (not modified).
+    free : sequence of str or mapping
+        Free parameters; see :func:`hopperid.updating.update_model`.
+    band_hz : (float, float)
+        Update band [Hz] (replaces ``fit.band_hz``).
+    fit, reconcile, margins
+        :class:`~hopperid.updating.FitOptions`, :class:`~hopperid.updating.ReconcileOptions`,
+        :class:`~hopperid.updating.MarginOptions`.
+    tolerances : mapping of sensor name to Tolerance, True or None
+        Priors of the channel gains and sensor delays (True: the defaults; None: the
+        channels are exact).
 
     Raises
     ------
@@ -66,12 +87,9 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
     if band[1] <= lo or band[0] >= hi:
         raise UpdateError(f"band {band[0]:g}-{band[1]:g} Hz is outside the data "
                           f"({lo:g}-{hi:g} Hz)")
-    kwargs = {"tolerances": True, **options}
-    if operating_band_hz is not None:
-        kwargs["operating_band_hz"] = tuple(operating_band_hz)
     logs = [s for m, _ in pairs for s in m.sources]
-    return update_model(model, tests, free, band, regularization=regularization,
-                        required_margin=required_margin, logs=logs, **kwargs)
+    return update_model(model, tests, free, replace(fit, band_hz=band), reconcile, margins,
+                        tolerances=tolerances, logs=logs)
 
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
@@ -97,8 +115,8 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
     excitation : str
         ``"auto"`` or one of ``EXCITATIONS``.
     **options
-        Passed to :func:`update_from_measurements` and on to
-        :func:`hopperid.updating.update_model`.
+        Passed to :func:`update_from_measurements` (``fit``, ``reconcile``, ``margins``;
+        ``tolerances``, by default the setup's).
     """
     from hopperid.experiment.quality import screened_frf
 
@@ -133,10 +151,8 @@ def update_from_identification(identification: Identification, model: Model,
     band_hz : (float, float), optional
         Update band [Hz]; default the identification's band.
     **options
-        Passed to :func:`update_from_measurements` (``operating_band_hz``,
-        ``required_margin``, ``regularization``) and on to
-        :func:`hopperid.updating.update_model` (``weighting``, ``tolerances``,
-        ``gross_errors``, ``exclusions``, ``max_evaluations``, ``on_failure`` ...).
+        Passed to :func:`update_from_measurements` (``fit``, ``reconcile``, ``margins``,
+        ``tolerances``).
 
     Returns
     -------
@@ -152,7 +168,6 @@ def update_from_identification(identification: Identification, model: Model,
 def with_unpaired_modes(result: UpdateResult, modes, share: float = 0.03) -> UpdateResult:
     """Each automatic exclusion with the identified modes that pair with no model mode
     within ``share`` of its frequency ("an unpaired mode at 40.8 Hz was identified there")."""
-    from dataclasses import replace
 
     notes, exclusions = [], []
     for e in result.exclusions:

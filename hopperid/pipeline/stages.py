@@ -30,6 +30,7 @@ from hopperid.experiment.identify import Identification, identification_document
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.experiment.update import update_from_identification
+from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import UpdateResult, accepted_iterations, result_json
 
@@ -142,11 +143,10 @@ def run_update(identification: Identification, model: Model, settings: PipelineS
     try:
         result = update_from_identification(
             identification, model, settings.update.free, band_hz=settings.update.band_hz,
-            operating_band_hz=settings.margins.band_hz,
-            required_margin=settings.margins.required_ratio,
-            regularization=settings.update.regularization,
-            exclusions=[parse_exclusion(e) for e in settings.update.exclude],
-            gross_errors=settings.update.gross_errors)
+            fit=FitOptions(regularization=settings.update.regularization),
+            reconcile=ReconcileOptions(settings.update.gross_errors,
+                                       [parse_exclusion(e) for e in settings.update.exclude]),
+            margins=MarginOptions(settings.margins.band_hz, settings.margins.required_ratio))
     except UpdateError as exc:
         return None, f"model not updated: {exc}"
     return result, ""

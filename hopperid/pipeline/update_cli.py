@@ -20,6 +20,7 @@ from hopperid.pipeline.settings import MarginSettings, UpdateSettings
 from hopperid.pipeline.outputs import refuse_input_as_output
 from hopperid.experiment.update import update_from_logs
 from hopperid.updating.reconcile import parse_exclusion
+from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.update import result_json, write_updated_model
 from hopperid.options import non_negative, positive
 
@@ -67,13 +68,12 @@ def run_update(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            result = update_from_logs(args.logs, setup, model, args.free.split(","),
-                                      band_hz=args.band, time_base=args.time_base,
-                                      operating_band_hz=band,
-                                      required_margin=args.required_ratio,
-                                      regularization=args.regularization,
-                                      exclusions=[parse_exclusion(e) for e in args.exclude or ()],
-                                      gross_errors=not args.no_gross_errors)
+            result = update_from_logs(
+                args.logs, setup, model, args.free.split(","), band_hz=args.band,
+                time_base=args.time_base, fit=FitOptions(regularization=args.regularization),
+                reconcile=ReconcileOptions(not args.no_gross_errors,
+                                           [parse_exclusion(e) for e in args.exclude or ()]),
+                margins=MarginOptions(band, args.required_ratio))
         except (ParameterError, UpdateError) as exc:
             raise UpdateError(f"{model_path}: --free: {exc}") from None
     tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")

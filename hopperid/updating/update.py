@@ -17,17 +17,18 @@ import numpy as np
 
 from hopperid.errors import UpdateError
 from hopperid.formatting import format_uncertain, parameter_unit
-from hopperid.model.modes import PAPER_OPERATING_HZ, Margin
+from hopperid.model.modes import Margin
 from hopperid.model.parameters import set_parameters
 from hopperid.model.sensors import AccelerometerMap
 from hopperid.model.spec import Model, with_provenance, write_model
-from hopperid.updating.fit import FitOutcome, Iterate, fit
+from hopperid.updating.fit import FitOutcome, Iterate
 from hopperid.updating.free import log_bounds
 from hopperid.updating import reconcile as rc
 from hopperid.updating.nuisance import NuisanceLayout
 from hopperid.updating.identifiability import IdentifiabilityReport, assess_identifiability
 from hopperid.updating.problem import FrfTest, UpdateProblem, build_problem, \
     frf_residuals, frf_test_from_estimate, linear_model
+from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.report import ModeChange, compare_modes, frf_error_db, margins_of, \
     verdict
 from hopperid.updating.uncertainty import CLUSTER_HZ, Uncertainty, cluster_ids, \
@@ -300,16 +301,9 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
 
 
 def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
-                 band_hz: tuple[float, float] | None = None, weighting: str = "variance",
-                 regularization: float = 0.0,
-                 operating_band_hz: tuple[float, float] = (PAPER_OPERATING_HZ,
-                                                           PAPER_OPERATING_HZ),
-                 required_margin: float = 0.15, max_evaluations: int = 100,
-                 max_residual_variance: float = 4.0, on_failure: str = "flag",
-                 logs: Sequence[str] = (), date: str | None = None,
-                 tolerances=None, gross_errors: bool = True,
-                 exclusions: Sequence[rc.Exclusion] = (), flag_gain: float = 0.1
-                 ) -> UpdateResult:
+                 fit: FitOptions = FitOptions(), reconcile: ReconcileOptions = ReconcileOptions(),
+                 margins: MarginOptions = MarginOptions(), *, tolerances=None,
+                 logs: Sequence[str] = (), date: str | None = None) -> UpdateResult:
     """Update the stiffness, damping (and any named) parameters of ``model`` to FRFs.
 
     Parameters
@@ -322,53 +316,34 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
     free : sequence of str or mapping
         Free parameters by name, optionally with ``lower``, ``upper``, ``prior_mean``,
         ``prior_std`` [SI].
-    band_hz : (float, float), optional
-        Fitted band [Hz]; all lines by default.
-    weighting : {"variance", "coherence"}
-    regularization : float
-        Tikhonov weight toward the nominal ``ln p``.
-    operating_band_hz : (float, float)
-        Band whose clearance of resonance is judged [Hz] (default 7.96 Hz).
-    required_margin : float
-        Required separation as a fraction of the nearest band edge.
-    max_evaluations : int
-    max_residual_variance : float
-        Above this noise-normalised residual variance ``s^2`` (1 for a perfect model) on
-        the lines kept, the result is the *best reconciled* model (status
-        ``"best-effort"``), with how far off it is and where.
-    on_failure : {"flag", "raise"}
-        An error of the fit (non-finite values, no progress) returns a result with
-        ``converged=False`` and the nominal model (and a warning), or raises
-        :class:`UpdateError`.
+    fit : FitOptions
+        Band [Hz], weighting, regularization, evaluations and what a failed fit does.
+    reconcile : ReconcileOptions
+        Gross-error detection, the user's exclusions, the gain flag and the residual
+        variance above which the result is only the best reconciled model.
+    margins : MarginOptions
+        Operating band [Hz] and required margin of the result's resonance margins.
+    tolerances : mapping of sensor name to Tolerance, True or None
+        Estimate channel gains and sensor delays (:mod:`hopperid.updating.nuisance`) with
+        these prior tolerances (True: defaults); None: the channels are exact.
     logs : sequence of str
         Names of the logs behind the tests (for the provenance).
     date : str, optional
         ISO date for the provenance (today by default).
-    tolerances : mapping of sensor name to Tolerance, True or None
-        Estimate channel gains and sensor delays (:mod:`hopperid.updating.nuisance`) with
-        these prior tolerances (True: defaults); None: the channels are exact.
-    gross_errors : bool
-        Detect gross errors and leave them out (:mod:`hopperid.updating.reconcile`).
-    exclusions : sequence of Exclusion
-        Channels and bands the user leaves out (always).
-    flag_gain : float
-        A channel whose estimated gain is off 1 by more than this (and 3 of its
-        tolerances) is flagged.
     """
-    if on_failure not in ("flag", "raise"):
-        raise UpdateError(f"{on_failure=} must be 'flag' or 'raise'")
-    problem = build_problem(model, tests, free, band_hz, weighting, regularization,
+    problem = build_problem(model, tests, free, fit.band_hz, fit.weighting, fit.regularization,
                             tolerances=tolerances)
-    rec = rc.reconcile(problem, max_evaluations, exclusions, gross_errors)
+    rec = rc.reconcile(problem, fit.max_evaluations, reconcile.exclusions,
+                       reconcile.gross_errors)
     failed = _failure(problem, rec.outcome)
-    if failed and on_failure == "raise":
+    if failed and fit.on_failure == "raise":
         raise UpdateError(f"{failed}; the nominal model is kept")
     if failed:
         warnings.warn(f"model update: {failed}; the nominal model is kept", stacklevel=2)
     off = None if failed else _off_how_far(problem, rec.outcome, rec.noise_variance,
-                                           max_residual_variance)
-    return _summarize(problem, rec, failed, off, operating_band_hz, required_margin, logs,
-                      date, flag_gain)
+                                           reconcile.max_residual_variance)
+    return _summarize(problem, rec, failed, off, margins.operating_band_hz,
+                      margins.required_margin, logs, date, reconcile.flag_gain)
 
 
 def update_from_frfs(model: Model, estimates: Mapping[str, object],
@@ -389,7 +364,8 @@ def update_from_frfs(model: Model, estimates: Mapping[str, object],
         Channel maps (one for all tests, or per test).
     free : sequence
     **options
-        Passed to :func:`update_model` (``band_hz``, ``weighting``, ``logs`` ...).
+        Passed to :func:`update_model` (``fit``, ``reconcile``, ``margins``,
+        ``tolerances``, ``logs``, ``date``).
     """
     missing = [n for n in estimates if n not in inputs]
     if missing:

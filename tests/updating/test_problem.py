@@ -10,8 +10,8 @@ import pytest
 from hopperid.errors import ParameterError, UpdateError
 from hopperid.model import assemble, set_parameters
 from hopperid.model.sensors import specific_force_frf
-from hopperid.updating import build_problem, free_parameters, frf_residuals, residuals, \
-    update_model
+from hopperid.updating import FitOptions, build_problem, free_parameters, frf_residuals, \
+    residuals, update_model
 from hopperid.updating.problem import linear_model, predict
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
@@ -141,12 +141,13 @@ def test_unexplained_data_give_the_best_reconciled_model_with_where_and_why(test
 def test_misfit_is_reported_not_raised(tests_small):
     free = ["rod.c", "support.c_z"]
     result = update_model(nominal_model(), _miscalibrated(tests_small, 30.0), free,
-                          on_failure="raise")
+                          FitOptions(on_failure="raise"))
     assert result.status == "best-effort"
     assert "Best reconciled model only" in result.misfit
 
 
 def test_exhausted_evaluations_give_a_marked_result(tests_small):
-    result = update_model(nominal_model(), tests_small, list(TRUE_SHARED), max_evaluations=2)
+    result = update_model(nominal_model(), tests_small, list(TRUE_SHARED),
+                          FitOptions(max_evaluations=2))
     assert result.converged and result.status == "best-effort"
     assert "before converging" in result.misfit

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hopperid.updating import update_model
+from hopperid.updating import ReconcileOptions, update_model
 from hopperid.updating.reconcile import Exclusion, parse_exclusion
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
@@ -93,8 +93,8 @@ def test_user_exclusion_overrides(faulty_result):
     rng = np.random.default_rng(3)
     tests = [_named(measured(true_model(), ref, rng, GRID)) for ref in ("magnet", "hammer")]
     user = parse_exclusion("s1.x:10-20")
-    result = update_model(nominal_model(), tests, ["support.c_x", "rod.c"], exclusions=[user],
-                          gross_errors=False)
+    result = update_model(nominal_model(), tests, ["support.c_x", "rod.c"],
+                          reconcile=ReconcileOptions(gross_errors=False, exclusions=[user]))
     assert result.exclusions == (Exclusion("*", "s1.x", (10.0, 20.0), "set by the user"),)
     assert "s1.x 10.0-20.0 Hz" in result.misfit
     with pytest.raises(ValueError, match="CHANNEL"):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hopperid.model import get_parameter, read_model
-from hopperid.updating import update_model
+from hopperid.updating import FitOptions, update_model
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
 STIFFNESS = ("support.c_x", "support.c_y", "support.c_z", "rod.c")
@@ -168,8 +168,9 @@ def test_update_from_frf_estimates(shared_tests):
                                      t.variance, "H1", "hann") for t in shared_tests}
     inputs = {t.name: t.inputs for t in shared_tests}
     result = update_from_frfs(nominal_model(), estimates, inputs, shared_tests[0].sensors,
-                              ["rod.c", "rod.b"], band_hz=(4.0, 20.0))
-    direct = update_model(nominal_model(), shared_tests, ["rod.c", "rod.b"], band_hz=(4.0, 20.0))
+                              ["rod.c", "rod.b"], fit=FitOptions(band_hz=(4.0, 20.0)))
+    direct = update_model(nominal_model(), shared_tests, ["rod.c", "rod.b"],
+                          FitOptions(band_hz=(4.0, 20.0)))
     assert result.converged and result.band_hz == (4.0, 20.0)
     for name in ("rod.c", "rod.b"):   # the same update as on the arrays
         assert result.parameters[name].value == pytest.approx(direct.parameters[name].value,
