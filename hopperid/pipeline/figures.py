@@ -28,6 +28,10 @@ SELECTED_SPREAD = 0.005
 #: Channels drawn in full per test: the driving point and the largest responses.
 FEATURED = 4
 
+#: Axes titles sit at this height (axes fraction) above their ``pad``: a fixed position, as
+#: no axis carries labels on top (matplotlib would measure every tick label to place them).
+TITLE_Y = 1.0
+
 MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
                 ("model_updated", "updated model", "C2", "-"))
 
@@ -37,6 +41,17 @@ def save(fig: Figure, path: Path) -> Path:
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=100)
     return path
+
+
+def fixed_margins(fig: Figure, left: float, right: float, top: float, bottom: float,
+            **spacing: float) -> dict[str, float]:
+    """Subplot parameters for fixed margins given in inches (``left=0.8`` leaves 0.8 in for
+    the y labels), for ``fig.subplots_adjust`` or ``add_gridspec``. A fixed layout draws
+    the figure once; matplotlib's constrained layout measured every label and tick in
+    extra passes (most of the report's drawing time)."""
+    width, height = fig.get_size_inches()
+    return {"left": left / width, "right": 1 - right / width, "top": 1 - top / height,
+            "bottom": bottom / height, **spacing}
 
 
 def db(h: np.ndarray) -> np.ndarray:
@@ -145,15 +160,16 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
     n_in = arrays[f"frf.{key}.H"].shape[1]
     channels = info.get("channels") or [f"ch{c}" for c in range(arrays[f"frf.{key}.H"].shape[0])]
     chosen = featured_channels(arrays, key, driving)
-    fig = Figure(figsize=(4.2 * len(chosen), 6.2), layout="constrained")
-    grid = fig.add_gridspec(3, len(chosen), height_ratios=(3, 1.3, 1))
+    fig = Figure(figsize=(4.2 * len(chosen), 6.2))
+    grid = fig.add_gridspec(3, len(chosen), height_ratios=(3, 1.3, 1),
+                            **fixed_margins(fig, 0.95, 0.15, 0.6, 0.5, wspace=0.16, hspace=0.12))
     for col, c in enumerate(chosen):
         axes = [fig.add_subplot(grid[r, col]) for r in range(3)]
         for ax in axes[1:]:
             ax.sharex(axes[0])
         _frf_column(axes, arrays, key, c, 0, f)
         role = "driving point" if c in driving else "largest response"
-        axes[0].set_title(f"{channels[c]} ({role})", fontsize=10)
+        axes[0].set_title(f"{channels[c]} ({role})", fontsize=10, y=TITLE_Y)
         for r, ax in enumerate(axes):
             ax.grid(True, lw=0.3, alpha=0.5)
             frequency_axis(ax, f, log_frequency, labels=r == 2)
@@ -190,7 +206,7 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
         if c >= h.shape[0]:
             ax.set_visible(False)
             continue
-        ax.set_title(channels[c], fontsize=8, pad=2)
+        ax.set_title(channels[c], fontsize=8, pad=2, y=TITLE_Y)
         ax.tick_params(labelsize=7)
         frequency_axis(ax, f, log_frequency, labels=c >= h.shape[0] - cols)
         if not has[c]:
@@ -218,7 +234,8 @@ def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
                        np.zeros(len(arrays["stabilization.order"]))).astype(int)
     info = {str(f.get("key")): f for f in document.get("frfs", [])}
     keys = sorted(set(tests.tolist()))
-    fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4), layout="constrained")
+    fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4))
+    fig.subplots_adjust(**fixed_margins(fig, 0.65, 2.75, 0.75, 0.5, hspace=0.28))
     axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
     for ax, k in zip(axes, keys):
         _stabilization_panel(ax, arrays, document, info.get(str(k), {}), k, tests == k)
@@ -259,7 +276,7 @@ def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
                 ha="center", va="bottom", clip_on=False)
     ax.plot([], [], color="C3", ls="--", label="selected mode (number above)")
     ax.set_ylabel("model order")
-    ax.set_title(frf_title(info) if info else f"test {k}", fontsize=10, pad=14)
+    ax.set_title(frf_title(info) if info else f"test {k}", fontsize=10, pad=14, y=TITLE_Y)
     ax.legend(loc="upper left", bbox_to_anchor=(1.07, 1.0), fontsize=8, borderaxespad=0)
 
 
@@ -267,7 +284,8 @@ def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_rat
                  path: Path, which: str = "updated") -> Path:
     """Each model mode's separation from the operating band [%] over its frequency."""
     lo, hi = band_hz
-    fig = Figure(figsize=(9, 3.8), layout="constrained")
+    fig = Figure(figsize=(9, 3.8))
+    fig.subplots_adjust(**fixed_margins(fig, 0.95, 0.15, 0.35, 0.5))
     ax = fig.subplots()
     r = 100 * required_ratio
     ax.axhspan(-r, r, color="C3", alpha=0.12, label=f"required clearance ±{r:g} %")
@@ -294,7 +312,8 @@ def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_rat
     ax.set_ylabel("separation from the operating\nfrequency [% of it]")
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(True, lw=0.3, alpha=0.5)
-    ax.set_title(f"resonance margins of the {which} model (green: clear, red: too close)")
+    ax.set_title(f"resonance margins of the {which} model (green: clear, red: too close)",
+                 y=TITLE_Y)
     return save(fig, path)
 
 
@@ -305,7 +324,8 @@ def plot_coverage(parameters: dict[str, dict], true: dict[str, float], path: Pat
             if n in true and p.get("std") and p.get("value") is not None]
     if not rows:
         return None
-    fig = Figure(figsize=(8, 2.8), layout="constrained")
+    fig = Figure(figsize=(8, 2.8))
+    fig.subplots_adjust(**fixed_margins(fig, 0.75, 0.15, 0.35, 0.45))
     ax = fig.subplots()
     names, z = zip(*rows)
     ax.axhspan(-2, 2, color="C2", alpha=0.15, label="within 2 std")
@@ -314,5 +334,5 @@ def plot_coverage(parameters: dict[str, dict], true: dict[str, float], path: Pat
     ax.set_ylabel("(updated - true) / std")
     ax.legend(fontsize=7)
     ax.set_title(f"coverage against the rig's truth: {sum(abs(v) <= 2 for v in z)} of {len(z)} "
-                 "within 2 std")
+                 "within 2 std", y=TITLE_Y)
     return save(fig, path)
