@@ -135,7 +135,9 @@ def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
     """Write ``datasets`` to ``path`` atomically (a temporary file, then renamed).
 
     pyuff's "overwrite" mode drops the first binary dataset, so every dataset is added
-    to a fresh temporary file.
+    to a fresh temporary file. pyuff re-reads and re-indexes the file after each dataset
+    (quadratic in their number; most of the time for a results file of 128 datasets),
+    which writing does not need: that refresh is skipped.
     """
     import pyuff
 
@@ -145,7 +147,9 @@ def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ResourceWarning)   # pyuff leaves files to the GC
-            pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+            uff = pyuff.UFF(str(tmp))
+            uff.refresh = lambda: True    # pyuff re-reads the whole file after each set
+            uff.write_sets([dict(d) for d in datasets], mode="add")
             gc.collect()
         os.replace(tmp, path)
     finally:
