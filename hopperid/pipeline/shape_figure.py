@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from hopperid.model import Model, body_transforms, build_chain
 from hopperid.pipeline.figures import save
@@ -121,9 +122,8 @@ def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: s
         setter(c - span, c + span)
     ax.set_box_aspect((1, 1, 1))
     ax.view_init(elev=22, azim=-58)
-    ax.set_xticklabels([])
-    ax.set_yticklabels([])
-    ax.set_zticklabels([])
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):   # unlabelled ticks (set_ticklabels([])
+        axis.set_major_formatter(NullFormatter())  # would build every tick at once)
     ax.set_xlabel("x", fontsize=7, labelpad=-14)
     ax.set_ylabel("y", fontsize=7, labelpad=-14)
     ax.set_zlabel("z", fontsize=7, labelpad=-14)
