@@ -7,11 +7,15 @@ small multiples; the stabilization diagram of each test over its summed FRF; the
 as 3D wireframes, model and measured side by side; the resonance margins. Numbers in the
 tables are rounded to their uncertainty (:mod:`hopperid.formatting`), with units in every
 header. matplotlib is imported only when plots are drawn (here and by those two modules).
+The figures are drawn in two processes where a fork is safe (:mod:`hopperid.pipeline.forked`:
+matplotlib's drawing is pure Python, so a second core halves the wall time).
 """
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -110,8 +114,10 @@ def true_parameters(doc: dict[str, Any]) -> dict[str, float]:
     return true
 
 
-def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
-    """Draw every plot the result has data for; return the PNG paths."""
+def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
+              ) -> list[tuple[float, Callable[[], Path | None]]]:
+    """Every plot the result has data for, as ``(relative cost, draw)`` in report order;
+    ``draw()`` writes the PNG and returns its path (None: nothing to draw)."""
     from hopperid.pipeline import figures
     from hopperid.pipeline.shape_figure import plot_shapes
 
@@ -119,31 +125,42 @@ def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) ->
     info = {str(f.get("key")): f for f in doc.get("frfs", [])}
     model, setup = _rig(settings)
     log_f = settings.report.log_frequency
-    plots = []
+    jobs: list[tuple[float, Callable[[], Path | None]]] = []
     for k in frf_keys(arrays):
-        name = _frf_name(info.get(k, {}), k)
-        plots.append(figures.plot_frf(arrays, k, info.get(k, {}), out_dir / f"frf_{name}.png",
-                                      driving=driving_channels(info.get(k, {}), setup, model),
-                                      log_frequency=log_f))
+        name, frf = _frf_name(info.get(k, {}), k), info.get(k, {})
+        jobs.append((4.0, partial(figures.plot_frf, arrays, k, frf, out_dir / f"frf_{name}.png",
+                                  driving=driving_channels(frf, setup, model),
+                                  log_frequency=log_f)))
         if settings.report.all_channels:
-            plots.append(figures.plot_frf_grid(arrays, k, info.get(k, {}),
-                                               out_dir / f"frf_{name}_all.png",
-                                               log_frequency=log_f))
+            jobs.append((4.0, partial(figures.plot_frf_grid, arrays, k, frf,
+                                      out_dir / f"frf_{name}_all.png", log_frequency=log_f)))
     if "stabilization.order" in arrays:
-        plots.append(figures.plot_stabilization(arrays, doc, out_dir / "stabilization.png"))
+        jobs.append((2.0, partial(figures.plot_stabilization, arrays, doc,
+                                  out_dir / "stabilization.png")))
     if doc.get("modes") and model is not None:
         first = model.bodies[0].name
         positions = np.array([s.position_m for s in setup.sensors if s.body == first]
                              ).reshape(-1, 3)
-        plots.append(plot_shapes(doc, model, out_dir / "mode_shapes.png", positions))
+        jobs.append((4.0, partial(plot_shapes, doc, model, out_dir / "mode_shapes.png",
+                                  positions)))
     if doc.get("margins"):
         which = "updated" if (doc.get("model_modes") or {}).get("after") else "nominal"
-        plots.append(figures.plot_margins(doc["margins"], settings.margins.band_hz,
-                                          settings.margins.required_ratio,
-                                          out_dir / "margins.png", which))
-    coverage = figures.plot_coverage((doc.get("update") or {}).get("parameters", {}),
-                                     true_parameters(doc), out_dir / "coverage.png")
-    return plots + ([coverage] if coverage else [])
+        jobs.append((1.0, partial(figures.plot_margins, doc["margins"], settings.margins.band_hz,
+                                  settings.margins.required_ratio, out_dir / "margins.png",
+                                  which)))
+    jobs.append((1.0, partial(figures.plot_coverage, (doc.get("update") or {}).get("parameters", {}),
+                              true_parameters(doc), out_dir / "coverage.png")))
+    return jobs
+
+
+def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
+    """Draw every plot the result has data for (split over two processes where a fork is
+    safe, :mod:`hopperid.pipeline.forked`); return the PNG paths in report order."""
+    from hopperid.pipeline.forked import run_jobs
+
+    jobs = plot_jobs(result, settings, out_dir)
+    paths = run_jobs([draw for _, draw in jobs], [cost for cost, _ in jobs])
+    return [p for p in paths if p is not None]
 
 
 def _frf_name(info: dict[str, Any], key: str) -> str:
