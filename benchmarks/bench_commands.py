@@ -11,7 +11,8 @@ folder, then times each command as a subprocess (start-up included), best of ``-
 - ``run pipelines/scaled_hopper.toml --no-cache`` on the bundled 200 Hz sample logs;
 - anchor ``python -c pass`` in the same run; the machine's load is printed.
 
-In process, it also splits ``identify_logs`` into reading and the rest, and times the LSFD
+In process, it also splits ``identify_logs`` into reading and the rest, ``hopperid update``'s
+work after reading into the FRFs and the update itself, and times the LSFD
 least squares (:func:`hopperid.modal.lsfd.solve_real`) against the obvious alternative,
 ``numpy.linalg.lstsq`` on each channel's real design, printing the largest coefficient
 difference beside the ratio. The identification's accuracy against sdypy-EMA and
@@ -117,6 +118,37 @@ def in_process(logs: list[Path], runs: int) -> None:
           f"FRFs + pLSCF + selection + refinement + LSFD {min(times):.2f} s (best of {runs})")
 
 
+def update_in_process(logs: list[Path], runs: int) -> None:
+    """``hopperid update``'s work after reading: measurements and FRFs, then the update (8
+    parameters, 18 gains, 6 delays), best of ``runs``."""
+    from hopperid.experiment.quality import screened_frf
+    from hopperid.experiment.update import tolerances, update_from_measurements
+    from hopperid.measurement.measurement import measurement_from_recording
+    from hopperid.model import assemble, build_basis
+
+    setup, model = load_setup(SETUP), read_model(MODEL)
+    recordings = [read_log(p) for p in logs]
+    basis = build_basis(model)
+    lm = assemble(model, basis)
+    t_frf, t_update = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(runs):
+            t = time.perf_counter()
+            pairs = []
+            for rec in recordings:
+                m = measurement_from_recording(rec, setup, model, basis.chain, "interpolate")
+                pairs.append((m, screened_frf(m, lm, (2.0, 45.0), "auto")[1]))
+            t_frf.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            result = update_from_measurements(pairs, model, FREE.split(","), band_hz=(2.0, 45.0),
+                                              tolerances=tolerances(setup))
+            t_update.append(time.perf_counter() - t)
+    print(f"\nupdate in process: measurements + FRFs {min(t_frf):.2f} s, update_model "
+          f"{min(t_update):.2f} s ({len(result.history)} evaluations, {result.status}; "
+          f"best of {runs})")
+
+
 def lsfd_solve(runs: int) -> None:
     rng = np.random.default_rng(0)
     n_f, n_ch = 2580, 18  # 2-45 Hz at 1/60 Hz; 6 triaxial sensors
@@ -162,6 +194,7 @@ def main() -> None:
     print(f"logs: {', '.join(f'{p.name} {p.stat().st_size / 1e6:.1f} MB' for p in logs)}")
     lsfd_solve(args.runs)
     in_process(logs, args.runs)
+    update_in_process(logs, args.runs)
     command_times(logs, tmp, args.runs, not args.skip_run)
 
 

@@ -1,21 +1,27 @@
-"""Benchmark of the updating stage: analytic vs finite-difference Jacobian, and an
-8-parameter update on data the size of two 60 s logs (1/60 Hz lines over 2-45 Hz,
-18 channels, magnet and hammer references).
+"""Benchmark of the updating stage: analytic vs finite-difference Jacobian, the solver's
+normal equations formed without the tall Jacobian vs ``J^T J`` of it, and an 8-parameter
+update on data the size of two 60 s logs (1/60 Hz lines over 2-45 Hz, 18 channels, magnet
+and hammer references), without and with the measurement-error terms (18 gains, 6 delays).
 
-Run: ``cd /work/main && python benchmarks/bench_updating.py``
+Run: ``python benchmarks/bench_updating.py``
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (hopperid/cli.py); before numpy
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hopperid.updating import build_problem, residuals, update_model  # noqa: E402
+from hopperid.updating.normal import all_normal_equations  # noqa: E402
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, \
     true_model  # noqa: E402
 
@@ -53,6 +59,19 @@ def main() -> None:
     t0 = time.perf_counter()
     result = update_model(nominal_model(), tests, names)
     t_update = time.perf_counter() - t0
+    channels = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+    named = [replace(t, channel_names=channels) for t in tests]
+    full = build_problem(nominal_model(), named, names, tolerances=True)
+
+    def dense() -> None:
+        r, j = residuals(full, full.theta0)
+        _ = j.T @ j, j.T @ r
+
+    t_dense = _best(dense)
+    t_normal = _best(lambda: all_normal_equations(full, full.theta0))
+    t0 = time.perf_counter()
+    with_gains = update_model(nominal_model(), named, names, tolerances=True)
+    t_gains = time.perf_counter() - t0
     print(f"data: {n_lines} lines x 18 channels, 2 references "
           f"({len(problem.tests[0].frequency_hz)} magnet + "
           f"{len(problem.tests[1].frequency_hz)} hammer); synthesis {t_data:.2f} s")
@@ -63,6 +82,10 @@ def main() -> None:
           f"converged={result.converged}")
     worst = max(abs(e.value / TRUE_SHARED[n] - 1) for n, e in result.parameters.items())
     print(f"largest parameter error vs truth: {100 * worst:.3f} %")
+    print(f"with 18 gains and 6 delays ({full.theta0.size} columns): normal equations "
+          f"{1e3 * t_normal:.1f} ms vs the tall Jacobian and J^T J {1e3 * t_dense:.1f} ms: "
+          f"{t_dense / t_normal:.1f}x; update {t_gains:.2f} s, {len(with_gains.history)} "
+          f"evaluations, converged={with_gains.converged}")
 
 
 if __name__ == "__main__":
