@@ -91,11 +91,13 @@ class Discrepancy:
     relative_floor: float
 
 
-def _chi2_lines(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
-    """``|r|^2 / 2`` per line and channel (mean over references), per test, (n_f, n_ch)."""
+def _chi2_lines(problem: UpdateProblem, theta: np.ndarray,
+                h: list[np.ndarray] | None = None) -> list[np.ndarray]:
+    """``|r|^2 / 2`` per line and channel (mean over references), per test, (n_f, n_ch);
+    ``h``: the predictions at ``theta`` when already computed."""
     out = []
-    for arrays, h in zip(problem.tests, predicted(problem, theta)):
-        z = arrays.weight * (h - arrays.H)
+    for arrays, hk in zip(problem.tests, predicted(problem, theta) if h is None else h):
+        z = arrays.weight * (hk - arrays.H)
         out.append(np.mean(np.abs(z) ** 2, axis=2) / 2)
     return out
 
@@ -172,7 +174,8 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
     ``max_channels`` worst channels per call (a misfit spread over many channels is the
     model's: it stays in the fit and in the reported misfit)."""
     found = []
-    for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta), predicted(problem, theta)):
+    hs = predicted(problem, theta)
+    for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta, hs), hs):
         used = np.any(arrays.weight > 0, axis=2)
         block = _blocks(arrays.frequency_hz, problem.band_hz, block_hz)
         n_b = block.max() + 1
