@@ -1,5 +1,6 @@
 """Jobs split over this process and a forked child: results in order, the child's warnings
-re-issued, its exceptions raised here."""
+re-issued, its exceptions raised here (and the same, in one process, where a fork is not
+safe: another thread runs, as after other tests)."""
 
 from __future__ import annotations
 
@@ -10,19 +11,18 @@ import pytest
 
 from hopperid.pipeline.forked import can_fork, run_jobs, split
 
-needs_fork = pytest.mark.skipif(not can_fork(), reason="no safe fork here")
-
 
 def test_split_balances_the_weights():
     here, there = split([4, 4, 4, 4, 4, 2, 1, 1])
     assert sorted(here + there) == list(range(8))
     assert abs(sum([4, 4, 4, 4, 4, 2, 1, 1][k] for k in here) - 12) <= 1
+    assert split([2, 1]) == ([1], [0])          # the heavier job to the child
 
 
-@needs_fork
 def test_results_in_order_from_both_processes():
+    forked = can_fork()
     pids = run_jobs([os.getpid for _ in range(4)], [1, 1, 1, 1])
-    assert len(set(pids)) == 2 and os.getpid() in pids
+    assert len(set(pids)) == (2 if forked else 1) and os.getpid() in pids
     assert run_jobs([lambda k=k: k * k for k in range(5)], [5, 4, 3, 2, 1]) == [0, 1, 4, 9, 16]
 
 
@@ -31,28 +31,24 @@ def _warn():
     return os.getpid()
 
 
-@needs_fork
 def test_child_warnings_are_issued_here():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pids = run_jobs([_warn, _warn], [1, 1])
-    assert len(set(pids)) == 2
+        run_jobs([_warn, _warn], [1, 1])
     assert [str(w.message) for w in caught] == ["drawn with a caveat"] * 2
 
 
 def _fail():
-    if os.getpid() != PARENT:
-        raise ValueError("bad figure")
-    return 0
+    raise ValueError(f"bad figure in {'the child' if os.getpid() != PARENT else 'this process'}")
 
 
 PARENT = os.getpid()
 
 
-@needs_fork
 def test_child_exception_is_raised_here():
-    with pytest.raises(ValueError, match="bad figure"):
-        run_jobs([_fail, _fail], [1, 1])
+    where = "the child" if can_fork() else "this process"
+    with pytest.raises(ValueError, match=f"bad figure in {where}"):
+        run_jobs([_fail, os.getpid], [2, 1])
 
 
 def test_one_job_runs_here():
