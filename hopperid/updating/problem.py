@@ -344,14 +344,14 @@ def _sensed(arrays: LineArrays, x: np.ndarray) -> np.ndarray:
 def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
                    hq: np.ndarray, p: np.ndarray, factor: np.ndarray) -> np.ndarray:
     """``dH/dtheta[f, ch, in, k] = -p_k S Z^-1 dZ_k H_q`` times ``factor[f, ch, in]`` (the
-    weight and nuisance scale; ``dZ_k H_q`` of every line and parameter in three matrix
+    weight and nuisance scale; ``dZ_k H_q`` of every line and parameter in three real matrix
     products)."""
     n_p, n = problem.dC.shape[:2]
     n_f, n_in = hq.shape[0], hq.shape[2]
-    flat = np.moveaxis(hq, 1, 0).reshape(n, n_f * n_in)
+    flat = np.ascontiguousarray(np.moveaxis(hq, 1, 0).reshape(n, n_f * n_in)).view(float)
 
-    def times(d: np.ndarray) -> np.ndarray:                    # (k, n, f, in)
-        return (d.reshape(n_p * n, n) @ flat).reshape(n_p, n, n_f, n_in)
+    def times(d: np.ndarray) -> np.ndarray:     # (k, n, f, in); real products (d is real)
+        return (d.reshape(n_p * n, n) @ flat).view(complex).reshape(n_p, n, n_f, n_in)
 
     s = arrays.s[None, None, :, None]
     x = times(problem.dC) + s * (times(problem.dB) + s * times(problem.dM))
