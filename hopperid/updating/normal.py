@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from hopperid.updating import nuisance as nz
-from hopperid.updating.problem import UpdateProblem, _test_jacobian, linear_model, \
-    n_frf_residuals, predict, prior_residuals
+from hopperid.updating.problem import UpdateProblem, linear_model, n_frf_residuals, \
+    parameter_jacobian, predict, prior_residuals
 
 
 def _nuisance_terms(a: np.ndarray, b: np.ndarray, cols: list[np.ndarray],
@@ -75,7 +75,7 @@ def normal_equations(problem: UpdateProblem, theta: np.ndarray
         rows = r[at:at + 2 * z.size].reshape(2, *z.shape)
         at += 2 * z.size
         rows[0], rows[1] = z.real, z.imag
-        js = _test_jacobian(problem, arrays, zinv, hq, p, factor)
+        js = parameter_jacobian(problem, arrays, zinv, hq, p, factor)
         flat = js.reshape(-1, n_p)
         a[:n_p, :n_p] += (flat.conj().T @ flat).real
         b[:n_p] += (flat.conj().T @ z.ravel()).real

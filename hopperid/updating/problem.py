@@ -341,11 +341,25 @@ def _sensed(arrays: LineArrays, x: np.ndarray) -> np.ndarray:
             + (arrays.T @ xr).view(complex))
 
 
-def _test_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
-                   hq: np.ndarray, p: np.ndarray, factor: np.ndarray) -> np.ndarray:
+def parameter_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
+                       hq: np.ndarray, p: np.ndarray, factor: np.ndarray) -> np.ndarray:
     """``dH/dtheta[f, ch, in, k] = -p_k S Z^-1 dZ_k H_q`` times ``factor[f, ch, in]`` (the
     weight and nuisance scale; ``dZ_k H_q`` of every line and parameter in three real matrix
-    products)."""
+    products).
+
+    Parameters
+    ----------
+    problem : UpdateProblem
+        Holds ``dM``, ``dB``, ``dC`` of the free parameters.
+    arrays : LineArrays
+        The test's lines and sensor maps.
+    zinv, hq : ndarray
+        ``Z^-1`` [(f, n, n)] and ``H_q = Z^-1 Q`` [(f, n, n_in)] from :func:`predict`.
+    p : ndarray, shape (n_p,)
+        Parameter values [SI] (``dH/d ln p = p dH/dp``).
+    factor : ndarray, shape (f, n_ch, n_in)
+        Multiplies each line's entries (weights times the nuisance scale).
+    """
     n_p, n = problem.dC.shape[:2]
     n_f, n_in = hq.shape[0], hq.shape[2]
     flat = np.ascontiguousarray(np.moveaxis(hq, 1, 0).reshape(n, n_f * n_in)).view(float)
@@ -415,7 +429,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
             continue
         block = j[rows].reshape(2, *h.shape, j.shape[1])
         factor = arrays.weight if scale is None else arrays.weight * scale
-        _put(block[..., :n_p], _test_jacobian(problem, arrays, zinv, hq, p, factor))
+        _put(block[..., :n_p], parameter_jacobian(problem, arrays, zinv, hq, p, factor))
         if scale is not None:
             nz.fill_jacobian(problem.nuisance, k, arrays.omega, arrays.weight * h,
                              block[..., n_p:])
