@@ -28,8 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.optimize
-import scipy.stats
+import scipy.special
 
 from hopperid.updating.problem import UpdateProblem, predicted
 
@@ -92,11 +91,13 @@ class Discrepancy:
     relative_floor: float
 
 
-def _chi2_lines(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
-    """``|r|^2 / 2`` per line and channel (mean over references), per test, (n_f, n_ch)."""
+def _chi2_lines(problem: UpdateProblem, theta: np.ndarray,
+                h: list[np.ndarray] | None = None) -> list[np.ndarray]:
+    """``|r|^2 / 2`` per line and channel (mean over references), per test, (n_f, n_ch);
+    ``h``: the predictions at ``theta`` when already computed."""
     out = []
-    for arrays, h in zip(problem.tests, predicted(problem, theta)):
-        z = arrays.weight * (h - arrays.H)
+    for arrays, hk in zip(problem.tests, predicted(problem, theta) if h is None else h):
+        z = arrays.weight * (hk - arrays.H)
         out.append(np.mean(np.abs(z) ** 2, axis=2) / 2)
     return out
 
@@ -173,7 +174,8 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
     ``max_channels`` worst channels per call (a misfit spread over many channels is the
     model's: it stays in the fit and in the reported misfit)."""
     found = []
-    for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta), predicted(problem, theta)):
+    hs = predicted(problem, theta)
+    for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta, hs), hs):
         used = np.any(arrays.weight > 0, axis=2)
         block = _blocks(arrays.frequency_hz, problem.band_hz, block_hz)
         n_b = block.max() + 1
@@ -183,7 +185,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         np.add.at(counts, block, used * arrays.H.shape[2])
         means = sums / np.maximum(counts, 1) * arrays.H.shape[2]
         level = np.median(means[counts > 0])
-        critical = scipy.stats.chi2.ppf(0.999, 2 * np.maximum(counts, 1)) / (2 * np.maximum(counts, 1))
+        critical = scipy.special.chdtri(2 * np.maximum(counts, 1), 0.001) / (2 * np.maximum(counts, 1))
         num, den = np.zeros((n_b, c.shape[1])), np.zeros((n_b, c.shape[1]))
         np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
         np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
@@ -310,12 +312,30 @@ def excluded_mask(problem: UpdateProblem, exclusions: Sequence[Exclusion]) -> li
     return masks
 
 
+def nnls2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Non-negative least squares ``min |a x - b|, x >= 0`` of two columns, exactly: the
+    best of the unconstrained solution (when non-negative), each column alone and zero (the
+    KKT points of a two-variable problem; what :func:`scipy.optimize.nnls` returns, without
+    importing scipy.optimize)."""
+    candidates = [np.zeros(2)]
+    for k in (0, 1):
+        norm = float(a[:, k] @ a[:, k])
+        if norm > 0:
+            x = np.zeros(2)
+            x[k] = max(float(a[:, k] @ b) / norm, 0.0)
+            candidates.append(x)
+    x = np.linalg.lstsq(a, b, rcond=None)[0]
+    if np.all(x >= 0):
+        candidates.append(x)
+    return min(candidates, key=lambda x: float(np.sum((a @ x - b) ** 2)))
+
+
 def _components(d2: np.ndarray, s2: np.ndarray, h2: np.ndarray) -> tuple[float, float]:
     """Weighted NNLS of ``d2 ~ kappa s2 + eps2 h2``; returns ``(kappa >= 1, eps2)``."""
     kappa, eps2 = 1.0, 0.0
     for _ in range(4):
         w = 1.0 / (kappa * s2 + eps2 * h2)
-        x, _ = scipy.optimize.nnls(np.column_stack([s2 * w, h2 * w]), d2 * w)
+        x = nnls2(np.column_stack([s2 * w, h2 * w]), d2 * w)
         kappa, eps2 = max(x[0], 1.0), x[1]
     return float(kappa), float(eps2)
 
@@ -395,7 +415,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
     masks = excluded_mask(problem, excl)
     # a short first fit: a gross error dominates the cost and slows the descent until it
     # is left out, and the detection compares channels within a band, not with the model
-    out = fit(without(problem, masks), min(max_evaluations, FIRST_EVALUATIONS))
+    out = fit(without(problem, masks), min(max_evaluations, FIRST_EVALUATIONS), jacobian=False)
     first = out
     history = list(out.history)
     weighted = without(problem, masks)
@@ -407,7 +427,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
         excl = merged(excl + new)
         masks = excluded_mask(problem, excl)
         weighted, found = discrepancy(problem, out.theta, masks)
-        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        out = fit(weighted, max_evaluations, theta_start=out.theta, jacobian=False)
         history += [replace(it, evaluation=len(history) + k)
                     for k, it in enumerate(out.history)]
         if not new:
@@ -417,15 +437,16 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
         excl = [e for e in excl if e not in readmit]
         masks = excluded_mask(problem, excl)
         weighted, found = discrepancy(problem, out.theta, masks)
-        out = fit(weighted, max_evaluations, theta_start=out.theta)
+        out = fit(weighted, max_evaluations, theta_start=out.theta, jacobian=False)
         history += [replace(it, evaluation=len(history) + k) for k, it in enumerate(out.history)]
     # costs of earlier rounds are under other weights: only the last round's iterates count
     last = len(history) - len(out.history)
     history = [replace(it, accepted=False) if k < last else it for k, it in enumerate(history)]
-    out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
-                  n_evaluations=len(history))
-    plain = without(problem, masks)
     from hopperid.updating.problem import frf_residuals
+
+    out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
+                  n_evaluations=len(history), frf_jacobian=frf_residuals(weighted, out.theta)[1])
+    plain = without(problem, masks)
     r, _ = frf_residuals(plain, out.theta, jacobian=False)
     n_used = int(sum(np.count_nonzero(a.weight) for a in plain.tests)) * 2
     s2 = float(r @ r) / max(n_used - len(out.theta), 1)

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from hopperid.errors import ParameterError, UpdateError
 from hopperid.model import assemble, set_parameters
 from hopperid.model.sensors import specific_force_frf
-from hopperid.updating import build_problem, free_parameters, frf_residuals, residuals, \
-    update_model
+from hopperid.updating import FitOptions, build_problem, free_parameters, frf_residuals, \
+    residuals, update_model
 from hopperid.updating.problem import linear_model, predict
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
@@ -35,6 +37,36 @@ def test_jacobian_matches_central_differences(tests_small):
         fd = (residuals(problem, theta + step, False)[0]
               - residuals(problem, theta - step, False)[0]) / 2e-6
         assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), free[k]
+
+
+def test_jacobian_with_gains_and_delays_matches_central_differences(tests_small):
+    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+    named = [replace(t, channel_names=names) for t in tests_small]
+    problem = build_problem(nominal_model(), named, ["support.c_x", "rod.b"], tolerances=True)
+    theta = problem.theta0 + 0.05 * np.cos(np.arange(problem.theta0.size))
+    _, jac = residuals(problem, theta)
+    assert jac.shape[1] == 2 + 18 + 6
+    for k in range(jac.shape[1]):
+        step = np.zeros_like(theta)
+        step[k] = 1e-6
+        fd = (residuals(problem, theta + step, False)[0]
+              - residuals(problem, theta - step, False)[0]) / 2e-6
+        assert np.linalg.norm(fd - jac[:, k]) < 1e-6 * np.linalg.norm(jac[:, k]), k
+
+
+def test_normal_equations_are_the_jacobians(tests_small):
+    from hopperid.updating.normal import all_normal_equations
+
+    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+    named = [replace(t, channel_names=names) for t in tests_small]
+    free = ["support.c_x", "rod.b", {"name": "rod.c", "prior_mean": 9e4, "prior_std": 1e4}]
+    problem = build_problem(nominal_model(), named, free, tolerances=True, regularization=0.1)
+    theta = problem.theta0 + 0.05 * np.sin(np.arange(problem.theta0.size))
+    r, jac = residuals(problem, theta)
+    r2, a, b = all_normal_equations(problem, theta)
+    np.testing.assert_array_equal(r2, r)
+    np.testing.assert_allclose(a, jac.T @ jac, rtol=1e-12, atol=1e-12 * np.abs(a).max())
+    np.testing.assert_allclose(b, jac.T @ r, rtol=1e-12, atol=1e-12 * np.abs(b).max())
 
 
 def test_prediction_is_the_model_sensor_frf(tests_small):
@@ -109,12 +141,13 @@ def test_unexplained_data_give_the_best_reconciled_model_with_where_and_why(test
 def test_misfit_is_reported_not_raised(tests_small):
     free = ["rod.c", "support.c_z"]
     result = update_model(nominal_model(), _miscalibrated(tests_small, 30.0), free,
-                          on_failure="raise")
+                          FitOptions(on_failure="raise"))
     assert result.status == "best-effort"
     assert "Best reconciled model only" in result.misfit
 
 
 def test_exhausted_evaluations_give_a_marked_result(tests_small):
-    result = update_model(nominal_model(), tests_small, list(TRUE_SHARED), max_evaluations=2)
+    result = update_model(nominal_model(), tests_small, list(TRUE_SHARED),
+                          FitOptions(max_evaluations=2))
     assert result.converged and result.status == "best-effort"
     assert "before converging" in result.misfit

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hopperid.updating import update_model
+from hopperid.updating import ReconcileOptions, update_model
 from hopperid.updating.reconcile import Exclusion, parse_exclusion
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
@@ -93,8 +93,8 @@ def test_user_exclusion_overrides(faulty_result):
     rng = np.random.default_rng(3)
     tests = [_named(measured(true_model(), ref, rng, GRID)) for ref in ("magnet", "hammer")]
     user = parse_exclusion("s1.x:10-20")
-    result = update_model(nominal_model(), tests, ["support.c_x", "rod.c"], exclusions=[user],
-                          gross_errors=False)
+    result = update_model(nominal_model(), tests, ["support.c_x", "rod.c"],
+                          reconcile=ReconcileOptions(gross_errors=False, exclusions=[user]))
     assert result.exclusions == (Exclusion("*", "s1.x", (10.0, 20.0), "set by the user"),)
     assert "s1.x 10.0-20.0 Hz" in result.misfit
     with pytest.raises(ValueError, match="CHANNEL"):
@@ -126,3 +126,17 @@ def test_std_covers_the_truth_over_seeds():
     z = _z_scores(range(8), GRID)
     assert np.mean(z <= 2) >= 0.9, np.round(z, 2)
     assert np.median(z) >= 0.3, np.round(z, 2)
+
+
+def test_two_column_nnls_is_scipys():
+    import scipy.optimize
+
+    from hopperid.updating.reconcile import nnls2
+
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        a = rng.standard_normal((30, 2)) * rng.uniform(0.1, 10, 2)
+        if k % 7 == 0:
+            a[:, k % 2] = 0.0        # a column without information
+        b = a @ rng.normal(0, 1, 2) + 0.3 * rng.standard_normal(30)
+        np.testing.assert_allclose(nnls2(a, b), scipy.optimize.nnls(a, b)[0], atol=1e-10)
