@@ -17,8 +17,8 @@ LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "
           "experiment", "design", "review", "pipeline")
 
 #: Top-level modules any subpackage may import (the command line's shared helpers, errors,
-#: the TOML file reader).
-SHARED = {"errors", "options", "formatting", "cli", "tomlfile"}
+#: the TOML file reader, the forked jobs).
+SHARED = {"errors", "options", "formatting", "cli", "tomlfile", "forked"}
 
 #: Known upward imports (none: the review reads the results files, not the pipeline's cache).
 KNOWN: set[tuple[str, str]] = set()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -18,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
-from hopperid.experiment.forked import map_forked
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup
@@ -490,7 +491,8 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
     options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
     if workers > 1 and len(logs) > 1:
         ctx = _context(setup, model)
-        tests = map_forked(lambda k: _identified(read_log_cached(logs[k]), ctx, options), len(logs), workers)
+        tests = run_jobs([functools.partial(_read_and_identified, log, ctx, options)
+                          for log in logs], workers=workers)
         return _combined(tests, ctx, gate, options)
     return identify_recordings([read_log_cached(log) for log in logs], setup, model,
                                method=method, band_hz=band_hz, orders=orders,
@@ -563,6 +565,11 @@ def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentif
         test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=o.band_hz,
                              orders=o.orders, excitation=o.excitation)
         return dataclasses.replace(test, warnings=screened_warnings(test.warnings, m, test.frf, ctx.lm))
+
+
+def _read_and_identified(log: str | Path, ctx: _Context, o: _Options) -> TestIdentification:
+    """One test log read (through the decoded-log cache) and identified."""
+    return _identified(read_log_cached(log), ctx, o)
 
 
 def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,

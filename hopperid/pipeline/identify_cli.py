@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 from hopperid.cli import required_options
+from hopperid.forked import idle_cores
 from hopperid.formatting import format_uncertain
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
@@ -66,25 +66,6 @@ def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], 
     return args.band or FrfSettings.band_hz, range(IdentifySettings.orders[0], top + 1)
 
 
-def idle_workers(n_logs: int, loadavg: str | None = None) -> int:
-    """How many logs to identify at once: the cores idle right now (``/proc/loadavg``'s
-    count of running tasks, this process included), at least 1, at most ``n_logs``.
-
-    Forked workers pay off only on an idle core: under Linux's per-session CPU shares a
-    busy machine gives the session no more CPU for a second process, only its overhead.
-    Without ``/proc/loadavg`` every core counts as idle.
-    """
-    cores = os.cpu_count() or 1
-    try:
-        if loadavg is None:
-            with open("/proc/loadavg") as f:
-                loadavg = f.read()
-        running = int(loadavg.split()[3].split("/")[0])
-    except (OSError, ValueError, IndexError):
-        running = 1
-    return max(1, min(n_logs, cores - max(running - 1, 0)))
-
-
 def run_identify(args: argparse.Namespace) -> int:
     """Identify the modes of the logs (or universal files) and print them."""
     from hopperid.experiment.uff_identify import is_uff, run_identify_uff
@@ -98,7 +79,7 @@ def run_identify(args: argparse.Namespace) -> int:
     band_hz, orders = log_band_and_orders(args)
     result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
                            orders=orders, time_base=args.time_base, excitation=args.excitation,
-                           workers=idle_workers(len(args.logs)))
+                           workers=idle_cores())
     if args.json:
         print(json.dumps(identification_document(result), indent=2))
     else:

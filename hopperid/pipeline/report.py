@@ -7,7 +7,7 @@ small multiples; the stabilization diagram of each test over its summed FRF; the
 as 3D wireframes, model and measured side by side; the resonance margins. Numbers in the
 tables are rounded to their uncertainty (:mod:`hopperid.formatting`), with units in every
 header. matplotlib is imported only when plots are drawn (here and by those two modules).
-The figures are drawn in two processes where a fork is safe (:mod:`hopperid.pipeline.forked`:
+The figures are drawn in two processes where a fork is safe (:mod:`hopperid.forked`:
 matplotlib's drawing is pure Python, so a second core halves the wall time).
 """
 
@@ -155,11 +155,11 @@ def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
 
 def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
     """Draw every plot the result has data for (split over two processes where a fork is
-    safe, :mod:`hopperid.pipeline.forked`); return the PNG paths in report order."""
-    from hopperid.pipeline.forked import run_jobs
+    safe, :mod:`hopperid.forked`); return the PNG paths in report order."""
+    from hopperid.forked import idle_cores, run_jobs
 
     jobs = plot_jobs(result, settings, out_dir)
-    paths = run_jobs([draw for _, draw in jobs], [cost for cost, _ in jobs])
+    paths = run_jobs([draw for _, draw in jobs], [cost for cost, _ in jobs], workers=idle_cores())
     return [p for p in paths if p is not None]
 
 

@@ -27,13 +27,3 @@ def test_two_workers_give_the_same_identification_and_warnings(campaign, both_id
         [f"reading {p}" for p in logs]
     assert identification_document(parallel) == identification_document(both_identification)
     assert parallel.warnings == both_identification.warnings
-
-
-def test_the_command_forks_only_onto_idle_cores(monkeypatch):
-    from hopperid.pipeline.identify_cli import idle_workers
-
-    monkeypatch.setattr("os.cpu_count", lambda: 2)
-    assert idle_workers(2, "0.50 0.40 0.30 1/250 999") == 2  # only this process runs
-    assert idle_workers(2, "3.10 2.00 1.00 4/250 999") == 1  # three others busy
-    assert idle_workers(1, "0.00 0.00 0.00 1/250 999") == 1
-    assert idle_workers(3, "garbage") == 2  # unreadable: every core counts as idle
