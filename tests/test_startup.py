@@ -67,6 +67,15 @@ def test_stage_commands_do_not_import_review_or_plotting(command):
         assert not loaded(modules, package), f"hopperid {command} --help imports {loaded(modules, package)[:5]}"
 
 
+def test_update_imports_no_scipy_optimize_and_no_pandas():
+    """The update solves its own least squares: scipy.optimize (0.35 s to import) and pandas
+    stay off its path (stepped-sine refinement, pole refinement and mode pairing import
+    scipy.optimize when they run)."""
+    modules = imported_modules("update", "--help")
+    for package in ("scipy.optimize", "scipy.stats", "pandas", "pyarrow"):
+        assert not loaded(modules, package), f"hopperid update imports {loaded(modules, package)[:5]}"
+
+
 def registered_help(module: str) -> dict[str, str]:
     """``{command: help}`` of the ``add_parser(command, help=...)`` calls in a module's source
     (read with ast: importing every stage's CLI would load rerun, Dask, ...)."""

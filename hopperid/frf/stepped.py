@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.optimize
 
 from hopperid.errors import IdentificationError, SignalError
 from hopperid.frf._checks import as_input_output, as_signals, warn_low_coherence
@@ -131,6 +130,8 @@ def _refine_frequency(
     x: np.ndarray, sample_rate_hz: float, guess_hz: float, half_width_hz: float
 ) -> float:
     """The frequency [Hz] within ``guess +- half_width`` whose sine fit leaves the least residual."""
+    import scipy.optimize  # only stepped-sine records need it (~0.35 s to import)
+
     result = scipy.optimize.minimize_scalar(
         lambda f: float(harmonic_fit(x[np.newaxis], sample_rate_hz, f).residual_variance[0]),
         bounds=(guess_hz - half_width_hz, guess_hz + half_width_hz),

@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 
 
@@ -132,6 +131,8 @@ def pair_modes(identified: np.ndarray, reference: np.ndarray,
     ModePairing
     """
     M = mac(identified, reference)
+    from scipy.optimize import linear_sum_assignment  # on use: not on the update's path
+
     rows, cols = linear_sum_assignment(-M)
     keep = M[rows, cols] >= min_mac
     rows, cols = rows[keep], cols[keep]

@@ -15,7 +15,6 @@ References
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from hopperid.errors import IdentificationError
 from hopperid.modal._checks import band_mask, check_frf
@@ -105,6 +104,8 @@ def circle_fit(frequency_hz: np.ndarray, mobility: np.ndarray
 
     def resid(p: np.ndarray) -> np.ndarray:
         return theta - (p[0] - 2 * np.arctan((w**2 - p[1] ** 2) / (2 * p[2] * p[1] * w)))
+
+    from scipy.optimize import least_squares  # on use: not on the update's path
 
     p = least_squares(resid, x0, bounds=([-np.inf, w[0], 1e-5], [np.inf, w[-1], 0.5])).x
     return float(p[1] / (2 * np.pi)), float(p[2]), centre, radius

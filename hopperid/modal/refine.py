@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from hopperid.errors import IdentificationError
 from hopperid.modal._checks import band_mask, check_frf
@@ -135,6 +134,8 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
     w = fit_weights(Hb, None if variance is None else variance[:, :, mask])
     prob = _Problem(2 * np.pi * f[mask], Hb, w)
     x0 = np.column_stack([poles.real, poles.imag]).ravel()
+    from scipy.optimize import least_squares  # on use: not on the update's path
+
     sol = least_squares(prob.residual, x0, jac=prob.jacobian, method="lm",
                         x_scale="jac", max_nfev=max_nfev)
     new = sol.x[0::2] + 1j * sol.x[1::2]
