@@ -11,7 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from hopperid.pipeline import figures
+from hopperid.figures import plots as figures
 from hopperid.pipeline.report import make_plots
 from hopperid.pipeline.results import frf_keys
 from hopperid.pipeline.run import run

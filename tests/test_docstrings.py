@@ -11,6 +11,10 @@ import pytest
 import hopperid
 
 
+#: Modules whose functions are exported one module at a time.
+FIGURE_MODULES = ("hopperid.figures.plots", "hopperid.figures.shapes")
+
+
 def _exported():
     out = [(f"hopperid.{name}", getattr(hopperid, name)) for name in hopperid.__all__]
     for info in pkgutil.iter_modules(hopperid.__path__):
@@ -19,6 +23,9 @@ def _exported():
         module = importlib.import_module(f"hopperid.{info.name}")
         for name in getattr(module, "__all__", ()):
             out.append((f"hopperid.{info.name}.{name}", getattr(module, name)))
+    for name in FIGURE_MODULES:  # the figures package exports nothing (matplotlib stays lazy)
+        module = importlib.import_module(name)
+        out += [(f"{name}.{n}", getattr(module, n)) for n in module.__all__]
     return [(name, f) for name, f in out if inspect.isfunction(f)]
 
 

@@ -14,7 +14,7 @@ import hopperid
 
 #: hopperid's subpackages, lowest first: each may import only those before it (and itself).
 LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "exchange",
-          "experiment", "design", "review", "pipeline")
+          "experiment", "design", "figures", "review", "pipeline")
 
 #: Top-level modules any subpackage may import (the command line's shared helpers, errors,
 #: the TOML file reader, the forked jobs).

@@ -28,7 +28,7 @@ from hopperid.pipeline.progress import SILENT, Progress
 from hopperid.pipeline.results import MODE_COLUMNS, jsonable
 from hopperid.pipeline.run import CACHE_DIR, ProcessTest, output_dir, run_test
 from hopperid.pipeline.settings import PipelineSettings, expand, load_pipeline
-from hopperid.pipeline.trends import Trend, find_trends
+from hopperid.experiment.trends import Trend, find_trends
 
 TABLE_COLUMNS = ("test", "order", "status", "error", "kind", "item", "quantity", "value", "text")
 

@@ -1,6 +1,6 @@
 """report.md and its PNG plots for one test.
 
-Plots (drawn by :mod:`hopperid.pipeline.figures` and :mod:`hopperid.pipeline.shape_figure`
+Plots (drawn by :mod:`hopperid.figures.plots` and :mod:`hopperid.figures.shapes`
 with the Agg canvas, no pyplot): per test the FRFs of the driving point and the largest
 responses (magnitude in dB re 1 (m/s^2)/N, coherent phase, coherence) and every channel as
 small multiples; the stabilization diagram of each test over its summed FRF; the mode shapes
@@ -37,7 +37,7 @@ def _fmt(value: Any, spec: str = ".4g") -> str:
 
 
 def _save(fig, path: Path) -> Path:
-    from hopperid.pipeline.figures import save
+    from hopperid.figures.plots import save
 
     return save(fig, path)
 
@@ -118,8 +118,8 @@ def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
               ) -> list[tuple[float, Callable[[], Path | None]]]:
     """Every plot the result has data for, as ``(relative cost, draw)`` in report order;
     ``draw()`` writes the PNG and returns its path (None: nothing to draw)."""
-    from hopperid.pipeline import figures
-    from hopperid.pipeline.shape_figure import plot_shapes
+    from hopperid.figures import plots as figures
+    from hopperid.figures.shapes import plot_shapes
 
     doc, arrays = result.document, result.arrays
     info = {str(f.get("key")): f for f in doc.get("frfs", [])}

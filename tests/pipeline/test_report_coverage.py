@@ -3,7 +3,7 @@ beside a virtual-rig log; nothing for lab data."""
 
 import json
 
-from hopperid.pipeline.figures import plot_coverage
+from hopperid.figures.plots import plot_coverage
 from hopperid.pipeline.report import true_parameters
 
 

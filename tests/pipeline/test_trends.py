@@ -16,7 +16,7 @@ import pytest
 
 from hopperid.model import assemble, modal_analysis, read_model, resonance_margins, set_parameters
 from hopperid.pipeline.campaign import TestRecord, campaign_table
-from hopperid.pipeline.trends import find_trends, fit_trend, series_trend
+from hopperid.experiment.trends import find_trends, fit_trend, series_trend
 from tests.pipeline.conftest import DATA
 
 SUPPORTS = ("support.c_x", "support.c_y", "support.c_z")

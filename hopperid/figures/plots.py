@@ -16,6 +16,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+__all__ = ["plot_coverage", "plot_frf", "plot_frf_grid", "plot_margins", "plot_stabilization", "save"]
+
 #: FRF magnitude axis label.
 DB_LABEL = "|H| [dB re 1 (m/s²)/N]"
 #: The phase is drawn where the coherence reaches this.
@@ -37,7 +39,19 @@ MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
 
 
 def save(fig: Figure, path: Path) -> Path:
-    """Render ``fig`` with the Agg canvas into ``path`` (PNG, 100 dpi)."""
+    """Render ``fig`` with the Agg canvas into ``path`` (PNG, 100 dpi).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : Path
+        The PNG file written.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=100)
     return path
@@ -147,14 +161,22 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
     Parameters
     ----------
     arrays : dict
-        ``frf.<key>.frequency_hz``, ``.H``, ``.coherence`` and the model FRFs.
+        ``frf.<key>.frequency_hz`` [Hz], ``.H`` [(m/s^2)/N], ``.coherence`` and the model
+        FRFs.
     key : str
+        The FRF's key in ``arrays``.
     info : dict
         The document's ``frfs`` entry (channels, inputs, excitation, log, estimator).
+    path : Path
+        The PNG file written.
     driving : sequence of int
         Driving-point channel indices (drawn first).
     log_frequency : bool
         Logarithmic frequency axis.
+
+    Returns
+    -------
+    Path
     """
     f = arrays[f"frf.{key}.frequency_hz"]
     n_in = arrays[f"frf.{key}.H"].shape[1]
@@ -187,7 +209,25 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
 def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
                   log_frequency: bool = False) -> Path:
     """Small multiples: the magnitude of every channel, measured against the updated model;
-    channels with no modelled response are named and left empty."""
+    channels with no modelled response are named and left empty.
+
+    Parameters
+    ----------
+    arrays : dict
+        ``frf.<key>.frequency_hz`` [Hz], ``.H`` [(m/s^2)/N] and the model FRFs.
+    key : str
+        The FRF's key in ``arrays``.
+    info : dict
+        The document's ``frfs`` entry (channels, inputs, excitation).
+    path : Path
+        The PNG file written.
+    log_frequency : bool
+        Log frequency axis.
+
+    Returns
+    -------
+    Path
+    """
     f = arrays[f"frf.{key}.frequency_hz"]
     h = arrays[f"frf.{key}.H"]
     channels = info.get("channels") or [f"ch{c}" for c in range(h.shape[0])]
@@ -229,7 +269,21 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
 def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
                        path: Path) -> Path:
     """One panel per test: poles by order (stable, not stable), the selected modes, and the
-    sum of the FRF magnitudes behind them."""
+    sum of the FRF magnitudes behind them.
+
+    Parameters
+    ----------
+    arrays : dict
+        ``stabilization.order``, ``.frequency_hz`` [Hz], ``.stable``, ``.test`` and the FRFs.
+    document : dict
+        The results document (its ``frfs`` and ``modes``).
+    path : Path
+        The PNG file written.
+
+    Returns
+    -------
+    Path
+    """
     tests = arrays.get("stabilization.test",
                        np.zeros(len(arrays["stabilization.order"]))).astype(int)
     info = {str(f.get("key")): f for f in document.get("frfs", [])}
@@ -282,7 +336,26 @@ def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
 
 def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_ratio: float,
                  path: Path, which: str = "updated") -> Path:
-    """Each model mode's separation from the operating band [%] over its frequency."""
+    """Each model mode's separation from the operating band [%] over its frequency.
+
+    Parameters
+    ----------
+    margins : list of dict
+        The document's margins (``frequency_hz``, ``margin_ratio``, ``side``, ``clear``),
+        one per mode.
+    band_hz : (float, float)
+        The operating band [Hz] (equal ends: one frequency).
+    required_ratio : float
+        The clearance required on either side, as a fraction of the operating frequency.
+    path : Path
+        The PNG file written.
+    which : str
+        Which model the margins are of ("updated" or "nominal"), for the title.
+
+    Returns
+    -------
+    Path
+    """
     lo, hi = band_hz
     fig = Figure(figsize=(9, 3.8))
     fig.subplots_adjust(**fixed_margins(fig, 0.95, 0.15, 0.35, 0.5))
@@ -319,7 +392,22 @@ def plot_margins(margins: list[dict], band_hz: tuple[float, float], required_rat
 
 def plot_coverage(parameters: dict[str, dict], true: dict[str, float], path: Path) -> Path | None:
     """``(updated - true) / std`` per parameter against +-2 (only parameters the truth sets
-    and the update determines); None if there is none."""
+    and the update determines).
+
+    Parameters
+    ----------
+    parameters : dict
+        The update's parameters: name -> ``{"value", "std"}`` (SI units).
+    true : dict
+        The rig's true values by parameter name (SI units).
+    path : Path
+        The PNG file written.
+
+    Returns
+    -------
+    Path or None
+        None (nothing drawn) if no parameter has both a truth and a std.
+    """
     rows = [(n, (p["value"] - true[n]) / p["std"]) for n, p in parameters.items()
             if n in true and p.get("std") and p.get("value") is not None]
     if not rows:

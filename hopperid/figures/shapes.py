@@ -18,7 +18,9 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from hopperid.model import Model, body_transforms, build_chain
-from hopperid.pipeline.figures import save
+from hopperid.figures.plots import save
+
+__all__ = ["plot_shapes"]
 
 #: Largest displacement of a drawn point [m] under a scaled shape.
 PEAK_M = 0.15
@@ -139,7 +141,23 @@ def _vector(shape: dict[str, Any] | None, coordinates: tuple[str, ...]) -> np.nd
 def plot_shapes(document: dict[str, Any], model: Model, path: Path,
                 sensor_positions_m: np.ndarray | None = None) -> Path:
     """Per identified mode: the updated (else initial) model's paired shape and the measured
-    one as deformed wireframes over the undeformed rig, with the MAC between them."""
+    one as deformed wireframes over the undeformed rig, with the MAC between them.
+
+    Parameters
+    ----------
+    document : dict
+        The results document (its ``modes`` with shapes and pairing, ``model_modes``).
+    model : Model
+        The model whose bodies are drawn.
+    path : Path
+        The PNG file written.
+    sensor_positions_m : ndarray, optional
+        Sensor positions [m] (n, 3), drawn as points on the hopper's box.
+
+    Returns
+    -------
+    Path
+    """
     coordinates = build_chain(model).coordinates
     frame = wireframe(model, sensor_positions_m)
     models = (document.get("model_modes") or {})

@@ -3,7 +3,7 @@ coherent phase, log-frequency axis (matplotlib Agg)."""
 
 import numpy as np
 
-from hopperid.pipeline import figures
+from hopperid.figures import plots as figures
 
 
 def _arrays():
