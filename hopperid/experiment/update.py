@@ -3,6 +3,7 @@ become one :class:`~hopperid.updating.FrfTest`."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -10,10 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.errors import UpdateError
+from hopperid.forked import run_jobs
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
+from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance
 from hopperid.experiment.identify import Identification, check_record_length, naming_the_log
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
@@ -94,8 +97,8 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
                      free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
-                     time_base: str = "interpolate", excitation: str = "auto", **options
-                     ) -> UpdateResult:
+                     time_base: str = "interpolate", excitation: str = "auto", workers: int = 1,
+                     **options) -> UpdateResult:
     """Read the logs, estimate each test's FRF and update the model (no modal step).
 
     Parameters
@@ -114,23 +117,32 @@ def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
         Streams off one time base: put on one grid (band-limited, recorded) or refused.
     excitation : str
         ``"auto"`` or one of ``EXCITATIONS``.
+    workers : int
+        Logs read and their FRFs estimated at once, in forked processes
+        (:func:`hopperid.forked.run_jobs`; the same result, warnings re-issued in log
+        order). 1: one after the other, in this process.
     **options
         Passed to :func:`update_from_measurements` (``fit``, ``reconcile``, ``margins``;
         ``tolerances``, by default the setup's).
     """
-    from hopperid.experiment.quality import screened_frf
-
     basis = build_basis(model)
     lm = assemble(model, basis)
-    pairs = []
-    for log in logs:
-        with naming_the_log([str(log)]):
-            m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain,
-                                           time_base)
-            check_record_length(m, band_hz)
-            pairs.append((m, screened_frf(m, lm, band_hz, excitation)[1]))
+    pairs = run_jobs([functools.partial(_measured_frf, log, setup, model, basis, lm, band_hz,
+                                        time_base, excitation) for log in logs], workers=workers)
     options.setdefault("tolerances", tolerances(setup))
     return update_from_measurements(pairs, model, free, band_hz=band_hz, **options)
+
+
+def _measured_frf(log: str | Path, setup: TestSetup, model: Model, basis: Basis, lm: LinearModel,
+                  band_hz: tuple[float, float], time_base: str, excitation: str
+                  ) -> tuple[Measurement, FrfEstimate]:
+    """One log read (through the decoded-log cache), its measurement and screened FRF."""
+    from hopperid.experiment.quality import screened_frf
+
+    with naming_the_log([str(log)]):
+        m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
+        check_record_length(m, band_hz)
+        return m, screened_frf(m, lm, band_hz, excitation)[1]
 
 
 def update_from_identification(identification: Identification, model: Model,

@@ -13,6 +13,7 @@ from hopperid.errors import ParameterError, UpdateError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.cli import required_options
+from hopperid.forked import idle_cores
 from hopperid.formatting import format_uncertain, format_value, parameter_unit
 from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
@@ -70,7 +71,8 @@ def run_update(args: argparse.Namespace) -> int:
         try:
             result = update_from_logs(
                 args.logs, setup, model, args.free.split(","), band_hz=args.band,
-                time_base=args.time_base, fit=FitOptions(regularization=args.regularization),
+                time_base=args.time_base, workers=idle_cores(),
+                fit=FitOptions(regularization=args.regularization),
                 reconcile=ReconcileOptions(not args.no_gross_errors,
                                            [parse_exclusion(e) for e in args.exclude or ()]),
                 margins=MarginOptions(band, args.required_ratio))
