@@ -1,7 +1,7 @@
 """Constructors of :mod:`hopperid.review.inputs` parts from ingest and model objects.
 
-Pure functions: stage objects in, review dataclasses out. The pipeline (or the lead's
-``review_result_dir``) composes them; nothing here calls rerun.
+Pure functions: stage objects in, review dataclasses out. The pipeline
+(:mod:`hopperid.pipeline.review_inputs`) composes them; nothing here calls rerun.
 """
 
 from __future__ import annotations
