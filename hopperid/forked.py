@@ -151,6 +151,10 @@ def _forked(jobs: Sequence[Callable[[], Any]], shares: list[list[int]]) -> dict[
                 died = RuntimeError(f"the child process running {len(share)} job(s) died "
                                     f"(exit code {child.exitcode})")
                 outcomes[share[0]] = ("error", died, "", [])
+    except BaseException:  # e.g. KeyboardInterrupt here: the children's work is not wanted
+        for _, child, _ in children:
+            child.terminate()
+        raise
     finally:
         for receive, child, _ in children:
             receive.close()
