@@ -1,13 +1,14 @@
 """Reading and checking the TOML input files (model, setup, pipeline, support catalogue).
 
 One reader and one table-schema checker for every file kind. The file is read by
-:func:`read_toml`; its structure (required and optional keys, types, unknown keys, nested
-tables and arrays of tables) is checked by :func:`check` against a schema made of
-:class:`Table`, :class:`ListOf`, :class:`OneOf` and Python types. Every message has the form
-``FILE: section.key: what is wrong`` and is raised as the file kind's own error class
-(:mod:`hopperid.errors`), so callers catch what they did before. What a schema cannot say
-(a range, a relation between keys) the file kind checks itself, failing through
-:meth:`Where.fail` with the same wording.
+:func:`read_toml`; its structure (required and optional keys, types, number bounds,
+unknown keys, nested tables and arrays of tables) is checked by :func:`check` against a
+schema made of :class:`Table`, :class:`ListOf`, :class:`OneOf`, :class:`Number` and Python
+types. Every message has the form ``FILE: section.key: what is wrong`` and is raised as the
+file kind's own error class (:mod:`hopperid.errors`), so callers catch what they did
+before. What a schema cannot say (a relation between keys, a bound that depends on other
+values) the file kind checks itself, failing through :meth:`Where.fail` with the same
+wording.
 """
 
 from __future__ import annotations
@@ -123,7 +124,37 @@ class OneOf:
     choices: tuple[str, ...]
 
 
-Kind = Union[type, tuple, Table, ListOf, OneOf]
+@dataclass(frozen=True)
+class Number:
+    """A finite number (a TOML integer or float, not a boolean) within bounds.
+
+    Attributes
+    ----------
+    above, at_least, below : float or None
+        ``value > above``, ``value >= at_least``, ``value < below`` (None: no bound).
+    integer : bool
+        A TOML integer only (returned as int); otherwise returned as float.
+    """
+
+    above: float | None = None
+    at_least: float | None = None
+    below: float | None = None
+    integer: bool = False
+
+    def bounds(self) -> str:
+        """The bounds as messages state them: ``> 0 and < 1``."""
+        parts = [f"{op} {v:g}" for op, v in ((">", self.above), (">=", self.at_least),
+                                               ("<", self.below)) if v is not None]
+        return " and ".join(parts)
+
+    def holds(self, value: float) -> bool:
+        """Whether ``value`` is within the bounds."""
+        return ((self.above is None or value > self.above)
+                and (self.at_least is None or value >= self.at_least)
+                and (self.below is None or value < self.below))
+
+
+Kind = Union[type, tuple, Table, ListOf, OneOf, Number]
 _NAMES = {str: "str", int: "int", float: "int or float", bool: "bool", list: "list",
           dict: "table"}
 
@@ -138,6 +169,8 @@ def kind_name(kind: Kind) -> str:
         return "list"
     if isinstance(kind, OneOf):
         return "str"
+    if isinstance(kind, Number):
+        return "int" if kind.integer else "int or float"
     return _NAMES.get(kind, kind.__name__)
 
 
@@ -150,6 +183,8 @@ def _matches(value: Any, kind: Kind) -> bool:
         return isinstance(value, list)
     if isinstance(kind, OneOf):
         return isinstance(value, str)
+    if isinstance(kind, Number):
+        return _matches(value, int if kind.integer else float)
     if kind is float:
         return isinstance(value, (int, float)) and not isinstance(value, bool)
     if kind is int:
@@ -167,9 +202,10 @@ def check(raw: Any, kind: Kind, where: Where) -> Any:
     raw : any
         The value as ``tomllib`` returns it (the whole document for a top-level
         :class:`Table`).
-    kind : type, tuple of types, Table, ListOf or OneOf
+    kind : type, tuple of types, Table, ListOf, OneOf or Number
         What it must be. ``float`` accepts TOML integers too and must be finite; ``int``
-        and ``float`` refuse booleans.
+        and ``float`` refuse booleans; a :class:`Number` is a ``float`` (or ``int``) within
+        its bounds.
     where : Where
         The value's place, named in errors.
 
@@ -182,7 +218,8 @@ def check(raw: Any, kind: Kind, where: Where) -> Any:
     ------
     Exception
         ``where.error``: ``FILE: key: what is wrong``, for a wrong type, a non-finite
-        number, a string out of its choices, a list of the wrong length, an unknown key
+        number, a number out of its bounds (``must be >= 0, got -1.0``), a string out of
+        its choices, a list of the wrong length, an unknown key
         (listing the allowed ones) or a missing required key.
     """
     if not _matches(raw, kind):
@@ -198,6 +235,11 @@ def check(raw: Any, kind: Kind, where: Where) -> Any:
         return [check(v, kind.item, where.at(i)) for i, v in enumerate(raw)]
     if isinstance(kind, OneOf) and raw not in kind.choices:
         raise where.fail(f"{raw!r} is not one of {', '.join(kind.choices)}")
+    if isinstance(kind, Number):
+        value = check(raw, int if kind.integer else float, where)
+        if not kind.holds(value):
+            raise where.fail(f"must be {kind.bounds()}, got {value!r}")
+        return value
     if kind is float:
         if not math.isfinite(raw):
             raise where.fail(f"must be a finite number, got {raw!r}")

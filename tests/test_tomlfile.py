@@ -8,7 +8,7 @@ from hopperid.errors import DesignError, ModelFileError, PipelineFileError, Setu
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.pipeline.settings import load_pipeline
-from hopperid.tomlfile import ListOf, OneOf, Table, Where, check
+from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check
 
 LOADERS = [(read_model, ModelFileError), (load_setup, SetupFileError),
            (load_pipeline, PipelineFileError), (read_catalogue, DesignError)]
@@ -73,3 +73,36 @@ def test_check_returns_floats_and_keeps_the_rest():
                 SCHEMA, Where("x.toml", SetupFileError))
     assert doc == {"name": "n", "band_hz": [1.0, 2.5], "items": [{"x": 3.0}], "free": {"a": "b"}}
     assert isinstance(doc["band_hz"][0], float) and isinstance(doc["items"][0]["x"], float)
+
+
+@pytest.mark.parametrize("kind, value, message", [
+    (Number(above=0), 0, "must be > 0, got 0.0"),
+    (Number(at_least=0), -1, r"must be >= 0, got -1\.0"),
+    (Number(above=0, below=1), 1.5, r"must be > 0 and < 1, got 1\.5"),
+    (Number(at_least=1, integer=True), 0, "must be >= 1, got 0"),
+    (Number(at_least=1, integer=True), 2.0, r"must be int, got float 2\.0"),
+    (Number(above=0), float("inf"), "must be a finite number, got inf"),
+    (Number(above=0), True, "must be int or float, got bool True"),
+])
+def test_number_bounds_read_the_same_everywhere(kind, value, message):
+    with pytest.raises(SetupFileError, match=rf"^x\.toml: k: {message}$"):
+        check(value, kind, Where("x.toml", SetupFileError, "k"))
+
+
+def test_number_within_bounds_is_returned_typed():
+    assert check(0, Number(at_least=0), Where("x.toml", SetupFileError)) == 0.0
+    assert isinstance(check(3, Number(above=0), Where("x.toml", SetupFileError)), float)
+    assert check(3, Number(above=0, integer=True), Where("x.toml", SetupFileError)) == 3
+
+
+@pytest.mark.parametrize("load, error, text, key", [
+    (load_setup, SetupFileError, '[rig]\nmodel = "m.toml"\n[[sensor]]\nname = "s"\ntopic = "/t"\n'
+     'body = "hopper"\nposition_m = [0, 0, 0]\naxes = ["x", "y", "z"]\nbits = 0\n', r"sensor\[0\]\.bits"),
+    (load_pipeline, PipelineFileError, '[pipeline]\nname = "p"\nsetup = "s.toml"\n[campaign]\n'
+     'tests = "t"\nworkers = 0\n', r"campaign\.workers"),
+])
+def test_a_range_reads_the_same_in_setup_and_pipeline_files(tmp_path, load, error, text, key):
+    path = tmp_path / "f.toml"
+    path.write_text(text)
+    with pytest.raises(error, match=rf"f\.toml: {key}: must be (>|>=) [01], got 0$"):
+        load(path)

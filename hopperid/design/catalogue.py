@@ -33,7 +33,7 @@ from hopperid.errors import DesignError
 from hopperid.model import Model
 from hopperid.model.parameters import resolve
 from hopperid.model.spec import AXES
-from hopperid.tomlfile import ListOf, Table, Where, check, read_toml
+from hopperid.tomlfile import ListOf, Number, Table, Where, check, read_toml
 
 #: Enumerate at most this many part assignments.
 MAX_ASSIGNMENTS = 50_000
@@ -90,7 +90,7 @@ class CatalogueChoice:
     excluded: int
 
 
-_AXIS_VALUES = Table(dict.fromkeys(AXES, float))
+_AXIS_VALUES = Table(dict.fromkeys(AXES, Number(at_least=0)))
 _FILE = Table({"mount": ListOf(Table({"part": str, "stiffness_n_m": _AXIS_VALUES,
                                       "damping_n_s_m": _AXIS_VALUES, "tolerance": float},
                                      required=("part", "stiffness_n_m", "damping_n_s_m")))},
@@ -100,9 +100,6 @@ _FILE = Table({"mount": ListOf(Table({"part": str, "stiffness_n_m": _AXIS_VALUES
 def _axes(table: dict[str, float], where: Where) -> tuple[float, float, float]:
     if not table:
         raise where.fail("must be a table of axes, e.g. { x = 35e3 }")
-    for axis, v in table.items():
-        if not v >= 0:
-            raise where.at(axis).fail(f"must be >= 0, got {v!r}")
     x, y, z = (table.get(axis, 0.0) for axis in AXES)
     return x, y, z
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from hopperid.errors import SetupFileError
-from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
+from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check, read_toml
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
@@ -22,9 +22,10 @@ DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "line
 DEFAULT_TOLERANCES = {"sensitivity_tolerance": 0.05, "mounting_tolerance_m": 0.005,
                       "delay_tolerance_s": 1e-3}
 _SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(float, 3),
-                 "axes": ListOf(OneOf(AXES)), "fields": ListOf(str), "full_scale_m_s2": float,
-                 "noise_density_m_s2_rt_hz": float, "bits": int,
-                 **dict.fromkeys(DEFAULT_TOLERANCES, float)},
+                 "axes": ListOf(OneOf(AXES)), "fields": ListOf(str),
+                 "full_scale_m_s2": Number(above=0), "noise_density_m_s2_rt_hz": Number(at_least=0),
+                 "bits": Number(above=0, integer=True),
+                 **dict.fromkeys(DEFAULT_TOLERANCES, Number(above=0))},
                 required=("name", "topic", "body", "position_m", "axes"))
 _EXCITATION = Table({"name": str, "topic": str, "fields": ListOf(str), "dof": str, "body": str,
                      "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES))},
@@ -139,18 +140,10 @@ def _axes(where: Where, axes: list[str], count: int) -> tuple[str, ...]:
     return tuple(axes)
 
 
-def _positive(where: Where, t: dict[str, Any], keys: Sequence[str], strict: bool = True) -> None:
-    for key in keys:
-        if key in t and not (t[key] > 0 or (not strict and t[key] == 0)):
-            raise where.at(key).fail(f"must be {'>' if strict else '>='} 0, got {t[key]!r}")
-
-
 def _sensor(where: Where, t: dict[str, Any]) -> Sensor:
     fields = tuple(t.get("fields", DEFAULT_SENSOR_FIELDS))
     if len(fields) != 3:
         raise where.at("fields").fail(f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
-    _positive(where, t, ("full_scale_m_s2", "bits", *DEFAULT_TOLERANCES))
-    _positive(where, t, ("noise_density_m_s2_rt_hz",), strict=False)
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=tuple(t["position_m"]),  # type: ignore[arg-type]
         axes=_axes(where.at("axes"), t["axes"], 3), fields=fields,  # type: ignore[arg-type]

@@ -19,7 +19,7 @@ import numpy as np
 import tomli_w
 
 from hopperid.errors import ModelFileError
-from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
+from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check, read_toml
 
 AXES = ("x", "y", "z")
 JOINTS = ("free", "prismatic", "fixed")
@@ -178,7 +178,7 @@ class Model:
 # --------------------------------------------------------------------------- reading
 
 _VECTOR = ListOf(float, 3)
-_AXIS_VALUES = Table(dict.fromkeys(AXES, float))
+_AXIS_VALUES = Table(dict.fromkeys(AXES, Number(at_least=0)))
 _BODY = Table({"name": str, "mass_kg": float,
                "inertia_kg_m2": Table({"xx": float, "yy": float, "zz": float, "xy": float,
                                        "xz": float, "yz": float}, required=("xx", "yy", "zz")),
@@ -189,19 +189,15 @@ _ELEMENT = Table({"name": str, "body": str, "other": str, "point_m": _VECTOR,
                   "stiffness_n_m": _AXIS_VALUES, "damping_n_s_m": _AXIS_VALUES},
                  required=("name", "body", "point_m", "stiffness_n_m"))
 _EXCITATION = Table({"name": str, "body": str, "reaction_body": str, "point_m": _VECTOR,
-                     "direction": _VECTOR, "amplitude_n": float, "frequency_hz": float},
+                     "direction": _VECTOR, "amplitude_n": Number(at_least=0),
+                     "frequency_hz": Number(at_least=0)},
                     required=("name", "body", "point_m", "direction"))
-_FILE = Table({"model": Table({"name": str, "description": str, "gravity_m_s2": float},
+_FILE = Table({"model": Table({"name": str, "description": str,
+                               "gravity_m_s2": Number(at_least=0)},
                               required=("name",)),
                "body": ListOf(_BODY), "element": ListOf(_ELEMENT),
                "excitation": ListOf(_EXCITATION), "provenance": Table(values=str)},
               required=("model", "body"))
-
-
-def _at_least(value: float, where: Where, minimum: float) -> float:
-    if value < minimum:
-        raise where.fail(f"must be >= {minimum:g}, got {value!r}")
-    return value
 
 
 def _name(raw: str, where: Where) -> str:
@@ -251,7 +247,6 @@ def _read_axis_values(values: dict[str, float], where: Where, maximum: float) ->
     if not values:
         raise where.fail("needs at least one of x, y, z")
     for axis, value in values.items():
-        _at_least(value, where.at(axis), 0.0)
         if value > maximum:
             raise where.at(axis).fail(f"{value:g} is beyond any physical element "
                                       f"(at most {maximum:g}): a typo?")
@@ -294,10 +289,8 @@ def _read_excitation(table: dict[str, Any], where: Where, bodies: list[str]) -> 
                       point_m=tuple(table["point_m"]),  # type: ignore[arg-type]
                       direction=(unit[0], unit[1], unit[2]),
                       reaction_body=table.get("reaction_body", GROUND),
-                      amplitude_n=_at_least(table.get("amplitude_n", 0.0),
-                                            where.at("amplitude_n"), 0.0),
-                      frequency_hz=_at_least(table.get("frequency_hz", 0.0),
-                                             where.at("frequency_hz"), 0.0))
+                      amplitude_n=table.get("amplitude_n", 0.0),
+                      frequency_hz=table.get("frequency_hz", 0.0))
 
 
 def _unique(names: list[str], where: Where, what: str) -> None:
@@ -350,8 +343,7 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     meta = doc["model"]
     return Model(name=_name(meta["name"], top.at("model").at("name")),
                  description=meta.get("description", ""),
-                 gravity_m_s2=_at_least(meta.get("gravity_m_s2", 9.81),
-                                        top.at("model").at("gravity_m_s2"), 0.0),
+                 gravity_m_s2=meta.get("gravity_m_s2", 9.81),
                  bodies=tuple(bodies), elements=tuple(elements), excitations=tuple(excitations),
                  provenance=tuple(doc.get("provenance", {}).items()), source=source)
 

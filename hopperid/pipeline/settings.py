@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hopperid.errors import PipelineFileError
-from hopperid.tomlfile import ListOf, OneOf, Table, Where, check, read_toml
+from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check, read_toml
 
 TIME_BASES = ("strict", "interpolate")
 METHODS = ("plscf", "era", "peak")
@@ -229,8 +229,6 @@ def _identify(t: dict[str, Any], w: Where) -> IdentifySettings:
 
 def _update(t: dict[str, Any], w: Where) -> UpdateSettings:
     reg = t.get("regularization", 0.0)
-    if reg < 0:
-        raise w.at("regularization").fail(f"must be >= 0, got {reg}")
     free = _strings(t, "free", DEFAULT_FREE)
     if len(set(free)) != len(free):
         raise w.at("free").fail(f"duplicate parameter names in {list(free)}")
@@ -243,8 +241,9 @@ def _operating_band(t: dict[str, Any], w: Where, default: Any) -> Any:
     """``operating_hz`` (a single frequency > 0) or ``band_hz``, not both."""
     if "operating_hz" in t and "band_hz" in t:
         raise w.at("operating_hz").fail("give operating_hz or band_hz, not both")
-    f = _positive(t, w, "operating_hz")
-    return (f, f) if f is not None else _pair(t, w, "band_hz", default)
+    if "operating_hz" in t:
+        return t["operating_hz"], t["operating_hz"]
+    return _pair(t, w, "band_hz", default)
 
 
 def _margins(t: dict[str, Any], w: Where) -> MarginSettings:
@@ -254,15 +253,6 @@ def _margins(t: dict[str, Any], w: Where) -> MarginSettings:
     return MarginSettings(band_hz=_operating_band(t, w, MarginSettings.band_hz), required_ratio=ratio)
 
 
-def _positive(t: dict[str, Any], w: Where, key: str, below: float | None = None) -> float | None:
-    if key not in t:
-        return None
-    value = t[key]
-    if not value > 0 or (below is not None and not value < below):
-        raise w.at(key).fail(f"must be > 0{'' if below is None else f' and < {below:g}'}, got {value}")
-    return value
-
-
 def _design(t: dict[str, Any], w: Where) -> DesignSettings:
     bounds = t.get("bounds", {})
     for name, pair in bounds.items():
@@ -270,8 +260,8 @@ def _design(t: dict[str, Any], w: Where) -> DesignSettings:
             raise w.at("bounds").at(name).fail(f"must be [lo, hi] > 0, got {pair!r}")
     catalogue = t.get("catalogue")
     return DesignSettings(
-        band_hz=_operating_band(t, w, None), clearance=_positive(t, w, "clearance", 1.0),
-        settle_s=_positive(t, w, "settle_s"), vary=_strings(t, "vary", DesignSettings.vary),
+        band_hz=_operating_band(t, w, None), clearance=t.get("clearance"),
+        settle_s=t.get("settle_s"), vary=_strings(t, "vary", DesignSettings.vary),
         bounds=tuple((k, v[0], v[1]) for k, v in bounds.items()),
         robust=t.get("robust", False),
         catalogue=_rel(Path(w.file).parent, catalogue) if catalogue else None)
@@ -284,11 +274,8 @@ def _campaign(t: dict[str, Any], w: Where) -> CampaignSettings:
         tests: tuple[tuple[str, ...], ...] = (("dir:", _pattern(base, raw)),)
     else:
         tests = tuple(_test_spec(w.at("tests").at(i), base, item) for i, item in enumerate(raw))
-    workers = t.get("workers", 2)
-    if workers < 1:
-        raise w.at("workers").fail(f"must be >= 1, got {workers}")
     return CampaignSettings(tests=tests, logs=_strings(t, "logs", ("*.mcap",)),
-                            scheduler=t.get("scheduler", ""), workers=workers)
+                            scheduler=t.get("scheduler", ""), workers=t.get("workers", 2))
 
 
 def _test_spec(w: Where, base: Path, item: str | list[str]) -> tuple[str, ...]:
@@ -309,15 +296,16 @@ _SECTIONS: dict[str, tuple[Table, Callable[[dict[str, Any], Where], Any]]] = {
     "frf": (Table({"band_hz": _BAND}),
             lambda t, w: FrfSettings(_pair(t, w, "band_hz", FrfSettings.band_hz))),
     "identify": (Table({"method": OneOf(METHODS), "orders": ListOf(int, 2)}), _identify),
-    "update": (Table({"free": _GLOBS, "band_hz": _BAND, "regularization": float,
+    "update": (Table({"free": _GLOBS, "band_hz": _BAND, "regularization": Number(at_least=0),
                       "exclude": _GLOBS, "gross_errors": bool}), _update),
-    "margins": (Table({"operating_hz": float, "band_hz": _BAND, "required_ratio": float}),
+    "margins": (Table({"operating_hz": Number(above=0), "band_hz": _BAND, "required_ratio": float}),
                 _margins),
     "campaign": (Table({"tests": (str, ListOf(_GLOBS)), "logs": _GLOBS, "scheduler": str,
-                        "workers": int}, required=("tests",)), _campaign),
+                        "workers": Number(at_least=1, integer=True)}, required=("tests",)), _campaign),
     "review": (Table({"enabled": bool}), lambda t, w: ReviewSettings(t.get("enabled", True))),
-    "design": (Table({"operating_hz": float, "band_hz": _BAND, "clearance": float,
-                      "settle_s": float, "vary": _GLOBS, "bounds": Table(values=_BAND),
+    "design": (Table({"operating_hz": Number(above=0), "band_hz": _BAND,
+                      "clearance": Number(above=0, below=1), "settle_s": Number(above=0),
+                      "vary": _GLOBS, "bounds": Table(values=_BAND),
                       "robust": bool, "catalogue": str}), _design),
     "report": (Table({"log_frequency": bool, "all_channels": bool}),
                lambda t, w: ReportSettings(t.get("log_frequency", False),
