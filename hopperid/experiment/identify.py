@@ -456,7 +456,7 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
     """Identify the modes of a set of test logs (each log is one test).
 
     Reads each log (:func:`hopperid.ingest.logcache.read_log_cached`: decoded once, then
-    from the cache beside it) and calls :func:`identify_recordings`.
+    from the cache beside it) and identifies it as :func:`identify_recordings` does.
 
     Parameters
     ----------
@@ -488,15 +488,11 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
     Identification
         Per-test FRFs and modes, the merged modes paired with the model's, the notes.
     """
+    ctx = _context(setup, model)
     options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
-    if workers > 1 and len(logs) > 1:
-        ctx = _context(setup, model)
-        tests = run_jobs([functools.partial(_read_and_identified, log, ctx, options)
-                          for log in logs], workers=workers)
-        return _combined(tests, ctx, gate, options)
-    return identify_recordings([read_log_cached(log) for log in logs], setup, model,
-                               method=method, band_hz=band_hz, orders=orders,
-                               time_base=time_base, excitation=excitation, gate=gate)
+    tests = run_jobs([functools.partial(_read_and_identified, log, ctx, options) for log in logs],
+                     workers=workers)
+    return _combined(tests, ctx, gate, options)
 
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,
