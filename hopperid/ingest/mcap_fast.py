@@ -2,7 +2,7 @@
 
 The file is memory-mapped; its top-level records are walked with ``struct`` (the chunks
 and message indexes: not one step per message), each chunk is decompressed and
-CRC-checked, and the chunks are then taken in batches of about :data:`BATCH_BYTES`: the
+CRC-checked as the recovering scanner does (:mod:`hopperid.ingest.recover`), and the chunks are then taken in batches of about :data:`BATCH_BYTES`: the
 messages of a batch are located from its MessageIndex records and checked against the
 bytes with numpy, in one gather (opcode, length, channel and log time of every message
 record), and handed to the decoder as one :class:`~hopperid.ingest.recover.MessageBlock`,
@@ -30,14 +30,8 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Channel, Schema
 
-from hopperid.ingest.cut_chunk import CODECS, codec
 from hopperid.ingest.recording import ReadReport
-from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _known, _messages_from_walk, _register, _Scan, _walk
-
-try:  # ISA-L's crc32 (the same CRC-32 as zlib's) is about 5x faster
-    from isal.isal_zlib import crc32
-except ImportError:  # pragma: no cover - isal is a dependency; zlib gives the same values
-    from zlib import crc32
+from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, _known, _messages_from_walk, _register, _Scan, _walk
 
 #: One message record's header: opcode, record length, channel id, sequence, log and
 #: publish times (packed, 31 bytes; the payload follows).
@@ -116,46 +110,6 @@ def _check_summary(layout: _Layout) -> None:
     walked = {c.position: len(c.body) + 9 for c in layout.chunks}
     if any(walked.get(start) != length for start, length in layout.summary_chunks.items()):
         raise _NotClean("the summary's chunk index disagrees with the chunks")
-
-
-_ZSTD: dict[int, Any] = {}  # id(zstandard module) -> its decompressor
-
-
-def _zstd() -> Any:
-    """One zstd decompression context for every chunk (making one per chunk costs more than
-    decompressing a small chunk); the module is looked up each time, so a missing package
-    is always an ImportError (never damage)."""
-    module = codec("zstd")
-    if id(module) not in _ZSTD:
-        _ZSTD.clear()
-        _ZSTD[id(module)] = module.ZstdDecompressor()
-    return _ZSTD[id(module)]
-
-
-def _inflate(body: memoryview) -> tuple[bytes | memoryview, bool]:
-    """A chunk record's decompressed records, size- and CRC-checked; and whether it has a CRC.
-
-    Body layout: message start/end time, uncompressed size (u64 each), CRC (u32),
-    compression (u32 length + string), records (u64 length + bytes).
-    """
-    usize, crc, clen = struct.unpack_from("<QII", body, 16)
-    compression = bytes(body[32: 32 + clen]).decode()
-    (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
-    raw = body[40 + clen: 40 + clen + dlen]
-    if 40 + clen + dlen > len(body) or compression not in ("", *CODECS):
-        raise _NotClean("chunk records past the record, or an unknown compression")
-    try:
-        if compression == "zstd":
-            data = _zstd().decompress(raw, max_output_size=usize)
-        else:
-            data = codec("lz4").decompress(raw) if compression == "lz4" else raw
-    except ImportError:
-        raise
-    except Exception as exc:  # zstandard.ZstdError, lz4's RuntimeError: the scanner reports it
-        raise _NotClean(str(exc)) from None
-    if len(data) != usize or (crc and crc32(data) != crc):
-        raise _NotClean("chunk size or CRC mismatch")
-    return data, bool(crc)
 
 
 def _record_windows(arr: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -243,7 +197,7 @@ def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock,
         results.append(decode(block, dict(scan.schemas), dict(scan.channels)))
 
     for number, chunk in enumerate(layout.chunks, 1):
-        data, has_crc = _inflate(chunk.body)
+        data, has_crc = _decompress(chunk.body)  # _Damaged: the scanner reports it
         unchecked += not has_crc
         batch.datas.append(data)
         batch.chunks.append((number, chunk))

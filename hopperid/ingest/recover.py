@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import struct
-import zlib
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from io import BytesIO
@@ -27,6 +27,11 @@ from mcap.records import Channel, Schema
 from hopperid.errors import LogFormatError
 from hopperid.ingest.cut_chunk import CODECS, codec, cut_chunk_data
 from hopperid.ingest.recording import ReadReport
+
+try:  # ISA-L's crc32 (the same CRC-32 as zlib's) is about 5x faster
+    from isal.isal_zlib import crc32
+except ImportError:  # pragma: no cover - isal is a dependency; zlib gives the same values
+    from zlib import crc32
 
 MAGIC = b"\x89MCAP0\r\n"
 OPCODES = {
@@ -189,10 +194,30 @@ def _indexed_offsets(scan: _Scan, data: bytes, arr: np.ndarray, indexes: list[tu
     return np.sort(np.concatenate((offs, np.asarray(extra, np.int64)))) if extra else offs
 
 
-def _decompress(body: bytes) -> tuple[bytes, bool]:
+_LOCAL = threading.local()  # each thread's zstd decompression context
+
+
+def _zstd() -> Any:
+    """This thread's zstd decompression context, reused for every chunk (making one per
+    chunk costs more than decompressing a small chunk; a context serves one thread at a
+    time). The module is looked up each time, so a missing package is always an
+    ImportError (never damage)."""
+    module = codec("zstd")
+    if getattr(_LOCAL, "module", None) is not module:
+        _LOCAL.module, _LOCAL.context = module, module.ZstdDecompressor()
+    return _LOCAL.context
+
+
+def _decompress(body: bytes | memoryview) -> tuple[bytes, bool]:
+    """A chunk record's decompressed records, size- and CRC-checked; and whether it has a
+    CRC. Raises :class:`_Damaged` (or ImportError for a missing decompressor).
+
+    Body layout: message start/end time, uncompressed size (u64 each), CRC (u32),
+    compression (u32 length + string), records (u64 length + bytes).
+    """
     start, end, usize, crc = struct.unpack_from("<QQQI", body, 0)
     (clen,) = struct.unpack_from("<I", body, 28)
-    compression = body[32: 32 + clen].decode("utf-8", errors="replace")
+    compression = bytes(body[32: 32 + clen]).decode("utf-8", errors="replace")
     (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
     if 40 + clen + dlen > len(body):
         raise _Damaged(f"chunk data length {dlen} exceeds the record")
@@ -200,7 +225,7 @@ def _decompress(body: bytes) -> tuple[bytes, bool]:
     module = codec(compression) if compression in CODECS else None  # missing: not damage
     try:
         if compression == "zstd":
-            data = module.ZstdDecompressor().decompress(raw, max_output_size=usize)
+            data = _zstd().decompress(raw, max_output_size=usize)
         elif compression == "lz4":
             data = module.decompress(raw)
         elif compression == "":
@@ -213,8 +238,8 @@ def _decompress(body: bytes) -> tuple[bytes, bool]:
         raise _Damaged(f"chunk cannot be decompressed ({type(exc).__name__}: {exc})") from None
     if len(data) != usize:
         raise _Damaged(f"chunk decompresses to {len(data)} bytes, header says {usize}")
-    if crc and zlib.crc32(data) != crc:
-        raise _Damaged(f"chunk CRC mismatch (stored {crc:#010x}, computed {zlib.crc32(data):#010x})")
+    if crc and crc32(data) != crc:
+        raise _Damaged(f"chunk CRC mismatch (stored {crc:#010x}, computed {crc32(data):#010x})")
     return data, bool(crc)
 
 

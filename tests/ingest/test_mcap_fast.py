@@ -108,3 +108,20 @@ def test_damage_goes_to_the_scanner(how, tmp_path):
         rec = read_log(path)
     assert rec.warnings  # the scanner says what it found
     assert rec.reads[0].complete == (how == "statistics count")
+
+
+def test_threads_reading_at_once_read_what_one_reads(tmp_path):
+    """Each thread decompresses with its own zstd context (a context serves one thread at a
+    time), as when a threaded Dask campaign reads several logs at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    paths = []
+    for k in range(4):
+        paths.append(str(tmp_path / f"log{k}.mcap"))
+        _write(paths[-1], {"chunk_size": 4096}, True)
+    alone = mcap_file.read_mcap(paths[0])
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(mcap_file.read_mcap, paths * 3))
+    for got in together:
+        assert got.reads[0].complete and got.reads[0].messages_read == 4 * 700
+        assert all(np.array_equal(a.values, b.values) for a, b in zip(got.streams, alone.streams))
