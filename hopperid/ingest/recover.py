@@ -504,7 +504,10 @@ def read_summary(scan: _Scan, f: Any, size: int) -> _Summary | None:
 
 def _indexes_at(f: Any, offsets: dict[int, int]) -> list[tuple[int, np.ndarray]]:
     out = []
+    size = os.fstat(f.fileno()).st_size
     for offset in offsets.values():
+        if offset + 9 > size:  # a damaged offset (seeking far past the end fails)
+            continue
         f.seek(offset)
         header = f.read(9)
         if len(header) < 9 or header[0] != _INDEX:
@@ -527,7 +530,10 @@ def _resync(scan: _Scan, f: Any, summary: _Summary, decode: Callable[..., Any]) 
             continue
         scan.damaged = True
         origin = f"Chunk #{n} at byte {ci.chunk_start_offset} (found from the summary's chunk index)"
-        f.seek(ci.chunk_start_offset + 9)
+        if off + 9 > os.fstat(f.fileno()).st_size:  # a damaged offset: its messages count as lost
+            scan.warnings.append(f"{scan.path}: {origin}: past the end of the file, not read")
+            continue
+        f.seek(off + 9)
         body = f.read(max(min(ci.chunk_length, os.fstat(f.fileno()).st_size) - 9, 0))  # a damaged length
         indexes = _indexes_at(f, ci.message_index_offsets)
         block = _chunk(scan, body, origin, indexes, off) if len(body) >= 40 else None

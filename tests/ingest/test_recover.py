@@ -118,6 +118,8 @@ def test_flipped_byte_in_chunk_data_loses_that_chunk_only(tmp_path, which, where
 @given(pos=st.integers(8, 10**9), value=st.integers(0, 255))
 @example(pos=74907, value=128)  # a summary chunk index's length: read bounded by the file
 @example(pos=74905, value=1)
+@example(pos=70783, value=128)  # a summary chunk index's start offset: past the end, not sought
+@example(pos=70781, value=1)
 def test_any_corrupted_byte_never_crashes_nor_invents_messages(tmp_path, pos, value):
     data, chunks = _small()
     damaged = bytearray(data)
