@@ -19,11 +19,12 @@ from hopperid.updating.problem import UpdateProblem, linear_model, n_frf_residua
     parameter_jacobian, predict, prior_residuals
 
 
-def _nuisance_terms(a: np.ndarray, b: np.ndarray, cols: list[np.ndarray],
-                    parts: list[np.ndarray], js: np.ndarray, z: np.ndarray) -> None:
-    """Add the nuisance rows and columns of one test: ``parts[u][f, ch, in]`` is the
-    (complex) Jacobian entry in column ``cols[u][ch]`` of each channel's rows."""
+def _nuisance_terms(a: np.ndarray, b: np.ndarray, terms, js: np.ndarray, z: np.ndarray) -> None:
+    """Add the nuisance rows and columns of one test: ``terms`` are the (columns,
+    entries) pairs of :func:`~hopperid.updating.nuisance.jacobian_parts`, ``entries[f, ch,
+    in]`` being the (complex) Jacobian entry in column ``columns[ch]`` of each channel's rows."""
     n_p = js.shape[-1]
+    cols, parts = [c for c, _ in terms], [p for _, p in terms]
     for u, (cu, pu) in enumerate(zip(cols, parts)):
         cu = n_p + cu
         conj = pu.conj()
@@ -80,10 +81,7 @@ def normal_equations(problem: UpdateProblem, theta: np.ndarray
         a[:n_p, :n_p] += (flat.conj().T @ flat).real
         b[:n_p] += (flat.conj().T @ z.ravel()).real
         if lay is not None:
-            wh = arrays.weight * h
-            delay = -1j * nz.DELAY_UNIT_S * arrays.omega[:, None, None] * wh
-            _nuisance_terms(a, b, [lay.channel_index[k], len(lay.channels) + lay.sensor_index[k]],
-                            [wh, delay], js, z)
+            _nuisance_terms(a, b, nz.jacobian_parts(lay, k, arrays.omega, arrays.weight * h), js, z)
     a[:n_p, n_p:] = a[n_p:, :n_p].T
     return r, a, b
 

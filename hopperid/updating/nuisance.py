@@ -111,15 +111,37 @@ def factor(lay: NuisanceLayout, test: int, omega: np.ndarray,
     return np.exp(a[None, :] - 1j * omega[:, None] * tau[None, :])
 
 
+def jacobian_parts(lay: NuisanceLayout, test: int, omega: np.ndarray, h: np.ndarray
+                   ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """The two non-zero nuisance columns of each channel's rows and their entries.
+
+    Parameters
+    ----------
+    lay : NuisanceLayout
+    test : int
+        The test's index.
+    omega : ndarray, shape (n_f,)
+        Lines [rad/s].
+    h : ndarray, shape (n_f, n_ch, n_in)
+        The (already scaled and weighted) prediction.
+
+    Returns
+    -------
+    ((gain columns, dH/d ln g), (delay columns, dH/d tau))
+        Column per channel (shape (n_ch,)) and the complex entries (shape of ``h``).
+    """
+    delay = -1j * DELAY_UNIT_S * omega[:, None, None] * h
+    return ((lay.channel_index[test], h), (len(lay.channels) + lay.sensor_index[test], delay))
+
+
 def fill_jacobian(lay: NuisanceLayout, test: int, omega: np.ndarray, h: np.ndarray,
                   out: np.ndarray) -> None:
     """Write ``dH/d(nuisance)`` of the (already scaled and weighted) prediction
     ``h[f, ch, in]`` into the zero-filled ``out[part, f, ch, in, k]`` (part 0 real, 1
-    imaginary): each channel has two non-zero columns, its gain and its sensor's delay."""
+    imaginary): each channel has two non-zero columns, its gain and its sensor's delay
+    (:func:`jacobian_parts`)."""
     rows = np.arange(h.shape[1])
-    delay = -1j * DELAY_UNIT_S * omega[:, None, None] * h
-    for col, z in ((lay.channel_index[test], h),
-                   (len(lay.channels) + lay.sensor_index[test], delay)):
+    for col, z in jacobian_parts(lay, test, omega, h):
         out[:, :, rows, :, col] = np.moveaxis(np.stack([z.real, z.imag]), 2, 0)
 
 
