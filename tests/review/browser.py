@@ -44,18 +44,20 @@ def missing() -> str:
 
 def screenshot(rrd: Path, out: Path, wait_ms: int = 8000, size: tuple[int, int] = (1600, 1000),
                until: Callable[[Path], bool] | None = None, timeout_s: float = 90.0,
-               count: int | None = None, interval_ms: int = 3000) -> Path:
+               count: int | None = None, interval_ms: int = 3000, rerun_reads_file: bool = False) -> Path:
     """Serve ``rrd`` (:func:`hopperid.review.serve.serving`) and save a headless-chromium
     screenshot.
 
     With ``until``, screenshots are taken every ``interval_ms`` after ``wait_ms`` and the
     first one for which ``until(png)`` holds is returned (the last one if none does within
     ``timeout_s``). With ``count`` (no ``until``), ``count`` shots ``out-<k>.png`` are kept.
+    With ``rerun_reads_file`` the rerun server reads ``rrd`` itself, as ``rerun FILE
+    --serve-web`` does.
     """
     for stale in out.parent.glob(f"{out.stem}-*.png"):   # shots of an earlier run are not this one's
         if stale.stem.rsplit("-", 1)[1].isdigit() and stale.stem.rsplit("-", 1)[0] == out.stem:
             stale.unlink()
-    with serving(rrd) as (url, _):
+    with serving(rrd, rerun_reads_file=rerun_reads_file) as (url, _):
         shots = count or (1 if until is None else max(1, int((timeout_s - wait_ms / 1000) / (interval_ms / 1000))))
         with tempfile.TemporaryDirectory() as profile:
             env = {**os.environ, "HOPPERID_PLAYWRIGHT_DIR": str(playwright_dir()), "HOPPERID_CHROMIUM_PROFILE": profile}
