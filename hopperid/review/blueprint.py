@@ -13,15 +13,15 @@ from dataclasses import dataclass
 import numpy as np
 import rerun.blueprint as rrb
 
-from hopperid.review.frfs import grid_bounds, magnitude_plot, output_order, pair_bounds, shown_outputs
+from hopperid.review.frfs import grid_bounds, largest_bounds
 from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, grid_path, mode_root, pair_path, slug, stream_path
+from hopperid.review.paths import TIME, grid_path, largest_path, mode_root, slug, stream_path
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import quantity_groups
-from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
+from hopperid.review.update import CONVERGING_PATH, converging_bounds, converging_frfs, cost_plot, ratio_plot
 
 
 @dataclass(frozen=True)
@@ -34,13 +34,22 @@ class Start:
     playing: bool = False
 
 
+WHITE = (255, 255, 255)
+
+
 def _bounds(x: tuple[float, float], y: tuple[float, float]) -> rrb.VisualBounds2D:
     return rrb.VisualBounds2D(x_range=list(x), y_range=list(y))
 
 
+def scene_view(origin: str, name: str, bounds: tuple[tuple[float, float], tuple[float, float]]) -> rrb.Spatial2DView:
+    """A 2D view framed on scene ranges ``bounds``, white behind (the plots' text is dark in
+    either viewer theme)."""
+    return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=_bounds(*bounds), background=WHITE)
+
+
 def plot_view(origin: str, name: str, plot: Plot) -> rrb.Spatial2DView:
     """A 2D view framed on ``plot`` with its labels."""
-    return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=_bounds(*plot.bounds()), background=(255, 255, 255))
+    return scene_view(origin, name, plot.bounds())
 
 
 def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
@@ -50,39 +59,35 @@ def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
 
 
 def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False, slots: int = 1) -> rrb.Spatial3DView:
-    """A 3D view of the rig with the fixed camera (and the undeformed ghosts)."""
+    """A 3D view of the rig with the fixed camera (and the undeformed ghosts), on the
+    viewer's own background."""
     contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
-    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots),
-                             background=(250, 250, 250))
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots))
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per test: the largest responses, a plot each in a grid, then every pair small."""
-    tests = []
+    """Two views per test: its largest responses, then every pair small."""
+    views = []
     for frf in inputs.frfs:
-        x, y = pair_bounds(frf)
-        views = [rrb.Spatial2DView(origin=pair_path(frf.outputs[o], i), name=f"{frf.outputs[o]} / {i}",
-                                   visual_bounds=_bounds(x, y), background=(255, 255, 255))
-                 for o in shown_outputs(frf) for i in frf.inputs]
-        every = rrb.Spatial2DView(origin=grid_path(frf.inputs), name=f"every channel / {', '.join(frf.inputs)}",
-                                  visual_bounds=_bounds(*grid_bounds(frf)), background=(255, 255, 255))
-        tests.append(rrb.Tabs(rrb.Grid(*views, name="largest responses", grid_columns=2), every,
-                              name=", ".join(frf.inputs)))
-    return rrb.Tabs(*tests, name="FRFs (dB over Hz)", active_tab=min(inner, max(len(tests) - 1, 0)))
+        test = ", ".join(frf.inputs)
+        views += [scene_view(largest_path(frf.inputs), f"{test}: largest responses", largest_bounds(frf)),
+                  scene_view(grid_path(frf.inputs), f"{test}: every channel", grid_bounds(frf))]
+    return rrb.Tabs(*views, name="FRFs (dB over Hz)", active_tab=min(inner, max(len(views) - 1, 0)))
 
 
 def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per stream: one time plot (every quantity) and the gap log."""
+    """One tab per stream: one time plot (every quantity; the viewer's defaults show the
+    whole log) and the gap log."""
     tabs = []
-    full = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
-                                                 end=rrb.TimeRangeBoundary.infinite()))
     for trace in inputs.streams:
         quantities = ", ".join(g.rsplit("/", 1)[1] for g in quantity_groups(trace))
-        plots = [rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic), axis_x=full,
-                                    name=f"{trace.topic}: {quantities} vs time [s]", plot_legend=rrb.Corner2D.RightTop)]
+        plot = rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic),
+                                  name=f"{trace.log}: {trace.topic}: {quantities} vs time [s]")
         if trace.gap_index.size:
-            plots.append(rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps"))
-        tabs.append(rrb.Vertical(*plots, name=f"{trace.log}: {trace.topic}"))
+            gaps = rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps")
+            tabs.append(rrb.Vertical(plot, gaps, name=f"{trace.log}: {trace.topic}"))
+        else:
+            tabs.append(plot)
     return rrb.Tabs(*tabs, name=f"Signals (timeline {TIME})", active_tab=min(inner, max(len(tabs) - 1, 0)))
 
 
@@ -111,7 +116,7 @@ def mac_rig_views(inputs: ReviewInputs) -> list[rrb.View]:
     if inputs.modal is not None:
         views.append(rrb.Spatial2DView(origin="modal/mac", name="MAC (identified x model)",
                                        contents=["$origin/**", "- $origin/matrix"],
-                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=(255, 255, 255)))
+                                       visual_bounds=_bounds(*mac_bounds(inputs.modal)), background=WHITE))
     if inputs.geometry is not None:
         views.append(rig_view("geometry", "rig at rest (model file and setup)", inputs.geometry))
     return views
@@ -133,21 +138,17 @@ def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 
 
 def update_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Vertical:
-    """Cost and parameter lines, the table, and the model FRF of every iteration per pair."""
+    """Cost and parameter lines and the table, over the model FRF of every iteration."""
     update = inputs.update
     top = rrb.Horizontal(plot_view("update/cost", "cost vs iteration (log)", cost_plot(update)),
                          plot_view("update/parameters", "parameter / initial vs iteration", ratio_plot(update)),
                          rrb.TextDocumentView(origin="update/table", name="updated parameters"),
                          column_shares=[2, 2, 3])
-    parts: list[rrb.Container | rrb.View] = [top]
-    if update.model_frf is not None and inputs.frfs:
-        views = []
-        for frf in inputs.frfs:
-            views += [plot_view(f"update/frf/{pair_path(frf.outputs[o], i).removeprefix('frf/')}",
-                                f"{frf.outputs[o]} / {i}: model at each iteration", magnitude_plot(frf, o, 0))
-                      for o in output_order(frf)[:CONVERGING_OUTPUTS] for i in frf.inputs]
-        parts.append(rrb.Tabs(*views))
-    return rrb.Vertical(*parts, name="Update", row_shares=[1, 1][: len(parts)])
+    frfs = converging_frfs(update, inputs.frfs)
+    if not frfs:
+        return rrb.Vertical(top, name="Update")
+    return rrb.Vertical(top, scene_view(CONVERGING_PATH, "largest responses: the model at each iteration",
+                                        converging_bounds(frfs)), name="Update", row_shares=[2, 3])
 
 
 def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:

@@ -5,11 +5,12 @@ Drawn as static 2D plots (:mod:`hopperid.review.plot2d`): readable whatever time
 active. A model curve of a channel the model does not excite (below ``NO_RESPONSE_DB``
 under the test's largest response) is not drawn; the legend says so.
 
-Per test, the ``SHOWN`` outputs with the largest measured response get a plot of their own
-(``frf/<output>/<input>``); every pair is also drawn, small, in one grid scene
-(``frf_grid/<inputs>``: a row per sensor, a column per axis, in the test's output order).
-Few entities and views keep the recording quick to open: the viewer's load time grows with
-the number of chunks and views, not with the points of a curve.
+Per test, the ``SHOWN`` outputs with the largest measured response are drawn large, with
+their coherence, in one scene (``frf/<inputs>``, ``LARGEST_COLUMNS`` plots a row);
+every pair is also drawn, small, in one grid scene (``frf_grid/<inputs>``: a row per sensor,
+a column per axis, in the test's output order). So a test is two views of two entities
+each: the web viewer's load time grows with the views and entities of the recording, not
+with the points of a curve.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ import numpy as np
 import rerun as rr
 
 from hopperid.review.inputs import FrfReview
-from hopperid.review.paths import FRF_CURVES, grid_path, pair_path
-from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
+from hopperid.review.paths import FRF_CURVES, grid_path, largest_path
+from hopperid.review.plot2d import Labels, Lines, Plot, axes, cell_origin, legend, log_plot, scene_bounds
 from hopperid.review.plot2d import curves as draw_curves
 
 COLOURS = {"measured": (30, 100, 220), "model_initial": (150, 150, 150),
@@ -28,8 +29,11 @@ WIDTHS = {"measured": 1.2, "model_initial": 1.5, "model_updated": 3.0}
 LABELS = {"measured": "measured", "model_initial": "initial model", "model_updated": "updated model"}
 NO_RESPONSE_DB = 120.0
 RANGE_DB = 80.0
-#: Outputs per test with a plot of their own (largest measured response first).
+#: Outputs per test drawn large (largest measured response first), in rows of ``LARGEST_COLUMNS``.
 SHOWN = 4
+LARGEST_COLUMNS = 2
+#: Scene distance between the large plots' boxes (room for ticks, titles and the coherence).
+LARGEST_PITCH = (240.0, 205.0)
 #: Columns of the small-multiples grid (x, y, z of one sensor per row).
 GRID_COLUMNS = 3
 GRID_WIDTH, GRID_HEIGHT = 160.0, 45.0
@@ -62,19 +66,21 @@ def output_order(frf: FrfReview) -> list[int]:
     return list(np.argsort(-magnitude_db(frf.measured).max(axis=(1, 2)), kind="stable"))
 
 
-def magnitude_plot(frf: FrfReview, o: int, i: int, height: float = 100.0) -> Plot:
+def magnitude_plot(frf: FrfReview, o: int, i: int, height: float = 100.0, origin: tuple[float, float] = (0.0, 0.0),
+                   x_label: str = "frequency [Hz]") -> Plot:
     """The pair's magnitude plot: the top ``RANGE_DB`` below its largest measured value."""
     top = float(np.ceil((magnitude_db(frf.measured[o, i]).max() + 5) / 10) * 10)
     f = frf.frequency_hz
     unit = f" re 1 {frf.unit}" if frf.unit else ""
-    return Plot((float(f.min()), float(f.max())), (top - RANGE_DB, top), "frequency [Hz]",
-                f"|H| [dB{unit}]", height=height)
+    return Plot((float(f.min()), float(f.max())), (top - RANGE_DB, top), x_label,
+                f"|H| [dB{unit}]", height=height, origin=origin)
 
 
 def coherence_plot(frf: FrfReview, magnitude: Plot) -> Plot:
     """The coherence plot under ``magnitude``."""
+    ox, oy = magnitude.origin
     return Plot(magnitude.x_range, (0.0, 1.0), "frequency [Hz]", "coherence", height=magnitude.height * 0.3,
-                origin=(0.0, magnitude.height * 0.3 + 22.0))
+                origin=(ox, oy + magnitude.height * 0.3 + 16.0), y_title_above=False)
 
 
 def draw_pair(frf: FrfReview, o: int, i: int, plot: Plot, frame: Lines, labels: Labels, data: Lines,
@@ -99,20 +105,36 @@ def draw_pair(frf: FrfReview, o: int, i: int, plot: Plot, frame: Lines, labels: 
                    ["no modelled response"], COLOURS["model_updated"])
 
 
-def log_frf_pair(rec: rr.RecordingStream, frf: FrfReview, o: int, i: int) -> None:
-    """Magnitude (every curve) and coherence of output ``o`` per input ``i``: one view,
-    two entities (:func:`hopperid.review.plot2d.log_plot`)."""
+def largest_cells(frf: FrfReview) -> list[tuple[int, int]]:
+    """``(output, input)`` of every large plot: the ``SHOWN`` largest responses, inputs innermost."""
+    return [(o, i) for o in shown_outputs(frf) for i in range(len(frf.inputs))]
+
+
+def largest_plot(frf: FrfReview, o: int, i: int, cell: int) -> Plot:
+    """The magnitude plot of pair ``(o, i)`` in large-plot cell ``cell`` (row-major)."""
+    return magnitude_plot(frf, o, i, origin=cell_origin(cell, LARGEST_COLUMNS, LARGEST_PITCH), x_label="")
+
+
+def log_frf_largest(rec: rr.RecordingStream, frf: FrfReview) -> None:
+    """The largest responses, each magnitude (every curve, legend) over coherence, in one scene."""
     frame, labels, data = Lines(), Labels(), Lines()
-    draw_pair(frf, o, i, magnitude_plot(frf, o, i), frame, labels, data, f"{frf.outputs[o]} / {frf.inputs[i]}")
-    log_plot(rec, pair_path(frf.outputs[o], frf.inputs[i]), frame, labels, data)
+    for cell, (o, i) in enumerate(largest_cells(frf)):
+        draw_pair(frf, o, i, largest_plot(frf, o, i, cell), frame, labels, data, f"{frf.outputs[o]} / {frf.inputs[i]}")
+    log_plot(rec, largest_path(frf.inputs), frame, labels, data)
+
+
+def largest_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of the large plots' view (every box, its coherence and their labels)."""
+    plots = [largest_plot(frf, o, i, c) for c, (o, i) in enumerate(largest_cells(frf))]
+    x, (y0, y1) = scene_bounds(plots + [coherence_plot(frf, p) for p in plots])
+    return x, (y0, y1 + 0.15 * plots[0].height)   # room for the coherence's tick labels and title
 
 
 def grid_plot(frf: FrfReview, o: int, i: int, cell: int) -> Plot:
     """The magnitude plot of pair ``(o, i)`` in grid cell ``cell`` (row-major, ``GRID_COLUMNS`` wide)."""
-    row, col = divmod(cell, GRID_COLUMNS)
     full = magnitude_plot(frf, o, i)
     return Plot(full.x_range, full.y_range, "", "", width=GRID_WIDTH, height=GRID_HEIGHT,
-                origin=(col * 1.35 * GRID_WIDTH, row * 1.7 * GRID_HEIGHT))
+                origin=cell_origin(cell, GRID_COLUMNS, (1.35 * GRID_WIDTH, 1.7 * GRID_HEIGHT)))
 
 
 def grid_cells(frf: FrfReview) -> list[tuple[int, int]]:
@@ -139,7 +161,7 @@ def grid_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float
     cells = grid_cells(frf)
     first, last = grid_plot(frf, *cells[0], 0).bounds(), grid_plot(frf, *cells[-1], len(cells) - 1).bounds()
     right = grid_plot(frf, 0, 0, GRID_COLUMNS - 1).bounds()
-    return (first[0][0], right[0][1]), (first[1][0] - 1.0 * GRID_HEIGHT, last[1][1])
+    return (first[0][0], right[0][1]), (first[1][0] - 1.0 * GRID_HEIGHT, last[1][1] + 0.2 * GRID_HEIGHT)
 
 
 def shown_outputs(frf: FrfReview) -> list[int]:
@@ -147,17 +169,7 @@ def shown_outputs(frf: FrfReview) -> list[int]:
     return output_order(frf)[:SHOWN]
 
 
-def pair_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Scene ranges of one pair's view (magnitude and coherence plots)."""
-    plot = magnitude_plot(frf, 0, 0)
-    (x0, x1), (y0, _) = plot.bounds()
-    coh = coherence_plot(frf, plot)
-    return (x0, x1), (y0, coh.origin[1] + 0.1 * plot.height)   # room for the coherence's tick labels
-
-
 def log_frfs(rec: rr.RecordingStream, frf: FrfReview) -> None:
-    """The largest responses' plots, then the grid of every pair."""
-    for o in shown_outputs(frf):
-        for i in range(len(frf.inputs)):
-            log_frf_pair(rec, frf, o, i)
+    """The largest responses' scene, then the grid of every pair."""
+    log_frf_largest(rec, frf)
     log_frf_grid(rec, frf)

@@ -48,9 +48,9 @@ def channel_path(log: str, topic: str, channel: str) -> str:
     return f"{stream_path(log, topic)}/{slug(group)}/{slug(leaf)}"
 
 
-def pair_path(output: str, input_: str) -> str:
-    """Entity of one FRF pair (output channel, excitation)."""
-    return f"frf/{slug(output)}/{slug(input_)}"
+def largest_path(inputs: tuple[str, ...] | list[str]) -> str:
+    """Entity of one test's largest responses (named by the test's excitations)."""
+    return f"frf/{slug('_'.join(inputs))}"
 
 
 def grid_path(inputs: tuple[str, ...] | list[str]) -> str:

@@ -42,6 +42,9 @@ class Plot:
         Scene position of the box's lower left corner (stack plots in one view).
     integer_x : bool
         Ticks on whole numbers only (iterations).
+    y_title_above : bool
+        The y title heads the axis (clear of long tick labels); else it is left of the axis,
+        mid-height (a short title of a flat plot).
     """
 
     x_range: tuple[float, float]
@@ -53,6 +56,7 @@ class Plot:
     y_log: bool = False
     origin: tuple[float, float] = (0.0, 0.0)
     integer_x: bool = False
+    y_title_above: bool = True
 
     def scene(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Scene points (n, 2) of data ``x``, ``y``; y clipped to the plot's range."""
@@ -72,8 +76,23 @@ class Plot:
     def bounds(self, pad: float = 0.16) -> tuple[tuple[float, float], tuple[float, float]]:
         """Scene x and y ranges that hold the box, its tick labels and titles."""
         x, y = self.origin
-        return ((x - pad * 2.0 * self.width, x + (1 + pad * 0.4) * self.width),
-                (y - (1 + pad * 1.3) * self.height, y + pad * 1.6 * self.height))
+        left = 1.2 if self.y_title_above else 2.0
+        return ((x - pad * left * self.width, x + (1 + pad * 0.4) * self.width),
+                (y - (1 + pad * 2.3) * self.height, y + pad * 1.6 * self.height))
+
+
+def cell_origin(cell: int, columns: int, pitch: tuple[float, float]) -> tuple[float, float]:
+    """Scene origin of plot ``cell`` (row-major, ``columns`` a row, ``pitch`` apart) in a
+    scene of small multiples."""
+    row, col = divmod(cell, columns)
+    return (col * pitch[0], row * pitch[1])
+
+
+def scene_bounds(plots: Sequence[Plot]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene x and y ranges that hold every plot of ``plots`` with its labels."""
+    boxes = np.array([p.bounds() for p in plots])   # (plot, axis, lo/hi)
+    return ((float(boxes[:, 0, 0].min()), float(boxes[:, 0, 1].max())),
+            (float(boxes[:, 1, 0].min()), float(boxes[:, 1, 1].max())))
 
 
 @dataclass
@@ -141,20 +160,21 @@ def axes(plot: Plot, frame: Lines, labels: Labels, title: str = "") -> None:
     xt = nice_ticks(x0, x1)
     if plot.integer_x:
         xt = np.unique(np.round(nice_ticks(x0, x1, 6) if x1 - x0 > 6 else np.arange(np.ceil(x0), x1 + 1e-9)))
-    yt = np.arange(np.ceil(y0), np.floor(y1) + 1) if plot.y_log else nice_ticks(y0, y1)
+    yt = np.arange(np.ceil(y0), np.floor(y1) + 1) if plot.y_log else nice_ticks(y0, y1, 6 if plot.height >= 40 else 3)
     to_data = (lambda v: 10.0 ** np.asarray(v)) if plot.y_log else (lambda v: np.asarray(v))
     lo, hi = to_data(y0), to_data(y1)
     frame.add([plot.scene([x, x], [lo, hi]) for x in xt] + [plot.scene([x0, x1], to_data([y, y])) for y in yt],
               GRID_COLOUR, 0.5)
     frame.add([plot.scene([x0, x1, x1, x0, x0], [lo, lo, hi, hi, lo])], AXES_COLOUR, 1.0)
-    dx, dy = 0.035 * plot.width, 0.05 * plot.height
+    dx, dy = 0.035 * plot.width, max(0.05 * plot.height, 5.0)   # text keeps its room in a flat plot
     labels.add(plot.scene(xt, np.full(xt.size, lo)) + (0, dy), [f"{v:g}" for v in xt], AXES_COLOUR)
     labels.add(plot.scene(np.full(yt.size, x0), to_data(yt)) - (dx * 1.6, 0),
                [f"{10 ** v:.0e}" if plot.y_log else f"{v:g}" for v in yt], AXES_COLOUR)
     ox, oy = plot.origin
-    titles = [((ox + plot.width / 2, oy + 2.6 * dy), plot.x_label), ((ox - 0.21 * plot.width, oy - plot.height / 2),
-                                                                     plot.y_label),
-              ((ox + plot.width / 2, oy - plot.height - 2.4 * dy), title)]
+    top = oy - plot.height   # the y title heads its axis (clear of the tick labels), the title a row above
+    y_at = (ox, top - 2.8 * dy) if plot.y_title_above else (ox - 0.21 * plot.width, oy - plot.height / 2)
+    titles = [((ox + plot.width / 2, oy + 2.6 * dy), plot.x_label), (y_at, plot.y_label),
+              ((ox + plot.width / 2, top - (5.4 if plot.y_title_above and plot.y_label else 2.4) * dy), title)]
     for at, text in titles:
         if text:
             labels.add(np.array(at), [text], TEXT_COLOUR)

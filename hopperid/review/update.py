@@ -1,6 +1,6 @@
 """The model update: the cost (log axis) and each parameter / its initial value as lines
 over the iteration, a complete table (units, initial, final ± std, % change), and the model
-FRF of every iteration over the measured one. All static 2D plots (any timeline).
+FRF of every iteration over the measured one (every test's largest responses in one scene). All static 2D plots (any timeline).
 """
 
 from __future__ import annotations
@@ -11,12 +11,14 @@ import rerun as rr
 from hopperid.review.frfs import COLOURS, magnitude_db, magnitude_plot, output_order
 from hopperid.review.inputs import FrfReview, UpdateHistory
 from hopperid.formatting import format_value, uncertain_parts
-from hopperid.review.paths import pair_path
-from hopperid.review.plot2d import Labels, Lines, Plot, axes, legend, log_plot
+from hopperid.review.plot2d import Labels, Lines, Plot, axes, cell_origin, legend, log_plot, scene_bounds
 from hopperid.review.plot2d import curves as draw_curves
 
-#: Outputs per test whose model FRF is drawn at every iteration (largest responses).
+#: Outputs per test whose model FRF is drawn at every iteration (largest responses), a row per test.
 CONVERGING_OUTPUTS = 3
+CONVERGING_PITCH = (240.0, 165.0)
+#: The scene of every converging FRF (one view).
+CONVERGING_PATH = "update/frf"
 #: Distinct line colours (Okabe-Ito, then tab10) for the parameters.
 PALETTE = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (86, 180, 233), (213, 94, 0),
            (120, 120, 120), (240, 228, 66), (148, 103, 189), (140, 86, 75))
@@ -84,27 +86,48 @@ def iteration_colour(it: int, iterations: int) -> tuple[int, int, int]:
     return tuple(int(v) for v in np.rint(grey + t * (orange - grey)))
 
 
-def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frf: FrfReview, model_frf: np.ndarray) -> None:
-    """For the ``CONVERGING_OUTPUTS`` largest responses: the measured magnitude and the
-    model's at every iteration (grey to orange)."""
-    f = frf.frequency_hz
+def converging_frfs(update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> tuple[FrfReview, ...]:
+    """The tests with a model FRF per iteration (none when the update kept none)."""
+    return () if update.model_frf is None else tuple(frfs[: len(update.model_frf)])
+
+
+def converging_cells(frfs: tuple[FrfReview, ...]) -> list[tuple[int, int, int]]:
+    """``(test, output, input)`` of every converging plot: per test the
+    ``CONVERGING_OUTPUTS`` largest responses, inputs innermost."""
+    return [(t, o, i) for t, frf in enumerate(frfs) for o in output_order(frf)[:CONVERGING_OUTPUTS]
+            for i in range(len(frf.inputs))]
+
+
+def converging_plot(frfs: tuple[FrfReview, ...], cell: int) -> Plot:
+    """The magnitude plot of converging cell ``cell`` (``CONVERGING_OUTPUTS`` a row)."""
+    t, o, i = converging_cells(frfs)[cell]
+    return magnitude_plot(frfs[t], o, i, origin=cell_origin(cell, CONVERGING_OUTPUTS, CONVERGING_PITCH))
+
+
+def converging_bounds(frfs: tuple[FrfReview, ...]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of the converging FRFs' view."""
+    return scene_bounds([converging_plot(frfs, c) for c in range(len(converging_cells(frfs)))])
+
+
+def log_converging(rec: rr.RecordingStream, update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> None:
+    """For each test's ``CONVERGING_OUTPUTS`` largest responses: the measured magnitude and
+    the model's at every iteration (grey to orange), in one scene (``update/frf``)."""
     colours = [iteration_colour(it, update.iterations) for it in range(update.iterations)]
-    for o in output_order(frf)[:CONVERGING_OUTPUTS]:
-        out = frf.outputs[o]
-        for i, inp in enumerate(frf.inputs):
-            plot, frame, labels, data = magnitude_plot(frf, o, i), Lines(), Labels(), Lines()
-            axes(plot, frame, labels, f"{out} / {inp}: model at each iteration")
-            for it, colour in enumerate(colours):
-                draw_curves(plot, data, [(f, magnitude_db(model_frf[it, o, i]))], colour, 1.2)
-            draw_curves(plot, data, [(f, magnitude_db(frf.measured[o, i]))], COLOURS["measured"], 1.5)
-            legend(plot, frame, labels, ["measured", "initial model", f"iteration {update.iterations - 1}"],
-                   [COLOURS["measured"], colours[0], colours[-1]])
-            log_plot(rec, f"update/frf/{pair_path(out, inp).removeprefix('frf/')}", frame, labels, data)
+    frame, labels, data = Lines(), Labels(), Lines()
+    for cell, (t, o, i) in enumerate(converging_cells(frfs)):
+        frf, model_frf = frfs[t], update.model_frf[t]
+        plot, f = converging_plot(frfs, cell), frf.frequency_hz
+        axes(plot, frame, labels, f"{frf.outputs[o]} / {frf.inputs[i]}: model at each iteration")
+        for it, colour in enumerate(colours):
+            draw_curves(plot, data, [(f, magnitude_db(model_frf[it, o, i]))], colour, 1.2)
+        draw_curves(plot, data, [(f, magnitude_db(frf.measured[o, i]))], COLOURS["measured"], 1.5)
+        legend(plot, frame, labels, ["measured", "initial model", f"iteration {update.iterations - 1}"],
+               [COLOURS["measured"], colours[0], colours[-1]])
+    log_plot(rec, CONVERGING_PATH, frame, labels, data)
 
 
 def log_update(rec: rr.RecordingStream, update: UpdateHistory, frfs: tuple[FrfReview, ...]) -> None:
     """The whole update history."""
     log_history(rec, update)
-    if update.model_frf is not None:
-        for frf, model_frf in zip(frfs, update.model_frf):
-            log_converging(rec, update, frf, model_frf)
+    if converging_frfs(update, frfs):
+        log_converging(rec, update, converging_frfs(update, frfs))

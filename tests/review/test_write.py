@@ -10,13 +10,14 @@ import rerun as rr
 
 from hopperid.errors import SignalError
 from hopperid.review import FrfReview, ReviewInputs, StreamTrace, load_inputs, save_inputs, write_review
-from hopperid.review.frfs import (COLOURS, SHOWN, grid_cells, grid_plot, magnitude_db, magnitude_plot,
-                                  responding, shown_outputs)
+from hopperid.review.frfs import (COLOURS, SHOWN, coherence_plot, grid_cells, grid_plot, largest_cells,
+                                  largest_plot, magnitude_db, responding, shown_outputs)
 from hopperid.review.modal import SELECTED, stabilization_plot
-from hopperid.review.paths import FRF_CURVES, channel_path, grid_path, mode_path, pair_path, slug, stream_path
+from hopperid.review.paths import FRF_CURVES, channel_path, grid_path, largest_path, mode_path, slug, stream_path
 from hopperid.review.plot2d import envelope_index
 from hopperid.review.signals import BUCKETS, dynamic_offset
-from hopperid.review.update import CONVERGING_OUTPUTS, cost_plot, ratio_plot
+from hopperid.review.update import (CONVERGING_OUTPUTS, CONVERGING_PATH, converging_cells, converging_plot,
+                                    cost_plot, ratio_plot)
 from tests.review.readback import column, index, read_entities, tensor
 from tests.review.synthetic import review
 
@@ -124,16 +125,40 @@ def assert_curves(frf, o: int, drawn: list, plot) -> None:
         assert f.min() == pytest.approx(shown.min(), abs=tol) and f.max() == pytest.approx(shown.max(), abs=tol)
 
 
-def test_largest_responses_have_a_line_plot_each_with_every_curve(written):
+def titles_of(ents: dict, path: str) -> list[str]:
+    """Every text of a plot scene's frame entity."""
+    return column(ents[f"{path}/frame"], "Points2D:labels")[0]
+
+
+def apart(boxes: list) -> bool:
+    """Whether no two plot boxes overlap (with room for their ticks and titles)."""
+    return all(abs(a.origin[0] - b.origin[0]) >= 1.2 * a.width or abs(a.origin[1] - b.origin[1]) >= 1.5 * a.height
+               for k, a in enumerate(boxes) for b in boxes[:k])
+
+
+def test_largest_responses_are_line_plots_in_one_scene_with_every_curve(written):
     inputs, ents = written
     frf = inputs.frfs[0]
-    pairs = {k.split("/")[1] + "/" + k.split("/")[2] for k in ents if k.startswith("frf/")}
+    assert not [k for k in ents if k.startswith("frf/") and k.count("/") > 2]     # one scene: frame and data
     peaks = magnitude_db(frf.measured).max(axis=(1, 2))
     largest = np.argsort(-peaks)[:SHOWN]
-    assert pairs == {f"{frf.outputs[o]}/{frf.inputs[0]}" for o in largest}
     assert shown_outputs(frf) == list(largest) and SHOWN < len(frf.outputs)
-    for o in largest:
-        assert_curves(frf, o, curves_of(ents, pair_path(frf.outputs[o], frf.inputs[0])), magnitude_plot(frf, o, 0))
+    assert largest_cells(frf) == [(o, 0) for o in largest]
+    path, titles = largest_path(frf.inputs), titles_of(ents, largest_path(frf.inputs))
+    drawn = curves_of(ents, path)
+    boxes = []
+    for cell, (o, i) in enumerate(largest_cells(frf)):
+        assert f"{frf.outputs[o]} / {frf.inputs[i]}" in titles
+        plot = largest_plot(frf, o, i, cell)
+        assert_curves(frf, o, drawn, plot)
+        coherence = coherence_plot(frf, plot)
+        coh = [p for p, c in drawn if c == rgba(COLOURS["coherence"]) and inside(p, coherence)]
+        np.testing.assert_allclose(coherence.data(np.vstack(coh))[1],
+                                   np.interp(coherence.data(np.vstack(coh))[0], frf.frequency_hz, frf.coherence[o, i]),
+                                   atol=1e-3)
+        boxes += [plot, coherence]
+    assert apart(boxes[::2]) and all(c.origin[1] - c.height > p.origin[1] for p, c in zip(boxes[::2], boxes[1::2]))
+    assert sum(t.startswith("frequency [Hz]") for t in titles) == SHOWN      # under each coherence only
 
 
 def test_grid_draws_every_pair_with_every_curve(written):
@@ -144,12 +169,7 @@ def test_grid_draws_every_pair_with_every_curve(written):
     for cell, (o, i) in enumerate(grid_cells(frf)):
         assert f"{frf.outputs[o]} / {frf.inputs[i]}" in titles
         assert_curves(frf, o, drawn, grid_plot(frf, o, i, cell))
-    boxes = [grid_plot(frf, o, i, c) for c, (o, i) in enumerate(grid_cells(frf))]
-    for a in range(len(boxes)):      # cells apart
-        for b in range(a):
-            apart_x = abs(boxes[a].origin[0] - boxes[b].origin[0]) >= 1.2 * boxes[a].width
-            apart_y = abs(boxes[a].origin[1] - boxes[b].origin[1]) >= 1.5 * boxes[a].height
-            assert apart_x or apart_y
+    assert apart([grid_plot(frf, o, i, c) for c, (o, i) in enumerate(grid_cells(frf))])      # cells apart
 
 
 def test_frf_of_an_unexcited_channel_has_no_model_curve():
@@ -199,9 +219,21 @@ def test_update_lines_log_cost_and_table(written):
                                rtol=1e-5)
     table = column(ents["update/table"], "TextDocument:text")[0][0]
     assert "| support.c_z | N/m |" in table and "+42.86" in table     # 0.7 k -> k: +42.86 %
-    converging = [k for k in ents if k.startswith("update/frf/") and k.endswith("/data")]
-    assert len(converging) == min(CONVERGING_OUTPUTS, len(frf.outputs)) * len(frf.inputs)
-    assert len(curves_of(ents, converging[0].removesuffix("/data"))) == update.iterations + 1
+    cells = converging_cells(inputs.frfs)       # every test's largest responses, one scene
+    assert len(cells) == sum(min(CONVERGING_OUTPUTS, len(f.outputs)) * len(f.inputs) for f in inputs.frfs)
+    assert not [k for k in ents if k.startswith(CONVERGING_PATH + "/") and k.count("/") > 2]
+    drawn = curves_of(ents, CONVERGING_PATH)
+    boxes = [converging_plot(inputs.frfs, c) for c in range(len(cells))]
+    assert apart(boxes)
+    for (t, o, i), plot in zip(cells, boxes):
+        assert f"{inputs.frfs[t].outputs[o]} / {inputs.frfs[t].inputs[i]}: model at each iteration" in \
+            titles_of(ents, CONVERGING_PATH)
+        per_plot = [p for p, _ in drawn if inside(p, plot)]
+        assert len(per_plot) >= update.iterations + 1      # every iteration's model and the measured
+        measured = np.vstack([p for p, c in drawn if c == rgba(COLOURS["measured"]) and inside(p, plot)])
+        f, db = plot.data(measured)
+        want = np.interp(f, inputs.frfs[t].frequency_hz, magnitude_db(inputs.frfs[t].measured[o, i]))
+        np.testing.assert_allclose(db, np.minimum(want, plot.y_range[1]), atol=1e-3)
 
 
 def test_modal_table_and_mac(written):
