@@ -14,7 +14,7 @@ import numpy as np
 import rerun as rr
 
 from hopperid.review import ReviewInputs, StreamTrace, write_review
-from hopperid.review.paths import TIME, channel_path
+from hopperid.review.paths import TIME, stream_path
 
 RATE_HZ, DURATION_S = 1000.0, 60.0
 IMU = tuple(f"linear_acceleration.{a}" for a in "xyz") + tuple(f"angular_velocity.{a}" for a in "xyz")
@@ -35,7 +35,7 @@ def row_by_row(trace: StreamTrace, path: Path) -> None:
     rec = rr.RecordingStream("bench_rows")
     rec.save(path)
     for c, ch in enumerate(trace.channels):
-        entity = channel_path(trace.log, trace.topic, ch)
+        entity = f"{stream_path(trace.log, trace.topic)}/{ch}"
         for t, v in zip(trace.time_s, trace.values[c]):
             rec.set_time(TIME, duration=t)
             rr.log(entity, rr.Scalars(v), recording=rec)

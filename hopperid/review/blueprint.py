@@ -18,9 +18,9 @@ from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, grid_path, largest_path, mode_root, slug, stream_path
+from hopperid.review.paths import TIME, grid_path, largest_path, log_path, mode_root, slug
 from hopperid.review.plot2d import Plot
-from hopperid.review.signals import quantity_groups
+from hopperid.review.signals import logs, strip_bounds
 from hopperid.review.update import CONVERGING_PATH, converging_bounds, converging_frfs, cost_plot, ratio_plot
 
 
@@ -76,19 +76,16 @@ def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 
 
 def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per stream: one time plot (every quantity; the viewer's defaults show the
-    whole log) and the gap log."""
-    tabs = []
-    for trace in inputs.streams:
-        quantities = ", ".join(g.rsplit("/", 1)[1] for g in quantity_groups(trace))
-        plot = rrb.TimeSeriesView(origin=stream_path(trace.log, trace.topic),
-                                  name=f"{trace.log}: {trace.topic}: {quantities} vs time [s]")
-        if trace.gap_index.size:
-            gaps = rrb.TextLogView(origin=f"{stream_path(trace.log, trace.topic)}/events", name="gaps")
-            tabs.append(rrb.Vertical(plot, gaps, name=f"{trace.log}: {trace.topic}"))
+    """One tab per log: its strip charts in one view, and its gap log when it has gaps."""
+    tabs: list[rrb.Container | rrb.View] = []
+    for log, traces in logs(inputs.streams).items():
+        view = scene_view(log_path(log), f"{log}: every stream vs time [s]", strip_bounds(traces))
+        if any(t.gap_index.size for t in traces):
+            tabs.append(rrb.Vertical(view, rrb.TextLogView(origin=log_path(log), name="gaps"), name=log,
+                                     row_shares=[4, 1]))
         else:
-            tabs.append(plot)
-    return rrb.Tabs(*tabs, name=f"Signals (timeline {TIME})", active_tab=min(inner, max(len(tabs) - 1, 0)))
+            tabs.append(view)
+    return rrb.Tabs(*tabs, name="Signals (vs time [s])", active_tab=min(inner, max(len(tabs) - 1, 0)))
 
 
 def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str:

@@ -3,7 +3,8 @@
 Timelines
 ---------
 ``time``
-    Raw signals, a duration timeline: seconds since each log's first sample.
+    A duration timeline: seconds since each log's first sample (the gap logs; the raw
+    signals are static strip charts over it).
 ``mode_phase``
     Mode animations, a sequence timeline: frame ``k`` of ``n`` is the phase ``2 pi k / n``.
 
@@ -37,15 +38,14 @@ def split_channel(channel: str) -> tuple[str, str]:
     return (head, tail) if head else (channel, channel)
 
 
+def log_path(log: str) -> str:
+    """Entity of one log's strip charts (every stream of it, one scene)."""
+    return f"signals/{slug(log)}"
+
+
 def stream_path(log: str, topic: str) -> str:
-    """Entity of one stream."""
-    return f"signals/{slug(log)}/{slug(topic)}"
-
-
-def channel_path(log: str, topic: str, channel: str) -> str:
-    """Entity of one channel's samples (grouped by quantity: one plot per group)."""
-    group, leaf = split_channel(channel)
-    return f"{stream_path(log, topic)}/{slug(group)}/{slug(leaf)}"
+    """Entity of one stream (its gap log, on the ``time`` timeline)."""
+    return f"{log_path(log)}/{slug(topic)}"
 
 
 def largest_path(inputs: tuple[str, ...] | list[str]) -> str:

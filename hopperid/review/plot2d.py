@@ -194,12 +194,13 @@ def curves(plot: Plot, data: Lines, xy: Sequence[tuple[np.ndarray, np.ndarray]],
 
 
 def legend(plot: Plot, frame: Lines, labels: Labels, names: Sequence[str], colours: Sequence[tuple[int, ...]],
-           at: tuple[float, float] = (0.66, 0.93)) -> None:
-    """Add a legend: a short line per name, from ``at`` (fractions of the box) downwards."""
+           at: tuple[float, float] = (0.66, 0.93), step: float = 0.07) -> None:
+    """Add a legend: a short line per name, from ``at`` (fractions of the box) downwards,
+    ``step`` of the box's height apart."""
     ox, oy = plot.origin
     x0, x1 = ox + at[0] * plot.width, ox + (at[0] + 0.05) * plot.width
     for k, (name, colour) in enumerate(zip(names, colours)):
-        y = oy - plot.height * (at[1] - 0.07 * k)
+        y = oy - plot.height * (at[1] - step * k)
         frame.add([np.array([[x0, y], [x1, y]])], colour, 2.5)
         labels.add(np.array([x1 + 0.01 * plot.width, y - 0.02 * plot.height]), [name], colour)   # drawn below its point
 

@@ -12,7 +12,7 @@ from hopperid.review.geometry import log_rest, log_shapes
 from hopperid.review.inputs import ReviewInputs
 from hopperid.review.modal import log_modal, log_stabilization
 from hopperid.review.paths import MODE_PHASE, TIME
-from hopperid.review.signals import log_stream
+from hopperid.review.signals import log_signals, logs
 from hopperid.review.update import log_update
 
 APPLICATION_ID = "hopperid_review"
@@ -29,9 +29,10 @@ GUIDE = f"""### Reading this recording
   drawn as cells and the rig at rest as the model file and the setup draw it.
 - **Update**: cost (log) and parameters over the iterations, the table, the model FRF of
   every iteration (grey to orange) over the measured one.
-- **Signals**: timeline `{TIME}` (s since the log's first sample), min/max envelopes;
-  orange triangles mark gaps, red crosses clipped samples; a mean that dominates (gravity)
-  is removed and named in the legend.
+- **Signals**: per log, every stream and quantity as a strip chart over time [s] (s since
+  the log's first sample; min/max envelopes; scroll to zoom); orange dots on the top edge
+  mark gaps, red dots clipped samples; a mean that dominates (gravity) is removed and named
+  in the legend.
 """
 
 
@@ -68,8 +69,8 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
         titles = tuple(mode_title(shapes, k, inputs.modal) for k in range(shapes.frequency_hz.size))
         log_shapes(rec, inputs.geometry, shapes, slot, titles)
     rec.flush()
-    for trace in inputs.streams:
-        log_stream(rec, trace)
+    for traces in logs(inputs.streams).values():
+        log_signals(rec, traces)
 
 
 def write_review(inputs: ReviewInputs, path: str | Path, start: Start = Start()) -> Path:

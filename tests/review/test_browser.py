@@ -127,26 +127,32 @@ def window_spans(mask: np.ndarray, width: int = 40) -> np.ndarray:
 
 
 def test_force_trace_envelope_is_the_datas(inputs, shots):
+    """The constant-amplitude chirp's strip chart (the log's second, right of the first) is
+    drawn as tall at the end as at the start: min/max envelopes, nothing averaged away."""
     force = [k for k, t in enumerate(inputs.streams) if t.topic == "/rig/force"][0]
-    start = Start(tab=tab_names(inputs).index("Signals"), inner=force)
+    assert force == 1 and len({t.log for t in inputs.streams}) == 1      # the right-hand strip chart
+    start = Start(tab=tab_names(inputs).index("Signals"), inner=0)
     red = AXIS_COLOURS["x"]
 
-    def settled(image):   # drawn at its full height (while loading the viewer may draw it smaller)
+    def right(image):
         mask = near(image, red)
-        mask[:, -160:] = False
-        return mask.sum() > 5000 and np.median(window_spans(mask)) > 0.6 * image.shape[0]
+        mask[:, : image.shape[1] // 2] = False                   # the accelerometer's chart
+        mask[:, -200:] = False                                   # the legend
+        return mask
+
+    def settled(image):   # drawn (while loading the viewer may draw it smaller)
+        mask = right(image)
+        return mask.sum() > 2000 and np.median(window_spans(mask, 20)) > 40
 
     image = rgb(shoot(inputs, shots, "Signals-force", settled, start))
-    mask = near(image, red)
-    mask[:, -160:] = False                                   # the legend
-    spans = window_spans(mask)
+    spans = window_spans(right(image), 20)
     early, late = np.median(spans[: spans.size // 4]), np.median(spans[-spans.size // 4:])
     data = inputs.streams[force].values[0]
     quarter = data.size // 4
     want = np.ptp(data[-quarter:]) / np.ptp(data[:quarter])          # the data's late/early envelope: 1
     assert want == pytest.approx(1.0, abs=0.01) and np.ptp(data) == pytest.approx(2 * FORCE_N, rel=0.01)
     assert late / early == pytest.approx(want, abs=0.1), f"drawn envelope {early:.0f} px early, {late:.0f} px late"
-    assert early > 0.6 * image.shape[0], f"force drawn {early:.0f} px tall of {image.shape[0]}: flattened?"
+    assert early > 40, f"force drawn {early:.0f} px tall: flattened?"
 
 
 def test_signals_draw_distinct_axis_colours(inputs, shots):

@@ -13,9 +13,10 @@ from hopperid.review import FrfReview, ReviewInputs, StreamTrace, load_inputs, s
 from hopperid.review.frfs import (COLOURS, SHOWN, coherence_plot, grid_cells, grid_plot, largest_cells,
                                   largest_plot, magnitude_db, responding, shown_outputs)
 from hopperid.review.modal import SELECTED, stabilization_plot
-from hopperid.review.paths import FRF_CURVES, channel_path, grid_path, largest_path, mode_path, slug, stream_path
+from hopperid.review.paths import FRF_CURVES, grid_path, largest_path, log_path, mode_path, slug, stream_path
 from hopperid.review.plot2d import envelope_index
-from hopperid.review.signals import BUCKETS, dynamic_offset
+from hopperid.review.signals import (AXIS_COLOURS, CLIP_COLOUR, GAP_COLOUR, dynamic_offset, strip_cells,
+                                     strip_plot)
 from hopperid.review.update import (CONVERGING_OUTPUTS, CONVERGING_PATH, converging_cells, converging_plot,
                                     cost_plot, ratio_plot)
 from tests.review.readback import column, index, read_entities, tensor
@@ -29,26 +30,35 @@ def written(tmp_path_factory):
     return inputs, read_entities(path)
 
 
-def series(ents: dict, trace, c: int) -> tuple[np.ndarray, np.ndarray, str, int]:
-    """Time [ns], values, name and colour of channel ``c`` in its quantity's entity."""
-    group = [k for k, ch in enumerate(trace.channels) if ch.rsplit(".", 1)[0] == trace.channels[c].rsplit(".", 1)[0]]
-    b = ents[channel_path(trace.log, trace.topic, trace.channels[c]).rsplit("/", 1)[0]]
-    rows = np.array(column(b, "Scalars:scalars"))
-    k = group.index(c)
-    return (index(b, "time"), rows[:, k], column(b, "SeriesLines:names")[0][k], column(b, "SeriesLines:colors")[0][k])
+def strip(ents: dict, inputs, k: int, c: int):
+    """(the strip chart, scene points of channel ``c``) of stream ``k``: its curve is the
+    strips of the channel's colour inside the plot's box."""
+    traces = [t for t in inputs.streams if t.log == inputs.streams[k].log]
+    trace = inputs.streams[k]
+    cell = [n for n, (j, members) in enumerate(strip_cells(traces)) if traces[j] is trace and c in members][0]
+    plot = strip_plot(traces, cell)
+    colour = rgba(AXIS_COLOURS.get(trace.channels[c].rsplit(".", 1)[1], (0, 0, 0)))
+    drawn = [p for p, col in curves_of(ents, log_path(trace.log)) if col == colour and inside(p, plot)]
+    return plot, np.vstack(drawn)
 
 
-def test_every_channel_is_its_min_max_envelope_on_the_time_timeline(written):
+def test_every_channel_is_its_min_max_envelope_in_its_strip_chart(written):
     inputs, ents = written
-    for trace in inputs.streams:
+    assert {k for k in ents if k.startswith("signals/")} <= {"signals/test/frame", "signals/test/data",
+                                                            "signals/test/marks", "signals/test/rig_imu_s1/events"}
+    for k, trace in enumerate(inputs.streams):
         for c in range(len(trace.channels)):
-            t, v, _, _ = series(ents, trace, c)
+            plot, pts = strip(ents, inputs, k, c)
+            t, v = plot.data(pts)
             v = v + dynamic_offset(trace.values[c])
-            keep = np.searchsorted(np.rint(trace.time_s * 1e9).astype(np.int64), t)
-            np.testing.assert_allclose(v, trace.values[c, keep], atol=1e-9)   # every point drawn is a sample
-            assert v.max() == pytest.approx(trace.values[c].max()) and v.min() == pytest.approx(trace.values[c].min())
+            at = np.searchsorted(trace.time_s, t - 1e-6 * np.ptp(trace.time_s))   # scene points are float32
+            near = np.minimum(at, trace.time_s.size - 1)
+            assert np.allclose(trace.time_s[near], t, atol=2e-5 * np.ptp(trace.time_s))   # every point is a sample
+            np.testing.assert_allclose(v, trace.values[c, near], atol=2e-5 * np.ptp(trace.values[c]) + 1e-9)
+            assert v.max() == pytest.approx(trace.values[c].max(), abs=1e-4 * np.ptp(trace.values[c]))
+            assert v.min() == pytest.approx(trace.values[c].min(), abs=1e-4 * np.ptp(trace.values[c]))
     force = inputs.streams[1]
-    assert series(ents, force, 0)[0].size <= 2 * BUCKETS + 2 < force.time_s.size     # decimated
+    assert strip(ents, inputs, 1, 0)[1].shape[0] <= 2 * 400 + 4 < force.time_s.size     # decimated
 
 
 def test_envelope_keeps_every_bucket_extreme():
@@ -66,25 +76,32 @@ def test_envelope_keeps_every_bucket_extreme():
 def test_gravity_is_removed_and_named_colours_differ(written):
     inputs, ents = written
     imu = inputs.streams[0]
-    _, z, name, _ = series(ents, imu, 2)
-    assert "9.8" in name and "mean" in name
-    assert abs(np.mean(z)) < 0.05
-    assert "mean" not in series(ents, imu, 0)[2]
-    assert len({series(ents, imu, c)[3] for c in range(3)}) == 3
-    group = ents[channel_path(imu.log, imu.topic, imu.channels[0]).rsplit("/", 1)[0]]
-    assert column(group, "SeriesLines:aggregation_policy")[0][0] == int(rr.components.AggregationPolicy.MinMax.value)
+    labels = column(ents[f"{log_path(imu.log)}/frame"], "Points2D:labels")[0]
+    assert any(t.startswith("z - 9.8") and t.endswith(" (mean)") for t in labels)
+    assert "x" in labels and "linear_acceleration [m/s^2]" in labels and not any(t.startswith("x -") for t in labels)
+    plot, z = strip(ents, inputs, 0, 2)
+    assert abs(np.mean(plot.data(z)[1])) < 0.05
+    assert len({c for _, c in curves_of(ents, log_path(imu.log)) if inside(_, plot)}) == 3
 
 
 def test_gaps_and_clipping_are_marked_where_they_are(written):
     inputs, ents = written
     imu = inputs.streams[0]
-    clipped = ents[channel_path(imu.log, imu.topic, imu.channels[0]) + "_clipped"]
-    assert len(index(clipped, "time")) == imu.clipped_index[0].size > 0
-    np.testing.assert_allclose(index(clipped, "time") * 1e-9, imu.time_s[imu.clipped_index[0]], atol=1e-9)
+    traces = [t for t in inputs.streams if t.log == imu.log]
+    plot = strip_plot(traces, 0)
+    marks = np.array(column(ents[f"{log_path(imu.log)}/marks"], "Points2D:positions")[0])
+    colours = np.array(column(ents[f"{log_path(imu.log)}/marks"], "Points2D:colors")[0])
+    clipped = marks[colours == rgba(CLIP_COLOUR)]
+    t, v = plot.data(clipped)
+    assert len(t) == imu.clipped_index[0].size > 0
+    np.testing.assert_allclose(t, imu.time_s[imu.clipped_index[0]], atol=1e-4)
+    np.testing.assert_allclose(v, imu.values[0, imu.clipped_index[0]], atol=1e-4)
+    gaps = marks[colours == rgba(GAP_COLOUR)]
+    np.testing.assert_allclose(plot.data(gaps)[0], imu.time_s[imu.gap_index - 1], atol=1e-4)
+    assert np.allclose(plot.data(gaps)[1], plot.y_range[1])        # on the top edge
     events = ents[f"{stream_path(imu.log, imu.topic)}/events"]
     assert index(events, "time") * 1e-9 == pytest.approx(imu.time_s[imu.gap_index - 1])
     assert "20 samples missing" in column(events, "TextLog:text")[0][0]
-    assert f"{channel_path(imu.log, imu.topic, imu.channels[0]).rsplit('/', 1)[0]}/gaps" in ents
     force = inputs.streams[1]
     assert not any(k.startswith(stream_path(force.log, force.topic) + "/events") for k in ents)
 
