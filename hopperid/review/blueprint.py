@@ -1,9 +1,11 @@
 """The default layout: tabs, each readable as it opens, on whatever timeline is active.
 
-FRFs, the stabilization diagram, the MAC, the update's plots and the rig are static 2D/3D
-drawings; the mode animations are on ``mode_phase`` and on ``time`` (a cycle over the first
-second), so they are right on either; the signals are on ``time``, where the viewer opens.
-Every 3D view has a fixed camera (the eye does not refit per frame).
+FRFs, the stabilization diagram, the MAC, the update's plots, the signals' strip charts and
+the rig are static 2D/3D drawings; the mode animations are on ``mode_phase`` and on
+``time`` (a cycle over the first second, where the viewer opens), so they are right on
+either; the gap logs are on ``time``. Every 3D view has a fixed camera (the eye does not
+refit per frame). Few views: the web viewer's load time grows with them, hidden tabs'
+included (``docs/review.md``).
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from hopperid.review.update import CONVERGING_PATH, converging_bounds, convergin
 
 @dataclass(frozen=True)
 class Start:
-    """Where the viewer opens: top tab, the tab inside it, timeline, playing or paused."""
+    """Where the viewer opens: top tab, the tab inside it (a test's view, a mode, a log),
+    timeline, playing or paused."""
 
     tab: int = 0
     inner: int = 0
