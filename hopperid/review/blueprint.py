@@ -62,10 +62,11 @@ def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
 
 
 def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False, slots: int = 1) -> rrb.Spatial3DView:
-    """A 3D view of the rig with the fixed camera (and the undeformed ghosts), on the
-    viewer's own background."""
+    """A 3D view of the rig with the fixed camera (and the undeformed ghosts), on a light
+    background (the rig's dark lines read in either viewer theme)."""
     contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
-    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots))
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots),
+                             background=(250, 250, 250))
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
