@@ -1,6 +1,7 @@
 """The model update: the cost (log axis) and each parameter / its initial value as lines
 over the iteration, a complete table (units, initial, final ± std, % change), and the model
-FRF of every iteration over the measured one (every test's largest responses in one scene). All static 2D plots (any timeline).
+FRF of every iteration over the measured one (every test's largest responses in one scene).
+All static 2D plots (any timeline).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from hopperid.formatting import format_value, uncertain_parts
 from hopperid.review.plot2d import Labels, Lines, Plot, axes, cell_origin, legend, log_plot, scene_bounds
 from hopperid.review.plot2d import curves as draw_curves
 
-#: Outputs per test whose model FRF is drawn at every iteration (largest responses), a row per test.
+#: Outputs per test whose model FRF is drawn at every iteration (largest responses), as many a row.
 CONVERGING_OUTPUTS = 3
 CONVERGING_PITCH = (240.0, 165.0)
 #: The scene of every converging FRF (one view).
