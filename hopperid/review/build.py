@@ -116,16 +116,11 @@ def model_geometry(model: Model, sensor_names: Sequence[str] = (), sensor_positi
                              for b in model.bodies]))
 
 
-def _corners(geometry: Geometry) -> list[np.ndarray]:
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-    return [geometry.box_centre_m[b] + signs * geometry.box_half_size_m[b] for b in range(len(geometry.body_names))]
-
-
 def _peak_displacement(model: Model, geometry: Geometry, q: np.ndarray) -> float:
     """Largest displacement [m] of any box corner for generalized displacement ``q``."""
     moved = body_transforms(model, q)
     worst = 0.0
-    for b, pts in enumerate(_corners(geometry)):
+    for b, pts in enumerate(geometry.box_corners()):
         h = np.column_stack([pts, np.ones(len(pts))])
         local = np.linalg.solve(geometry.rest_transforms[b], h.T)
         worst = max(worst, float(np.abs((moved[b] @ local).T[:, :3] - pts).max()))

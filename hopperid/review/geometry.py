@@ -159,9 +159,7 @@ def log_body(rec: rr.RecordingStream, geometry: Geometry, root: str, b: int) -> 
 
 def extent(geometry: Geometry) -> tuple[np.ndarray, float]:
     """Centre and radius [m] of a sphere around the rig (boxes, ground points, sensors)."""
-    corners = geometry.box_centre_m[:, None] + np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                                                         for sz in (-1, 1)]) * geometry.box_half_size_m[:, None]
-    pts = np.vstack([corners.reshape(-1, 3), ground_points(geometry), geometry.sensor_positions_m])
+    pts = np.vstack([geometry.box_corners().reshape(-1, 3), ground_points(geometry), geometry.sensor_positions_m])
     return (pts.min(axis=0) + pts.max(axis=0)) / 2, float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) / 2
 
 

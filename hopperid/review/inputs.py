@@ -264,6 +264,11 @@ class Geometry:
         """Index of body ``name``."""
         return self.body_names.index(name)
 
+    def box_corners(self) -> np.ndarray:
+        """The 8 corners [m] of every body's box, ``(body, corner, xyz)``."""
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        return self.box_centre_m[:, None] + signs * self.box_half_size_m[:, None]
+
 
 @dataclass(frozen=True)
 class ShapeAnimation:
