@@ -30,6 +30,7 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Channel, Schema
 
+from hopperid.errors import HopperidError
 from hopperid.ingest.recording import ReadReport
 from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, _known, _messages_from_walk, _register, _Scan, _walk
 
@@ -224,6 +225,8 @@ def scan_clean(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> 
         layout = _layout(scan, memoryview(mapped))
         _check_summary(layout)
         results, messages, unchecked = _decode_chunks(scan, layout, decode)
+    except HopperidError:   # decode's own error (a malformed JSON block): the scanner would raise it again
+        raise
     except (_NotClean, _Damaged, McapError, struct.error, UnicodeDecodeError, ValueError, EOFError):
         return None
     if messages == 0 or (layout.statistics_count >= 0 and layout.statistics_count != messages):

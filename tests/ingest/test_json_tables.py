@@ -88,3 +88,15 @@ def test_unreadable_file_is_a_clear_error(tmp_path):
     path.write_bytes(b"\x00\x01")
     with pytest.raises(LogFormatError, match=r"x\.bin: not an MCAP, Parquet or CSV file"):
         read_log(path)
+
+
+def test_malformed_json_block_in_a_clean_file_is_raised_by_the_fast_path(tmp_path, monkeypatch):
+    import hopperid.ingest.mcap_file as mcap_file
+
+    def scanner(*args, **kwargs):
+        raise AssertionError("the recovering scanner re-read a clean file to raise the same error")
+
+    monkeypatch.setattr(mcap_file, "scan_mcap", scanner)
+    _json_mcap(tmp_path / "bad.mcap", [{"stamps_ns": [1], "channels": ["a"], "units": [""], "values": [[1.0]], "extra": 1}])
+    with pytest.raises(LogFormatError, match=r"bad\.mcap.*unknown keys \['extra'\]"):
+        read_log(tmp_path / "bad.mcap")
