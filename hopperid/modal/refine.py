@@ -92,7 +92,7 @@ class _Problem:
         Rp, Rq = R[:, :, None, :] * P, np.conj(R)[:, :, None, :] * Q  # (o, i, p, k)
         At = np.empty(P.shape[:3] + (2 * n,))
         At[..., 0::2], At[..., 1::2] = (Rp + Rq).real, (1j * (Rp - Rq)).real
-        V = d - w * (B @ (self.proj.G_inv @ At))  # (o, i, f, 2k), projected
+        V = self.proj.residual(d, self.proj.G_inv @ At)  # (o, i, f, 2k), projected
         return -np.concatenate([V.real, V.imag], axis=2).reshape(-1, 2 * n)
 
 
