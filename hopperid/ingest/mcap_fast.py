@@ -32,7 +32,7 @@ from mcap.records import Channel, Schema
 
 from hopperid.errors import HopperidError
 from hopperid.ingest.recording import ReadReport
-from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, _known, _messages_from_walk, _register, _Scan, _walk
+from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, _known, _messages_from_walk, _register, _Scan, _walk, gather_as
 
 #: One message record's header: opcode, record length, channel id, sequence, log and
 #: publish times (packed, 31 bytes; the payload follows).
@@ -113,12 +113,6 @@ def _check_summary(layout: _Layout) -> None:
         raise _NotClean("the summary's chunk index disagrees with the chunks")
 
 
-def _record_windows(arr: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """The 31-byte message record headers at ``offsets`` (all in range), as :data:`RECORD`."""
-    windows = np.lib.stride_tricks.as_strided(arr, shape=(arr.size - RECORD.itemsize + 1, RECORD.itemsize), strides=(1, 1), writeable=False)
-    return windows[offsets].view(RECORD)[:, 0]
-
-
 @dataclass
 class _Batch:
     """Decompressed chunks waiting to be located and decoded together."""
@@ -166,7 +160,7 @@ def _located(scan: _Scan, batch: _Batch) -> MessageBlock:
     data, starts, offs, cids, chunk_of = _indexed(batch)
     arr = np.frombuffer(data, dtype=np.uint8)
     stops = starts + np.array([len(d) for d in batch.datas], np.int64)
-    rec = _record_windows(arr, offs) if offs.size else np.zeros(0, RECORD)
+    rec = gather_as(arr, offs, RECORD)[:, 0]   # the 31-byte message record headers
     length = rec["length"].astype(np.int64)
     ends = offs + 9 + length
     if (rec["op"] != _MESSAGE).any() or (rec["channel"] != cids).any() or (length < 22).any() \

@@ -108,7 +108,7 @@ def _gather_bytes(buf: np.ndarray, pos: np.ndarray, width: int) -> np.ndarray:
     return buf[np.clip(idx, 0, buf.size - 1)] if buf.size else np.zeros(idx.shape, np.uint8)
 
 
-def gather_as(buf: np.ndarray, pos: np.ndarray, dtype: str, count: int = 1) -> np.ndarray:
+def gather_as(buf: np.ndarray, pos: np.ndarray, dtype: str | np.dtype, count: int = 1) -> np.ndarray:
     """``count`` consecutive little-endian ``dtype`` values at each byte position ``pos``.
 
     Gathers rows of a strided window view of the buffer (one fancy-indexing step per
