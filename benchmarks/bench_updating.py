@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (hopperid/cli.py); before numpy
@@ -22,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hopperid.updating import build_problem, residuals, update_model  # noqa: E402
 from hopperid.updating.normal import all_normal_equations  # noqa: E402
-from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, \
+from tests.updating.synthetic import TRUE_SHARED, measured, named, nominal_model, \
     true_model  # noqa: E402
 
 
@@ -59,9 +58,8 @@ def main() -> None:
     t0 = time.perf_counter()
     result = update_model(nominal_model(), tests, names)
     t_update = time.perf_counter() - t0
-    channels = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
-    named = [replace(t, channel_names=channels) for t in tests]
-    full = build_problem(nominal_model(), named, names, tolerances=True)
+    with_names = [named(t) for t in tests]
+    full = build_problem(nominal_model(), with_names, names, tolerances=True)
 
     def dense() -> None:
         r, j = residuals(full, full.theta0)
@@ -70,7 +68,7 @@ def main() -> None:
     t_dense = _best(dense)
     t_normal = _best(lambda: all_normal_equations(full, full.theta0))
     t0 = time.perf_counter()
-    with_gains = update_model(nominal_model(), named, names, tolerances=True)
+    with_gains = update_model(nominal_model(), with_names, names, tolerances=True)
     t_gains = time.perf_counter() - t0
     print(f"data: {n_lines} lines x 18 channels, 2 references "
           f"({len(problem.tests[0].frequency_hz)} magnet + "

@@ -8,6 +8,7 @@ real and imaginary parts, and that variance given to the update (as an H1 estima
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,15 @@ HAMMER_DIRECTION = np.array([0.55, 0.45, -0.70]) / np.linalg.norm([0.55, 0.45, -
 TRUE_SHARED = {"support.c_x": 33e3, "support.c_y": 36.5e3, "support.c_z": 84e3,
                "support.b_x": 105.0, "support.b_y": 62.0, "support.b_z": 50.0,
                "rod.c": 4.8e3, "rod.b": 1.5}
+
+
+#: The channels of :func:`sensor_map`, sensor by sensor, x y z (gains and delays are per channel).
+CHANNEL_NAMES = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
+
+
+def named(test: FrfTest) -> FrfTest:
+    """``test`` with its channels named (:data:`CHANNEL_NAMES`)."""
+    return replace(test, channel_names=CHANNEL_NAMES)
 
 
 def nominal_model():

@@ -13,7 +13,7 @@ from hopperid.model.sensors import specific_force_frf
 from hopperid.updating import FitOptions, build_problem, free_parameters, frf_residuals, \
     residuals, update_model
 from hopperid.updating.problem import linear_model, predict
-from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
+from tests.updating.synthetic import TRUE_SHARED, measured, named, nominal_model, true_model
 
 FREE = [*TRUE_SHARED, "hopper.m", "hopper.J_yy", "support.3.b_x"]
 
@@ -40,9 +40,8 @@ def test_jacobian_matches_central_differences(tests_small):
 
 
 def test_jacobian_with_gains_and_delays_matches_central_differences(tests_small):
-    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
-    named = [replace(t, channel_names=names) for t in tests_small]
-    problem = build_problem(nominal_model(), named, ["support.c_x", "rod.b"], tolerances=True)
+    tests = [named(t) for t in tests_small]
+    problem = build_problem(nominal_model(), tests, ["support.c_x", "rod.b"], tolerances=True)
     theta = problem.theta0 + 0.05 * np.cos(np.arange(problem.theta0.size))
     _, jac = residuals(problem, theta)
     assert jac.shape[1] == 2 + 18 + 6
@@ -57,10 +56,9 @@ def test_jacobian_with_gains_and_delays_matches_central_differences(tests_small)
 def test_normal_equations_are_the_jacobians(tests_small):
     from hopperid.updating.normal import all_normal_equations
 
-    names = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
-    named = [replace(t, channel_names=names) for t in tests_small]
+    tests = [named(t) for t in tests_small]
     free = ["support.c_x", "rod.b", {"name": "rod.c", "prior_mean": 9e4, "prior_std": 1e4}]
-    problem = build_problem(nominal_model(), named, free, tolerances=True, regularization=0.1)
+    problem = build_problem(nominal_model(), tests, free, tolerances=True, regularization=0.1)
     theta = problem.theta0 + 0.05 * np.sin(np.arange(problem.theta0.size))
     r, jac = residuals(problem, theta)
     r2, a, b = all_normal_equations(problem, theta)

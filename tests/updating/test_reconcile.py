@@ -11,15 +11,11 @@ import pytest
 
 from hopperid.updating import ReconcileOptions, update_model
 from hopperid.updating.reconcile import Exclusion, parse_exclusion
-from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
+from tests.updating.synthetic import CHANNEL_NAMES as NAMES
+from tests.updating.synthetic import TRUE_SHARED, measured, named, nominal_model, true_model
 
-NAMES = tuple(f"{s}.{a}" for s in ("s1", "s2", "s3", "s4", "s5", "rod") for a in "xyz")
 GRID = np.arange(2.0, 45.0, 0.1)
 PANEL_HZ, PANEL_ZETA = 38.0, 0.02
-
-
-def _named(test):
-    return replace(test, channel_names=NAMES)
 
 
 def _faulty(test, gains, delays_s, panel_channel):
@@ -91,7 +87,7 @@ def test_miswired_channel_flagged():
 
 def test_user_exclusion_overrides(faulty_result):
     rng = np.random.default_rng(3)
-    tests = [_named(measured(true_model(), ref, rng, GRID)) for ref in ("magnet", "hammer")]
+    tests = [named(measured(true_model(), ref, rng, GRID)) for ref in ("magnet", "hammer")]
     user = parse_exclusion("s1.x:10-20")
     result = update_model(nominal_model(), tests, ["support.c_x", "rod.c"],
                           reconcile=ReconcileOptions(gross_errors=False, exclusions=[user]))
@@ -105,7 +101,7 @@ def _z_scores(seeds, grid):
     z = []
     for seed in seeds:
         rng = np.random.default_rng(100 + seed)
-        tests = [_named(measured(true_model(), ref, rng, grid, rel=0.02))
+        tests = [named(measured(true_model(), ref, rng, grid, rel=0.02))
                  for ref in ("magnet", "hammer")]
         result = update_model(nominal_model(), tests, list(TRUE_SHARED), tolerances=True)
         z += [(result.parameters[n].value - v) / result.parameters[n].std
