@@ -22,21 +22,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from hopperid.ingest import load_setup
+from hopperid.pipeline.outputs import file_sha256
 from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
 
-_CHUNK = 1 << 20
 _IGNORED = ("campaign", "review")
 _IGNORED_PIPELINE = ("out", "logs")
-
-
-def file_sha256(path: str | Path) -> str:
-    """Hex sha256 of a file's bytes, read in 1 MiB chunks."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        while chunk := fh.read(_CHUNK):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def hopperid_version() -> str:

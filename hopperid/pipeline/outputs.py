@@ -15,6 +15,7 @@ be an input of the run.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -29,12 +30,11 @@ OUTPUTS_MARKER = ".outputs.json"
 STAGING_PREFIX = ".staging-"
 
 
-def _sha256(path: Path) -> str:
-    """:func:`hopperid.pipeline.cache.file_sha256`, imported when a file is hashed (the
-    cache module loads pandas, which ``hopperid update`` does not need)."""
-    from hopperid.pipeline.cache import file_sha256
-
-    return file_sha256(path)
+def file_sha256(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes (the outputs' hashes, the cache key's inputs, the
+    results' log hashes)."""
+    with open(path, "rb") as fh:
+        return hashlib.file_digest(fh, "sha256").hexdigest()
 
 
 def read_marker(out_dir: Path) -> dict | None:
@@ -64,7 +64,7 @@ def up_to_date(out_dir: Path, key: str, plots: bool) -> dict[str, Path] | None:
     hashes = raw.get("sha256", {})
     for rel in raw.get("files", {}).values():
         path = out_dir / rel
-        if not path.is_file() or _sha256(path) != hashes.get(rel):
+        if not path.is_file() or file_sha256(path) != hashes.get(rel):
             return None
     return files
 
@@ -127,7 +127,7 @@ def _check_swap(out_dir: Path, names: set[str], raw: dict | None, inputs: set[Pa
         if rel not in known:
             raise OutputError(f"{path}: exists and hopperid did not write it; move it or "
                               "pass --force")
-        if _sha256(path) not in known[rel]:
+        if file_sha256(path) not in known[rel]:
             raise OutputError(f"{path}: changed since hopperid wrote it; move it or pass "
                               "--force")
 
@@ -158,7 +158,7 @@ def write_output_set(out_dir: Path, write: Callable[[Path], dict[str, Path]], ke
     try:
         staged = write(stage)
         rel = {name: str(p.relative_to(stage)) for name, p in staged.items()}
-        hashes = {r: _sha256(stage / r) for r in rel.values()}
+        hashes = {r: file_sha256(stage / r) for r in rel.values()}
         raw = read_marker(out_dir)
         old = _ours(raw)
         stale = set(old) - set(hashes)

@@ -8,7 +8,6 @@ those inputs; no stage imports rerun.
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from collections.abc import Sequence
 from datetime import datetime, timezone
@@ -27,6 +26,7 @@ from hopperid.model.sensors import specific_force_frf
 from hopperid.model.spec import model_to_dict
 from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
+from hopperid.pipeline.outputs import file_sha256
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.experiment.update import update_from_identification
@@ -40,15 +40,6 @@ def _version() -> str:
         return version("hopperid")
     except PackageNotFoundError:  # pragma: no cover - running from a source tree
         return "unknown"
-
-
-def sha256(path: str | Path) -> str:
-    """Hex SHA-256 of a file's content."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def stream_summary(recording: Recording) -> list[dict[str, Any]]:
@@ -179,7 +170,7 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
         "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
                      "hopperid_version": _version(),
                      "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
-        "inputs": {"logs": [{"path": str(p), "sha256": sha256(p), "streams": stream_summary(r),
+        "inputs": {"logs": [{"path": str(p), "sha256": file_sha256(p), "streams": stream_summary(r),
                              "read": {"complete": r.reads[0].complete if r.reads else True,
                                       "messages_read": sum(x.messages_read for x in r.reads)}}
                             for p, r in zip(logs, recordings)],
