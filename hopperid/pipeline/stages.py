@@ -11,7 +11,6 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from datetime import datetime, timezone
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ from hopperid.model.sensors import specific_force_frf
 from hopperid.model.spec import model_to_dict
 from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
+from hopperid.pipeline.cache import hopperid_version
 from hopperid.pipeline.outputs import file_sha256
 from hopperid.pipeline.results import TestResult, jsonable
 from hopperid.pipeline.settings import PipelineSettings
@@ -33,13 +33,6 @@ from hopperid.experiment.update import update_from_identification
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import UpdateResult, accepted_iterations, result_json
-
-
-def _version() -> str:
-    try:
-        return version("hopperid")
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree
-        return "unknown"
 
 
 def stream_summary(recording: Recording) -> list[dict[str, Any]]:
@@ -168,7 +161,7 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
     update_doc = None if update is None else update_document(update)
     doc = {
         "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
-                     "hopperid_version": _version(),
+                     "hopperid_version": hopperid_version(),
                      "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
         "inputs": {"logs": [{"path": str(p), "sha256": file_sha256(p), "streams": stream_summary(r),
                              "read": {"complete": r.reads[0].complete if r.reads else True,
