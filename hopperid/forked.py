@@ -121,11 +121,23 @@ def _child(conn, jobs: Sequence[Callable[[], Any]], indices: Sequence[int]) -> N
     outcomes = _run(jobs, indices)
     try:
         conn.send(outcomes)
-    except Exception:  # noqa: BLE001  (an exception that cannot be pickled)
-        conn.send({k: (o if o[0] == "ok" else ("error", RuntimeError(str(o[1])), o[2], o[3]))
-                   for k, o in outcomes.items()})
+    except Exception:  # noqa: BLE001  (a result or an exception that cannot be pickled)
+        conn.send({k: _sendable(k, o, ForkingPickler) for k, o in outcomes.items()})
     finally:
         conn.close()
+
+
+def _sendable(k: int, outcome: Outcome, pickler: Any) -> Outcome:
+    """``outcome`` of job ``k`` if it pickles; else an error that says so (an exception as
+    its text, a result by the pickling error)."""
+    try:
+        pickler.dumps(outcome)
+        return outcome
+    except Exception as exc:  # noqa: BLE001
+        if outcome[0] == "error":
+            return ("error", RuntimeError(str(outcome[1])), outcome[2], outcome[3])
+        return ("error", RuntimeError(f"job {k}: its result cannot be sent back from the forked process "
+                                      f"({type(exc).__name__}: {exc})"), "", outcome[2])
 
 
 def _forked(jobs: Sequence[Callable[[], Any]], shares: list[list[int]]) -> dict[int, Outcome]:

@@ -68,6 +68,18 @@ def test_the_first_failed_jobs_exception_is_raised_here():
     assert len(caught) == 1 and str(caught[0].message).startswith("first in")
 
 
+def _unpicklable():
+    return lambda: None     # a result that cannot go back through the pipe
+
+
+def test_a_result_that_cannot_be_sent_back_names_its_job():
+    if not can_fork():   # checked when it runs: a test before may leave a thread running
+        assert callable(run_jobs([_unpicklable, os.getpid], [2, 1])[0])   # one process: no pipe
+        return
+    with pytest.raises(RuntimeError, match=r"job 0: its result cannot be sent back from the forked process"):
+        run_jobs([_unpicklable, os.getpid], [2, 1])       # the heavier job to the child
+
+
 def test_one_job_runs_here():
     assert run_jobs([os.getpid], [1]) == [PARENT]
 
