@@ -92,9 +92,8 @@ def strip_plot(traces: Sequence[StreamTrace], cell: int) -> Plot:
     (less their dominant means) over their range."""
     k, members = strip_cells(traces)[cell]
     trace = traces[k]
-    times = np.concatenate([t.time_s for t in traces if t.time_s.size]) if any(t.time_s.size for t in traces) \
-        else np.zeros(1)
-    t0, t1 = float(times.min()), float(times.max())
+    spans = [(float(t.time_s.min()), float(t.time_s.max())) for t in traces if t.time_s.size]
+    t0, t1 = (min(a for a, _ in spans), max(b for _, b in spans)) if spans else (0.0, 0.0)
     values = trace.values[members] - np.array([[dynamic_offset(trace.values[c])] for c in members])
     unit = trace.units[members[0]]
     quantity = split_channel(trace.channels[members[0]])[0]
@@ -159,8 +158,3 @@ def logs(traces: Sequence[StreamTrace]) -> dict[str, list[StreamTrace]]:
     for trace in traces:
         out.setdefault(trace.log, []).append(trace)
     return out
-
-
-def sample_count(trace: StreamTrace) -> int:
-    """Scalars logged for the stream (for benchmarks)."""
-    return int(np.prod(trace.values.shape))
