@@ -158,7 +158,12 @@ def _target_derivative(model: Model, basis: Basis, target: Target) -> tuple[np.n
         unit = basis.element[target.index, axis]
         return (zero, zero, unit) if target.attr == "c" else (zero, unit, zero)
     if target.attr == "m":
-        return basis.mass[target.index], zero, model.gravity_m_s2 * basis.weight[target.index]
+        dm = basis.mass[target.index]
+        per_kg = model.bodies[target.index].inertia_per_kg_m2
+        if per_kg is not None:
+            dm = dm + sum(getattr(per_kg, key) * basis.inertia[target.index, k]
+                          for k, key in enumerate(_INERTIA_SIGN))
+        return dm, zero, model.gravity_m_s2 * basis.weight[target.index]
     key = target.attr.removeprefix("J_")
     return basis.inertia[target.index, list(_INERTIA_SIGN).index(key)], zero, zero
 

@@ -8,7 +8,8 @@ Names
 - ``<group>.c`` / ``<group>.b``: the same for a group whose elements act along one axis
   (``rod.c``, ``rod.b``);
 - ``<body>.m`` [kg] and ``<body>.J_xx``, ``J_yy``, ``J_zz``, ``J_xy``, ``J_xz``, ``J_yz``
-  [kg m^2] (products as in the paper).
+  [kg m^2] (products as in the paper). The mass of a body with an inertia per kg (a
+  fertilizer load, ``inertia_per_kg_m2``) moves its inertia with it.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from hopperid.errors import ParameterError
-from hopperid.model.spec import AXES, Element, Inertia, Model
+from hopperid.model.spec import AXES, Element, Inertia, Model, body_with_mass, scaled_inertia
 
 _BODY_ATTRS = {"m": "mass_kg", "J_xx": "xx", "J_yy": "yy", "J_zz": "zz", "J_xy": "xy",
                "J_xz": "xz", "J_yz": "yz"}
@@ -155,10 +156,12 @@ def get_parameter(model: Model, name: str) -> float:
 def _set_body(model: Model, target: Target, value: float) -> Model:
     body = model.bodies[target.index]
     if target.attr == "m":
-        body = replace(body, mass_kg=value)
+        body = body_with_mass(body, value)
     else:
         inertia: Inertia = replace(body.inertia_kg_m2, **{_BODY_ATTRS[target.attr]: value})
-        body = replace(body, inertia_kg_m2=inertia)
+        per_kg = (None if body.inertia_per_kg_m2 is None
+                  else scaled_inertia(inertia, 1.0 / body.mass_kg))
+        body = replace(body, inertia_kg_m2=inertia, inertia_per_kg_m2=per_kg)
     bodies = list(model.bodies)
     bodies[target.index] = body
     return replace(model, bodies=tuple(bodies))

@@ -24,6 +24,8 @@ from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check, read_t
 AXES = ("x", "y", "z")
 JOINTS = ("free", "prismatic", "fixed")
 GROUND = "ground"
+#: The components of an inertia tensor, diagonal first.
+INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,7 @@ class Body:
     name : str
     mass_kg : float
     inertia_kg_m2 : Inertia
-        About the mass centre, body axes.
+        About the mass centre, body axes [kg m^2].
     mass_centre_m : tuple of 3 float
         Mass centre in the reference frame at rest [m].
     joint : {"free", "prismatic", "fixed"}
@@ -73,6 +75,11 @@ class Body:
         The body frame's origin in the reference frame at rest [m].
     axis : str
         Slide axis of a prismatic joint, in the parent's axes ("x", "y" or "z").
+    inertia_per_kg_m2 : Inertia or None
+        The inertia per kilogram of mass [m^2] of a body whose inertia follows its mass (a
+        fertilizer load: more of it, the same shape): ``inertia_kg_m2`` is then
+        ``mass_kg * inertia_per_kg_m2``, kept so by :func:`body_with_mass`, and the
+        parameter ``<body>.m`` moves both. ``None``: the inertia is fixed.
     """
 
     name: str
@@ -83,6 +90,20 @@ class Body:
     parent: str = GROUND
     origin_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     axis: str = "x"
+    inertia_per_kg_m2: Inertia | None = None
+
+
+def scaled_inertia(inertia: Inertia, factor: float) -> Inertia:
+    """Return ``factor`` times an inertia tensor (every component)."""
+    return Inertia(**{k: factor * getattr(inertia, k) for k in INERTIA_KEYS})
+
+
+def body_with_mass(body: Body, mass_kg: float) -> Body:
+    """Return ``body`` with mass ``mass_kg`` [kg]; an inertia per kg follows the mass."""
+    if body.inertia_per_kg_m2 is None:
+        return replace(body, mass_kg=mass_kg)
+    return replace(body, mass_kg=mass_kg,
+                   inertia_kg_m2=scaled_inertia(body.inertia_per_kg_m2, mass_kg))
 
 
 @dataclass(frozen=True)
@@ -179,12 +200,12 @@ class Model:
 
 _VECTOR = ListOf(float, 3)
 _AXIS_VALUES = Table(dict.fromkeys(AXES, Number(at_least=0)))
-_BODY = Table({"name": str, "mass_kg": float,
-               "inertia_kg_m2": Table({"xx": float, "yy": float, "zz": float, "xy": float,
-                                       "xz": float, "yz": float}, required=("xx", "yy", "zz")),
+_INERTIA = Table(dict.fromkeys(INERTIA_KEYS, float), required=("xx", "yy", "zz"))
+_BODY = Table({"name": str, "mass_kg": float, "inertia_kg_m2": _INERTIA,
+               "inertia_per_kg_m2": _INERTIA,
                "mass_centre_m": _VECTOR, "joint": OneOf(JOINTS), "parent": str,
                "origin_m": _VECTOR, "axis": OneOf(AXES)},
-              required=("name", "mass_kg", "inertia_kg_m2", "joint"))
+              required=("name", "mass_kg", "joint"))
 _ELEMENT = Table({"name": str, "body": str, "other": str, "point_m": _VECTOR,
                   "stiffness_n_m": _AXIS_VALUES, "damping_n_s_m": _AXIS_VALUES},
                  required=("name", "body", "point_m", "stiffness_n_m"))
@@ -206,13 +227,28 @@ def _name(raw: str, where: Where) -> str:
     return raw
 
 
-def _read_inertia(values: dict[str, float], where: Where) -> Inertia:
+def _read_inertia(values: dict[str, float], where: Where, unit: str = "kg m^2") -> Inertia:
     inertia = Inertia(**values)
     eigenvalues = np.linalg.eigvalsh(inertia.tensor())
     if eigenvalues.min() <= 0.0:
         raise where.fail(f"inertia tensor is not positive definite "
-                         f"(eigenvalues {np.array2string(eigenvalues, precision=4)} kg m^2)")
+                         f"(eigenvalues {np.array2string(eigenvalues, precision=4)} {unit})")
     return inertia
+
+
+def _read_body_inertia(table: dict[str, Any], mass: float,
+                       where: Where) -> tuple[Inertia, Inertia | None]:
+    """The inertia [kg m^2] and, for a load whose inertia follows its mass, per kg [m^2]."""
+    given = [k for k in ("inertia_kg_m2", "inertia_per_kg_m2") if k in table]
+    if len(given) != 1:
+        raise where.fail("give exactly one of inertia_kg_m2 and inertia_per_kg_m2 (an "
+                         "inertia per kg of mass, for a load whose inertia follows its mass)"
+                         if given else "inertia_kg_m2: missing (required; or "
+                         "inertia_per_kg_m2, an inertia per kg of mass)")
+    if given[0] == "inertia_kg_m2":
+        return _read_inertia(table["inertia_kg_m2"], where.at("inertia_kg_m2")), None
+    per_kg = _read_inertia(table["inertia_per_kg_m2"], where.at("inertia_per_kg_m2"), "m^2")
+    return scaled_inertia(per_kg, mass), per_kg
 
 
 def _read_body(table: dict[str, Any], where: Where, known: list[str]) -> Body:
@@ -227,8 +263,8 @@ def _read_body(table: dict[str, Any], where: Where, known: list[str]) -> Body:
     if mass <= 0.0:
         raise where.at("mass_kg").fail(f"mass must be positive, got {mass!r}")
     origin = tuple(table.get("origin_m", (0.0, 0.0, 0.0)))
-    return Body(name=name, mass_kg=mass,
-                inertia_kg_m2=_read_inertia(table["inertia_kg_m2"], where.at("inertia_kg_m2")),
+    inertia, per_kg = _read_body_inertia(table, mass, where)
+    return Body(name=name, mass_kg=mass, inertia_kg_m2=inertia, inertia_per_kg_m2=per_kg,
                 mass_centre_m=tuple(table.get("mass_centre_m", origin)),  # type: ignore[arg-type]
                 joint=table["joint"], parent=parent, origin_m=origin,  # type: ignore[arg-type]
                 axis=table.get("axis", "x"))
@@ -390,12 +426,14 @@ def model_extent_m(model: Model) -> tuple[tuple[float, float, float], float]:
 # --------------------------------------------------------------------------- writing
 
 def _inertia_dict(inertia: Inertia) -> dict[str, float]:
-    return {k: getattr(inertia, k) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+    return {k: getattr(inertia, k) for k in INERTIA_KEYS}
 
 
 def _body_dict(body: Body) -> dict[str, Any]:
-    out: dict[str, Any] = {"name": body.name, "mass_kg": body.mass_kg,
-                           "inertia_kg_m2": _inertia_dict(body.inertia_kg_m2),
+    inertia = ({"inertia_kg_m2": _inertia_dict(body.inertia_kg_m2)}
+               if body.inertia_per_kg_m2 is None
+               else {"inertia_per_kg_m2": _inertia_dict(body.inertia_per_kg_m2)})
+    out: dict[str, Any] = {"name": body.name, "mass_kg": body.mass_kg, **inertia,
                            "mass_centre_m": list(body.mass_centre_m), "joint": body.joint,
                            "parent": body.parent, "origin_m": list(body.origin_m)}
     if body.joint == "prismatic":

@@ -96,3 +96,35 @@ def test_parameter_derivatives_are_exact():
         for got, new, old in ((d_m, moved.M, base.M), (d_b, moved.B, base.B),
                               (d_c, moved.C, base.C)):
             np.testing.assert_allclose(got * step, new - old, atol=1e-9 * max(1, abs(old).max()))
+
+
+LOADED = MODEL.with_name("scaled_hopper_loaded.toml")
+
+
+def test_a_load_whose_inertia_follows_its_mass(tmp_path):
+    # fill: 5 kg with an inertia per kg; its mass moves its inertia, and the derivative of
+    # M with respect to fill.m holds both (M is linear in fill.m: a finite step is exact)
+    model = read_model(LOADED)
+    fill = next(b for b in model.bodies if b.name == "fill")
+    assert fill.inertia_kg_m2.zz == pytest.approx(5.0 * 0.0267)
+    heavier = set_parameters(model, {"fill.m": 8.0})
+    moved = next(b for b in heavier.bodies if b.name == "fill")
+    assert moved.inertia_kg_m2.xx == pytest.approx(8.0 * 0.0167)
+    basis = build_basis(model)
+    d_m, _, d_c = parameter_derivative(model, basis, "fill.m")
+    np.testing.assert_allclose(d_m * 3.0, assemble(heavier, basis).M - assemble(model, basis).M,
+                               atol=1e-12)
+    np.testing.assert_allclose(d_c * 3.0, assemble(heavier, basis).C - assemble(model, basis).C,
+                               atol=1e-9)
+    again = read_model(write_model(heavier, tmp_path / "again.toml"))
+    assert again.bodies == heavier.bodies
+    assert "inertia_per_kg_m2" in (tmp_path / "again.toml").read_text()
+
+
+def test_a_load_gives_one_inertia_only(tmp_path, raw):
+    raw["body"][1]["inertia_per_kg_m2"] = {"xx": 1.0, "yy": 1.0, "zz": 1.0}
+    with pytest.raises(ModelFileError, match=r"body\[1\]: give exactly one of inertia_kg_m2"):
+        read_model(write(tmp_path, raw))
+    del raw["body"][1]["inertia_per_kg_m2"], raw["body"][1]["inertia_kg_m2"]
+    with pytest.raises(ModelFileError, match=r"body\[1\]: inertia_kg_m2: missing"):
+        read_model(write(tmp_path, raw))
