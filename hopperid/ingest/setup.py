@@ -18,9 +18,11 @@ from hopperid.tomlfile import ListOf, Number, OneOf, Table, Where, check, read_t
 
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 DEFAULT_SENSOR_FIELDS = ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z")
-#: Declared tolerances by default: 5 % sensitivity, 5 mm mounting, 1 ms DAQ delay (1 sigma).
-DEFAULT_TOLERANCES = {"sensitivity_tolerance": 0.05, "mounting_tolerance_m": 0.005,
-                      "delay_tolerance_s": 1e-3}
+#: Declared tolerances by default (1 sigma): 2 % sensitivity (a calibrated accelerometer's
+#: 1-2 %), 5 mm mounting, 0.5 ms DAQ delay. ``[rig]`` may set them for every sensor, a
+#: ``[[sensor]]`` for itself.
+DEFAULT_TOLERANCES = {"sensitivity_tolerance": 0.02, "mounting_tolerance_m": 0.005,
+                      "delay_tolerance_s": 5e-4}
 _SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(float, 3),
                  "axes": ListOf(OneOf(AXES)), "fields": ListOf(str),
                  "full_scale_m_s2": Number(above=0), "noise_density_m_s2_rt_hz": Number(at_least=0),
@@ -30,7 +32,8 @@ _SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(fl
 _EXCITATION = Table({"name": str, "topic": str, "fields": ListOf(str), "dof": str, "body": str,
                      "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES))},
                     required=("name", "topic", "fields"))
-_SETUP = Table({"rig": Table({"model": str}, required=("model",)), "sensor": ListOf(_SENSOR),
+_SETUP = Table({"rig": Table({"model": str, **dict.fromkeys(DEFAULT_TOLERANCES, Number(above=0))},
+                              required=("model",)), "sensor": ListOf(_SENSOR),
                 "excitation": ListOf(_EXCITATION)}, required=("rig",))
 
 
@@ -140,7 +143,7 @@ def _axes(where: Where, axes: list[str], count: int) -> tuple[str, ...]:
     return tuple(axes)
 
 
-def _sensor(where: Where, t: dict[str, Any]) -> Sensor:
+def _sensor(where: Where, t: dict[str, Any], tolerances: Mapping[str, float]) -> Sensor:
     fields = tuple(t.get("fields", DEFAULT_SENSOR_FIELDS))
     if len(fields) != 3:
         raise where.at("fields").fail(f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
@@ -149,7 +152,7 @@ def _sensor(where: Where, t: dict[str, Any]) -> Sensor:
         axes=_axes(where.at("axes"), t["axes"], 3), fields=fields,  # type: ignore[arg-type]
         full_scale_m_s2=t.get("full_scale_m_s2", float("nan")),
         noise_density_m_s2_rt_hz=t.get("noise_density_m_s2_rt_hz", float("nan")), bits=t.get("bits", 0),
-        **{k: t.get(k, v) for k, v in DEFAULT_TOLERANCES.items()},
+        **{k: t.get(k, v) for k, v in tolerances.items()},
     )
 
 
@@ -192,7 +195,9 @@ def parse_setup(raw: Mapping[str, Any], path: Path) -> TestSetup:
     """
     top = Where(path, SetupFileError)
     doc = check(raw, _SETUP, top)
-    sensors = [_sensor(top.at("sensor").at(i), s) for i, s in enumerate(doc.get("sensor", []))]
+    tolerances = {k: doc["rig"].get(k, v) for k, v in DEFAULT_TOLERANCES.items()}
+    sensors = [_sensor(top.at("sensor").at(i), s, tolerances)
+               for i, s in enumerate(doc.get("sensor", []))]
     excitations = [_excitation(top.at("excitation").at(i), e) for i, e in enumerate(doc.get("excitation", []))]
     named = [(f"sensor[{i}].name", s.name) for i, s in enumerate(sensors)] + [(f"excitation[{i}].name", e.name) for i, e in enumerate(excitations)]
     _unique(path, named, "name")

@@ -18,6 +18,7 @@ import numpy as np
 
 from hopperid.updating.free import log_bounds
 from hopperid.updating.normal import all_normal_equations, normal_equations
+from hopperid.updating.nuisance import calibration_bounds
 from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
 
 
@@ -110,10 +111,13 @@ class _Cached:
 
 
 def theta_bounds(problem: UpdateProblem) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds of ``theta``: the parameters' log bounds, none on nuisance terms."""
+    """Bounds of ``theta``: the parameters' log bounds, and each measurement error within
+    its calibration (:func:`hopperid.updating.nuisance.calibration_bounds`)."""
     lo, hi = log_bounds(problem.free)
-    free = np.full(problem.n_nuisance, np.inf)
-    return np.concatenate([lo, -free]), np.concatenate([hi, free])
+    if problem.nuisance is None:
+        return lo, hi
+    reach = calibration_bounds(problem.nuisance)
+    return np.concatenate([lo, -reach]), np.concatenate([hi, reach])
 
 
 def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarray,

@@ -145,6 +145,19 @@ def fill_jacobian(lay: NuisanceLayout, test: int, omega: np.ndarray, h: np.ndarr
         out[:, :, rows, :, col] = np.moveaxis(np.stack([z.real, z.imag]), 2, 0)
 
 
+#: A gain or delay is fitted within this many of its tolerances: a calibrated sensor
+#: is not further off. A channel beyond it is a sensor fault (a wrong sensitivity, a sign)
+#: found by its residuals (:mod:`hopperid.updating.reconcile`), or the model's error.
+CALIBRATION_REACH = 3.0
+
+
+def calibration_bounds(lay: NuisanceLayout) -> np.ndarray:
+    """The largest ``|log gain|`` and ``|delay|`` [ms] of each nuisance parameter:
+    :data:`CALIBRATION_REACH` tolerances. Unbounded, the gains absorb what the model
+    cannot explain (a heavier rod read as a rod sensor reading low)."""
+    return CALIBRATION_REACH * np.concatenate([lay.gain_std, lay.delay_std])
+
+
 def prior_rows(lay: NuisanceLayout, nuisance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Prior residuals ``x / std`` of the nuisance parameters and their Jacobian."""
     std = np.concatenate([lay.gain_std, lay.delay_std])

@@ -41,6 +41,12 @@ RELATIVE = 0.05
 #: Channels left out automatically at most (more is the model's misfit, not sensors').
 MAX_CHANNELS = 2
 USER = "set by the user"
+#: What an exclusion's misfit is (:attr:`Exclusion.kind`).
+KINDS = ("sensor-gain", "sensor-sign", "local-resonance", "misfit", "user")
+SENSOR_FAULTS = ("sensor-gain", "sensor-sign")
+#: A ratio measured / model is constant when its weighted rms spread about its mean is
+#: below this share of the mean's magnitude.
+FLAT = 0.25
 #: Evaluations of the first (noise-weighted) fit before the first detection.
 FIRST_EVALUATIONS = 25
 
@@ -62,6 +68,13 @@ class Exclusion:
         Where the misfit is largest [Hz] (nan if set by the user).
     excess : float
         Mean squared residual over the band relative to the test's typical one.
+    kind : str
+        What the misfit is (one of :data:`KINDS`): ``"sensor-gain"`` (the channel reads a
+        constant factor off its sensitivity), ``"sensor-sign"`` (it reads with its sign
+        flipped), ``"local-resonance"`` (a resonance under the sensor the model does not
+        have), ``"misfit"`` (none of these) or ``"user"``.
+    factor : float
+        The constant factor (measured over model) of a sensor fault (nan otherwise).
     """
 
     test: str
@@ -70,6 +83,13 @@ class Exclusion:
     reason: str
     peak_hz: float = float("nan")
     excess: float = float("nan")
+    kind: str = "user"
+    factor: float = float("nan")
+
+    @property
+    def sensor_fault(self) -> bool:
+        """The channel's own sensor reads wrong (a gain or a sign)."""
+        return self.kind in SENSOR_FAULTS
 
     @property
     def label(self) -> str:
@@ -141,30 +161,72 @@ def local_resonance(f: np.ndarray, ratio: np.ndarray, weight: np.ndarray
     return best
 
 
+@dataclass(frozen=True)
+class Description:
+    """What the misfit of one channel in one band looks like (:func:`describe`)."""
+
+    reason: str
+    peak_hz: float
+    kind: str
+    factor: float = float("nan")
+
+
+def constant_factor(ratio: np.ndarray, weight: np.ndarray) -> tuple[complex, float]:
+    """The weighted mean ``g`` of ``ratio`` and its rms spread about it relative to ``|g|``."""
+    g = complex(np.sum(weight * ratio) / max(float(np.sum(weight)), 1e-300))
+    spread = float(np.sqrt(np.sum(weight * np.abs(ratio - g) ** 2)
+                           / max(float(np.sum(weight)), 1e-300)))
+    return g, spread / max(abs(g), 1e-300)
+
+
 def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float],
-             snr: np.ndarray) -> tuple[str, float]:
+             snr: np.ndarray, tolerance: float = 0.02, whole: bool = True) -> Description:
     """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model``
     weighted by ``snr = |H_model|^2 / noise`` (the ratio's precision): a local resonance
-    when a base-excited SDOF explains most of it (:func:`local_resonance`), a gain error
-    when it is flat, else a misfit at its largest deviation."""
+    when a base-excited SDOF explains most of it (:func:`local_resonance`); a sensor fault
+    when the ratio is a constant real factor (within :data:`FLAT`): its sign flipped when
+    the factor is near -1 times a positive gain, its sensitivity wrong when the factor is
+    off 1 by more than 3 ``tolerance`` (the channel's calibration), and only over the
+    ``whole`` channel (a sensitivity holds over every line: a factor in one band is a
+    misfit); else a misfit at its largest deviation."""
     where = f"{band[0]:.1f}-{band[1]:.1f} Hz"
     weight = snr / (1.0 + snr)
     fn, zeta, share = local_resonance(f, ratio, weight) if len(f) > 8 else (np.nan, np.nan, 0.0)
     if share > 0.5 and band[0] < fn < band[1]:
         lo, hi = fn * (1 - max(zeta, 0.01)), fn * (1 + max(zeta, 0.01))
-        return (f"{channel} disagrees with the model in {where}, most near {fn:.1f} Hz "
-                f"({lo:.1f}-{hi:.1f} Hz): a resonance that the model does not have (a local "
-                f"panel or mounting resonance under the sensor fits it: {fn:.1f} Hz, "
-                f"{100 * zeta:g} % damping)", fn)
+        return Description(
+            f"{channel}: a resonance near {fn:.1f} Hz that the model does not have "
+            f"({lo:.1f}-{hi:.1f} Hz, {100 * zeta:g} % damping; a local panel or mounting "
+            f"resonance under the sensor fits it); the channel disagrees with the model in "
+            f"{where}", fn, "local-resonance")
     mag = np.abs(ratio)
     k = int(np.argmax(weight * np.abs(np.log(np.maximum(mag, 1e-12)))))
     peak = float(f[k])
-    level = np.log(max(float(np.median(mag)), 1e-12))
-    if abs(level) > 0.05 and np.std(np.log(np.maximum(mag, 1e-12))) < 0.3 * abs(level):
-        return (f"{channel} is off by a nearly constant factor {np.median(mag):.3g} in {where}: a "
-                "gain error (miswired, mislabelled or damaged sensor)", peak)
-    return (f"{channel} disagrees with the model in {where}, most near {peak:.1f} Hz "
-            f"(measured/model {mag[k]:.2g})", peak)
+    g, spread = constant_factor(ratio, weight)
+    if whole and spread < FLAT and abs(g.imag) < FLAT * abs(g):
+        if g.real < 0:
+            return Description(
+                f"{channel} reads with its sign flipped (measured/model {g.real:.3g} in "
+                f"{where}): a sensor fault, the sensor mounted backwards or its polarity "
+                "inverted", peak, "sensor-sign", g.real)
+        if abs(np.log(g.real)) > 3 * tolerance:
+            return Description(
+                f"{channel} reads {g.real:.3g} times the model in {where}, beyond its "
+                f"{100 * tolerance:g} % calibration: a sensor fault (a sensitivity typed "
+                "wrong, miswired, mislabelled or damaged sensor)", peak, "sensor-gain", g.real)
+    return Description(f"{channel} disagrees with the model in {where}, most near "
+                       f"{peak:.1f} Hz (measured/model {mag[k]:.2g})", peak, "misfit")
+
+
+def channel_tolerances(problem: UpdateProblem) -> dict[str, float]:
+    """Each channel's sensitivity tolerance (1 sigma, relative) from the problem's
+    measurement-error layout (the default where none)."""
+    from hopperid.updating.nuisance import DEFAULT_SENSITIVITY_TOLERANCE
+
+    lay = problem.nuisance
+    if lay is None:
+        return {n: DEFAULT_SENSITIVITY_TOLERANCE for a in problem.tests for n in a.channel_names}
+    return dict(zip(lay.channels, map(float, lay.gain_std)))
 
 
 def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BLOCK_HZ,
@@ -174,6 +236,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
     ``max_channels`` worst channels per call (a misfit spread over many channels is the
     model's: it stays in the fit and in the reported misfit)."""
     found = []
+    tolerance = channel_tolerances(problem)
     hs = predicted(problem, theta)
     for arrays, c, h in zip(problem.tests, _chi2_lines(problem, theta, hs), hs):
         used = np.any(arrays.weight > 0, axis=2)
@@ -214,12 +277,13 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                 name = arrays.channel_names[ch]
                 snr = np.sum(np.abs(h[lines, ch]) ** 2, axis=1) / np.maximum(
                     np.sum(var[lines, ch], axis=1), 1e-300)
-                reason, peak = describe(name, f, ratio, band, snr)
+                d = describe(name, f, ratio, band, snr, tolerance.get(name, 0.02), whole)
                 excess = float(np.mean(c[lines, ch]) / level)
+                reason = d.reason
                 if whole:     # the sensor is bad in this test: leave it out of every test
                     band, reason = (0.0, np.inf), f"{reason}; left out whole, in every test"
                 found.append(Exclusion("*" if whole else arrays.name, name, band, reason,
-                                       peak, excess))
+                                       d.peak_hz, excess, d.kind, d.factor))
     ranked = list(dict.fromkeys(e.channel for e in sorted(found, key=lambda e: -e.excess)))
     return [e for e in found if e.channel in ranked[:max_channels]]
 
@@ -266,6 +330,7 @@ def redescribe(problem: UpdateProblem, theta: np.ndarray,
     still pulled by the gross errors, can misplace them), in the test that excites the
     channel most when the exclusion holds for every test."""
     out = []
+    tolerance = channel_tolerances(problem)
     views = list(zip(problem.tests, predicted(problem, theta)))
     for e in exclusions:
         found = [_channel_view(a, h, e) for a, h in views
@@ -274,12 +339,36 @@ def redescribe(problem: UpdateProblem, theta: np.ndarray,
         if not found:
             out.append(e)
             continue
+        tol = tolerance.get(e.channel, 0.02)
         f, ratio, snr = max(found, key=lambda v: float(np.sum(v[2])))
-        reason, peak = describe(e.channel, f, ratio, (float(f[0]), float(f[-1])), snr)
-        if e.test == "*":
-            reason += "; left out whole, in every test"
-        out.append(replace(e, reason=reason, peak_hz=peak))
+        d = describe(e.channel, f, ratio, (float(f[0]), float(f[-1])), snr, tol,
+                     e.band_hz == (0.0, np.inf))
+        if d.kind in SENSOR_FAULTS:
+            d = _alike_in_every_test(e.channel, d, found, tol)
+        reason = d.reason + ("; left out whole, in every test" if e.test == "*" else "")
+        out.append(replace(e, reason=reason, peak_hz=d.peak_hz, kind=d.kind, factor=d.factor))
     return out
+
+
+#: A test counts in the sensor-fault check when its SNR on the channel is at least this
+#: share of the best test's.
+SEEN_SHARE = 0.05
+
+
+def _alike_in_every_test(channel: str, d: Description, views, tolerance: float) -> Description:
+    """A sensor reads its wrong factor alike in every test that excites its channel; a
+    factor that differs from test to test is the model's misfit, not the sensor's (a
+    heavier rod reads low in the magnet's test only)."""
+    best = max(float(np.sum(v[2])) for v in views)
+    factors = [constant_factor(ratio, snr / (1.0 + snr))[0].real for _, ratio, snr in views
+               if float(np.sum(snr)) >= SEEN_SHARE * best]
+    if all(np.sign(g) == np.sign(d.factor) and abs(np.log(abs(g / d.factor))) <= 3 * tolerance
+           for g in factors):
+        return d
+    listing = ", ".join(f"{g:.3g}" for g in factors)
+    return Description(f"{channel} reads a different factor in each test (measured/model "
+                       f"{listing}): not its sensor, which reads alike in every test, but a "
+                       "misfit of the model", d.peak_hz, "misfit")
 
 
 def merged(exclusions: Sequence[Exclusion]) -> list[Exclusion]:
@@ -422,7 +511,7 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
     found: list[Discrepancy] = []
     for _ in range(rounds):
         left = MAX_CHANNELS - len({e.channel for e in excl if e.reason != USER})
-        new = (gross_errors(without(problem, masks), out.theta, max_channels=left)
+        new = (gross_errors(without(problem, masks), out.theta, max_channels=min(left, 1))
                if detect and left > 0 else [])
         excl = merged(excl + new)
         masks = excluded_mask(problem, excl)
@@ -466,65 +555,3 @@ def parse_exclusion(text: str) -> Exclusion:
     if not channel or lo > hi:
         raise UpdateError(f"exclusion {text!r}: expected CHANNEL[:LO-HI] with LO <= HI [Hz]")
     return Exclusion("*", channel, (lo, hi), USER)
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """A parameter that is not free now and how much freeing it would lower the cost.
-
-    Attributes
-    ----------
-    name : str
-    reduction : float
-        Predicted drop of ``0.5 sum r^2`` (first order, the free parameters re-fitted)
-        as a fraction of the cost now.
-    """
-
-    name: str
-    reduction: float
-
-
-def _candidates(problem: UpdateProblem) -> list[str]:
-    from hopperid.model.parameters import parameter_names, resolve
-
-    taken = {(t.kind, t.index, t.attr, t.axis) for n in problem.names
-             for t in resolve(problem.model, n)}
-    out = []
-    for name in parameter_names(problem.model):
-        targets = {(t.kind, t.index, t.attr, t.axis) for t in resolve(problem.model, name)}
-        # a member of a free group is a candidate (freeing it splits the group); a group
-        # holding a free parameter, a free parameter itself and inertia products are not
-        if (name not in problem.names and "J_" not in name
-                and (len(targets) == 1 or not targets & taken)):
-            out.append(name)
-    return out
-
-
-def cost_sensitivity(problem: UpdateProblem, theta: np.ndarray, jacobian: np.ndarray,
-                     prior_jacobian: np.ndarray, top: int = 3) -> tuple[Candidate, ...]:
-    """The non-free stiffness, damping and mass parameters that would lower the misfit most.
-
-    For candidate ``k`` with FRF-residual column ``j_k`` (at the fit, nuisance terms
-    included), ``j_k`` is projected off the columns already free (``P j_k``) and the
-    first-order drop of the cost is ``(j_k^T P r)^2 / (2 |P j_k|^2)`` — the cost's
-    sensitivity to freeing it. A member of a free group is a candidate (freeing it splits
-    the group); inertia products are not.
-    """
-    from hopperid.model.parameters import set_parameters
-    from hopperid.updating.problem import frf_residuals, reparametrized
-
-    names = _candidates(problem)
-    if not names:
-        return ()
-    n_p = len(problem.free)
-    fitted = set_parameters(problem.model, dict(zip(problem.names, np.exp(theta[:n_p]))))
-    cand = reparametrized(problem, fitted, names)
-    th = np.concatenate([cand.theta0[:len(names)], theta[n_p:]])
-    r, jc = frf_residuals(cand, th)
-    jc = jc[:, :len(names)]
-    a = jacobian.T @ jacobian + prior_jacobian.T @ prior_jacobian
-    proj = jc - jacobian @ np.linalg.solve(a, jacobian.T @ jc)
-    gain = (proj.T @ r) ** 2 / np.maximum(2 * np.sum(proj ** 2, axis=0), 1e-300)
-    cost = 0.5 * float(r @ r)
-    order = np.argsort(-gain)[:top]
-    return tuple(Candidate(names[k], float(gain[k] / cost)) for k in order if gain[k] > 0)

@@ -18,6 +18,7 @@ import numpy as np
 
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.modes import Margin, modal_analysis, resonance_margins
+from hopperid.updating.diagnosis import S2_FAR
 from hopperid.updating.problem import UpdateProblem, linear_model, predict
 
 
@@ -120,9 +121,11 @@ def verdict(converged: bool, message: str, stats: Mapping[str, float],
     text = (f"The update converged ({message}) in {n} iteration{'' if n == 1 else 's'}: "
             f"FRF error {stats['error_before_db']:.2f} dB -> {stats['error_after_db']:.2f} dB, "
             f"residual variance s^2 = {s2:.3g} over {int(stats['n_residuals'])} residuals. ")
-    if s2 > 4.0:
+    if s2 > S2_FAR:
         text += ("s^2 is well above 1: the model does not explain the data to within the "
-                 "noise, so treat the standard deviations as optimistic. ")
+                 f"noise, so the standard deviations are widened to at least sqrt(s^2) = "
+                 f"{np.sqrt(s2):.3g} times the fit's (what the residuals say the errors "
+                 "are). ")
     text += (f"Determined: {', '.join(determined) if determined else 'none'}. "
              f"{undetermined} ")
     return text + _margin_sentence(margins, band_hz)

@@ -59,6 +59,10 @@ class ReconcileOptions:
         leave them out.
     exclusions : sequence of Exclusion
         Channels and bands the user leaves out (always).
+    diagnose : bool
+        Refit the masses and inertias the model may lack
+        (:mod:`hopperid.updating.diagnosis`): status ``"model-incomplete"`` when one is
+        significant.
     flag_gain : float
         A channel whose estimated gain is off 1 by more than this fraction (and 3 of its
         tolerances) is flagged as likely miswired, mislabelled or damaged.
@@ -70,6 +74,7 @@ class ReconcileOptions:
 
     gross_errors: bool = True
     exclusions: Sequence = ()
+    diagnose: bool = True
     flag_gain: float = 0.1
     max_residual_variance: float = 4.0
 

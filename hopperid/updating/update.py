@@ -24,6 +24,7 @@ from hopperid.model.spec import Model, with_provenance, write_model
 from hopperid.updating.fit import FitOutcome, Iterate
 from hopperid.updating.free import log_bounds
 from hopperid.updating import reconcile as rc
+from hopperid.updating.diagnosis import Diagnosis, diagnose
 from hopperid.updating.nuisance import NuisanceLayout
 from hopperid.updating.identifiability import IdentifiabilityReport, assess_identifiability
 from hopperid.updating.problem import FrfTest, UpdateProblem, build_problem, \
@@ -85,21 +86,28 @@ class UpdateResult:
     model : Model
         Updated model with provenance (the nominal one if not converged).
     verdict : str
-    status : {"reconciled", "best-effort", "failed"}
-        ``"best-effort"``: the best reconciled model, although the model does not explain
-        the data to within the noise (see ``misfit``); ``"failed"`` only for errors.
+    status : {"reconciled", "model-incomplete", "best-effort", "failed"}
+        ``"reconciled"``: the data are explained within the noise with every measurement
+        error within its calibration; ``"model-incomplete"``: the data show a mass or
+        inertia the model lacks (``diagnosis``; the stds include it); ``"best-effort"``:
+        the best reconciled model, although the model does not explain the data to within
+        the noise (see ``misfit``); ``"failed"`` only for errors.
     measurement : Mapping of str to float
         Estimated nuisance terms: ``gain.<channel>`` (true over declared sensitivity) and
         ``delay_ms.<sensor>``, with their std in ``measurement_std``.
     measurement_std : Mapping of str to float
     flagged_channels : tuple of str
-        Channels whose gain is far from 1 (likely miswired, mislabelled or damaged).
+        Sensor faults: channels left out as reading a constant factor beyond their
+        calibration or a flipped sign (``Exclusion.kind``).
     exclusions : tuple of Exclusion
         Channels and bands left out, with the reason.
     discrepancy : tuple of Discrepancy
         Per test and channel: noise-variance scale and relative error floor.
     misfit : str
         How far off the model is and where.
+    diagnosis : Diagnosis
+        The inertial parameters refitted to find what the model lacks
+        (:mod:`hopperid.updating.diagnosis`).
     """
 
     converged: bool
@@ -129,6 +137,7 @@ class UpdateResult:
     exclusions: tuple = ()
     discrepancy: tuple = ()
     misfit: str = ""
+    diagnosis: Diagnosis = Diagnosis(())
 
 
 def _failure(problem: UpdateProblem, out: FitOutcome) -> str | None:
@@ -160,9 +169,12 @@ def _off_how_far(problem: UpdateProblem, out: FitOutcome, noise_s2: float,
 
 
 def _estimates(problem: UpdateProblem, theta: np.ndarray, unc: Uncertainty,
-               ident: IdentifiabilityReport) -> dict[str, ParameterEstimate]:
+               ident: IdentifiabilityReport, diag: Diagnosis,
+               noise_variance: float) -> dict[str, ParameterEstimate]:
     theta = theta[:len(problem.free)]
-    return {p.name: ParameterEstimate(float(np.exp(t)), float(s), p.initial, bool(d))
+    return {p.name: ParameterEstimate(float(np.exp(t)),
+                                      diag.widened_std(p.name, float(s), noise_variance),
+                                      p.initial, bool(d))
             for p, t, s, d in zip(problem.free, theta, unc.std, ident.determined)}
 
 
@@ -227,7 +239,7 @@ def _measurement(problem: UpdateProblem, theta: np.ndarray, cov: np.ndarray | No
     stds = {n: float(np.exp(v) * e) if n.startswith("gain.") else float(e)
             for n, v, e in zip(lay.names(), x, std)}
     flagged = tuple(c for c, a, tol in zip(lay.channels, x[:n_c], lay.gain_std)
-                    if abs(a) > max(far, 3 * tol))
+                    if abs(a) > max(far, 3 * tol) + 1e-9)
     return values, stds, flagged
 
 
@@ -243,8 +255,14 @@ def _misfit_text(rec: rc.Reconciled, off: str | None) -> str:
     return ("; ".join(parts) + ".") + (f" Best reconciled model only: {off}." if off else "")
 
 
+def _status(failed: str | None, off: str | None, diag: Diagnosis) -> str:
+    if failed:
+        return "failed"
+    return "model-incomplete" if diag.incomplete else ("best-effort" if off else "reconciled")
+
+
 def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
-               off: str | None, operating_band_hz: tuple[float, float],
+               off: str | None, diag: Diagnosis, operating_band_hz: tuple[float, float],
                required_margin: float, logs: Sequence[str], date: str | None,
                flag_gain: float) -> UpdateResult:
     out = rec.outcome
@@ -265,7 +283,7 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
     lm = linear_model(problem, theta)
     margins = margins_of(lm, operating_band_hz, required_margin)
     before, after = frf_error_db(problem, problem.theta0), frf_error_db(rec.problem, out.theta)
-    estimates = _estimates(problem, theta[:n_p], unc, ident)
+    estimates = _estimates(problem, theta[:n_p], unc, ident, diag, rec.noise_variance)
     stats = {"residual_variance": rec.noise_variance,
              "iterations": accepted_iterations(out.history),
              "error_before_db": before["all"], "error_after_db": after["all"],
@@ -274,22 +292,22 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
                   for n, e in estimates.items() if e.determined]
     values, stds, flagged = _measurement(problem, out.theta,
                                          full.covariance_log[n_p:, n_p:], flag_gain)
-    status = "failed" if failed else ("best-effort" if off else "reconciled")
+    flagged = tuple(dict.fromkeys([*flagged, *(e.channel for e in rec.exclusions
+                                               if e.sensor_fault)]))
+    status = _status(failed, off, diag)
     misfit = _misfit_text(rec, off)
-    if off:
-        cands = rc.cost_sensitivity(rec.problem, out.theta, out.frf_jacobian, out.prior_jacobian)
-        if cands:
-            misfit += (" Freeing these would lower the misfit most (first-order share of the "
-                       "cost): " + ", ".join(f"{c.name} {100 * c.reduction:.0f} %" for c in cands)
-                       + ".")
+    if diag.incomplete or (off and diag.candidates):
+        misfit += " " + diag.statement
     text = verdict(failed is None, failed or out.message.rstrip("."), stats, determined,
                    ident.statement, margins, operating_band_hz)
     if not failed:
-        text = (("BEST RECONCILED MODEL (not a full explanation of the data). " if off else "")
+        text = (("MODEL INCOMPLETE (the data show what the model lacks). " if diag.incomplete
+                 else "BEST RECONCILED MODEL (not a full explanation of the data). " if off
+                 else "")
                 + text + " " + misfit)
         if flagged:
-            text += (f" Channel(s) {', '.join(flagged)} read far from their declared "
-                     "sensitivity: likely miswired, mislabelled or damaged.")
+            text += (f" Sensor fault(s): {', '.join(flagged)} read far from their declared "
+                     "sensitivity or with a flipped sign (left out; see the exclusions).")
     return UpdateResult(failed is None, failed or out.message, MappingProxyType(estimates),
                         unc.correlation, ident, unc, out.history, MappingProxyType(before),
                         MappingProxyType(after), out.cost_initial, out.cost,
@@ -297,7 +315,7 @@ def _summarize(problem: UpdateProblem, rec: rc.Reconciled, failed: str | None,
                         compare_modes(problem.lm0, lm), margins,
                         tuple(operating_band_hz), problem.band_hz, problem.weighting, model,
                         text, status, MappingProxyType(values), MappingProxyType(stds), flagged,
-                        rec.exclusions, rec.discrepancy, misfit)
+                        rec.exclusions, rec.discrepancy, misfit, diag)
 
 
 def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
@@ -342,7 +360,10 @@ def update_model(model: Model, tests: Sequence[FrfTest], free: Sequence,
         warnings.warn(f"model update: {failed}; the nominal model is kept", stacklevel=2)
     off = None if failed else _off_how_far(problem, rec.outcome, rec.noise_variance,
                                            reconcile.max_residual_variance)
-    return _summarize(problem, rec, failed, off, margins.operating_band_hz,
+    diag = (Diagnosis(()) if failed or not reconcile.diagnose
+            else diagnose(rec.problem, rc.without(problem, rc.excluded_mask(problem, rec.exclusions)),
+                          rec.outcome.theta))
+    return _summarize(problem, rec, failed, off, diag, margins.operating_band_hz,
                       margins.required_margin, logs, date, reconcile.flag_gain)
 
 
@@ -431,7 +452,15 @@ def result_json(result: UpdateResult) -> dict:
                                for n, v in result.measurement.items()},
         "flagged_channels": list(result.flagged_channels),
         "exclusions": [{"test": e.test, "channel": e.channel, "band_hz": [e.band_hz[0], _finite(e.band_hz[1])],
-                        "reason": e.reason, "peak_hz": _finite(e.peak_hz)} for e in result.exclusions],
+                        "reason": e.reason, "peak_hz": _finite(e.peak_hz), "kind": e.kind,
+                        "factor": _finite(e.factor)} for e in result.exclusions],
+        "model_form": {"incomplete": result.diagnosis.incomplete,
+                       "statement": result.diagnosis.statement,
+                       "candidates": [{"parameter": c.name, "model_value": c.model_value,
+                                       "value": c.value, "std": _finite(c.std),
+                                       "cost_removed": c.cost_removed, "z": c.z,
+                                       "significant": c.significant}
+                                      for c in result.diagnosis.candidates]},
         "discrepancy": [{"test": d.test, "channel": d.channel, "noise_scale": d.noise_scale,
                          "relative_floor": d.relative_floor} for d in result.discrepancy],
     }

@@ -37,17 +37,43 @@ SPREAD = 0.08
 HOPPER_CHANNELS = tuple(f"s{k}.{a}" for k in range(1, 6) for a in "xyz")
 
 
+#: The bundled model with a 5 kg fertilizer load (a ``fill`` body, inertia per kg).
+LOADED_MODEL_FILE = MODEL_FILE.with_name("scaled_hopper_loaded.toml")
+#: Table 1's rod mass [kg].
+ROD_MASS_KG = 0.1068
+
+
 @dataclass(frozen=True)
 class Rig:
-    """One virtual rig: its seed, true parameters and faults."""
+    """One virtual rig: its seed, true parameters, faults and the form of its truth.
+
+    ``truth_model`` is the model file the rig simulates (the bundled one, or the loaded
+    one: a fertilizer load the nominal model lacks) and ``form`` names the model-form error
+    (``""``, ``"load"``, ``"rod"``); ``true`` holds its parameters (``fill.m``, ``rod.m``).
+    """
 
     seed: int
     true: dict
     faults: LabFaults
+    truth_model: Path = MODEL_FILE
+    form: str = ""
 
     @property
     def name(self) -> str:
-        return f"{'faulty' if self.faults.any else 'clean'}_{self.seed}"
+        kind = self.form or ('faulty' if self.faults.any else 'clean')
+        return f"{kind}_{self.seed}"
+
+
+def model_form_rig(seed: int) -> Rig:
+    """A rig with perfect sensors whose truth the nominal model cannot reach: even seeds
+    carry a 3-10 kg load in the hopper (the loaded model's ``fill``), odd ones a rod 12 %
+    heavier than Table 1's."""
+    base = rig(seed)
+    rng = np.random.default_rng([23, seed])
+    if seed % 2 == 0:
+        return Rig(seed, {**base.true, "fill.m": float(rng.uniform(3.0, 10.0))}, base.faults,
+                   LOADED_MODEL_FILE, "load")
+    return Rig(seed, {**base.true, "rod.m": 1.12 * ROD_MASS_KG}, base.faults, MODEL_FILE, "rod")
 
 
 def rig(seed: int, faulty: bool = False) -> Rig:
@@ -73,8 +99,8 @@ def specs(r: Rig) -> dict[str, LogSpec]:
 
 def _source_key() -> str:
     digest = hashlib.sha256()
-    for path in sorted((ROOT / "hopperid" / "rig").glob("*.py")) + [MODEL_FILE,
-                                                                    ROOT / "data" / "setup.toml"]:
+    for path in sorted((ROOT / "hopperid" / "rig").glob("*.py")) + [
+            MODEL_FILE, LOADED_MODEL_FILE, ROOT / "data" / "setup.toml"]:
         digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
 
@@ -97,7 +123,7 @@ def _setup_path() -> Path:
 
 def logs(r: Rig) -> list[Path]:
     """The rig's logs, simulated on first use (cached by spec)."""
-    model, setup = read_model(MODEL_FILE), load_setup(_setup_path())
+    model, setup = read_model(r.truth_model), load_setup(_setup_path())
     out = []
     for name, spec in specs(r).items():
         key = hashlib.sha256(repr(spec).encode()).hexdigest()[:12]
@@ -121,14 +147,15 @@ class RigOutcome:
     z: dict                        # parameter -> (estimate - true) / std
 
 
-def update_rig(r: Rig, free=SHARED, **options) -> RigOutcome:
-    """``update_from_logs`` on the rig's two logs; errors against the truth."""
-    model, setup = read_model(MODEL_FILE), load_setup(_setup_path())
+def update_rig(r: Rig, free=SHARED, model_file: Path = MODEL_FILE, **options) -> RigOutcome:
+    """``update_from_logs`` on the rig's two logs with ``model_file`` (the nominal model by
+    default, whatever the rig's truth); errors against the truth."""
+    model, setup = read_model(model_file), load_setup(_setup_path())
     paths = logs(r)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = update_from_logs(paths, setup, model, list(free), **options)
-    true_model = set_parameters(model, read_truth(paths[0]).true_parameters)
+    true_model = set_parameters(read_model(r.truth_model), read_truth(paths[0]).true_parameters)
     rel, z = {}, {}
     for name in free:
         true = get_parameter(true_model, name)

@@ -1,5 +1,6 @@
-"""Issue 11 acceptance: the update's std against the truth over many virtual rigs, and
-reconciliation of rigs with the ordinary lab faults (:mod:`tests.acceptance.coverage`:
+"""Issues 11 and 23 acceptance: the update's std against the truth over many virtual rigs,
+reconciliation of rigs with the ordinary lab faults, and rigs whose truth the model cannot
+reach (a 3-10 kg load in the hopper, a rod 12 % heavier: :func:`model_form_rig`) (:mod:`tests.acceptance.coverage`:
 random true parameters within +-8 %, a 60 s sweep and a 60 s hammer test at 200 Hz, the
 8 shared parameters free; faulty rigs add 3 mm mounting offsets, 1.5 % sensitivity
 errors, 0-0.25 ms DAQ delays and a panel resonance under one sensor axis).
@@ -12,11 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.acceptance.coverage import SHARED, coverage, rig, update_rig
+from tests.acceptance.coverage import LOADED_MODEL_FILE, SHARED, coverage, model_form_rig, rig, \
+    update_rig
 
 pytestmark = pytest.mark.slow
 
-CLEAN, FAULTY = range(8), range(4)
+CLEAN, FAULTY, FORM = range(8), range(4), range(4)
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +64,46 @@ def test_faulty_rigs_name_the_panel_and_its_band(faulty):
 
 def test_faulty_rigs_coverage(faulty):
     assert coverage(faulty)["within_2_std"] >= 0.8, coverage(faulty)
+
+
+def _blamed(result) -> list[str]:
+    return [*result.flagged_channels, *(e.channel for e in result.exclusions if e.sensor_fault)]
+
+
+def test_faulty_rigs_call_no_healthy_channel_a_sensor_fault(faulty):
+    for o in faulty:
+        assert not _blamed(o.result), (o.rig.faults, o.result.verdict)
+
+
+@pytest.fixture(scope="module")
+def model_form():
+    return [update_rig(model_form_rig(s)) for s in FORM]
+
+
+@pytest.fixture(scope="module")
+def model_form_freed():
+    out = []
+    for s in FORM:
+        r = model_form_rig(s)
+        out.append(update_rig(r, SHARED + ("fill.m",), LOADED_MODEL_FILE) if r.form == "load"
+                   else update_rig(r, SHARED + ("rod.m",)))
+    return out
+
+
+def test_model_form_rigs_say_so_and_name_the_mass(model_form):
+    for o in model_form:
+        r = o.result
+        assert r.status != "reconciled", r.verdict
+        assert not _blamed(r), r.verdict
+        named = [c.name for c in r.diagnosis.candidates]
+        want = ("hopper.m",) if o.rig.form == "load" else ("rod.m",)
+        assert named and named[0] in want, (o.rig, named)
+        assert named[0] in r.verdict
+
+
+def test_model_form_rigs_mass_found_when_freed(model_form_freed):
+    for o in model_form_freed:
+        mass = "fill.m" if o.rig.form == "load" else "rod.m"
+        assert abs(o.relative_error[mass]) <= 0.02 and abs(o.z[mass]) <= 3, (o.rig, o.z)
+        assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01, o.relative_error
+        assert not _blamed(o.result), o.result.verdict

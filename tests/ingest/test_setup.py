@@ -62,6 +62,21 @@ def test_optional_sensor_keys(tmp_path):
     assert full_scales(s) == {"/rig/imu/s1": dict.fromkeys(s.sensors[0].fields, 50.0)}
 
 
+def test_tolerances_default_for_all_and_per_sensor(tmp_path):
+    # documented defaults: 2 % sensitivity, 0.5 ms delay; [rig] sets every sensor's, a
+    # sensor its own
+    s1 = _load(tmp_path, EXAMPLE).sensors[0]
+    assert (s1.sensitivity_tolerance, s1.delay_tolerance_s) == (0.02, 0.0005)
+    text = EXAMPLE.replace('model = "data/models/scaled_hopper.toml"',
+                           'model = "data/models/scaled_hopper.toml"\nsensitivity_tolerance = 0.01'
+                           '\ndelay_tolerance_s = 2e-4')
+    text += text[text.index("[[sensor]]"):text.index("[[excitation]]")].replace(
+        's1', 's2').replace('axes = ["x", "y", "z"] ', 'axes = ["x", "y", "z"]\nsensitivity_tolerance = 0.05\n')
+    a, b = _load(tmp_path, text).sensors
+    assert (a.sensitivity_tolerance, a.delay_tolerance_s) == (0.01, 2e-4)
+    assert (b.sensitivity_tolerance, b.delay_tolerance_s) == (0.05, 2e-4)
+
+
 @pytest.mark.parametrize("old,new,message", [
     ('body = "hopper"                       # or "rod"', 'body = "hopper"\ncolour = "red"', r"sensor\[0\]\.colour: unknown key"),
     ('axes = ["x", "y", "z"] ', 'axes = ["x", "q", "z"] ', r"sensor\[0\]\.axes\[1\]: 'q' is not one of x, y, z, -x, -y, -z"),
