@@ -38,6 +38,7 @@ import numpy as np
 
 from hopperid.formatting import format_uncertain, parameter_unit
 from hopperid.model.parameters import get_parameter, set_parameters
+from hopperid.updating.free import DEFAULT_BOUND_FACTOR
 from hopperid.updating.problem import UpdateProblem, frf_residuals, reparametrized
 from hopperid.updating.uncertainty import CLUSTER_HZ, cluster_ids, sandwich_uncertainty
 
@@ -69,7 +70,8 @@ class MissingParameter:
     name : str
         The parameter (``"rod.m"``).
     model_value : float
-        Its value in the model [SI].
+        Its value in the fitted model [SI] (the model's, or for a member of a free group,
+        the group's fitted value).
     value, std : float
         Refitted value and its jackknife standard deviation [SI].
     cost_removed : float
@@ -171,8 +173,8 @@ def candidates(problem: UpdateProblem) -> list[str]:
     taken = set().union(*(key(n) for n in problem.names))
     out = []
     for name in parameter_names(problem.model):
-        head, _, attr = name.rpartition(".")
-        if name in problem.names or attr.startswith("J_") and attr not in INERTIAL:
+        attr = name.rpartition(".")[2]
+        if name in problem.names or (attr.startswith("J_") and attr not in INERTIAL):
             continue
         targets = key(name)
         if len(targets) == 1 or not targets & taken:
@@ -215,7 +217,7 @@ def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, name
     after = noise_variance(reparametrized(plain, fitted, [*problem.names, name]), out.theta)
     unc = sandwich_uncertainty(out.theta, out.frf_jacobian, r,
                                cluster_ids(wider, CLUSTER_HZ), n_p + 1, out.prior_jacobian)
-    model_value = get_parameter(problem.model, name)
+    model_value = get_parameter(fitted, name)   # a member of a free group: the group's fit
     value = float(np.exp(out.theta[n_p]))
     change = abs(np.log(value / model_value))
     z = change / max(float(unc.relative_std[n_p]), 1e-300)
@@ -230,7 +232,7 @@ def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, name
 
 def diagnose(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray,
              top: int = TOP, max_evaluations: int = REFIT_EVALUATIONS) -> Diagnosis:
-    """Refit the inertial parameters the model may lack (module docstring).
+    """Refit the parameters left fixed that the model may need free (module docstring).
 
     Parameters
     ----------
@@ -251,4 +253,8 @@ def diagnose(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray,
         return Diagnosis(())
     found = [_refit(problem, plain, theta, n, max_evaluations)
              for n in _screen(problem, theta, names, top)]
+    # a refit the data cannot bound (it runs off to a bound, no finite std) tells nothing
+    reach = np.log(DEFAULT_BOUND_FACTOR) - 1e-6
+    found = [c for c in found if np.isfinite(c.std) and c.std > 0
+             and abs(np.log(c.value / c.model_value)) < reach]
     return Diagnosis(tuple(sorted(found, key=lambda c: -c.cost_removed)))

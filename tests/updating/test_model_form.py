@@ -155,3 +155,29 @@ def test_a_load_as_a_fill_body_is_weighed():
     for n in STIFFNESS:
         assert r.parameters[n].value == pytest.approx(TRUE_SHARED[n], rel=0.01), n
     assert not _blamed(r), r.verdict
+
+
+@pytest.mark.slow
+def test_stds_cover_the_truth_when_the_model_is_wrong():
+    # across seeds and model-form errors (a heavier rod; loads of 3-10 kg the model lacks),
+    # with the nominal model: every reported std against the truth
+    z = []
+    for seed in range(4):
+        for rig in (truth(rod_mass_factor=1.12),
+                    truth(loads=((3.0 + 2.3 * seed, LOAD_CENTRE_M, LOAD_PER_KG),))):
+            r = update(measured(rig, 100 + seed))
+            assert r.status != "reconciled", r.verdict
+            z += [(r.parameters[n].value - TRUE_SHARED[n]) / r.parameters[n].std for n in FREE]
+    z = np.abs(z)
+    assert np.mean(z <= 2) >= 0.9 and np.max(z) < 4, np.round(z, 2)
+
+
+@pytest.mark.slow
+def test_a_mass_centre_offset_is_the_model_s():
+    # the hopper's true mass centre 3 cm below Table 1's: no parameter of the model moves
+    # it, so the update must say the model is incomplete, blame no sensor, and widen the
+    # stds to the errors it makes
+    r = update(measured(truth(hopper_centre_m=(0.0, 0.0, -0.03)), 7))
+    assert r.status == "model-incomplete" and not _blamed(r), r.verdict
+    for n in FREE:
+        assert abs(r.parameters[n].value - TRUE_SHARED[n]) <= 2 * r.parameters[n].std, n
