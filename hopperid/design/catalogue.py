@@ -12,7 +12,9 @@ The varied names define the slots: names addressing the same elements form one s
 default six shared support names: one part for all four supports; ``support.3.*``: a part
 for support 3). A slot's names must cover stiffness and damping on each of its axes, since
 a part sets all of them. Every assignment of parts within the bounds is enumerated, cheapest
-first (sum of squared log ratios to the model); the first that meets the criteria nominally
+first (sum of squared log ratios to the model); the first that meets the criterion (without
+the continuous design's stated margin: a part's margin is its tolerance; one closer to a
+limit than that margin is reported on its limit) nominally
 and, under the parts' tolerances (and the update's uncertainty, if given), with a 95 %
 lower confidence bound, is the answer.
 """
@@ -20,7 +22,7 @@ lower confidence bound, is the answer.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -236,9 +238,10 @@ def choose_parts(model: Model, space: Space, criteria: Criteria, catalogue: Cata
                           f"of {', '.join(space.names)}; widen --bounds")
     spread = any(p.tolerance > 0 for p in catalogue.parts) or uncertainty is not None
     checked, fallback = 0, None
+    itself = replace(criteria, limit_margin=0.0)   # a part's margin is its tolerance
     for cost, combo, values in inside:
         modes = modes_at(space, values)
-        if not all(meets(modes, criteria)):
+        if not all(meets(modes, itself)):
             continue
         prob = _probability(model, space, criteria, combo, values, slots_, uncertainty,
                             samples, seed) if spread else None

@@ -23,6 +23,9 @@ import numpy as np
 from hopperid.errors import DesignError
 from hopperid.model import Model, assemble, build_basis, get_parameter, parameter_derivative, \
     parameter_names, set_parameters
+from hopperid.model.conditions import check_names
+from hopperid.model.criterion import Criterion, clearance_slack, settle_slack
+from hopperid.model.poles import ModeSet, mode_set
 
 #: The six shared support parameters varied by default.
 DEFAULT_VARY = ("support.c_x", "support.c_y", "support.c_z",
@@ -31,13 +34,14 @@ DEFAULT_VARY = ("support.c_x", "support.c_y", "support.c_z",
 STIFFNESS_FACTORS = (0.5, 2.0)
 DAMPING_FACTORS = (0.25, 4.0)
 OTHER_FACTORS = (0.5, 2.0)
-#: Free vibration must decay to this fraction within the settling time.
-SETTLE_FRACTION = 0.05
+#: The stated margin a proposal keeps off every limit by default (``--margin``) [-].
+DEFAULT_MARGIN = 0.02
 
 
 @dataclass(frozen=True)
 class Criteria:
-    """What the design must meet.
+    """What the design must meet: the one criterion (:mod:`hopperid.model.criterion`) at
+    every operating condition, with a margin off each limit.
 
     Attributes
     ----------
@@ -48,43 +52,58 @@ class Criteria:
     settle_s : float or None
         Settling time ``T`` [s] (None: no settling requirement).
     margin : float
-        Extra margin in log units by which a robust design tightens every limit
-        (``LO (1 - R) e^-m``, ``HI (1 + R) e^m``, ``e^m ln 20 / T``) [-].
+        Extra margin in log units by which a robust design tightens every limit [-].
+    limit_margin : float
+        The stated margin the proposal keeps off every limit, as a fraction: each slack of
+        :func:`~hopperid.model.criterion.condition_slacks` must be ``>= log(1 + limit_margin)``
+        (frequencies ``limit_margin`` further from their limits, decay rates that much
+        faster) [-]. Default 2 %.
     """
 
     band_hz: tuple[float, float]
     clearance: float
     settle_s: float | None = None
     margin: float = 0.0
+    limit_margin: float = DEFAULT_MARGIN
 
     def __post_init__(self) -> None:
         lo, hi = self.band_hz
-        if not all(np.isfinite([lo, hi, self.clearance, self.margin])):
-            raise DesignError(f"--operating-hz {lo},{hi} and --clearance {self.clearance} "
-                              "must be finite")
+        if not all(np.isfinite([lo, hi, self.clearance, self.margin, self.limit_margin])):
+            raise DesignError(f"--operating-hz {lo},{hi}, --clearance {self.clearance} and "
+                              f"--margin {self.limit_margin} must be finite")
         if not 0 < lo <= hi:
             raise DesignError(f"--operating-hz {lo:g},{hi:g}: need 0 < LO <= HI")
         if not 0 <= self.clearance < 1:
             raise DesignError(f"--clearance {self.clearance:g} must be in [0, 1)")
         if self.settle_s is not None and not self.settle_s > 0:
             raise DesignError(f"--settle-s {self.settle_s:g} must be > 0")
+        if not 0 <= self.limit_margin < 0.5:
+            raise DesignError(f"--margin {self.limit_margin:g} must be in [0, 0.5)")
+
+    @property
+    def criterion(self) -> Criterion:
+        """The shared criterion, without margins (what "clear" and "settles" mean)."""
+        return Criterion(self.band_hz, self.clearance, self.settle_s)
+
+    @property
+    def tightening(self) -> float:
+        """Every slack must be at least this [log units]: ``log(1 + limit_margin) + margin``."""
+        return float(np.log1p(self.limit_margin) + self.margin)
 
     @property
     def below_hz(self) -> float:
-        """Highest frequency allowed below the band, ``LO (1 - R)`` [Hz]."""
-        return self.band_hz[0] * (1 - self.clearance) * np.exp(-self.margin)
+        """Highest frequency allowed below the band, ``LO (1 - R)`` tightened [Hz]."""
+        return self.criterion.below_hz * np.exp(-self.tightening)
 
     @property
     def above_hz(self) -> float:
-        """Lowest frequency allowed above the band, ``HI (1 + R)`` [Hz]."""
-        return self.band_hz[1] * (1 + self.clearance) * np.exp(self.margin)
+        """Lowest frequency allowed above the band, ``HI (1 + R)`` tightened [Hz]."""
+        return self.criterion.above_hz * np.exp(self.tightening)
 
     @property
     def decay_rate(self) -> float:
-        """Required ``zeta omega = -Re(lambda)`` [1/s] (0 without a settling time)."""
-        if self.settle_s is None:
-            return 0.0
-        return float(np.log(1 / SETTLE_FRACTION) / self.settle_s * np.exp(self.margin))
+        """Required ``zeta omega = -Re(lambda)`` [1/s], tightened (0 without a settling time)."""
+        return self.criterion.decay_rate_1_s * float(np.exp(self.tightening))
 
 
 @dataclass(frozen=True)
@@ -104,6 +123,9 @@ class Space:
     dM, dB, dC : ndarray, shape (p, n, n)
         Exact derivatives per unit of each parameter.
     coordinates : tuple of str
+    condition : tuple of (str, float)
+        The operating condition (``--across`` parameter values) of these matrices; () for
+        the model's own.
     """
 
     names: tuple[str, ...]
@@ -117,6 +139,7 @@ class Space:
     dB: np.ndarray
     dC: np.ndarray
     coordinates: tuple[str, ...]
+    condition: tuple[tuple[str, float], ...] = ()
 
     def matrices(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """M, B, C at parameter ``values`` [SI], shape (p,)."""
@@ -154,13 +177,7 @@ def expand_names(model: Model, names: Sequence[str]) -> tuple[str, ...]:
 def _check_names(model: Model, names: Sequence[str]) -> None:
     if not names:
         raise DesignError("--vary: no parameter to vary")
-    valid = set(parameter_names(model))
-    for name in names:
-        if name not in valid:
-            raise DesignError(f"--vary: unknown parameter {name!r}; valid names: "
-                              f"{', '.join(parameter_names(model))}")
-    if len(set(names)) != len(names):
-        raise DesignError(f"--vary: a parameter is named twice in {', '.join(names)}")
+    check_names(model, names, "--vary", DesignError)
 
 
 def _value(model: Model, name: str) -> float:
@@ -270,87 +287,6 @@ def apply(model: Model, space: Space, values: np.ndarray) -> Model:
     return set_parameters(model, dict(zip(space.names, map(float, values))))
 
 
-@dataclass(frozen=True)
-class ModeSet:
-    """Modes at one design point, sorted by natural frequency, with gradients.
-
-    Attributes
-    ----------
-    poles : ndarray, complex, shape (n,)
-        One pole per mode (``Im >= 0``) [rad/s].
-    frequency_hz : ndarray, shape (n,)
-        ``|lambda| / 2 pi`` [Hz].
-    damping_ratio : ndarray, shape (n,)
-        ``-Re(lambda) / |lambda|``.
-    decay_rate : ndarray, shape (n,)
-        ``-Re(lambda)`` [1/s].
-    dpoles : ndarray, complex, shape (n, p)
-        ``d lambda / d v_j`` [rad/s per SI unit], or None when not computed.
-    """
-
-    poles: np.ndarray
-    frequency_hz: np.ndarray
-    damping_ratio: np.ndarray
-    decay_rate: np.ndarray
-    dpoles: np.ndarray | None
-
-    @property
-    def dlog_frequency(self) -> np.ndarray:
-        """``d log f / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
-        return np.real(np.conj(lam) * self.dpoles) / np.abs(lam) ** 2
-
-    @property
-    def dlog_decay(self) -> np.ndarray:
-        """``d log(-Re lambda) / d v_j``, shape (n, p)."""
-        return -np.real(self.dpoles) / self.decay_rate[:, None]
-
-    @property
-    def ddamping_ratio(self) -> np.ndarray:
-        """``d zeta / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
-        absl = np.abs(lam)
-        dabs = np.real(np.conj(lam) * self.dpoles) / absl
-        return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
-
-
-def _select(poles: np.ndarray, n: int) -> np.ndarray:
-    """Indices of one pole per mode: the ``Im > 0`` ones, then the slowest real ones."""
-    upper = np.flatnonzero(poles.imag > 1e-9 * np.abs(poles))
-    if len(upper) < n:
-        real = np.flatnonzero(np.abs(poles.imag) <= 1e-9 * np.abs(poles))
-        real = real[np.argsort(np.abs(poles[real].real))]
-        upper = np.concatenate([upper, real[: n - len(upper)]])
-    return upper[np.argsort(np.abs(poles[upper]))]
-
-
-def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
-             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ModeSet:
-    """Modes of ``M q'' + B q' + C q = 0`` and, with ``(dM, dB, dC)``, their gradients.
-
-    Parameters
-    ----------
-    M, B, C : ndarray, shape (n, n)
-    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
-    """
-    n = len(M)
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
-    poles, vectors = np.linalg.eig(a)
-    keep = _select(poles, n)
-    lam, phi = poles[keep], vectors[:n, keep]
-    dpoles = None
-    if derivatives is not None:
-        dM, dB, dC = derivatives
-        den = np.einsum("kr,rkl,lr->r", phi, 2 * lam[:, None, None] * M + B, phi)
-        num = (np.einsum("kr,pkl,lr->rp", phi, dM, phi) * lam[:, None] ** 2
-               + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
-               + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
-        dpoles = -num / den[:, None]
-    f = np.abs(lam) / (2 * np.pi)
-    return ModeSet(lam, f, -lam.real / np.abs(lam), -lam.real, dpoles)
-
-
 def modes_at(space: Space, values: np.ndarray, gradients: bool = False) -> ModeSet:
     """Modes (and optionally gradients w.r.t. the varied parameters) at ``values`` [SI].
 
@@ -368,7 +304,8 @@ def modes_at(space: Space, values: np.ndarray, gradients: bool = False) -> ModeS
 
 
 def meets(modes: ModeSet, criteria: Criteria, rtol: float = 0.0) -> tuple[bool, bool]:
-    """``(clear, settles)``: whether every mode meets clearance and settling.
+    """``(clear, settles)``: whether every mode meets clearance and settling with the
+    criteria's margins (every slack ``>= criteria.tightening``).
 
     ``rtol`` loosens each limit by that fraction (for checking a solver's answer).
 
@@ -381,7 +318,8 @@ def meets(modes: ModeSet, criteria: Criteria, rtol: float = 0.0) -> tuple[bool, 
     rtol : float
         Fraction by which each limit is loosened [-].
     """
-    f = modes.frequency_hz
-    clear = bool(np.all((f <= criteria.below_hz * (1 + rtol)) | (f >= criteria.above_hz * (1 - rtol))))
-    settles = bool(np.all(modes.decay_rate >= criteria.decay_rate * (1 - rtol)))
+    need = criteria.tightening - np.log1p(rtol)
+    c = criteria.criterion
+    clear = bool(np.all(clearance_slack(modes.frequency_hz, modes.damping_ratio, c) >= need))
+    settles = bool(np.all(settle_slack(modes.frequency_hz, modes.damping_ratio, c) >= need))
     return clear, settles

@@ -14,14 +14,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hopperid.design.catalogue import Catalogue, CatalogueChoice, choose_parts
-from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, apply, \
+from hopperid.design.problem import DEFAULT_MARGIN, DEFAULT_VARY, Criteria, ModeSet, Space, apply, \
     design_space, meets, mode_set, modes_at
 from hopperid.design.response import ForcedResponse, Sensitivity, forced_response, sensitivity
 from hopperid.design.robust import CONFIDENCE_Z, TARGET_PROBABILITY, Probability, \
     Uncertainty, probability
-from hopperid.design.solve import Constraint, SearchResult, search
+from hopperid.design.solve import Constraint, SearchResult, search, tightest, worst_cases
 from hopperid.errors import DesignError
-from hopperid.model import Model, assemble
+from hopperid.model import Model, assemble, set_parameters
+from hopperid.model.conditions import Across, Condition, Grid, check_across, conditions, \
+    initial_axes, refine, slack_evaluator
 
 #: Robust tightening: at most this many searches; growing steps and the final bracket at
 #: least this wide [log units].
@@ -29,6 +31,8 @@ ROBUST_STEPS = 12
 #: Random starts per combination in each robust step.
 ROBUST_STARTS = 1
 ROBUST_MIN_STEP = 0.002
+#: At most this many rounds of search and grid refinement over the operating conditions.
+ACROSS_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,29 @@ class Robustness:
     met: bool
     target: float
     uncertainty: Uncertainty
+
+
+@dataclass(frozen=True)
+class Operating:
+    """The operating conditions of a design over ``--across`` ranges.
+
+    Attributes
+    ----------
+    grid : Grid
+        The certified grid (:mod:`hopperid.model.conditions`).
+    worst : tuple of Constraint
+        Per mode and kind (clearance, settling), the constraint at its worst condition.
+    modes : tuple of ModeSet
+        The proposal's modes at the lightest and heaviest condition (the grid's first and
+        last points).
+    rounds : int
+        Design rounds (search, then grid refinement) made.
+    """
+
+    grid: Grid
+    worst: tuple[Constraint, ...]
+    modes: tuple[ModeSet, ...]
+    rounds: int
 
 
 @dataclass(frozen=True)
@@ -84,6 +111,8 @@ class Design:
     response : ForcedResponse or None
     robust : Robustness or None
     parts : CatalogueChoice or None
+    operating : Operating or None
+        The operating conditions (``across``) the proposal was designed and checked for.
     """
 
     feasible: bool
@@ -104,6 +133,7 @@ class Design:
     response: ForcedResponse | None
     robust: Robustness | None = None
     parts: CatalogueChoice | None = None
+    operating: Operating | None = None
 
 
 def _robust_step(model: Model, space: Space, criteria: Criteria, uncertainty: Uncertainty,
@@ -173,13 +203,65 @@ def _robust_binding(robust: Robustness) -> Constraint:
                       f"required {robust.target:.2f}")
 
 
+def _condition_spaces(model: Model, vary: Sequence[str], bounds, grid_conditions,
+                      cache: dict) -> list[Space]:
+    """One design space per operating condition (same varied values and bounds)."""
+    out = []
+    for cond in grid_conditions:
+        if cond not in cache:
+            space = design_space(set_parameters(model, dict(cond)), vary, bounds)
+            cache[cond] = replace(space, condition=cond)
+        out.append(cache[cond])
+    return out
+
+
+def _check_across_use(model: Model, across: Sequence[Across], names: Sequence[str],
+                      uncertainty, catalogue) -> None:
+    check_across(model, across)
+    from hopperid.model.parameters import resolve
+
+    for a in across:
+        for n in names:
+            if set(resolve(model, a.name)) & set(resolve(model, n)):
+                raise DesignError(f"--across {a.name} and --vary {n} set the same element; "
+                                  "an operating condition cannot be designed")
+    if uncertainty is not None or catalogue is not None:
+        raise DesignError("--across with --uncertainty or --catalogue is not supported: "
+                          "design across the conditions, or robustly at one")
+
+
+def operating_search(model: Model, space: Space, criteria: Criteria,
+                     across: Sequence[Across], seed: int = 0) -> tuple[SearchResult, Operating]:
+    """Search at every condition of a grid over ``across``, refining the grid around the
+    proposal (:func:`hopperid.model.conditions.refine`) and searching again until the grid
+    holds (at most :data:`ACROSS_ROUNDS` rounds)."""
+    bounds = dict(zip(space.names, zip(space.lower, space.upper)))
+    cache: dict[Condition, Space] = {}
+    axes = initial_axes(across)
+    for rounds in range(1, ACROSS_ROUNDS + 1):
+        spaces = _condition_spaces(model, space.names, bounds, conditions(across, axes), cache)
+        result = search(spaces, criteria, seed=seed)
+        grid = refine(across, slack_evaluator(apply(model, space, result.values),
+                                              criteria.criterion), axes)
+        if not result.feasible or all(len(a) == len(b) for a, b in zip(axes, grid.axes)):
+            break
+        axes = grid.axes
+    spaces = _condition_spaces(model, space.names, bounds, grid.conditions, cache)
+    ends = tuple(modes_at(s, result.values, gradients=False) for s in (spaces[0], spaces[-1]))
+    if result.feasible:
+        result = replace(result, binding=tightest(spaces, criteria, result.values))
+    return result, Operating(grid, tuple(worst_cases(spaces, result.values, criteria)), ends,
+                             rounds)
+
+
 def design(model: Model, band_hz: tuple[float, float], clearance: float,
            settle_s: float | None = None, vary: Sequence[str] = DEFAULT_VARY,
            bounds: Mapping[str, tuple[float, float]] | None = None,
            uncertainty: Uncertainty | None = None, catalogue: Catalogue | None = None,
-           samples: int = 2000, seed: int = 0) -> Design:
+           samples: int = 2000, seed: int = 0, across: Sequence[Across] = (),
+           margin: float = DEFAULT_MARGIN) -> Design:
     """Propose the smallest change of the varied parameters that keeps every mode clear of
-    the operating band and settling in time.
+    the operating band and settling in time, at every operating condition.
 
     Parameters
     ----------
@@ -187,7 +269,8 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
     band_hz : (float, float)
         Operating band ``(LO, HI)`` [Hz].
     clearance : float
-        ``R``: every mode at ``f <= LO (1 - R)`` or ``f >= HI (1 + R)`` [-].
+        ``R``: every mode at ``f <= LO (1 - R)`` or ``f >= HI (1 + R)``, its half-power
+        band off the band (the criterion of :mod:`hopperid.model.criterion`) [-].
     settle_s : float, optional
         ``T``: every mode decays to 5 % within it, ``zeta 2 pi f >= ln 20 / T`` [s].
     vary : sequence of str
@@ -200,6 +283,11 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
         Choose real mounts for the supports addressed by ``vary``.
     samples, seed : int
         Monte Carlo samples and seed (random starts are seeded too).
+    across : sequence of Across
+        Operating ranges (``fill.m`` 0.5-10 kg: from a nearly empty hopper to a full one):
+        the proposal must meet the criteria at every value.
+    margin : float
+        The stated margin kept off every limit, a fraction (default 2 %) [-].
 
     Returns
     -------
@@ -209,10 +297,14 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
     """
     if samples < 1:
         raise DesignError(f"--samples {samples} must be >= 1")
-    criteria = Criteria((float(band_hz[0]), float(band_hz[1])), float(clearance), settle_s)
+    criteria = Criteria((float(band_hz[0]), float(band_hz[1])), float(clearance), settle_s,
+                        limit_margin=float(margin))
     space = design_space(model, vary, bounds)
-    robust = parts = None
-    if catalogue is not None:
+    robust = parts = operating = None
+    if across:
+        _check_across_use(model, across, space.names, uncertainty, catalogue)
+        result, operating = operating_search(model, space, criteria, across, seed)
+    elif catalogue is not None:
         parts = choose_parts(model, space, criteria, catalogue, uncertainty, samples, seed)
         result = parts.result
     elif uncertainty is not None:
@@ -232,7 +324,7 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
                   space.lower, space.upper, proposed, mode_set(lm.M, lm.B, lm.C), modes,
                   result.binding, result.worst_violation, result.below, result.solves,
                   sensitivity(modes, space.names, result.values),
-                  forced_response(model, proposed, criteria.band_hz), robust, parts)
+                  forced_response(model, proposed, criteria.band_hz), robust, parts, operating)
 
 
 def check(design_: Design) -> tuple[bool, bool]:
@@ -247,4 +339,4 @@ def check(design_: Design) -> tuple[bool, bool]:
     return meets(mode_set(lm.M, lm.B, lm.C), design_.criteria)
 
 
-__all__ = ["CONFIDENCE_Z", "Design", "Robustness", "check", "design", "robust_search"]
+__all__ = ["CONFIDENCE_Z", "Design", "Operating", "Robustness", "check", "design", "robust_search"]

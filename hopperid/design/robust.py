@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,7 @@ import numpy as np
 from hopperid.design.problem import Criteria, ModeSet, mode_set
 from hopperid.errors import DesignError
 from hopperid.model import Basis, Model, assemble, build_basis, set_parameters
+from hopperid.model.criterion import clearance_slack, settle_slack
 
 #: Required probability that a robust proposal is clear and settles.
 TARGET_PROBABILITY = 0.95
@@ -175,21 +176,19 @@ def sampled_modes(model: Model, names: tuple[str, ...], factors: np.ndarray
 def violations(model: Model, names: tuple[str, ...], factors: np.ndarray,
                criteria: Criteria) -> np.ndarray:
     """Worst relative violation (log units, <= 0 when met) of clearance and of settling for
-    each scaled model (see :func:`sampled_modes`), without the robust margin.
+    each scaled model (see :func:`sampled_modes`), against the criterion itself (no margins).
 
     Returns
     -------
     ndarray, shape (samples, 2)
         Columns: clearance, settling (settling is -inf without a settling time).
     """
-    base = replace(criteria, margin=0.0)
-    lo, hi, rate = np.log(base.below_hz), np.log(base.above_hz), base.decay_rate
+    c = criteria.criterion
     out = np.full((len(factors), 2), -np.inf)
     for s, modes in enumerate(sampled_modes(model, names, factors)):
-        logf = np.log(modes.frequency_hz)
-        out[s, 0] = np.max(-np.maximum(lo - logf, logf - hi))
-        if rate > 0:
-            out[s, 1] = np.max(np.log(rate / modes.decay_rate))
+        out[s, 0] = np.max(-clearance_slack(modes.frequency_hz, modes.damping_ratio, c))
+        if c.settle_s is not None:
+            out[s, 1] = np.max(-settle_slack(modes.frequency_hz, modes.damping_ratio, c))
     return out
 
 
@@ -220,7 +219,7 @@ def probability(model: Model, uncertainty: Uncertainty, criteria: Criteria,
         The proposed model.
     uncertainty : Uncertainty
     criteria : Criteria
-        Checked without any robust margin (``criteria.margin`` is ignored).
+        Checked against the criterion itself (its margins are ignored).
     samples : int
     seed : int
 

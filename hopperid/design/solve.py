@@ -12,12 +12,15 @@ relative violation instead and reports the constraint that binds.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
 from hopperid.design.problem import Criteria, ModeSet, Space, meets, modes_at
+from hopperid.model.criterion import clearance_slack, condition_slacks, settle_slack
+from hopperid.model.poles import condition_gradients
 
 #: Limits are tightened by this fraction inside the solver, so answers meet them exactly.
 SAFETY = 1e-5
@@ -35,18 +38,22 @@ class Constraint:
 
     Attributes
     ----------
-    kind : {"clearance", "settling", "none"}
+    kind : {"clearance", "settling", "robustness", "none"}
     mode : int
         1-based mode number in frequency order (0 for "none").
     slack : float
-        ``log(limit / f)``, ``log(f / limit)`` or ``log(rate / required rate)``.
+        The criterion's slack (:func:`hopperid.model.criterion.condition_slacks`), without
+        the design's margins.
     text : str
+    condition : tuple of (str, float)
+        The operating condition (``--across`` values) where it is worst; () for the model's.
     """
 
     kind: str
     mode: int
     slack: float
     text: str
+    condition: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -63,7 +70,7 @@ class SearchResult:
     cost : float
         ``sum log(v / v0)^2``.
     binding : Constraint
-        The tightest constraint (most violated when infeasible).
+        The tightest constraint (when infeasible: the one that cannot be met).
     worst_violation : float
         Largest relative violation of the best attempt (0 when feasible) [-].
     solves : int
@@ -79,55 +86,75 @@ class SearchResult:
     solves: int
 
 
-def to_values(space: Space, u: np.ndarray) -> np.ndarray:
+#: The kinds of constraint.
+BOTH = frozenset({"clearance", "settling"})
+NONE: frozenset[str] = frozenset()
+
+
+def as_spaces(space: Space | Sequence[Space]) -> tuple[Space, ...]:
+    """One space per operating condition (a single space is the model's condition)."""
+    return (space,) if isinstance(space, Space) else tuple(space)
+
+
+def to_values(space: Space | Sequence[Space], u: np.ndarray) -> np.ndarray:
     """Parameter values [SI] of log-ratios ``u``, clipped into the bounds."""
-    return np.clip(space.initial * np.exp(u), space.lower, space.upper)
+    s = as_spaces(space)[0]
+    return np.clip(s.initial * np.exp(u), s.lower, s.upper)
+
+
+def modes_all(spaces: Sequence[Space], values: np.ndarray, gradients: bool = False
+              ) -> list[ModeSet]:
+    """The modes at ``values`` at every operating condition."""
+    return [modes_at(s, values, gradients) for s in spaces]
 
 
 class _Cache:
-    """Modes with gradients at the last ``u`` (SLSQP asks for cost, constraints and
-    Jacobians at the same point)."""
+    """Modes with gradients at every condition at the last ``u`` (SLSQP asks for cost,
+    constraints and Jacobians at the same point)."""
 
-    def __init__(self, space: Space) -> None:
-        self.space, self.u, self.modes = space, None, None
+    def __init__(self, spaces: tuple[Space, ...]) -> None:
+        self.spaces, self.u, self.modes = spaces, None, None
 
-    def __call__(self, u: np.ndarray) -> ModeSet:
+    def __call__(self, u: np.ndarray) -> list[ModeSet]:
         if self.u is None or not np.array_equal(u, self.u):
             self.u = np.array(u, float)
-            self.modes = modes_at(self.space, self.space.initial * np.exp(u), gradients=True)
+            self.modes = modes_all(self.spaces, self.spaces[0].initial * np.exp(u), True)
         return self.modes
 
 
-def _limits(criteria: Criteria, safety: float) -> tuple[float, float, float]:
-    return (np.log(criteria.below_hz * (1 - safety)), np.log(criteria.above_hz * (1 + safety)),
-            np.log(criteria.decay_rate * (1 + safety)) if criteria.decay_rate > 0 else -np.inf)
+def _picks(n: int, below: int | None, kinds: frozenset[str], settle: bool) -> tuple:
+    """(mode, condition column) pairs of combination ``below`` for the kinds asked."""
+    pick = []
+    if "clearance" in kinds and below is not None:
+        pick += [(j, 0) for j in range(below)] + [(j, 1) for j in range(below, n)]
+    if "settling" in kinds and settle:
+        pick += [(j, 2) for j in range(n)]
+    return tuple(np.array(x, int) for x in zip(*pick)) if pick else (np.zeros(0, int),) * 2
 
 
-def constraint_values(modes: ModeSet, values: np.ndarray, criteria: Criteria,
-                      below: int | None, safety: float = SAFETY, settling: bool = True
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Constraints ``g >= 0`` of combination ``below`` and their Jacobian w.r.t. ``u``.
+def rows(modes: ModeSet, values: np.ndarray, criteria: Criteria, below: int | None,
+         kinds: frozenset[str], safety: float = SAFETY) -> tuple[np.ndarray, np.ndarray]:
+    """Constraints ``g >= 0`` of combination ``below`` at one condition and their Jacobian
+    w.r.t. ``u = log(v / v0)``: the criterion's condition slacks less the margins.
 
-    Rows: the highest mode below (if any), the lowest mode above (if any; neither when
-    ``below`` is None), then every mode's decay rate (when settling is required and
-    ``settling``), in frequency order.
+    Modes ``1..below`` must be clear below the band, the others above (none when ``below`` is None); every mode must settle (when a settling time is
+    set). ``kinds`` picks "clearance" and/or "settling".
     """
-    lo, hi, rate = _limits(criteria, safety)
-    logf = np.log(modes.frequency_hz)
-    jf = modes.dlog_frequency * values[None, :]
-    rows, jac = [], []
-    if below is None:
-        below = -1
-    elif below > 0:
-        rows.append(lo - logf[below - 1])
-        jac.append(-jf[below - 1])
-    if 0 <= below < len(logf):
-        rows.append(logf[below] - hi)
-        jac.append(jf[below])
-    if np.isfinite(rate) and settling:
-        rows += list(np.log(modes.decay_rate) - rate)
-        jac += list(modes.dlog_decay * values[None, :])
-    return np.array(rows), np.array(jac)
+    slack = condition_slacks(modes.frequency_hz, modes.damping_ratio, criteria.criterion)
+    j, c = _picks(len(slack), below, kinds, criteria.settle_s is not None)
+    g = slack[j, c] - criteria.tightening - safety
+    jac = condition_gradients(modes)[j, c] * values[None, :]
+    bad = ~np.isfinite(g)          # a mode that cannot resonate (overdamped): no constraint
+    return np.where(bad, 1e3, g), np.where(bad[:, None], 0.0, jac)
+
+
+def constraint_values(modes: Sequence[ModeSet], values: np.ndarray, criteria: Criteria,
+                      below: int | None, kinds: frozenset[str] = BOTH,
+                      safety: float = SAFETY) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rows` stacked over every operating condition."""
+    parts = [rows(m, values, criteria, below, kinds, safety) for m in modes]
+    return (np.concatenate([p[0] for p in parts]),
+            np.concatenate([p[1] for p in parts]).reshape(-1, len(values)))
 
 
 def _box(space: Space) -> list[tuple[float, float]]:
@@ -141,74 +168,127 @@ def _starts(space: Space, n_random: int, seed: int) -> list[np.ndarray]:
             *rng.uniform(box[:, 0], box[:, 1], (n_random, len(box)))]
 
 
-def _g_and_jac(cache: _Cache, criteria: Criteria, below: int | None, settling: bool,
-               safety: float):
+def _parts(cache: _Cache, criteria: Criteria, below: int | None, hard: frozenset[str],
+           soft: frozenset[str], safety: float):
+    """``u -> (g_hard, J_hard, g_soft, J_soft)``."""
     def parts(u):
-        return constraint_values(cache(u), cache.space.initial * np.exp(u), criteria, below,
-                                 safety, settling)
+        modes, values = cache(u), cache.spaces[0].initial * np.exp(u)
+        return (*constraint_values(modes, values, criteria, below, hard, safety),
+                *constraint_values(modes, values, criteria, below, soft, safety))
     return parts
 
 
-def _solve_combo(cache: _Cache, criteria: Criteria, below: int | None, u0: np.ndarray,
-                 box: list, settling: bool = True) -> np.ndarray:
-    """Least ``sum u^2`` meeting combination ``below``'s constraints (SLSQP)."""
-    parts = _g_and_jac(cache, criteria, below, settling, SAFETY)
+def _solve(cache: _Cache, criteria: Criteria, below: int | None, u0: np.ndarray, box: list,
+           hard: frozenset[str], soft: frozenset[str] = NONE, shift: float = 0.0) -> np.ndarray:
+    """Least ``sum u^2`` with the ``hard`` constraints met and the ``soft`` ones missed by
+    at most ``shift`` (SLSQP)."""
+    parts = _parts(cache, criteria, below, hard, soft, SAFETY)
     res = minimize(lambda u: (float(u @ u), 2 * u), u0, jac=True, method="SLSQP", bounds=box,
-                   constraints=[{"type": "ineq", "fun": lambda u: parts(u)[0],
-                                 "jac": lambda u: parts(u)[1]}],
+                   constraints=[{"type": "ineq", "fun": lambda u: np.concatenate(
+                                     [parts(u)[0], parts(u)[2] + shift]),
+                                 "jac": lambda u: np.vstack([parts(u)[1], parts(u)[3]])}],
                    options={"maxiter": MAX_ITER, "ftol": 1e-10})
     return np.clip(res.x, [b[0] for b in box], [b[1] for b in box])
 
 
+def _least(g: np.ndarray) -> float:
+    return float(g.min()) if g.size else np.inf
+
+
 def _solve_minimax(cache: _Cache, criteria: Criteria, below: int | None, u0: np.ndarray,
-                   box: list, settling: bool = True) -> tuple[np.ndarray, float]:
-    """Minimise the worst violation ``t`` of combination ``below``: ``g(u) + t >= 0``."""
-    parts = _g_and_jac(cache, criteria, below, settling, 0.0)
+                   box: list, hard: frozenset[str], soft: frozenset[str]
+                   ) -> tuple[np.ndarray, float]:
+    """Minimise the worst violation ``t`` of the ``soft`` constraints, ``g(u) + t >= 0``,
+    keeping the ``hard`` ones; returns ``u`` and its worst soft violation."""
+    parts = _parts(cache, criteria, below, hard, soft, 0.0)
+
+    def fun(z):
+        p = parts(z[:-1])
+        return np.concatenate([p[0], p[2] + z[-1]])
 
     def dg(z):
-        jac = parts(z[:-1])[1]
-        return np.hstack([jac, np.ones((len(jac), 1))])
+        p = parts(z[:-1])
+        return np.vstack([np.hstack([p[1], np.zeros((len(p[1]), 1))]),
+                          np.hstack([p[3], np.ones((len(p[3]), 1))])])
 
-    t0 = max(0.0, float(-parts(u0)[0].min()))
+    t0 = max(0.0, -_least(parts(u0)[2]))
     res = minimize(lambda z: (float(z[-1]), np.eye(len(z))[-1]), np.append(u0, t0), jac=True,
                    method="SLSQP", bounds=[*box, (None, None)],
-                   constraints=[{"type": "ineq", "fun": lambda z: parts(z[:-1])[0] + z[-1],
-                                 "jac": dg}],
+                   constraints=[{"type": "ineq", "fun": fun, "jac": dg}],
                    options={"maxiter": 100, "ftol": 1e-10})
     u = np.clip(res.x[:-1], [b[0] for b in box], [b[1] for b in box])
-    return u, float(-parts(u)[0].min())
+    return u, -_least(parts(u)[2])
 
 
-def _meets(modes: ModeSet, criteria: Criteria, below: int | None, settling: bool) -> bool:
-    clear, settles = meets(modes, criteria)
-    return (clear or below is None) and (settles or not settling)
+def _meets(modes: Sequence[ModeSet], criteria: Criteria, below: int | None,
+           kinds: frozenset[str]) -> bool:
+    for m in modes:
+        clear, settles = meets(m, criteria)
+        if not ((clear or below is None or "clearance" not in kinds)
+                and (settles or "settling" not in kinds)):
+            return False
+    return True
 
 
-def constraints_at(modes: ModeSet, criteria: Criteria) -> list[Constraint]:
-    """Every mode's clearance and settling constraint, with slack and a sentence."""
+def _clearance_text(k: int, f: float, slack: np.ndarray, crit) -> str:
+    near = f"<= {crit.below_hz:.2f}" if slack[0] >= slack[1] else f">= {crit.above_hz:.2f}"
+    return (f"clearance: mode {k} at {f:.2f} Hz must be <= {crit.below_hz:.2f} Hz or >= "
+            f"{crit.above_hz:.2f} Hz (nearest limit {near} Hz)")
+
+
+def _where(condition: tuple[tuple[str, float], ...]) -> str:
+    return "" if not condition else " at " + ", ".join(f"{n} = {v:.4g}" for n, v in condition)
+
+
+def constraints_at(modes: ModeSet, criteria: Criteria,
+                   condition: tuple[tuple[str, float], ...] = ()) -> list[Constraint]:
+    """Every mode's clearance and settling constraint, with the criterion's slack (no
+    margins) and a sentence."""
+    crit = criteria.criterion
+    f, zeta = modes.frequency_hz, modes.damping_ratio
+    cond = condition_slacks(f, zeta, crit)
+    clear, settle = clearance_slack(f, zeta, crit), settle_slack(f, zeta, crit)
     out = []
-    lo, hi = criteria.below_hz, criteria.above_hz
-    for k, (f, rate) in enumerate(zip(modes.frequency_hz, modes.decay_rate), start=1):
-        slack = max(np.log(lo / f), np.log(f / hi))
-        where = f"<= {lo:.2f} Hz" if np.log(lo / f) >= np.log(f / hi) else f">= {hi:.2f} Hz"
-        out.append(Constraint("clearance", k, float(slack),
-                              f"clearance: mode {k} at {f:.2f} Hz must be <= {lo:.2f} Hz or "
-                              f">= {hi:.2f} Hz (nearest limit {where})"))
-        if criteria.decay_rate > 0:
-            need = criteria.decay_rate
-            out.append(Constraint("settling", k, float(np.log(rate / need)),
-                                  f"settling: mode {k} (zeta {100 * modes.damping_ratio[k - 1]:.1f} %"
-                                  f" at {f:.2f} Hz) decays at {rate:.3f} 1/s, needs >= "
-                                  f"{need:.3f} 1/s (ln 20 / {criteria.settle_s:g} s)"))
+    for k in range(len(f)):
+        out.append(Constraint("clearance", k + 1, float(clear[k]),
+                              _clearance_text(k + 1, f[k], cond[k], crit)
+                              + _where(condition), condition))
+        if crit.settle_s is not None:
+            out.append(Constraint("settling", k + 1, float(settle[k]),
+                                  f"settling: mode {k + 1} (zeta {100 * zeta[k]:.1f} % at "
+                                  f"{f[k]:.2f} Hz) decays at {modes.decay_rate[k]:.3f} 1/s, "
+                                  f"needs >= {crit.decay_rate_1_s:.3f} 1/s (ln 20 / "
+                                  f"{crit.settle_s:g} s){_where(condition)}", condition))
     return out
 
 
-def tightest(modes: ModeSet, criteria: Criteria) -> Constraint:
-    """The constraint with the least slack, or kind "none" when all have room to spare."""
-    worst = min(constraints_at(modes, criteria), key=lambda c: c.slack)
-    if worst.slack > ACTIVE_TOL:
+def worst_cases(spaces: Sequence[Space], values: np.ndarray, criteria: Criteria
+                ) -> list[Constraint]:
+    """Per mode and kind, the constraint at the operating condition where it is tightest."""
+    every = [c for s in spaces for c in constraints_at(modes_at(s, values), criteria, s.condition)]
+    worst: dict[tuple[str, int], Constraint] = {}
+    for c in every:
+        key = (c.kind, c.mode)
+        if key not in worst or c.slack < worst[key].slack:
+            worst[key] = c
+    return sorted(worst.values(), key=lambda c: (c.mode, c.kind))
+
+
+def tightest(modes: ModeSet | Sequence[Space], criteria: Criteria,
+             values: np.ndarray | None = None) -> Constraint:
+    """The constraint with the least slack (over the conditions, given spaces and values);
+    kind "none" when every one keeps more than the margins plus ``ACTIVE_TOL``. A proposal
+    closer to a limit than its stated margin says so."""
+    pool = constraints_at(modes, criteria) if isinstance(modes, ModeSet) else \
+        worst_cases(modes, values, criteria)
+    worst = min(pool, key=lambda c: c.slack)
+    if worst.slack > criteria.tightening + ACTIVE_TOL:
         return Constraint("none", 0, worst.slack,
-                          f"none: every constraint has slack (tightest: {worst.text})")
+                          f"none: every constraint has slack (tightest: {worst.text})",
+                          worst.condition)
+    if worst.slack < np.log1p(criteria.limit_margin) - ACTIVE_TOL:
+        return replace(worst, text=worst.text + f" -- ON ITS LIMIT: {100 * np.expm1(worst.slack):.2f} "
+                       f"% to spare, less than the stated margin {100 * criteria.limit_margin:g} %")
     return worst
 
 
@@ -243,41 +323,43 @@ def combination_screen(space: Space, criteria: Criteria, tol: float = 0.1) -> np
     return short - np.log1p(tol)
 
 
-def _least_change(space: Space, criteria: Criteria, cache: _Cache, below: int | None,
-                  u: np.ndarray, worst: float, settling: bool) -> np.ndarray:
-    """The smallest change that comes as close as the best attempt (limits loosened by its
-    worst violation); the best attempt itself if that fails."""
-    loose = replace(criteria, margin=criteria.margin - worst - LOOSEN)
-    v = _solve_combo(cache, loose, below, u, _box(space), settling)
-    modes = modes_at(space, to_values(space, v))
-    return v if _meets(modes, loose, below, settling) else u
+def _screen(spaces: tuple[Space, ...], criteria: Criteria) -> np.ndarray:
+    """:func:`combination_screen` over every condition: the worst shortfall per ``k``."""
+    return np.max([combination_screen(s, criteria) for s in spaces], axis=0)
 
 
-def _feasible(space: Space, criteria: Criteria, cache: _Cache, combos: list, settling: bool,
+def _feasible(cache: _Cache, criteria: Criteria, combos: list, kinds: frozenset[str],
               n_random: int, seed: int) -> tuple[tuple | None, int]:
     """Cheapest feasible ``(below, u)`` over the combinations and starts, and the solves."""
-    best, solves, box = None, 0, _box(space)
+    best, solves, box = None, 0, _box(cache.spaces[0])
     for below in combos:
-        for u0 in _starts(space, n_random, seed + (below or 0)):
-            u = _solve_combo(cache, criteria, below, u0, box, settling)
+        for u0 in _starts(cache.spaces[0], n_random, seed + (below or 0)):
+            u = _solve(cache, criteria, below, u0, box, kinds)
             solves += 1
-            modes = modes_at(space, to_values(space, u))
-            if _meets(modes, criteria, below, settling) and (best is None or u @ u < best[1] @ best[1]):
+            modes = modes_all(cache.spaces, to_values(cache.spaces, u))
+            if _meets(modes, criteria, below, kinds) and (best is None or u @ u < best[1] @ best[1]):
                 best = (below, u)
     return best, solves
 
 
-def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0,
-           diagnose: bool = True) -> SearchResult:
-    """Find the smallest change (``sum log(v / v0)^2``) that meets the criteria.
+def search(space: Space | Sequence[Space], criteria: Criteria, n_random: int = 3,
+           seed: int = 0, diagnose: bool = True) -> SearchResult:
+    """Find the smallest change (``sum log(v / v0)^2``) that meets the criteria at every
+    operating condition.
 
-    When nothing is feasible the binding criterion is found by solving clearance alone and
-    settling alone; the best attempt minimises the worst violation of the binding one
-    (of both when each alone is feasible).
+    Every slack must keep the stated margin (``criteria.limit_margin``). When nothing is
+    feasible the binding criterion is found by solving clearance alone and settling alone;
+    the best attempt keeps the criterion that can be met and minimises the worst violation
+    of the other (of both when each alone is feasible). If that attempt meets the criterion
+    itself, with less than the stated margin, it is the (feasible) proposal and its binding
+    constraint says it is on its limit; otherwise the binding constraint is the one that
+    cannot be met even alone (:func:`_binding`).
 
     Parameters
     ----------
-    space : Space
+    space : Space or sequence of Space
+        The varied parameters, one space per operating condition (same names, values and
+        bounds).
     criteria : Criteria
     n_random : int
         Random starts per combination besides the model itself.
@@ -287,51 +369,123 @@ def search(space: Space, criteria: Criteria, n_random: int = 3, seed: int = 0,
         When nothing is feasible, find the binding criterion and the best attempt (else
         return the model itself, marked infeasible, at once).
     """
-    cache = _Cache(space)
-    start = modes_at(space, space.initial)
-    if all(meets(start, criteria)):     # no change needed: the global minimum
-        return SearchResult(space.initial.copy(), True, int(np.sum(
-            start.frequency_hz <= criteria.below_hz)), 0.0, tightest(start, criteria), 0.0, 0)
-    short = combination_screen(space, criteria)
+    spaces = as_spaces(space)
+    cache, first = _Cache(spaces), spaces[0]
+    start = modes_all(spaces, first.initial)
+    if _meets(start, criteria, 0, BOTH):     # no change needed: the global minimum
+        return SearchResult(first.initial.copy(), True, int(np.sum(
+            start[0].frequency_hz <= criteria.below_hz)), 0.0,
+            tightest(spaces, criteria, first.initial), 0.0, 0)
+    short = _screen(spaces, criteria)
     combos = [k for k in range(len(short)) if short[k] <= 0]
-    best, solves = _feasible(space, criteria, cache, combos, True, n_random, seed)
+    best, solves = _feasible(cache, criteria, combos, BOTH, n_random, seed)
     if best is not None:
-        values = to_values(space, best[1])
+        values = to_values(spaces, best[1])
         return SearchResult(values, True, best[0], float(best[1] @ best[1]),
-                            tightest(modes_at(space, values), criteria), 0.0, solves)
+                            tightest(spaces, criteria, values), 0.0, solves)
     if not diagnose:
-        modes = modes_at(space, space.initial)
-        return SearchResult(space.initial, False, -1, 0.0, tightest(modes, criteria), np.nan,
-                            solves)
+        return SearchResult(first.initial, False, -1, 0.0,
+                            tightest(spaces, criteria, first.initial), np.nan, solves)
     combos = combos or [int(k) for k in np.argsort(short)[:2]]
-    settling = True
-    if criteria.decay_rate > 0:
-        alone, more = _feasible(space, criteria, cache, combos, False, 0, seed)
+    attempt = _attempt(cache, criteria, combos, NONE, BOTH, n_random, seed)
+    solves += attempt[3]
+    if _meets(modes_all(spaces, attempt[1]), replace(criteria, limit_margin=0.0), 0, BOTH):
+        # the criterion itself is met, with less than the stated margin: say so
+        return SearchResult(attempt[1], True, int(attempt[0]), _cost(spaces, attempt[1]),
+                            tightest(spaces, criteria, attempt[1]), 0.0, solves)
+    hard, soft = NONE, frozenset({"clearance"})
+    if criteria.settle_s is not None:
+        alone, more = _feasible(cache, criteria, combos, frozenset({"clearance"}), 0, seed)
         solves += more
         if alone is not None:            # clearance alone is possible: is settling?
-            ok, more = _feasible(space, criteria, cache, [None], True, 0, seed)
+            ok, more = _feasible(cache, criteria, [None], frozenset({"settling"}), 0, seed)
             solves += more
-            combos, settling = ([None], True) if ok is None else (combos, True)
-        else:
-            settling = False
-    return _best_attempt(space, criteria, cache, combos, settling, n_random, seed, solves)
+            hard, soft = (frozenset({"clearance"}), frozenset({"settling"})) if ok is None \
+                else (NONE, BOTH)
+            combos = [alone[0]] if ok is None else combos
+    if soft != BOTH:
+        attempt = _attempt(cache, criteria, combos, hard, soft, n_random, seed)
+        solves += attempt[3]
+    below, values, worst = attempt[:3]
+    return SearchResult(values, False, -1 if below is None else int(below),
+                        _cost(spaces, values), _binding(cache, criteria, below, values, soft),
+                        float(np.expm1(max(worst, 0.0))), solves)
 
 
-def _best_attempt(space: Space, criteria: Criteria, cache: _Cache, combos: list,
-                  settling: bool, n_random: int, seed: int, solves: int) -> SearchResult:
-    best, box = None, _box(space)
+def _cost(spaces: Sequence[Space], values: np.ndarray) -> float:
+    u = np.log(values / spaces[0].initial)
+    return float(u @ u)
+
+
+def _least_change(cache: _Cache, criteria: Criteria, below: int | None, u: np.ndarray,
+                  worst: float, hard: frozenset[str], soft: frozenset[str]) -> np.ndarray:
+    """The smallest change that comes as close as the best attempt (soft limits loosened
+    by its worst violation); the best attempt itself if that fails."""
+    v = _solve(cache, criteria, below, u, _box(cache.spaces[0]), hard, soft, worst + LOOSEN)
+    g = _parts(cache, criteria, below, hard, soft, 0.0)(v)
+    ok = np.all(g[0] >= -LOOSEN) and np.all(g[2] >= -worst - 2 * LOOSEN)
+    return v if ok else u
+
+
+def _best_alone(cache: _Cache, criteria: Criteria, below: int | None, u0: np.ndarray,
+                kind: str, mode: int) -> float:
+    """The most slack one constraint (``kind`` of 0-based ``mode``, its worst condition)
+    can have within the bounds, ignoring every other [log units]."""
+    n = len(cache.spaces[0].M0)
+    j, c = _picks(n, below if kind == "clearance" else None, frozenset({kind}), True)
+    keep = j == mode
+
+    def parts(z):
+        modes, values = cache(z[:-1]), cache.spaces[0].initial * np.exp(z[:-1])
+        g, jac = [], []
+        for m in modes:
+            slack = condition_slacks(m.frequency_hz, m.damping_ratio, criteria.criterion)
+            g.append(slack[j[keep], c[keep]] - z[-1])
+            jac.append(np.hstack([condition_gradients(m)[j[keep], c[keep]] * values[None, :],
+                                  -np.ones((keep.sum(), 1))]))
+        return np.concatenate(g), np.vstack(jac)
+
+    t0 = float(parts(np.append(u0, 0.0))[0].min())
+    res = minimize(lambda z: (-float(z[-1]), -np.eye(len(z))[-1]), np.append(u0, t0),
+                   jac=True, method="SLSQP", bounds=[*_box(cache.spaces[0]), (None, None)],
+                   constraints=[{"type": "ineq", "fun": lambda z: parts(z)[0],
+                                 "jac": lambda z: parts(z)[1]}],
+                   options={"maxiter": 100, "ftol": 1e-10})
+    return float(parts(np.append(res.x[:-1], 0.0))[0].min())
+
+
+def _binding(cache: _Cache, criteria: Criteria, below: int | None, values: np.ndarray,
+             soft: frozenset[str]) -> Constraint:
+    """The binding constraint of an infeasible best attempt: among the violated ones of the
+    ``soft`` kinds, the one that misses most even when it alone is optimised (it cannot be
+    met within the bounds); the most violated one when each alone could be met (they
+    conflict)."""
+    pool = [c for c in worst_cases(cache.spaces, values, criteria)
+            if c.kind in soft and c.slack < criteria.tightening]
+    u = np.log(values / cache.spaces[0].initial)
+    alone = [(_best_alone(cache, criteria, below, u, c.kind, c.mode - 1), c) for c in pool]
+    unreachable = [(a, c) for a, c in alone if a < 0]
+    if unreachable:
+        a, c = min(unreachable, key=lambda x: x[0])
+        best = (f"{np.exp(a) * criteria.criterion.decay_rate_1_s:.3f} 1/s"
+                if c.kind == "settling" else f"{100 * np.expm1(a):+.1f} % to its limit")
+        return replace(c, text=c.text + f"; it cannot be met within the bounds (at best "
+                       f"{best}, whatever the other constraints)")
+    c = min(pool or worst_cases(cache.spaces, values, criteria), key=lambda x: x.slack)
+    return replace(c, text=c.text + "; each constraint could be met alone, not together")
+
+
+def _attempt(cache: _Cache, criteria: Criteria, combos: list, hard: frozenset[str],
+             soft: frozenset[str], n_random: int, seed: int) -> tuple:
+    """The best attempt ``(below, values, worst, solves)``: the least worst violation of
+    the ``soft`` constraints keeping the ``hard`` ones, then the least change as close."""
+    best, box, solves = None, _box(cache.spaces[0]), 0
     for below in combos:
-        for u0 in _starts(space, n_random, seed + (below or 0)):
-            u, worst = _solve_minimax(cache, criteria, below, u0, box, settling)
+        for u0 in _starts(cache.spaces[0], n_random, seed + (below or 0)):
+            u, worst = _solve_minimax(cache, criteria, below, u0, box, hard, soft)
             solves += 1
             if best is None or worst < best[2]:
                 best = (below, u, worst)
     below, u, worst = best
-    u = _least_change(space, criteria, cache, below, u, worst, settling)
-    values = to_values(space, u)
-    kinds = {"clearance"} if not settling else {"settling"} if below is None else \
-        {"clearance", "settling"}
-    binding = min((c for c in constraints_at(modes_at(space, values), criteria)
-                   if c.kind in kinds), key=lambda c: c.slack)
-    return SearchResult(values, False, -1 if below is None else int(below), float(u @ u),
-                        binding, float(np.expm1(max(worst, 0.0))), solves)
+    u = _least_change(cache, criteria, below, u, worst, hard, soft)
+    return below, to_values(cache.spaces, u), worst, solves + 1

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import state_matrix
 
@@ -214,38 +215,20 @@ def _real_pairs(share: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
     return slow.astype(complex), omega, zeta, vectors[:, cols[::2]]
 
 
-@dataclass(frozen=True)
-class Margin:
-    """Separation of one natural frequency from the operating band.
-
-    Attributes
-    ----------
-    frequency_hz : float
-    margin_hz : float
-        Distance to the nearest band edge [Hz]; 0 inside the band.
-    margin_ratio : float
-        ``margin_hz`` over the nearest band edge's frequency.
-    side : {"below", "above", "inside"}
-    clear : bool
-        ``margin_ratio >= required_ratio`` and the half-power band ``f (1 +- zeta)`` does
-        not reach the operating band.
-    statement : str
-        The plain-language verdict.
-    """
-
-    frequency_hz: float
-    damping_ratio: float
-    margin_hz: float
-    margin_ratio: float
-    side: str
-    clear: bool
-    statement: str
+#: A mode against the operating band: :class:`hopperid.model.criterion.Verdict`.
+Margin = Verdict
 
 
 def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
                       band_hz: tuple[float, float] = (PAPER_OPERATING_HZ, PAPER_OPERATING_HZ),
-                      required_ratio: float = 0.15) -> tuple[Margin, ...]:
+                      required_ratio: float = 0.15,
+                      settle_s: float | None = None) -> tuple[Margin, ...]:
     """Margins between natural frequencies and an operating frequency or band.
+
+    The verdicts are :func:`hopperid.model.criterion.judge`'s, the one criterion of every
+    output (docs/criterion.md): clear when ``required_ratio`` off the nearest band edge and
+    the half-power band ``f (1 +- zeta)`` does not reach the band; settles when
+    ``zeta 2 pi f >= ln 20 / settle_s``.
 
     Parameters
     ----------
@@ -257,32 +240,11 @@ def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
     required_ratio : float
         Separation required for a mode to count as clear, as a fraction of the nearest
         band edge (default 15 %).
+    settle_s : float, optional
+        Settling time to 5 % [s]; None: no settling requirement (every mode settles).
 
     A rigid-body (zero-frequency) or overdamped (``damping_ratio >= 1``) mode has no
     resonance: it is clear, and its statement says so.
     """
     lo, hi = sorted(float(v) for v in band_hz)
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo > 0):
-        raise ValueError(f"operating band {band_hz} must be positive and finite [Hz]")
-    label = f"{lo:.2f} Hz" if lo == hi else f"{lo:.2f}-{hi:.2f} Hz"
-    out = []
-    for k, (f, zeta) in enumerate(zip(np.asarray(frequency_hz), np.asarray(damping_ratio))):
-        side = "below" if f < lo else "above" if f > hi else "inside"
-        edge = lo if side == "below" else hi
-        margin = 0.0 if side == "inside" else abs(f - edge)
-        ratio = margin / edge
-        reaches = f * (1 + zeta) >= lo and f * (1 - zeta) <= hi
-        clear = side != "inside" and ratio >= required_ratio and not reaches
-        verdict = "clear" if clear else "TOO CLOSE"
-        if not f > 0 or zeta >= 1:   # a rigid-body or an overdamped mode cannot resonate
-            clear, verdict = True, ("a rigid-body mode" if not f > 0 else
-                                    f"overdamped (damping ratio {zeta:.2f})")
-            out.append(Margin(float(f), float(zeta), float(margin), float(ratio), side, clear,
-                              f"mode {k + 1} at {f:.2f} Hz is {verdict}: no resonance"))
-            continue
-        text = (f"mode {k + 1} at {f:.2f} Hz is inside the operating band {label}: RESONANCE"
-                if side == "inside" else
-                f"mode {k + 1} at {f:.2f} Hz is {margin:.2f} Hz ({100 * ratio:.1f} %) {side} "
-                f"the operating {'frequency' if lo == hi else 'band'} {label}: {verdict}")
-        out.append(Margin(float(f), float(zeta), float(margin), float(ratio), side, clear, text))
-    return tuple(out)
+    return judge(frequency_hz, damping_ratio, Criterion((lo, hi), required_ratio, settle_s))

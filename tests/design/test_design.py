@@ -159,8 +159,11 @@ def test_settling_criterion_on_one_dof():
     t5 = 2 * m * np.log(20) / c
     from hopperid.design import meets
 
-    assert meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 1.001))[1]
-    assert not meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 0.999))[1]
+    assert meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 1.001, limit_margin=0.0))[1]
+    assert not meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 0.999, limit_margin=0.0))[1]
+    # the stated margin: decay 2 % faster than ln 20 / T
+    assert meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 1.021))[1]
+    assert not meets(modes, Criteria((1.0, 1.0), 0.0, t5 * 1.019))[1]
 
 
 def test_forced_response_reported_before_and_after(band_design, nominal):
