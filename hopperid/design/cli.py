@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from hopperid.cli import required_options
-from hopperid.design.problem import DEFAULT_VARY
+from hopperid.design.problem import DEFAULT_MARGIN, DEFAULT_VARY
 from hopperid.errors import DesignError
 
 
@@ -53,6 +53,7 @@ def run_design(args: argparse.Namespace) -> int:
     from hopperid.design.output import design_json, design_text
     from hopperid.design.robust import read_uncertainty
     from hopperid.model import read_model
+    from hopperid.model.conditions import parse_across
 
     _check_outputs(args)
     model = read_model(args.model)
@@ -61,7 +62,8 @@ def run_design(args: argparse.Namespace) -> int:
                     parse_bounds(args.bounds),
                     read_uncertainty(args.uncertainty) if args.uncertainty else None,
                     read_catalogue(args.catalogue) if args.catalogue else None,
-                    samples=args.samples, seed=args.seed)
+                    samples=args.samples, seed=args.seed,
+                    across=[parse_across(a) for a in args.across or ()], margin=args.margin)
     doc = design_json(result)
     if args.plot:
         from hopperid.design.plot import plot_design
@@ -72,7 +74,9 @@ def run_design(args: argparse.Namespace) -> int:
 
         write_model(with_provenance(result.model, design=f"hopperid design {args.model} "
                                     f"--operating-hz {args.operating_hz} --clearance "
-                                    f"{args.clearance} --settle-s {args.settle_s}"), args.out)
+                                    f"{args.clearance} --settle-s {args.settle_s} --margin "
+                                    f"{args.margin}" + "".join(f" --across {a}" for a in
+                                                               args.across or ())), args.out)
         doc["model_file"] = args.out
     if args.verify:
         from hopperid.design.verify import verify_design, verify_json
@@ -105,6 +109,13 @@ def register(subparsers) -> None:
                    help="every mode at f <= LO(1-R) or f >= HI(1+R) (default 0.15)")
     p.add_argument("--settle-s", type=float, default=None, metavar="T",
                    help="free vibration decays to 5 %% within T [s]: zeta 2 pi f >= ln 20 / T")
+    p.add_argument("--margin", type=float, default=DEFAULT_MARGIN, metavar="M",
+                   help="keep every frequency M further from its limit and every decay rate "
+                        "M faster than required, a fraction (default %(default)g); a proposal "
+                        "that cannot is reported ON ITS LIMIT")
+    p.add_argument("--across", action="append", default=None, metavar="NAME=LO:HI",
+                   help="an operating range (repeatable), e.g. fill.m=0.5:10 from a nearly "
+                        "empty hopper to a full one: clear and settling at every value")
     p.add_argument("--vary", default=None, metavar="NAMES",
                    help="comma-separated parameters as for update --free; HEAD.* for all of "
                         f"HEAD's (default {','.join(DEFAULT_VARY)})")

@@ -6,31 +6,51 @@ from typing import Any
 
 import numpy as np
 
-from hopperid.design.propose import Design
 from hopperid.design.problem import Criteria, ModeSet
+from hopperid.design.propose import Design
+from hopperid.design.solve import Constraint
+from hopperid.model.criterion import judge
 
 #: Frequencies of the forced response listed in the document: band edges and centre.
 LISTED = (0.0, 0.5, 1.0)
 
 
-def _side(f: float, criteria: Criteria) -> str:
-    lo, hi = criteria.band_hz
-    if f <= criteria.below_hz:
-        return "below"
-    if f >= criteria.above_hz:
-        return "above"
-    return "inside" if lo <= f <= hi else "too close"
-
-
 def modes_document(modes: ModeSet, criteria: Criteria) -> list[dict[str, Any]]:
-    """One entry per mode: frequency, damping, decay rate, side, clear, settles."""
-    base = Criteria(criteria.band_hz, criteria.clearance, criteria.settle_s)
-    return [{"mode": k + 1, "frequency_hz": float(f), "damping_ratio": float(z),
-             "decay_rate_1_s": float(r), "side": _side(f, base),
-             "clear": bool(f <= base.below_hz or f >= base.above_hz),
-             "settles": bool(r >= base.decay_rate)}
-            for k, (f, z, r) in enumerate(zip(modes.frequency_hz, modes.damping_ratio,
-                                              modes.decay_rate))]
+    """One entry per mode, judged by the one criterion (:func:`hopperid.model.criterion.judge`,
+    without the design's margins, as ``hopperid modes`` judges it): frequency, damping,
+    decay rate, side, clear, settles, and the slacks [log units]."""
+    return [{"mode": v.mode, "frequency_hz": v.frequency_hz, "damping_ratio": v.damping_ratio,
+             "decay_rate_1_s": float(r), "side": v.side if v.clear or v.side == "inside"
+             else "too close", "clear": v.clear, "settles": v.settles,
+             "clearance_slack": _finite(v.clearance_slack), "settle_slack": _finite(v.settle_slack)}
+            for v, r in zip(judge(modes.frequency_hz, modes.damping_ratio, criteria.criterion),
+                            modes.decay_rate)]
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _constraint(c: Constraint) -> dict[str, Any]:
+    return {"kind": c.kind, "mode": c.mode, "slack": _finite(c.slack), "text": c.text,
+            "condition": dict(c.condition)}
+
+
+def _operating(d: Design) -> dict[str, Any] | None:
+    o = d.operating
+    if o is None:
+        return None
+    g = o.grid
+    return {"ranges": {a.name: [a.low, a.high] for a in g.across},
+            "grid": {a.name: [float(v) for v in axis] for a, axis in zip(g.across, g.axes)},
+            "conditions": len(g.conditions), "unresolved_intervals": g.unresolved,
+            "refinement_passes": g.passes, "rounds": o.rounds,
+            "method": "every slack checked at the grid points; an interval is accepted when "
+                      "its slope bound (1.5 x the largest |d slack / d w| at its ends and "
+                      "midpoint) keeps every slack met inside (docs/criterion.md)",
+            "worst": [_constraint(c) for c in o.worst],
+            "lightest": modes_document(o.modes[0], d.criteria),
+            "heaviest": modes_document(o.modes[-1], d.criteria)}
 
 
 def _closest(d: Design) -> str:
@@ -93,14 +113,17 @@ def design_json(d: Design) -> dict[str, Any]:
     return {
         "feasible": bool(d.feasible),
         "criteria": {"operating_hz": list(c.band_hz), "clearance": c.clearance,
-                     "settle_s": c.settle_s, "below_limit_hz": c.below_hz,
-                     "above_limit_hz": c.above_hz, "decay_rate_required_1_s": c.decay_rate},
+                     "settle_s": c.settle_s, "below_limit_hz": c.criterion.below_hz,
+                     "above_limit_hz": c.criterion.above_hz,
+                     "decay_rate_required_1_s": c.criterion.decay_rate_1_s,
+                     "margin": c.limit_margin, "definition": "docs/criterion.md"},
         "proposal": _proposal(d),
         "modes": modes_document(d.modes, c),
         "modes_before": modes_document(d.modes_before, c),
         "binding": d.binding.text,
-        "binding_constraint": {"kind": d.binding.kind, "mode": d.binding.mode,
-                               "slack": float(d.binding.slack)},
+        "binding_constraint": _constraint(d.binding),
+        "on_limit": bool(d.binding.kind in ("clearance", "settling") and d.binding.slack
+                         < np.log1p(c.limit_margin) - 1e-3),
         "worst_violation": float(d.worst_violation),
         "closest_attempt": _closest(d),
         "sensitivity": {"parameters": list(s.names),
@@ -109,6 +132,7 @@ def design_json(d: Design) -> dict[str, Any]:
         "forced_response": _response(d),
         "robust": _robust(d),
         "search": {"modes_below": d.below, "solves": d.solves},
+        "across": _operating(d),
     }
 
 
@@ -130,7 +154,8 @@ def design_text(d: Design) -> str:
     doc = design_json(d)
     c = doc["criteria"]
     lo, hi = c["operating_hz"]
-    head = [f"operating band {lo:g}-{hi:g} Hz, clearance {100 * c['clearance']:g} %: modes "
+    head = [f"operating band {lo:g}-{hi:g} Hz, clearance {100 * c['clearance']:g} %, margin "
+            f"{100 * c['margin']:g} % off each limit: modes "
             f"<= {c['below_limit_hz']:.2f} Hz or >= {c['above_limit_hz']:.2f} Hz"
             + ("" if c["settle_s"] is None else
                f"; settle to 5 % in {c['settle_s']:g} s: decay >= {c['decay_rate_required_1_s']:.3f} 1/s")]
@@ -158,4 +183,20 @@ def design_text(d: Design) -> str:
         tail.append(f"forced response to {f['excitation']} in the band, peak per N (before -> after): "
                     + ", ".join(f"{k} {peak['before'][k]:.3g} -> {peak['after'][k]:.3g}"
                                 for k in peak["before"]))
-    return "\n".join([*head, "", *params, "", *_mode_lines(doc), "", *tail]) + "\n"
+    return "\n".join([*head, *_across_lines(doc), "", *params, "", *_mode_lines(doc), "",
+                      *tail]) + "\n"
+
+
+def _across_lines(doc: dict[str, Any]) -> list[str]:
+    a = doc["across"]
+    if a is None:
+        return []
+    ranges = ", ".join(f"{n} {lo:g}-{hi:g}" for n, (lo, hi) in a["ranges"].items())
+    lines = [f"across {ranges}: {a['conditions']} conditions on a grid certified by slope "
+             f"bounds ({a['unresolved_intervals']} intervals unresolved); worst condition "
+             "per constraint:"]
+    for w in a["worst"]:
+        slack = "-" if w["slack"] is None else f"{100 * np.expm1(w['slack']):+.1f} %"
+        where = ", ".join(f"{k} = {v:.4g}" for k, v in w["condition"].items())
+        lines.append(f"  mode {w['mode']} {w['kind']:<9} {slack:>9} at {where}")
+    return lines

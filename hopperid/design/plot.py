@@ -8,7 +8,9 @@ import numpy as np
 
 from hopperid.design.problem import design_space, modes_at
 from hopperid.design.propose import Design
-from hopperid.model import Model
+from hopperid.design.response import free_vibration
+from hopperid.model import Model, set_parameters
+from hopperid.model.criterion import SETTLE_FRACTION
 
 #: Parameters drawn (the most influential on the frequencies) and points per sweep.
 MAX_PANELS = 6
@@ -63,8 +65,42 @@ def _panel(ax, d: Design, model: Model, j: int) -> None:
     ax.grid(True, which="both", alpha=0.3)
 
 
+def decay_cases(d: Design) -> list[tuple[str, Model]]:
+    """The proposal at its lightest and heaviest operating condition (the grid's first and
+    last points), or at the model's own when designed for one condition."""
+    if d.operating is None:
+        return [("proposal", d.model)]
+    grid = d.operating.grid.conditions
+    label = lambda c: ", ".join(f"{n} = {v:g}" for n, v in c)   # noqa: E731
+    return [(label(c), set_parameters(d.model, dict(c))) for c in (grid[0], grid[-1])]
+
+
+def _decay_panel(ax, d: Design, title: str, model: Model) -> None:
+    settle = d.criteria.settle_s
+    fv = free_vibration(model, max(2.0, 2 * settle) if settle else 2.0)
+    if fv is None:
+        ax.set_visible(False)
+        return
+    peaks = np.max(np.abs(fv.response), axis=1)
+    for k, c in enumerate(fv.coordinates):
+        peak = peaks[k]
+        if peak > 1e-9 * peaks.max():     # coordinates the magnet does not move are left out
+            ax.plot(fv.time_s, fv.response[k] / peak, lw=0.9, label=c)
+    ax.axhspan(-SETTLE_FRACTION, SETTLE_FRACTION, color="tab:green", alpha=0.25, lw=0,
+               label="5 %")
+    if settle:
+        ax.axvline(settle, color="k", ls="--", lw=1, label=f"settle {settle:g} s")
+    ax.set_xlabel("time after a 1 N s impulse of the magnet [s]")
+    ax.set_ylabel("response / its peak")
+    ax.set_title(f"free vibration, {title}", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=6, ncol=2)
+
+
 def plot_design(d: Design, model: Model, path: str | Path) -> Path:
-    """Save the mode frequencies against the main varied parameters (PNG).
+    """Save the mode frequencies against the main varied parameters and the free vibration
+    of the proposal after an impulse of the magnet at its lightest and heaviest operating
+    condition (the paper's Figs. 5-7), as a PNG.
 
     Parameters
     ----------
@@ -80,13 +116,17 @@ def plot_design(d: Design, model: Model, path: str | Path) -> Path:
     import matplotlib.pyplot as plt
 
     panels = main_parameters(d)
-    cols = min(3, len(panels))
-    rows = -(-len(panels) // cols)
+    cases = decay_cases(d)
+    cols = max(min(3, len(panels)), len(cases))
+    rows = -(-len(panels) // cols) + 1
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
     for ax, j in zip(axes.flat, panels):
         _panel(ax, d, model, j)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
+    for ax, (title, case) in zip(axes[-1], cases):
+        ax.set_visible(True)
+        _decay_panel(ax, d, title, case)
     axes.flat[0].legend(loc="upper left", fontsize=7)
     lo, hi = d.criteria.band_hz
     verdict = "feasible" if d.feasible else "NOT feasible"

@@ -89,3 +89,52 @@ def forced_response(before: Model, after: Model, band_hz: tuple[float, float],
     coordinates = build_basis(before).chain.coordinates
     return ForcedResponse(name, coordinates, f, amplitude(before, f, name),
                           amplitude(after, f, name))
+
+
+@dataclass(frozen=True)
+class FreeVibration:
+    """Free vibration after an impulse of the magnet (the paper's Figs. 5-7).
+
+    Attributes
+    ----------
+    excitation : str
+    coordinates : tuple of str
+    time_s : ndarray, shape (n_t,)
+    response : ndarray, shape (n_dof, n_t)
+        Generalized coordinates after an impulse of 1 N s [m, rad].
+    """
+
+    excitation: str
+    coordinates: tuple[str, ...]
+    time_s: np.ndarray
+    response: np.ndarray
+
+
+def free_vibration(model: Model, duration_s: float, points: int = 801,
+                   excitation: str | None = None) -> FreeVibration | None:
+    """Free vibration of ``model`` after an impulse of 1 N s of ``excitation`` (default the
+    first: the magnet) at ``t = 0``, by modal superposition of the state-space poles:
+    ``x(t) = V e^{Lambda t} V^-1 [0; M^-1 Q]``, ``x = [q, q']``. None without an excitation.
+
+    Parameters
+    ----------
+    model : Model
+    duration_s : float
+        Span of the time axis [s].
+    points : int
+        Time samples.
+    excitation : str, optional
+    """
+    from hopperid.model.response import decompose
+
+    if not model.excitations:
+        return None
+    name = excitation or model.excitations[0].name
+    basis = build_basis(model)
+    lm = assemble(model, basis)
+    dec = decompose(lm)
+    coeff = dec.left_m_inv @ excitation_vector(model, basis.chain, name)
+    t = np.linspace(0.0, duration_s, points)
+    n = len(lm.coordinates)
+    q = np.real(dec.right[:n] @ (np.exp(np.outer(dec.poles, t)) * coeff[:, None]))
+    return FreeVibration(name, lm.coordinates, t, q)

@@ -58,9 +58,43 @@ def modes_json(modes: Modes, margins, undamped: bool = False) -> dict:
             row["undamped_frequency_hz"] = float(modes.undamped_frequency_hz[k])
         row.update({"shape": {c: float(v) for c, v in zip(modes.coordinates, modes.shapes[:, k])},
                     "margin_hz": margins[k].margin_hz, "margin_ratio": margins[k].margin_ratio,
-                    "clear": margins[k].clear, "statement": margins[k].statement})
+                    "decay_rate_1_s": margins[k].decay_rate_1_s, "clear": margins[k].clear,
+                    "settles": margins[k].settles, "statement": margins[k].statement})
         rows.append(row)
     return {"coordinates": list(modes.coordinates), "modes": rows}
+
+
+def _condition(cond) -> dict:
+    return {name: value for name, value in cond}
+
+
+def across_json(grid, ranges) -> dict:
+    """The ``across`` entry of ``hopperid modes --across --json``: the grid and, per mode
+    (frequency order), its range and worst conditions."""
+    return {"ranges": {a.name: [a.low, a.high] for a in grid.across},
+            "grid": {a.name: [float(v) for v in axis] for a, axis in zip(grid.across, grid.axes)},
+            "unresolved_intervals": grid.unresolved,
+            "modes": [{"mode": r.mode, "frequency_hz_range": list(r.frequency_hz),
+                       "clear": r.clear, "settles": r.settles,
+                       "worst_clearance": {"condition": _condition(r.worst_clearance_at),
+                                           "frequency_hz": r.worst_clearance.frequency_hz,
+                                           "statement": r.worst_clearance.statement},
+                       "worst_settling": {"condition": _condition(r.worst_settling_at),
+                                          "decay_rate_1_s": r.worst_settling.decay_rate_1_s,
+                                          "statement": r.worst_settling.statement}}
+                      for r in ranges]}
+
+
+def _print_across(grid, ranges) -> None:
+    names = ", ".join(f"{a.name} {a.low:g}-{a.high:g}" for a in grid.across)
+    print(f"\nacross {names} ({len(grid.conditions)} conditions, modes in frequency order; "
+          f"{grid.unresolved} grid intervals unresolved):")
+    print(f"{'mode':>4} {'f range [Hz]':>17}  {'verdict':<24} worst condition")
+    for r in ranges:
+        verdict = ("clear" if r.clear else "TOO CLOSE") + ("" if r.settles else ", TOO SLOW")
+        where = ", ".join(f"{n} = {v:.4g}" for n, v in r.worst_clearance_at)
+        print(f"{r.mode:>4} {r.frequency_hz[0]:8.3f}-{r.frequency_hz[1]:<8.3f}  {verdict:<24} "
+              f"{where}: {r.worst_clearance.statement}")
 
 
 def run_modes(args: argparse.Namespace) -> int:
@@ -68,9 +102,20 @@ def run_modes(args: argparse.Namespace) -> int:
     model = read_model(args.model)
     modes = modal_analysis(assemble(model))
     margins = resonance_margins(modes.frequency_hz, modes.damping_ratio, _band(args),
-                                args.required_ratio)
+                                args.required_ratio, args.settle_s)
+    across = None
+    if args.across:
+        from hopperid.model.conditions import judge_across, parse_across
+        from hopperid.model.criterion import Criterion
+
+        lo, hi = sorted(_band(args))
+        across = judge_across(model, Criterion((lo, hi), args.required_ratio, args.settle_s),
+                              [parse_across(a) for a in args.across])
     if args.json:
-        print(json.dumps(modes_json(modes, margins, args.undamped), indent=2))
+        doc = modes_json(modes, margins, args.undamped)
+        if across is not None:
+            doc["across"] = across_json(*across)
+        print(json.dumps(doc, indent=2))
         return 0
     print(f"model {model.name} ({args.model}): {len(modes.frequency_hz)} modes")
     extra = f" {'undamped f [Hz]':>15}" if args.undamped else ""
@@ -84,6 +129,8 @@ def run_modes(args: argparse.Namespace) -> int:
     print()
     for m in margins:
         print(m.statement)
+    if across is not None:
+        _print_across(*across)
     return 0
 
 
@@ -98,6 +145,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help=f"operating frequency [Hz] (default {PAPER_OPERATING_HZ:.2f})")
     group.add_argument("--band", type=band, help="operating band LO,HI [Hz]")
     add_required_ratio(p)
+    p.add_argument("--settle-s", type=positive, default=None, metavar="T",
+                   help="also judge settling: free vibration to 5 %% within T [s], "
+                        "zeta 2 pi f >= ln 20 / T (docs/criterion.md)")
+    p.add_argument("--across", action="append", default=None, metavar="NAME=LO:HI",
+                   help="margins over an operating range (repeatable), e.g. fill.m=0.5:10: "
+                        "each mode's frequency range and worst condition")
     p.add_argument("--undamped", action="store_true",
                    help="also list the undamped natural frequencies of C phi = w^2 M phi "
                    "(the paper's), as undamped_frequency_hz")

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import OptionError
+from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import assemble, build_basis, parameter_derivative
 from hopperid.model.parameters import parameter_names, set_parameters
 from hopperid.model.poles import ModeSet, mode_set, verdict_slacks
@@ -165,9 +166,10 @@ def interval_ok(a: tuple, b: tuple, mid: tuple, h: float) -> bool:
     if not np.any(met):
         return True
     slope = SAFETY_FACTOR * np.max(np.abs([ga[met], gb[met], gm[met]]), axis=0)
-    sa, sb, sm = sa[met], sb[met], np.nan_to_num(sm[met], nan=-np.inf)
-    low = np.minimum(sa + sm, sb + sm) - slope * h / 2
-    return bool(np.all(sm >= 0) and np.all(np.nan_to_num(low, nan=np.inf) >= 0))
+    sa, sb, sm = sa[met], sb[met], np.where(np.isnan(sm[met]), -np.inf, sm[met])
+    with np.errstate(invalid="ignore", over="ignore"):
+        low = np.minimum(sa, sb) + sm - slope * h / 2
+    return bool(np.all(sm >= 0) and np.all(np.where(np.isnan(low), np.inf, low) >= 0))
 
 
 def _split(axes, d, across, evaluate) -> tuple[set[float], int]:
@@ -212,3 +214,62 @@ def refine(across: Sequence[Across], evaluate: Evaluate,
         if not grew:
             break
     return Grid(across, tuple(axes), stuck, passes)
+
+
+@dataclass(frozen=True)
+class ModeRange:
+    """One mode (by frequency order) over the operating conditions.
+
+    Attributes
+    ----------
+    mode : int
+        1-based, in frequency order at each condition.
+    frequency_hz : (float, float)
+        Lowest and highest natural frequency over the grid [Hz].
+    clear, settles : bool
+        At every grid condition.
+    worst_clearance, worst_settling : Verdict
+        The verdict at the condition of the least clearance (settling) slack.
+    worst_clearance_at, worst_settling_at : Condition
+    """
+
+    mode: int
+    frequency_hz: tuple[float, float]
+    clear: bool
+    settles: bool
+    worst_clearance: Verdict
+    worst_clearance_at: Condition
+    worst_settling: Verdict
+    worst_settling_at: Condition
+
+
+def judge_across(model, criterion: Criterion, across: Sequence[Across]
+                 ) -> tuple[Grid, tuple[ModeRange, ...]]:
+    """The criterion's verdicts on ``model`` over the operating ranges ``across``, on a
+    grid refined as the module docstring says.
+
+    Parameters
+    ----------
+    model : Model
+    criterion : Criterion
+    across : sequence of Across
+
+    Returns
+    -------
+    Grid, tuple of ModeRange
+    """
+    check_across(model, across)
+    grid = refine(across, slack_evaluator(model, criterion))
+    verdicts = []
+    for cond in grid.conditions:
+        m = modes_at_condition(model, cond)
+        verdicts.append((cond, judge(m.frequency_hz, m.damping_ratio, criterion)))
+    out = []
+    for k in range(len(verdicts[0][1])):
+        rows = [(c, v[k]) for c, v in verdicts]
+        f = [v.frequency_hz for _, v in rows]
+        wc = min(rows, key=lambda r: r[1].clearance_slack)
+        ws = min(rows, key=lambda r: r[1].settle_slack)
+        out.append(ModeRange(k + 1, (min(f), max(f)), all(v.clear for _, v in rows),
+                             all(v.settles for _, v in rows), wc[1], wc[0], ws[1], ws[0]))
+    return grid, tuple(out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from hopperid.errors import HopperidError
@@ -19,6 +20,8 @@ def design_document(settings: PipelineSettings, model: Model,
         return None
     from hopperid.design import design, read_catalogue, uncertainty_from_results
     from hopperid.design.output import design_json
+    from hopperid.design.problem import DEFAULT_MARGIN
+    from hopperid.model.conditions import Across
 
     try:
         uncertainty = None
@@ -30,7 +33,9 @@ def design_document(settings: PipelineSettings, model: Model,
         result = design(model, cfg.band_hz or settings.margins.band_hz,
                         settings.margins.required_ratio if cfg.clearance is None else cfg.clearance,
                         cfg.settle_s, cfg.vary, {n: (lo, hi) for n, lo, hi in cfg.bounds},
-                        uncertainty, read_catalogue(cfg.catalogue) if cfg.catalogue else None)
+                        uncertainty, read_catalogue(cfg.catalogue) if cfg.catalogue else None,
+                        across=[Across(*a) for a in cfg.across],
+                        margin=DEFAULT_MARGIN if cfg.margin is None else cfg.margin)
     except (HopperidError, OSError) as exc:
         return {"error": f"design not run: {exc}"}
     return design_json(result)
@@ -52,6 +57,14 @@ def design_markdown(doc: dict[str, Any]) -> list[str]:
              + f"; binding: {d['binding']}.", ""]
     if d["closest_attempt"]:
         lines += [d["closest_attempt"], ""]
+    if d.get("across"):
+        a = d["across"]
+        ranges = ", ".join(f"{n} {lo:g}-{hi:g}" for n, (lo, hi) in a["ranges"].items())
+        lines += [f"Designed across {ranges} ({a['conditions']} conditions); the least slack "
+                  "per mode: " + "; ".join(
+                      f"mode {w['mode']} {w['kind']} {100 * math.expm1(w['slack']):+.1f} % at "
+                      + ", ".join(f"{k} = {v:.4g}" for k, v in w["condition"].items())
+                      for w in a["worst"] if w["slack"] is not None), ""]
     p = d["proposal"]
     lines += ["| parameter | model | proposal | ratio |", "| --- | --- | --- | --- |"]
     lines += [f"| {n} | {p['initial'][n]:.5g} | {v:.5g} | {p['ratio'][n]:.3f} |"

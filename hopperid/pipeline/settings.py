@@ -116,6 +116,11 @@ class DesignSettings:
         Clear with >= 95 % probability under the update's parameter std.
     catalogue : Path or None
         Mount catalogue (TOML).
+    across : tuple of (str, float, float)
+        Operating ranges ``NAME = [lo, hi]`` [SI] the proposal must meet the criteria over
+        (``hopperid design --across``), e.g. ``fill.m = [0.5, 10.0]``.
+    margin : float or None
+        The stated margin off each limit (``--margin``); None: the design's default.
     """
 
     band_hz: tuple[float, float] | None = None
@@ -126,6 +131,8 @@ class DesignSettings:
     bounds: tuple[tuple[str, float, float], ...] = ()
     robust: bool = False
     catalogue: Path | None = None
+    across: tuple[tuple[str, float, float], ...] = ()
+    margin: float | None = None
 
 
 @dataclass(frozen=True)
@@ -264,7 +271,17 @@ def _design(t: dict[str, Any], w: Where) -> DesignSettings:
         settle_s=t.get("settle_s"), vary=_strings(t, "vary", DesignSettings.vary),
         bounds=tuple((k, v[0], v[1]) for k, v in bounds.items()),
         robust=t.get("robust", False),
-        catalogue=_rel(Path(w.file).parent, catalogue) if catalogue else None)
+        catalogue=_rel(Path(w.file).parent, catalogue) if catalogue else None,
+        across=_across(t, w), margin=t.get("margin"))
+
+
+def _across(t: dict[str, Any], w: Where) -> tuple[tuple[str, float, float], ...]:
+    out = []
+    for name, pair in t.get("across", {}).items():
+        if not 0 <= pair[0] <= pair[1]:
+            raise w.at("across").at(name).fail(f"must be [lo, hi] with 0 <= lo <= hi, got {pair!r}")
+        out.append((name, float(pair[0]), float(pair[1])))
+    return tuple(out)
 
 
 def _campaign(t: dict[str, Any], w: Where) -> CampaignSettings:
@@ -306,7 +323,8 @@ _SECTIONS: dict[str, tuple[Table, Callable[[dict[str, Any], Where], Any]]] = {
     "design": (Table({"operating_hz": Number(above=0), "band_hz": _BAND,
                       "clearance": Number(above=0, below=1), "settle_s": Number(above=0),
                       "vary": _GLOBS, "bounds": Table(values=_BAND),
-                      "robust": bool, "catalogue": str}), _design),
+                      "robust": bool, "catalogue": str, "across": Table(values=_BAND),
+                      "margin": Number(at_least=0, below=0.5)}), _design),
     "report": (Table({"log_frequency": bool, "all_channels": bool}),
                lambda t, w: ReportSettings(t.get("log_frequency", False),
                                            t.get("all_channels", True))),
