@@ -8,7 +8,7 @@ import numpy as np
 
 from hopperid.design.problem import Criteria, ModeSet
 from hopperid.design.propose import Design
-from hopperid.design.solve import Constraint
+from hopperid.design.solve import Constraint, constraints_at
 from hopperid.model.criterion import judge
 
 #: Frequencies of the forced response listed in the document: band edges and centre.
@@ -58,8 +58,9 @@ def _closest(d: Design) -> str:
         return ""
     if d.binding.kind == "robustness":
         return d.binding.text
-    return (f"the closest attempt misses its limits by {100 * d.worst_violation:.1f} % "
-            f"({d.binding.text})")
+    worst = min(constraints_at(d.modes, d.criteria), key=lambda c: c.slack)
+    return (f"the closest attempt misses its limits (with the {100 * d.criteria.limit_margin:g} % "
+            f"margin) by {100 * d.worst_violation:.1f} % at worst ({worst.text})")
 
 
 def _proposal(d: Design) -> dict[str, Any]:
@@ -122,8 +123,7 @@ def design_json(d: Design) -> dict[str, Any]:
         "modes_before": modes_document(d.modes_before, c),
         "binding": d.binding.text,
         "binding_constraint": _constraint(d.binding),
-        "on_limit": bool(d.binding.kind in ("clearance", "settling") and d.binding.slack
-                         < np.log1p(c.limit_margin) - 1e-3),
+        "on_limit": "ON ITS LIMIT" in d.binding.text,
         "worst_violation": float(d.worst_violation),
         "closest_attempt": _closest(d),
         "sensitivity": {"parameters": list(s.names),

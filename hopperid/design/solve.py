@@ -286,7 +286,7 @@ def tightest(modes: ModeSet | Sequence[Space], criteria: Criteria,
         return Constraint("none", 0, worst.slack,
                           f"none: every constraint has slack (tightest: {worst.text})",
                           worst.condition)
-    if worst.slack < np.log1p(criteria.limit_margin) - ACTIVE_TOL:
+    if worst.slack < max(np.log1p(criteria.limit_margin), 2 * ACTIVE_TOL) - ACTIVE_TOL:
         return replace(worst, text=worst.text + f" -- ON ITS LIMIT: {100 * np.expm1(worst.slack):.2f} "
                        f"% to spare, less than the stated margin {100 * criteria.limit_margin:g} %")
     return worst
