@@ -170,11 +170,17 @@ def _starts(space: Space, n_random: int, seed: int) -> list[np.ndarray]:
 
 def _parts(cache: _Cache, criteria: Criteria, below: int | None, hard: frozenset[str],
            soft: frozenset[str], safety: float):
-    """``u -> (g_hard, J_hard, g_soft, J_soft)``."""
+    """``u -> (g_hard, J_hard, g_soft, J_soft)``, kept for the last ``u`` (SLSQP asks for
+    the values and the Jacobian at the same point)."""
+    last: list = [None, None]
+
     def parts(u):
-        modes, values = cache(u), cache.spaces[0].initial * np.exp(u)
-        return (*constraint_values(modes, values, criteria, below, hard, safety),
-                *constraint_values(modes, values, criteria, below, soft, safety))
+        if last[0] is None or not np.array_equal(u, last[0]):
+            modes, values = cache(u), cache.spaces[0].initial * np.exp(u)
+            last[:] = [np.array(u, float),
+                       (*constraint_values(modes, values, criteria, below, hard, safety),
+                        *constraint_values(modes, values, criteria, below, soft, safety))]
+        return last[1]
     return parts
 
 

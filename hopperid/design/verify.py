@@ -31,6 +31,8 @@ FREQUENCY_ACCURACY, DECAY_ACCURACY = 0.002, 0.03
 #: A proposal mode whose slack to a limit is below this [log units] is "at issue": it must
 #: be identified for the proposal to be verified.
 ISSUE_SLACK = float(np.log(1.10))
+#: An unpaired identified mode this close (relative) to an unobserved proposal mode is it.
+FREQUENCY_PAIRING = 0.01
 #: Sweep and hammer records [s], output rate [Hz], identification band [Hz].
 SWEEP_S, HAMMER_S, RATE_HZ, BAND_HZ = 60.0, 120.0, 200.0, (2.0, 45.0)
 
@@ -46,6 +48,9 @@ class CheckedMode:
         1-based number of the proposal's paired mode.
     clear, settles : str
         "yes", "within uncertainty" or "NO".
+    paired_by : {"shape", "frequency"}
+        How ``model_mode`` was found: the identification's pairing, or (for a mode it left
+        unpaired) the only unobserved proposal mode within :data:`FREQUENCY_PAIRING` of it.
     """
 
     frequency_hz: float
@@ -55,6 +60,7 @@ class CheckedMode:
     model_mode: int | None
     clear: str
     settles: str
+    paired_by: str = "shape"
 
 
 @dataclass(frozen=True)
@@ -152,9 +158,30 @@ def at_issue(d: Design) -> tuple[int, ...]:
     return tuple(int(k) + 1 for k in np.flatnonzero(slack < ISSUE_SLACK))
 
 
+def _pair_by_frequency(d: Design, modes: tuple[CheckedMode, ...]) -> tuple[CheckedMode, ...]:
+    """Unpaired identified modes given the unobserved proposal mode within
+    :data:`FREQUENCY_PAIRING` of their frequency, when exactly one is."""
+    import dataclasses
+
+    from hopperid.model import assemble, modal_analysis
+
+    f = modal_analysis(assemble(d.model)).frequency_hz
+    seen = {m.model_mode for m in modes}
+    out = []
+    for m in modes:
+        near = [k + 1 for k in range(len(f)) if k + 1 not in seen
+                and abs(f[k] - m.frequency_hz) <= FREQUENCY_PAIRING * f[k]]
+        if m.model_mode is None and len(near) == 1:
+            m = dataclasses.replace(m, model_mode=near[0], paired_by="frequency")
+            seen.add(near[0])
+        out.append(m)
+    return tuple(out)
+
+
 def verdict(d: Design, modes: tuple[CheckedMode, ...]) -> Verification:
     """The verification of ``d`` from its checked identified modes: a mode at issue that
     no test identified is NOT VERIFIED (never clear)."""
+    modes = _pair_by_frequency(d, modes)
     seen = {m.model_mode for m in modes}
     missing = tuple(k for k in range(1, len(d.modes.frequency_hz) + 1) if k not in seen)
     issue = at_issue(d)
@@ -175,6 +202,10 @@ def _statement(modes: tuple[CheckedMode, ...], missing: tuple[int, ...],
         head += "the identified ones are clear and settle"
     else:
         head += "all are clear of the band and settle"
+    by_f = [m for m in modes if m.paired_by == "frequency"]
+    if by_f:
+        head += (" (paired by frequency alone, the identification left them unpaired: "
+                 + ", ".join(f"mode {m.model_mode} at {m.frequency_hz:.2f} Hz" for m in by_f) + ")")
     close = [m for m in modes if "within uncertainty" in (m.clear, m.settles)]
     if close:
         head += (f" ({len(close)} within the identification's uncertainty of a limit: "
@@ -196,7 +227,8 @@ def verify_json(v: Verification) -> dict[str, Any]:
             "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
                        "frequency_std_hz": _finite(m.frequency_std_hz),
                        "damping_ratio_std": _finite(m.damping_ratio_std),
-                       "model_mode": m.model_mode, "clear": m.clear, "settles": m.settles}
+                       "model_mode": m.model_mode, "paired_by": m.paired_by,
+                       "clear": m.clear, "settles": m.settles}
                       for m in v.modes]}
 
 

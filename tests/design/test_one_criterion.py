@@ -152,6 +152,14 @@ def test_verify_reports_a_mode_at_issue_it_did_not_observe_as_not_verified(propo
     assert "NOT VERIFIED" in v.statement and "all are clear" not in v.statement
     every = verdict(d, tuple(_checked(float(f[k - 1]), k) for k in range(1, 8)))
     assert every.confirmed and not every.not_verified
+    # an identified mode the identification left unpaired, at a mode's frequency: it
+    # observes that mode (said so); 2 % away it does not
+    k = issue[0]
+    near = verdict(d, (*seen, _checked(float(f[k - 1]) * 1.001, None)))
+    assert [m.paired_by for m in near.modes][-1] == "frequency"
+    assert k not in near.not_verified and "paired by frequency" in near.statement
+    far = verdict(d, (*seen, _checked(float(f[k - 1]) * 1.02, None)))
+    assert k in far.not_verified
 
 
 def test_grid_refinement_finds_a_dip_between_grid_points():
