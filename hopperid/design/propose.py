@@ -328,15 +328,24 @@ def design(model: Model, band_hz: tuple[float, float], clearance: float,
 
 
 def check(design_: Design) -> tuple[bool, bool]:
-    """``(clear, settles)`` of the proposal, from a fresh modal analysis of its model.
+    """``(clear, settles)`` of the proposal by the criterion itself (without the design's
+    margins), from a fresh modal analysis of its model, at every grid condition too when
+    designed ``across`` a range.
 
     Parameters
     ----------
     design_ : Design
         A proposal from :func:`design`.
     """
-    lm = assemble(design_.model)
-    return meets(mode_set(lm.M, lm.B, lm.C), design_.criteria)
+    itself = replace(design_.criteria, margin=0.0, limit_margin=0.0)
+    models = [design_.model] + ([set_parameters(design_.model, dict(c))
+                                 for c in design_.operating.grid.conditions]
+                                if design_.operating is not None else [])
+    verdicts = []
+    for m in models:
+        lm = assemble(m)
+        verdicts.append(meets(mode_set(lm.M, lm.B, lm.C), itself))
+    return all(v[0] for v in verdicts), all(v[1] for v in verdicts)
 
 
 __all__ = ["CONFIDENCE_Z", "Design", "Operating", "Robustness", "check", "design", "robust_search"]

@@ -113,6 +113,9 @@ def test_a_proposal_on_its_limit_says_so(proposals):
     d, doc, _ = proposals["on_limit"]
     assert doc["feasible"] and doc["on_limit"]
     assert "ON ITS LIMIT" in doc["binding"]
+    from hopperid.design import check
+
+    assert check(d) == (True, True)      # the criterion itself holds
     f, _ = independent_modes(d.model)
     closest = np.min(np.abs(np.log(np.concatenate([f / 5.95, f / 11.5]))))
     assert closest < 1e-3           # indeed on a limit (within 0.1 %)
