@@ -89,6 +89,7 @@ def across_case() -> None:
               f"violation {check:.2e}")
         if margin == 0.0:
             t_zero, cost_zero = t_design, cost
+    grid = list(np.linspace(0.5, 10.0, 5))    # the design's starting grid
     start = time.perf_counter()
     de_cost, de_violation, nfev, values = naive(model, loads=grid, band=LOAD_BAND,
                                                 settle_s=LOAD_SETTLE_S, maxiter=100)
@@ -112,21 +113,22 @@ def main() -> None:
 def band_case() -> None:
     """The issue-16 request: one model, 7-10 Hz, settling 2.5 s."""
     model = read_model(MODEL)
-    times = []
-    for _ in range(3):
-        start = time.perf_counter()
-        d = design(model, BAND, CLEARANCE, SETTLE_S)
-        times.append(time.perf_counter() - start)
-    t_design = min(times)
-    cost = float(np.sum(np.log(d.proposal / d.initial) ** 2))
-    print(f"design:                 {t_design:6.2f} s, feasible {d.feasible}, cost "
-          f"sum log^2 = {cost:.4f}, {d.solves} SLSQP solves (goal <= 5 s)")
+    for margin in (0.02, 0.0):
+        times = []
+        for _ in range(3):
+            start = time.perf_counter()
+            d = design(model, BAND, CLEARANCE, SETTLE_S, margin=margin)
+            times.append(time.perf_counter() - start)
+        t_design = min(times)
+        cost = float(np.sum(np.log(d.proposal / d.initial) ** 2))
+        print(f"design, margin {margin:g}:      {t_design:6.2f} s, feasible {d.feasible}, cost "
+              f"sum log^2 = {cost:.4f}, {d.solves} SLSQP solves (goal <= 5 s)")
     start = time.perf_counter()
     de_cost, de_violation, nfev, _ = naive(model)
     t_de = time.perf_counter() - start
     print(f"differential evolution: {t_de:6.2f} s, violation {de_violation:.2e}, cost "
           f"{de_cost:.4f}, {nfev} evaluations")
-    print(f"ratio (evolution / design): {t_de / t_design:.1f}x; cost ratio "
+    print(f"ratio (evolution / design --margin 0): {t_de / t_design:.1f}x; cost ratio "
           f"{de_cost / cost:.3f}")
 
 
