@@ -7,7 +7,7 @@ Criteria and method: docs/design.md.
 """
 
 from hopperid.design.catalogue import Catalogue, CatalogueChoice, Part, read_catalogue
-from hopperid.design.propose import Design, Robustness, check, design
+from hopperid.design.propose import Design, Operating, Robustness, check, design
 from hopperid.design.problem import DEFAULT_VARY, Criteria, ModeSet, Space, design_space, \
     meets, mode_set, modes_at
 from hopperid.design.robust import Probability, Uncertainty, probability, read_uncertainty, \
@@ -16,7 +16,7 @@ from hopperid.design.solve import Constraint, SearchResult, search
 
 __all__ = [
     "Catalogue", "CatalogueChoice", "Constraint", "Criteria", "DEFAULT_VARY", "Design",
-    "ModeSet", "Part", "Probability", "Robustness", "SearchResult", "Space", "Uncertainty",
+    "ModeSet", "Operating", "Part", "Probability", "Robustness", "SearchResult", "Space", "Uncertainty",
     "check", "design", "design_space", "meets", "mode_set", "modes_at", "probability",
     "read_catalogue", "read_uncertainty", "search", "uncertainty_from_results",
 ]

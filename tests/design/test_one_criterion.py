@@ -217,3 +217,52 @@ def test_across_errors_name_the_option(tmp_path):
     with pytest.raises(HopperidError, match="--across fill.m and --vary fill.m"):
         design(read_model(LOADED), (7.0, 9.0), 0.15, vary=["fill.m"],
                across=[Across("fill.m", 0.5, 10.0)])
+
+
+def test_free_vibration_matches_an_ode_solver(proposals):
+    """The decay the plot draws: modal superposition against scipy's ODE solver of
+    M q'' + B q' + C q = 0 with q(0) = 0, q'(0) = M^-1 Q (an impulse of 1 N s)."""
+    from scipy.integrate import solve_ivp
+
+    from hopperid.design.response import free_vibration
+    from hopperid.model import assemble, build_basis, excitation_vector
+
+    d, _, _ = proposals["feasible"]
+    fv = free_vibration(d.model, 1.0, points=201)
+    basis = build_basis(d.model)
+    lm = assemble(d.model, basis)
+    q_dot0 = np.linalg.solve(lm.M, excitation_vector(d.model, basis.chain, "magnet"))
+    n = len(lm.M)
+
+    def rhs(_, x):
+        return np.concatenate([x[n:], -np.linalg.solve(lm.M, lm.C @ x[:n] + lm.B @ x[n:])])
+
+    ref = solve_ivp(rhs, (0.0, 1.0), np.concatenate([np.zeros(n), q_dot0]), t_eval=fv.time_s,
+                    rtol=1e-10, atol=1e-14, method="DOP853")
+    scale = np.abs(ref.y[:n]).max(axis=1, keepdims=True)
+    scale = np.maximum(scale, 1e-9 * scale.max())     # coordinates the magnet does not move
+    np.testing.assert_allclose(fv.response / scale, ref.y[:n] / scale, atol=1e-6)
+
+
+def test_the_plot_draws_the_lightest_and_heaviest_condition(tmp_path):
+    from hopperid.design.plot import decay_cases, plot_design
+
+    model = read_model(LOADED)
+    d = design(model, (7.96, 7.96), 0.15, across=[Across("fill.m", 1.0, 9.0)])
+    cases = decay_cases(d)
+    assert [c[0] for c in cases] == ["fill.m = 1", "fill.m = 9"]
+    from hopperid.model import get_parameter
+
+    assert [get_parameter(m, "fill.m") for _, m in cases] == [1.0, 9.0]
+    path = plot_design(d, model, tmp_path / "d.png")
+    assert path.stat().st_size > 10_000
+
+
+def test_modes_across_two_ranges_is_the_product_grid():
+    from hopperid.model.conditions import judge_across
+
+    grid, ranges = judge_across(read_model(LOADED), Criterion((7.0, 9.0)),
+                                [Across("fill.m", 0.5, 10.0), Across("rod.c", 4e3, 6e3)])
+    assert len(grid.conditions) == len(grid.axes[0]) * len(grid.axes[1]) >= 25
+    rod = ranges[-1]                 # the rod mode: sqrt(c / m) moves with rod.c
+    assert rod.frequency_hz[1] / rod.frequency_hz[0] == pytest.approx(np.sqrt(6 / 4), rel=0.02)
