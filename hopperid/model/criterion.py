@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.errors import OptionError
+
 #: Free vibration must decay to this fraction within the settling time.
 SETTLE_FRACTION = 0.05
 
@@ -47,12 +49,13 @@ class Criterion:
     def __post_init__(self) -> None:
         lo, hi = self.band_hz
         if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
-            raise ValueError(f"operating band {self.band_hz} must be positive and finite, "
-                             "LO <= HI [Hz]")
+            raise OptionError(f"operating band {self.band_hz} must be positive and finite, "
+                              "LO <= HI [Hz]")
         if not (np.isfinite(self.clearance) and 0 <= self.clearance < 1):
-            raise ValueError(f"clearance {self.clearance} must be in [0, 1)")
+            raise OptionError(f"clearance (--clearance, --required-ratio) {self.clearance:g} "
+                              "must be in [0, 1)")
         if self.settle_s is not None and not self.settle_s > 0:
-            raise ValueError(f"settling time {self.settle_s} must be > 0 [s]")
+            raise OptionError(f"settling time (--settle-s) {self.settle_s:g} must be > 0 [s]")
 
     @property
     def below_hz(self) -> float:

@@ -266,3 +266,12 @@ def test_modes_across_two_ranges_is_the_product_grid():
     assert len(grid.conditions) == len(grid.axes[0]) * len(grid.axes[1]) >= 25
     rod = ranges[-1]                 # the rod mode: sqrt(c / m) moves with rod.c
     assert rod.frequency_hz[1] / rod.frequency_hz[0] == pytest.approx(np.sqrt(6 / 4), rel=0.02)
+
+
+def test_bad_criteria_name_the_option():
+    from hopperid.errors import OptionError
+
+    with pytest.raises(OptionError, match=r"--required-ratio\) 1.2 must be in \[0, 1\)"):
+        Criterion((7.0, 9.0), 1.2)
+    with pytest.raises(OptionError, match=r"--settle-s\) -1 must be > 0"):
+        Criterion((7.0, 9.0), 0.15, -1.0)
