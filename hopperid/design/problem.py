@@ -1,10 +1,8 @@
 """The design problem: criteria, the varied parameters and the modes with their gradients.
 
-Criteria (docs/design.md)
--------------------------
-- clearance: every mode's natural frequency ``f = |lambda| / 2 pi`` satisfies
-  ``f <= LO (1 - R)`` or ``f >= HI (1 + R)``;
-- settling: every mode decays to 5 % within ``T``: ``zeta 2 pi f = -Re(lambda) >= ln 20 / T``.
+Criteria: the one criterion of every output (:mod:`hopperid.model.criterion`,
+docs/criterion.md) -- every mode at ``f <= LO (1 - R)`` or ``f >= HI (1 + R)`` and settling
+to 5 % within ``T`` (``zeta 2 pi f >= ln 20 / T``) -- with a stated margin off each limit.
 
 M, B and C are linear in stiffness, damping and inertia parameters, so a design point is
 ``X(v) = X0 + sum_i (v_i - v0_i) dX_i`` with the exact derivatives of

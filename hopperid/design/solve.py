@@ -1,13 +1,19 @@
 """The continuous search: the smallest change that meets clearance and settling.
 
-Variables are ``u = log(v / v0)``; the cost is ``sum u^2``. With modes sorted by natural
-frequency, the feasible set is the union over ``k = 0 .. n`` (the number of modes below the
-band) of ``{f_(k) <= LO (1 - R), f_(k+1) >= HI (1 + R), every decay rate >= ln 20 / T}``.
+Variables are ``u = log(v / v0)``; the cost is ``sum u^2``. The constraints are the slacks
+of the one criterion (:mod:`hopperid.model.criterion`, docs/criterion.md) less the stated
+margin, at every operating condition (one :class:`~hopperid.design.problem.Space` per
+``--across`` grid point). With modes sorted by natural frequency, the feasible set is the
+union over ``k = 0 .. n`` (the number of modes below the band, the same at every condition:
+a mode cannot change sides without crossing the band) of
+``{f_(1..k) <= LO (1 - R), f_(k+1..n) >= HI (1 + R), every decay rate >= ln 20 / T}``.
 Sorted frequencies are continuous in the parameters, so each combination is a smooth
 (piecewise at crossings) constrained problem; each is solved by SLSQP with
 eigenvalue-perturbation gradients from several starts (the sets can be disconnected), and
 the cheapest feasible answer wins. When none is feasible the same loop minimises the worst
-relative violation instead and reports the constraint that binds.
+violation instead: a proposal that meets the criterion with less than the margin is
+feasible and says it is on its limit; otherwise the binding constraint is the one that
+cannot be met even alone.
 """
 
 from __future__ import annotations
