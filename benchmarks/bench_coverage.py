@@ -63,8 +63,11 @@ def main() -> None:
     ap.add_argument("--clean", type=int, default=8)
     ap.add_argument("--faulty", type=int, default=4)
     ap.add_argument("--model-form", type=int, default=4)
+    ap.add_argument("--panel-hz", type=float, default=None,
+                    help="the faulty rigs' panel frequency [Hz] (default: drawn in 25-43 Hz)")
     args = ap.parse_args()
-    rigs = [rig(s) for s in range(args.clean)] + [rig(s, True) for s in range(args.faulty)]
+    rigs = [rig(s) for s in range(args.clean)] + [rig(s, True, args.panel_hz)
+                                                  for s in range(args.faulty)]
     form = [model_form_rig(s) for s in range(args.model_form)]
     print(f"{'rig':<10} " + " ".join(f"{n.split('.')[-1]:>6}" for n in SHARED)
           + "   worst stiffness error, update time   (|error|/std per parameter)")
@@ -85,7 +88,12 @@ def main() -> None:
                   f"median |error|/std {c['median_abs_z']:.2f}, max {c['max_abs_z']:.1f}; "
                   f"worst stiffness error {100 * stiff:.2f} %")
     for o in groups["faulty"]:
-        print(f"\n{o.rig.name} (panel {o.rig.faults.panel}):\n  {o.result.verdict}")
+        blamed = [*o.result.flagged_channels,
+                  *(e.channel for e in o.result.exclusions if e.sensor_fault)]
+        named = [f"{e.channel} {e.peak_hz:.1f} Hz" for e in o.result.exclusions
+                 if e.kind == "local-resonance"]
+        print(f"\n{o.rig.name} (panel {o.rig.faults.panel}): local resonances named {named}, "
+              f"sensor faults {blamed or 'none'}, status {o.result.status}\n  {o.result.verdict}")
     print(f"\n(np {np.__version__}; timings on a shared 2-core machine are pessimistic)")
 
 

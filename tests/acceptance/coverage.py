@@ -61,7 +61,8 @@ class Rig:
     @property
     def name(self) -> str:
         kind = self.form or ('faulty' if self.faults.any else 'clean')
-        return f"{kind}_{self.seed}"
+        panel = self.faults.panel
+        return f"{kind}_{self.seed}" + (f"_{panel.frequency_hz:.0f}hz" if panel else "")
 
 
 def model_form_rig(seed: int) -> Rig:
@@ -76,14 +77,16 @@ def model_form_rig(seed: int) -> Rig:
     return Rig(seed, {**base.true, "rod.m": 1.12 * ROD_MASS_KG}, base.faults, MODEL_FILE, "rod")
 
 
-def rig(seed: int, faulty: bool = False) -> Rig:
-    """The rig of ``seed``: true parameters within +-SPREAD, faults if ``faulty``."""
+def rig(seed: int, faulty: bool = False, panel_hz: float | None = None) -> Rig:
+    """The rig of ``seed``: true parameters within +-SPREAD, faults if ``faulty`` (the
+    panel at ``panel_hz`` [Hz], or drawn in 25-43 Hz)."""
     rng = np.random.default_rng([11, seed])
     true = {k: float(v * (1 + rng.uniform(-SPREAD, SPREAD))) for k, v in TRUE.items()}
     faults = LabFaults()
     if faulty:
-        panel = PanelResonance(str(rng.choice(HOPPER_CHANNELS)), float(rng.uniform(25.0, 43.0)),
-                               0.02)
+        drawn = float(rng.uniform(25.0, 43.0))
+        panel = PanelResonance(str(rng.choice(HOPPER_CHANNELS)),
+                               drawn if panel_hz is None else panel_hz, 0.02)
         setup = load_setup(_setup_path())
         faults = random_lab_faults({s.name: len(s.fields) for s in setup.sensors},
                                    seed=1000 + seed, panel=panel)

@@ -76,6 +76,22 @@ def test_faulty_rigs_call_no_healthy_channel_a_sensor_fault(faulty):
 
 
 @pytest.fixture(scope="module")
+def panel_27():
+    return [update_rig(rig(s, True, panel_hz=27.0)) for s in FAULTY]
+
+
+def test_27_hz_panels_named_no_sensor_blamed_stiffness_within_1_percent(panel_27):
+    # issue 23's lab-fault rigs: the panel at 27 Hz under one hopper sensor axis
+    for o in panel_27:
+        r, panel = o.result, o.rig.faults.panel
+        hits = [e for e in r.exclusions if e.channel == panel.channel
+                and e.kind == "local-resonance" and abs(e.peak_hz - 27.0) < 1.0]
+        assert hits and f"{panel.channel}: a resonance near 27" in r.verdict, r.verdict
+        assert not _blamed(r), r.verdict
+        assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01
+
+
+@pytest.fixture(scope="module")
 def model_form():
     return [update_rig(model_form_rig(s)) for s in FORM]
 
