@@ -29,6 +29,7 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.exchange.functions import FrfSet
 from hopperid.exchange.read import Dof
+from hopperid.frf.filters import running_median
 from hopperid.modal.identify import modes_from_diagram
 from hopperid.modal.lsfd import lsfd
 from hopperid.modal.modes import ModeFilters
@@ -178,13 +179,11 @@ def noise_model(f: np.ndarray, H: np.ndarray, modal: ModalResult,
 
     Returns None when there is no mode to fit with.
     """
-    from scipy.ndimage import median_filter
-
     if not modal.modes:
         return None
     fit = lsfd(f, H, np.array([m.pole_rad_s for m in modal.modes]), band_hz=band)
     resid = np.abs(H - fit.reconstructed) ** 2
-    var = median_filter(resid, size=(1, 1, min(lines, f.size)), mode="nearest") / np.log(2)
+    var = running_median(resid, min(lines, f.size)) / np.log(2)
     floor = 1e-12 * np.max(var, axis=2, keepdims=True)
     var = np.maximum(var, np.maximum(floor, np.finfo(float).tiny))
     return var if np.all(np.isfinite(var)) else None

@@ -35,8 +35,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import fft as sfft
-from scipy.ndimage import maximum_filter1d, uniform_filter1d
+
+from hopperid.frf.filters import running_max, running_mean
 
 #: Regularization of the force spectrum, relative to its peak power [-].
 REGULARIZATION = 1e-4
@@ -140,18 +140,18 @@ def refill_impact_gaps(inputs: np.ndarray, outputs: np.ndarray, outputs_known: n
     starts = [int(s) for s in segment_starts if s >= 0 and s + n_segment <= y.shape[1]]
     if not missing.any() or not starts:
         return y
-    xs = sfft.rfft(np.stack([inputs[0, s:s + n_segment] for s in starts]), axis=-1)
+    xs = np.fft.rfft(np.stack([inputs[0, s:s + n_segment] for s in starts]), axis=-1)
     for c in np.flatnonzero(missing.any(axis=1)):
         holed = np.array([missing[c, s:s + n_segment].any() for s in starts])
         if holed.all() or not holed.any():
             continue
-        ys = sfft.rfft(np.stack([y[c, s:s + n_segment] for s in starts]), axis=-1)
+        ys = np.fft.rfft(np.stack([y[c, s:s + n_segment] for s in starts]), axis=-1)
         power = np.sum(np.abs(xs[~holed]) ** 2, axis=0)
         h = np.sum(ys[~holed] * np.conj(xs[~holed]), axis=0) / np.maximum(
             power, REGULARIZATION * power.max())
         for k in np.flatnonzero(holed):
             s = starts[k]
-            predicted = sfft.irfft(h * xs[k], n=n_segment)
+            predicted = np.fft.irfft(h * xs[k], n=n_segment)
             gap = missing[c, s:s + n_segment]
             y[c, s:s + n_segment][gap] = predicted[gap]
     return y
@@ -159,7 +159,7 @@ def refill_impact_gaps(inputs: np.ndarray, outputs: np.ndarray, outputs_known: n
 
 def _segments(signal: np.ndarray, starts: list[int], n: int) -> np.ndarray:
     """``[segment, row, line]`` spectra of ``n``-sample segments of ``signal[row, sample]``."""
-    return sfft.rfft(np.stack([signal[:, s:s + n] for s in starts]), axis=-1)
+    return np.fft.rfft(np.stack([signal[:, s:s + n] for s in starts]), axis=-1)
 
 
 def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np.ndarray,
@@ -213,8 +213,8 @@ def refill_impact_force(inputs: np.ndarray, outputs: np.ndarray, inputs_known: n
 
 
 def _smoothed_power(signals: np.ndarray, lines: int) -> np.ndarray:
-    power = np.abs(sfft.rfft(signals, axis=-1)) ** 2
-    return uniform_filter1d(power, size=lines, axis=-1, mode="nearest")
+    power = np.abs(np.fft.rfft(signals, axis=-1)) ** 2
+    return running_mean(power, lines)
 
 
 def _lost_share(signal: np.ndarray, known: np.ndarray, lines: int) -> np.ndarray:
@@ -303,7 +303,7 @@ def gap_variance_ratio(inputs: np.ndarray, outputs: np.ndarray, inputs_known: np
     longest = _longest_run(x_known, y_known)
     if longest >= LONG_RUN:
         spread = max(int(round(2.0 * n / longest)), 1)
-        ratio = maximum_filter1d(ratio, size=spread, axis=-1, mode="nearest")
+        ratio = running_max(ratio, spread)
     ratio[ratio >= LOST_RATIO] = MAX_RATIO
     return np.stack([np.interp(frequency_hz, grid, r) for r in ratio])
 

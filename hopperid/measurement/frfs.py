@@ -17,6 +17,7 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.frf import FrfEstimate, estimate_frf
+from hopperid.frf.filters import running_median
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
 from hopperid.frf.impact import PULSE_GUARD_S, detect_impacts
 from hopperid.frf.stepped import block_peak_frequencies
@@ -192,11 +193,9 @@ def stabilized_variance(estimate: FrfEstimate, lines: int = 9) -> np.ndarray:
     ndarray, shape of ``estimate.H``
         Smoothed variance of H [(output unit / input unit)^2].
     """
-    from scipy.ndimage import median_filter
-
     if estimate.n_averages <= 1:
         return np.asarray(estimate.H_variance)
-    return median_filter(np.asarray(estimate.H_variance), size=(1, 1, lines), mode="nearest")
+    return running_median(estimate.H_variance, lines)
 
 
 def test_frf(m: Measurement, band_hz: tuple[float, float], excitation: str = "auto"

@@ -26,7 +26,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg import lapack
 
 from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weights
 from hopperid.modal.results import StabilizationDiagram
@@ -130,8 +129,7 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
     C[:-n_in, n_in:] = np.eye(k - n_in)
     C[-n_in:, :] = -np.concatenate([a.T for a in alpha[:-1]], axis=1)
     if n_in == 1:                # one reference: participation is a scalar, no vectors needed
-        wr, wi = lapack.dgeev(C, compute_vl=0, compute_vr=0, overwrite_a=1)[:2]
-        z = wr + 1j * wi
+        z = np.linalg.eigvals(C)
         V = np.ones((1, z.size), dtype=complex)
     else:
         z, V = np.linalg.eig(C)

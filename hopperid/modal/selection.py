@@ -19,11 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.cluster.hierarchy import fcluster, linkage
-from scipy.spatial.distance import squareform
 
 from hopperid.errors import IdentificationError
 from hopperid.modal.indicators import mac
+from hopperid.modal.linkage import average_linkage_clusters
 from hopperid.modal.results import RejectedCandidate, StabilizationDiagram
 
 
@@ -59,12 +58,12 @@ class PoleSelection:
 
 
 def _distance(f: np.ndarray, z: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """Condensed distance matrix between candidate poles."""
+    """Symmetric distance matrix between candidate poles."""
     df = np.abs(f[:, None] - f[None, :]) / np.maximum(f[:, None], f[None, :])
     dz = np.abs(z[:, None] - z[None, :])
     D = df + dz + (1.0 - mac(L, L))
     np.fill_diagonal(D, 0.0)
-    return squareform(np.clip((D + D.T) / 2, 0, None), checks=False)
+    return np.clip((D + D.T) / 2, 0, None)
 
 
 def _clusters(flat: dict[str, np.ndarray], keep: np.ndarray, cluster_tol: float
@@ -77,7 +76,7 @@ def _clusters(flat: dict[str, np.ndarray], keep: np.ndarray, cluster_tol: float
         return [idx]
     D = _distance(flat["frequency_hz"][idx], flat["damping_ratio"][idx],
                   flat["participation"][:, idx])
-    labels = fcluster(linkage(D, method="average"), t=cluster_tol, criterion="distance")
+    labels = average_linkage_clusters(D, cluster_tol)
     return [idx[labels == lab] for lab in np.unique(labels)]
 
 
