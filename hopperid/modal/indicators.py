@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.model.assignment import assignment
 
 
 def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
@@ -131,9 +132,7 @@ def pair_modes(identified: np.ndarray, reference: np.ndarray,
     ModePairing
     """
     M = mac(identified, reference)
-    from scipy.optimize import linear_sum_assignment  # on use: not on the update's path
-
-    rows, cols = linear_sum_assignment(-M)
+    rows, cols = assignment(-M)
     keep = M[rows, cols] >= min_mac
     rows, cols = rows[keep], cols[keep]
     return ModePairing(

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.model.assignment import assignment
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import state_matrix
 
@@ -161,14 +162,12 @@ def _assignment(cost: np.ndarray) -> np.ndarray:
     """Columns of the least-cost one-to-one assignment of rows to columns.
 
     When every row's cheapest column is a different one, that is the optimum (each row at
-    its own minimum), found without scipy.optimize; otherwise scipy's Hungarian solver.
+    its own minimum); otherwise the shortest-augmenting-path solver (:func:`assignment`).
     """
     cols = np.argmin(cost, axis=1)
     if np.unique(cols).size == cols.size:
         return cols
-    from scipy.optimize import linear_sum_assignment
-
-    return linear_sum_assignment(cost)[1]
+    return assignment(cost)[1]
 
 
 def _pair(share: np.ndarray, frequency_hz: np.ndarray,
@@ -182,9 +181,7 @@ def _pair(share: np.ndarray, frequency_hz: np.ndarray,
     cost = (1.0 - share) + np.minimum(distance, 1e6)
     if cost.shape[0] == cost.shape[1]:
         return _assignment(cost), np.arange(cost.shape[0])
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(cost)
+    rows, cols = assignment(cost)
     return cols, rows
 
 
@@ -203,9 +200,7 @@ def _real_pairs(share: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
                          "without an under-damped pole")
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((vectors.shape[0], 0))
-    from scipy.optimize import linear_sum_assignment
-
-    _, cols = linear_sum_assignment(1.0 - np.repeat(share, 2, axis=0))
+    _, cols = assignment(1.0 - np.repeat(share, 2, axis=0))
     pairs = real_poles[cols].reshape(m, 2)
     omega = np.sqrt(np.clip(pairs[:, 0] * pairs[:, 1], 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):

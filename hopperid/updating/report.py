@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.model.assignment import assignment
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.modes import Margin, modal_analysis, resonance_margins
 from hopperid.updating.problem import UpdateProblem, linear_model, predict
@@ -76,13 +77,11 @@ class ModeChange:
 
 def compare_modes(before: LinearModel, after: LinearModel) -> tuple[ModeChange, ...]:
     """Modes of the starting and the updated model, paired by MAC."""
-    from scipy.optimize import linear_sum_assignment
-
     from hopperid.modal.indicators import mac
 
     mb, ma = modal_analysis(before), modal_analysis(after)
     m = mac(ma.shapes, mb.shapes)
-    _, cols = linear_sum_assignment(-m)
+    _, cols = assignment(-m)
     return tuple(ModeChange(k + 1, float(mb.frequency_hz[c]), float(ma.frequency_hz[k]),
                             float(mb.damping_ratio[c]), float(ma.damping_ratio[k]),
                             float(m[k, c])) for k, c in enumerate(cols))
