@@ -1,15 +1,19 @@
 """End-to-end command benchmark on two 1 kHz ROS 2 logs (sweep + hammer, 60 s, 420,000
 messages each): ``hopperid identify``, ``hopperid update`` and ``hopperid run``.
 
-    python benchmarks/bench_commands.py [--runs 3] [--skip-run] [--skip-update]
+    python benchmarks/bench_commands.py [--runs 5] [--skip-run] [--skip-update] [--commands-only]
 
 Simulates the logs with ``hopperid simulate`` (1 kHz, 60 s, seeds 1 and 2) into a temporary
-folder, then times each command as a subprocess (start-up included), best of ``--runs``:
+folder, then times each command as a subprocess (start-up included) in ``--runs`` rounds,
+each round also running the reference workload (:data:`REFERENCE`, a fixed numpy FFT loop
+of about 1 s); it prints the median wall time and the median of the rounds' ratios to the
+reference (the figure that holds on a loaded machine):
 
 - ``identify`` and ``update`` (8 parameters), cold (an empty decoded-log cache: the logs are
   decoded) and warm (the cache holds them: what a second command on the same logs pays);
-- ``run pipelines/scaled_hopper.toml --no-cache`` on the bundled 200 Hz sample logs;
-- anchor ``python -c pass`` in the same run; the machine's load is printed.
+- ``run pipelines/scaled_hopper.toml`` on the bundled 200 Hz sample logs, from its result
+  cache (outputs up to date) and with ``--no-cache``;
+- ``python -c pass`` in the same rounds; the machine's load is printed.
 
 In process, it also splits ``identify_logs`` into reading and the rest, ``hopperid update``'s
 work after reading into the FRFs and the update itself, and times the LSFD
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -71,7 +76,16 @@ def simulate(folder: Path) -> list[Path]:
     return logs
 
 
+#: The reference workload: a fixed numpy FFT loop (45 real FFTs of 2^20 samples, about 1 s
+#: on an idle core of this machine), run as a subprocess in the same rounds as the commands,
+#: so that a ratio to it holds on a loaded, shared machine where wall times do not.
+REFERENCE = ("import numpy as np; x = np.random.default_rng(0).standard_normal(2 ** 20)\n"
+             "for _ in range(45): np.fft.rfft(x)")
+
+
 def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool, with_update: bool = True) -> None:
+    """Each command and the reference workload once per round, ``runs`` rounds; the median
+    wall time and the median of each round's ratio to that round's reference."""
     base = {**os.environ, "PYTHONPATH": str(ROOT)}
     names = [str(p) for p in logs]
     commands = {
@@ -82,25 +96,31 @@ def command_times(logs: list[Path], tmp: Path, runs: int, with_run: bool, with_u
     }
     if not with_update:
         commands.pop("update (8 parameters)")
-    rows = []
-    for name, argv in commands.items():
-        cold, warm = [], []
-        for k in range(runs):
+    if with_run:
+        wall(hopperid("run", "pipelines/scaled_hopper.toml", "--out", str(tmp / "cached")), base)  # fills the cache
+    rounds: list[dict[str, float]] = []
+    for k in range(runs):
+        t = {"reference": wall([sys.executable, "-c", REFERENCE], base)}
+        for name, argv in commands.items():
             env = {**base, "HOPPERID_LOG_CACHE": str(tmp / f"cache-{name[:8]}-{k}")}
             (tmp / "updated.toml").unlink(missing_ok=True)
-            cold.append(wall(argv, env))
+            t[f"{name} cold"] = wall(argv, env)
             (tmp / "updated.toml").unlink(missing_ok=True)
-            warm.append(wall(argv, env))
-        rows.append((name, min(cold), min(warm)))
-    if with_run:
-        t = [wall(hopperid("run", "pipelines/scaled_hopper.toml", "--no-cache", "--out", str(tmp / f"run{k}")), base)
-             for k in range(runs)]
-        rows.append(("run scaled_hopper --no-cache", min(t), min(t)))
-    anchor = rows[0][1]
-    print(f"\n{'command (best of %d, wall s)' % runs:<34} {'cold':>7} {'warm':>7} {'x python -c pass':>17}")
-    for name, cold, warm in rows:
-        print(f"{name:<34} {cold:7.2f} {warm:7.2f} {cold / anchor:17.1f}")
-    print("cold: logs decoded; warm: from the decoded-log cache (identify goal <= 2 s wall)")
+            t[f"{name} warm"] = wall(argv, env)
+        if with_run:
+            t["run scaled_hopper, cached"] = wall(hopperid("run", "pipelines/scaled_hopper.toml", "--out",
+                                                           str(tmp / "cached")), base)
+            t["run scaled_hopper --no-cache"] = wall(hopperid("run", "pipelines/scaled_hopper.toml", "--no-cache",
+                                                              "--out", str(tmp / f"run{k}")), base)
+        rounds.append(t)
+    print(f"\n{'command (median of %d rounds)' % runs:<34} {'wall s':>7} {'x reference':>12}  (per-round ratios)")
+    for name in rounds[0]:
+        ratios = [r[name] / r["reference"] for r in rounds]
+        print(f"{name:<34} {statistics.median(r[name] for r in rounds):7.2f} {statistics.median(ratios):12.2f}  "
+              f"({', '.join(f'{x:.2f}' for x in ratios)})")
+    print("reference: a fixed numpy FFT loop (45 rfft of 2^20 samples) in a subprocess; cold: logs decoded; "
+          "warm: from the decoded-log cache. Goals: identify and update <= 2.5x the reference, "
+          f"a cached run < 1 s. Load average now {os.getloadavg()[0]:.2f}")
 
 
 def in_process(logs: list[Path], runs: int) -> None:
@@ -187,17 +207,19 @@ def lsfd_solve(runs: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--skip-run", action="store_true", help="leave out hopperid run (plots and review: issues 14, 18)")
     parser.add_argument("--skip-update", action="store_true", help="leave out hopperid update")
+    parser.add_argument("--commands-only", action="store_true", help="only the commands against the reference")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (a shared machine: compare the ratios)")
     tmp = Path(tempfile.mkdtemp())
     logs = simulate(tmp)
     print(f"logs: {', '.join(f'{p.name} {p.stat().st_size / 1e6:.1f} MB' for p in logs)}")
-    lsfd_solve(args.runs)
-    in_process(logs, args.runs)
-    update_in_process(logs, args.runs)
+    if not args.commands_only:
+        lsfd_solve(args.runs)
+        in_process(logs, args.runs)
+        update_in_process(logs, args.runs)
     command_times(logs, tmp, args.runs, not args.skip_run, not args.skip_update)
 
 

@@ -69,8 +69,8 @@ def test_stage_commands_do_not_import_review_or_plotting(command):
 
 def test_update_imports_no_scipy_optimize_and_no_pandas():
     """The update solves its own least squares: scipy.optimize (0.35 s to import) and pandas
-    stay off its path (stepped-sine refinement, pole refinement and mode pairing import
-    scipy.optimize when they run)."""
+    stay off its path (stepped-sine refinement and pole refinement import scipy.optimize
+    when they run; mode pairing is model.assignment's)."""
     modules = imported_modules("update", "--help")
     for package in ("scipy.optimize", "scipy.stats", "pandas", "pyarrow"):
         assert not loaded(modules, package), f"hopperid update imports {loaded(modules, package)[:5]}"
@@ -107,3 +107,38 @@ def test_numpy_windows_and_detrend_equal_scipy_bit_for_bit():
             assert np.array_equal(_periodic_window(name, n), scipy.signal.get_window(name, n, fftbins=True)), (name, n)
     x = np.random.default_rng(1).standard_normal((4, 3, 999)) * 3 + 7
     assert np.array_equal(_detrend(x, "constant"), scipy.signal.detrend(x, axis=-1, type="constant"))
+
+
+def test_identify_imports_none_of_scipys_heavy_subpackages():
+    """identify's filters, clustering, eigenvalues and FFTs are numpy's (frf.filters,
+    modal.linkage, model.assignment): no scipy.ndimage, cluster, spatial, fft or linalg."""
+    modules = imported_modules("identify", "--help")
+    for package in ("scipy.ndimage", "scipy.cluster", "scipy.spatial", "scipy.fft", "scipy.linalg",
+                    "scipy.optimize", "pandas"):
+        assert not loaded(modules, package), f"hopperid identify imports {loaded(modules, package)[:5]}"
+
+
+CACHED_RUN = """
+import sys
+from hopperid.pipeline.cache import cache_key, store_cached
+from hopperid.pipeline.results import TestResult
+from hopperid.pipeline.run import compute
+from hopperid.pipeline.settings import load_pipeline, resolve_logs
+settings = load_pipeline("pipelines/scaled_hopper.toml")
+logs = resolve_logs(settings)
+doc = {"pipeline": {}, "inputs": {}, "modes": [], "verdict": "cached"}
+store_cached(sys.argv[1], cache_key(settings, logs), TestResult(doc))
+result, hit, _ = compute(settings, logs, None, __import__("pathlib").Path(sys.argv[1]))
+assert hit and result.document["verdict"] == "cached", (hit, result.document)
+heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("scipy", "pandas", "rerun", "mcap")
+               or m in ("hopperid.pipeline.stages", "hopperid.experiment", "hopperid.modal"))
+print(" ".join(heavy))
+"""
+
+
+def test_a_cache_hit_loads_no_stage(tmp_path):
+    """The cache is checked before the stages are imported: a hit loads none of them."""
+    out = subprocess.run([sys.executable, "-c", CACHED_RUN, str(tmp_path)], capture_output=True, text=True,
+                         cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "", f"a cached run imports {out.stdout.split()[:8]}"

@@ -12,10 +12,12 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 REQUIRED_KEYS = ("pipeline", "inputs", "modes", "verdict")
 MODE_COLUMNS = ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_ratio_std",
@@ -93,6 +95,8 @@ def _atomic_write(path: Path, text: str) -> None:
 def modes_table(document: dict[str, Any]) -> pd.DataFrame:
     """One row per identified mode: ``mode`` and ``model_mode`` (1-based), the mode columns,
     ``shape.<coord>``."""
+    import pandas as pd  # on use: a cached run reads no table (pandas is 0.5 s to import)
+
     rows = []
     for i, mode in enumerate(document.get("modes", []), start=1):
         row: dict[str, Any] = {"mode": i}

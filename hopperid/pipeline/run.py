@@ -59,10 +59,11 @@ def _warn(notes: list[str], text: str) -> None:
     warnings.warn(text, stacklevel=3)
 
 
-def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTest,
+def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTest | None,
             cache_dir: Path | None, progress: Progress = SILENT,
             notes: list[str] | None = None) -> tuple[TestResult, bool, str]:
-    """The test's result, from the cache when ``cache_dir`` holds it.
+    """The test's result, from the cache when ``cache_dir`` holds it; else from ``process``
+    (None: the pipeline's stages, imported only then, so that a cache hit loads none).
 
     Returns
     -------
@@ -79,6 +80,8 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
         if cached is not None:
             progress.note(f"cache hit: {key[:12]}")
             return cached, True, key
+    if process is None:
+        from hopperid.pipeline.stages import process_test as process  # the stages: numpy, scipy
     with progress.step(f"processing {len(logs)} log(s)"):
         result = process(settings, list(logs))
     check_result(result)
@@ -182,8 +185,6 @@ def run_test(settings: PipelineSettings, logs: Sequence[Path], out_dir: str | Pa
     inputs = run_inputs(settings, logs)
     check_out_dir(out, inputs, force, "--out (pipeline.out)")
     notes: list[str] = []
-    if process is None:
-        from hopperid.pipeline.stages import process_test as process  # the stages: numpy, scipy
     result, hit, key = compute(settings, logs, process, cache_dir, progress, notes)
     if out.is_dir():
         remove_leftovers(out)
