@@ -109,12 +109,15 @@ def test_numpy_windows_and_detrend_equal_scipy_bit_for_bit():
     assert np.array_equal(_detrend(x, "constant"), scipy.signal.detrend(x, axis=-1, type="constant"))
 
 
-def test_identify_imports_none_of_scipys_heavy_subpackages():
-    """identify's filters, clustering, eigenvalues and FFTs are numpy's (frf.filters,
-    modal.linkage, model.assignment): no scipy.ndimage, cluster, spatial, fft or linalg."""
-    modules = imported_modules("identify", "--help")
-    for package in ("scipy.ndimage", "scipy.cluster", "scipy.spatial", "scipy.fft", "scipy.linalg",
-                    "scipy.optimize", "pandas"):
+def test_identify_imports_no_scipy():
+    """identify's filters, clustering, eigenvalues, pairing, FFTs and refinement are numpy's
+    (frf.filters, modal.linkage, model.assignment, modal.lm): identifying the bundled sweep
+    and hammer logs imports no scipy (ndimage, cluster, spatial, fft, linalg, optimize) and
+    no pandas."""
+    modules = imported_modules("identify", "data/logs/chirp.mcap", "data/logs/hammer.mcap",
+                               "--setup", "data/setup.toml")
+    assert "hopperid.modal.refine" in modules
+    for package in ("scipy", "pandas", "pyarrow"):
         assert not loaded(modules, package), f"hopperid identify imports {loaded(modules, package)[:5]}"
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from hopperid.errors import IdentificationError
 from hopperid.modal._checks import band_mask, check_frf
+from hopperid.modal.lm import levenberg_marquardt
 from hopperid.modal.lsfd import LsfdResult, fit_at, fit_weights, real_basis, solve_real
 
 
@@ -134,10 +135,7 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
     w = fit_weights(Hb, None if variance is None else variance[:, :, mask])
     prob = _Problem(2 * np.pi * f[mask], Hb, w)
     x0 = np.column_stack([poles.real, poles.imag]).ravel()
-    from scipy.optimize import least_squares  # on use: not on the update's path
-
-    sol = least_squares(prob.residual, x0, jac=prob.jacobian, method="lm",
-                        x_scale="jac", max_nfev=max_nfev)
+    sol = levenberg_marquardt(prob.residual, prob.jacobian, x0, max_nfev=max_nfev)
     new = sol.x[0::2] + 1j * sol.x[1::2]
     fb = f[mask]
     if np.any(new.real >= 0) or np.any(new.imag <= 0) or \
