@@ -82,7 +82,7 @@ def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray
     Parameters
     ----------
     phi : ndarray, shape (n_dof, n_dof)
-        Undamped shapes, M-orthonormal (as :func:`_generalized_eigh` returns them).
+        Undamped shapes, M-orthonormal (as :func:`generalized_eigh` returns them).
     M : ndarray, shape (n_dof, n_dof)
         Mass matrix [kg, kg m, kg m^2].
     psi : ndarray, shape (n_dof, n_vectors)
@@ -123,7 +123,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     Modes
         Natural frequencies [Hz], damping ratios [-], shapes and poles, ascending.
     """
-    omega2, phi = _generalized_eigh(lm.C, lm.M)
+    omega2, phi = generalized_eigh(lm.C, lm.M)
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
     frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
     shapes = normalise_shapes(phi)
@@ -148,10 +148,23 @@ def modal_analysis(lm: LinearModel) -> Modes:
                  frequency_hz, zeta, pole, vec, kind)
 
 
-def _generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``C phi = w M phi`` for symmetric C and positive definite M, as LAPACK's sygv does
     it (Cholesky ``M = L L^T``, then ``eigh(L^-1 C L^-T)``), with numpy alone so that
-    ``hopperid modes`` need not import scipy.linalg (half a second)."""
+    ``hopperid modes`` and the update need not import scipy.linalg (half a second).
+
+    Parameters
+    ----------
+    C, M : ndarray, shape (n, n)
+        Stiffness [N/m, N m/rad] and mass [kg, kg m^2] matrices.
+
+    Returns
+    -------
+    w : ndarray, shape (n,)
+        Eigenvalues ``omega^2`` [rad^2/s^2], ascending.
+    phi : ndarray, shape (n, n)
+        M-orthonormal shapes (columns): ``phi^T M phi = I``.
+    """
     L = np.linalg.cholesky(M)
     A = np.linalg.solve(L, np.linalg.solve(L, C).T)
     w, y = np.linalg.eigh(0.5 * (A + A.T))

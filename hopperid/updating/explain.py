@@ -11,10 +11,9 @@ other modes', and seen if its sensor response ``|S(omega_r) phi_r|`` is not.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.modes import modal_analysis
+from hopperid.model.modes import generalized_eigh, modal_analysis
 from hopperid.updating.problem import UpdateProblem
 
 _NEGLIGIBLE = 1e-6
@@ -24,7 +23,7 @@ def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
                    v: np.ndarray, share: float = 0.2) -> tuple[np.ndarray, np.ndarray,
                                                                np.ndarray]:
     """Modes (indices), undamped frequencies [Hz] and shapes of the modes ``v`` governs."""
-    omega2, phi = scipy.linalg.eigh(lm.C, lm.M)
+    omega2, phi = generalized_eigh(lm.C, lm.M)
     w = v * np.exp(theta)
     dm, db, dc = (np.tensordot(w, d, 1) for d in (problem.dM, problem.dB, problem.dC))
     modal = lambda a: np.einsum("ir,ij,jr->r", phi, a, phi)   # noqa: E731
@@ -85,7 +84,7 @@ def explain(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray, v: np.nd
                 f"a test of the elements themselves, e.g. a static stiffness test of "
                 f"{who} one by one, or a force measurement under each")
     modes, f_hz, phi = governed_modes(problem, lm, theta, v)
-    omega2_all, phi_all = scipy.linalg.eigh(lm.C, lm.M)
+    omega2_all, phi_all = generalized_eigh(lm.C, lm.M)
     excited, seen = _excited(problem, phi, f_hz, omega2_all, phi_all)
     coords = []
     for k in range(phi.shape[1]):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hopperid.model import assemble, modal_analysis, read_model
-from hopperid.model.modes import _generalized_eigh, participation
+from hopperid.model.modes import generalized_eigh, participation
 
 MODEL = Path(__file__).resolve().parents[2] / "data" / "models" / "scaled_hopper.toml"
 
@@ -22,14 +22,14 @@ def hopper():
 def test_undamped_modes_participate_only_in_themselves(hopper):
     """Mass-orthogonality: phi_r^T M phi_s = delta_rs, so the shares are the identity,
     although the shapes are not orthogonal in the plain dot product (M is not diagonal)."""
-    _, phi = _generalized_eigh(hopper.C, hopper.M)
+    _, phi = generalized_eigh(hopper.C, hopper.M)
     np.testing.assert_allclose(participation(phi, hopper.M, phi), np.eye(phi.shape[1]), atol=1e-9)
     plain = np.abs(phi.T @ phi) / np.outer(np.linalg.norm(phi, axis=0), np.linalg.norm(phi, axis=0))
     assert np.max(plain - np.diag(np.diag(plain))) > 0.05
 
 
 def test_shares_of_any_vector_sum_to_one(hopper):
-    _, phi = _generalized_eigh(hopper.C, hopper.M)
+    _, phi = generalized_eigh(hopper.C, hopper.M)
     psi = np.random.default_rng(3).normal(size=(phi.shape[0], 5)) * (1 + 1j)
     np.testing.assert_allclose(participation(phi, hopper.M, psi).sum(axis=0), 1.0, rtol=1e-12)
 
