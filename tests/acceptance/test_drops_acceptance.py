@@ -49,11 +49,13 @@ def compare(whole, dropped) -> list[str]:
     return problems
 
 
+@pytest.mark.slow
 def test_random_drops_keep_every_mode_and_value(both_identification, drops_identification):
     assert len(both_identification.modes) == 7
     assert compare(both_identification, drops_identification) == []
 
 
+@pytest.mark.slow
 def test_random_drops_are_counted_and_costed(drops_identification):
     """Every test says how many samples it lost and what that did to the FRF variance."""
     for test in drops_identification.tests:

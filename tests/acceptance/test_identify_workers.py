@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import warnings
 
+import pytest
+
 import hopperid.experiment.identify as identify_module
 from hopperid.experiment.identify import identification_document, identify_logs
 
@@ -29,6 +31,7 @@ def test_two_workers_give_the_same_identification_and_warnings(campaign, both_id
     assert parallel.warnings == both_identification.warnings
 
 
+@pytest.mark.slow
 def test_update_with_two_workers_gives_the_same_update(campaign):
     """``update_from_logs(..., workers=2)`` (what ``hopperid update`` runs on idle cores)
     reads and estimates the logs' FRFs in forked processes: the same parameters, std and

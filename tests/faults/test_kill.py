@@ -80,6 +80,7 @@ class Killed(BaseException):
     """Stands for SIGKILL inside the process (not caught by ``except Exception``)."""
 
 
+@pytest.mark.slow
 def test_interrupted_at_every_file_operation_then_rerun(tmp_path, tmp_path_factory, monkeypatch):
     """Stop pipeline B at its k-th ``os.replace`` (cache entry, results files, staged files
     moved into place, marker), for every k, then re-run A."""

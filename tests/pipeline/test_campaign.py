@@ -75,6 +75,7 @@ def test_dask_campaign_with_broken_log_equals_serial(campaign_project, tmp_path)
     assert "test002" in dask.files["report"].read_text()
 
 
+@pytest.mark.slow
 def test_campaign_table_holds_modes_and_parameters(campaign_project, tmp_path):
     outcome = run_campaign(campaign_project, tmp_path / "out", serial=True, process=process_test,
                            plots=False)

@@ -167,14 +167,14 @@ def _png_size(path):
     return struct.unpack(">II", data[16:24])
 
 
-def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
-    from hopperid.formatting import format_value
-    from hopperid.model import read_model
-    from hopperid.ingest import load_setup
-    from hopperid.pipeline.report import driving_channels, write_report
+@pytest.mark.slow
+def test_report_draws_every_figure_at_screen_size(bundled, tmp_path):
+    """The figures of the report (slow: drawing them is most of a run's time; the report's
+    text is checked in the default suite without them)."""
+    from hopperid.pipeline.report import write_report
 
     settings, result, _ = bundled
-    report, plots = write_report(result, settings, tmp_path)
+    _, plots = write_report(result, settings, tmp_path)
     names = {p.name for p in plots}
     assert names == {"frf_0_chirp.png", "frf_0_chirp_all.png", "frf_1_hammer.png",
                      "frf_1_hammer_all.png", "stabilization.png", "mode_shapes.png",
@@ -182,6 +182,17 @@ def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
     for p in plots:                      # no 18-row strips: every figure fits a screen
         width, height = _png_size(p)
         assert width <= 1800 and height <= 1400, (p.name, width, height)
+    assert all(f"]({p.name})" in (tmp_path / "report.md").read_text() for p in plots)
+
+
+def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
+    from hopperid.formatting import format_value
+    from hopperid.model import read_model
+    from hopperid.ingest import load_setup
+    from hopperid.pipeline.report import driving_channels, write_report
+
+    settings, result, _ = bundled
+    report, _ = write_report(result, settings, tmp_path, plots=False)
     # the driving points: the magnet drives the rod along x, the hammer hits near s1
     doc = result.document
     setup, model = load_setup(settings.pipeline.setup), read_model(settings.pipeline.model)
@@ -212,6 +223,7 @@ def test_the_truth_sidecars_use_the_same_frequency_definition(bundled):
     np.testing.assert_allclose(modes.damping_ratio, t["damping_ratio"], rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
     from hopperid.pipeline.campaign import run_campaign
 

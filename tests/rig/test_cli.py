@@ -24,7 +24,10 @@ def test_bundled_chirp_is_rebuilt_byte_identical(tmp_path, monkeypatch):
     assert (tmp_path / "chirp.mcap").read_bytes() == (DATA / "logs" / "chirp.mcap").read_bytes()
     truth = read_truth(tmp_path / "chirp.mcap")
     bundled = json.loads((DATA / "logs" / "chirp.truth.json").read_text())
-    assert truth.frequency_hz == tuple(bundled["frequency_hz"]) and truth.seed == 1
+    # the log's bytes are exact; the truth's eigenvalues agree to rounding (the last digit
+    # of an eigen-solve differs between BLAS builds and CPUs)
+    assert truth.frequency_hz == pytest.approx(tuple(bundled["frequency_hz"]), rel=1e-13, abs=0)
+    assert truth.seed == 1
     assert truth.true_parameters["rod.b"] == 1.5 and truth.nominal_parameters["rod.b"] == 1.0
 
 
