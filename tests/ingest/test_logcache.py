@@ -1,4 +1,5 @@
-"""The decoded-log cache serves exactly what reading gives, and only for that very file."""
+"""The decoded-log cache serves exactly what reading gives, and only for that very file
+(by whatever path), from one cache folder."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from hopperid.ingest import read_log
-from hopperid.ingest.logcache import DIRNAME, ENV, cache_key, read_log_cached
+from hopperid.ingest.logcache import ENV, cache_folder, cache_key, read_log_cached
 
 DATA = Path(__file__).parents[2] / "data" / "logs"
 
@@ -29,17 +30,25 @@ def assert_same(a, b):
 
 @pytest.fixture
 def log(tmp_path, monkeypatch):
+    """A copy of the bundled chirp log; the cache folder in ``tmp_path/cache`` (XDG)."""
     monkeypatch.delenv(ENV, raising=False)
-    path = tmp_path / "chirp.mcap"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    path = tmp_path / "logs" / "chirp.mcap"
+    path.parent.mkdir()
     shutil.copy(DATA / "chirp.mcap", path)
     return path
+
+
+def entries() -> list[Path]:
+    return sorted(cache_folder().iterdir())
 
 
 def test_a_hit_is_the_recording_bit_for_bit(log):
     fresh = read_log(log)
     first = read_log_cached(log)
-    entries = list((log.parent / DIRNAME).iterdir())
-    assert len(entries) == 1 and entries[0].suffix == ".npz"
+    assert cache_folder() == log.parents[1] / "cache" / "hopperid" / "logs"
+    assert len(entries()) == 1 and entries()[0].suffix == ".npz"
+    assert list(log.parent.iterdir()) == [log]   # nothing written beside the log
     second = read_log_cached(log)
     assert_same(fresh, first)
     assert_same(fresh, second)
@@ -57,7 +66,7 @@ def test_a_changed_file_is_read_again(log):
         warnings.simplefilter("always")
         fresh, cached = read_log(log), read_log_cached(log)
     assert_same(fresh, cached)
-    assert len(list((log.parent / DIRNAME).iterdir())) == 2
+    assert len(entries()) == 2
 
 
 def test_never_served_for_a_different_file(log, tmp_path):
@@ -66,9 +75,8 @@ def test_never_served_for_a_different_file(log, tmp_path):
     shutil.copy(DATA / "hammer.mcap", other)
     read_log_cached(log)
     # plant the chirp's entry under the name the hammer's entry would have
-    (entry,) = (log.parent / DIRNAME).iterdir()
-    (other.parent / DIRNAME).mkdir()
-    shutil.copy(entry, other.parent / DIRNAME / entry.name.replace(cache_key(log)[:32], cache_key(other)[:32]))
+    (entry,) = entries()
+    shutil.copy(entry, entry.parent / entry.name.replace(cache_key(log)[:32], cache_key(other)[:32]))
     assert_same(read_log(other), read_log_cached(other))
 
 
@@ -81,7 +89,7 @@ def test_full_scales_are_part_of_the_key(log):
 def test_off_and_unwritable_folders_just_read(log, tmp_path, monkeypatch):
     monkeypatch.setenv(ENV, "off")
     assert_same(read_log(log), read_log_cached(log))
-    assert not (log.parent / DIRNAME).exists()
+    assert cache_folder() is None and not (tmp_path / "cache").exists()
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     monkeypatch.setenv(ENV, str(blocker / "cache"))
@@ -90,6 +98,20 @@ def test_off_and_unwritable_folders_just_read(log, tmp_path, monkeypatch):
 
 def test_a_damaged_entry_is_ignored(log):
     read_log_cached(log)
-    (entry,) = (log.parent / DIRNAME).iterdir()
+    (entry,) = entries()
     entry.write_bytes(entry.read_bytes()[:1000])
     assert_same(read_log(log), read_log_cached(log))
+
+
+def test_one_entry_for_every_spelling_of_a_path_each_named_as_asked(log, monkeypatch):
+    """A relative and an absolute path (and a copy elsewhere) share one entry; each
+    Recording names the path it was asked for, as reading that path does."""
+    monkeypatch.chdir(log.parent)
+    relative = Path("chirp.mcap")
+    absolute = read_log_cached(log)
+    assert len(entries()) == 1
+    served = read_log_cached(relative)
+    assert len(entries()) == 1
+    assert_same(read_log(relative), served)
+    assert_same(read_log(log), absolute)
+    assert served.sources == ("chirp.mcap",) and absolute.sources == (str(log),)
