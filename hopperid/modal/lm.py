@@ -55,11 +55,17 @@ class LeastSquaresFit:
     status: int
 
 
-def _step(Js: np.ndarray, f: np.ndarray, delta: float) -> tuple[np.ndarray, float]:
-    """Scaled step ``q`` minimising ``|Js q + f|`` with ``|q| <= delta``, and its
-    Levenberg-Marquardt parameter (0 for the Gauss-Newton step inside ``1.1 delta``)."""
+def _decomposed(Js: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Singular values ``s`` and right vectors ``Vt`` of the scaled Jacobian ``Js``, and
+    ``b = s U^T f``: all a step needs, once per Jacobian (MINPACK's QR factorization)."""
     U, s, Vt = np.linalg.svd(Js, full_matrices=False)
-    b = s * (U.T @ f)
+    return s, Vt, s * (U.T @ f)
+
+
+def _step(s: np.ndarray, Vt: np.ndarray, b: np.ndarray, delta: float) -> tuple[np.ndarray, float]:
+    """Scaled step ``q`` minimising ``|Js q + f|`` with ``|q| <= delta`` (``s``, ``Vt``, ``b``
+    from :func:`_decomposed`), and its Levenberg-Marquardt parameter (0 for the
+    Gauss-Newton step inside ``1.1 delta``)."""
     good = s > s[0] * len(s) * np.finfo(float).eps
     gauss = -Vt[good].T @ (b[good] / s[good] ** 2)
     if np.linalg.norm(gauss) <= 1.1 * delta:
@@ -127,9 +133,9 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], np.ndarray],
 def _inner(fun, J, x, f, fnorm, diag, delta, nfev, max_nfev, tols, first):
     """MINPACK's inner loop: trial steps on one Jacobian until one lowers the cost enough."""
     ftol, xtol = tols
-    par = 0.0
+    s, Vt, b = _decomposed(J / diag, f)
     while True:
-        q, par = _step(J / diag, f, delta)
+        q, par = _step(s, Vt, b, delta)
         p = q / diag
         pnorm = float(np.linalg.norm(q))
         if first:   # until the first step is taken (MINPACK's iter == 1)
