@@ -94,6 +94,7 @@ def test_campaign_table_holds_modes_and_parameters(campaign_project, tmp_path):
     pd.testing.assert_frame_equal(again.table, outcome.table)
 
 
+@pytest.mark.slow
 def test_campaign_cli(campaign_project, tmp_path, monkeypatch, capsys):
     import hopperid.pipeline.stages as stages_module
     from hopperid.cli import main

@@ -223,7 +223,6 @@ def test_the_truth_sidecars_use_the_same_frequency_definition(bundled):
     np.testing.assert_allclose(modes.damping_ratio, t["damping_ratio"], rtol=1e-9)
 
 
-@pytest.mark.slow
 def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
     from hopperid.pipeline.campaign import run_campaign
 
