@@ -30,6 +30,10 @@ SELECTED_SPREAD = 0.005
 #: Channels drawn in full per test: the driving point and the largest responses.
 FEATURED = 4
 
+#: zlib level of the PNG files: 1 writes the same pixels faster than Pillow's default 6
+#: (files 20-40 % larger).
+PNG_COMPRESS_LEVEL = 1
+
 #: Axes titles sit at this height (axes fraction) above their ``pad``: a fixed position, as
 #: no axis carries labels on top (matplotlib would measure every tick label to place them).
 TITLE_Y = 1.0
@@ -39,7 +43,8 @@ MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
 
 
 def save(fig: Figure, path: Path) -> Path:
-    """Render ``fig`` with the Agg canvas into ``path`` (PNG, 100 dpi).
+    """Render ``fig`` with the Agg canvas into ``path`` (PNG, 100 dpi, zlib level
+    :data:`PNG_COMPRESS_LEVEL`).
 
     Parameters
     ----------
@@ -53,7 +58,7 @@ def save(fig: Figure, path: Path) -> Path:
         ``path``.
     """
     FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return path
 
 
