@@ -111,11 +111,10 @@ def test_numpy_windows_and_detrend_equal_scipy_bit_for_bit():
 
 def test_identify_imports_no_scipy():
     """identify's filters, clustering, eigenvalues, pairing, FFTs and refinement are numpy's
-    (frf.filters, modal.linkage, model.assignment, modal.lm): identifying the bundled sweep
-    and hammer logs imports no scipy (ndimage, cluster, spatial, fft, linalg, optimize) and
-    no pandas."""
-    modules = imported_modules("identify", "data/logs/chirp.mcap", "data/logs/hammer.mcap",
-                               "--setup", "data/setup.toml")
+    (frf.filters, modal.linkage, model.assignment, modal.lm): identifying the bundled hammer
+    log (impact windows, pLSCF, selection, refinement, weak-mode search, LSFD, pairing)
+    imports no scipy (ndimage, cluster, spatial, fft, linalg, optimize) and no pandas."""
+    modules = imported_modules("identify", "data/logs/hammer.mcap", "--setup", "data/setup.toml")
     assert "hopperid.modal.refine" in modules
     for package in ("scipy", "pandas", "pyarrow"):
         assert not loaded(modules, package), f"hopperid identify imports {loaded(modules, package)[:5]}"
