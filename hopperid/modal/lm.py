@@ -3,12 +3,14 @@
 The pole refinement's solver without ``scipy.optimize`` (a third of a second of start-up
 for one call): MINPACK's ``lmder`` [1]_ as ``scipy.optimize.least_squares(method="lm",
 x_scale="jac")`` runs it: the same trust region in variables scaled by the Jacobian's
-column norms, the same updates of its radius and of the Levenberg-Marquardt parameter,
-the same tests of convergence (``ftol``, ``xtol``, ``gtol``) and the same count of
-function evaluations. The step within the trust region is solved exactly from a singular
-value decomposition of the scaled Jacobian (MINPACK's ``lmpar`` iterates to within 10 %
-of the radius from a pivoted QR factorization), so that iterates agree with scipy's to
-that inner tolerance and the minimum found is the same.
+column norms, the same updates of its radius, the same tests of convergence (``ftol``,
+``xtol``, ``gtol``) and residual evaluations counted against ``max_nfev`` as lmder counts
+them. The step within the trust region is solved exactly from a singular value
+decomposition of the scaled Jacobian, once per Jacobian (MINPACK's ``lmpar`` iterates to
+within 10 % of the radius from a pivoted QR factorization), so that the path may differ
+from scipy's by that inner tolerance; the minimum found is the same (the pole refinement's
+acceptance figures equal scipy's to 2e-11; a damped-cosine fit to rounding, with the same
+number of evaluations).
 
 References
 ----------
