@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopperid.model.assignment import assignment
 from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.response import state_matrix
@@ -82,7 +83,7 @@ def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray
     Parameters
     ----------
     phi : ndarray, shape (n_dof, n_dof)
-        Undamped shapes, M-orthonormal (as :func:`_generalized_eigh` returns them).
+        Undamped shapes, M-orthonormal (as :func:`generalized_eigh` returns them).
     M : ndarray, shape (n_dof, n_dof)
         Mass matrix [kg, kg m, kg m^2].
     psi : ndarray, shape (n_dof, n_vectors)
@@ -123,7 +124,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     Modes
         Natural frequencies [Hz], damping ratios [-], shapes and poles, ascending.
     """
-    omega2, phi = _generalized_eigh(lm.C, lm.M)
+    omega2, phi = generalized_eigh(lm.C, lm.M)
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
     frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
     shapes = normalise_shapes(phi)
@@ -148,10 +149,23 @@ def modal_analysis(lm: LinearModel) -> Modes:
                  frequency_hz, zeta, pole, vec, kind)
 
 
-def _generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``C phi = w M phi`` for symmetric C and positive definite M, as LAPACK's sygv does
     it (Cholesky ``M = L L^T``, then ``eigh(L^-1 C L^-T)``), with numpy alone so that
-    ``hopperid modes`` need not import scipy.linalg (half a second)."""
+    ``hopperid modes`` and the update need not import scipy.linalg (half a second).
+
+    Parameters
+    ----------
+    C, M : ndarray, shape (n, n)
+        Stiffness [N/m, N m/rad] and mass [kg, kg m^2] matrices.
+
+    Returns
+    -------
+    w : ndarray, shape (n,)
+        Eigenvalues ``omega^2`` [rad^2/s^2], ascending.
+    phi : ndarray, shape (n, n)
+        M-orthonormal shapes (columns): ``phi^T M phi = I``.
+    """
     L = np.linalg.cholesky(M)
     A = np.linalg.solve(L, np.linalg.solve(L, C).T)
     w, y = np.linalg.eigh(0.5 * (A + A.T))
@@ -162,14 +176,12 @@ def _assignment(cost: np.ndarray) -> np.ndarray:
     """Columns of the least-cost one-to-one assignment of rows to columns.
 
     When every row's cheapest column is a different one, that is the optimum (each row at
-    its own minimum), found without scipy.optimize; otherwise scipy's Hungarian solver.
+    its own minimum); otherwise the shortest-augmenting-path solver (:func:`assignment`).
     """
     cols = np.argmin(cost, axis=1)
     if np.unique(cols).size == cols.size:
         return cols
-    from scipy.optimize import linear_sum_assignment
-
-    return linear_sum_assignment(cost)[1]
+    return assignment(cost)[1]
 
 
 def _pair(share: np.ndarray, frequency_hz: np.ndarray,
@@ -183,9 +195,7 @@ def _pair(share: np.ndarray, frequency_hz: np.ndarray,
     cost = (1.0 - share) + np.minimum(distance, 1e6)
     if cost.shape[0] == cost.shape[1]:
         return _assignment(cost), np.arange(cost.shape[0])
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(cost)
+    rows, cols = assignment(cost)
     return cols, rows
 
 
@@ -204,9 +214,7 @@ def _real_pairs(share: np.ndarray, real_poles: np.ndarray, vectors: np.ndarray):
                          "without an under-damped pole")
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros(0), np.zeros((vectors.shape[0], 0))
-    from scipy.optimize import linear_sum_assignment
-
-    _, cols = linear_sum_assignment(1.0 - np.repeat(share, 2, axis=0))
+    _, cols = assignment(1.0 - np.repeat(share, 2, axis=0))
     pairs = real_poles[cols].reshape(m, 2)
     omega = np.sqrt(np.clip(pairs[:, 0] * pairs[:, 1], 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -75,6 +75,7 @@ def test_dask_campaign_with_broken_log_equals_serial(campaign_project, tmp_path)
     assert "test002" in dask.files["report"].read_text()
 
 
+@pytest.mark.slow
 def test_campaign_table_holds_modes_and_parameters(campaign_project, tmp_path):
     outcome = run_campaign(campaign_project, tmp_path / "out", serial=True, process=process_test,
                            plots=False)
@@ -93,6 +94,7 @@ def test_campaign_table_holds_modes_and_parameters(campaign_project, tmp_path):
     pd.testing.assert_frame_equal(again.table, outcome.table)
 
 
+@pytest.mark.slow
 def test_campaign_cli(campaign_project, tmp_path, monkeypatch, capsys):
     import hopperid.pipeline.stages as stages_module
     from hopperid.cli import main
