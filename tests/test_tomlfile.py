@@ -30,7 +30,7 @@ def test_not_toml_and_not_utf8_name_the_file(tmp_path, load, error):
 UNKNOWN = [(read_model, ModelFileError, 'body = []\n[model]\nname = "m"\ncolour = 1\n', "model.colour",
             "name, description, gravity_m_s2"),
            (load_setup, SetupFileError, '[rig]\nmodel = "m.toml"\ncolour = 1\n', "rig.colour",
-            "model"),
+            "model, sensitivity_tolerance, mounting_tolerance_m, delay_tolerance_s"),
            (load_pipeline, PipelineFileError, '[pipeline]\nname = "p"\nsetup = "s.toml"\n'
             'colour = 1\n', "pipeline.colour", "name, setup, model, logs, out"),
            (read_catalogue, DesignError, '[[mount]]\npart = "A"\ncolour = 1\n', r"mount\[0\].colour",
