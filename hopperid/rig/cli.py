@@ -76,8 +76,28 @@ def _faults(args: argparse.Namespace):
     for name in ("position_error_m", "sensitivity_error", "max_delay_s"):
         if getattr(args, name) < 0:
             raise OptionError(f"--{name.replace('_', '-')} must be >= 0")
-    return random_lab_faults(sensors, args.fault_seed, args.position_error_m, args.sensitivity_error,
-                             args.max_delay_s, panel)
+    faults = random_lab_faults(sensors, args.fault_seed, args.position_error_m,
+                               args.sensitivity_error, args.max_delay_s, panel)
+    gains = _channel_gains(args.channel_gain or [], sensors, args.setup)
+    return replace(faults, sensitivity={**faults.sensitivity, **gains}) if gains else faults
+
+
+def _channel_gains(texts: list[str], sensors: dict[str, int], setup: str) -> dict[str, float]:
+    """``--channel-gain s2.y:0.5`` (repeatable): a channel's true over declared sensitivity."""
+    axes = {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}
+    out = {}
+    for text in texts:
+        channel, _, value = text.partition(":")
+        try:
+            factor = float(value)
+        except ValueError:
+            factor = float("nan")
+        if channel not in axes or not (math.isfinite(factor) and factor != 0):
+            raise OptionError(f"--channel-gain expects SENSOR.AXIS:FACTOR with a sensor axis of "
+                              f"{setup} and a finite non-zero factor (e.g. s2.y:0.5, s4.z:-1), "
+                              f"got {text!r}")
+        out[channel] = factor
+    return out
 
 
 def _drops(args: argparse.Namespace) -> DropPattern:
@@ -166,6 +186,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="DAQ delay per sensor, uniform in [0, this] [s] (e.g. 0.00025)")
     lab.add_argument("--panel", metavar="SENSOR.AXIS:HZ[:ZETA]",
                      help="a local panel resonance under one sensor axis, e.g. s3.z:41:0.02")
+    lab.add_argument("--channel-gain", action="append", metavar="SENSOR.AXIS:FACTOR",
+                     help="a channel's true over declared sensitivity, repeatable: s2.y:0.5 "
+                          "(a sensitivity typed wrong), s4.z:-1 (a sensor mounted backwards)")
     lab.add_argument("--fault-seed", type=int, default=0, help="seed of the random faults (default 0)")
     required.add_argument("--out", required=True, help="log file to write")
     p.set_defaults(func=run_simulate)

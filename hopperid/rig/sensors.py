@@ -209,7 +209,8 @@ class LabFaults:
     position_offsets_m : mapping of sensor name to 3 float
         Where each sensor really is minus where the setup file says, in the hopper frame [m].
     sensitivity : mapping of channel name (``"s1.x"``) to float
-        True sensitivity over the declared one (1.015: the channel reads 1.5 % high).
+        True sensitivity over the declared one (1.015: the channel reads 1.5 % high; 0.5: a
+        sensitivity typed wrong; -1: a sensor mounted backwards on that axis).
     delays_s : mapping of sensor name to float
         DAQ delay of the sensor's stream relative to the force channels [s]: sample ``k``
         holds the value at ``t_k - delay``.
@@ -224,8 +225,9 @@ class LabFaults:
     def __post_init__(self) -> None:
         if any(len(v) != 3 for v in self.position_offsets_m.values()):
             raise ValueError("position_offsets_m: each offset must have 3 components [m]")
-        if any(not g > 0 for g in self.sensitivity.values()):
-            raise ValueError("sensitivity: every factor must be > 0")
+        if any(not (np.isfinite(g) and g != 0) for g in self.sensitivity.values()):
+            raise ValueError("sensitivity: every factor must be finite and non-zero (< 0: "
+                             "the sign flipped)")
         if any(not d >= 0 for d in self.delays_s.values()):
             raise ValueError("delays_s: every delay must be >= 0 (a causal DAQ)")
 

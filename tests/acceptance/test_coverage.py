@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.acceptance.coverage import LOADED_MODEL_FILE, SHARED, coverage, model_form_rig, rig, \
-    update_rig
+from hopperid.rig.sensors import LabFaults
+from tests.acceptance.coverage import LOADED_MODEL_FILE, SHARED, Rig, coverage, model_form_rig, \
+    rig, update_rig
 
 pytestmark = pytest.mark.slow
 
@@ -123,3 +124,14 @@ def test_model_form_rigs_mass_found_when_freed(model_form_freed):
         assert abs(o.relative_error[mass]) <= 0.02 and abs(o.z[mass]) <= 3, (o.rig, o.z)
         assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01, o.relative_error
         assert not _blamed(o.result), o.result.verdict
+
+
+def test_a_halved_sensitivity_and_a_flipped_sign_are_named_as_sensor_faults():
+    # the converse: the model is right, two sensors are not
+    base = rig(20)
+    faulty = Rig(base.seed, base.true, LabFaults(sensitivity={"s2.y": 0.5, "s4.z": -1.0}))
+    o = update_rig(faulty)
+    kinds = {e.channel: e.kind for e in o.result.exclusions}
+    assert kinds == {"s2.y": "sensor-gain", "s4.z": "sensor-sign"}, o.result.verdict
+    assert set(o.result.flagged_channels) == {"s2.y", "s4.z"}
+    assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01

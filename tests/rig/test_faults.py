@@ -45,6 +45,14 @@ def test_sensitivity_scales_the_channel(model, setup, clean):
     assert np.array_equal(_channel(faulty, "/rig/imu/s2", 0), _channel(clean, "/rig/imu/s2", 0))
 
 
+def test_a_sensor_mounted_backwards_reads_with_its_sign_flipped(model, setup, clean):
+    faulty = _run(model, setup, LabFaults(sensitivity={"s4.z": -1.0}))[0]
+    a, b = _channel(faulty, "/rig/imu/s4", 2), _channel(clean, "/rig/imu/s4", 2)
+    assert np.allclose(a, -b, atol=1e-9 * np.abs(b).max())
+    with pytest.raises(ValueError, match="finite and non-zero"):
+        LabFaults(sensitivity={"s4.z": 0.0})
+
+
 def test_delay_is_a_linear_phase(model, setup, clean):
     delay = 0.2e-3
     faulty = _run(model, setup, LabFaults(delays_s={"s1": delay}))[0]
