@@ -133,13 +133,28 @@ def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
                                damping_ratio=float(-pole.real / abs(pole)))
 
 
+def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
+                     orders: Sequence[int]) -> list[int]:
+    """The ``orders`` that the FRF's lines in the band can determine (order n needs n + 1
+    lines: a stepped sine has a line per step, far fewer than a spectrum)."""
+    f = np.asarray(frequency_hz)
+    n_lines = int(np.sum((f >= band_hz[0]) & (f <= band_hz[1])))
+    kept = [int(n) for n in orders if int(n) < n_lines]
+    if not kept:
+        raise IdentificationError(
+            f"the FRF has {n_lines} lines in the band {band_hz[0]:g}-{band_hz[1]:g} Hz: too "
+            f"few for the model orders {min(orders)}-{max(orders)} (order n needs n + 1 lines)")
+    return kept
+
+
 def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float],
                  orders: Sequence[int]) -> ModalResult:
     """Modes of one FRF estimate, with the exponential window's damping removed."""
     if method == "plscf":
         # H_variance is that of each of Re H and Im H; the modal stage takes E|dH|^2
         result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
-                                orders=orders, variance=2 * stabilized_variance(estimate))
+                                orders=supported_orders(estimate.frequency_hz, band_hz, orders),
+                                variance=2 * stabilized_variance(estimate))
     elif method == "era":
         result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
     elif method == "peak":

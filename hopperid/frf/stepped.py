@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from hopperid.errors import IdentificationError, SignalError
-from hopperid.frf._checks import as_input_output, as_signals, warn_low_coherence
+from hopperid.frf._checks import as_input_output, as_signals, band_mask, warn_low_coherence
 from hopperid.frf.result import FrfEstimate
 
 
@@ -246,6 +246,19 @@ def _check_schedule(schedule: StepSchedule, n_samples: int) -> None:
         raise SignalError(f"step samples must satisfy 0 <= start < stop <= {n_samples=}")
 
 
+def _steps_in_band(
+    steps: list[tuple[float, int, int]], frequency_range_hz: tuple[float, float] | None
+) -> tuple[list[tuple[float, int, int]], int]:
+    """The steps whose frequency lies in the band, and how many were left out."""
+    keep = band_mask(np.array([s[0] for s in steps]), frequency_range_hz)
+    if not keep.any():
+        raise IdentificationError(
+            f"no step of the stepped sine lies in the band {frequency_range_hz} Hz "
+            f"(steps at {min(s[0] for s in steps):.4g}-{max(s[0] for s in steps):.4g} Hz)"
+        )
+    return [s for s, k in zip(steps, keep) if k], int(np.sum(~keep))
+
+
 def estimate_frf_stepped_sine(
     inputs: np.ndarray,
     outputs: np.ndarray,
@@ -255,6 +268,7 @@ def estimate_frf_stepped_sine(
     settle_cycles: float = 10.0,
     settle_s: float = 0.0,
     min_coherence: float = 0.5,
+    frequency_range_hz: tuple[float, float] | None = None,
     **detection: Any,
 ) -> FrfEstimate:
     """FRF at the steps of a stepped-sine test by harmonic correlation.
@@ -275,6 +289,9 @@ def estimate_frf_stepped_sine(
         (zeta omega)`` seconds whatever the step frequency, so give ``settle_s``.
     min_coherence : float
         Coherence ``|A_y|^2 / (|A_y|^2 + noise)`` below which a warning names the steps.
+    frequency_range_hz : (float, float), optional
+        Band [Hz]: steps outside it are not fitted (their count is recorded in
+        ``settings["steps_outside_band"]``); no step inside it raises.
 
     Returns
     -------
@@ -297,6 +314,7 @@ def estimate_frf_stepped_sine(
         )
         for k in order
     ]
+    steps, outside = _steps_in_band(steps, frequency_range_hz)
     fits = [_fit_step(x, y, sample_rate_hz, step, (settle_cycles, settle_s)) for step in steps]
     a_x = np.array([fx.amplitude[0] for fx, _, _ in fits])
     var_x = np.array([fx.amplitude_variance[0] for fx, _, _ in fits])
@@ -323,6 +341,8 @@ def estimate_frf_stepped_sine(
         schedule="given" if given else "detected",
         detection=detection,
         min_coherence=min_coherence,
+        frequency_range_hz=frequency_range_hz,
+        steps_outside_band=outside,
         steps=records,
     )
     return FrfEstimate(

@@ -194,8 +194,10 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         with np.errstate(divide="ignore"):
             var = np.where(arrays.weight > 0, 2.0 / arrays.weight ** 2, 0.0)
         np.add.at(noise, block, np.where(used, np.sum(var, axis=2), 0.0))
-        band_level = np.nanmedian(np.where(counts > 0, means, np.nan), axis=1)[:, None]
-        local = threshold * np.maximum(level, np.nan_to_num(band_level, nan=level))
+        # a block without lines (a stepped sine's sparse lines) takes the overall level
+        band_level = np.array([np.median(row[ok]) if ok.any() else level
+                               for row, ok in zip(means, counts > 0)])[:, None]
+        local = threshold * np.maximum(level, band_level)
         flags = ((means > local) & (means > critical * level) & (counts > 0)
                  & (rel_rms > relative) & (den > noise))
         for ch in np.flatnonzero(flags.any(axis=0)):
