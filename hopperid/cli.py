@@ -84,9 +84,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HopperidError as exc:
         print(f"hopperid {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"hopperid {args.command}: error: {exc}", file=sys.stderr)
+    except BrokenPipeError:
+        return _closed_stdout()
+    except KeyboardInterrupt:
+        print(f"hopperid {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:            # a missing file, a full or read-only disk, ...
+        print(f"hopperid {args.command}: error: {_os_error_text(exc)}", file=sys.stderr)
         return 2
+
+
+def _os_error_text(exc: OSError) -> str:
+    """``exc`` as the user reads it: the file and the system's reason."""
+    if exc.filename is None:
+        return str(exc.strerror or exc)
+    return f"{exc.filename}: {exc.strerror or exc}"
+
+
+def _closed_stdout() -> int:
+    """The reader of stdout went away (``hopperid ... | head -1``): stop quietly, and keep
+    the interpreter's final flush from raising again (Python's signal documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):   # no file descriptor behind stdout (a test's capture)
+        pass
+    return 141                      # 128 + SIGPIPE, as a shell reports a piped writer
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -118,11 +118,14 @@ def _child(conn, jobs: Sequence[Callable[[], Any]], indices: Sequence[int]) -> N
 
     # read-only mappings (e.g. FrfEstimate.settings) go back as plain copies
     ForkingPickler.register(types.MappingProxyType, lambda m: (_mapping_proxy, (dict(m),)))
-    outcomes = _run(jobs, indices)
     try:
-        conn.send(outcomes)
-    except Exception:  # noqa: BLE001  (a result or an exception that cannot be pickled)
-        conn.send({k: _sendable(k, o, ForkingPickler) for k, o in outcomes.items()})
+        outcomes = _run(jobs, indices)
+        try:
+            conn.send(outcomes)
+        except Exception:  # noqa: BLE001  (a result or an exception that cannot be pickled)
+            conn.send({k: _sendable(k, o, ForkingPickler) for k, o in outcomes.items()})
+    except KeyboardInterrupt:   # Ctrl-C reaches the whole process group: the parent says it
+        pass
     finally:
         conn.close()
 

@@ -143,3 +143,33 @@ def parameter_unit(name: str) -> str:
 def plural(n: int, word: str, many: str | None = None) -> str:
     """``"1 mode"``, ``"2 modes"`` (``many`` for irregular plurals)."""
     return f"{n} {word if n == 1 else many or word + 's'}"
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` made of JSON's types: numpy scalars and arrays (anything with ``tolist``)
+    as Python numbers and lists, numpy bools as ``bool``, NaN and +-inf as ``None``, paths
+    and other objects as their ``str``; mapping keys as strings.
+
+    The one conversion of every command's ``--json`` and of the results files (numpy is not
+    imported: its types are recognised by their ``tolist``).
+    """
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, set, frozenset)):
+        return [jsonable(v) for v in value]
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if hasattr(value, "tolist"):                 # numpy array or scalar (bool_, int64, ...)
+        return jsonable(value.tolist())
+    if isinstance(value, complex):
+        return {"real": jsonable(value.real), "imag": jsonable(value.imag)}
+    return str(value)
+
+
+def json_text(value: Any, *, indent: int | None = 2) -> str:
+    """Strict JSON (no NaN) of :func:`jsonable` ``(value)``: what every ``--json`` prints."""
+    import json
+
+    return json.dumps(jsonable(value), indent=indent, allow_nan=False)

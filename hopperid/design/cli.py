@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from hopperid.formatting import json_text
 from hopperid.cli import required_options
 from hopperid.design.problem import DEFAULT_VARY
 from hopperid.errors import DesignError
@@ -79,7 +79,7 @@ def run_design(args: argparse.Namespace) -> int:
 
         doc["verify"] = verify_json(verify_design(result, args.setup, seed=args.seed))
     if args.json:
-        print(json.dumps(doc, indent=2, allow_nan=False))
+        print(json_text(doc))
     else:
         print(design_text(result), end="")
         for key in ("plot", "model_file"):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hopperid.formatting import json_text
 from hopperid.errors import IdentificationError, SetupFileError
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.identify import FrfModes, identify_frf_set
@@ -211,8 +212,6 @@ def print_uff_table(result: UffIdentification) -> None:
 
 def run_identify_uff(args) -> int:
     """``hopperid identify FILE.uff ...`` (called by the identify command)."""
-    import json
-
     from hopperid.errors import LogFormatError
     from hopperid.ingest import load_setup
     from hopperid.model import read_model
@@ -230,7 +229,7 @@ def run_identify_uff(args) -> int:
     orders = None if args.max_order is None else range(2, args.max_order + 1)
     result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model)
     if args.json:
-        print(json.dumps(uff_document(result), indent=2))
+        print(json_text(uff_document(result)))
     else:
         print_uff_table(result)
     return 0

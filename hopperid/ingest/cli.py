@@ -4,11 +4,11 @@ wrong with them, per stream."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import warnings
 from typing import Any
 
+from hopperid.formatting import json_text
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.ingest.recording import Recording, Stream, merge_recordings
 from hopperid.ingest.setup import TestSetup, full_scales, load_setup
@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         scales = full_scales(setup) if setup else None  # each log decoded once, then from its cache
         recording = merge_recordings([read_log_cached(p, full_scale=scales) for p in args.logs])
     doc = summary(recording, setup_warnings(recording, setup) if setup else [])
-    print(json.dumps(doc, indent=2) if args.json else _text(doc))
+    print(json_text(doc) if args.json else _text(doc))
     return 0
 
 

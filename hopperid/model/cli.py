@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
+from hopperid.formatting import json_text
 from hopperid.model.lagrange import assemble
 from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, modal_analysis, resonance_margins
 from hopperid.model.spec import read_model
@@ -70,7 +70,7 @@ def run_modes(args: argparse.Namespace) -> int:
     margins = resonance_margins(modes.frequency_hz, modes.damping_ratio, _band(args),
                                 args.required_ratio)
     if args.json:
-        print(json.dumps(modes_json(modes, margins, args.undamped), indent=2))
+        print(json_text(modes_json(modes, margins, args.undamped)))
         return 0
     print(f"model {model.name} ({args.model}): {len(modes.frequency_hz)} modes")
     extra = f" {'undamped f [Hz]':>15}" if args.undamped else ""

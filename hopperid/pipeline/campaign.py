@@ -25,7 +25,8 @@ import pandas as pd
 
 from hopperid.errors import PipelineFileError
 from hopperid.pipeline.progress import SILENT, Progress
-from hopperid.pipeline.results import MODE_COLUMNS, jsonable
+from hopperid.formatting import jsonable
+from hopperid.pipeline.results import MODE_COLUMNS
 from hopperid.pipeline.run import CACHE_DIR, ProcessTest, output_dir, run_test
 from hopperid.pipeline.settings import PipelineSettings, expand, load_pipeline
 from hopperid.experiment.trends import Trend, find_trends

@@ -15,9 +15,8 @@ import textwrap
 import warnings
 from typing import TYPE_CHECKING, Any
 
-from hopperid.formatting import format_uncertain, format_value, parameter_unit
+from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
 from hopperid.pipeline.progress import SILENT, StderrProgress
-from hopperid.pipeline.results import jsonable
 from hopperid.pipeline.run import RunOutcome, run
 from hopperid.options import number
 
@@ -128,14 +127,14 @@ def _main(args: argparse.Namespace) -> int:
     _emit_caught(caught, known)
     if args.campaign:
         if args.json:
-            print(json.dumps(json.loads(outcome.files["summary"].read_text()), indent=2))
+            print(json_text(json.loads(outcome.files["summary"].read_text())))
         else:
             print(campaign_summary(outcome))
         return 1 if outcome.failed else 0
     if args.json:
-        print(json.dumps(jsonable({"out_dir": outcome.out_dir, "cache_hit": outcome.cache_hit,
-                                   "files": outcome.files, "warnings": outcome.warnings,
-                                   "results": outcome.result.document}), indent=2))
+        print(json_text({"out_dir": outcome.out_dir, "cache_hit": outcome.cache_hit,
+                         "files": outcome.files, "warnings": outcome.warnings,
+                         "results": outcome.result.document}))
     else:
         print(run_summary(outcome))
     return 0

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain
+from hopperid.formatting import format_uncertain, json_text
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
@@ -81,7 +80,7 @@ def run_identify(args: argparse.Namespace) -> int:
                            orders=orders, time_base=args.time_base, excitation=args.excitation,
                            workers=idle_cores())
     if args.json:
-        print(json.dumps(identification_document(result), indent=2))
+        print(json_text(identification_document(result)))
     else:
         print_table(result)
     for w in result.warnings:

@@ -8,7 +8,6 @@ schema is in docs/pipeline-file.md; non-finite numbers are written as JSON ``nul
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +15,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from hopperid.formatting import jsonable
 
 REQUIRED_KEYS = ("pipeline", "inputs", "modes", "verdict")
 MODE_COLUMNS = ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_ratio_std",
@@ -63,25 +64,6 @@ def check_result(result: TestResult) -> None:
     for key, value in result.arrays.items():
         if not isinstance(value, np.ndarray):
             raise ValueError(f"arrays[{key!r}] must be an ndarray, got {type(value).__name__}")
-
-
-def jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars/arrays turned into Python ones and nan/inf into None."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, (np.bool_, bool)):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 def _atomic_write(path: Path, text: str) -> None:

@@ -27,7 +27,8 @@ from hopperid.experiment.identify import Identification, identification_document
     identify_recordings
 from hopperid.pipeline.cache import hopperid_version
 from hopperid.pipeline.outputs import file_sha256
-from hopperid.pipeline.results import TestResult, jsonable
+from hopperid.formatting import jsonable
+from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.experiment.update import update_from_identification
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions

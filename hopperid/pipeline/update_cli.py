@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import warnings
@@ -14,7 +13,7 @@ from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain, format_value, parameter_unit
+from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
 from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
 from hopperid.pipeline.settings import MarginSettings, UpdateSettings
@@ -82,7 +81,7 @@ def run_update(args: argparse.Namespace) -> int:
     write_updated_model(result, tmp)
     os.replace(tmp, args.out)
     if args.json:
-        print(json.dumps(result_json(result), indent=2))
+        print(json_text(result_json(result)))
     else:
         print_update(result)
         print(f"\nwrote {args.out}")

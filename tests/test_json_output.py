@@ -1,0 +1,70 @@
+"""Every command's ``--json`` prints strict JSON (``json.loads`` reads it): numpy bools,
+integers and floats, arrays and NaN all pass through the one encoder
+(:func:`hopperid.formatting.json_text`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hopperid.cli import COMMANDS, build_parser, main
+from hopperid.formatting import json_text, jsonable
+from tests.exchange.uff_system import make_system, write_with_pyuff
+from tests.pipeline.conftest import fixed_project
+
+DATA = "data"
+MODEL, SETUP = f"{DATA}/models/scaled_hopper.toml", f"{DATA}/setup.toml"
+HAMMER = f"{DATA}/logs/hammer.mcap"
+
+
+def _commands(tmp_path, tmp_path_factory) -> dict[str, list[list[str]]]:
+    uff = write_with_pyuff(tmp_path / "lab.uff", make_system(), binary=False)
+    return {
+        "modes": [["modes", MODEL, "--band", "7,9"], ["modes", MODEL, "--undamped"]],
+        "ingest": [["ingest", HAMMER, "--setup", SETUP]],
+        "identify": [["identify", HAMMER, "--setup", SETUP], ["identify", str(uff)]],
+        "update": [["update", HAMMER, "--setup", SETUP, "--free", "support.c_z",
+                    "--out", str(tmp_path / "u.toml")]],
+        "design": [["design", MODEL, "--operating-hz", "7,10"]],
+        "run": [["run", str(fixed_project(tmp_path_factory)), "--out", str(tmp_path / "r"),
+                 "--no-plots"]],
+    }
+
+
+def _with_json() -> set[str]:
+    """The commands whose parser has a ``--json`` option."""
+    found = set()
+    for name in COMMANDS:
+        sub = next(a for a in build_parser(name)._actions
+                   if isinstance(a, argparse._SubParsersAction)).choices[name]
+        if any("--json" in a.option_strings for a in sub._actions):
+            found.add(name)
+    return found
+
+
+def test_every_commands_json_is_read_by_json_loads(tmp_path, tmp_path_factory, capsys,
+                                                   monkeypatch):
+    monkeypatch.chdir(__file__.rsplit("/tests/", 1)[0])
+    commands = _commands(tmp_path, tmp_path_factory)
+    missing = _with_json() - set(commands) - {"campaign"}     # a Dask campaign: not quick
+    assert not missing, f"--json of {missing} not run here"
+    for name, runs in commands.items():
+        for argv in runs:
+            code = main([*argv, "--json"])
+            out = capsys.readouterr().out
+            assert code in (0, 1), argv
+            assert isinstance(json.loads(out), dict), argv
+
+
+def test_the_encoder_takes_numpy_and_non_finite_values():
+    doc = {"clear": np.bool_(True), "n": np.int64(3), "f": np.float32(0.5),
+           "a": np.array([1.0, np.nan, np.inf]), "z": np.complex128(1 + 2j), 4: (np.nan,),
+           "p": __import__("pathlib").Path("/x")}
+    back = json.loads(json_text(doc))
+    assert back == {"clear": True, "n": 3, "f": 0.5, "a": [1.0, None, None],
+                    "z": {"real": 1.0, "imag": 2.0}, "4": [None], "p": "/x"}
+    assert jsonable(math.inf) is None and type(jsonable(np.bool_(False))) is bool
