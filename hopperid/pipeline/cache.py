@@ -93,17 +93,30 @@ def load_cached(cache_dir: str | Path, key: str) -> TestResult | None:
 
 
 def store_cached(cache_dir: str | Path, key: str, result: TestResult) -> Path | None:
-    """Store ``result`` under ``key``; return the entry, or None when it cannot be pickled."""
+    """Store ``result`` under ``key``; return the entry, or None when it cannot be pickled
+    or written (a full or read-only disk: the cache is an aid, never an error)."""
     directory = Path(cache_dir)
-    directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"{key}.pkl"
     tmp = directory / f".{key}.{os.getpid()}.tmp"
     try:
+        directory.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as fh:
             pickle.dump(result, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
     except (pickle.PicklingError, TypeError, AttributeError) as exc:
-        tmp.unlink(missing_ok=True)
+        _remove(tmp)
         warnings.warn(f"result not cached: it cannot be pickled ({exc})", stacklevel=2)
         return None
-    os.replace(tmp, path)
+    except OSError as exc:
+        _remove(tmp)
+        warnings.warn(f"result not cached: cannot write {directory} "
+                      f"({exc.strerror or exc})", stacklevel=2)
+        return None
     return path
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink(missing_ok=True)
+    except OSError:
+        pass

@@ -80,12 +80,17 @@ def _ours(raw: dict | None) -> dict[str, set[str]]:
 
 
 def refuse_input_as_output(out: Path, inputs: Iterable[str | Path], option: str) -> None:
-    """Raise :class:`OutputError` if the output file ``out`` is one of ``inputs``."""
+    """Raise :class:`OutputError` if the output file ``out`` is one of ``inputs``, a folder,
+    or in a folder that does not exist (checked before any work, not after it)."""
     if out.resolve() in {Path(p).resolve() for p in inputs}:
         raise OutputError(f"{out}: {option} is an input of the run; it is never written over "
                           "(choose another file)")
     if out.is_dir():
         raise OutputError(f"{out}: {option} is a folder; give a file name")
+    if not out.parent.is_dir():
+        raise OutputError(f"{out}: {option}: the folder {out.parent} does not exist")
+    if not os.access(out.parent, os.W_OK):
+        raise OutputError(f"{out}: {option}: the folder {out.parent} is not writable")
 
 
 def check_out_dir(out_dir: Path, inputs: Iterable[Path], force: bool, option: str) -> None:

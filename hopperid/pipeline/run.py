@@ -82,8 +82,12 @@ def compute(settings: PipelineSettings, logs: Sequence[Path], process: ProcessTe
     with progress.step(f"processing {len(logs)} log(s)"):
         result = process(settings, list(logs))
     check_result(result)
-    if cache_dir is not None and store_cached(cache_dir, key, result) is None and notes is not None:
-        notes.append("result not cached: it cannot be pickled")
+    if cache_dir is not None:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            store_cached(cache_dir, key, result)    # None: not cached, and the warning says why
+        for w in caught:
+            _warn([] if notes is None else notes, str(w.message))
     return result, False, key
 
 

@@ -78,8 +78,12 @@ def run_update(args: argparse.Namespace) -> int:
         except (ParameterError, UpdateError) as exc:
             raise UpdateError(f"{model_path}: --free: {exc}") from None
     tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
-    write_updated_model(result, tmp)
-    os.replace(tmp, args.out)
+    try:
+        write_updated_model(result, tmp)
+        os.replace(tmp, args.out)
+    except BaseException:       # a full disk: no partial model, no temporary left
+        tmp.unlink(missing_ok=True)
+        raise
     if args.json:
         print(json_text(result_json(result)))
     else:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -16,7 +17,7 @@ from hopperid.model import read_model
 from hopperid.rig.sensors import PanelResonance, random_lab_faults
 from hopperid.rig.drops import DropPattern
 from hopperid.rig.simulate import TESTS, RigOptions, simulate_test
-from hopperid.rig.truth import write_truth
+from hopperid.rig.truth import truth_path, write_truth
 from hopperid.options import non_negative, number, positive
 
 
@@ -91,6 +92,21 @@ def _drops(args: argparse.Namespace) -> DropPattern:
         raise OptionError(f"--drop-*: {err}") from None
 
 
+def _write_whole(recording, truth, out: Path, fmt: str | None) -> Path:
+    """Write the log and its truth sidecar beside ``out`` and move them into place; return
+    the sidecar. A full disk or any failure leaves neither a partial file nor a temporary."""
+    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp{out.suffix}")
+    try:
+        write_log(recording, tmp, format=fmt)
+        os.replace(write_truth(truth, tmp), truth_path(out))
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        truth_path(tmp).unlink(missing_ok=True)
+        raise
+    return truth_path(out)
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """Simulate, write the log and ``LOG.truth.json``, print a one-paragraph summary."""
     model, setup = read_model(args.model), load_setup(args.setup)
@@ -100,6 +116,10 @@ def run_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.resolve() in {Path(p).resolve() for p in (args.model, args.setup, setup.model)}:
         raise OptionError(f"{out}: --out is an input of the simulation; it is never written over")
+    if out.is_dir():
+        raise OptionError(f"{out}: --out is a folder; give a log file name (e.g. {out / 'test.mcap'})")
+    if not out.parent.is_dir():
+        raise OptionError(f"{out}: --out: the folder {out.parent} does not exist")
     start = time.perf_counter()
     try:
         recording, truth = simulate_test(
@@ -110,8 +130,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     except ValueError as exc:   # an option the test cannot be simulated with (it names it)
         raise OptionError(f"{exc}") from None
     elapsed = time.perf_counter() - start
-    write_log(recording, out, format=args.format)
-    sidecar = write_truth(truth, out)
+    sidecar = _write_whole(recording, truth, out, args.format)
     print(f"{args.test} test, {args.duration_s:g} s at {args.rate_hz:g} Hz, seed {args.seed}: "
           f"{len(recording.streams)} streams simulated in {elapsed:.2f} s")
     print(f"wrote {out} ({out.stat().st_size} bytes) and {sidecar}")

@@ -61,6 +61,12 @@ from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlia
 from hopperid.rig.truth import StreamTruth, Truth
 
 TESTS = ("chirp", "stepped-sine", "random", "hammer")
+#: Most steps of the simulation grid (duration x rate x oversample): a bound on the memory
+#: a mistyped rate may claim (``--rate-hz 1e9`` asked for 149 GiB).
+MAX_SIMULATION_STEPS = 5e6
+#: Bytes the simulation holds per step of its grid (state, responses, streams), rounded up:
+#: measured, 30 s at 10 kHz (1.1e6 steps) peaked 0.95 GB above 30 s at 1 kHz.
+BYTES_PER_STEP = 900
 #: Stamp of the first sample [ns] (2023-11-14 22:13:20 UTC): fixed, so output is reproducible.
 START_NS = 1_700_000_000_000_000_000
 _AXES = ("x", "y", "z")
@@ -163,6 +169,17 @@ def _axis_rows(rows3: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
     return np.array(out)
 
 
+def _check_topics(setup: TestSetup, test: str, excitation: str | None,
+                  offsets: Mapping[str, float], drops: DropPattern | None) -> None:
+    """Raise ``ValueError`` for a clock offset or a drop on a topic the test does not log."""
+    logged = [s.topic for s in setup.sensors] + [_pick_excitation(setup, test, excitation).topic]
+    for what, topics in (("clock offset", offsets), ("drop topic", drops.topics if drops else ())):
+        unknown = [t for t in topics if t not in logged]
+        if unknown:
+            raise ValueError(f"{what} on {', '.join(map(repr, unknown))}: the {test} test logs "
+                             f"no such topic (it logs {', '.join(logged)})")
+
+
 def _pick_excitation(setup: TestSetup, test: str, name: str | None) -> Excitation:
     want_point = test == "hammer"
     for exc in setup.excitations:
@@ -214,7 +231,11 @@ def _magnet_drive(exc: Excitation, coordinates: tuple[str, ...], force: np.ndarr
 
 def _hammer_drive(exc: Excitation, chain: Chain, force: np.ndarray, direction: np.ndarray,
                   info: dict[str, Any]) -> _Drive:
-    unit = np.asarray(direction, float) / np.linalg.norm(direction)
+    norm = np.linalg.norm(direction)
+    if not (np.isfinite(norm) and norm > 0):
+        raise ValueError(f"hammer direction {np.asarray(direction).tolist()} must be a finite, "
+                         "non-zero vector")
+    unit = np.asarray(direction, float) / norm
     field_axes = _axis_rows(np.eye(3), exc.axes)           # (n_fields, 3)
     if np.linalg.norm(unit - field_axes.T @ np.linalg.lstsq(field_axes.T, unit, rcond=None)[0]) > 1e-9:
         raise SetupFileError(f"excitation {exc.name!r}: hammer direction {unit.round(3).tolist()} is not "
@@ -329,11 +350,19 @@ def _acquire(topic: str, kind: str, mtype: str, channels: tuple[str, ...], units
 
 # ------------------------------------------------------------------ orchestration
 
-def _check_test(test: str, duration_s: float, rate_hz: float, band_hz: tuple[float, float]) -> None:
+def _check_test(test: str, duration_s: float, rate_hz: float, band_hz: tuple[float, float],
+                oversample: int) -> None:
     if test not in TESTS:
         raise ValueError(f"{test=} must be one of {', '.join(TESTS)}")
     if not (duration_s > 0 and rate_hz > 0):
         raise ValueError(f"{duration_s=} and {rate_hz=} must be > 0")
+    steps = duration_s * rate_hz * oversample
+    if steps > MAX_SIMULATION_STEPS:
+        raise ValueError(
+            f"{duration_s=:g} at {rate_hz=:g} with oversample={oversample} is {steps:.3g} "
+            f"simulation steps; at most {MAX_SIMULATION_STEPS:.0e} (about "
+            f"{MAX_SIMULATION_STEPS * BYTES_PER_STEP / 2**30:.0f} GiB): shorten the test or "
+            "lower the rate")
     if test != "hammer" and not 0 < band_hz[0] < band_hz[1] <= 0.4 * rate_hz:
         raise ValueError(f"band_hz={band_hz} must be increasing, positive and within the "
                          f"anti-alias passband (<= 0.4 x rate_hz = {0.4 * rate_hz:g} Hz)")
@@ -430,7 +459,8 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     Truth
     """
     band_hz = (float(band_hz[0]), float(band_hz[1]))
-    _check_test(test, duration_s, rate_hz, band_hz)
+    _check_test(test, duration_s, rate_hz, band_hz, options.oversample)
+    _check_topics(setup, test, excitation, clock_offsets_s or {}, drops)
     check_positions(setup, *model_extent_m(model))
     true_parameters = dict(true_parameters or {})
     true_model, nominal = _true_model(model, true_parameters)

@@ -1,10 +1,12 @@
-"""``hopperid simulate``: the bundled campaign is what its command rebuilds, byte for byte."""
+"""``hopperid simulate``: the bundled campaign is what its command rebuilds."""
 
 import json
 
+import numpy as np
 import pytest
 
 from hopperid.cli import main
+from hopperid.ingest import read_log
 from hopperid.rig import read_truth
 from tests.rig.conftest import DATA
 
@@ -16,15 +18,33 @@ def _generator():
     return namespace
 
 
-def test_bundled_chirp_is_rebuilt_byte_identical(tmp_path, monkeypatch):
+def _one_step(values: np.ndarray) -> np.ndarray:
+    """Per channel, the smallest step between the values it holds (its quantization step)."""
+    return np.array([np.min(np.diff(np.unique(v))) for v in values])
+
+
+def assert_same_log(rebuilt, bundled) -> None:
+    """The same topics, stamps and channels, every value within one quantization step (a
+    value on a rounding boundary may fall either side on another numpy or BLAS build)."""
+    assert rebuilt.topics == bundled.topics
+    for new, old in zip(rebuilt.streams, bundled.streams):
+        assert new.channels == old.channels and np.array_equal(new.stamp_ns, old.stamp_ns)
+        step = _one_step(old.values)[:, np.newaxis]
+        assert np.all(np.abs(new.values - old.values) <= 1.001 * step), new.topic
+
+
+def test_bundled_chirp_is_rebuilt(tmp_path, monkeypatch):
+    """The bundled chirp log is what its command rebuilds (to the last bit on the
+    developer's build; to a quantization step and 1e-12 in the eigenfrequencies on any)."""
     gen = _generator()
     monkeypatch.chdir(DATA.parent)
     args = [a if a != "data/logs/chirp.mcap" else str(tmp_path / "chirp.mcap") for a in gen["RUNS"]["chirp"]]
     assert main(["simulate", *gen["COMMON"], *args]) == 0
-    assert (tmp_path / "chirp.mcap").read_bytes() == (DATA / "logs" / "chirp.mcap").read_bytes()
+    assert_same_log(read_log(tmp_path / "chirp.mcap"), read_log(DATA / "logs" / "chirp.mcap"))
     truth = read_truth(tmp_path / "chirp.mcap")
     bundled = json.loads((DATA / "logs" / "chirp.truth.json").read_text())
-    assert truth.frequency_hz == tuple(bundled["frequency_hz"]) and truth.seed == 1
+    np.testing.assert_allclose(truth.frequency_hz, bundled["frequency_hz"], rtol=1e-12)
+    assert truth.seed == 1
     assert truth.true_parameters["rod.b"] == 1.5 and truth.nominal_parameters["rod.b"] == 1.0
 
 
