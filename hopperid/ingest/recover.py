@@ -566,7 +566,7 @@ def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
         scan.warnings.append(f"{scan.path}: {origin} is cut short: {offsets.size} complete "
                              f"messages decompressed from its first {len(body)} bytes (not "
                              "CRC-checked: the CRC covers the whole chunk)")
-    return _block(data, offsets, origin)
+    return _block(data, offsets, origin, pos)      # placed by its byte, after the chunks before it
 
 
 def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], ReadReport, list[str], dict[int, Channel], dict[int, Schema]]:

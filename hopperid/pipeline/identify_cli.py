@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
@@ -76,14 +77,16 @@ def run_identify(args: argparse.Namespace) -> int:
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
     band_hz, orders = log_band_and_orders(args)
-    result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
-                           orders=orders, time_base=args.time_base, excitation=args.excitation,
-                           workers=idle_cores())
+    with warnings.catch_warnings(record=True) as caught:   # one "warning:" line each, no
+        warnings.simplefilter("always")                    # Python warning display
+        result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
+                               orders=orders, time_base=args.time_base,
+                               excitation=args.excitation, workers=idle_cores())
     if args.json:
         print(json_text(identification_document(result)))
     else:
         print_table(result)
-    for w in result.warnings:
+    for w in dict.fromkeys([*result.warnings, *(str(c.message) for c in caught)]):
         print(f"warning: {w}", file=sys.stderr)
     return 0
 

@@ -13,6 +13,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -26,9 +27,10 @@ from tests.ingest.test_recover import _chunks, _expected, _got
 
 
 @functools.cache
-def _file(chunk_size: int = 256 * 1024):
+def _file(chunk_size: int = 256 * 1024, compression: str = "zstd"):
     path = Path(tempfile.mkdtemp()) / "rig.mcap"
-    write_rig_file(str(path), samples=700, seed=11, chunk_size=chunk_size)
+    write_rig_file(str(path), samples=700, seed=11, chunk_size=chunk_size,
+                   compression=compression)
     chunks = _chunks(path)
     assert len(chunks) >= 4
     return path.read_bytes(), chunks
@@ -81,12 +83,11 @@ def test_flipped_chunk_data_loses_exactly_that_chunk(tmp_path, which, where):
     assert not report.complete
 
 
-@FAST
-@given(fraction=st.floats(0.05, 0.95))
-def test_cut_inside_a_chunk_keeps_its_complete_messages(tmp_path, fraction):
-    """Streaming decompression of the cut chunk: its complete messages, in order."""
-    data, chunks = _file()
-    k = 0 if fraction < 0.5 else len(chunks) // 2
+def _cut_inside_a_chunk(tmp_path, fraction, compression, which):
+    """Streaming decompression of the cut chunk: its complete messages, after those of
+    the chunks before it, each stream's stamps increasing (a killed logger)."""
+    data, chunks = _file(compression=compression)
+    k = which % len(chunks)
     start, end = chunks[k][0], chunks[k][1]
     cut = start + 9 + int(fraction * (end - start - 9))
     path = tmp_path / "cut.mcap"
@@ -100,11 +101,25 @@ def test_cut_inside_a_chunk_keeps_its_complete_messages(tmp_path, fraction):
             return
     before = _expected(chunks, lambda j: j < k)
     inside = chunks[k][4]
-    got = _got(rec)
-    for topic, stamps in got.items():
-        extra = sorted(set(stamps) - set(before.get(topic, ())))
-        assert extra == sorted(inside.get(topic, ()))[: len(extra)]   # a prefix of the chunk
+    for stream in rec.streams:
+        stamps = stream.stamp_ns.tolist()
+        n_before = len(before.get(stream.topic, ()))
+        assert stamps[:n_before] == sorted(before.get(stream.topic, ()))   # in file order
+        assert stamps[n_before:] == sorted(inside.get(stream.topic, ()))[: len(stamps) - n_before]
+        assert np.all(np.diff(stream.stamp_ns) > 0), stream.topic
     assert rec.reads[0].messages_lost == -1 and not rec.reads[0].complete
+
+
+CUT = given(fraction=st.floats(0.05, 0.95), compression=st.sampled_from(["zstd", "lz4", "none"]),
+            which=st.integers(0, 10**6))
+test_cut_inside_a_chunk_keeps_its_complete_messages_in_order = FAST(CUT(_cut_inside_a_chunk))
+test_cut_inside_a_chunk_thorough = pytest.mark.slow(THOROUGH(CUT(_cut_inside_a_chunk)))
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_cut_inside_the_last_chunk_keeps_the_order(tmp_path, compression):
+    """The commonest damage: the logger killed while writing its last chunk."""
+    _cut_inside_a_chunk(tmp_path, 0.5, compression, len(_file(compression=compression)[1]) - 1)
 
 
 def test_cut_in_the_middle_of_the_first_chunk_recovers_messages(tmp_path):
@@ -145,3 +160,22 @@ test_cli_on_any_damaged_byte_thorough = pytest.mark.slow(THOROUGH(ANY_BYTE(_any_
 test_damaged_chunk_header_thorough = pytest.mark.slow(THOROUGH(
     given(which=st.integers(0, 10**6), byte=st.integers(0, 8), value=st.integers(1, 255))(
         test_damaged_chunk_header_is_recovered_or_counted.hypothesis.inner_test)))
+
+
+def test_bundled_hammer_log_cut_by_a_killed_logger(tmp_path, capsys):
+    """``head -c 1200000 hammer.mcap``: the cut chunk's messages come last (the bug: first,
+    a negative duration, stamps going backward, identify refusing the recovered log)."""
+    import json
+
+    from hopperid.cli import main
+    from tests.faults.conftest import DATA
+
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes((DATA / "logs" / "hammer.mcap").read_bytes()[:1_200_000])
+    assert main(["ingest", str(cut), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert all(24.0 < s["duration_s"] < 25.0 for s in doc["streams"])
+    assert not any("backward" in w for w in doc["warnings"])
+    assert main(["identify", str(cut), "--setup", str(DATA / "setup.toml")]) == 0
+    out, err = capsys.readouterr()
+    assert "hammer, H1, references hammer, 7 modes" in out and "UserWarning" not in err

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from mcap.writer import CompressionType
 from mcap_ros2.writer import Writer
 
 from hopperid.ingest.writers import ROS2MSG
@@ -66,15 +67,17 @@ def _truth(samples: int, rate_hz: float, drop_fraction: float, seed: int) -> Rig
     return RigTruth(stamps, values, dropped, sum(s.size for s in stamps.values()))
 
 
-def write_rig_file(path: str, samples: int, rate_hz: float = 1000.0, drop_fraction: float = 0.0, seed: int = 1, chunk_size: int = 1024 * 1024) -> RigTruth:
-    """Write 6 Imu topics and 1 WrenchStamped topic with ``mcap_ros2.writer``.
+def write_rig_file(path: str, samples: int, rate_hz: float = 1000.0, drop_fraction: float = 0.0, seed: int = 1, chunk_size: int = 1024 * 1024,
+                   compression: str = "zstd") -> RigTruth:
+    """Write 6 Imu topics and 1 WrenchStamped topic with ``mcap_ros2.writer``, its chunks
+    compressed by ``compression`` ("zstd", "lz4" or "none").
 
     Imu channels are rows 0-2 linear_acceleration (z near +9.81 m/s^2), 3-5
     angular_velocity; wrench rows force xyz, torque xyz.
     """
     truth = _truth(samples, rate_hz, drop_fraction, seed)
     with open(path, "wb") as f:
-        w = Writer(f, chunk_size=chunk_size)
+        w = Writer(f, chunk_size=chunk_size, compression=CompressionType[compression.upper()])
         imu = w.register_msgdef("sensor_msgs/msg/Imu", ROS2MSG["sensor_msgs/msg/Imu"])
         wrench = w.register_msgdef("geometry_msgs/msg/WrenchStamped", ROS2MSG["geometry_msgs/msg/WrenchStamped"])
         events = sorted((int(t), k, i) for k, topic in enumerate(truth.stamp_ns) for i, t in enumerate(truth.stamp_ns[topic].tolist()))
