@@ -427,6 +427,43 @@ def _not_observed(k: int, paired: Sequence[IdentifiedMode], model_modes: Modes,
 MIN_PERIODS = 5.0
 
 
+#: The highest usable frequency of a record, as a fraction of its sampling rate: the
+#: anti-alias filter's passband (the 2.56 of analysers; the virtual rig's DAQ: 0.4).
+USABLE_FRACTION = 0.4
+
+
+def usable_band(m: Measurement, band_hz: tuple[float, float]) -> tuple[float, float]:
+    """``band_hz`` checked against the record: its length (:func:`check_record_length`)
+    and its sampling. Above the Nyquist frequency there is no FRF (its lines would be
+    aliases, their modes invented): refused. Between the anti-alias passband
+    (``USABLE_FRACTION`` x the rate) and Nyquist the filter shapes the data: the band is
+    cut to the passband, with a warning.
+
+    Raises
+    ------
+    IdentificationError
+        Naming the band and the record's Nyquist frequency [Hz].
+    """
+    check_record_length(m, band_hz)
+    nyquist, passband = 0.5 * m.sample_rate_hz, USABLE_FRACTION * m.sample_rate_hz
+    low, high = float(band_hz[0]), float(band_hz[1])
+    if high > nyquist:
+        raise IdentificationError(
+            f"the band {low:g}-{high:g} Hz reaches above the Nyquist frequency {nyquist:g} Hz "
+            f"of the record (sampled at {m.sample_rate_hz:g} Hz): give a band up to "
+            f"{passband:g} Hz (--band, [frf] band_hz)")
+    if high <= passband:
+        return low, high
+    if low >= passband:
+        raise IdentificationError(
+            f"the band {low:g}-{high:g} Hz lies above the anti-alias passband {passband:g} Hz "
+            f"of the record (sampled at {m.sample_rate_hz:g} Hz)")
+    warnings.warn(f"the band {low:g}-{high:g} Hz is cut to {low:g}-{passband:g} Hz: above "
+                  f"{USABLE_FRACTION:g} x the sampling rate {m.sample_rate_hz:g} Hz the "
+                  "anti-alias filter shapes the record", stacklevel=2)
+    return low, passband
+
+
 def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
     """Refuse a record too short to estimate FRFs down to the band's lower edge.
 
@@ -572,8 +609,8 @@ def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentif
 
     with naming_the_log(recording.sources):
         m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain, o.time_base)
-        check_record_length(m, o.band_hz)
-        test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=o.band_hz,
+        band_hz = usable_band(m, o.band_hz)
+        test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=band_hz,
                              orders=o.orders, excitation=o.excitation)
         return dataclasses.replace(test, warnings=screened_warnings(test.warnings, m, test.frf, ctx.lm))
 

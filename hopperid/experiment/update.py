@@ -18,7 +18,7 @@ from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
 from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance
-from hopperid.experiment.identify import Identification, check_record_length, naming_the_log
+from hopperid.experiment.identify import Identification, naming_the_log, usable_band
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
@@ -141,8 +141,7 @@ def _measured_frf(log: str | Path, setup: TestSetup, model: Model, basis: Basis,
 
     with naming_the_log([str(log)]):
         m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
-        check_record_length(m, band_hz)
-        return m, screened_frf(m, lm, band_hz, excitation)[1]
+        return m, screened_frf(m, lm, usable_band(m, band_hz), excitation)[1]
 
 
 def update_from_identification(identification: Identification, model: Model,

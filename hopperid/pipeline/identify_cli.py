@@ -8,7 +8,7 @@ import warnings
 
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain, json_text
+from hopperid.formatting import format_uncertain, json_text, plural
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
@@ -56,7 +56,19 @@ def print_table(result: Identification) -> None:
     for t, test in enumerate(result.tests):
         print(f"test {t + 1}: {', '.join(test.measurement.sources)}: {test.excitation}, "
               f"{test.frf.estimator}, references {', '.join(test.measurement.input_names)}, "
-              f"{len(test.modal.modes)} modes")
+              f"{_mode_count(result, t)}")
+    for item in result.not_resolved:
+        print(f"not resolved: {item['frequency_hz']:.2f} Hz in {item['log']}: {item['reason']}")
+
+
+def _mode_count(result: Identification, t: int) -> str:
+    """How many modes test ``t`` gave and how many of them the table lists (one count in
+    every output: the rest failed the quality gate, listed as not resolved)."""
+    found = len(result.tests[t].modal.modes)
+    listed = sum(t in m.tests for m in result.modes)
+    if listed == found:
+        return plural(found, "mode")
+    return f"{plural(found, 'mode')}, {listed} in the table ({found - listed} not resolved)"
 
 
 def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], range]:

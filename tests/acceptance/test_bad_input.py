@@ -57,9 +57,9 @@ def test_cli_log_without_excitation_stream(campaign, forceless_log, capsys):
 
 def test_band_without_excitation_energy(campaign, capsys):
     code, err = run_cli(capsys, "identify", campaign.log("sweep"), "--setup",
-                        campaign.setup_path("bundled"), "--band", "60,90")
+                        campaign.setup_path("bundled"), "--band", "60,80")
     assert code == 2
-    assert "no excitation energy" in err and "inside frequency_range_hz=(60.0, 90.0)" in err
+    assert "no excitation energy" in err and "inside frequency_range_hz=(60.0, 80.0)" in err
 
 
 def test_narrow_sweep_identified_outside_its_band(campaign):

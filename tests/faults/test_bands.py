@@ -1,0 +1,47 @@
+"""Bands beyond what a record holds: above its Nyquist frequency there are only aliases
+(a 200 Hz log with ``--band 2,500`` gave modes at 92 and 99 Hz with MPC > 0.98)."""
+
+from __future__ import annotations
+
+import re
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from hopperid.cli import main
+from tests.faults.conftest import DATA, FAST
+
+SETUP = str(DATA / "setup.toml")
+HAMMER = str(DATA / "logs" / "hammer.mcap")          # sampled at 200 Hz: Nyquist 100 Hz
+
+
+@FAST
+@given(high=st.floats(100.01, 5000.0), command=st.sampled_from(["identify", "update"]))
+def test_a_band_above_nyquist_is_refused(capsys, tmp_path_factory, high, command):
+    extra = (["--free", "support.c_z", "--out", str(tmp_path_factory.mktemp("u") / "u.toml")]
+             if command == "update" else [])
+    code = main([command, HAMMER, "--setup", SETUP, "--band", f"2,{high!r}", *extra])
+    err = capsys.readouterr().err
+    assert code == 2 and "above the Nyquist frequency 100 Hz" in err and err.count("\n") == 1
+
+
+def test_a_band_into_the_anti_alias_filter_is_cut_to_its_passband(capsys):
+    """2-100 Hz at 200 Hz gave 9 modes, two of them (92, 99 Hz) the filter's; cut to 80 Hz
+    the model's 7 are found, and the cut is said."""
+    assert main(["identify", HAMMER, "--setup", SETUP, "--band", "2,100"]) == 0
+    out, err = capsys.readouterr()
+    rows = [line.split() for line in out.splitlines() if re.match(r"\s+\d+\s", line)]
+    assert len(rows) == 7 and max(float(r[1]) for r in rows) < 40.0     # the model's 7
+    assert "the band 2-100 Hz is cut to 2-80 Hz" in err
+
+
+def test_the_test_line_counts_what_the_table_lists(capsys):
+    """``identify`` said "10 modes" under a table of 7: one count, the rest named."""
+    assert main(["identify", HAMMER, "--setup", SETUP, "--band", "2,80"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if re.match(r"\s+\d+\s", line)]
+    found = re.search(r"references hammer, (\d+) modes(?:, (\d+) in the table \((\d+) not "
+                      r"resolved\))?", out)
+    listed = int(found.group(2) or found.group(1))
+    assert listed == len(rows)
+    assert out.count("\nnot resolved: ") == int(found.group(3) or 0)
