@@ -159,7 +159,23 @@ def _open(path: Path):
         raise LogFormatError(f"{path}: not a universal file: {exc}") from None
     if not types:
         raise LogFormatError(f"{path}: no universal-file dataset found")
+    _check_ends_whole(path, len(types))
     return uff, types
+
+
+def _check_ends_whole(path: Path, n_complete: int) -> None:
+    """Raise :class:`LogFormatError` when the file does not end with a dataset's closing
+    ``-1`` line: cut short inside a dataset (the reader would drop it unsaid)."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        fh.seek(max(0, size - 256))
+        tail = fh.read()
+    tail = tail.rstrip()
+    # a line of its own, or the I6 delimiter right after a binary dataset's bytes
+    if tail.rsplit(b"\n", 1)[-1].strip() != b"-1" and not tail.endswith(b"    -1"):
+        raise LogFormatError(
+            f"{path}: the file ends inside a dataset (no closing -1 line at its end, byte "
+            f"{size}): cut short? {n_complete} complete dataset(s) before it")
 
 
 def _read_set(uff, path: Path, index: int, kind: int) -> dict:
@@ -227,9 +243,7 @@ def _function(d: dict, index: int, path: Path, system: UnitSystem) -> UffFunctio
                              f"holds {values.size} (a damaged or truncated file)")
     if values.size < 2 or not np.all(np.diff(x) > 0):
         raise LogFormatError(f"{where}: the abscissa must hold >= 2 strictly increasing values")
-    if not np.all(np.isfinite(values)):
-        bad = int(np.flatnonzero(~np.isfinite(values))[0])
-        raise LogFormatError(f"{where}: non-finite value at point {bad}")
+    _check_values(values, where)
     unit, unit_source = function_unit(d, where, system)
     x_unit = _abscissa_factor(d, where, FUNCTION_KINDS[ftype])
     if FUNCTION_KINDS[ftype] == "coherence":
@@ -239,6 +253,28 @@ def _function(d: dict, index: int, path: Path, system: UnitSystem) -> UffFunctio
                        Dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0))),
                        x * x_unit, values * unit.factor, unit.si_name, unit.dimension,
                        unit_source, str(path), str(d.get("id1", "")).strip())
+
+
+#: Largest ratio of a function's largest magnitude to its median one (240 dB): beyond it a
+#: value is no measurement (a corrupted number; it overflows the modal fit).
+MAX_DYNAMIC_RANGE = 1e12
+
+
+def _check_values(values: np.ndarray, where: str) -> None:
+    """Raise :class:`LogFormatError` on a non-finite value, a function of zeros only (a dead
+    or unconnected channel) or a value beyond ``MAX_DYNAMIC_RANGE`` x the median."""
+    if not np.all(np.isfinite(values)):
+        bad = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise LogFormatError(f"{where}: non-finite value at point {bad}")
+    size = np.abs(values)
+    if not np.any(size > 0):
+        raise LogFormatError(f"{where}: every value is zero (a dead or unconnected channel?)")
+    typical = np.median(size[size > 0])
+    if size.max() > MAX_DYNAMIC_RANGE * typical or size.max() > 1e150:
+        bad = int(np.argmax(size))
+        raise LogFormatError(f"{where}: value {values[bad]:.3g} at point {bad} lies more than "
+                             f"{MAX_DYNAMIC_RANGE:.0e} x above the median magnitude "
+                             f"{typical:.3g}: a corrupted number?")
 
 
 def _abscissa_factor(d: dict, where: str, kind: str) -> float:
