@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.forked import run_jobs
+from hopperid.formatting import plural
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
@@ -201,6 +202,43 @@ def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[
     return np.array(out).T if out else np.zeros((len(coordinates), 0))
 
 
+def check_variance(estimate: FrfEstimate, m: Measurement, band_hz: tuple[float, float]) -> None:
+    """Refuse an FRF whose variance in the band is zero or not finite, naming the channels
+    and the likely cause (the modal fit weights every line by it).
+
+    Raises
+    ------
+    IdentificationError
+        Naming the channels (a channel that does not respond, a record too short for
+        the estimator: a hammer test of one impact, a stream that ends early).
+    """
+    f = np.asarray(estimate.frequency_hz)
+    lines = (f >= band_hz[0]) & (f <= band_hz[1])
+    var = stabilized_variance(estimate)[:, :, lines]        # the weights of the pLSCF fit
+    bad = ~np.all(np.isfinite(var) & (var > 0), axis=(1, 2))
+    if not bad.any():
+        return
+    names = [m.channel_names[k] for k in np.flatnonzero(bad)]
+    cause = (_unaveraged(estimate, m) if bad.all() else
+             f"{', '.join(names)} do not respond (a dead or stuck axis?)")
+    raise IdentificationError(
+        f"the FRF variance in {band_hz[0]:g}-{band_hz[1]:g} Hz is zero or not finite: {cause}")
+
+
+def _unaveraged(estimate: FrfEstimate, m: Measurement) -> str:
+    """Why no channel's FRF has a variance: what was averaged, over what record."""
+    length = m.time_s.size / m.sample_rate_hz
+    what = "impact" if estimate.settings.get("excitation") == "hammer" else "average"
+    text = (f"the estimate has {plural(estimate.n_averages, what)} over the {length:.3g} s "
+            f"analysed; its variance needs two or more")
+    if estimate.settings.get("excitation") == "hammer":
+        text += " (a hammer test of one impact, or impacts too close to the record's end)"
+    if any("span they all cover" in w for w in m.warnings):
+        text += ("; the streams were cut to the span they all cover: one ends early or "
+                 "starts late (see the time-base warning)")
+    return text
+
+
 def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
                   band_hz: tuple[float, float] = (2.0, 45.0), orders: Sequence[int] = range(2, 41),
                   excitation: str = "auto") -> TestIdentification:
@@ -209,6 +247,8 @@ def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         kind, estimate = test_frf(m, band_hz, excitation)
+        if method == "plscf":
+            check_variance(estimate, m, band_hz)
         modal = identify_frf(estimate, method, band_hz, orders)
     notes += [str(w.message) for w in caught]
     try:

@@ -9,6 +9,7 @@ predict them (accelerometer maps, generalized-force vectors of the excitations).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -272,6 +273,23 @@ def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
     return out
 
 
+#: A channel whose peak-to-peak range is at most this fraction of the liveliest channel's
+#: (120 dB below it, far under any sensor's noise) records nothing.
+DEAD_FRACTION = 1e-6
+
+
+def dead_channels(outputs: np.ndarray, names: Sequence[str]) -> dict[str, str]:
+    """Channels that record nothing: constant (a dead, unplugged or stuck sensor axis)
+    while others move. ``{name: why}``; none when every channel is alike."""
+    span = np.ptp(outputs, axis=1)
+    top = float(span.max()) if span.size else 0.0
+    if not top > 0:
+        return {}
+    return {names[k]: f"constant over the record (peak-to-peak {span[k]:.3g}, the liveliest "
+                      f"channel's {top:.3g}): a dead, unplugged or stuck sensor axis"
+            for k in np.flatnonzero(span <= DEAD_FRACTION * top)}
+
+
 def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
                                chain: Chain, time_base: str = "interpolate",
                                drop_clipped: bool = True) -> Measurement:
@@ -317,11 +335,13 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
     names = channel_names(setup)
-    keep = [k for k, name in enumerate(names) if name not in clipped]
+    dead = dead_channels(outputs, names)
+    keep = [k for k, name in enumerate(names) if name not in clipped and name not in dead]
     if not keep:
         raise StreamError(f"{', '.join(recording.sources)}: every accelerometer channel is "
-                          "clipped; nothing linear is left to analyse")
+                          "clipped or dead; nothing linear is left to analyse")
     dropped = [f"left out clipped channel {name}: {why}" for name, why in clipped.items()]
+    dropped += [f"left out dead channel {name}: {why}" for name, why in dead.items()]
     signals, vectors, notes = [], [], [note] if note else []
     for exc in excitations:
         signal, vector, text = excitation_input(

@@ -1,0 +1,83 @@
+"""Dead channels and short records: a constant sensor axis is named and left out (three
+modes were lost as "not resolved" and the identification failed on a zero variance); a
+variance that cannot be estimated is explained by its cause, not by a function's name."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from hopperid.cli import main
+from hopperid.ingest import read_log
+from hopperid.ingest.writers import write_log
+from tests.faults.conftest import DATA, FAST
+
+SETUP = str(DATA / "setup.toml")
+HAMMER = read_log(DATA / "logs" / "hammer.mcap")
+SENSORS = ["s1", "s2", "s3", "s4", "s5", "rod"]
+
+
+def _write(tmp_path, streams, name="odd.mcap"):
+    path = tmp_path / name
+    write_log(dataclasses.replace(HAMMER, streams=tuple(streams)), path)
+    return str(path)
+
+
+def _dead(sensor: str, axes: list[int]):
+    for s in HAMMER.streams:
+        if s.topic == f"/rig/imu/{sensor}":
+            v = s.values.copy()
+            v[axes] = v[axes, :1]                       # stuck at its first reading
+            s = dataclasses.replace(s, values=v)
+        yield s
+
+
+@FAST
+@given(sensor=st.sampled_from(SENSORS), axes=st.lists(st.integers(0, 2), min_size=1,
+                                                      max_size=3, unique=True))
+def test_a_dead_sensor_axis_is_named_and_left_out(tmp_path_factory, capsys, sensor, axes):
+    path = _write(tmp_path_factory.mktemp("dead"), _dead(sensor, axes))
+    code = main(["identify", path, "--setup", SETUP])
+    out, err = capsys.readouterr()
+    for k in axes:
+        assert f"left out dead channel {sensor}.{'xyz'[k]}: constant over the record" in err
+    assert code == 0 and "error" not in err
+    assert sum(f"left out dead channel" in line for line in err.splitlines()) == len(axes)
+
+
+def test_a_dead_sensor_keeps_the_modes_of_the_others(tmp_path, capsys):
+    assert main(["identify", _write(tmp_path, _dead("s3", [0, 1, 2])), "--setup", SETUP]) == 0
+    assert "references hammer, 7 modes" in capsys.readouterr().out
+
+
+def _first(seconds: float, topic: str | None = None):
+    n = int(seconds * 200)
+    for s in HAMMER.streams:
+        if topic is None or s.topic == topic:
+            s = dataclasses.replace(s, values=s.values[:, :n], stamp_ns=s.stamp_ns[:n],
+                                    time_s=s.time_s[:n])
+        yield s
+
+
+def test_one_impact_is_named_as_the_cause(tmp_path, capsys):
+    assert main(["identify", _write(tmp_path, _first(12.0)), "--setup", SETUP]) == 2
+    err = capsys.readouterr().err
+    assert "the estimate has 1 impact over the 12 s analysed" in err
+    assert "identify_plscf" not in err and err.count("\n") == 1
+
+
+def test_a_stream_ending_early_is_named_as_the_cause(tmp_path, capsys):
+    path = _write(tmp_path, _first(20.0, "/rig/imu/s2"))
+    assert main(["identify", path, "--setup", SETUP]) == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert "1 impact over the 20 s analysed" in err and "one ends early or starts late" in err
+
+
+def test_no_dead_channel_on_a_clean_log():
+    from hopperid.measurement.measurement import dead_channels
+
+    outputs = np.vstack([s.values[:3] for s in HAMMER.streams if "imu" in s.topic])
+    assert dead_channels(outputs, [f"c{k}" for k in range(outputs.shape[0])]) == {}
