@@ -140,10 +140,18 @@ def _axes(where: Where, axes: list[str], count: int) -> tuple[str, ...]:
     return tuple(axes)
 
 
+def _distinct(where: Where, fields: Sequence[str]) -> None:
+    """Each channel once: ``[x, x, z]`` would read one field as two axes."""
+    twice = sorted({f for f in fields if fields.count(f) > 1})
+    if twice:
+        raise where.fail(f"names {twice[0]!r} twice in {list(fields)!r}: each axis its own field")
+
+
 def _sensor(where: Where, t: dict[str, Any]) -> Sensor:
     fields = tuple(t.get("fields", DEFAULT_SENSOR_FIELDS))
     if len(fields) != 3:
         raise where.at("fields").fail(f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
+    _distinct(where.at("fields"), fields)
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=tuple(t["position_m"]),  # type: ignore[arg-type]
         axes=_axes(where.at("axes"), t["axes"], 3), fields=fields,  # type: ignore[arg-type]
@@ -157,6 +165,7 @@ def _excitation(where: Where, t: dict[str, Any]) -> Excitation:
     fields = tuple(t["fields"])
     if not fields:
         raise where.at("fields").fail("must name at least one channel")
+    _distinct(where.at("fields"), fields)
     point = "point_m" in t or "body" in t
     if ("dof" in t) == point:
         raise where.fail("give either dof (a force on a coordinate) or body + point_m (a force at a point), not both" if point else "give dof, or body + point_m")
@@ -272,10 +281,13 @@ def check_positions(setup: TestSetup, centre_m: Sequence[float], radius_m: float
     """
     if not setup.sensors:
         raise _fail(setup.path, "sensor", "missing: a test needs at least one [[sensor]] table")
-    for i, s in enumerate(setup.sensors):
-        distance = math.dist(s.position_m, centre_m)
+    points = [(f"sensor[{i}].position_m", s.position_m) for i, s in enumerate(setup.sensors)]
+    points += [(f"excitation[{i}].point_m", e.point_m) for i, e in enumerate(setup.excitations)
+               if e.body]
+    for key, point in points:
+        distance = math.dist(point, centre_m)
         if distance > POSITION_EXTENT_FACTOR * radius_m:
-            raise _fail(setup.path, f"sensor[{i}].position_m",
-                        f"{list(s.position_m)} is {distance:.3g} m from the model's mass "
+            raise _fail(setup.path, key,
+                        f"{list(point)} is {distance:.3g} m from the model's mass "
                         f"centre, but the model's geometry lies within {radius_m:.3g} m of "
                         "it: a unit error (mm given as m)?")

@@ -264,6 +264,9 @@ def _known_bodies(table: dict[str, Any], where: Where, keys: tuple[str, str],
 
 def _read_element(table: dict[str, Any], where: Where, bodies: list[str]) -> Element:
     _known_bodies(table, where, ("body", "other"), bodies, "element attached to ")
+    if table["body"] == table.get("other", GROUND):
+        raise where.at("other").fail(f"the element joins body {table['body']!r} to itself "
+                                     "(it would do nothing): name the other body or ground")
     stiffness = _read_axis_values(table["stiffness_n_m"], where.at("stiffness_n_m"),
                                   MAX_STIFFNESS_N_M)
     damping = _read_axis_values(table.get("damping_n_s_m", dict.fromkeys(stiffness, 0.0)),
@@ -312,6 +315,31 @@ def _check_masses(bodies: list[Body], where: Where) -> None:
                 f"{heaviest:g} kg: the model would be numerically singular (a unit error?)")
 
 
+#: An element or excitation point farther from the mass centre than this many times the
+#: bodies' own size (their mass centres, origins, radii of gyration) is a unit error.
+POINT_EXTENT_FACTOR = 10.0
+
+
+def _check_points(bodies: list[Body], elements: list[Element], excitations: list[Excitation],
+                  top: Where) -> None:
+    """Refuse element and excitation points far outside the bodies (mm given as m: a
+    support at 110 m gave modes at 7450 Hz and 6258 % damping)."""
+    masses = np.array([b.mass_kg for b in bodies])
+    centres = np.array([b.mass_centre_m for b in bodies])
+    centre = masses @ centres / masses.sum()
+    own = np.array([*centres, *(b.origin_m for b in bodies)])
+    size = max(float(np.max(np.linalg.norm(own - centre, axis=1))),
+               max(math.sqrt(max(np.linalg.eigvalsh(b.inertia_kg_m2.tensor())) / b.mass_kg)
+                   for b in bodies))
+    for kind, items in (("element", elements), ("excitation", excitations)):
+        for i, item in enumerate(items):
+            distance = float(np.linalg.norm(np.array(item.point_m) - centre))
+            if distance > POINT_EXTENT_FACTOR * size:
+                raise top.at(kind).at(i).at("point_m").fail(
+                    f"{list(item.point_m)} is {distance:.3g} m from the mass centre, but the "
+                    f"bodies lie within {size:.3g} m of it: a unit error (mm given as m)?")
+
+
 def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     """Build and validate a :class:`Model` from a parsed model-file mapping.
 
@@ -340,6 +368,7 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     excitations = [_read_excitation(item, top.at("excitation").at(i), names)
                    for i, item in enumerate(doc.get("excitation", []))]
     _unique([e.name for e in excitations], top.at("excitation"), "excitation")
+    _check_points(bodies, elements, excitations, top)
     meta = doc["model"]
     return Model(name=_name(meta["name"], top.at("model").at("name")),
                  description=meta.get("description", ""),

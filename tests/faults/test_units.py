@@ -1,0 +1,84 @@
+"""Unit scales of the input files: a point or position in mm where m is declared, a field
+named twice, an element joining a body to itself: refused, naming the file and the key
+(a support point in mm gave modes at 7450 Hz and 6258 % damping)."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from hopperid.errors import ModelFileError, SetupFileError
+from hopperid.ingest import load_setup
+from hopperid.ingest.setup import check_positions
+from hopperid.model import read_model
+from hopperid.model.spec import model_extent_m
+from tests.faults.conftest import DATA
+
+MODEL_TEXT = (DATA / "models" / "scaled_hopper.toml").read_text()
+SETUP_TEXT = (DATA / "setup.toml").read_text().replace('"models/', f'"{DATA}/models/')
+MODEL = read_model(DATA / "models" / "scaled_hopper.toml")
+
+
+def _lists(text: str, key: str) -> list[re.Match]:
+    return list(re.finditer(rf"(?m)^{key} = \[([^\]]*)\]", text))
+
+
+def _in_mm(text: str, site: re.Match) -> str:
+    numbers = [1000 * float(v) for v in site.group(1).split(",")]
+    return text[:site.start(1)] + ", ".join(f"{v:g}" for v in numbers) + text[site.end(1):]
+
+
+def _table_of(text: str, site: re.Match) -> tuple[str, int]:
+    """The array of tables the line is in, and its index there."""
+    before = text[:site.start()]
+    table = re.findall(r"(?m)^\[\[(\w+)\]\]", before)[-1]
+    return table, before.count(f"[[{table}]]") - 1
+
+
+@pytest.mark.parametrize("k", range(len(_lists(MODEL_TEXT, "point_m"))))
+def test_a_model_point_in_mm_is_refused(tmp_path, k):
+    site = _lists(MODEL_TEXT, "point_m")[k]
+    table, i = _table_of(MODEL_TEXT, site)
+    path = tmp_path / "model.toml"
+    path.write_text(_in_mm(MODEL_TEXT, site))
+    with pytest.raises(ModelFileError, match=rf"model\.toml: {table}\[{i}\]\.point_m: .* a "
+                                             r"unit error \(mm given as m\)\?"):
+        read_model(path)
+
+
+@pytest.mark.parametrize("key, table", [("position_m", "sensor"), ("point_m", "excitation")])
+def test_a_setup_position_in_mm_is_refused(tmp_path, key, table):
+    for site in _lists(SETUP_TEXT, key):
+        path = tmp_path / "setup.toml"
+        path.write_text(_in_mm(SETUP_TEXT, site))
+        table_here, i = _table_of(SETUP_TEXT, site)
+        assert table_here == table
+        with pytest.raises(SetupFileError, match=rf"{table}\[{i}\]\.{key}: .* \(mm given as m\)"):
+            check_positions(load_setup(path), *model_extent_m(MODEL))
+
+
+def test_an_element_joining_a_body_to_itself_is_refused(tmp_path):
+    path = tmp_path / "model.toml"
+    path.write_text(MODEL_TEXT.replace('other = "ground"', 'other = "hopper"', 1))
+    with pytest.raises(ModelFileError, match=r"element\[0\]\.other: the element joins body "
+                                             r"'hopper' to itself"):
+        read_model(path)
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ('[[sensor]]', '[[sensor]]\nfields = ["linear_acceleration.x", "linear_acceleration.x", '
+     '"linear_acceleration.z"]', "sensor[0].fields"),
+    ('fields = ["wrench.force.x", "wrench.force.y", "wrench.force.z"]',
+     'fields = ["wrench.force.x", "wrench.force.x", "wrench.force.z"]', "excitation[1].fields"),
+])
+def test_a_field_named_twice_is_refused(tmp_path, old, new, key):
+    path = tmp_path / "setup.toml"
+    assert old in SETUP_TEXT
+    path.write_text(SETUP_TEXT.replace(old, new, 1))
+    with pytest.raises(SetupFileError, match=rf"{re.escape(key)}: names .* twice"):
+        load_setup(path)
+
+
+def test_the_bundled_files_pass():
+    check_positions(load_setup(DATA / "setup.toml"), *model_extent_m(MODEL))
