@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.errors import UpdateError
+from hopperid.errors import OptionError, UpdateError
 from hopperid.forked import run_jobs
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup
@@ -83,6 +83,7 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
     UpdateError
         The band holds no data of any test, or no test can be used.
     """
+    check_exclusions(reconcile, [n for m, _ in pairs for n in m.channel_names])
     tests = frf_tests(pairs)
     band = tuple(band_hz)
     lo = min(t.frequency_hz.min() for t in tests)
@@ -93,6 +94,24 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
     logs = [s for m, _ in pairs for s in m.sources]
     return update_model(model, tests, free, replace(fit, band_hz=band), reconcile, margins,
                         tolerances=tolerances, logs=logs)
+
+
+def check_exclusions(reconcile: ReconcileOptions, channels: Sequence[str]) -> None:
+    """Refuse a user exclusion of a channel no test has (``--exclude S3.Z`` was reported
+    as applied while nothing was left out).
+
+    Raises
+    ------
+    OptionError
+        Naming the exclusion and the channels there are.
+    """
+    known = list(dict.fromkeys(channels))
+    for e in reconcile.exclusions:
+        if e.channel not in known:
+            close = [c for c in known if c.lower() == e.channel.lower()]
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise OptionError(f"exclude {e.channel!r}: no test has that channel{hint}; the "
+                              f"channels are {', '.join(known)}")
 
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,

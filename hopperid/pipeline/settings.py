@@ -232,9 +232,26 @@ def _update(t: dict[str, Any], w: Where) -> UpdateSettings:
     free = _strings(t, "free", DEFAULT_FREE)
     if len(set(free)) != len(free):
         raise w.at("free").fail(f"duplicate parameter names in {list(free)}")
+    exclude = _strings(t, "exclude", ())
+    _check_exclusions(exclude, w.at("exclude"))
     return UpdateSettings(free=free, band_hz=_pair(t, w, "band_hz", UpdateSettings.band_hz),
-                          regularization=reg, exclude=_strings(t, "exclude", ()),
+                          regularization=reg, exclude=exclude,
                           gross_errors=t.get("gross_errors", True))
+
+
+def _check_exclusions(exclude: tuple[str, ...], w: Where) -> None:
+    """Each ``exclude`` entry parsed now, not after the identification (a reversed band
+    made the run end with "model not updated" and exit 0)."""
+    if not exclude:
+        return
+    from hopperid.errors import UpdateError
+    from hopperid.updating.reconcile import parse_exclusion
+
+    for i, text in enumerate(exclude):
+        try:
+            parse_exclusion(text)
+        except UpdateError as exc:
+            raise w.at(i).fail(str(exc)) from None
 
 
 def _operating_band(t: dict[str, Any], w: Where, default: Any) -> Any:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -63,3 +65,26 @@ def test_out_of_range_value_is_refused(capsys, option, value):
 def test_bands_and_orders(capsys, option, text):
     code, err = _exit_code(capsys, ["identify", LOG, "--setup", SETUP, option, text])
     assert code == 2 and f"argument {option}:" in err
+
+
+def test_an_exclusion_of_a_channel_no_test_has_is_refused(capsys, tmp_path):
+    """``--exclude S3.Z`` was reported as applied while nothing was left out."""
+    code, err = _exit_code(capsys, ["update", str(DATA / "logs" / "hammer.mcap"), "--setup",
+                                    SETUP, "--free", "support.c_z", "--exclude", "S3.Z",
+                                    "--out", str(tmp_path / "u.toml")])
+    assert code == 2 and "exclude 'S3.Z': no test has that channel (did you mean s3.z?)" in err
+    assert not (tmp_path / "u.toml").exists()
+
+
+@pytest.mark.parametrize("entry, message", [("s3.z:44-38", "LO <= HI"),
+                                            ("s3.z:a-b", "expected CHANNEL[:LO-HI]")])
+def test_a_bad_exclusion_in_a_pipeline_file_is_refused_on_loading(tmp_path, entry, message):
+    from hopperid.errors import PipelineFileError
+    from hopperid.pipeline.settings import load_pipeline
+    from tests.faults.conftest import REPO
+
+    text = (REPO / "pipelines" / "scaled_hopper.toml").read_text().replace('"../', f'"{REPO}/')
+    path = tmp_path / "p.toml"
+    path.write_text(text.replace("regularization = 0.0", f'regularization = 0.0\nexclude = ["{entry}"]'))
+    with pytest.raises(PipelineFileError, match=rf"p\.toml: update\.exclude\[0\]: .*{re.escape(message)}"):
+        load_pipeline(path)
