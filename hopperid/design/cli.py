@@ -39,11 +39,24 @@ def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse outputs over inputs, into missing folders, or a folder for the model file;
+    a folder for ``--plot`` gets ``design.png`` in it, a name without suffix ``.png`` (the
+    image was written elsewhere, beside the folder, and the path printed was not it)."""
     inputs = {Path(p).resolve() for p in (args.model, args.uncertainty, args.catalogue) if p}
+    if args.plot:
+        plot = Path(args.plot)
+        plot = plot / "design.png" if plot.is_dir() else plot
+        args.plot = str(plot if plot.suffix else plot.with_suffix(".png"))
     for option in ("out", "plot"):
         path = getattr(args, option)
-        if path and Path(path).resolve() in inputs:
+        if not path:
+            continue
+        if Path(path).resolve() in inputs:
             raise DesignError(f"--{option} {path}: would overwrite an input file")
+        if Path(path).is_dir():
+            raise DesignError(f"--{option} {path}: is a folder; give a file name")
+        if not Path(path).parent.is_dir():
+            raise DesignError(f"--{option} {path}: the folder {Path(path).parent} does not exist")
 
 
 def run_design(args: argparse.Namespace) -> int:
@@ -119,7 +132,8 @@ def register(subparsers) -> None:
                    help="Monte Carlo samples for --uncertainty and tolerances (default 2000)")
     p.add_argument("--seed", type=int, default=0, help="seed of starts and samples (default 0)")
     p.add_argument("--plot", default=None, metavar="PNG",
-                   help="save mode frequencies against the main parameters here")
+                   help="save mode frequencies against the main parameters here (a folder: "
+                   "FOLDER/design.png; no suffix: .png)")
     p.add_argument("--out", default=None, metavar="TOML", help="write the proposed model here")
     p.add_argument("--verify", action="store_true",
                    help="simulate the proposed rig (sweep + hammer), identify it and check "

@@ -143,3 +143,20 @@ def test_uncertainty_read_from_either_results_layout(tmp_path):
     path.write_text(json.dumps({"modes": []}), encoding="utf-8")
     with pytest.raises(DesignError, match="results.json: no 'parameters'"):
         read_uncertainty(path)
+
+
+@pytest.mark.parametrize("given, written", [("DIR", "DIR/design.png"), ("DIR/modes", "DIR/modes.png")])
+def test_plot_into_a_folder_or_without_suffix_is_where_it_says(tmp_path, capsys, given, written):
+    """``--plot DIR`` wrote nothing there (matplotlib saved DIR.png beside it)."""
+    given, written = (p.replace("DIR", str(tmp_path)) for p in (given, written))
+    assert main(["design", str(MODEL), "--operating-hz", "7,10", "--plot", given, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["plot"] == written
+    assert Path(written).stat().st_size > 10_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == [Path(written).name]
+
+
+@pytest.mark.parametrize("option", ["--out", "--plot"])
+def test_outputs_into_a_missing_folder_are_refused_first(tmp_path, capsys, option):
+    assert main(["design", str(MODEL), "--operating-hz", "7,10", option,
+                 str(tmp_path / "none" / "x.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
