@@ -495,10 +495,16 @@ def read_summary(scan: _Scan, f: Any, size: int) -> _Summary | None:
     if tail[29:] != MAGIC or tail[0] != _FOOTER or struct.unpack_from("<Q", tail, 1)[0] != 20:
         return None
     (start,) = struct.unpack_from("<Q", tail, 9)
+    (crc,) = struct.unpack_from("<I", tail, 25)
     if not 8 <= start < size - 37:
         return None
     f.seek(start)
-    summary = _summary_records(scan, f.read(size - 37 - start))
+    data = f.read(size - 37 - start)
+    if crc and crc32(data + tail[:25]) != crc:
+        scan.warnings.append(f"{scan.path}: the summary section's CRC does not match "
+                             f"(stored {crc:#010x}): its chunk index and counts are not used")
+        return None
+    summary = _summary_records(scan, data)
     return summary if summary.chunk_indexes or summary.message_count >= 0 else None
 
 
@@ -544,9 +550,12 @@ def _resync(scan: _Scan, f: Any, summary: _Summary, decode: Callable[..., Any]) 
     if summary.message_count >= 0:
         scan.lost = summary.message_count - scan.messages
         scan.lost_exact = scan.lost >= 0
-        if scan.lost < 0:
+        if scan.lost < 0 or (scan.lost and not scan.damaged and scan.complete):
             scan.warnings.append(f"{scan.path}: the statistics record counts "
-                                 f"{summary.message_count} messages, {scan.messages} were read")
+                                 f"{summary.message_count} messages, {scan.messages} were read"
+                                 + (" from a file found whole: the record is wrong, nothing "
+                                    "counts as lost" if scan.lost > 0 else ""))
+            scan.lost, scan.lost_exact = 0, scan.lost > 0
 
 
 def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
@@ -567,6 +576,23 @@ def _partial_chunk(scan: _Scan, pos: int, body: bytes) -> MessageBlock | None:
                              f"messages decompressed from its first {len(body)} bytes (not "
                              "CRC-checked: the CRC covers the whole chunk)")
     return _block(data, offsets, origin, pos)      # placed by its byte, after the chunks before it
+
+
+def _after_the_footer(scan: _Scan, f: Any, size: int) -> None:
+    """Refuse a second recording after the first's end (two files concatenated: the
+    second was ignored, the file called complete); other bytes there are damage."""
+    if not scan.complete:
+        return
+    end = f.tell()
+    if end >= size:
+        return
+    if f.read(len(MAGIC)) == MAGIC:
+        raise LogFormatError(
+            f"{scan.path}: holds a second MCAP recording after the first ends at byte {end} "
+            f"(of {size}): two files concatenated? Split them (the first is the file's "
+            f"first {end} bytes) and read each")
+    scan.complete = False
+    _stop(scan, end, "Footer", f"{size - end} bytes follow the end of the recording")
 
 
 def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], ReadReport, list[str], dict[int, Channel], dict[int, Schema]]:
@@ -603,6 +629,7 @@ def scan_mcap(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> t
                                 for c in (summary.chunk_indexes if summary else ())}
         f.seek(8)
         _walk_file(scan, f, size, decode)
+        _after_the_footer(scan, f, size)
         _release(scan, decode)
         if summary is not None:
             _resync(scan, f, summary, decode)

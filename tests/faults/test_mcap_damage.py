@@ -179,3 +179,44 @@ def test_bundled_hammer_log_cut_by_a_killed_logger(tmp_path, capsys):
     assert main(["identify", str(cut), "--setup", str(DATA / "setup.toml")]) == 0
     out, err = capsys.readouterr()
     assert "hammer, H1, references hammer, 7 modes" in out and "UserWarning" not in err
+
+
+def _statistics_at(data: bytes) -> int:
+    """Byte of the Statistics record's message count (in the summary section)."""
+    import struct
+
+    (pos,) = struct.unpack_from("<Q", data, len(data) - 37 + 9)
+    while data[pos] != 0x0B:
+        pos += 9 + struct.unpack_from("<Q", data, pos + 1)[0]
+    return pos + 9
+
+
+@pytest.mark.parametrize("keep_crc", [True, False])
+def test_a_corrupted_statistics_record_counts_nothing_lost(tmp_path, keep_crc):
+    """A flipped byte of the message count gave ``complete: yes`` with 16777216 lost."""
+    data, chunks = _file()
+    damaged = bytearray(data)
+    damaged[_statistics_at(data) + 3] ^= 0x01
+    if not keep_crc:                         # a writer without the summary CRC
+        damaged[len(data) - 37 + 25: len(data) - 37 + 29] = b"\0\0\0\0"
+    rec = _read(tmp_path, bytes(damaged))
+    report = rec.reads[0]
+    assert report.messages_read == _total(chunks) and report.messages_lost == 0
+    assert any(("summary section's CRC does not match" if keep_crc else
+                "the record is wrong, nothing counts as lost") in w for w in rec.warnings)
+
+
+def test_two_recordings_concatenated_are_refused(tmp_path):
+    data, _ = _file()
+    path = tmp_path / "two.mcap"
+    path.write_bytes(data + data)
+    with pytest.raises(LogFormatError, match=rf"two\.mcap: holds a second MCAP recording after "
+                                             rf"the first ends at byte {len(data)}"):
+        read_mcap(str(path))
+
+
+def test_bytes_after_the_end_of_the_recording_are_damage(tmp_path):
+    data, chunks = _file()
+    rec = _read(tmp_path, data + b"\0" * 100)
+    assert not rec.reads[0].complete and rec.reads[0].messages_read == _total(chunks)
+    assert any("100 bytes follow the end of the recording" in w for w in rec.warnings)
