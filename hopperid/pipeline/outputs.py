@@ -137,9 +137,28 @@ def _check_swap(out_dir: Path, names: set[str], raw: dict | None, inputs: set[Pa
                               "--force")
 
 
+def _owner_alive(path: Path) -> bool:
+    """Whether the process that named a staging entry (``.staging-<pid>-...``, or
+    ``.staging-marker-<pid>.tmp``) still runs (then it is another run's, in use)."""
+    parts = path.name[len(STAGING_PREFIX):].replace(".", "-").split("-")
+    pid = next((int(p) for p in parts if p.isdigit()), None)
+    if pid is None or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):
+        return False
+    except OSError:                  # another user's process: alive
+        return True
+    return True
+
+
 def remove_leftovers(out_dir: Path) -> None:
-    """Delete the staging folders and temporary markers a killed run left in ``out_dir``."""
+    """Delete the staging folders and temporary markers a killed run left in ``out_dir``
+    (not those of a run still going: two runs into one folder, the loser lost its files)."""
     for old in out_dir.glob(f"{STAGING_PREFIX}*"):
+        if _owner_alive(old):
+            continue
         if old.is_dir():
             shutil.rmtree(old, ignore_errors=True)
         else:
@@ -158,7 +177,7 @@ def write_output_set(out_dir: Path, write: Callable[[Path], dict[str, Path]], ke
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     remove_leftovers(out_dir)
-    stage = out_dir / f"{STAGING_PREFIX}{uuid.uuid4().hex[:12]}"
+    stage = out_dir / f"{STAGING_PREFIX}{os.getpid()}-{uuid.uuid4().hex[:12]}"
     stage.mkdir()
     try:
         staged = write(stage)

@@ -23,20 +23,51 @@ from hopperid.review.store import INPUTS_FILE, load_inputs
 from hopperid.review.write import write_review
 
 
+#: The marker a pipeline run keeps in its output folder (``pipeline.outputs.OUTPUTS_MARKER``;
+#: review comes before pipeline in the layers, so it names the file itself).
+OUTPUTS_MARKER = ".outputs.json"
+
+
 def review_result_dir(path: Path) -> ReviewInputs:
     """The review inputs a pipeline run saved in result folder ``path``.
 
     Raises
     ------
     PipelineFileError
-        The folder holds no ``review-inputs.npz``.
+        The folder holds no ``review-inputs.npz``, or its marker says the run's files are
+        not one complete set (being moved, or one missing).
     """
     file = path / INPUTS_FILE
     if not file.is_file():
         hint = ("the run had [review] enabled = false, or predates this file; re-run it"
                 if (path / "results.json").is_file() else "run `hopperid run PIPELINE.toml --out DIR` first")
         raise PipelineFileError(f"{path}: no {INPUTS_FILE} here ({hint}), or pass log files")
+    check_one_set(path)
     return load_inputs(file)
+
+
+def check_one_set(path: Path) -> None:
+    """Refuse a result folder whose marker is not ``complete`` (a run stopped while moving
+    its files: results.json of one run, review-inputs.npz of another) or whose files no
+    lacks a file it lists. A folder without a marker is taken as it is."""
+    import json
+
+    try:
+        marker = json.loads((path / OUTPUTS_MARKER).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return
+    except (OSError, ValueError) as exc:
+        raise PipelineFileError(f"{path}: {OUTPUTS_MARKER} cannot be read ({exc}): re-run "
+                                "`hopperid run` into this folder") from None
+    if not isinstance(marker, dict) or marker.get("state") != "complete":
+        state = marker.get("state") if isinstance(marker, dict) else marker
+        raise PipelineFileError(f"{path}: the run's files are not one complete set (marker "
+                                f"state {state!r}: a run stopped while moving them); re-run "
+                                "`hopperid run` into this folder")
+    missing = [rel for rel in marker.get("files", {}).values() if not (path / rel).is_file()]
+    if missing:
+        raise PipelineFileError(f"{path}: {', '.join(missing)} of the run's set missing; "
+                                "re-run `hopperid run` into this folder")
 
 
 def review_logs(paths: list[Path]) -> ReviewInputs:
