@@ -28,7 +28,8 @@ _SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(fl
                  **dict.fromkeys(DEFAULT_TOLERANCES, Number(above=0))},
                 required=("name", "topic", "body", "position_m", "axes"))
 _EXCITATION = Table({"name": str, "topic": str, "fields": ListOf(str), "dof": str, "body": str,
-                     "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES))},
+                     "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES)),
+                     "full_scale_n": Number(above=0)},
                     required=("name", "topic", "fields"))
 _SETUP = Table({"rig": Table({"model": str}, required=("model",)), "sensor": ListOf(_SENSOR),
                 "excitation": ListOf(_EXCITATION)}, required=("rig",))
@@ -92,6 +93,8 @@ class Excitation:
         Point of application in the hopper frame at rest [m] (() for a dof force).
     axes : tuple of str
         The hopper axis of each field (point forces; default from the field suffix).
+    full_scale_n : float
+        The force channel's range [N] (nan if not declared): a sample at it is clipped.
     """
 
     name: str
@@ -101,6 +104,7 @@ class Excitation:
     body: str = ""
     point_m: tuple[float, ...] = ()
     axes: tuple[str, ...] = ()
+    full_scale_n: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -172,13 +176,15 @@ def _excitation(where: Where, t: dict[str, Any]) -> Excitation:
     if "dof" in t:
         if "axes" in t:
             raise where.at("axes").fail("only for point forces (body + point_m)")
-        return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"])
+        return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"],
+                          full_scale_n=t.get("full_scale_n", float("nan")))
     if "body" not in t or "point_m" not in t:
         raise where.fail("a point force needs both body and point_m")
     default = [f.rsplit(".", 1)[-1] for f in fields]
     axes = check(t.get("axes", default), ListOf(OneOf(AXES)), where.at("axes"))
     return Excitation(name=t["name"], topic=t["topic"], fields=fields, body=t["body"],
-                      point_m=tuple(t["point_m"]), axes=_axes(where.at("axes"), axes, len(fields)))
+                      point_m=tuple(t["point_m"]), axes=_axes(where.at("axes"), axes, len(fields)),
+                      full_scale_n=t.get("full_scale_n", float("nan")))
 
 
 def _unique(path: Path, items: list[tuple[str, str]], what: str) -> None:
@@ -250,9 +256,13 @@ def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:
     Returns
     -------
     dict
-        ``{topic: {field: full scale [m/s^2]}}`` for the sensors that declare one.
+        ``{topic: {field: full scale}}`` for the sensors [m/s^2] and the excitations [N]
+        that declare one.
     """
-    return {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors if s.full_scale_m_s2 == s.full_scale_m_s2}
+    scales = {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors
+              if s.full_scale_m_s2 == s.full_scale_m_s2}
+    return scales | {e.topic: dict.fromkeys(e.fields, e.full_scale_n) for e in setup.excitations
+                     if e.full_scale_n == e.full_scale_n}
 
 
 #: A sensor farther than this many times the model's own extent from its body's mass

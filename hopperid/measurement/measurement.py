@@ -245,7 +245,7 @@ def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> 
 
 
 def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
-    """Recheck sensor streams against the full scale their setup entry declares."""
+    """Recheck sensor and force streams against the full scale their setup entry declares."""
     declared = full_scales(setup)
     streams = []
     for stream in recording.streams:
@@ -256,6 +256,30 @@ def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
         per_channel = [scale.get(c, float("nan")) for c in stream.channels]
         streams.append(recheck(stream, per_channel))
     return dataclasses.replace(recording, streams=tuple(streams))
+
+
+def refuse_clipped_force(recording: Recording, excitations: Sequence[SetupExcitation]) -> None:
+    """Refuse a force record with clipped samples (at its declared ``full_scale_n``, or in
+    flat runs at its extremes): the input spectrum is wrong, so are the FRF and the damping
+    (a clipped hammer impact biased the damping by 3 sd, then every accelerometer was
+    called a gain error).
+
+    Raises
+    ------
+    StreamError
+        Naming the log, the excitation, its field and the first clipped sample.
+    """
+    for exc in excitations:
+        stream = get_stream(recording, exc.topic)
+        for count in stream.checks.clipped:
+            if count.channel in exc.fields and count.count:
+                t = stream.time_s[count.first_index] - stream.time_s[0]
+                raise StreamError(
+                    f"{', '.join(recording.sources)}: the force {exc.name!r} ({exc.topic} "
+                    f"{count.channel}) is clipped at {count.count} samples (first at sample "
+                    f"{count.first_index}, {t:.3f} s): its spectrum, the FRF and the damping "
+                    "would be wrong; re-test within the range (or declare the right "
+                    "full_scale_n)")
 
 
 def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
@@ -332,6 +356,7 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     recording, note = _aligned(original, topics, time_base)
     known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
+    refuse_clipped_force(recording, excitations)
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
     names = channel_names(setup)

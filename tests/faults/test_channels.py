@@ -81,3 +81,39 @@ def test_no_dead_channel_on_a_clean_log():
 
     outputs = np.vstack([s.values[:3] for s in HAMMER.streams if "imu" in s.topic])
     assert dead_channels(outputs, [f"c{k}" for k in range(outputs.shape[0])]) == {}
+
+
+def _clipped_force(level_n: float):
+    for s in HAMMER.streams:
+        if s.topic == "/rig/hammer":
+            s = dataclasses.replace(s, values=np.clip(s.values, -level_n, level_n))
+        yield s
+
+
+def _setup_with_force_range(tmp_path, full_scale_n: float) -> str:
+    text = (DATA / "setup.toml").read_text().replace('"models/', f'"{DATA}/models/')
+    marker = 'fields = ["wrench.force.x", "wrench.force.y", "wrench.force.z"]'
+    assert marker in text
+    path = tmp_path / "setup.toml"
+    path.write_text(text.replace(marker, f"{marker}\nfull_scale_n = {full_scale_n}", 1))
+    return str(path)
+
+
+def test_a_clipped_hammer_force_is_refused_naming_it(tmp_path, capsys):
+    """1-2 samples an impact at the range: not seen before (no full scale for forces)."""
+    peak = float(np.max(np.abs([s for s in HAMMER.streams if s.topic == "/rig/hammer"][0].values)))
+    log = _write(tmp_path, _clipped_force(0.85 * peak))
+    setup = _setup_with_force_range(tmp_path, 0.85 * peak)
+    assert main(["identify", log, "--setup", setup]) == 2
+    err = capsys.readouterr().err
+    assert "the force 'hammer' (/rig/hammer wrench.force." in err and "is clipped at" in err
+    assert main(["ingest", log, "--setup", setup, "--json"]) == 0
+    doc = __import__("json").loads(capsys.readouterr().out)
+    force = next(s for s in doc["streams"] if s["topic"] == "/rig/hammer")
+    assert sum(force["clipped"].values()) > 0
+
+
+def test_a_force_within_its_declared_range_is_taken(tmp_path, capsys):
+    setup = _setup_with_force_range(tmp_path, 1000.0)
+    assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup]) == 0
+    assert "7 modes" in capsys.readouterr().out
