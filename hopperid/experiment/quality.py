@@ -114,6 +114,44 @@ def screened_frf(m: Measurement, lm: LinearModel, band_hz: tuple[float, float],
 
 def screened_warnings(notes: Sequence[str], m: Measurement, estimate: FrfEstimate,
                       lm: LinearModel) -> tuple[str, ...]:
-    """``notes`` with the estimator's coherence warnings replaced by the model-aware one."""
+    """``notes`` with the estimator's coherence warnings replaced by the model-aware one,
+    and the force-scale warning (:func:`force_scale_warnings`)."""
     kept = [n for n in notes if not is_estimator_coherence_warning(n)]
-    return tuple(kept + coherence_warnings(m, estimate, lm))
+    return tuple(kept + coherence_warnings(m, estimate, lm) + force_scale_warnings(m, estimate, lm))
+
+
+#: Measured / model FRF level beyond this factor (either way) questions the force's unit.
+FORCE_SCALE_FACTOR = 2.0
+#: Unit mistakes a level ratio points to: (ratio, what).
+_FORCE_GUESSES = ((1000.0, "kN logged as N"), (1e-3, "mN logged as N"),
+                  (4.448, "lbf logged as N"), (9.80665, "kgf logged as N"))
+
+
+def frf_level_ratio(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> float:
+    """The measured FRF's level over the model's: per channel the RMS ratio over the lines
+    where the model expects a response, the median over the channels (nan if none).
+
+    The model's masses set the level of its FRFs (the mass line), its stiffnesses mainly
+    where the peaks are; a force in the wrong unit scales every measured FRF alike, which
+    the accelerometers' gravity check cannot see."""
+    h_model = np.abs(specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors))
+    h = np.abs(np.asarray(estimate.H))
+    expected = expected_response(m, estimate, lm)[:, None, :] & np.isfinite(h)
+    num = np.sum(np.where(expected, h ** 2, 0.0), axis=(1, 2))
+    den = np.sum(np.where(expected, h_model ** 2, 0.0), axis=(1, 2))
+    used = den > 0
+    return float(np.median(np.sqrt(num[used] / den[used]))) if used.any() else float("nan")
+
+
+def force_scale_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> list[str]:
+    """One warning when the measured FRFs are ``FORCE_SCALE_FACTOR`` times the model's or
+    more (either way): the force's declared unit, or the model's masses, is wrong."""
+    ratio = frf_level_ratio(m, estimate, lm)
+    if not np.isfinite(ratio) or 1 / FORCE_SCALE_FACTOR <= ratio <= FORCE_SCALE_FACTOR:
+        return []
+    guess = min(_FORCE_GUESSES, key=lambda g: abs(np.log(ratio / g[0])))
+    hint = f" ({guess[1]}?)" if abs(np.log(ratio / guess[0])) < np.log(1.5) else ""
+    return [f"{', '.join(m.sources)}: the measured FRFs are {ratio:.3g} x the model's over "
+            f"the band (median over the channels): the force's declared unit is likely "
+            f"wrong{hint}, or the model's masses are; the accelerometers' units were checked "
+            "against gravity"]

@@ -160,7 +160,27 @@ def _measured_frf(log: str | Path, setup: TestSetup, model: Model, basis: Basis,
 
     with naming_the_log([str(log)]):
         m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
-        return m, screened_frf(m, lm, usable_band(m, band_hz), excitation)[1]
+        estimate = screened_frf(m, lm, usable_band(m, band_hz), excitation)[1]
+        refuse_scale_error(m, estimate, lm)
+        return m, estimate
+
+
+#: Measured / model FRF level beyond this factor (either way) is refused by the update: the
+#: fit would absorb a unit error into stiffnesses and gains (a force in kN labelled N gave
+#: support.c_z = 51 000 +- 1000 N/m, true 84 000, and a written model).
+REFUSED_SCALE_FACTOR = 3.0
+
+
+def refuse_scale_error(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> None:
+    """Raise :class:`UpdateError` when the test's FRF level is ``REFUSED_SCALE_FACTOR``
+    times the model's or more, either way (:func:`~hopperid.experiment.quality.frf_level_ratio`)."""
+    from hopperid.experiment.quality import frf_level_ratio
+
+    ratio = frf_level_ratio(m, estimate, lm)
+    if np.isfinite(ratio) and not 1 / REFUSED_SCALE_FACTOR <= ratio <= REFUSED_SCALE_FACTOR:
+        raise UpdateError(f"the measured FRFs are {ratio:.3g} x the model's: a unit error of "
+                          "the force (kN logged as N?) or of the model's masses; the update "
+                          "would absorb it into the parameters: fix the unit first")
 
 
 def update_from_identification(identification: Identification, model: Model,

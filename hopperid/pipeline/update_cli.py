@@ -75,7 +75,7 @@ def run_update(args: argparse.Namespace) -> int:
                 reconcile=ReconcileOptions(not args.no_gross_errors,
                                            [parse_exclusion(e) for e in args.exclude or ()]),
                 margins=MarginOptions(band, args.required_ratio))
-        except (ParameterError, UpdateError) as exc:
+        except ParameterError as exc:   # the --free list (other errors name their cause)
             raise UpdateError(f"{model_path}: --free: {exc}") from None
     tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
     try:

@@ -82,3 +82,48 @@ def test_a_field_named_twice_is_refused(tmp_path, old, new, key):
 
 def test_the_bundled_files_pass():
     check_positions(load_setup(DATA / "setup.toml"), *model_extent_m(MODEL))
+
+
+@pytest.mark.parametrize("factor, guess", [(1e-3, "kN logged as N"), (1e3, "mN logged as N"),
+                                           (0.2248, "lbf logged as N")])
+def test_a_force_in_another_unit_is_questioned_and_not_fitted(tmp_path, capsys, factor, guess):
+    """A force in kN labelled N gave support.c_z = 51 000 +- 1000 (true 84 000), "clear of
+    resonance" and a written model: the FRF level is checked against the model's."""
+    import dataclasses
+
+    from hopperid.cli import main
+    from hopperid.ingest import read_log
+    from hopperid.ingest.writers import write_log
+
+    rec = read_log(DATA / "logs" / "hammer.mcap")
+    streams = tuple(dataclasses.replace(s, values=s.values * factor)
+                    if s.topic == "/rig/hammer" else s for s in rec.streams)
+    log = tmp_path / "scaled.mcap"
+    write_log(dataclasses.replace(rec, streams=streams), log)
+    setup = str(DATA / "setup.toml")
+    assert main(["identify", str(log), "--setup", setup]) == 0
+    assert f"the force's declared unit is likely wrong ({guess}?)" in capsys.readouterr().err
+    out = tmp_path / "u.toml"
+    assert main(["update", str(log), "--setup", setup, "--free", "support.c_z",
+                 "--out", str(out)]) == 2
+    assert "fix the unit first" in capsys.readouterr().err and not out.exists()
+
+
+def test_the_bundled_logs_are_at_the_models_level():
+    import warnings
+
+    from hopperid.experiment.quality import frf_level_ratio
+    from hopperid.ingest import read_log
+    from hopperid.measurement import measurement_from_recording
+    from hopperid.measurement.frfs import test_frf
+    from hopperid.model import assemble, build_basis
+
+    setup = load_setup(DATA / "setup.toml")
+    basis = build_basis(MODEL)
+    for name in ("hammer", "chirp"):
+        m = measurement_from_recording(read_log(DATA / "logs" / f"{name}.mcap"), setup, MODEL,
+                                       basis.chain)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            estimate = test_frf(m, (2.0, 45.0))[1]
+        assert 0.7 < frf_level_ratio(m, estimate, assemble(MODEL, basis)) < 1.3
