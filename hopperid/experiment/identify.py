@@ -134,6 +134,10 @@ def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
                                damping_ratio=float(-pole.real / abs(pole)))
 
 
+#: Fewest FRF lines in the band the modal fit takes (``modal._checks.band_mask``'s default).
+MIN_LINES = 8
+
+
 def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
                      orders: Sequence[int]) -> list[int]:
     """The ``orders`` that the FRF's lines in the band can determine (order n needs n + 1
@@ -141,10 +145,11 @@ def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
     f = np.asarray(frequency_hz)
     n_lines = int(np.sum((f >= band_hz[0]) & (f <= band_hz[1])))
     kept = [int(n) for n in orders if int(n) < n_lines]
-    if not kept:
+    if not kept or n_lines < MIN_LINES:
         raise IdentificationError(
             f"the FRF has {n_lines} lines in the band {band_hz[0]:g}-{band_hz[1]:g} Hz: too "
-            f"few for the model orders {min(orders)}-{max(orders)} (order n needs n + 1 lines)")
+            f"few for the model orders {min(orders)}-{max(orders)} (order n needs n + 1 lines, "
+            f"the fit {MIN_LINES} at least): widen the band or lengthen the record")
     return kept
 
 
@@ -488,10 +493,12 @@ def usable_band(m: Measurement, band_hz: tuple[float, float]) -> tuple[float, fl
     nyquist, passband = 0.5 * m.sample_rate_hz, USABLE_FRACTION * m.sample_rate_hz
     low, high = float(band_hz[0]), float(band_hz[1])
     if high > nyquist:
+        unit = (f"; a sampling rate of {m.sample_rate_hz:g} Hz is what a time column in ms "
+                "read as s gives: check the time's unit" if 1000 * passband >= high else "")
         raise IdentificationError(
             f"the band {low:g}-{high:g} Hz reaches above the Nyquist frequency {nyquist:g} Hz "
             f"of the record (sampled at {m.sample_rate_hz:g} Hz): give a band up to "
-            f"{passband:g} Hz (--band, [frf] band_hz)")
+            f"{passband:g} Hz (--band, [frf] band_hz){unit}")
     if high <= passband:
         return low, high
     if low >= passband:

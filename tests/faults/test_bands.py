@@ -45,3 +45,26 @@ def test_the_test_line_counts_what_the_table_lists(capsys):
     listed = int(found.group(2) or found.group(1))
     assert listed == len(rows)
     assert out.count("\nnot resolved: ") == int(found.group(3) or 0)
+
+
+def test_a_band_of_too_few_lines_is_said_in_the_users_terms(capsys):
+    """Was ``plscf_poles: band_hz=(10.0, 10.05) holds 1 lines, need >= 8``."""
+    assert main(["identify", HAMMER, "--setup", SETUP, "--band", "10,10.05"]) == 2
+    err = capsys.readouterr().err
+    assert "lines in the band 10-10.05 Hz: too few" in err and "plscf_poles" not in err
+
+
+def test_a_time_column_in_ms_is_suspected(tmp_path, capsys):
+    """Was ``pre_trigger_s=0.01 must be >= 0``: a table whose time_s column holds ms."""
+    import pandas as pd
+
+    from hopperid.ingest import read_log
+    from hopperid.ingest.writers import write_log
+
+    write_log(read_log(HAMMER), tmp_path / "h.csv")
+    frame = pd.read_csv(tmp_path / "h.csv")
+    stamps = frame.pop("stamp_ns")
+    frame.insert(0, "time_s", (stamps - stamps.iloc[0]) / 1e6)         # ms, named time_s
+    frame.to_csv(tmp_path / "ms.csv", index=False)
+    assert main(["identify", str(tmp_path / "ms.csv"), "--setup", SETUP]) == 2
+    assert "what a time column in ms read as s gives" in capsys.readouterr().err
