@@ -86,7 +86,8 @@ def _update_history(update: UpdateResult, model: Model, identification: Identifi
     from hopperid.review.inputs import UpdateHistory
 
     names = tuple(update.parameters)
-    params = np.array([[it.parameters[n] for n in names] for it in update.history])
+    accepted = [it for it in update.history if it.accepted]   # the iterations the CLI counts
+    params = np.array([[it.parameters[n] for n in names] for it in accepted])
     basis = build_basis(model)
     model_frf = []
     for test in identification.tests:
@@ -94,9 +95,11 @@ def _update_history(update: UpdateResult, model: Model, identification: Identifi
         model_frf.append(np.array([
             specific_force_frf(assemble(set_parameters(model, dict(zip(names, row))), basis), f,
                                m.input_vectors, m.sensors) for row in params]))
-    return UpdateHistory(names, params, np.array([it.cost for it in update.history]),
+    return UpdateHistory(names, params, np.array([it.cost for it in accepted]),
                          tuple(model_frf), parameter_units=tuple(parameter_unit(n) for n in names),
-                         parameter_std=np.array([update.parameters[n].std for n in names]))
+                         parameter_std=np.array([update.parameters[n].std for n in names]),
+                         frf_error_db=(update.frf_error_db_before["all"],
+                                       update.frf_error_db_after["all"]))
 
 
 def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequence[Recording],

@@ -338,6 +338,9 @@ class UpdateHistory:
     model_frf : tuple of ndarray, complex, shape (n_iterations, n_out, n_in, n_f), or None
         The model FRF at each iteration, one array per ``ReviewInputs.frfs`` entry, on
         its ``frequency_hz``.
+    frf_error_db : (float, float), optional
+        The update's FRF error [dB] before and after (its one improvement measure, as the
+        command line and the report state it); nan when not known.
     """
 
     parameter_names: tuple[str, ...]
@@ -346,6 +349,7 @@ class UpdateHistory:
     model_frf: tuple[np.ndarray, ...] | None = None
     parameter_units: tuple[str, ...] = ()
     parameter_std: np.ndarray | None = None
+    frf_error_db: tuple[float, float] = (float("nan"), float("nan"))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cost", _array(self.cost).reshape(-1))
@@ -353,6 +357,7 @@ class UpdateHistory:
         object.__setattr__(self, "parameter_units", tuple(self.parameter_units) or ("",) * p)
         std = np.full(p, np.nan) if self.parameter_std is None else self.parameter_std
         object.__setattr__(self, "parameter_std", _array(std).reshape(p))
+        object.__setattr__(self, "frf_error_db", tuple(float(v) for v in self.frf_error_db))
         _check(len(self.parameter_units) == p, f"update: {len(self.parameter_units)} units for {p} parameters")
         object.__setattr__(self, "parameters", _array(self.parameters).reshape(n, len(self.parameter_names)))
         if self.model_frf is not None:

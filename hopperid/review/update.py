@@ -25,10 +25,20 @@ PALETTE = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167), (86, 18
            (120, 120, 120), (240, 228, 66), (148, 103, 189), (140, 86, 75))
 
 
+def _progress(update: UpdateHistory) -> str:
+    """The update's iterations and its improvement, in the command line's and the report's
+    words (FRF error before -> after) when known, else its cost."""
+    steps = f"{update.iterations - 1} iterations"
+    before, after = update.frf_error_db
+    if np.isfinite(before) and np.isfinite(after):
+        return f"{steps}: FRF error {before:.2f} dB -> {after:.2f} dB"
+    return (f"{steps}; cost {format_value(update.cost[0])} -> {format_value(update.cost[-1])} "
+            f"({100 * (update.cost[-1] / update.cost[0] - 1):+.1f} %)")
+
+
 def parameter_table(update: UpdateHistory) -> str:
     """Markdown: one row per parameter (unit, initial, final ± std, change [%]), then the cost."""
-    rows = ["## Model update", "", f"{update.iterations - 1} iterations; cost {format_value(update.cost[0])} -> "
-            f"{format_value(update.cost[-1])} ({100 * (update.cost[-1] / update.cost[0] - 1):+.1f} %)", "",
+    rows = ["## Model update", "", _progress(update), "",
             "| parameter | unit | initial | final | ± std | change [%] |", "|---|---|---|---|---|---|"]
     for p, name in enumerate(update.parameter_names):
         first, last = update.parameters[0, p], update.parameters[-1, p]

@@ -109,10 +109,11 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
     from hopperid.formatting import uncertain_parts
     for m in doc["modes"]:   # rounded to its std
         assert f"| {uncertain_parts(m['frequency_hz'], m['frequency_std_hz'] or float('nan'))[0]} |" in table
-    # one step per update iteration
+    # one step per update iteration (the accepted ones: the count the verdict states)
     update = result.review_inputs.update
-    assert update.iterations == len(doc["update"]["iterations"])
-    np.testing.assert_allclose(update.cost, [it["cost"] for it in doc["update"]["iterations"]])
+    accepted = [h for h in doc["update"]["history"] if h["accepted"]]   # the count stated
+    assert update.iterations - 1 == doc["update"]["n_iterations"] == len(accepted) - 1
+    np.testing.assert_allclose(update.cost, [it["cost"] for it in accepted])
 
 
 def test_the_clean_bundled_run_warns_nothing(bundled):
@@ -231,3 +232,18 @@ def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
     expected = {f"mode{m['model_mode']}": m["frequency_hz"]
                 for m in bundled_run.result.document["modes"]}
     assert dict(zip(frequencies["item"], frequencies["value"])) == expected  # same as `run`
+
+
+def test_the_review_counts_the_update_as_the_report_does(bundled_run):
+    """The review said "10 iterations; cost ... (-99.6 %)" where the CLI and the report said
+    "converged in 2 iterations: FRF error 2.89 dB -> 2.51 dB": one count, one measure."""
+    from hopperid.review.store import load_inputs
+    from hopperid.review.update import parameter_table
+
+    import re
+
+    document = bundled_run.result.document
+    update = load_inputs(bundled_run.files["review_inputs"]).update
+    said = re.search(r"in (\d+) iterations: (FRF error [\d.]+ dB -> [\d.]+ dB)", document["verdict"])
+    assert f"{said.group(1)} iterations: {said.group(2)}" in parameter_table(update)
+    assert update.iterations - 1 == int(said.group(1))
