@@ -10,6 +10,7 @@ are then mapped onto the model coordinates and paired with the model's modes by 
 from __future__ import annotations
 
 import dataclasses
+import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.formatting import json_text
-from hopperid.errors import IdentificationError, SetupFileError
+from hopperid.errors import IdentificationError, LogFormatError, SetupFileError
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.identify import FrfModes, identify_frf_set
 from hopperid.exchange.read import Dof, read_uff
@@ -69,17 +70,41 @@ class UffIdentification:
 
 
 #: ID line 1 of the model FRFs hopperid writes into results.uff (left out when identifying).
-MODEL_FRF_PREFIXES = ("model ", "updated model ")
+MODEL_FRF_PREFIXES = ("model ", "initial model ", "updated model ")
+#: ID line 1 of a results.uff FRF: "<what> test <key> <response>/<reference>".
+_TEST_OF = re.compile(r"(?:^| )test (?P<key>\S+)(?: |$)")
 
 
-def read_frf_files(paths: Sequence[str | Path]) -> FrfSet:
+def _test_key(description: str) -> str | None:
+    found = _TEST_OF.search(description)
+    return found["key"] if found else None
+
+
+def _of_test(functions: list, test: str | None, paths: Sequence[str | Path]) -> list:
+    """The functions of one test of a results.uff: ``test``, or the only one there is."""
+    keys = list(dict.fromkeys(k for k in map(_test_key, (f.description for f in functions)) if k))
+    if test is None:
+        if len(keys) > 1:
+            raise LogFormatError(f"{', '.join(map(str, paths))}: holds the FRFs of "
+                                 f"{len(keys)} tests ({', '.join(keys)}); pick one with --test")
+        return functions
+    if test not in keys:
+        raise LogFormatError(f"{', '.join(map(str, paths))}: no test {test!r} (tests: "
+                             f"{', '.join(keys) or 'none named'})")
+    return [f for f in functions if _test_key(f.description) == test]
+
+
+def read_frf_files(paths: Sequence[str | Path], test: str | None = None) -> FrfSet:
     """The measured FRFs of one or more universal files as one set (roving sets merge).
 
-    Model FRFs that hopperid wrote into a results.uff (ID line 1 "model ..." or "updated
-    model ...") are left out and counted in ``estimate.settings["model_frfs_left_out"]``.
+    Model FRFs that hopperid wrote into a results.uff (ID line 1 "model ...", "initial
+    model ..." or "updated model ...") are left out and counted in
+    ``estimate.settings["model_frfs_left_out"]``; of a results.uff with several tests
+    (ID line 1 "... test KEY ..."), ``test`` picks one (required then).
     """
     functions = [fn for p in paths for fn in read_uff(p).functions]
     measured = [fn for fn in functions if not fn.description.startswith(MODEL_FRF_PREFIXES)]
+    measured = _of_test(measured, test, paths)
     found = frf_set(measured)
     left_out = len(functions) - len(measured)
     if not left_out:
@@ -105,7 +130,7 @@ def dof_sensors(dofs: Sequence[Dof], setup: TestSetup, model: Model, chain) -> A
 
 def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | None = None,
                  orders: Sequence[int] | None = None, setup: TestSetup | None = None,
-                 model: Model | None = None) -> UffIdentification:
+                 model: Model | None = None, test: str | None = None) -> UffIdentification:
     """Identify the modes of the FRFs in universal files; pair them when given a setup.
 
     Parameters
@@ -118,8 +143,10 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     setup : TestSetup, optional
     model : Model, optional
         Needs ``setup`` (default the setup's model).
+    test : str, optional
+        The test of a results.uff that holds several (see :func:`read_frf_files`).
     """
-    found = identify_frf_set(read_frf_files(paths), band_hz=band_hz, orders=orders)
+    found = identify_frf_set(read_frf_files(paths, test), band_hz=band_hz, orders=orders)
     files = tuple(str(p) for p in paths)
     if setup is None:
         return UffIdentification(files, found)
@@ -227,7 +254,8 @@ def run_identify_uff(args) -> int:
     setup = load_setup(args.setup) if args.setup else None
     model = read_model(args.model or setup.model) if setup else None
     orders = None if args.max_order is None else range(2, args.max_order + 1)
-    result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model)
+    result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model,
+                          test=args.test)
     if args.json:
         print(json_text(uff_document(result)))
     else:

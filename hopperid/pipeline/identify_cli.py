@@ -84,6 +84,9 @@ def run_identify(args: argparse.Namespace) -> int:
 
     if any(is_uff(p) for p in args.logs):
         return run_identify_uff(args)
+    if args.test is not None:
+        raise SetupFileError("identify: --test picks a test of a results.uff; test logs are "
+                             "one test each")
     if args.setup is None:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
     setup = load_setup(args.setup)
@@ -131,5 +134,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
                    help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)
+    p.add_argument("--test", default=None, metavar="KEY",
+                   help="of a results.uff holding several tests: the one to identify (its "
+                   "FRFs' ID line reads '... test KEY ...', e.g. 1)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_identify)

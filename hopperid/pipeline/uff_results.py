@@ -5,8 +5,10 @@ Node geometry (15): node ``k`` (1-based) is the setup's k-th sensor at its posit
 support points), 201-202 the rod (from the box face to its mass centre), 301.. the
 excitations at their points. Trace lines (82) draw the box and the rod. Measured and model
 FRFs (58b, accelerance [(m/s^2)/N], response ``node k`` along the hopper axis each sensor
-axis points along, reference ``300 + j`` of the j-th excitation), identified and model modes
-(55) as displacements of every node along x, y, z, from the shapes on the model coordinates.
+axis points along, reference ``300 + j`` of the j-th excitation; described "measured test
+K", "initial model test K" and "updated model test K"), identified and model modes (55,
+"identified mode k", and "updated model mode k" or, without an update, "initial model mode
+k") as displacements of every node along x, y, z, from the shapes on the model coordinates.
 """
 
 from __future__ import annotations
@@ -113,15 +115,16 @@ def results_datasets(result: TestResult, setup: TestSetup, model) -> list[dict]:
     for entry in doc.get("frfs", []):
         key = f"frf.{entry['key']}"
         rsp, ref = response_dofs(entry["channels"], setup), reference_dofs(entry["inputs"], setup)
-        for name, label in (("H", "measured"), ("model_initial", "model"),
+        for name, label in (("H", "measured"), ("model_initial", "initial model"),
                             ("model_updated", "updated model")):
             if f"{key}.{name}" in result.arrays:
                 sets += frf_datasets(result.arrays[f"{key}.frequency_hz"],
                                      result.arrays[f"{key}.{name}"], rsp, ref,
                                      description=f"{label} test {entry['key']}")
+    model_modes = doc.get("model_modes") or {}
+    which = "updated model mode" if model_modes.get("after") else "initial model mode"
     for modes, label in ((doc.get("modes", []), "identified mode"),
-                         ((doc.get("model_modes") or {}).get("after")
-                          or (doc.get("model_modes") or {}).get("before") or [], "model mode")):
+                         (model_modes.get("after") or model_modes.get("before") or [], which)):
         if modes:
             shapes = node_shapes(_mode_shapes(modes, coords), basis.chain, xyz, on)
             sets += mode_datasets([m["frequency_hz"] for m in modes],

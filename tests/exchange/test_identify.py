@@ -91,9 +91,9 @@ def test_heavier_noise_and_more_channels(seed, tmp_path):
 
 
 @pytest.mark.slow
-def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
-    """The hopper model's FRFs with noise, written by hopperid as results.uff (with the
-    model FRFs beside them), identified with --setup: modes paired with the model's."""
+def _hopper_frfs(f: np.ndarray, seed: int = 3):
+    """The hopper model's FRFs (magnet and an oblique hammer) on ``f`` with 0.3 % noise:
+    (setup, model, undamped truth, H, noisy H)."""
     from pathlib import Path
 
     from hopperid.ingest import load_setup
@@ -101,26 +101,37 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     from hopperid.model.lagrange import generalized_force
     from hopperid.model.response import excitation_vector
     from hopperid.model.sensors import specific_force_frf
-    from hopperid.measurement.measurement import channel_names, sensor_map
-    from hopperid.pipeline.results import TestResult
-    from hopperid.pipeline.uff_results import write_results_uff
+    from hopperid.measurement.measurement import sensor_map
 
     setup = load_setup(Path(__file__).resolve().parents[2] / "data" / "setup.toml")
     model = read_model(setup.model)
     basis = build_basis(model)
     lm = assemble(model, basis)
-    truth = modal_analysis(lm)
     inputs = np.column_stack([
         excitation_vector(model, basis.chain, "magnet"),
         generalized_force(basis.chain, "hopper", np.array([0.1, 0.2, 0.3]),
                           np.array([0.3, 0.8, 0.5]) / np.linalg.norm([0.3, 0.8, 0.5]))])
-    f = np.arange(2.0, 45.0, 1 / 32)
     H = specific_force_frf(lm, f, inputs, sensor_map(setup, model, basis.chain))
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     noisy = H + 0.003 * np.abs(H) * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape))
-    doc = {"pipeline": {"name": "readback"}, "modes": [],
-           "frfs": [{"key": "0", "channels": list(channel_names(setup)),
-                     "inputs": ["magnet", "hammer"]}]}
+    return setup, model, modal_analysis(lm), H, noisy
+
+
+def _frf_entry(key: str, setup) -> dict:
+    from hopperid.measurement.measurement import channel_names
+
+    return {"key": key, "channels": list(channel_names(setup)), "inputs": ["magnet", "hammer"]}
+
+
+def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
+    """The hopper model's FRFs with noise, written by hopperid as results.uff (with the
+    model FRFs beside them), identified with --setup: modes paired with the model's."""
+    from hopperid.pipeline.results import TestResult
+    from hopperid.pipeline.uff_results import write_results_uff
+
+    f = np.arange(2.0, 45.0, 1 / 32)
+    setup, model, truth, H, noisy = _hopper_frfs(f)
+    doc = {"pipeline": {"name": "readback"}, "modes": [], "frfs": [_frf_entry("0", setup)]}
     result = TestResult(document=doc, arrays={"frf.0.frequency_hz": f, "frf.0.H": noisy,
                                               "frf.0.model_initial": H})
     path = write_results_uff(result, setup.path, None, tmp_path)
@@ -131,6 +142,33 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     error = [m.frequency_hz for m in found.modes.modal.modes] / truth.frequency_hz - 1
     heavy = truth.damping_ratio > 0.1                 # modes 3 and 4: 10.5 % and 12 %
     assert np.all(np.abs(error[~heavy]) < 5e-4) and np.all(np.abs(error[heavy]) < 5e-3), error
+
+
+def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_path, capsys):
+    """Two tests on two grids: ``hopperid identify results.uff`` failed on the grids; each
+    FRF now says which model it is (initial, updated) and ``--test`` picks the test."""
+    from hopperid.errors import LogFormatError
+    from hopperid.pipeline.results import TestResult
+    from hopperid.pipeline.uff_results import write_results_uff
+
+    f0, f1 = np.arange(2.0, 45.0, 1 / 32), np.arange(2.0, 45.0, 1 / 20)
+    setup, model, _, H0, noisy0 = _hopper_frfs(f0)
+    _, _, _, H1, noisy1 = _hopper_frfs(f1, seed=4)
+    doc = {"pipeline": {"name": "two"}, "modes": [],
+           "frfs": [_frf_entry("0", setup), _frf_entry("1", setup)]}
+    arrays = {"frf.0.frequency_hz": f0, "frf.0.H": noisy0, "frf.0.model_initial": H0,
+              "frf.0.model_updated": H0, "frf.1.frequency_hz": f1, "frf.1.H": noisy1}
+    path = write_results_uff(TestResult(document=doc, arrays=arrays), setup.path, None, tmp_path)
+    labels = {" ".join(fn.description.split()[:-1]) for fn in read_uff(path).functions}
+    assert labels == {"measured test 0", "initial model test 0", "updated model test 0",
+                      "measured test 1"}
+    with pytest.raises(LogFormatError, match=r"holds the FRFs of 2 tests \(0, 1\); pick one"):
+        identify_uff([path])
+    assert main(["identify", str(path), "--test", "1", "--band", "3,42", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["modes"]) == 7
+    assert main(["identify", str(path), "--test", "2"]) == 2
+    assert "no test '2' (tests: 0, 1)" in capsys.readouterr().err
 
 
 @pytest.mark.slow
