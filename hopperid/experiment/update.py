@@ -18,7 +18,8 @@ from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
 from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance
-from hopperid.experiment.identify import Identification, naming_the_log, usable_band
+from hopperid.experiment.checks import usable_band
+from hopperid.experiment.identify import Identification, naming_the_log
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate

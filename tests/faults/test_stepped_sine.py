@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hopperid.cli import main
-from hopperid.experiment.identify import supported_orders
+from hopperid.experiment.checks import supported_orders
 from hopperid.errors import IdentificationError
 from hopperid.frf.stepped import estimate_frf_stepped_sine, StepSchedule
 from tests.faults.conftest import DATA

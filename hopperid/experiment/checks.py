@@ -1,0 +1,134 @@
+"""Checks of one test's record and FRF before the modal fit, with the cause in the user's
+terms: the band against the record's length and sampling (Nyquist, the anti-alias
+passband), the FRF lines the model orders need, an FRF variance that cannot weigh the fit.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from hopperid.errors import IdentificationError
+from hopperid.formatting import plural
+from hopperid.frf import FrfEstimate
+from hopperid.measurement.frfs import stabilized_variance
+from hopperid.measurement.measurement import Measurement
+
+
+#: Fewest FRF lines in the band the modal fit takes (``modal._checks.band_mask``'s default).
+MIN_LINES = 8
+
+
+def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
+                     orders: Sequence[int]) -> list[int]:
+    """The ``orders`` that the FRF's lines in the band can determine (order n needs n + 1
+    lines: a stepped sine has a line per step, far fewer than a spectrum)."""
+    f = np.asarray(frequency_hz)
+    n_lines = int(np.sum((f >= band_hz[0]) & (f <= band_hz[1])))
+    kept = [int(n) for n in orders if int(n) < n_lines]
+    if not kept or n_lines < MIN_LINES:
+        raise IdentificationError(
+            f"the FRF has {n_lines} lines in the band {band_hz[0]:g}-{band_hz[1]:g} Hz: too "
+            f"few for the model orders {min(orders)}-{max(orders)} (order n needs n + 1 lines, "
+            f"the fit {MIN_LINES} at least): widen the band or lengthen the record")
+    return kept
+
+
+def check_variance(estimate: FrfEstimate, m: Measurement, band_hz: tuple[float, float]) -> None:
+    """Refuse an FRF whose variance in the band is zero or not finite, naming the channels
+    and the likely cause (the modal fit weights every line by it).
+
+    Raises
+    ------
+    IdentificationError
+        Naming the channels (a channel that does not respond, a record too short for
+        the estimator: a hammer test of one impact, a stream that ends early).
+    """
+    f = np.asarray(estimate.frequency_hz)
+    lines = (f >= band_hz[0]) & (f <= band_hz[1])
+    var = stabilized_variance(estimate)[:, :, lines]        # the weights of the pLSCF fit
+    bad = ~np.all(np.isfinite(var) & (var > 0), axis=(1, 2))
+    if not bad.any():
+        return
+    names = [m.channel_names[k] for k in np.flatnonzero(bad)]
+    cause = (_unaveraged(estimate, m) if bad.all() else
+             f"{', '.join(names)} do not respond (a dead or stuck axis?)")
+    raise IdentificationError(
+        f"the FRF variance in {band_hz[0]:g}-{band_hz[1]:g} Hz is zero or not finite: {cause}")
+
+
+def _unaveraged(estimate: FrfEstimate, m: Measurement) -> str:
+    """Why no channel's FRF has a variance: what was averaged, over what record."""
+    length = m.time_s.size / m.sample_rate_hz
+    what = "impact" if estimate.settings.get("excitation") == "hammer" else "average"
+    text = (f"the estimate has {plural(estimate.n_averages, what)} over the {length:.3g} s "
+            f"analysed; its variance needs two or more")
+    if estimate.settings.get("excitation") == "hammer":
+        text += " (a hammer test of one impact, or impacts too close to the record's end)"
+    if any("span they all cover" in w for w in m.warnings):
+        text += ("; the streams were cut to the span they all cover: one ends early or "
+                 "starts late (see the time-base warning)")
+    return text
+
+
+#: A record must span this many periods of the band's lowest frequency.
+MIN_PERIODS = 5.0
+
+
+#: The highest usable frequency of a record, as a fraction of its sampling rate: the
+#: anti-alias filter's passband (the 2.56 of analysers; the virtual rig's DAQ: 0.4).
+USABLE_FRACTION = 0.4
+
+
+def usable_band(m: Measurement, band_hz: tuple[float, float]) -> tuple[float, float]:
+    """``band_hz`` checked against the record: its length (:func:`check_record_length`)
+    and its sampling. Above the Nyquist frequency there is no FRF (its lines would be
+    aliases, their modes invented): refused. Between the anti-alias passband
+    (``USABLE_FRACTION`` x the rate) and Nyquist the filter shapes the data: the band is
+    cut to the passband, with a warning.
+
+    Raises
+    ------
+    IdentificationError
+        Naming the band and the record's Nyquist frequency [Hz].
+    """
+    check_record_length(m, band_hz)
+    nyquist, passband = 0.5 * m.sample_rate_hz, USABLE_FRACTION * m.sample_rate_hz
+    low, high = float(band_hz[0]), float(band_hz[1])
+    if high > nyquist:
+        unit = (f"; a sampling rate of {m.sample_rate_hz:g} Hz is what a time column in ms "
+                "read as s gives: check the time's unit" if 1000 * passband >= high else "")
+        raise IdentificationError(
+            f"the band {low:g}-{high:g} Hz reaches above the Nyquist frequency {nyquist:g} Hz "
+            f"of the record (sampled at {m.sample_rate_hz:g} Hz): give a band up to "
+            f"{passband:g} Hz (--band, [frf] band_hz){unit}")
+    if high <= passband:
+        return low, high
+    if low >= passband:
+        raise IdentificationError(
+            f"the band {low:g}-{high:g} Hz lies above the anti-alias passband {passband:g} Hz "
+            f"of the record (sampled at {m.sample_rate_hz:g} Hz)")
+    warnings.warn(f"the band {low:g}-{high:g} Hz is cut to {low:g}-{passband:g} Hz: above "
+                  f"{USABLE_FRACTION:g} x the sampling rate {m.sample_rate_hz:g} Hz the "
+                  "anti-alias filter shapes the record", stacklevel=2)
+    return low, passband
+
+
+def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
+    """Refuse a record too short to estimate FRFs down to the band's lower edge.
+
+    Raises
+    ------
+    IdentificationError
+        Naming the log, its length [s] and the length needed.
+    """
+    n = m.time_s.size
+    length = n / m.sample_rate_hz if n and m.sample_rate_hz > 0 else 0.0
+    low = max(float(band_hz[0]), 1.0)
+    if n < 64 or length < MIN_PERIODS / low:
+        raise IdentificationError(
+            f"the record is {length:.3g} s long ({n} samples): FRFs down to {low:g} Hz need "
+            f"at least {MIN_PERIODS / low:.3g} s ({MIN_PERIODS:g} periods of the band's "
+            "lowest frequency)")
