@@ -21,6 +21,7 @@ import numpy as np
 
 from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
+from hopperid.experiment.checks import check_variance, supported_orders, usable_band
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup
@@ -139,7 +140,8 @@ def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float
     if method == "plscf":
         # H_variance is that of each of Re H and Im H; the modal stage takes E|dH|^2
         result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
-                                orders=orders, variance=2 * stabilized_variance(estimate))
+                                orders=supported_orders(estimate.frequency_hz, band_hz, orders),
+                                variance=2 * stabilized_variance(estimate))
     elif method == "era":
         result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
     elif method == "peak":
@@ -194,6 +196,8 @@ def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         kind, estimate = test_frf(m, band_hz, excitation)
+        if method == "plscf":
+            check_variance(estimate, m, band_hz)
         modal = identify_frf(estimate, method, band_hz, orders)
     notes += [str(w.message) for w in caught]
     try:
@@ -408,28 +412,6 @@ def _not_observed(k: int, paired: Sequence[IdentifiedMode], model_modes: Modes,
     return {"model_mode": k, "frequency_hz": float(model_modes.frequency_hz[k]), "reason": reason}
 
 
-#: A record must span this many periods of the band's lowest frequency.
-MIN_PERIODS = 5.0
-
-
-def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
-    """Refuse a record too short to estimate FRFs down to the band's lower edge.
-
-    Raises
-    ------
-    IdentificationError
-        Naming the log, its length [s] and the length needed.
-    """
-    n = m.time_s.size
-    length = n / m.sample_rate_hz if n and m.sample_rate_hz > 0 else 0.0
-    low = max(float(band_hz[0]), 1.0)
-    if n < 64 or length < MIN_PERIODS / low:
-        raise IdentificationError(
-            f"the record is {length:.3g} s long ({n} samples): FRFs down to {low:g} Hz need "
-            f"at least {MIN_PERIODS / low:.3g} s ({MIN_PERIODS:g} periods of the band's "
-            "lowest frequency)")
-
-
 @contextlib.contextmanager
 def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
     """Prefix any error raised inside with the log file(s) it came from (no traceback for
@@ -557,8 +539,8 @@ def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentif
 
     with naming_the_log(recording.sources):
         m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain, o.time_base)
-        check_record_length(m, o.band_hz)
-        test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=o.band_hz,
+        band_hz = usable_band(m, o.band_hz)
+        test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=band_hz,
                              orders=o.orders, excitation=o.excitation)
         return dataclasses.replace(test, warnings=screened_warnings(test.warnings, m, test.frf, ctx.lm))
 

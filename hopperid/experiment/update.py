@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.errors import UpdateError
+from hopperid.errors import OptionError, UpdateError
 from hopperid.forked import run_jobs
 from hopperid.frf import FrfEstimate
 from hopperid.ingest import TestSetup
@@ -18,7 +18,8 @@ from hopperid.ingest.logcache import read_log_cached
 from hopperid.model import Model, assemble, build_basis
 from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance
-from hopperid.experiment.identify import Identification, check_record_length, naming_the_log
+from hopperid.experiment.checks import usable_band
+from hopperid.experiment.identify import Identification, naming_the_log
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
@@ -83,6 +84,7 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
     UpdateError
         The band holds no data of any test, or no test can be used.
     """
+    check_exclusions(reconcile, [n for m, _ in pairs for n in m.channel_names])
     tests = frf_tests(pairs)
     band = tuple(band_hz)
     lo = min(t.frequency_hz.min() for t in tests)
@@ -93,6 +95,24 @@ def update_from_measurements(pairs: Sequence[tuple[Measurement, FrfEstimate]], m
     logs = [s for m, _ in pairs for s in m.sources]
     return update_model(model, tests, free, replace(fit, band_hz=band), reconcile, margins,
                         tolerances=tolerances, logs=logs)
+
+
+def check_exclusions(reconcile: ReconcileOptions, channels: Sequence[str]) -> None:
+    """Refuse a user exclusion of a channel no test has (``--exclude S3.Z`` was reported
+    as applied while nothing was left out).
+
+    Raises
+    ------
+    OptionError
+        Naming the exclusion and the channels there are.
+    """
+    known = list(dict.fromkeys(channels))
+    for e in reconcile.exclusions:
+        if e.channel not in known:
+            close = [c for c in known if c.lower() == e.channel.lower()]
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise OptionError(f"exclude {e.channel!r}: no test has that channel{hint}; the "
+                              f"channels are {', '.join(known)}")
 
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
@@ -141,8 +161,27 @@ def _measured_frf(log: str | Path, setup: TestSetup, model: Model, basis: Basis,
 
     with naming_the_log([str(log)]):
         m = measurement_from_recording(read_log_cached(log), setup, model, basis.chain, time_base)
-        check_record_length(m, band_hz)
-        return m, screened_frf(m, lm, band_hz, excitation)[1]
+        estimate = screened_frf(m, lm, usable_band(m, band_hz), excitation)[1]
+        refuse_scale_error(m, estimate, lm)
+        return m, estimate
+
+
+#: Measured / model FRF level beyond this factor (either way) is refused by the update: the
+#: fit would absorb a unit error into stiffnesses and gains (a force in kN labelled N gave
+#: support.c_z = 51 000 +- 1000 N/m, true 84 000, and a written model).
+REFUSED_SCALE_FACTOR = 3.0
+
+
+def refuse_scale_error(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> None:
+    """Raise :class:`UpdateError` when the test's FRF level is ``REFUSED_SCALE_FACTOR``
+    times the model's or more, either way (:func:`~hopperid.experiment.quality.frf_level_ratio`)."""
+    from hopperid.experiment.quality import frf_level_ratio
+
+    ratio = frf_level_ratio(m, estimate, lm)
+    if np.isfinite(ratio) and not 1 / REFUSED_SCALE_FACTOR <= ratio <= REFUSED_SCALE_FACTOR:
+        raise UpdateError(f"the measured FRFs are {ratio:.3g} x the model's: a unit error of "
+                          "the force (kN logged as N?) or of the model's masses; the update "
+                          "would absorb it into the parameters: fix the unit first")
 
 
 def update_from_identification(identification: Identification, model: Model,

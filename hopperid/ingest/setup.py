@@ -30,7 +30,8 @@ _SENSOR = Table({"name": str, "topic": str, "body": str, "position_m": ListOf(fl
                  **dict.fromkeys(DEFAULT_TOLERANCES, Number(above=0))},
                 required=("name", "topic", "body", "position_m", "axes"))
 _EXCITATION = Table({"name": str, "topic": str, "fields": ListOf(str), "dof": str, "body": str,
-                     "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES))},
+                     "point_m": ListOf(float, 3), "axes": ListOf(OneOf(AXES)),
+                     "full_scale_n": Number(above=0)},
                     required=("name", "topic", "fields"))
 _SETUP = Table({"rig": Table({"model": str, **dict.fromkeys(DEFAULT_TOLERANCES, Number(above=0))},
                               required=("model",)), "sensor": ListOf(_SENSOR),
@@ -95,6 +96,8 @@ class Excitation:
         Point of application in the hopper frame at rest [m] (() for a dof force).
     axes : tuple of str
         The hopper axis of each field (point forces; default from the field suffix).
+    full_scale_n : float
+        The force channel's range [N] (nan if not declared): a sample at it is clipped.
     """
 
     name: str
@@ -104,6 +107,7 @@ class Excitation:
     body: str = ""
     point_m: tuple[float, ...] = ()
     axes: tuple[str, ...] = ()
+    full_scale_n: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -143,10 +147,18 @@ def _axes(where: Where, axes: list[str], count: int) -> tuple[str, ...]:
     return tuple(axes)
 
 
+def _distinct(where: Where, fields: Sequence[str]) -> None:
+    """Each channel once: ``[x, x, z]`` would read one field as two axes."""
+    twice = sorted({f for f in fields if fields.count(f) > 1})
+    if twice:
+        raise where.fail(f"names {twice[0]!r} twice in {list(fields)!r}: each axis its own field")
+
+
 def _sensor(where: Where, t: dict[str, Any], tolerances: Mapping[str, float]) -> Sensor:
     fields = tuple(t.get("fields", DEFAULT_SENSOR_FIELDS))
     if len(fields) != 3:
         raise where.at("fields").fail(f"must name 3 channels (sensor x, y, z), got {list(fields)!r}")
+    _distinct(where.at("fields"), fields)
     return Sensor(
         name=t["name"], topic=t["topic"], body=t["body"], position_m=tuple(t["position_m"]),  # type: ignore[arg-type]
         axes=_axes(where.at("axes"), t["axes"], 3), fields=fields,  # type: ignore[arg-type]
@@ -160,19 +172,22 @@ def _excitation(where: Where, t: dict[str, Any]) -> Excitation:
     fields = tuple(t["fields"])
     if not fields:
         raise where.at("fields").fail("must name at least one channel")
+    _distinct(where.at("fields"), fields)
     point = "point_m" in t or "body" in t
     if ("dof" in t) == point:
         raise where.fail("give either dof (a force on a coordinate) or body + point_m (a force at a point), not both" if point else "give dof, or body + point_m")
     if "dof" in t:
         if "axes" in t:
             raise where.at("axes").fail("only for point forces (body + point_m)")
-        return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"])
+        return Excitation(name=t["name"], topic=t["topic"], fields=fields, dof=t["dof"],
+                          full_scale_n=t.get("full_scale_n", float("nan")))
     if "body" not in t or "point_m" not in t:
         raise where.fail("a point force needs both body and point_m")
     default = [f.rsplit(".", 1)[-1] for f in fields]
     axes = check(t.get("axes", default), ListOf(OneOf(AXES)), where.at("axes"))
     return Excitation(name=t["name"], topic=t["topic"], fields=fields, body=t["body"],
-                      point_m=tuple(t["point_m"]), axes=_axes(where.at("axes"), axes, len(fields)))
+                      point_m=tuple(t["point_m"]), axes=_axes(where.at("axes"), axes, len(fields)),
+                      full_scale_n=t.get("full_scale_n", float("nan")))
 
 
 def _unique(path: Path, items: list[tuple[str, str]], what: str) -> None:
@@ -246,9 +261,13 @@ def full_scales(setup: TestSetup) -> dict[str, dict[str, float]]:
     Returns
     -------
     dict
-        ``{topic: {field: full scale [m/s^2]}}`` for the sensors that declare one.
+        ``{topic: {field: full scale}}`` for the sensors [m/s^2] and the excitations [N]
+        that declare one.
     """
-    return {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors if s.full_scale_m_s2 == s.full_scale_m_s2}
+    scales = {s.topic: {f: s.full_scale_m_s2 for f in s.fields} for s in setup.sensors
+              if s.full_scale_m_s2 == s.full_scale_m_s2}
+    return scales | {e.topic: dict.fromkeys(e.fields, e.full_scale_n) for e in setup.excitations
+                     if e.full_scale_n == e.full_scale_n}
 
 
 #: A sensor farther than this many times the model's own extent from its body's mass
@@ -277,10 +296,13 @@ def check_positions(setup: TestSetup, centre_m: Sequence[float], radius_m: float
     """
     if not setup.sensors:
         raise _fail(setup.path, "sensor", "missing: a test needs at least one [[sensor]] table")
-    for i, s in enumerate(setup.sensors):
-        distance = math.dist(s.position_m, centre_m)
+    points = [(f"sensor[{i}].position_m", s.position_m) for i, s in enumerate(setup.sensors)]
+    points += [(f"excitation[{i}].point_m", e.point_m) for i, e in enumerate(setup.excitations)
+               if e.body]
+    for key, point in points:
+        distance = math.dist(point, centre_m)
         if distance > POSITION_EXTENT_FACTOR * radius_m:
-            raise _fail(setup.path, f"sensor[{i}].position_m",
-                        f"{list(s.position_m)} is {distance:.3g} m from the model's mass "
+            raise _fail(setup.path, key,
+                        f"{list(point)} is {distance:.3g} m from the model's mass "
                         f"centre, but the model's geometry lies within {radius_m:.3g} m of "
                         "it: a unit error (mm given as m)?")

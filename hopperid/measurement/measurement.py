@@ -9,6 +9,7 @@ predict them (accelerometer maps, generalized-force vectors of the excitations).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -244,7 +245,7 @@ def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> 
 
 
 def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
-    """Recheck sensor streams against the full scale their setup entry declares."""
+    """Recheck sensor and force streams against the full scale their setup entry declares."""
     declared = full_scales(setup)
     streams = []
     for stream in recording.streams:
@@ -255,6 +256,30 @@ def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
         per_channel = [scale.get(c, float("nan")) for c in stream.channels]
         streams.append(recheck(stream, per_channel))
     return dataclasses.replace(recording, streams=tuple(streams))
+
+
+def refuse_clipped_force(recording: Recording, excitations: Sequence[SetupExcitation]) -> None:
+    """Refuse a force record with clipped samples (at its declared ``full_scale_n``, or in
+    flat runs at its extremes): the input spectrum is wrong, so are the FRF and the damping
+    (a clipped hammer impact biased the damping by 3 sd, then every accelerometer was
+    called a gain error).
+
+    Raises
+    ------
+    StreamError
+        Naming the log, the excitation, its field and the first clipped sample.
+    """
+    for exc in excitations:
+        stream = get_stream(recording, exc.topic)
+        for count in stream.checks.clipped:
+            if count.channel in exc.fields and count.count:
+                t = stream.time_s[count.first_index] - stream.time_s[0]
+                raise StreamError(
+                    f"{', '.join(recording.sources)}: the force {exc.name!r} ({exc.topic} "
+                    f"{count.channel}) is clipped at {count.count} samples (first at sample "
+                    f"{count.first_index}, {t:.3f} s): its spectrum, the FRF and the damping "
+                    "would be wrong; re-test within the range (or declare the right "
+                    "full_scale_n)")
 
 
 def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
@@ -270,6 +295,23 @@ def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
                                                    f"{sensor.topic} {field} (first at sample "
                                                    f"{count.first_index})")
     return out
+
+
+#: A channel whose peak-to-peak range is at most this fraction of the liveliest channel's
+#: (120 dB below it, far under any sensor's noise) records nothing.
+DEAD_FRACTION = 1e-6
+
+
+def dead_channels(outputs: np.ndarray, names: Sequence[str]) -> dict[str, str]:
+    """Channels that record nothing: constant (a dead, unplugged or stuck sensor axis)
+    while others move. ``{name: why}``; none when every channel is alike."""
+    span = np.ptp(outputs, axis=1)
+    top = float(span.max()) if span.size else 0.0
+    if not top > 0:
+        return {}
+    return {names[k]: f"constant over the record (peak-to-peak {span[k]:.3g}, the liveliest "
+                      f"channel's {top:.3g}): a dead, unplugged or stuck sensor axis"
+            for k in np.flatnonzero(span <= DEAD_FRACTION * top)}
 
 
 def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
@@ -314,14 +356,17 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     recording, note = _aligned(original, topics, time_base)
     known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
+    refuse_clipped_force(recording, excitations)
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
     names = channel_names(setup)
-    keep = [k for k, name in enumerate(names) if name not in clipped]
+    dead = dead_channels(outputs, names)
+    keep = [k for k, name in enumerate(names) if name not in clipped and name not in dead]
     if not keep:
         raise StreamError(f"{', '.join(recording.sources)}: every accelerometer channel is "
-                          "clipped; nothing linear is left to analyse")
+                          "clipped or dead; nothing linear is left to analyse")
     dropped = [f"left out clipped channel {name}: {why}" for name, why in clipped.items()]
+    dropped += [f"left out dead channel {name}: {why}" for name, why in dead.items()]
     signals, vectors, notes = [], [], [note] if note else []
     for exc in excitations:
         signal, vector, text = excitation_input(

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+import warnings
 
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain
+from hopperid.formatting import format_uncertain, json_text, plural
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
@@ -56,7 +56,19 @@ def print_table(result: Identification) -> None:
     for t, test in enumerate(result.tests):
         print(f"test {t + 1}: {', '.join(test.measurement.sources)}: {test.excitation}, "
               f"{test.frf.estimator}, references {', '.join(test.measurement.input_names)}, "
-              f"{len(test.modal.modes)} modes")
+              f"{_mode_count(result, t)}")
+    for item in result.not_resolved:
+        print(f"not resolved: {item['frequency_hz']:.2f} Hz in {item['log']}: {item['reason']}")
+
+
+def _mode_count(result: Identification, t: int) -> str:
+    """How many modes test ``t`` gave and how many of them the table lists (one count in
+    every output: the rest failed the quality gate, listed as not resolved)."""
+    found = len(result.tests[t].modal.modes)
+    listed = sum(t in m.tests for m in result.modes)
+    if listed == found:
+        return plural(found, "mode")
+    return f"{plural(found, 'mode')}, {listed} in the table ({found - listed} not resolved)"
 
 
 def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], range]:
@@ -72,19 +84,24 @@ def run_identify(args: argparse.Namespace) -> int:
 
     if any(is_uff(p) for p in args.logs):
         return run_identify_uff(args)
+    if args.test is not None:
+        raise SetupFileError("identify: --test picks a test of a results.uff; test logs are "
+                             "one test each")
     if args.setup is None:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
     band_hz, orders = log_band_and_orders(args)
-    result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
-                           orders=orders, time_base=args.time_base, excitation=args.excitation,
-                           workers=idle_cores())
+    with warnings.catch_warnings(record=True) as caught:   # one "warning:" line each, no
+        warnings.simplefilter("always")                    # Python warning display
+        result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
+                               orders=orders, time_base=args.time_base,
+                               excitation=args.excitation, workers=idle_cores())
     if args.json:
-        print(json.dumps(identification_document(result), indent=2))
+        print(json_text(identification_document(result)))
     else:
         print_table(result)
-    for w in result.warnings:
+    for w in dict.fromkeys([*result.warnings, *(str(c.message) for c in caught)]):
         print(f"warning: {w}", file=sys.stderr)
     return 0
 
@@ -117,5 +134,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
                    help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)
+    p.add_argument("--test", default=None, metavar="KEY",
+                   help="of a results.uff holding several tests: the one to identify (its "
+                   "FRFs' ID line reads '... test KEY ...', e.g. 1)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_identify)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import warnings
@@ -14,7 +13,7 @@ from hopperid.ingest import load_setup
 from hopperid.model import read_model
 from hopperid.cli import required_options
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain, format_value, parameter_unit
+from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
 from hopperid.model.cli import add_required_ratio
 from hopperid.pipeline.identify_cli import add_band, add_time_base
 from hopperid.pipeline.settings import MarginSettings, UpdateSettings
@@ -76,13 +75,17 @@ def run_update(args: argparse.Namespace) -> int:
                 reconcile=ReconcileOptions(not args.no_gross_errors,
                                            [parse_exclusion(e) for e in args.exclude or ()]),
                 margins=MarginOptions(band, args.required_ratio))
-        except (ParameterError, UpdateError) as exc:
+        except ParameterError as exc:   # the --free list (other errors name their cause)
             raise UpdateError(f"{model_path}: --free: {exc}") from None
     tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
-    write_updated_model(result, tmp)
-    os.replace(tmp, args.out)
+    try:
+        write_updated_model(result, tmp)
+        os.replace(tmp, args.out)
+    except BaseException:       # a full disk: no partial model, no temporary left
+        tmp.unlink(missing_ok=True)
+        raise
     if args.json:
-        print(json.dumps(result_json(result), indent=2))
+        print(json_text(result_json(result)))
     else:
         print_update(result)
         print(f"\nwrote {args.out}")
