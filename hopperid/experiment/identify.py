@@ -585,22 +585,9 @@ def identification_document(result: Identification) -> dict:
     Mode numbers are 1-based (``model_mode`` 1 is the model's first mode), as in every
     output; the :class:`Identification` object holds 0-based indices.
     """
-    coords = result.model_modes.coordinates
     return {
         "method": result.method, "band_hz": list(result.band_hz),
-        "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
-                   "frequency_std_hz": m.frequency_std_hz, "damping_ratio_std": m.damping_ratio_std,
-                   "order_spread_hz": m.order_spread_hz,
-                   "order_spread_damping": m.order_spread_damping,
-                   "mpc": m.mpc, "mpd_deg": m.mpd,
-                   "shape": None if m.shape is None else
-                   {c: (float(v) if np.isfinite(v) else None) for c, v in zip(coords, m.shape)},
-                   "model_mode": None if m.model_mode is None else m.model_mode + 1,
-                   "model_frequency_hz": None if m.model_mode is None else
-                   float(result.model_modes.frequency_hz[m.model_mode]),
-                   "mac": None if np.isnan(m.mac) else m.mac,
-                   "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}
-                  for m in result.modes],
+        "modes": mode_documents(result),
         "not_observed": [{**n, "model_mode": n["model_mode"] + 1} for n in result.not_observed],
         "not_resolved": list(result.not_resolved),
         "tests": [{"log": list(t.measurement.sources), "excitation": t.excitation,
@@ -610,3 +597,23 @@ def identification_document(result: Identification) -> dict:
                                 for r in t.modal.rejected]} for t in result.tests],
         "warnings": list(result.warnings),
     }
+
+
+def mode_documents(result) -> list[dict]:
+    """The ``modes`` of the JSON documents: one dict per identified mode of ``result`` (an
+    :class:`Identification`, or any result with ``modes``, ``model_modes`` and ``tests``
+    whose ``measurement.sources`` name the logs), model modes numbered from 1."""
+    coords = result.model_modes.coordinates
+    return [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+             "frequency_std_hz": m.frequency_std_hz, "damping_ratio_std": m.damping_ratio_std,
+             "order_spread_hz": m.order_spread_hz,
+             "order_spread_damping": m.order_spread_damping,
+             "mpc": m.mpc, "mpd_deg": m.mpd,
+             "shape": None if m.shape is None else
+             {c: (float(v) if np.isfinite(v) else None) for c, v in zip(coords, m.shape)},
+             "model_mode": None if m.model_mode is None else m.model_mode + 1,
+             "model_frequency_hz": None if m.model_mode is None else
+             float(result.model_modes.frequency_hz[m.model_mode]),
+             "mac": None if np.isnan(m.mac) else m.mac,
+             "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}
+            for m in result.modes]

@@ -229,7 +229,8 @@ def _known(original: Recording, aligned: Recording, setup: TestSetup,
     if all(m.all() for m in masks.values()):
         return {}
     outputs = np.vstack([np.tile(masks[s.topic], (len(s.fields), 1)) for s in setup.sensors])
-    inputs = np.vstack([masks[e.topic] for e in excitations])
+    inputs = np.vstack([masks[e.topic] for e in excitations]) if excitations else \
+        np.zeros((0, grid.size), bool)
     missing = tuple((t, int((~m).sum())) for t, m in masks.items() if not m.all())
     return dict(inputs_known=inputs, outputs_known=outputs, missing_samples=missing)
 
@@ -274,7 +275,8 @@ def clipped_channels(recording: Recording, setup: TestSetup) -> dict[str, str]:
 
 def measurement_from_recording(recording: Recording, setup: TestSetup, model: Model,
                                chain: Chain, time_base: str = "interpolate",
-                               drop_clipped: bool = True) -> Measurement:
+                               drop_clipped: bool = True, output_only: bool = False
+                               ) -> Measurement:
     """Aligned signals of one test and the maps that predict them.
 
     Parameters
@@ -296,6 +298,9 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         Leave accelerometer channels with clipped samples out of the measurement (a
         clipped channel is not a linear response); each is named in the warnings and the
         history. The recording itself keeps them.
+    output_only : bool
+        Take the accelerometers alone (operational identification): no excitation stream
+        is needed or read, and ``inputs`` is empty (``(0, n_t)``).
 
     Raises
     ------
@@ -303,7 +308,7 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         A sensor or excitation topic or field is missing, the time bases differ, or every
         channel is clipped.
     """
-    excitations = present_excitations(recording, setup)
+    excitations = () if output_only else present_excitations(recording, setup)
     full = sensor_map(setup, model, chain)
     topics = [s.topic for s in setup.sensors] + [e.topic for e in excitations]
     check_finite(recording, [(s.topic, s.fields) for s in setup.sensors]
@@ -330,12 +335,13 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
         vectors.append(vector)
         notes += [text] if text else []
     stream = get_stream(recording, setup.sensors[0].topic)
+    inputs = np.vstack(signals) if signals else np.zeros((0, stream.samples))
+    vectors = np.column_stack(vectors) if vectors else np.zeros((len(chain.coordinates), 0))
     sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
     if known:
         known["outputs_known"] = known["outputs_known"][keep]
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
-                       np.vstack(signals), tuple(e.name for e in excitations),
-                       np.column_stack(vectors), outputs[keep],
+                       inputs, tuple(e.name for e in excitations), vectors, outputs[keep],
                        tuple(names[k] for k in keep), sensors,
                        (*recording.history, *resampled, *notes, *dropped),
                        (*recording.warnings, *checked, *resampled, *([note] if note else []),

@@ -103,9 +103,13 @@ def era_poles(YY: np.ndarray, dt_s: float, orders: Sequence[int], band_hz: tuple
     return out
 
 
-def _modes(sel: PoleSelection, per_order: list[tuple], flt: ModeFilters
-           ) -> tuple[list[ModeEstimate], list[RejectedCandidate]]:
-    """ERA modes (shapes straight from the realization) and rejected candidates."""
+def realization_modes(sel: PoleSelection, per_order: list[tuple], flt: ModeFilters,
+                      method: str = "era") -> tuple[list[ModeEstimate], list[RejectedCandidate]]:
+    """Modes of a state-space realization (ERA, SSI: shapes straight from it) and the
+    rejected candidates.
+
+    ``per_order`` holds ``(order, poles, participation[n_in, n], shapes[n_out, n])``; the
+    modes are the selected poles with an MPC and MPD within ``flt``."""
     lookup = {complex(p): (s[:, j], L[:, j]) for _, poles, L, s in per_order
               for j, p in enumerate(poles)}
     modes, rejected = [], []
@@ -123,7 +127,7 @@ def _modes(sel: PoleSelection, per_order: list[tuple], flt: ModeFilters
         modes.append(ModeEstimate(
             float(pole_frequency_hz(pole)), float(pole_damping_ratio(pole)),
             float(sel.frequency_std_hz[k]), float(sel.damping_ratio_std[k]), c, d, shape,
-            part / factor, "era", int(sel.n_stable[k])))
+            part / factor, method, int(sel.n_stable[k])))
     return modes, rejected
 
 
@@ -172,7 +176,7 @@ def identify_era(frequency_hz: np.ndarray | None = None, H: np.ndarray | None = 
                             tolerances=tolerances, method="era")
     sel = select_poles(diagram, near_hz=choice.near_hz, min_stable=choice.min_stable,
                        damping_range=filters.damping_range)
-    modes, rejected = _modes(sel, per_order, filters)
+    modes, rejected = realization_modes(sel, per_order, filters)
     settings = {"method": "era", "band_hz": tuple(band_hz), "orders": orders,
                 "hankel_rows": hankel.rows, "hankel_cols": hankel.cols, "dt_s": dt_s}
     return ModalResult(tuple(modes), diagram, tuple(sel.rejected) + tuple(rejected), settings)

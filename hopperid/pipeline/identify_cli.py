@@ -39,17 +39,37 @@ def add_time_base(p: argparse.ArgumentParser) -> None:
                    "(Wiener-filled gaps, FFT delays; warned, recorded), or refuse (strict)")
 
 
+#: Header of the modal table (then a ``tests`` column).
+TABLE_HEADER = (f"{'mode':>4} {'f ± std [Hz]':>20} {'zeta ± std [%]':>18} {'MPC':>5} "
+                f"{'model mode (f [Hz])':>19} {'MAC':>5}")
+
+
+def mode_row(k: int, m, model_frequency_hz) -> str:
+    """Row ``k`` (0-based) of the modal table: an identified mode and its model pairing."""
+    model = "-" if m.model_mode is None else \
+        f"{m.model_mode + 1} ({model_frequency_hz[m.model_mode]:.3f})"
+    mac = "-" if m.model_mode is None else f"{m.mac:.3f}"
+    return (f"{k + 1:>4} {format_uncertain(m.frequency_hz, m.frequency_std_hz):>20} "
+            f"{format_uncertain(100 * m.damping_ratio, 100 * m.damping_ratio_std):>18} "
+            f"{m.mpc:5.3f} {model:>19} {mac:>5}  {','.join(str(t + 1) for t in m.tests)}")
+
+
+def emit(result, document: dict, table, as_json: bool) -> int:
+    """Print ``document`` as JSON or ``table(result)``, then the result's warnings on stderr."""
+    if as_json:
+        print(json.dumps(document, indent=2))
+    else:
+        table(result)
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    return 0
+
+
 def print_table(result: Identification) -> None:
     """Print the modal table and what was not observed."""
-    freqs = result.model_modes.frequency_hz
-    print(f"{'mode':>4} {'f ± std [Hz]':>20} {'zeta ± std [%]':>18} {'MPC':>5} "
-          f"{'model mode (f [Hz])':>19} {'MAC':>5}  tests")
+    print(TABLE_HEADER + "  tests")
     for k, m in enumerate(result.modes):
-        model = "-" if m.model_mode is None else f"{m.model_mode + 1} ({freqs[m.model_mode]:.3f})"
-        mac = "-" if m.model_mode is None else f"{m.mac:.3f}"
-        print(f"{k + 1:>4} {format_uncertain(m.frequency_hz, m.frequency_std_hz):>20} "
-              f"{format_uncertain(100 * m.damping_ratio, 100 * m.damping_ratio_std):>18} "
-              f"{m.mpc:5.3f} {model:>19} {mac:>5}  {','.join(str(t + 1) for t in m.tests)}")
+        print(mode_row(k, m, result.model_modes.frequency_hz))
     for item in result.not_observed:
         print(f"model mode {item['model_mode'] + 1} ({item['frequency_hz']:.2f} Hz): "
               f"not observed: {item['reason']}")
@@ -74,19 +94,17 @@ def run_identify(args: argparse.Namespace) -> int:
         return run_identify_uff(args)
     if args.setup is None:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
+    from hopperid.pipeline.operational_cli import output_only_wanted, run_operational
+
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
     band_hz, orders = log_band_and_orders(args)
+    if output_only_wanted(args, setup):
+        return run_operational(args, setup, model, band_hz, idle_cores())
     result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
                            orders=orders, time_base=args.time_base, excitation=args.excitation,
                            workers=idle_cores())
-    if args.json:
-        print(json.dumps(identification_document(result), indent=2))
-    else:
-        print_table(result)
-    for w in result.warnings:
-        print(f"warning: {w}", file=sys.stderr)
-    return 0
+    return emit(result, identification_document(result), print_table, args.json)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -117,5 +135,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
                    help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)
+    from hopperid.pipeline.operational_cli import add_options
+
+    add_options(p)
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.set_defaults(func=run_identify)

@@ -48,7 +48,8 @@ def _floats(text: str, count: int, what: str) -> tuple[float, ...]:
 
 def _options(args: argparse.Namespace) -> RigOptions:
     opt = RigOptions(oversample=args.oversample, amplitude_n=args.amplitude_n,
-                     chirp_method=args.chirp_method, ideal=args.ideal)
+                     chirp_method=args.chirp_method, ideal=args.ideal,
+                     operating_hz=args.operating_hz)
     if args.hammer_direction:
         opt = replace(opt, hammer_direction=_floats(args.hammer_direction, 3, "--hammer-direction"))
     return replace(opt, faults=_faults(args))
@@ -154,6 +155,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="magnet amplitude [N] (random: RMS); default 0.5 (random 0.25)")
     p.add_argument("--chirp-method", choices=("linear", "log"), default="linear",
                    help="frequency law of the chirp sweep (default linear)")
+    p.add_argument("--operating-hz", type=positive, default=None,
+                   help="operating test: the magnet's frequency [Hz] (lines at it and its "
+                   "multiples; default the model file's excitation frequency_hz)")
     p.add_argument("--hammer-direction", help="hammer force direction X,Y,Z in the hopper frame")
     p.add_argument("--oversample", type=number(1, 64, integer=True), default=4, help="simulation rate / output rate (default 4)")
     p.add_argument("--ideal", action="store_true", help="no noise, quantization or clipping")

@@ -15,6 +15,9 @@ as linear between those samples.
 - Random (:func:`random_force`): Gaussian noise with a flat spectrum inside a band and
   none outside (brick-wall in the DFT of the whole record), scaled to an RMS.
 - Impacts (:func:`impact_force`): half-sine or haversine pulses of ``pulse_s``.
+- Operating (:func:`harmonic_force`): a running machine's lines, a sum of sines at the
+  integer multiples of an operating frequency (the electromagnet pulls with the square of
+  its current, so a pulsed drive gives its frequency and the multiples).
 """
 
 from __future__ import annotations
@@ -190,3 +193,18 @@ def impact_force(time_s: np.ndarray, onsets_s: Sequence[float], peaks_n: Sequenc
     for onset, peak in zip(onsets_s, peaks_n):
         out += pulse(time_s, onset, pulse_s, peak, shape)
     return out
+
+
+def harmonic_force(time_s: np.ndarray, operating_hz: float, amplitudes_n: Sequence[float],
+                   rng: np.random.Generator) -> np.ndarray:
+    """Sines at ``k * operating_hz`` [Hz], ``k = 1, 2, ...``, of ``amplitudes_n[k - 1]`` [N].
+
+    Each line has a random phase (from ``rng``); the force is zero before ``t = 0``.
+    """
+    if not operating_hz > 0:
+        raise ValueError(f"{operating_hz=} must be > 0")
+    t = np.asarray(time_s, dtype=float)
+    phases = rng.uniform(0.0, 2 * np.pi, size=len(amplitudes_n))
+    out = sum(a * np.sin(2 * np.pi * (k + 1) * operating_hz * t + p)
+              for k, (a, p) in enumerate(zip(amplitudes_n, phases)))
+    return np.where(t >= 0, out, 0.0)

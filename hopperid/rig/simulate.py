@@ -1,7 +1,7 @@
 """The virtual rig: simulate a lab test of the hopper on its model and log it as the DAQ would.
 
-:func:`simulate_test` runs one test (``"chirp"``, ``"stepped-sine"``, ``"random"`` or
-``"hammer"``) on the *true* model (the model file with ``true_parameters`` set) and
+:func:`simulate_test` runs one test (``"chirp"``, ``"stepped-sine"``, ``"random"``,
+``"hammer"`` or ``"operating"``) on the *true* model (the model file with ``true_parameters`` set) and
 returns the :class:`~hopperid.ingest.Recording` the lab's logger would have written with
 the :class:`~hopperid.rig.truth.Truth` behind it.
 
@@ -34,6 +34,12 @@ Signals, their defaults and the quiet tail
   ``impact_peak_n`` +-10 % (seeded), along ``hammer_direction``, by default the oblique
   (0.6, 0.5, -0.62) / norm that excites all 7 modes of the scaled hopper from the
   setup's hammer point.
+- operating: the machine running, no shaker and no force sensor: the magnet's lines at the
+  operating frequency (``operating_hz``, default the model file's excitation frequency)
+  and its multiples (``harmonic_amplitudes_n``, random phases), plus the flowing
+  fertilizer's broadband random force (``flow_rms_n`` per axis, independent along x, y, z,
+  Gaussian from ``band_hz[0]`` up to the DAQ's passband, 0.4 x ``rate_hz``) at the outlet (``outlet_m`` on the first body); only the
+  accelerometers are logged.
 """
 
 from __future__ import annotations
@@ -60,7 +66,7 @@ from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlia
     fractional_delay, panel_filter, quantize, stamps_ns
 from hopperid.rig.truth import StreamTruth, Truth
 
-TESTS = ("chirp", "stepped-sine", "random", "hammer")
+TESTS = ("chirp", "stepped-sine", "random", "hammer", "operating")
 #: Stamp of the first sample [ns] (2023-11-14 22:13:20 UTC): fixed, so output is reproducible.
 START_NS = 1_700_000_000_000_000_000
 _AXES = ("x", "y", "z")
@@ -105,6 +111,16 @@ class RigOptions:
     faults : LabFaults
         Mounting offsets, sensitivity errors, DAQ delays and a panel resonance of the
         sensors (:class:`~hopperid.rig.sensors.LabFaults`; none by default).
+    operating_hz : float or None
+        Operating test: the magnet's frequency [Hz]; None: the model file's first
+        excitation with a ``frequency_hz``.
+    harmonic_amplitudes_n : tuple of float
+        Operating test: amplitudes [N] of the magnet's lines at 1, 2, 3, ... x
+        ``operating_hz``.
+    flow_rms_n : float
+        Operating test: RMS [N] of the flow's random force along each axis.
+    outlet_m : tuple of 3 float
+        Operating test: where the flow's force acts on the first body [m].
     """
 
     oversample: int = 4
@@ -125,6 +141,10 @@ class RigOptions:
     ideal: bool = False
     start_ns: int = START_NS
     faults: LabFaults = field(default_factory=LabFaults)
+    operating_hz: float | None = None
+    harmonic_amplitudes_n: tuple[float, ...] = (0.5, 0.25, 0.125)
+    flow_rms_n: float = 2.0
+    outlet_m: tuple[float, float, float] = (0.08, 0.06, -0.25)
 
 
 @dataclass(frozen=True)
@@ -339,8 +359,53 @@ def _check_test(test: str, duration_s: float, rate_hz: float, band_hz: tuple[flo
                          f"anti-alias passband (<= 0.4 x rate_hz = {0.4 * rate_hz:g} Hz)")
 
 
+def operating_frequency_hz(model: Model, opt: RigOptions = RigOptions()) -> float:
+    """The operating frequency [Hz] of the operating test: ``opt.operating_hz``, else the
+    model file's first excitation with a ``frequency_hz``.
+
+    Parameters
+    ----------
+    model : Model
+        The simulated model.
+    opt : RigOptions
+        The rig options.
+    """
+    if opt.operating_hz is not None:
+        return float(opt.operating_hz)
+    for exc in model.excitations:
+        if exc.frequency_hz > 0:
+            return float(exc.frequency_hz)
+    raise ValueError(f"{model.source}: the operating test needs an operating frequency: give "
+                     "operating_hz (--operating-hz) or an [[excitation]] frequency_hz")
+
+
+def _operating_drive(exc: Excitation, chain: Chain, model: Model, t: np.ndarray,
+                     ctx: dict[str, Any], opt: RigOptions) -> _Drive:
+    """The magnet's lines on its dof and the flow's random force at the outlet; no force log."""
+    f0 = operating_frequency_hz(model, opt)
+    magnet = signals.harmonic_force(t, f0, opt.harmonic_amplitudes_n, ctx["excitation_rng"])
+    inside = (t >= 0) & (t <= ctx["duration_s"])
+    band = (ctx["band_hz"][0], 0.4 * ctx["rate_hz"])      # broadband: up to the DAQ passband
+    flow = np.zeros((3, t.size))
+    for k in range(3):
+        flow[k, inside] = signals.random_force(int(inside.sum()), ctx["fast_hz"], band,
+                                               opt.flow_rms_n, ctx["excitation_rng"])
+    on_dof = _magnet_drive(exc, chain.coordinates, magnet, {})
+    outlet = point_jacobian(chain, model.bodies[0].name, np.asarray(opt.outlet_m)).T   # (n, 3)
+    info = {"name": exc.name, "operating_hz": f0,
+            "harmonics_hz": [(k + 1) * f0 for k in range(len(opt.harmonic_amplitudes_n))],
+            "harmonic_amplitudes_n": list(opt.harmonic_amplitudes_n), "flow_rms_n": opt.flow_rms_n,
+            "flow_band_hz": band, "outlet_m": list(opt.outlet_m),
+            "generalized_force": on_dof.inputs[:, 0]}
+    return _Drive(exc, np.vstack([magnet[None], flow]), np.column_stack([on_dof.inputs, outlet]),
+                  np.zeros((0, t.size)), info)
+
+
 def _drive(test: str, setup: TestSetup, excitation: str | None, chain: Chain, model: Model,
            t: np.ndarray, ctx: dict[str, Any], opt: RigOptions) -> _Drive:
+    if test == "operating":
+        return _operating_drive(_pick_excitation(setup, "chirp", excitation), chain, model, t,
+                                ctx, opt)
     exc = _pick_excitation(setup, test, excitation)
     tail = decay_time_s(model, opt.decay_level)
     force, info = _signal(test, t, ctx["fast_hz"], ctx["duration_s"], ctx["band_hz"], tail, opt,
@@ -378,6 +443,8 @@ def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, mod
         streams.append(s)
         truths.append(tr)
     exc = drive.excitation
+    if drive.logged.shape[0] == 0:       # the operating test: accelerometers only
+        return streams, truths
     specs = [NOISELESS if opt.ideal else opt.force] * len(exc.fields)
     s, tr = _acquire(exc.topic, "force", WRENCH, tuple(exc.fields), ("N",) * len(exc.fields),
                      drive.logged, specs, ctx)
@@ -398,13 +465,14 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
         The nominal model (e.g. the model file).
     setup : TestSetup
         Sensors (Imu topics) and excitations (force topics) of the rig.
-    test : {"chirp", "stepped-sine", "random", "hammer"}
+    test : {"chirp", "stepped-sine", "random", "hammer", "operating"}
     duration_s : float
         Record length [s]; ``round(duration_s * rate_hz)`` samples per stream.
     rate_hz : float
         Output sample rate [Hz].
     band_hz : (float, float)
-        Excited band [Hz] (chirp f0 -> f1, stepped sine and random); ignored by hammer.
+        Excited band [Hz] (chirp f0 -> f1, stepped sine, random and the operating test's
+        flow); ignored by hammer.
     seed : int
         Seeds the random signal, the impact peaks, the noise and the drops.
     true_parameters : mapping of str -> float, optional
@@ -425,8 +493,8 @@ def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, durati
     Returns
     -------
     Recording
-        One Imu stream per setup sensor and the excitation's WrenchStamped stream, raw
-        values (accelerometers: specific force), checks with the declared full scales.
+        One Imu stream per setup sensor and the excitation's WrenchStamped stream (none
+        in the operating test), raw values (accelerometers: specific force), checks with the declared full scales.
     Truth
     """
     band_hz = (float(band_hz[0]), float(band_hz[1]))

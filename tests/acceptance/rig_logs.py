@@ -17,6 +17,8 @@ Scenarios (:data:`LOGS`)
 - ``soft_sweep`` / ``soft_hammer``: the same tests with support 3 30 % softer in z.
 - Bad input: ``narrow_sweep`` (a 2-10 Hz chirp) and ``noisy_sweep`` (sensors 1000 x noisier
   than the bundled ones, :data:`NOISY`).
+- ``operating`` / ``short_operating`` (issue 25): the operating test (magnet lines plus the
+  flow's random force, no force stream), 300 s / 120 s at 200 Hz.
 - Dropped messages (issue 10): ``sweep_drops`` / ``hammer_drops`` are ``sweep`` / ``hammer``
   (same seeds, so the same noise) with 0.2 % of each stream's messages dropped at random,
   each stream its own; :func:`burst_log` makes bursts of a given length in one stream.
@@ -98,6 +100,10 @@ LOGS = {
     "narrow_sweep": LogSpec("chirp", 5, TRUE, band_hz=(2.0, 10.0)),
     "noisy_sweep": LogSpec("chirp", 6, TRUE, setup="noisy"),
 }
+# Issue 25: the machine running, accelerometers only: the magnet's lines at 7.96, 15.92 and
+# 23.88 Hz and the flow's random force at the outlet (the rig's operating test).
+LOGS |= {"operating": LogSpec("operating", 21, TRUE, duration_s=300.0),
+         "short_operating": LogSpec("operating", 22, TRUE, duration_s=120.0)}
 #: 0.2 % of the messages dropped at random, each stream its own (issue 10).
 RANDOM_DROPS = DropPattern(fraction=0.002)
 LOGS |= {f"{name}_drops": dataclasses.replace(LOGS[name], drops=RANDOM_DROPS)
