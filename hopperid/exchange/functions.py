@@ -10,6 +10,7 @@ are errors naming the datasets.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -184,10 +185,24 @@ def spectra_set(functions: Sequence[UffFunction]) -> SpectraSet:
 
 
 def time_histories(functions: Sequence[UffFunction]) -> TimeHistory:
-    """The time responses among ``functions`` on their common time axis."""
+    """The time responses among ``functions`` on their common time axis.
+
+    Warns
+    -----
+    UserWarning
+        Two series share a channel label (response node and direction): both are kept, in
+        file order, and named.
+    """
     series = [fn for fn in functions if fn.kind == "time"]
     if not series:
         raise LogFormatError("no time response (function type 1) among the functions")
+    seen: dict[Dof, UffFunction] = {}
+    for fn in series:
+        if fn.response in seen:
+            warnings.warn(f"{_where(fn)}: channel {fn.response.label} again (also "
+                          f"{_where(seen[fn.response])}): both kept, in file order",
+                          stacklevel=2)
+        seen.setdefault(fn.response, fn)
     t = _common_abscissa(series, "time responses")
     values = np.stack([fn.values for fn in series])
     if np.iscomplexobj(values) and not np.any(values.imag):

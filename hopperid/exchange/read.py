@@ -4,8 +4,10 @@
 directions and SI units; node geometry (15, 2411), trace lines (82), mode shapes (55);
 the unit system (164) and the header (151). Datasets that only describe display or mesh
 (18 coordinate systems, 2412 elements, 2420 coordinate systems) are skipped and counted;
-any other dataset, function type or unit is an error naming the file and the dataset's
-index (0-based, in file order). :mod:`hopperid.exchange.functions` assembles the functions
+datasets of any other type (e.g. 1858, the FRF qualifiers Simcenter Testlab writes, or
+2414 analysis data) are skipped too, counted, and named in a warning; a function type or
+unit not taken is an error naming the file and the dataset's index (0-based, in file
+order). :mod:`hopperid.exchange.functions` assembles the functions
 into FRF matrices and time histories.
 """
 
@@ -131,7 +133,10 @@ class UffFile:
     header : dict
         Dataset 151 as pyuff reads it (empty when absent).
     skipped : dict of int to int
-        Dataset type -> how many were skipped (display-only datasets).
+        Dataset type -> how many were skipped (display-only datasets and types hopperid
+        does not use).
+    notes : tuple of str
+        What was skipped that hopperid does not use (also warned when read).
     """
 
     path: str
@@ -143,6 +148,7 @@ class UffFile:
     units: UnitSystem
     header: dict = field(default_factory=dict)
     skipped: dict = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
 
 def _open(path: Path):
@@ -186,17 +192,26 @@ def read_uff(path: str | Path) -> UffFile:
     Raises
     ------
     LogFormatError
-        Not a universal file; a dataset, function type or unit not taken; a dataset that
-        holds fewer values than its header announces. The message names the file and the
+        Not a universal file; a function type or unit not taken; a dataset that holds
+        fewer values than its header announces. The message names the file and the
         dataset's index.
     FileNotFoundError
+
+    Warns
+    -----
+    UserWarning
+        Datasets of types hopperid does not use were skipped (their types and indices).
     """
     path = Path(path)
     uff, types = _open(path)
-    for i, t in enumerate(types):
-        if t not in READ_TYPES and t not in SKIPPED_TYPES:
-            raise LogFormatError(f"{path}: dataset {i} (type {t}): not taken (hopperid reads "
-                                 f"datasets {', '.join(map(str, READ_TYPES))})")
+    unused = [(i, t) for i, t in enumerate(types) if t not in READ_TYPES + SKIPPED_TYPES]
+    notes = ()
+    if unused:
+        listed = ", ".join(f"{i} (type {t})" for i, t in unused[:8]) + \
+            (f" and {len(unused) - 8} more" if len(unused) > 8 else "")
+        notes = (f"{path}: skipped {len(unused)} dataset(s) of types hopperid does not use: "
+                 f"{listed} (hopperid reads datasets {', '.join(map(str, READ_TYPES))})",)
+        warnings.warn(notes[0], stacklevel=2)
     sets = {i: _read_set(uff, path, i, t) for i, t in enumerate(types) if t in READ_TYPES}
     system = next((unit_system(d) for d in sets.values() if d.get("type") == 164), UnitSystem())
     functions = tuple(_function(d, i, path, system) for i, d in sets.items()
@@ -207,10 +222,11 @@ def read_uff(path: str | Path) -> UffFile:
     modes = tuple(_mode(d, i, path, system) for i, d in sets.items() if d.get("type") == 55)
     skipped: dict[int, int] = {}
     for t in types:
-        if t in SKIPPED_TYPES:
+        if t not in READ_TYPES:
             skipped[t] = skipped.get(t, 0) + 1
     header = next((d for d in sets.values() if d.get("type") == 151), {})
-    return UffFile(str(path), functions, nums, xyz, traces, modes, system, header, skipped)
+    return UffFile(str(path), functions, nums, xyz, traces, modes, system, header, skipped,
+                   notes)
 
 
 def _function(d: dict, index: int, path: Path, system: UnitSystem) -> UffFunction:

@@ -36,6 +36,30 @@ def header_dataset(model_name: str, description: str) -> dict:
             "time_db_saved": "NONE", "date_db_written": "NONE", "time_db_written": "NONE"}
 
 
+def _dataset58(func_type: int, rsp: Dof, ref: Dof, x: np.ndarray, data: np.ndarray, *,
+               id1: str, binary: bool, ord_data_type: int, abscissa: tuple[int, str, str],
+               ordinate: tuple[int, str, str], denominator: tuple[int, str, str]) -> dict:
+    """One pyuff dataset 58: ``abscissa``, ``ordinate`` and ``denominator`` are (specific
+    data type, units label, axis label); the abscissa is written even when it is."""
+    dx = np.diff(x)
+    even = bool(x.size > 1 and np.allclose(dx, dx[0], rtol=1e-9, atol=0))
+    out = {"type": 58, "binary": int(binary), "id1": id1[:80], "id2": "NONE", "id3": "NONE",
+           "id4": "NONE", "id5": "NONE", "func_type": func_type, "func_id": 0, "ver_num": 0,
+           "load_case_id": 0, "rsp_ent_name": "NONE", "rsp_node": rsp.node,
+           "rsp_dir": rsp.direction, "ref_ent_name": "NONE", "ref_node": ref.node,
+           "ref_dir": ref.direction, "ord_data_type": ord_data_type, "num_pts": x.size,
+           "abscissa_spacing": int(even), "abscissa_min": float(x[0]) if even else 0.0,
+           "abscissa_inc": float(dx[0]) if even else 0.0, "z_axis_value": 0.0,
+           "data": data, "x": x}
+    for prefix, (code, units, label) in (("abscissa", abscissa), ("ordinate", ordinate),
+                                         ("orddenom", denominator),
+                                         ("z_axis", (0, "NONE", "NONE"))):
+        out.update({f"{prefix}_spec_data_type": code, f"{prefix}_axis_units_lab": units,
+                    f"{prefix}_len_unit_exp": 0, f"{prefix}_force_unit_exp": 0,
+                    f"{prefix}_temp_unit_exp": 0, f"{prefix}_axis_lab": label})
+    return out
+
+
 def frf_datasets(frequency_hz: np.ndarray, H: np.ndarray, responses: Sequence[Dof],
                  references: Sequence[Dof], *, dimension: tuple[int, int, int] = (1, -1, -2),
                  description: str = "FRF", binary: bool = True) -> list[dict]:
@@ -54,35 +78,39 @@ def frf_datasets(frequency_hz: np.ndarray, H: np.ndarray, responses: Sequence[Do
     binary : bool
     """
     f = np.asarray(frequency_hz, dtype=float)
-    df = np.diff(f)
-    even = bool(f.size > 1 and np.allclose(df, df[0], rtol=1e-9, atol=0))
     code, label = _NUMERATORS.get(tuple(dimension), (1, "NONE"))
-    out = []
-    for o, rsp in enumerate(responses):
-        for i, ref in enumerate(references):
-            out.append({
-                "type": 58, "binary": int(binary), "id1": f"{description} {rsp.label}/{ref.label}"[:80],
-                "id2": "NONE", "id3": "NONE", "id4": "NONE", "id5": "NONE",
-                "func_type": 4, "func_id": 0, "ver_num": 0, "load_case_id": 0,
-                "rsp_ent_name": "NONE", "rsp_node": rsp.node, "rsp_dir": rsp.direction,
-                "ref_ent_name": "NONE", "ref_node": ref.node, "ref_dir": ref.direction,
-                "ord_data_type": 6, "num_pts": f.size, "abscissa_spacing": int(even),
-                "abscissa_min": float(f[0]) if even else 0.0,
-                "abscissa_inc": float(df[0]) if even else 0.0, "z_axis_value": 0.0,
-                "abscissa_spec_data_type": 18, "abscissa_axis_units_lab": "Hz",
-                "abscissa_len_unit_exp": 0, "abscissa_force_unit_exp": 0,
-                "abscissa_temp_unit_exp": 0, "abscissa_axis_lab": "Frequency",
-                "ordinate_spec_data_type": code, "ordinate_axis_units_lab": label,
-                "ordinate_len_unit_exp": 0, "ordinate_force_unit_exp": 0,
-                "ordinate_temp_unit_exp": 0, "ordinate_axis_lab": "Response",
-                "orddenom_spec_data_type": 13, "orddenom_axis_units_lab": "N",
-                "orddenom_len_unit_exp": 0, "orddenom_force_unit_exp": 0,
-                "orddenom_temp_unit_exp": 0, "orddenom_axis_lab": "Force",
-                "z_axis_spec_data_type": 0, "z_axis_axis_units_lab": "NONE",
-                "z_axis_len_unit_exp": 0, "z_axis_force_unit_exp": 0,
-                "z_axis_temp_unit_exp": 0, "z_axis_axis_lab": "NONE",
-                "data": np.asarray(H[o, i], dtype=complex), "x": f})
-    return out
+    return [_dataset58(4, rsp, ref, f, np.asarray(H[o, i], dtype=complex),
+                       id1=f"{description} {rsp.label}/{ref.label}", binary=binary,
+                       ord_data_type=6, abscissa=(18, "Hz", "Frequency"),
+                       ordinate=(code, label, "Response"), denominator=(13, "N", "Force"))
+            for o, rsp in enumerate(responses) for i, ref in enumerate(references)]
+
+
+def time_datasets(time_s: np.ndarray, values: np.ndarray, responses: Sequence[Dof], *,
+                  description: str = "response", binary: bool = True) -> list[dict]:
+    """Datasets 58 (58b when ``binary``) of time responses, function type 1, in m/s^2.
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (n,)
+        Evenly spaced sample times [s].
+    values : ndarray, shape (n_channels, n)
+        Accelerations [m/s^2].
+    responses : sequence of Dof
+        The channel of each row (node and direction).
+    description : str
+        ID line 1 (the channel's label is appended).
+    binary : bool
+    """
+    t = np.asarray(time_s, dtype=float)
+    dt = np.diff(t)
+    if t.size < 2 or not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
+        raise ValueError("time_datasets: time_s must be evenly spaced with >= 2 samples")
+    return [_dataset58(1, rsp, Dof(0, 0), t, row, id1=f"{description} {rsp.label}",
+                       binary=binary, ord_data_type=4, abscissa=(17, "s", "Time"),
+                       ordinate=(12, "m/s^2", "Acceleration"),
+                       denominator=(0, "NONE", "NONE"))
+            for row, rsp in zip(np.asarray(values, dtype=float), responses)]
 
 
 def mode_datasets(frequency_hz: Sequence[float], damping_ratio: Sequence[float],

@@ -151,22 +151,31 @@ def _pair(shapes: np.ndarray, model_modes: Modes, min_mac: float = 0.5):
     return tuple(paired), tuple(macs), not_observed
 
 
-def uff_document(result: UffIdentification) -> dict:
-    """The JSON document of ``hopperid identify FILE.uff --json``."""
-    modes = []
-    for k, m in enumerate(result.modes.modal.modes):
+def uff_mode_documents(modes: Sequence, dofs: Sequence[Dof], model_modes: Modes | None,
+                   model_mode: Sequence[int | None], macs: Sequence[float]) -> list[dict]:
+    """One dict per mode (``ModeEstimate``): values, the fit's std, shape at ``dofs``, and
+    (with ``model_modes``) the paired model mode (1-based) and MAC."""
+    out = []
+    for k, m in enumerate(modes):
         doc = {"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
                "frequency_std_hz": _finite(m.fit_frequency_std_hz),
                "damping_ratio_std": _finite(m.fit_damping_ratio_std),
                "mpc": m.mpc, "mpd_deg": m.mpd,
                "shape": {d.label: [float(v.real), float(v.imag)]
-                         for d, v in zip(result.modes.shape_dofs, m.shape)}}
-        if result.model_modes is not None:
-            ref = result.model_mode[k]
-            doc.update(model_mode=None if ref is None else ref + 1, mac=_finite(result.mac[k]),
+                         for d, v in zip(dofs, m.shape)}}
+        if model_modes is not None:
+            ref = model_mode[k]
+            doc.update(model_mode=None if ref is None else ref + 1, mac=_finite(macs[k]),
                        model_frequency_hz=None if ref is None
-                       else float(result.model_modes.frequency_hz[ref]))
-        modes.append(doc)
+                       else float(model_modes.frequency_hz[ref]))
+        out.append(doc)
+    return out
+
+
+def uff_document(result: UffIdentification) -> dict:
+    """The JSON document of ``hopperid identify FILE.uff --json``."""
+    modes = uff_mode_documents(result.modes.modal.modes, result.modes.shape_dofs,
+                           result.model_modes, result.model_mode, result.mac)
     frf = result.modes.frf
     return {"files": list(result.files), "method": result.modes.modal.settings.get("method"),
             "band_hz": list(result.modes.band_hz),
@@ -185,20 +194,28 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
-def print_uff_table(result: UffIdentification) -> None:
-    """Print the modal table of ``hopperid identify FILE.uff``."""
-    frf = result.modes.frf
-    paired = result.model_modes is not None
-    print(f"{'mode':>4} {'f [Hz]':>10} {'+-':>8} {'zeta [%]':>8} {'+-':>6} {'MPC':>5}"
-          + (f" {'model':>12} {'MAC':>5}" if paired else ""))
-    for k, m in enumerate(result.modes.modal.modes):
+def mode_lines(modes: Sequence, model_modes: Modes | None, model_mode: Sequence[int | None],
+               macs: Sequence[float]) -> list[str]:
+    """The modal table's header and one line per mode (``ModeEstimate``)."""
+    paired = model_modes is not None
+    lines = [f"{'mode':>4} {'f [Hz]':>10} {'+-':>8} {'zeta [%]':>8} {'+-':>6} {'MPC':>5}"
+             + (f" {'model':>12} {'MAC':>5}" if paired else "")]
+    for k, m in enumerate(modes):
         line = (f"{k + 1:>4} {m.frequency_hz:10.4f} {m.fit_frequency_std_hz:8.4f} "
                 f"{100 * m.damping_ratio:8.3f} {100 * m.fit_damping_ratio_std:6.3f} {m.mpc:5.3f}")
         if paired:
-            ref = result.model_mode[k]
+            ref = model_mode[k]
             line += (" " * 13 + "    -" if ref is None else
-                     f" {ref + 1:>3} ({result.model_modes.frequency_hz[ref]:6.2f}) "
-                     f"{result.mac[k]:5.3f}")
+                     f" {ref + 1:>3} ({model_modes.frequency_hz[ref]:6.2f}) {macs[k]:5.3f}")
+        lines.append(line)
+    return lines
+
+
+def print_uff_table(result: UffIdentification) -> None:
+    """Print the modal table of ``hopperid identify FILE.uff``."""
+    frf = result.modes.frf
+    for line in mode_lines(result.modes.modal.modes, result.model_modes, result.model_mode,
+                           result.mac):
         print(line)
     for item in result.not_observed:
         print(f"model mode {item['model_mode']} ({item['frequency_hz']:.2f} Hz): "
@@ -227,10 +244,42 @@ def run_identify_uff(args) -> int:
         raise IdentificationError(f"identify: --method {args.method}: .uff files take plscf only")
     setup = load_setup(args.setup) if args.setup else None
     model = read_model(args.model or setup.model) if setup else None
+    if args.output_only or not holds_frfs(args.logs):
+        return run_uff_operational(args, setup, model)
     orders = None if args.max_order is None else range(2, args.max_order + 1)
     result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model)
     if args.json:
         print(json.dumps(uff_document(result), indent=2))
     else:
         print_uff_table(result)
+    return 0
+
+
+def holds_frfs(paths: Sequence[str | Path]) -> bool:
+    """Whether any of the universal files holds an FRF (function type 4); files of time
+    histories alone are identified output-only."""
+    from hopperid.experiment.uff_operational import read_time_functions
+
+    return any(fn.kind == "frf" for fn in read_time_functions(paths)[0])
+
+
+def run_uff_operational(args, setup: TestSetup | None, model: Model | None) -> int:
+    """``hopperid identify FILE.uff --output-only`` (or files of time histories only)."""
+    import json
+    import sys
+
+    from hopperid.experiment.uff_operational import (identify_uff_operational,
+                                                     print_uff_operational,
+                                                     uff_operational_document)
+
+    if not args.output_only:
+        print(f"note: {', '.join(map(str, args.logs))}: time histories, no FRF: identified "
+              "output-only (SSI-cov)", file=sys.stderr)
+    found = identify_uff_operational(args.logs, band_hz=args.band,
+                                     operating_hz=args.operating_hz or (), setup=setup,
+                                     model=model)
+    if args.json:
+        print(json.dumps(uff_operational_document(found), indent=2))
+    else:
+        print_uff_operational(found)
     return 0

@@ -13,6 +13,9 @@ them apart (``/work``'s OPERATIONAL-FACTS; Brincker et al. [1]_):
   :func:`bandpassed_kurtosis`, must be below ``max_kurtosis`` (the line stands out of the
   random response in the channels where it is strong, e.g. the rod's for the magnet; in the
   others it may be buried), and the count of channels where it is is reported;
+- **sharp spectral peaks** (:func:`spectral_peaks`): a line the subspace fit misses (a
+  weak one in a short record gets a poorly determined pole) still stands out of the
+  channels' summed power spectrum; such a peak is a line when its band is flat-topped;
 - **known operating frequencies** (``operating_hz``, e.g. the model file's magnet
   frequency or ``--operating-hz``): a low-damping candidate within ``frequency_tol`` of a
   multiple is a line whatever its kurtosis; a multiple with no subspace pole near it is
@@ -214,11 +217,38 @@ def find_harmonics(diagram: StabilizationDiagram, outputs: np.ndarray, sample_ra
     for f, z, _ in line_candidates(diagram, tests):
         k, f0 = _multiple(f, operating_hz, tests.frequency_tol)
         found += _tested(outputs, sample_rate_hz, length_s, f, z, k, f0, tests, pole=True)
-    for f, k, f0 in _known_lines(operating_hz, diagram.band_hz):
+    known = [(f, k, f0) for f, k, f0 in _known_lines(operating_hz, diagram.band_hz)]
+    peaks = [(f, *_multiple(f, operating_hz, tests.frequency_tol))
+             for f in spectral_peaks(outputs, sample_rate_hz, diagram.band_hz)]
+    for f, k, f0 in known + peaks:
         if not any(abs(h.frequency_hz / f - 1) < tests.frequency_tol for h in found):
             found += _tested(outputs, sample_rate_hz, length_s, f, float("nan"), k, f0, tests,
                              pole=False)
     return tuple(sorted(found, key=lambda h: h.frequency_hz))
+
+
+def spectral_peaks(outputs: np.ndarray, sample_rate_hz: float, band_hz: tuple[float, float],
+                   min_ratio: float = 8.0, segments: int = 4) -> list[float]:
+    """Frequencies [Hz] of sharp peaks of the channels' power spectra in the band.
+
+    Welch's estimate with ``segments`` segments (lines ``segments / record length``
+    apart); a line is a local maximum, in some channel, at least ``min_ratio`` times the
+    median of that channel's neighbourhood (+-2 % of its frequency, at least +-10 lines).
+    A line strong in a few channels only (the magnet's in the sensors near it) counts.
+    """
+    from scipy.signal import welch
+
+    f, P = welch(outputs, fs=sample_rate_hz, nperseg=outputs.shape[1] // segments, axis=1)
+    df = f[1] - f[0]
+    inside = np.flatnonzero((f >= band_hz[0]) & (f <= band_hz[1]))
+    out = []
+    for i in inside[(inside > 0) & (inside < f.size - 1)]:
+        half = max(10, int(0.02 * f[i] / df))
+        peak = (P[:, i] >= P[:, i - 1]) & (P[:, i] >= P[:, i + 1])
+        near = np.median(P[:, max(0, i - half):i + half + 1], axis=1)
+        if np.any(peak & (P[:, i] > min_ratio * near)):
+            out.append(float(f[i]))
+    return out
 
 
 def _tested(outputs: np.ndarray, rate_hz: float, length_s: float, f: float, z: float,
@@ -260,14 +290,18 @@ def _line_power(outputs: np.ndarray, time_s: np.ndarray, f_hz: float) -> float:
 
 
 def refine_line_hz(outputs: np.ndarray, sample_rate_hz: float, frequency_hz: float,
-                   search: float = 1e-3) -> float:
-    """The frequency [Hz] within ``frequency_hz (1 +- search)`` that maximises the channels'
-    total Fourier power (a line's frequency to a small fraction of ``1 / record length``)."""
+                   search: float = 3e-3) -> float:
+    """The frequency [Hz] within ``frequency_hz (1 +- search)`` (at least +- 4 / record
+    length) that maximises the channels' total Fourier power: a grid 0.2 / record length
+    apart, then a bounded scalar search around its best point (a line's frequency to a
+    small fraction of ``1 / record length``)."""
     from scipy.optimize import minimize_scalar
 
     t = np.arange(outputs.shape[1]) / sample_rate_hz
-    span = max(search * frequency_hz, 2.0 / t[-1])
-    grid = np.linspace(frequency_hz - span, frequency_hz + span, 41)
+    length = outputs.shape[1] / sample_rate_hz
+    span = max(search * frequency_hz, 4.0 / length)
+    grid = np.linspace(frequency_hz - span, frequency_hz + span,
+                       int(np.ceil(2 * span * length / 0.2)) + 1)
     best = grid[int(np.argmax([_line_power(outputs, t, f) for f in grid]))]
     step = grid[1] - grid[0]
     res = minimize_scalar(lambda f: -_line_power(outputs, t, f), bounds=(best - step, best + step),

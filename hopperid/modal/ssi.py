@@ -91,6 +91,8 @@ class SsiSettings:
     cluster_tol: float = 0.05
 
 
+#: Largest default block rows (a band whose lower edge is far below its upper one).
+MAX_BLOCK_ROWS = 100
 #: Stability tolerances of the SSI diagram: the damping of a subspace pole wanders more
 #: over the orders than a pLSCF pole's (relative frequency, damping, 1 - MAC) [-].
 SSI_TOLERANCES = StabilityTolerances(frequency=0.01, damping=0.1, mac=0.05)
@@ -142,8 +144,10 @@ def block_correlations(outputs: np.ndarray, references: np.ndarray, max_lag: int
         y = outputs[:, a:b]
         n = y.shape[1]
         if n <= 2 * max_lag:
-            raise IdentificationError(f"ssi_cov: a record block of {n} samples is too short "
-                                      f"for lags up to {max_lag}; use fewer blocks or rows")
+            raise IdentificationError(
+                f"ssi_cov: a record block of {n} samples ({blocks} blocks) is too short for "
+                f"lags up to {max_lag} samples (2 x the block rows); raise the band's lower "
+                "edge, or use fewer blocks or block rows")
         nfft = 1 << int(np.ceil(np.log2(n + max_lag + 1)))
         Y = np.fft.rfft(y, nfft, axis=1)
         cross = np.fft.irfft(Y[:, None, :] * np.conj(Y[None, references, :]), nfft, axis=2)
@@ -217,7 +221,8 @@ def _scaled(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _block_rows(s: SsiSettings, rate_hz: float, band_hz: tuple[float, float], n_ref: int) -> int:
     if s.block_rows is not None:
         return int(s.block_rows)
-    return max(int(np.ceil(rate_hz / (6 * band_hz[0]))), int(np.ceil(max(s.orders) / n_ref)) + 1)
+    rows = min(int(np.ceil(rate_hz / (6 * band_hz[0]))), MAX_BLOCK_ROWS)
+    return max(rows, int(np.ceil(max(s.orders) / n_ref)) + 1)
 
 
 def _decimated(y: np.ndarray, rate_hz: float, band_hz: tuple[float, float], factor: float

@@ -303,3 +303,34 @@ def modal_snr(model: Model, truth: Truth, frf, measurement, k: int) -> float:
     sensors = measurement.sensors
     h = (-omega ** 2 * sensors.displacement + sensors.tilt) @ hq
     return float(np.max(np.abs(h) / np.sqrt(2 * frf.H_variance[:, 0, i])))
+
+
+def operational_channels(*, seed: int, duration_s: float, rate_hz: float):
+    """The operating test of the worn rig :data:`TRUE` at the four upper-corner
+    accelerometers (s1..s4 as nodes 1..4, directions +X/+Y/+Z): ``(time_s, values[channel,
+    sample] [m/s^2], dofs, truth)``."""
+    from hopperid.exchange.read import Dof
+
+    setup = load_setup(SETUP_FILE)
+    model = read_model(MODEL_FILE)
+    recording, truth = simulate_test(model, setup, "operating", duration_s=duration_s,
+                                     rate_hz=rate_hz, seed=seed, true_parameters=TRUE)
+    rows, dofs = [], []
+    for node, sensor in enumerate(setup.sensors[:4], start=1):
+        stream = next(s for s in recording.streams if s.topic == sensor.topic)
+        for k, fieldname in enumerate(sensor.fields):
+            rows.append(stream.values[stream.channels.index(fieldname)])
+            dofs.append(Dof(node, k + 1))
+    return np.arange(rows[0].size) / rate_hz, np.array(rows), dofs, truth
+
+
+def write_operational_uff(path: Path, channels, *, binary: bool = True) -> Path:
+    """An output-only universal file of :func:`operational_channels`: datasets 58b (58 when
+    not ``binary``) of time responses in m/s^2 and a dataset 164 (SI), written by
+    :func:`hopperid.exchange.write.time_datasets` through pyuff."""
+    from hopperid.exchange.write import time_datasets, units_dataset, write_uff
+
+    t, values, dofs, _ = channels
+    return write_uff(path, [units_dataset(), *time_datasets(t, values, dofs,
+                                                            description="virtual rig",
+                                                            binary=binary)])

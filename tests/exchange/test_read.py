@@ -102,7 +102,7 @@ def test_functions_or_units_not_taken_name_the_dataset(tmp_path, change, message
         read_uff(path)
 
 
-def test_truncated_dataset_and_other_datasets_are_errors(tmp_path):
+def test_truncated_dataset_is_an_error_and_unused_types_are_skipped(tmp_path):
     path = _write(tmp_path / "t.uff", [_function()])
     lines = path.read_text().splitlines()
     k = next(i for i, line in enumerate(lines) if line.split()[:2] == ["6", "20"])
@@ -110,10 +110,13 @@ def test_truncated_dataset_and_other_datasets_are_errors(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(LogFormatError, match="dataset 0 .*announces 40 points, the dataset holds 20"):
         read_uff(path)
+    # issue 25: a dataset of a type hopperid does not use is skipped with a note, not refused
     text = tmp_path / "x.uff"
     text.write_text("    -1\n  2414\nsomething\n    -1\n")
-    with pytest.raises(LogFormatError, match=r"dataset 0 \(type 2414\): not taken"):
-        read_uff(text)
+    with pytest.warns(UserWarning, match=r"skipped 1 dataset\(s\) .*: 0 \(type 2414\)"):
+        skipped = read_uff(text)
+    assert skipped.functions == () and skipped.skipped == {2414: 1}
+    assert "type 2414" in skipped.notes[0]
 
 
 def test_auto_and_cross_spectra_assemble_by_dof(tmp_path):
