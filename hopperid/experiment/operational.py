@@ -6,7 +6,8 @@ Each log is one test: its accelerometer channels (no force stream is read,
 ``output_only=True``) go to SSI-cov (:func:`hopperid.modal.ssi.identify_ssi_cov`) with the
 known operating frequencies (``operating_hz``, else the model file's excitation
 frequencies); the lines found are reported as :class:`~hopperid.modal.harmonics.Harmonic`
-s, never as modes. The shapes are mapped onto the model's coordinates, gated, merged over
+s, never as modes. FDD/EFDD (:func:`hopperid.modal.fdd.fdd_modes`) gives each mode a
+second opinion (its frequency, damping and the MAC of its shape with SSI-cov's). The shapes are mapped onto the model's coordinates, gated, merged over
 the tests and paired with the model's modes by MAC exactly as for FRF tests
 (:mod:`hopperid.experiment.identify`). Output-only shapes carry no force scale: the modal
 masses stay unknown.
@@ -32,6 +33,7 @@ from hopperid.forked import run_jobs
 from hopperid.ingest import Recording, TestSetup
 from hopperid.ingest.logcache import read_log_cached
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
+from hopperid.modal.fdd import FddMode, fdd_modes
 from hopperid.modal.harmonics import Harmonic
 from hopperid.modal.results import ModalResult
 from hopperid.modal.ssi import SsiSettings, identify_ssi_cov
@@ -46,7 +48,8 @@ OPERATIONAL_GATE = QualityGate(max_frequency_std=0.03, max_damping_std=0.5, min_
 
 @dataclass(frozen=True)
 class OperationalTest:
-    """One output-only test: its signals, modes, lines and coordinate shapes."""
+    """One output-only test: its signals, modes, lines, coordinate shapes and FDD's second
+    opinion on each mode (``fdd[k]`` for ``modal.modes[k]``)."""
 
     __test__ = False
 
@@ -55,6 +58,7 @@ class OperationalTest:
     harmonics: tuple[Harmonic, ...]
     coordinate_shapes: np.ndarray | None
     warnings: tuple[str, ...]
+    fdd: tuple[FddMode, ...] = ()
     excitation: str = OPERATING
 
 
@@ -138,6 +142,9 @@ def identify_operational_test(m: Measurement, coordinates: Sequence[str], *,
         warnings.simplefilter("always")
         result = identify_ssi_cov(m.outputs, m.sample_rate_hz, band_hz=band_hz,
                                   settings=settings, operating_hz=operating_hz)
+        modes = result.modal.modes
+        second = fdd_modes(m.outputs - m.outputs.mean(axis=1, keepdims=True), m.sample_rate_hz,
+                           [md.frequency_hz for md in modes], [md.shape for md in modes])
     notes = [str(w.message) for w in caught]
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -147,7 +154,7 @@ def identify_operational_test(m: Measurement, coordinates: Sequence[str], *,
     except IdentificationError as exc:
         notes.append(f"{', '.join(m.sources)}: mode shapes not mapped onto the model: {exc}")
         shapes = None
-    return OperationalTest(m, result.modal, result.harmonics, shapes, tuple(notes))
+    return OperationalTest(m, result.modal, result.harmonics, shapes, tuple(notes), second)
 
 
 @dataclass(frozen=True)
@@ -287,6 +294,15 @@ def harmonic_documents(harmonics: Sequence[Harmonic]) -> list[dict]:
     return [{k: plain(v) for k, v in dataclasses.asdict(h).items()} for h in harmonics]
 
 
+def fdd_document(mode: FddMode) -> dict:
+    """FDD's second opinion on one mode: frequency [Hz], EFDD damping, MAC with SSI-cov."""
+    def plain(v: float) -> float | None:
+        return float(v) if np.isfinite(v) else None
+
+    return {"frequency_hz": plain(mode.frequency_hz), "damping_ratio": plain(mode.damping_ratio),
+            "mac": plain(mode.mac), "bell_lines": mode.bell_lines}
+
+
 def operational_document(result: OperationalIdentification) -> dict:
     """The JSON document of ``hopperid identify --output-only --json``: the modes (as for
     FRF tests, unscaled shapes), the ``harmonics`` apart, the tests and the notes."""
@@ -306,7 +322,9 @@ def operational_document(result: OperationalIdentification) -> dict:
                                 if k in ("block_rows", "blocks", "lines_removed_hz")},
                    "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
                                 for r in t.modal.rejected if r.n_stable > 1],
-                   "rejected_single_poles": sum(r.n_stable <= 1 for r in t.modal.rejected)}
+                   "rejected_single_poles": sum(r.n_stable <= 1 for r in t.modal.rejected),
+                   "fdd": [{"ssi_frequency_hz": m.frequency_hz, **fdd_document(d)}
+                           for m, d in zip(t.modal.modes, t.fdd)]}
                   for t in result.tests],
         "warnings": list(result.warnings),
     }

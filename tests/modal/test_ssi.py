@@ -134,3 +134,18 @@ def test_bad_input_is_refused_with_the_reason():
     with pytest.raises(IdentificationError, match="too short"):
         identify_ssi_cov(responses(6, duration_s=2.0), RATE_HZ, band_hz=(1.0, 30.0),
                          settings=SsiSettings(blocks=10))
+
+
+def test_fdd_second_opinion_of_the_known_system(clean):
+    """FDD's peaks within a line of the truth, its shapes the same modes, EFDD's damping
+    within 30 % (the bell's resolution limits it)."""
+    from hopperid.modal.fdd import fdd_modes
+
+    y = responses(1)
+    modes = clean.modal.modes
+    second = fdd_modes(y, RATE_HZ, [m.frequency_hz for m in modes], [m.shape for m in modes])
+    line_hz = 12 / 200.0                               # a twelfth of the record per segment
+    for mode, f, z in zip(second, FREQUENCY_HZ, DAMPING_RATIO):
+        assert abs(mode.frequency_hz - f) <= line_hz
+        assert mode.mac > 0.99
+        assert mode.damping_ratio == pytest.approx(z, rel=0.3)
