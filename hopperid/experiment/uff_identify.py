@@ -19,20 +19,13 @@ import numpy as np
 
 from hopperid.errors import IdentificationError, SetupFileError
 from hopperid.exchange.functions import FrfSet, frf_set
+from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
 from hopperid.exchange.identify import FrfModes, identify_frf_set
 from hopperid.exchange.read import Dof, read_uff
 from hopperid.ingest import TestSetup
 from hopperid.modal.indicators import mac, pair_modes
 from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
-
-UFF_SUFFIXES = (".uff", ".unv", ".uf", ".bunv")
-
-
-def is_uff(path: str | Path) -> bool:
-    """Whether ``path`` names a universal file (by its suffix)."""
-    return Path(path).suffix.lower() in UFF_SUFFIXES
-
 
 @dataclass(frozen=True)
 class _SensorView:

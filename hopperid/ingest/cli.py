@@ -70,7 +70,8 @@ def summary(recording: Recording, extra: list[str]) -> dict[str, Any]:
     }
 
 
-def _text(doc: dict[str, Any]) -> str:
+def text_report(doc: dict[str, Any]) -> str:
+    """The table ``hopperid ingest`` prints of a :func:`summary` document."""
     head = f"{'topic':<24} {'type':<32} {'samples':>8} {'rate_hz':>11} {'duration_s':>10} {'gaps':>6} {'clipped':>7} {'nonfinite':>9}"
     lines = [head]
     for s in doc["streams"]:
@@ -92,18 +93,26 @@ def run(args: argparse.Namespace) -> int:
         scales = full_scales(setup) if setup else None  # each log decoded once, then from its cache
         recording = merge_recordings([read_log_cached(p, full_scale=scales) for p in args.logs])
     doc = summary(recording, setup_warnings(recording, setup) if setup else [])
-    print(json.dumps(doc, indent=2) if args.json else _text(doc))
+    print(json.dumps(doc, indent=2) if args.json else text_report(doc))
     return 0
+
+
+#: What ``hopperid ingest`` does (its ``--help`` description).
+DESCRIPTION = ("Read test logs (ROS 2 or JSON MCAP, CSV, Parquet) and report per stream its "
+               "rate, gaps, clipped and non-finite samples and any damage recovered; with "
+               "--setup, check the setup's topics against the logs.")
 
 
 def register(subparsers: Any) -> None:
     """Add the ``ingest`` sub-command."""
     p = subparsers.add_parser("ingest", help="read logs and report per stream: rate, gaps, clipping, NaNs, damage",
-                              description="Read test logs (ROS 2 or JSON MCAP, CSV, Parquet) and "
-                              "report per stream its rate, gaps, clipped and non-finite samples "
-                              "and any damage recovered; with --setup, check the setup's topics "
-                              "against the logs.")
-    p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP (ROS 2 CDR or JSON), CSV or Parquet files")
+                              description=DESCRIPTION)
+    add_arguments(p, "MCAP (ROS 2 CDR or JSON), CSV or Parquet files")
+    p.set_defaults(func=run)
+
+
+def add_arguments(p: Any, logs_help: str) -> None:
+    """The arguments of ``hopperid ingest`` (the logs described by ``logs_help``)."""
+    p.add_argument("logs", nargs="+", metavar="LOG", help=logs_help)
     p.add_argument("--setup", metavar="SETUP.toml", help="test-setup file: check its topics against the logs")
     p.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
-    p.set_defaults(func=run)

@@ -102,3 +102,13 @@ def test_unused_dataset_types_are_skipped_with_a_note(tmp_path, capsys):
     out = capsys.readouterr()
     assert code == 0, out.err
     assert "type 1858" in json.loads(out.out)["notes"][0]
+
+
+def test_ingest_reports_the_time_histories(uff_file, capsys):
+    assert main(["ingest", str(uff_file), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    (stream,) = doc["streams"]
+    assert stream["topic"] == f"uff:{uff_file.name}" and stream["samples"] == 90_000
+    assert stream["sample_rate_hz"] == pytest.approx(1000.0) and stream["gaps"] == 0
+    assert main(["ingest", str(uff_file)]) == 0
+    assert "uff/58 time history" in capsys.readouterr().out
