@@ -68,7 +68,8 @@ def pyoma2_ssicov(y: np.ndarray, rate_hz: float, sel_hz: np.ndarray, br: int
     setup.run_by_name("SSIcov")
     setup.mpe("SSIcov", sel_freq=list(sel_hz), order_in="find_min")
     result = setup["SSIcov"].result
-    if not np.all(np.isfinite(np.asarray(result.Fn, float))):   # no stable order: take 80
+    found = np.asarray(result.Fn, float)
+    if found.size < len(sel_hz) or not np.all(np.isfinite(found)):   # none stable: order 80
         setup.mpe("SSIcov", sel_freq=list(sel_hz), order_in=80)
         result = setup["SSIcov"].result
     seconds = clock() - t0

@@ -63,8 +63,15 @@ def run_update(args: argparse.Namespace) -> int:
     """Identify the logs, update the model and write it."""
     setup = load_setup(args.setup)
     model_path = args.model or setup.model
-    refuse_input_as_output(Path(args.out), [args.setup, model_path, *args.logs], "--out")
+    inputs = [args.setup, model_path, *args.logs, *([args.from_modes] if args.from_modes else [])]
+    refuse_input_as_output(Path(args.out), inputs, "--out")
     model = read_model(model_path)
+    if bool(args.from_modes) == bool(args.logs):
+        raise UpdateError("update: give test logs, or --from-modes RESULTS.json, not both")
+    if args.from_modes:
+        from hopperid.pipeline.modes_update import run_from_modes
+
+        return run_from_modes(args, model, str(model_path))
     band = (args.operating_hz, args.operating_hz)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -97,7 +104,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description="Fit the model's free parameters so that predicted "
                               "and measured FRFs agree (weighted by their variance), report "
                               "what the tests cannot determine, and write the updated model.")
-    p.add_argument("logs", nargs="+", help="test logs; one test each")
+    p.add_argument("logs", nargs="*", help="test logs; one test each (or --from-modes)")
+    p.add_argument("--from-modes", metavar="RESULTS.json",
+                   help="fit identified modes instead (e.g. hopperid identify --output-only "
+                   "--json): frequencies, damping and MAC; the mass scale stays undetermined")
     required = required_options(p)
     required.add_argument("--setup", required=True, help="test-setup file (TOML)")
     required.add_argument("--free", required=True,

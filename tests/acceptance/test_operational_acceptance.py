@@ -19,18 +19,24 @@ import numpy as np
 import pytest
 
 from hopperid.cli import main
-from tests.acceptance.rig_logs import true_modes
+from tests.acceptance.rig_logs import TRUE, true_modes
 
 LINES_HZ = np.array([1, 2, 3]) * 50 / (2 * np.pi)
 
 
+_DOCUMENTS: dict[str, dict] = {}
+
+
 def _identified(campaign, name: str, capsys) -> dict:
+    """``hopperid identify LOG --setup S --json`` of a campaign log (once per session)."""
+    if name in _DOCUMENTS:
+        return _DOCUMENTS[name]
     log = campaign.log(name)
     code = main(["identify", str(log), "--setup", str(campaign.setup_path("bundled")), "--json"])
     out = capsys.readouterr()
     assert code == 0, out.err
     assert "identified output-only" in out.err
-    return json.loads(out.out)
+    return _DOCUMENTS.setdefault(name, json.loads(out.out))
 
 
 def _matched(doc: dict, truth) -> list[tuple[int, float, float]]:
@@ -74,3 +80,23 @@ def test_operating_log_acceptance(campaign, capsys):
     assert len(good) >= 6, matched
     assert len({k for k, _, _ in matched}) == len(matched), matched     # no spurious mode
     assert all(abs(df) < 0.03 for _, df, _ in matched), matched
+
+
+def test_update_from_the_operational_modes(campaign, capsys, tmp_path):
+    """``hopperid update --from-modes``: the worn rig's stiffnesses from the output-only
+    modes of the short log, within 4 std of the truth; the mass scale undetermined."""
+    doc = _identified(campaign, "short_operating", capsys)
+    results = tmp_path / "results.json"
+    results.write_text(json.dumps(doc), encoding="utf-8")
+    free = ["support.c_x", "support.c_y", "support.c_z", "rod.c"]
+    code = main(["update", "--from-modes", str(results), "--setup",
+                 str(campaign.setup_path("bundled")), "--free", ",".join(free),
+                 "--out", str(tmp_path / "updated.toml"), "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    fit = json.loads(out.out)
+    assert "mass scale is not determined" in fit["undetermined"][0]
+    for name in free:
+        p = fit["parameters"][name]
+        assert p["determined"] and abs(p["value"] - TRUE[name]) < 4 * p["std"], (name, p)
+    assert (tmp_path / "updated.toml").exists()
