@@ -50,9 +50,12 @@ def test_log_without_excitation_stream(campaign, forceless_log):
 
 
 def test_cli_log_without_excitation_stream(campaign, forceless_log, capsys):
+    """Issue 25: the command no longer refuses a log without a force stream; it identifies
+    it output-only and says so (the FRF-based identify_logs above still refuses)."""
     code, err = run_cli(capsys, "identify", forceless_log, "--setup", campaign.setup_path("bundled"))
-    assert code == 2
-    assert "hopperid identify: error: no excitation stream" in err
+    assert code == 0, err
+    assert "note: no excitation stream (magnet (/rig/force), hammer (/rig/hammer))" in err
+    assert "identified output-only" in err
 
 
 def test_band_without_excitation_energy(campaign, capsys):
