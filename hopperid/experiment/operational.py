@@ -300,7 +300,8 @@ def fdd_document(mode: FddMode) -> dict:
         return float(v) if np.isfinite(v) else None
 
     return {"frequency_hz": plain(mode.frequency_hz), "damping_ratio": plain(mode.damping_ratio),
-            "mac": plain(mode.mac), "bell_lines": mode.bell_lines}
+            "mac": plain(mode.mac), "bell_lines": mode.bell_lines,
+            "singular_value": mode.singular_index + 1}
 
 
 def operational_document(result: OperationalIdentification) -> dict:

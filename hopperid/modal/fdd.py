@@ -1,12 +1,14 @@
 """Frequency-domain decomposition (FDD/EFDD): the second opinion on output-only modes.
 
 The output cross-spectral matrix ``G[f]`` (Welch: Hann segments, half overlap) is split by
-an SVD at every line; near a mode the first singular value ``s1(f)`` peaks and its vector
-``u1`` is the shape. For each mode asked about (e.g. SSI-cov's, with their shapes), the
-peak of ``s1`` within ``+- search`` of its frequency gives the FDD frequency and shape, and
-the MAC with the given shape says whether FDD sees the same mode. EFDD's damping: the lines
-around the peak whose ``u1`` has a MAC above ``bell_mac`` with the peak's form the mode's
-SDOF bell; its inverse FFT is the SDOF correlation function, whose envelope's logarithmic
+an SVD at every line; near a mode a singular value ``s_j(f)`` peaks (the first, unless a
+stronger broadband response lies over it) and its vector ``u_j`` is the shape. For each
+mode asked about (e.g. SSI-cov's, with their shapes), the peaks of the first
+``singular_values`` singular values within ``+- search`` of its frequency are candidates;
+the one whose vector has the largest MAC with the given shape gives the FDD frequency and
+shape, and that MAC says whether FDD sees the same mode. EFDD's damping: the lines around
+the peak whose ``u_j`` has a MAC above ``bell_mac`` with the peak's form the mode's SDOF
+bell; its inverse FFT is the SDOF correlation function, whose envelope's logarithmic
 decrement between 0.9 and 0.2 of its first peak gives ``zeta = d / sqrt(4 pi^2 + d^2)``.
 
 References
@@ -45,6 +47,8 @@ class FddMode:
         MAC of ``shape`` with the mode's given shape [-].
     bell_lines : int
         Lines of the SDOF bell.
+    singular_index : int
+        Which singular value (0: the first) the mode is seen in.
     """
 
     frequency_hz: float
@@ -52,6 +56,7 @@ class FddMode:
     shape: np.ndarray
     mac: float
     bell_lines: int
+    singular_index: int = 0
 
 
 def output_spectra(outputs: np.ndarray, sample_rate_hz: float, segment: int
@@ -83,7 +88,8 @@ def _efdd_damping(s1: np.ndarray, bell: np.ndarray, df_hz: float) -> float:
 
 def fdd_modes(outputs: np.ndarray, sample_rate_hz: float, frequencies_hz: Sequence[float],
               shapes: Sequence[np.ndarray], *, segment_s: float | None = None,
-              search: float = 0.03, bell_mac: float = 0.8) -> tuple[FddMode, ...]:
+              search: float = 0.03, bell_mac: float = 0.8, singular_values: int = 3
+              ) -> tuple[FddMode, ...]:
     """FDD frequency, shape and MAC, and EFDD damping, of each given mode.
 
     Parameters
@@ -102,7 +108,9 @@ def fdd_modes(outputs: np.ndarray, sample_rate_hz: float, frequencies_hz: Sequen
     search : float
         Relative half width of the band searched for the peak [-].
     bell_mac : float
-        Least MAC of a line's first singular vector with the peak's to be in the bell [-].
+        Least MAC of a line's singular vector with the peak's to be in the bell [-].
+    singular_values : int
+        How many singular values are searched for the mode's peak.
     """
     y = np.asarray(outputs, dtype=float)
     n = y.shape[1]
@@ -111,7 +119,6 @@ def fdd_modes(outputs: np.ndarray, sample_rate_hz: float, frequencies_hz: Sequen
         raise IdentificationError(f"fdd_modes: segment of {segment} samples for a record of {n}")
     f, G = output_spectra(y, sample_rate_hz, segment)
     U, S, _ = np.linalg.svd(G)
-    s1, u1 = S[:, 0], U[:, :, 0]
     out = []
     for f0, ref in zip(frequencies_hz, shapes):
         inside = np.flatnonzero(np.abs(f / f0 - 1) <= search)
@@ -119,13 +126,20 @@ def fdd_modes(outputs: np.ndarray, sample_rate_hz: float, frequencies_hz: Sequen
             out.append(FddMode(float("nan"), float("nan"), np.full(y.shape[0], np.nan),
                                float("nan"), 0))
             continue
-        k = int(inside[np.argmax(s1[inside])])
-        shape = normalise_shape(u1[k])[0]
-        bell = (np.abs(mac(u1.T, u1[k][:, None])[:, 0]) > bell_mac) & (f > 0)
-        out.append(FddMode(float(f[k]), _efdd_damping(s1, _connected(bell, k), f[1] - f[0]),
-                           shape, float(mac(shape[:, None], np.asarray(ref)[:, None])[0, 0]),
-                           int(_connected(bell, k).sum())))
+        out.append(max((_peak_mode(f, S[:, j], U[:, :, j], inside, np.asarray(ref), bell_mac, j)
+                        for j in range(min(singular_values, S.shape[1]))),
+                       key=lambda m: m.mac))
     return tuple(out)
+
+
+def _peak_mode(f: np.ndarray, s: np.ndarray, u: np.ndarray, inside: np.ndarray,
+               ref: np.ndarray, bell_mac: float, j: int) -> FddMode:
+    """The mode seen at the peak of singular value ``s`` (vectors ``u[line, channel]``)."""
+    k = int(inside[np.argmax(s[inside])])
+    shape = normalise_shape(u[k])[0]
+    bell = _connected((np.abs(mac(u.T, u[k][:, None])[:, 0]) > bell_mac) & (f > 0), k)
+    return FddMode(float(f[k]), _efdd_damping(s, bell, f[1] - f[0]), shape,
+                   float(mac(shape[:, None], ref[:, None])[0, 0]), int(bell.sum()), j)
 
 
 def _connected(mask: np.ndarray, k: int) -> np.ndarray:
