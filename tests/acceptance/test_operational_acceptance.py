@@ -100,3 +100,11 @@ def test_update_from_the_operational_modes(campaign, capsys, tmp_path):
         p = fit["parameters"][name]
         assert p["determined"] and abs(p["value"] - TRUE[name]) < 4 * p["std"], (name, p)
     assert (tmp_path / "updated.toml").exists()
+
+
+def test_logs_with_and_without_a_force_stream_are_not_mixed(campaign, capsys):
+    code = main(["identify", str(campaign.log("sweep")), str(campaign.log("short_operating")),
+                 "--setup", str(campaign.setup_path("bundled"))])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "short_operating.mcap hold no excitation stream" in err and "--output-only" in err
