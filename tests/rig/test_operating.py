@@ -36,3 +36,20 @@ def test_operating_frequency_option_and_its_check(model, setup):
     with pytest.raises(ValueError, match="operating_hz=-1"):
         simulate_test(model, setup, "operating", duration_s=5.0, rate_hz=200.0,
                       options=RigOptions(operating_hz=-1.0))
+
+
+def test_simulate_command_writes_an_operating_log(tmp_path, capsys):
+    from hopperid.cli import main
+    from hopperid.ingest import read_log
+    from hopperid.rig import read_truth
+    from tests.rig.conftest import DATA
+
+    out = tmp_path / "running.mcap"
+    assert main(["simulate", str(DATA / "models" / "scaled_hopper.toml"), "--setup",
+                 str(DATA / "setup.toml"), "--test", "operating", "--duration-s", "5",
+                 "--rate-hz", "100", "--band", "2,30", "--operating-hz", "9",
+                 "--out", str(out)]) == 0
+    assert "operating test, 5 s at 100 Hz" in capsys.readouterr().out
+    truth = read_truth(out)
+    assert truth.excitation["operating_hz"] == 9.0
+    assert "/rig/force" not in read_log(out).topics
