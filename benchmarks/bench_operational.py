@@ -20,6 +20,7 @@ seed; and the universal file of the four upper-corner accelerometers at 2 kHz (1
 
 Cells: frequency error %, damping-ratio error % per true mode (``-`` when missing);
 hopperid's count of modes within 0.5 % / 20 %, lines reported as modes and spurious modes.
+Last, the coverage of hopperid's jackknife std over every matched mode of every record.
 Times: CPU time of this process (one BLAS thread), the identification step alone.
 """
 
@@ -78,13 +79,23 @@ def pyoma2_ssicov(y: np.ndarray, rate_hz: float, sel_hz: np.ndarray, br: int
     return f[keep], z[keep], seconds
 
 
-def hopperid_ssicov(y: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray, list, float]:
+#: hopperid's (error / std) of frequency and damping over every matched mode of every record.
+Z_SCORES: list[tuple[float, float]] = []
+
+
+def hopperid_ssicov(y: np.ndarray, rate_hz: float, f_true, z_true
+                    ) -> tuple[np.ndarray, np.ndarray, list, float]:
     t0 = clock()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = identify_ssi_cov(y, rate_hz, band_hz=BAND)
     seconds = clock() - t0
     modes = result.modal.modes
+    for m in modes:                 # the jackknife std against the truth
+        k = int(np.argmin(np.abs(np.asarray(f_true) / m.frequency_hz - 1)))
+        if abs(f_true[k] / m.frequency_hz - 1) < 0.03:
+            Z_SCORES.append(((m.frequency_hz - f_true[k]) / m.fit_frequency_std_hz,
+                             (m.damping_ratio - z_true[k]) / m.fit_damping_ratio_std))
     return (np.array([m.frequency_hz for m in modes]), np.array([m.damping_ratio for m in modes]),
             [h.frequency_hz for h in result.harmonics], seconds)
 
@@ -112,7 +123,7 @@ def report(label: str, y: np.ndarray, rate_hz: float, f_true, z_true, decimate: 
     print("   cells: frequency error %, damping error % per true mode")
     print(f"{'method':<30}" + "".join(f"{f:>13.3f} Hz" for f in f_true)
           + "   ok  lines  spur   CPU [s]")
-    f, z, lines_found, t_hop = hopperid_ssicov(y, rate_hz)
+    f, z, lines_found, t_hop = hopperid_ssicov(y, rate_hz, f_true, z_true)
     row, good, lines, spur = cells(f, z, f_true, z_true)
     print(f"{'hopperid SSI-cov (auto)':<30}" + " ".join(row)
           + f" {good:>4} {lines:>5} {spur:>5} {t_hop:9.2f}")
@@ -156,6 +167,12 @@ def main() -> int:
         hopper = np.array(truth.frequency_hz[:6]), np.array(truth.damping_ratio[:6])
         report("UFF record (4 hopper accelerometers, 2 kHz, 120 s; the rod mode unobserved)",
                values - values.mean(axis=1, keepdims=True), 2000.0, *hopper, decimate=8)
+    z = np.array(Z_SCORES)
+    print(f"\n== hopperid's jackknife std against the truth, {len(z)} modes of every record: "
+          f"within 2 std: frequency {np.mean(np.abs(z[:, 0]) < 2):.0%}, damping "
+          f"{np.mean(np.abs(z[:, 1]) < 2):.0%}; RMS of error/std: frequency "
+          f"{np.sqrt(np.mean(z[:, 0] ** 2)):.2f}, damping {np.sqrt(np.mean(z[:, 1] ** 2)):.2f} "
+          "(1 when honest, < 1 conservative)")
     return 0
 
 
