@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.experiment.checks import usable_band
 from hopperid.experiment.identify import (IdentifiedMode, QualityGate, _Context, _context,
-                                          check_record_length, coordinate_shapes,
-                                          merge_tests, mode_documents, naming_the_log,
-                                          pair_with_model, resolved_modes)
+                                          coordinate_shapes, merge_tests, mode_documents,
+                                          naming_the_log, pair_with_model, resolved_modes)
 from hopperid.forked import run_jobs
 from hopperid.ingest import Recording, TestSetup
 from hopperid.ingest.logcache import read_log_cached
@@ -169,8 +169,8 @@ def _identified(recording: Recording, ctx: _Context, o: _Options) -> Operational
     with naming_the_log(recording.sources):
         m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain,
                                        o.time_base, output_only=True)
-        check_record_length(m, o.band_hz)
-        return identify_operational_test(m, ctx.basis.chain.coordinates, band_hz=o.band_hz,
+        band_hz = usable_band(m, o.band_hz)   # the record's length, Nyquist, anti-alias
+        return identify_operational_test(m, ctx.basis.chain.coordinates, band_hz=band_hz,
                                          operating_hz=o.operating_hz, settings=o.settings)
 
 
