@@ -6,7 +6,9 @@ and ``tau_s`` the DAQ delay of its sensor relative to the force channels. The nu
 parameters ``a_c`` (log gain, a fraction) and ``tau_s`` (in ms, so that both are of order
 0.01-1) are estimated with the structural ones under Gaussian priors from the setup file's
 tolerances (``sensitivity_tolerance``, ``delay_tolerance_s``): ``a_c ~ N(0, tol)``,
-``tau_s ~ N(0, tol)``. A channel is named by ``"<sensor>.<axis>"``; its sensor is the part
+``tau_s ~ N(0, tol)``, and within :data:`CALIBRATION_REACH` tolerances
+(:func:`calibration_bounds`): a sensor further off is a fault found by its residuals, not a
+fitted gain. A channel is named by ``"<sensor>.<axis>"``; its sensor is the part
 before the last dot, so channels of one sensor share a delay across tests.
 """
 
@@ -19,8 +21,8 @@ import numpy as np
 
 from hopperid.ingest.setup import DEFAULT_TOLERANCES
 
-#: Default tolerances, the setup file's (5 % sensitivity: calibration, cable, mislabelled
-#: range; 1 ms delay), so that an update without a setup assumes what a setup would.
+#: Default tolerances, the setup file's (2 % sensitivity: a calibrated accelerometer's;
+#: 0.5 ms delay), so that an update without a setup assumes what a setup would.
 DEFAULT_SENSITIVITY_TOLERANCE = DEFAULT_TOLERANCES["sensitivity_tolerance"]
 DEFAULT_DELAY_TOLERANCE_S = DEFAULT_TOLERANCES["delay_tolerance_s"]
 #: Delays are carried in ms.

@@ -11,9 +11,13 @@ close); a channel flagged over most of the band (``whole_share``) is left out wh
 every test. A block must also be
 off by more than ``RELATIVE`` (5 %) rms relative to the model, and the model must predict
 more than the noise there, so a lightly damped peak whose residuals are large only because
-its noise is small, or a channel the test does not excite, is not taken for a fault. Each exclusion says
-what the misfit looks like, from the ratio measured / model on the channel: a resonance
-the model does not have (a peak of ``|ratio|``), a gain error (a flat ratio) or a misfit.
+its noise is small, or a channel the test does not excite, is not taken for a fault. The
+channels are peeled one a round (the worst first, then a refit). Each exclusion says
+what the misfit looks like, from the ratio measured / model on the channel
+(:attr:`Exclusion.kind`): a resonance the model does not have (a peak of ``|ratio|``), a
+sensor fault (the whole channel reads one real factor beyond its calibration, or its
+sign flipped, alike in every test: a sensor reads alike in every test, a model's misfit
+does not) or a misfit.
 
 The discrepancy term: on the lines kept, each test's channel gets the variance model
 ``sigma_eff^2 = kappa sigma^2 + epsilon^2 |H_model|^2`` (``kappa >= 1`` scales the

@@ -88,8 +88,9 @@ class UpdateResult:
     verdict : str
     status : {"reconciled", "model-incomplete", "best-effort", "failed"}
         ``"reconciled"``: the data are explained within the noise with every measurement
-        error within its calibration; ``"model-incomplete"``: the data show a mass or
-        inertia the model lacks (``diagnosis``; the stds include it); ``"best-effort"``:
+        error within its calibration; ``"model-incomplete"``: a parameter left fixed (a mass
+        or inertia the model lacks, a fixed stiffness, one member of a free group) explains
+        what the free ones cannot (``diagnosis``; the stds include it); ``"best-effort"``:
         the best reconciled model, although the model does not explain the data to within
         the noise (see ``misfit``); ``"failed"`` only for errors.
     measurement : Mapping of str to float
@@ -106,7 +107,7 @@ class UpdateResult:
     misfit : str
         How far off the model is and where.
     diagnosis : Diagnosis
-        The inertial parameters refitted to find what the model lacks
+        The parameters left fixed, refitted to find what the model lacks
         (:mod:`hopperid.updating.diagnosis`).
     """
 
