@@ -10,7 +10,6 @@ The oracle is each rig's truth sidecar. Slow (the logs are simulated once and ca
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from hopperid.rig.sensors import LabFaults

@@ -81,6 +81,8 @@ class Truth:
         Bodies fixed in the hopper that the model may lack.
     hopper_centre_m : (3,) float
         The hopper's true mass centre [m] (Table 1: the origin).
+    support_scale : dict
+        Support name -> factor on its stiffness (one support unlike the others).
     """
 
     stiffness: dict
