@@ -360,13 +360,9 @@ def _check_points(bodies: list[Body], elements: list[Element], excitations: list
                   top: Where) -> None:
     """Refuse element and excitation points far outside the bodies (mm given as m: a
     support at 110 m gave modes at 7450 Hz and 6258 % damping)."""
-    masses = np.array([b.mass_kg for b in bodies])
-    centres = np.array([b.mass_centre_m for b in bodies])
-    centre = masses @ centres / masses.sum()
-    own = np.array([*centres, *(b.origin_m for b in bodies)])
-    size = max(float(np.max(np.linalg.norm(own - centre, axis=1))),
-               max(math.sqrt(max(np.linalg.eigvalsh(b.inertia_kg_m2.tensor())) / b.mass_kg)
-                   for b in bodies))
+    centre = _mass_centre(bodies)
+    own = np.array([*(b.mass_centre_m for b in bodies), *(b.origin_m for b in bodies)])
+    size = max(float(np.max(np.linalg.norm(own - centre, axis=1))), _gyration_radius(bodies))
     for kind, items in (("element", elements), ("excitation", excitations)):
         for i, item in enumerate(items):
             distance = float(np.linalg.norm(np.array(item.point_m) - centre))
@@ -440,16 +436,26 @@ def model_extent_m(model: Model) -> tuple[tuple[float, float, float], float]:
     names (mass centres, origins, element and excitation points) plus the largest radius
     of gyration of a body; sensor positions are checked against it.
     """
-    masses = np.array([b.mass_kg for b in model.bodies])
-    centres = np.array([b.mass_centre_m for b in model.bodies])
-    centre = masses @ centres / masses.sum()
-    points = np.array([*centres, *(b.origin_m for b in model.bodies),
+    centre = _mass_centre(model.bodies)
+    points = np.array([*(b.mass_centre_m for b in model.bodies),
+                       *(b.origin_m for b in model.bodies),
                        *(e.point_m for e in model.elements),
                        *(e.point_m for e in model.excitations)])
-    gyration = max(math.sqrt(max(np.linalg.eigvalsh(b.inertia_kg_m2.tensor())) / b.mass_kg)
-                   for b in model.bodies)
-    radius = float(np.max(np.linalg.norm(points - centre, axis=1))) + gyration
+    radius = (float(np.max(np.linalg.norm(points - centre, axis=1)))
+              + _gyration_radius(model.bodies))
     return (float(centre[0]), float(centre[1]), float(centre[2])), radius
+
+
+def _mass_centre(bodies) -> np.ndarray:
+    """The bodies' common mass centre in the reference frame at rest [m], shape (3,)."""
+    masses = np.array([b.mass_kg for b in bodies])
+    return masses @ np.array([b.mass_centre_m for b in bodies]) / masses.sum()
+
+
+def _gyration_radius(bodies) -> float:
+    """The largest radius of gyration of a body [m]."""
+    return max(math.sqrt(max(np.linalg.eigvalsh(b.inertia_kg_m2.tensor())) / b.mass_kg)
+               for b in bodies)
 
 
 # --------------------------------------------------------------------------- writing

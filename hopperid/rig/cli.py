@@ -72,21 +72,22 @@ def _panel(text: str | None) -> PanelResonance | None:
 def _faults(args: argparse.Namespace):
     setup = load_setup(args.setup)
     sensors = {s.name: len(s.fields) for s in setup.sensors}
+    axes = {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}
     panel = _panel(args.panel)
-    if panel is not None and panel.channel not in {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}:
+    if panel is not None and panel.channel not in axes:
         raise OptionError(f"--panel channel {panel.channel!r} is no sensor axis of {args.setup}")
     for name in ("position_error_m", "sensitivity_error", "max_delay_s"):
         if getattr(args, name) < 0:
             raise OptionError(f"--{name.replace('_', '-')} must be >= 0")
     faults = random_lab_faults(sensors, args.fault_seed, args.position_error_m,
                                args.sensitivity_error, args.max_delay_s, panel)
-    gains = _channel_gains(args.channel_gain or [], sensors, args.setup)
+    gains = _channel_gains(args.channel_gain or [], axes, args.setup)
     return replace(faults, sensitivity={**faults.sensitivity, **gains}) if gains else faults
 
 
-def _channel_gains(texts: list[str], sensors: dict[str, int], setup: str) -> dict[str, float]:
-    """``--channel-gain s2.y:0.5`` (repeatable): a channel's true over declared sensitivity."""
-    axes = {f"{s}.{'xyz'[k]}" for s, n in sensors.items() for k in range(n)}
+def _channel_gains(texts: list[str], axes: set[str], setup: str) -> dict[str, float]:
+    """``--channel-gain s2.y:0.5`` (repeatable): a channel's true over declared sensitivity;
+    ``axes``: the setup's sensor axes (``"s2.y"``)."""
     out = {}
     for text in texts:
         channel, _, value = text.partition(":")

@@ -31,7 +31,7 @@ these standard deviations against the truth under model-form error is measured i
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 
 import numpy as np
@@ -40,6 +40,7 @@ from hopperid.formatting import format_uncertain, parameter_unit
 from hopperid.model.parameters import get_parameter, set_parameters
 from hopperid.updating.free import DEFAULT_BOUND_FACTOR
 from hopperid.updating.problem import UpdateProblem, frf_residuals, reparametrized
+from hopperid.updating.reconcile import noise_variance
 from hopperid.updating.uncertainty import CLUSTER_HZ, cluster_ids, sandwich_uncertainty
 
 #: Inertial attributes of a body that are candidates (products of inertia are left out).
@@ -195,16 +196,10 @@ def _screen(problem: UpdateProblem, theta: np.ndarray, names: Sequence[str],
     return [names[k] for k in np.argsort(-gain)[:top] if gain[k] > SCREEN_CHI2]
 
 
-def noise_variance(problem: UpdateProblem, theta: np.ndarray) -> float:
-    """``s^2``: the mean squared noise-normalised FRF residual of the lines with weight."""
-    r, _ = frf_residuals(problem, theta, jacobian=False)
-    used = 2 * sum(int(np.count_nonzero(a.weight)) for a in problem.tests)
-    return float(r @ r) / max(used - len(theta), 1)
-
-
-def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, name: str,
-           max_evaluations: int) -> MissingParameter:
-    """Free ``name`` with the free parameters and the measurement errors, from the fit."""
+def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, before: float,
+           name: str, max_evaluations: int) -> MissingParameter:
+    """Free ``name`` with the free parameters and the measurement errors, from the fit;
+    ``before`` is ``s^2`` of the fit on ``plain``."""
     from hopperid.updating.fit import fit
 
     n_p = len(problem.free)
@@ -213,8 +208,7 @@ def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, name
     start = np.concatenate([wider.theta0[:n_p + 1], theta[n_p:]])
     out = fit(wider, max_evaluations, theta_start=start)
     r, _ = frf_residuals(wider, out.theta, jacobian=False)
-    before = noise_variance(plain, theta)
-    after = noise_variance(reparametrized(plain, fitted, [*problem.names, name]), out.theta)
+    after = noise_variance(replace(wider, tests=plain.tests), out.theta)
     unc = sandwich_uncertainty(out.theta, out.frf_jacobian, r,
                                cluster_ids(wider, CLUSTER_HZ), n_p + 1, out.prior_jacobian)
     model_value = get_parameter(fitted, name)   # a member of a free group: the group's fit
@@ -251,7 +245,8 @@ def diagnose(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray,
     names = candidates(problem)
     if not names:
         return Diagnosis(())
-    found = [_refit(problem, plain, theta, n, max_evaluations)
+    before = noise_variance(plain, theta)
+    found = [_refit(problem, plain, theta, before, n, max_evaluations)
              for n in _screen(problem, theta, names, top)]
     # a refit the data cannot bound (it runs off to a bound, no finite std) tells nothing
     reach = np.log(DEFAULT_BOUND_FACTOR) - 1e-6

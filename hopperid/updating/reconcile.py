@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.special
 
+from hopperid.updating import nuisance as nz
 from hopperid.updating.problem import UpdateProblem, predicted
 
 #: Width of the residual blocks [Hz].
@@ -184,7 +185,8 @@ def constant_factor(ratio: np.ndarray, weight: np.ndarray) -> tuple[complex, flo
 
 
 def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, float],
-             snr: np.ndarray, tolerance: float = 0.02, whole: bool = True) -> Description:
+             snr: np.ndarray, tolerance: float = nz.DEFAULT_SENSITIVITY_TOLERANCE,
+             whole: bool = True) -> Description:
     """What the misfit of ``channel`` in ``band`` looks like, from ``measured / model``
     weighted by ``snr = |H_model|^2 / noise`` (the ratio's precision): a local resonance
     when a base-excited SDOF explains most of it (:func:`local_resonance`); a sensor fault
@@ -225,11 +227,10 @@ def describe(channel: str, f: np.ndarray, ratio: np.ndarray, band: tuple[float, 
 def channel_tolerances(problem: UpdateProblem) -> dict[str, float]:
     """Each channel's sensitivity tolerance (1 sigma, relative) from the problem's
     measurement-error layout (the default where none)."""
-    from hopperid.updating.nuisance import DEFAULT_SENSITIVITY_TOLERANCE
-
     lay = problem.nuisance
     if lay is None:
-        return {n: DEFAULT_SENSITIVITY_TOLERANCE for a in problem.tests for n in a.channel_names}
+        return {n: nz.DEFAULT_SENSITIVITY_TOLERANCE for a in problem.tests
+                for n in a.channel_names}
     return dict(zip(lay.channels, map(float, lay.gain_std)))
 
 
@@ -283,7 +284,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
                 name = arrays.channel_names[ch]
                 snr = np.sum(np.abs(h[lines, ch]) ** 2, axis=1) / np.maximum(
                     np.sum(var[lines, ch], axis=1), 1e-300)
-                d = describe(name, f, ratio, band, snr, tolerance.get(name, 0.02), whole)
+                d = describe(name, f, ratio, band, snr, tolerance[name], whole)
                 excess = float(np.mean(c[lines, ch]) / level)
                 reason = d.reason
                 if whole:     # the sensor is bad in this test: leave it out of every test
@@ -345,7 +346,7 @@ def redescribe(problem: UpdateProblem, theta: np.ndarray,
         if not found:
             out.append(e)
             continue
-        tol = tolerance.get(e.channel, 0.02)
+        tol = tolerance[e.channel]
         f, ratio, snr = max(found, key=lambda v: float(np.sum(v[2])))
         d = describe(e.channel, f, ratio, (float(f[0]), float(f[-1])), snr, tol,
                      e.band_hz == (0.0, np.inf))
@@ -541,11 +542,18 @@ def reconcile(problem: UpdateProblem, max_evaluations: int = 100,
 
     out = replace(out, history=tuple(history), cost_initial=first.cost_initial,
                   n_evaluations=len(history), frf_jacobian=frf_residuals(weighted, out.theta)[1])
-    plain = without(problem, masks)
-    r, _ = frf_residuals(plain, out.theta, jacobian=False)
-    n_used = int(sum(np.count_nonzero(a.weight) for a in plain.tests)) * 2
-    s2 = float(r @ r) / max(n_used - len(out.theta), 1)
+    s2 = noise_variance(without(problem, masks), out.theta)
     return Reconciled(weighted, out, tuple(redescribe(problem, out.theta, excl)), tuple(found), s2)
+
+
+def noise_variance(problem: UpdateProblem, theta: np.ndarray) -> float:
+    """``s^2``: the mean squared noise-normalised FRF residual over the lines with weight
+    (real and imaginary parts, less the fitted terms); 1 for a perfect model."""
+    from hopperid.updating.problem import frf_residuals
+
+    r, _ = frf_residuals(problem, theta, jacobian=False)
+    used = 2 * sum(int(np.count_nonzero(a.weight)) for a in problem.tests)
+    return float(r @ r) / max(used - len(theta), 1)
 
 
 def parse_exclusion(text: str) -> Exclusion:
