@@ -110,20 +110,22 @@ def run_identify(args: argparse.Namespace) -> int:
                              "one test each")
     if args.setup is None:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
-    from hopperid.pipeline.operational_cli import output_only_wanted, run_operational
+    from hopperid.pipeline.operational_cli import identify_operational, output_only_wanted
 
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
     band_hz, orders = log_band_and_orders(args)
-    if output_only_wanted(args, setup):
-        return run_operational(args, setup, model, band_hz, idle_cores())
     with warnings.catch_warnings(record=True) as caught:   # one "warning:" line each, no
-        warnings.simplefilter("always")                    # Python warning display
-        result = identify_logs(args.logs, setup, model, method=args.method, band_hz=band_hz,
-                               orders=orders, time_base=args.time_base,
-                               excitation=args.excitation, workers=idle_cores())
-    return emit(result, identification_document(result), print_table, args.json,
-                [str(c.message) for c in caught])
+        warnings.simplefilter("always")                    # Python warning display, on
+        if output_only_wanted(args, setup):                # either path
+            result, document, table = identify_operational(args, setup, model, band_hz,
+                                                           idle_cores())
+        else:
+            result = identify_logs(args.logs, setup, model, method=args.method,
+                                   band_hz=band_hz, orders=orders, time_base=args.time_base,
+                                   excitation=args.excitation, workers=idle_cores())
+            document, table = identification_document(result), print_table
+    return emit(result, document, table, args.json, [str(c.message) for c in caught])
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -60,16 +60,16 @@ def print_operational_table(result: OperationalIdentification) -> None:
               f"not observed: {item['reason']}")
 
 
-def run_operational(args: argparse.Namespace, setup: TestSetup, model: Model,
-                    band_hz: tuple[float, float], workers: int) -> int:
-    """Identify the logs output-only and print the table or the JSON document."""
+def identify_operational(args: argparse.Namespace, setup: TestSetup, model: Model,
+                         band_hz: tuple[float, float], workers: int):
+    """Identify the logs output-only: the result, its JSON document and its table printer
+    (for :func:`hopperid.pipeline.identify_cli.emit`)."""
     from hopperid.experiment.operational import identify_operational_logs, operational_document
-    from hopperid.pipeline.identify_cli import emit
 
     result = identify_operational_logs(args.logs, setup, model, band_hz=band_hz,
                                        operating_hz=args.operating_hz, time_base=args.time_base,
                                        workers=workers)
-    return emit(result, operational_document(result), print_operational_table, args.json)
+    return result, operational_document(result), print_operational_table
 
 
 def add_options(p: argparse.ArgumentParser) -> None:
