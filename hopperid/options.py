@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from hopperid.errors import OutputError
 
 
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
@@ -61,3 +65,17 @@ def band(text: str) -> tuple[float, float]:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
         raise argparse.ArgumentTypeError(f"band {text!r} must be finite with 0 <= LO < HI")
     return lo, hi
+
+
+def refuse_input_as_output(out: Path, inputs: Iterable[str | Path], option: str) -> None:
+    """Raise :class:`OutputError` if the output file ``out`` is one of ``inputs``, a folder,
+    or in a folder that does not exist (checked before any work, not after it)."""
+    if out.resolve() in {Path(p).resolve() for p in inputs}:
+        raise OutputError(f"{out}: {option} is an input of the run; it is never written over "
+                          "(choose another file)")
+    if out.is_dir():
+        raise OutputError(f"{out}: {option} is a folder; give a file name")
+    if not out.parent.is_dir():
+        raise OutputError(f"{out}: {option}: the folder {out.parent} does not exist")
+    if not os.access(out.parent, os.W_OK):
+        raise OutputError(f"{out}: {option}: the folder {out.parent} is not writable")

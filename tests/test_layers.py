@@ -18,7 +18,7 @@ LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "
 
 #: Top-level modules any subpackage may import (the command line's shared helpers, errors,
 #: the TOML file reader, the forked jobs).
-SHARED = {"errors", "options", "formatting", "cli", "tomlfile", "forked"}
+SHARED = {"errors", "options", "formatting", "cli", "tomlfile", "forked", "settings"}
 
 #: Known upward imports (none: the review reads the results files, not the pipeline's cache).
 KNOWN: set[tuple[str, str]] = set()

@@ -27,7 +27,8 @@ from hopperid.errors import PipelineFileError
 from hopperid.pipeline.progress import SILENT, Progress
 from hopperid.formatting import jsonable
 from hopperid.pipeline.results import MODE_COLUMNS
-from hopperid.pipeline.run import CACHE_DIR, ProcessTest, output_dir, run_test
+from hopperid.pipeline.outputs import CACHE_DIR
+from hopperid.pipeline.run import ProcessTest, output_dir, run_test
 from hopperid.pipeline.settings import PipelineSettings, expand, load_pipeline
 from hopperid.experiment.trends import Trend, find_trends
 

@@ -28,6 +28,8 @@ from hopperid.errors import OutputError
 #: Records which cache key the files in an output folder were written from, and their hashes.
 OUTPUTS_MARKER = ".outputs.json"
 STAGING_PREFIX = ".staging-"
+#: The run's cache folder inside an output folder (kept across runs, never an output).
+CACHE_DIR = ".cache"
 
 
 def file_sha256(path: str | Path) -> str:
@@ -79,20 +81,6 @@ def _ours(raw: dict | None) -> dict[str, set[str]]:
     return known
 
 
-def refuse_input_as_output(out: Path, inputs: Iterable[str | Path], option: str) -> None:
-    """Raise :class:`OutputError` if the output file ``out`` is one of ``inputs``, a folder,
-    or in a folder that does not exist (checked before any work, not after it)."""
-    if out.resolve() in {Path(p).resolve() for p in inputs}:
-        raise OutputError(f"{out}: {option} is an input of the run; it is never written over "
-                          "(choose another file)")
-    if out.is_dir():
-        raise OutputError(f"{out}: {option} is a folder; give a file name")
-    if not out.parent.is_dir():
-        raise OutputError(f"{out}: {option}: the folder {out.parent} does not exist")
-    if not os.access(out.parent, os.W_OK):
-        raise OutputError(f"{out}: {option}: the folder {out.parent} is not writable")
-
-
 def check_out_dir(out_dir: Path, inputs: Iterable[Path], force: bool, option: str) -> None:
     """Refuse ``out_dir`` if it is a file, an input, or a non-empty folder we did not write.
 
@@ -108,7 +96,6 @@ def check_out_dir(out_dir: Path, inputs: Iterable[Path], force: bool, option: st
         raise OutputError(f"{out_dir}: {option} is an input of the run")
     if force or not out_dir.is_dir() or read_marker(out_dir) is not None:
         return
-    from hopperid.pipeline.run import CACHE_DIR
 
     foreign = sorted(p.name for p in out_dir.iterdir()
                      if p.name != CACHE_DIR and not p.name.startswith(STAGING_PREFIX))

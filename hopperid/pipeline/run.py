@@ -7,7 +7,6 @@ files, report with plots, review recording. The science is in the stages
 
 from __future__ import annotations
 
-import json
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -15,7 +14,7 @@ from pathlib import Path
 
 from hopperid.errors import PipelineFileError
 from hopperid.pipeline.cache import cache_key, load_cached, model_file, store_cached
-from hopperid.pipeline.outputs import OUTPUTS_MARKER, check_out_dir, remove_leftovers, up_to_date, \
+from hopperid.pipeline.outputs import CACHE_DIR, check_out_dir, remove_leftovers, up_to_date, \
     write_output_set
 from hopperid.pipeline.progress import SILENT, Progress
 from hopperid.pipeline.results import TestResult, check_result, write_results
@@ -23,7 +22,6 @@ from hopperid.pipeline.settings import PipelineSettings, load_pipeline, resolve_
 
 #: ``process_test(settings, logs) -> TestResult``: the stages of one test.
 ProcessTest = Callable[[PipelineSettings, list[Path]], TestResult]
-CACHE_DIR = ".cache"
 
 
 @dataclass(frozen=True)
@@ -116,11 +114,12 @@ def write_review_files(result: TestResult, out_dir: Path, notes: list[str]) -> d
 def write_uff_file(result: TestResult, settings: PipelineSettings, out_dir: Path,
                    notes: list[str]) -> dict[str, Path]:
     """``{"uff": OUT/results.uff}``; ``{}`` with a warning when it cannot be written."""
-    from hopperid.pipeline.uff_results import write_results_uff
+    from hopperid.exchange.results import write_results_uff
 
     try:
-        return {"uff": write_results_uff(result, settings.pipeline.setup,
-                                         settings.pipeline.model, out_dir)}
+        return {"uff": write_results_uff(result.document, result.arrays,
+                                         settings.pipeline.setup, settings.pipeline.model,
+                                         out_dir)}
     except Exception as exc:  # an optional output must not lose the results  # noqa: BLE001
         _warn(notes, f"results.uff not written: {type(exc).__name__}: {exc}")
         return {}

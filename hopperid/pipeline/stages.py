@@ -215,9 +215,9 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
         from hopperid.pipeline.design_step import design_document
 
         document["design"] = design_document(settings, final or model, document["update"])
-    from hopperid.pipeline.review_inputs import review_inputs
+    from hopperid.review.run_inputs import review_inputs
 
-    review = review_inputs(settings, setup, recordings, identification, model, update, arrays,
+    review = review_inputs(settings.pipeline.name, settings.path, setup, recordings, identification, model, update, arrays,
                            frfs)
     if document.get("design"):
         from hopperid.pipeline.design_step import with_design_notes

@@ -1,7 +1,7 @@
 """Constructors of :mod:`hopperid.review.inputs` parts from ingest and model objects.
 
 Pure functions: stage objects in, review dataclasses out. The pipeline
-(:mod:`hopperid.pipeline.review_inputs`) and ``hopperid review LOGS``
+(:mod:`hopperid.review.run_inputs`) and ``hopperid review LOGS``
 (:func:`hopperid.review.cli.review_logs`) compose them; nothing here calls rerun.
 """
 

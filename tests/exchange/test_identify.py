@@ -127,14 +127,14 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     """The hopper model's FRFs with noise, written by hopperid as results.uff (with the
     model FRFs beside them), identified with --setup: modes paired with the model's."""
     from hopperid.pipeline.results import TestResult
-    from hopperid.pipeline.uff_results import write_results_uff
+    from hopperid.exchange.results import write_results_uff
 
     f = np.arange(2.0, 45.0, 1 / 32)
     setup, model, truth, H, noisy = _hopper_frfs(f)
     doc = {"pipeline": {"name": "readback"}, "modes": [], "frfs": [_frf_entry("0", setup)]}
     result = TestResult(document=doc, arrays={"frf.0.frequency_hz": f, "frf.0.H": noisy,
                                               "frf.0.model_initial": H})
-    path = write_results_uff(result, setup.path, None, tmp_path)
+    path = write_results_uff(result.document, result.arrays, setup.path, None, tmp_path)
     found = identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=model)
     assert found.modes.frf.estimate.settings["model_frfs_left_out"] == H.shape[0] * 2
     assert len(found.modes.modal.modes) == 7
@@ -148,8 +148,7 @@ def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_pa
     """Two tests on two grids: ``hopperid identify results.uff`` failed on the grids; each
     FRF now says which model it is (initial, updated) and ``--test`` picks the test."""
     from hopperid.errors import LogFormatError
-    from hopperid.pipeline.results import TestResult
-    from hopperid.pipeline.uff_results import write_results_uff
+    from hopperid.exchange.results import write_results_uff
 
     f0, f1 = np.arange(2.0, 45.0, 1 / 32), np.arange(2.0, 45.0, 1 / 20)
     setup, model, _, H0, noisy0 = _hopper_frfs(f0)
@@ -158,7 +157,7 @@ def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_pa
            "frfs": [_frf_entry("0", setup), _frf_entry("1", setup)]}
     arrays = {"frf.0.frequency_hz": f0, "frf.0.H": noisy0, "frf.0.model_initial": H0,
               "frf.0.model_updated": H0, "frf.1.frequency_hz": f1, "frf.1.H": noisy1}
-    path = write_results_uff(TestResult(document=doc, arrays=arrays), setup.path, None, tmp_path)
+    path = write_results_uff(doc, arrays, setup.path, None, tmp_path)
     labels = {" ".join(fn.description.split()[:-1]) for fn in read_uff(path).functions}
     assert labels == {"measured test 0", "initial model test 0", "updated model test 0",
                       "measured test 1"}

@@ -13,7 +13,7 @@ from hopperid.exchange.write import (frf_datasets, mode_datasets, nodes_dataset,
 from hopperid.ingest import load_setup
 from hopperid.model import assemble, build_basis, modal_analysis, read_model
 from hopperid.pipeline.results import TestResult
-from hopperid.pipeline.uff_results import (BOX_NODES, ROD_NODES, geometry, node_shapes,
+from hopperid.exchange.results import (BOX_NODES, ROD_NODES, geometry, node_shapes,
                                            results_datasets, write_results_uff)
 
 DATA = Path(__file__).resolve().parents[2] / "data"
@@ -100,7 +100,7 @@ def test_results_uff_has_the_box_the_rod_frfs_and_modes(hopper, tmp_path):
                                   "model_modes": {"before": doc_modes, "after": None},
                                   "frfs": [{"key": "0", "channels": channels, "inputs": ["magnet"]}]},
                         arrays={"frf.0.frequency_hz": f, "frf.0.H": H, "frf.0.model_initial": 2 * H})
-    path = write_results_uff(result, setup.path, None, tmp_path)
+    path = write_results_uff(result.document, result.arrays, setup.path, None, tmp_path)
     back = read_uff(path)
     assert set(BOX_NODES) | set(ROD_NODES) <= set(back.node_nums)
     assert [name for name, _ in back.trace_lines] == ["hopper box", "rod"]
@@ -116,4 +116,4 @@ def test_results_uff_has_the_box_the_rod_frfs_and_modes(hopper, tmp_path):
     # the box corners of the hopper follow its sensors: s1 sits on a top corner
     assert np.any(np.all(np.isclose(back.node_xyz_m, setup.sensors[0].position_m), axis=1))
     # 151, 164, 15, two 82; 4 measured + 4 model FRFs; 2 identified + 2 model modes
-    assert len(results_datasets(result, setup, model)) == 5 + 8 + 4
+    assert len(results_datasets(result.document, result.arrays, setup, model)) == 5 + 8 + 4

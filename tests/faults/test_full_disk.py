@@ -11,7 +11,7 @@ import warnings
 import pytest
 
 import hopperid.pipeline.cache as cache
-import hopperid.pipeline.update_cli as update_cli
+import hopperid.experiment.update_cli as update_cli
 import hopperid.rig.cli as rig_cli
 from hopperid.cli import main
 from hopperid.pipeline.run import run

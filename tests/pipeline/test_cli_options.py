@@ -6,7 +6,7 @@ import argparse
 import pytest
 
 from hopperid.cli import COMMANDS, build_parser, main
-from hopperid.pipeline.identify_cli import log_band_and_orders
+from hopperid.experiment.identify_cli import log_band_and_orders
 from hopperid.pipeline.settings import FrfSettings, IdentifySettings, MarginSettings, \
     UpdateSettings
 

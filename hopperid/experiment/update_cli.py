@@ -15,9 +15,9 @@ from hopperid.cli import required_options
 from hopperid.forked import idle_cores
 from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
 from hopperid.model.cli import add_required_ratio
-from hopperid.pipeline.identify_cli import add_band, add_time_base
-from hopperid.pipeline.settings import MarginSettings, UpdateSettings
-from hopperid.pipeline.outputs import refuse_input_as_output
+from hopperid.experiment.identify_cli import add_band, add_time_base
+from hopperid.settings import MarginSettings, UpdateSettings
+from hopperid.options import refuse_input_as_output
 from hopperid.experiment.update import update_from_logs
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
@@ -68,7 +68,7 @@ def run_update(args: argparse.Namespace) -> int:
     if bool(args.from_modes) == bool(args.logs):
         raise UpdateError("update: give test logs, or --from-modes RESULTS.json, not both")
     if args.from_modes:
-        from hopperid.pipeline.modes_update import run_from_modes
+        from hopperid.experiment.modes_update import run_from_modes
 
         return run_from_modes(args, model, str(model_path))
     band = (args.operating_hz, args.operating_hz)

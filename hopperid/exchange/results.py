@@ -24,7 +24,6 @@ from hopperid.exchange.write import (frf_datasets, header_dataset, mode_datasets
 from hopperid.ingest import TestSetup, load_setup
 from hopperid.model import build_basis, read_model
 from hopperid.model.response import point_outputs, signed_axis
-from hopperid.pipeline.results import TestResult
 
 FILE = "results.uff"
 BOX_NODES = tuple(range(101, 109))
@@ -101,12 +100,14 @@ def _mode_shapes(modes: Sequence[dict], coordinates: Sequence[str]) -> np.ndarra
                       for c in coordinates] for m in modes]).T.reshape(len(coordinates), -1)
 
 
-def results_datasets(result: TestResult, setup: TestSetup, model) -> list[dict]:
-    """The datasets of ``results.uff`` (see the module docstring)."""
+def results_datasets(document: dict, arrays: dict[str, np.ndarray], setup: TestSetup, model
+                     ) -> list[dict]:
+    """The datasets of ``results.uff`` (see the module docstring) from a run's results
+    document (results.json) and arrays (arrays.npz)."""
     basis = build_basis(model)
     coords = basis.chain.coordinates
     nums, xyz, on = geometry(setup, model)
-    doc = result.document
+    doc = document
     sets = [header_dataset(str(doc.get("pipeline", {}).get("name", "hopperid")),
                            "hopperid results"), units_dataset(), nodes_dataset(nums, xyz),
             trace_dataset(1, "hopper box", [n for n in BOX_TRACE if n == 0 or n in nums])]
@@ -117,9 +118,9 @@ def results_datasets(result: TestResult, setup: TestSetup, model) -> list[dict]:
         rsp, ref = response_dofs(entry["channels"], setup), reference_dofs(entry["inputs"], setup)
         for name, label in (("H", "measured"), ("model_initial", "initial model"),
                             ("model_updated", "updated model")):
-            if f"{key}.{name}" in result.arrays:
-                sets += frf_datasets(result.arrays[f"{key}.frequency_hz"],
-                                     result.arrays[f"{key}.{name}"], rsp, ref,
+            if f"{key}.{name}" in arrays:
+                sets += frf_datasets(arrays[f"{key}.frequency_hz"],
+                                     arrays[f"{key}.{name}"], rsp, ref,
                                      description=f"{label} test {entry['key']}")
     model_modes = doc.get("model_modes") or {}
     which = "updated model mode" if model_modes.get("after") else "initial model mode"
@@ -132,9 +133,10 @@ def results_datasets(result: TestResult, setup: TestSetup, model) -> list[dict]:
     return sets
 
 
-def write_results_uff(result: TestResult, setup_path: str | Path, model_path: str | Path | None,
-                      out_dir: str | Path) -> Path:
-    """Write ``OUT/results.uff`` from a test's result, its setup and model files."""
+def write_results_uff(document: dict, arrays: dict[str, np.ndarray], setup_path: str | Path,
+                      model_path: str | Path | None, out_dir: str | Path) -> Path:
+    """Write ``OUT/results.uff`` from a run's results document and arrays, its setup and
+    model files."""
     setup = load_setup(setup_path)
     model = read_model(model_path or setup.model)
-    return write_uff(Path(out_dir) / FILE, results_datasets(result, setup, model))
+    return write_uff(Path(out_dir) / FILE, results_datasets(document, arrays, setup, model))

@@ -6,7 +6,6 @@ import argparse
 import sys
 import warnings
 
-from hopperid.cli import required_options
 from hopperid.forked import idle_cores
 from hopperid.formatting import format_uncertain, json_text, plural
 from hopperid.errors import SetupFileError
@@ -17,7 +16,7 @@ from hopperid.measurement.measurement import TIME_BASES
 from hopperid.options import band, number
 from hopperid.experiment.identify import METHODS, Identification, \
     identification_document, identify_logs
-from hopperid.pipeline.settings import FrfSettings, IdentifySettings
+from hopperid.settings import FrfSettings, IdentifySettings
 
 
 #: ``"LO,HI"`` -> (lo, hi) [Hz] (validated: :func:`hopperid.options.band`).
@@ -110,7 +109,7 @@ def run_identify(args: argparse.Namespace) -> int:
                              "one test each")
     if args.setup is None:
         raise SetupFileError("identify: --setup is required for test logs (not for .uff files)")
-    from hopperid.pipeline.operational_cli import identify_operational, output_only_wanted
+    from hopperid.experiment.operational_cli import identify_operational, output_only_wanted
 
     setup = load_setup(args.setup)
     model = read_model(args.model or setup.model)
@@ -159,7 +158,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--test", default=None, metavar="KEY",
                    help="of a results.uff holding several tests: the one to identify (its "
                    "FRFs' ID line reads '... test KEY ...', e.g. 1)")
-    from hopperid.pipeline.operational_cli import add_options
+    from hopperid.experiment.operational_cli import add_options
 
     add_options(p)
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")

@@ -46,7 +46,7 @@ def output_only_wanted(args: argparse.Namespace, setup: TestSetup) -> bool:
 
 def print_operational_table(result: OperationalIdentification) -> None:
     """Print the output-only modes, the lines apart, and what was not observed."""
-    from hopperid.pipeline.identify_cli import TABLE_HEADER, mode_row
+    from hopperid.experiment.identify_cli import TABLE_HEADER, mode_row
 
     print(f"output-only (SSI-cov), band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz; "
           "shapes unscaled (no force: the modal masses are undetermined)")
@@ -63,7 +63,7 @@ def print_operational_table(result: OperationalIdentification) -> None:
 def identify_operational(args: argparse.Namespace, setup: TestSetup, model: Model,
                          band_hz: tuple[float, float], workers: int):
     """Identify the logs output-only: the result, its JSON document and its table printer
-    (for :func:`hopperid.pipeline.identify_cli.emit`)."""
+    (for :func:`hopperid.experiment.identify_cli.emit`)."""
     from hopperid.experiment.operational import identify_operational_logs, operational_document
 
     result = identify_operational_logs(args.logs, setup, model, band_hz=band_hz,

@@ -7,6 +7,7 @@ results.json), so the recording shows exactly what the files hold.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,6 @@ from hopperid.ingest import Recording, TestSetup
 from hopperid.model import Model, assemble, build_basis, set_parameters
 from hopperid.model.sensors import specific_force_frf
 from hopperid.experiment.identify import Identification
-from hopperid.pipeline.settings import PipelineSettings
 from hopperid.updating.update import UpdateResult
 
 
@@ -102,10 +102,11 @@ def _update_history(update: UpdateResult, model: Model, identification: Identifi
                                        update.frf_error_db_after["all"]))
 
 
-def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequence[Recording],
+def review_inputs(name: str, source: str | Path, setup: TestSetup, recordings: Sequence[Recording],
                   identification: Identification, model: Model, update: UpdateResult | None,
                   arrays: dict[str, np.ndarray], frfs: list[dict[str, Any]]):
-    """Build the :class:`hopperid.review.inputs.ReviewInputs` of one test."""
+    """Build the :class:`hopperid.review.inputs.ReviewInputs` of one test of the pipeline
+    ``name`` (its file ``source``)."""
     from hopperid.review.build import model_geometry, recording_traces
     from hopperid.review.inputs import ReviewInputs
 
@@ -115,10 +116,10 @@ def review_inputs(settings: PipelineSettings, setup: TestSetup, recordings: Sequ
                               sensor_axes=[s.axes for s in setup.sensors],
                               sensor_bodies=[s.body for s in setup.sensors], excitations=points)
     streams = tuple(t for r in recordings for t in recording_traces(r))
-    notes = [f"pipeline `{settings.pipeline.name}` ({settings.path})", "",
+    notes = [f"pipeline `{name}` ({source})", "",
              *[f"- warning: {w}" for w in identification.warnings[:20]]]
     return ReviewInputs(
-        title=f"hopperid review: {settings.pipeline.name}", streams=streams,
+        title=f"hopperid review: {name}", streams=streams,
         frfs=_frf_reviews(arrays, frfs), stabilization=_stabilization(identification),
         modal=_modal(identification) if identification.modes else None, geometry=geometry,
         shapes=_shapes(model, geometry, identification),
