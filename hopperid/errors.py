@@ -34,6 +34,10 @@ class IdentificationError(HopperidError, ValueError):
     """The data cannot support the identification asked for (the message says why)."""
 
 
+class RefinementDivergedError(IdentificationError):
+    """The pole refinement left the stable half-plane or the band (its poles are unusable)."""
+
+
 class UpdateError(HopperidError, ValueError):
     """A model update cannot be set up or did not converge."""
 

@@ -90,6 +90,14 @@ def split(weights: Sequence[float], parts: int = 2) -> list[list[int]]:
     return [sorted(s) for s in shares]
 
 
+def _sent(message: Warning | str) -> Warning | str:
+    """What of a caught warning goes back to the caller: a finding's warning itself (its
+    fields survive the process boundary), any other warning's text."""
+    from hopperid.findings import FindingWarning
+
+    return message if isinstance(message, FindingWarning) else str(message)
+
+
 def _run(jobs: Sequence[Callable[[], Any]], indices: Sequence[int]) -> dict[int, Outcome]:
     """The outcomes of ``jobs[k]()`` for ``k`` in ``indices``, in order, up to the first
     that fails."""
@@ -101,7 +109,7 @@ def _run(jobs: Sequence[Callable[[], Any]], indices: Sequence[int]) -> dict[int,
                 outcome: Outcome = ("ok", jobs[k]())
             except Exception as exc:  # noqa: BLE001  (raised in the caller, in job order)
                 outcome = ("error", exc, traceback.format_exc())
-        outcomes[k] = (*outcome, [(str(w.message), w.category, w.filename, w.lineno)
+        outcomes[k] = (*outcome, [(_sent(w.message), w.category, w.filename, w.lineno)
                                   for w in caught])
         if outcome[0] == "error":
             break

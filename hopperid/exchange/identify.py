@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.findings import REFINEMENT_DIVERGED, findings_of
 from hopperid.exchange.functions import FrfSet
 from hopperid.exchange.read import Dof
 from hopperid.frf.filters import running_median
@@ -106,7 +107,7 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     second = best_attempt(fb, Hb, band, order_lists, variance) if variance is not None else None
     key, modal, caught = first if second is None or second[0] < first[0] else second
     for w in caught:
-        warnings.warn(str(w.message), w.category, stacklevel=2)
+        warnings.warn(w.message, stacklevel=2)
     settings = {**modal.settings, "weighted": modal is not first[1], "reciprocal": reciprocal}
     return FrfModes(dataclasses.replace(modal, settings=settings),
                     tuple(frfs.references if reciprocal else frfs.responses), reciprocal,
@@ -162,7 +163,7 @@ def best_attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             modal = _identify(f, H, band, orders, variance)
-        diverged = any("diverged" in str(w.message) for w in caught)
+        diverged = bool(findings_of(caught, REFINEMENT_DIVERGED))
         tried.append(((not diverged, clean_count(modal), -k), modal, list(caught)))
         if not diverged and clean_count(modal) == len(modal.modes):
             break

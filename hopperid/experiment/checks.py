@@ -67,7 +67,7 @@ def _unaveraged(estimate: FrfEstimate, m: Measurement) -> str:
             f"analysed; its variance needs two or more")
     if estimate.settings.get("excitation") == "hammer":
         text += " (a hammer test of one impact, or impacts too close to the record's end)"
-    if any("span they all cover" in w for w in m.warnings):
+    if m.common_span:
         text += ("; the streams were cut to the span they all cover: one ends early or "
                  "starts late (see the time-base warning)")
     return text

@@ -21,6 +21,7 @@ import numpy as np
 
 from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
+from hopperid.findings import NOTE, Finding, as_finding
 from hopperid.experiment.checks import check_variance, supported_orders, usable_band
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
@@ -36,6 +37,7 @@ from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
 from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.measurement.frfs import stabilized_variance, test_frf
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
+from hopperid.settings import DEFAULT_BAND_HZ, DEFAULT_ORDERS
 
 METHODS = ("plscf", "era", "peak")
 
@@ -51,7 +53,12 @@ class TestIdentification:
     frf: FrfEstimate
     modal: ModalResult
     coordinate_shapes: np.ndarray | None
-    warnings: tuple[str, ...]
+    findings: tuple[Finding, ...]
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """The findings as the user reads them."""
+        return tuple(f.render() for f in self.findings)
 
 
 @dataclass(frozen=True)
@@ -189,21 +196,21 @@ def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[
 
 
 def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
-                  band_hz: tuple[float, float] = (2.0, 45.0), orders: Sequence[int] = range(2, 41),
+                  band_hz: tuple[float, float] = DEFAULT_BAND_HZ, orders: Sequence[int] = DEFAULT_ORDERS,
                   excitation: str = "auto") -> TestIdentification:
     """FRF estimate, modes and coordinate shapes of one test."""
-    notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         kind, estimate = test_frf(m, band_hz, excitation)
         if method == "plscf":
             check_variance(estimate, m, band_hz)
         modal = identify_frf(estimate, method, band_hz, orders)
-    notes += [str(w.message) for w in caught]
+    notes = [as_finding(w.message) for w in caught]
     try:
         shapes = coordinate_shapes(modal, m, coordinates)
     except IdentificationError as exc:
-        notes.append(f"{', '.join(m.sources)}: mode shapes not mapped onto the model: {exc}")
+        notes.append(Finding(NOTE, f"{', '.join(m.sources)}: mode shapes not mapped onto the "
+                                   f"model: {exc}"))
         shapes = None
     return TestIdentification(m, kind, estimate, modal, shapes, tuple(notes))
 
@@ -431,8 +438,8 @@ def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
 
 
 def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
-                  method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
-                  orders: Sequence[int] = range(2, 41), time_base: str = "interpolate",
+                  method: str = "plscf", band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+                  orders: Sequence[int] = DEFAULT_ORDERS, time_base: str = "interpolate",
                   excitation: str = "auto", gate: QualityGate = QualityGate(),
                   workers: int = 1) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
@@ -478,8 +485,8 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
 
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,
-                        method: str = "plscf", band_hz: tuple[float, float] = (2.0, 45.0),
-                        orders: Sequence[int] = range(2, 41), time_base: str = "interpolate",
+                        method: str = "plscf", band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+                        orders: Sequence[int] = DEFAULT_ORDERS, time_base: str = "interpolate",
                         excitation: str = "auto", gate: QualityGate = QualityGate()
                         ) -> Identification:
     """Identify the modes of a set of tests (one recording each).
@@ -535,14 +542,15 @@ def _context(setup: TestSetup, model: Model) -> _Context:
 
 def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentification:
     """One test: measurement, FRF, modes, shapes; its warnings screened against the model."""
-    from hopperid.experiment.quality import screened_warnings
+    from hopperid.experiment.quality import screened_findings
 
     with naming_the_log(recording.sources):
         m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain, o.time_base)
         band_hz = usable_band(m, o.band_hz)
         test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=band_hz,
                              orders=o.orders, excitation=o.excitation)
-        return dataclasses.replace(test, warnings=screened_warnings(test.warnings, m, test.frf, ctx.lm))
+        return dataclasses.replace(test, findings=screened_findings(test.findings, m, test.frf,
+                                                                    ctx.lm))
 
 
 def _read_and_identified(log: str | Path, ctx: _Context, o: _Options) -> TestIdentification:

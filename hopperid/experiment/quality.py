@@ -11,11 +11,12 @@ cable, a rattle, or a response buried in sensor noise, and the warning says so o
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 
 import numpy as np
 
+from hopperid.findings import COHERENCE_WHERE_EXPECTED, FORCE_SCALE, LOW_COHERENCE, Finding, \
+    as_finding, warn_finding
 from hopperid.frf import FrfEstimate
 from hopperid.frf._checks import contiguous_bands, describe_bands
 from hopperid.model.lagrange import LinearModel
@@ -35,14 +36,6 @@ NO_RESPONSE = 1e-6
 #: A channel is flagged when at least this many expected lines (and this fraction of
 #: them) have a low coherence: a few isolated lines are the scatter of the estimate.
 MIN_LINES, MIN_FRACTION = 5, 0.02
-
-_ESTIMATOR_COHERENCE = re.compile(r"coherence below [\d.]+ on \d+ ")
-
-
-def is_estimator_coherence_warning(text: str) -> bool:
-    """Whether ``text`` is an FRF estimator's model-blind low-coherence warning."""
-    return bool(_ESTIMATOR_COHERENCE.search(text))
-
 
 def expected_response(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> np.ndarray:
     """Lines where the model expects a response, ``[channel, f]`` (bool): above the noise
@@ -98,8 +91,8 @@ def coherence_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel,
 def screened_frf(m: Measurement, lm: LinearModel, band_hz: tuple[float, float],
                  excitation: str = "auto") -> tuple[str, FrfEstimate]:
     """:func:`~hopperid.measurement.frfs.test_frf` whose warnings are screened against the
-    model (re-emitted with ``warnings.warn``): the estimator's model-blind coherence warning
-    becomes the model-aware one."""
+    model (re-issued): the estimator's model-blind coherence findings become the
+    model-aware one."""
     import warnings
 
     from hopperid.measurement.frfs import test_frf
@@ -107,17 +100,19 @@ def screened_frf(m: Measurement, lm: LinearModel, band_hz: tuple[float, float],
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         kind, estimate = test_frf(m, band_hz, excitation)
-    for text in screened_warnings([str(w.message) for w in caught], m, estimate, lm):
-        warnings.warn(text, stacklevel=2)
+    for found in screened_findings([as_finding(w.message) for w in caught], m, estimate, lm):
+        warn_finding(found)
     return kind, estimate
 
 
-def screened_warnings(notes: Sequence[str], m: Measurement, estimate: FrfEstimate,
-                      lm: LinearModel) -> tuple[str, ...]:
-    """``notes`` with the estimator's coherence warnings replaced by the model-aware one,
-    and the force-scale warning (:func:`force_scale_warnings`)."""
-    kept = [n for n in notes if not is_estimator_coherence_warning(n)]
-    return tuple(kept + coherence_warnings(m, estimate, lm) + force_scale_warnings(m, estimate, lm))
+def screened_findings(found: Sequence[Finding], m: Measurement, estimate: FrfEstimate,
+                      lm: LinearModel) -> tuple[Finding, ...]:
+    """``found`` without the estimator's model-blind coherence findings
+    (:data:`~hopperid.findings.LOW_COHERENCE`), with the model-aware one
+    (:func:`coherence_warnings`) and the force-scale one (:func:`force_scale_warnings`)."""
+    kept = [f for f in found if f.kind != LOW_COHERENCE]
+    return tuple(kept + [Finding(COHERENCE_WHERE_EXPECTED, t) for t in coherence_warnings(m, estimate, lm)]
+                 + [Finding(FORCE_SCALE, t) for t in force_scale_warnings(m, estimate, lm)])
 
 
 #: Measured / model FRF level beyond this factor (either way) questions the force's unit.

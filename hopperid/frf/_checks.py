@@ -13,6 +13,7 @@ import warnings
 import numpy as np
 
 from hopperid.errors import IdentificationError, SignalError
+from hopperid.findings import LOW_COHERENCE, Finding, FindingWarning
 
 #: How many bands a warning or error message lists before it says "and N more".
 MAX_BANDS_LISTED = 4
@@ -20,7 +21,7 @@ MAX_BANDS_LISTED = 4
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
-def warn(message: str) -> None:
+def warn(message: str | Warning) -> None:
     """``warnings.warn`` pointing at the first caller outside ``hopperid/frf``, however
     deep inside the stage the warning arises (the stacklevel rule, made exact)."""
     frame, level = sys._getframe(0), 1
@@ -135,11 +136,14 @@ def check_excitation(
 def warn_low_coherence(
     frequency_hz: np.ndarray, coherence: np.ndarray, excited: np.ndarray, min_coherence: float
 ) -> None:
-    """Warn, per output, where the multiple coherence on excited lines is below the limit."""
+    """Warn, per output, where the multiple coherence on excited lines is below the limit
+    (a :data:`~hopperid.findings.LOW_COHERENCE` finding of the output)."""
     for output, gamma2 in enumerate(coherence):
         low = excited & (gamma2 < min_coherence)
         if low.any():
-            warn(
-                f"outputs[{output}]: coherence below {min_coherence} on {int(low.sum())} "
-                f"lines, at {describe_bands(contiguous_bands(frequency_hz, low))}"
-            )
+            bands = contiguous_bands(frequency_hz, low)
+            warn(FindingWarning(Finding(
+                LOW_COHERENCE, f"coherence below {min_coherence} on {int(low.sum())} lines, "
+                f"at {describe_bands(bands)}", channel=output,
+                band_hz=tuple((float(a), float(b)) for a, b in bands),
+                values={"min_coherence": float(min_coherence), "lines": int(low.sum())})))

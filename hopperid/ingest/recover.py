@@ -48,9 +48,10 @@ _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _INDEX, _STATS, _FOOTER = 0x03, 0x04, 0x05,
 class _Damaged(Exception):
     """Internal: a record that cannot be read (message says why; ``record`` names it)."""
 
-    def __init__(self, message: str, record: str = "") -> None:
+    def __init__(self, message: str, record: str = "", past_end: bool = False) -> None:
         super().__init__(message)
         self.record = record
+        self.past_end = past_end
 
 
 @dataclass(frozen=True)
@@ -393,7 +394,8 @@ def _next_header(f: Any, pos: int, size: int) -> tuple[int, int, bytes]:
     if op == 0 or 0x10 <= op < 0x80:
         raise _Damaged(f"invalid record opcode {op:#04x} (garbage?)", f"record {op:#04x}")
     if pos + 9 + length > size:
-        raise _Damaged(f"{OPCODES.get(op, 'record')} record of {length} bytes runs past the end of the file ({size} bytes): file cut short?", OPCODES.get(op, "record"))
+        raise _Damaged(f"{OPCODES.get(op, 'record')} record of {length} bytes runs past the end of the file ({size} bytes): file cut short?", OPCODES.get(op, "record"),
+                       past_end=True)
     return op, length, header
 
 
@@ -408,7 +410,8 @@ def _header_at(scan: _Scan, f: Any, pos: int, size: int) -> tuple[int, int, byte
             struct.unpack_from("<Q", header, 1)[0] == expected - 9:
         return _CHUNK, expected - 9, header
     if pos + expected > size:
-        raise _Damaged(f"the summary's chunk at byte {pos} runs past the end of the file", "Chunk")
+        raise _Damaged(f"the summary's chunk at byte {pos} runs past the end of the file", "Chunk",
+                       past_end=True)
     scan.damaged = True
     got = f"opcode {header[0]:#04x}, length {struct.unpack_from('<Q', header, 1)[0]}" \
         if len(header) == 9 else "cut"
@@ -441,7 +444,7 @@ def _walk_file(scan: _Scan, f: Any, size: int, decode: Callable[..., Any]) -> No
         except (_Damaged, McapError, struct.error, UnicodeDecodeError, ValueError) as exc:
             _flush(scan, pending, decode)
             name = getattr(exc, "record", "") or name
-            if name == "Chunk" and "runs past the end of the file" in str(exc):
+            if name == "Chunk" and getattr(exc, "past_end", False):
                 f.seek(pos + 9)
                 scan.cut_chunk = (pos, f.read())
             _stop(scan, pos, name if name != "Chunk" else f"Chunk #{chunks + (op != _CHUNK)}", str(exc))

@@ -9,13 +9,13 @@ stepped sine harmonic fits (:mod:`hopperid.frf`).
 from __future__ import annotations
 
 import dataclasses
-import re
 import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.findings import Finding, as_finding, warn_finding
 from hopperid.frf import FrfEstimate, estimate_frf
 from hopperid.frf.filters import running_median
 from hopperid.frf.gaps import GapCost, gap_variance_ratio, refill_impact_force, refill_impact_gaps
@@ -109,8 +109,9 @@ def estimate_test_frf(m: Measurement, excitation: str, band_hz: tuple[float, flo
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         estimate = estimate_frf(inputs, outputs, m.sample_rate_hz, excitation, **options)
-    for text in summarize_warnings([str(w.message) for w in caught], m.channel_names):
-        warnings.warn(f"{', '.join(m.sources)}: {text}", stacklevel=2)
+    source = ", ".join(m.sources)
+    for found in summarize_findings([as_finding(w.message) for w in caught], m.channel_names):
+        warn_finding(dataclasses.replace(found, source=source))
     if m.inputs_known is None:
         return estimate
     estimate, cost = with_gap_cost(estimate, m, inputs, outputs)
@@ -150,26 +151,23 @@ def with_gap_cost(estimate: FrfEstimate, m: Measurement, inputs: np.ndarray,
     return dataclasses.replace(estimate, H_variance=variance, settings=settings), cost
 
 
-def summarize_warnings(messages: Sequence[str], channels: Sequence[str]) -> list[str]:
-    """Name channels instead of ``outputs[k]`` and fold warnings repeated over channels."""
-    folded: dict[str, list[str]] = {}
-    for text in messages:
-        match = re.match(r"outputs\[(\d+)\]: (.*)", text)
-        if not match:
-            folded.setdefault(text, [])
-            continue
-        k, rest = int(match.group(1)), match.group(2)
-        key = re.sub(r"[\d.]+( %)?", "#", rest).split(",")[0]
-        folded.setdefault(key, []).append(f"{channels[k]}: {rest}")
+def summarize_findings(found: Sequence[Finding], channels: Sequence[str]) -> list[Finding]:
+    """Name the channels of ``found`` (the estimator's ``outputs[k]``) and fold the findings of
+    one kind repeated over more than two channels into one (the first one's text shown);
+    findings without a channel are kept once each, in order of first appearance."""
+    groups: dict[tuple, list[Finding]] = {}
+    for f in found:
+        key = (f.kind, f.text) if f.channel is None else (f.kind,)
+        groups.setdefault(key, []).append(f.named(channels))
     out = []
-    for key, items in folded.items():
-        if not items:
-            out.append(key)
-        elif len(items) <= 2:
-            out += items
-        else:
-            names = ", ".join(i.split(":")[0] for i in items)
-            out.append(f"{len(items)} channels ({names}): {items[0].split(': ', 1)[1]} (first shown)")
+    for key, items in groups.items():
+        if len(key) == 2 or len(items) <= 2:
+            out += items[:1] if len(key) == 2 else items
+            continue
+        names = ", ".join(f.channel_name or "" for f in items)
+        out.append(Finding(items[0].kind, f"{len(items)} channels ({names}): {items[0].text} "
+                           "(first shown)", band_hz=items[0].band_hz,
+                           values={**items[0].values, "channels": len(items)}))
     return out
 
 

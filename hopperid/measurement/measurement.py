@@ -63,6 +63,9 @@ class Measurement:
         :mod:`hopperid.frf.gaps`); None when nothing is missing.
     missing_samples : tuple of (str, int)
         Samples missing on the common grid, per stream with gaps.
+    common_span : bool
+        The streams were not on one time base and were put on one grid over the span they
+        all cover (a stream that ends early or starts late shortens the record).
     """
 
     sources: tuple[str, ...]
@@ -79,6 +82,7 @@ class Measurement:
     inputs_known: np.ndarray | None = None
     outputs_known: np.ndarray | None = None
     missing_samples: tuple[tuple[str, int], ...] = ()
+    common_span: bool = False
 
 
 def channel_names(setup: TestSetup) -> tuple[str, ...]:
@@ -390,4 +394,4 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
                        tuple(names[k] for k in keep), sensors,
                        (*recording.history, *resampled, *notes, *dropped),
                        (*recording.warnings, *checked, *resampled, *([note] if note else []),
-                        *dropped), **known)
+                        *dropped), **known, common_span=bool(note))

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
-from hopperid.errors import IdentificationError
+from hopperid.errors import IdentificationError, RefinementDivergedError
+from hopperid.findings import NOTE, REFINEMENT_DIVERGED, Finding, warn_finding
 from hopperid.modal._checks import band_mask, check_frf
 from hopperid.modal.lsfd import LsfdResult, lsfd
 from hopperid.modal.modes import ModeFilters, assemble_modes, bootstrap_std, noise_variance
@@ -18,6 +18,7 @@ from hopperid.modal.refine import RefinedPoles, refine_poles
 from hopperid.modal.results import ModalResult, StabilizationDiagram
 from hopperid.modal.selection import PoleSelection, select_poles
 from hopperid.modal.settings import Bootstrap, PoleChoice, StabilityTolerances
+from hopperid.settings import DEFAULT_ORDERS
 
 
 def _subset(sel: PoleSelection, keep: np.ndarray) -> PoleSelection:
@@ -37,7 +38,9 @@ def _fit(f: np.ndarray, H: np.ndarray, poles: np.ndarray, band_hz: tuple[float, 
             ref = refine_poles(f, H, poles, band_hz=band_hz, variance=variance)
             return ref.fit, ref
         except IdentificationError as exc:
-            warnings.warn(f"identify: {exc}; keeping the unrefined poles", stacklevel=3)
+            kind = REFINEMENT_DIVERGED if isinstance(exc, RefinementDivergedError) else NOTE
+            warn_finding(Finding(kind, f"identify: {exc}; keeping the unrefined poles"),
+                         stacklevel=3)
     return lsfd(f, H, poles, band_hz=band_hz, variance=variance), None
 
 
@@ -71,7 +74,7 @@ def fit_selected(f: np.ndarray, H: np.ndarray, sel: PoleSelection,
 
 
 def identify_plscf(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[float, float],
-                   orders: Sequence[int] = range(2, 41), variance: np.ndarray | None = None,
+                   orders: Sequence[int] = DEFAULT_ORDERS, variance: np.ndarray | None = None,
                    coherence: np.ndarray | None = None, refine: bool = True,
                    choice: PoleChoice = PoleChoice(), filters: ModeFilters = ModeFilters(),
                    tolerances: StabilityTolerances = StabilityTolerances(),

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hopperid.errors import IdentificationError
+from hopperid.errors import IdentificationError, RefinementDivergedError
 from hopperid.modal._checks import band_mask, check_frf
 from hopperid.modal.lm import levenberg_marquardt
 from hopperid.modal.lsfd import LsfdResult, fit_at, fit_weights, real_basis, solve_real
@@ -140,7 +140,7 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
     fb = f[mask]
     if np.any(new.real >= 0) or np.any(new.imag <= 0) or \
             np.any(np.abs(new) / (2 * np.pi) > fb[-1] * 1.2):
-        raise IdentificationError(
+        raise RefinementDivergedError(
             f"refine_poles: refinement diverged (poles {np.round(new, 3)} rad/s)")
     fit = fit_at(fb, Hb, w, new)
     return RefinedPoles(fit, _pole_std(sol, int(mask.sum())), float(np.sum(prob.residual(x0) ** 2)),

@@ -10,8 +10,8 @@ from hopperid.ingest import load_setup, read_log
 from hopperid.model import assemble, build_basis, read_model
 from hopperid.measurement.frfs import test_frf as estimate_for_test
 from hopperid.measurement.measurement import measurement_from_recording
-from hopperid.experiment.quality import coherence_warnings, is_estimator_coherence_warning, \
-    screened_warnings
+from hopperid.experiment.quality import coherence_warnings, screened_findings
+from hopperid.findings import COHERENCE_WHERE_EXPECTED, LOW_COHERENCE, NOTE, Finding
 
 ROOT = Path(__file__).parents[2]
 
@@ -38,9 +38,10 @@ def test_no_warning_where_the_model_expects_no_response(chirp):
     # coherence by nature: nothing to do, no warning
     assert (estimate.coherence[m.channel_names.index("s1.y")] < 0.5).mean() > 0.5
     assert coherence_warnings(m, estimate, lm) == []
-    notes = ["chirp.mcap: 17 channels (s1.x, ...): coherence below 0.5 on 161 lines, at 2 Hz",
-             "something else"]
-    assert screened_warnings(notes, m, estimate, lm) == ("something else",)
+    notes = [Finding(LOW_COHERENCE, "17 channels (s1.x, ...): coherence below 0.5 on 161 "
+                     "lines, at 2 Hz", source="chirp.mcap"),
+             Finding(NOTE, "something else")]
+    assert screened_findings(notes, m, estimate, lm) == (notes[1],)
 
 
 def test_a_sensor_recording_noise_where_the_structure_responds_warns(chirp):
@@ -56,5 +57,5 @@ def test_a_sensor_recording_noise_where_the_structure_responds_warns(chirp):
     assert len(warnings) == 1, warnings
     text = warnings[0]
     assert "s3.z (" in text and "s3.x" not in text and "check the sensor's mounting" in text
-    assert is_estimator_coherence_warning("outputs[3]: coherence below 0.5 on 12 lines, at 2 Hz")
-    assert not is_estimator_coherence_warning(text)
+    screened = screened_findings([], broken, _estimate(broken), lm)
+    assert [(f.kind, f.text) for f in screened] == [(COHERENCE_WHERE_EXPECTED, text)]
