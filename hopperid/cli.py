@@ -37,11 +37,6 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def required_options(parser: argparse.ArgumentParser) -> argparse._ArgumentGroup:
-    """The "required options" group of a sub-command's parser (shown apart in its help)."""
-    return parser.add_argument_group("required options")
-
-
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 

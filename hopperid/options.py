@@ -1,8 +1,10 @@
-"""Validated numeric command-line options.
+"""The command line's shared option helpers.
 
 Every numeric option of the ``hopperid`` command line is parsed by one of these argparse
 ``type`` callables, so a bad value (NaN, inf, out of range, not a number) is refused with a
-one-line ``argument --NAME: ...`` error and exit code 2 before any work starts.
+one-line ``argument --NAME: ...`` error and exit code 2 before any work starts. Also here:
+the "required options" group of a sub-command's help, and the check that an output file
+is not one of the run's inputs.
 """
 
 from __future__ import annotations
@@ -79,3 +81,8 @@ def refuse_input_as_output(out: Path, inputs: Iterable[str | Path], option: str)
         raise OutputError(f"{out}: {option}: the folder {out.parent} does not exist")
     if not os.access(out.parent, os.W_OK):
         raise OutputError(f"{out}: {option}: the folder {out.parent} is not writable")
+
+
+def required_options(parser: argparse.ArgumentParser) -> argparse._ArgumentGroup:
+    """The "required options" group of a sub-command's parser (shown apart in its help)."""
+    return parser.add_argument_group("required options")

@@ -1,7 +1,12 @@
-"""The layout shows the data flow: no subpackage of hopperid imports one above it.
+"""The layout shows the data flow: no module of hopperid imports one above it, none in a cycle.
 
-Every ``import``/``from ... import`` in every module is read with :mod:`ast`, including the
-lazy ones inside functions, so an import deferred for start-up time still counts.
+Every import in every module is read with :mod:`ast`, in every form: ``import hopperid.x``,
+``from hopperid.x import y``, ``from hopperid import x``, relative ones (``from .. import
+pipeline``), ``importlib.import_module("hopperid.x")`` / ``__import__`` with a literal name,
+and the lazy ones inside functions, so an import deferred for start-up time still counts.
+Top-level modules count too: the shared ones may import only each other, and only the
+command line's dispatcher (``cli``, ``__main__``) and the package's ``__init__`` sit above
+every stage.
 """
 
 from __future__ import annotations
@@ -10,6 +15,8 @@ import ast
 import functools
 from pathlib import Path
 
+import pytest
+
 import hopperid
 
 #: hopperid's subpackages, lowest first: each may import only those before it (and itself).
@@ -17,8 +24,13 @@ LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "
           "experiment", "design", "figures", "review", "pipeline")
 
 #: Top-level modules any subpackage may import (the command line's shared helpers, errors,
-#: the TOML file reader, the forked jobs).
-SHARED = {"errors", "options", "formatting", "cli", "tomlfile", "forked", "settings"}
+#: the TOML file reader, the forked jobs, the stages' defaults, diagnostics as data). They
+#: import no subpackage.
+SHARED = {"errors", "options", "formatting", "tomlfile", "forked", "settings", "findings"}
+
+#: Top-level modules above every stage: the dispatcher of the sub-commands (it imports the
+#: one being run by name, from ``cli.COMMANDS``) and the package itself.
+TOP = {"cli", "__main__", "__init__"}
 
 #: Known upward imports (none: the review reads the results files, not the pipeline's cache).
 KNOWN: set[tuple[str, str]] = set()
@@ -26,14 +38,39 @@ KNOWN: set[tuple[str, str]] = set()
 ROOT = Path(hopperid.__file__).parent
 
 
+def _name(path: Path) -> str:
+    """The dotted module name of a file of the package (``hopperid.modal.ssi``)."""
+    parts = ("hopperid",) + path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+#: Modules by dotted name: (whether it is a package's ``__init__``, its syntax tree).
+Modules = dict[str, tuple[bool, ast.AST]]
+
+
 @functools.cache
-def _modules() -> tuple[tuple[Path, ast.AST], ...]:
-    """Every module of the package and its syntax tree (parsed once for all the tests)."""
-    return tuple((path, ast.parse(path.read_text())) for path in sorted(ROOT.rglob("*.py")))
+def _modules() -> Modules:
+    """Every module of the package (parsed once for all the tests)."""
+    return {_name(path): (path.name == "__init__.py", ast.parse(path.read_text()))
+            for path in sorted(ROOT.rglob("*.py"))}
 
 
-def _imported(tree: ast.AST, package: str) -> set[str]:
-    """The hopperid modules a module imports (dotted, without the leading ``hopperid.``)."""
+def _literal_import(node: ast.Call) -> str | None:
+    """The module a call ``importlib.import_module("...")`` / ``__import__("...")`` names."""
+    func = node.func
+    name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
+    if name in ("import_module", "__import__") and node.args and \
+            isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str):
+        return node.args[0].value
+    return None
+
+
+def _imported(tree: ast.AST, package: str, known: set[str] | None = None) -> set[str]:
+    """The hopperid modules a module imports (dotted, without the leading ``hopperid.``).
+
+    ``package`` is the module's own package (for relative imports); ``from X import y``
+    counts ``X.y`` when that is a module of ``known`` (the names of every module)."""
+    known = known or set()
     names: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -41,43 +78,133 @@ def _imported(tree: ast.AST, package: str) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: resolve against the module's own package
                 base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                names.add(".".join(base + ([node.module] if node.module else [])))
-            elif node.module:
-                names.add(node.module)
-    return {n.removeprefix("hopperid.") for n in names if n.startswith("hopperid.")}
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            subs = {f"{module}.{a.name}" for a in node.names} & known
+            names.update(subs)
+            if len(subs) < len(node.names):      # also names from the module itself
+                names.add(module)
+        elif isinstance(node, ast.Call) and (literal := _literal_import(node)):
+            names.add(literal)
+    return {n.removeprefix("hopperid.") for n in names if n.startswith("hopperid.") or n == "hopperid"}
 
 
-def upward_imports() -> list[tuple[str, str, str]]:
-    """(module path, its subpackage, the higher subpackage it imports), for every offence."""
+def _graph(modules: Modules) -> dict[str, set[str]]:
+    """Module -> the package's modules it imports (each resolved to the nearest module)."""
+    graph = {}
+    for name, (is_package, tree) in modules.items():
+        deps = set()
+        package = name if is_package else name.rsplit(".", 1)[0]
+        for target in _imported(tree, package, set(modules)):
+            full = f"hopperid.{target}" if target != "hopperid" else target
+            while full not in modules and "." in full:
+                full = full.rsplit(".", 1)[0]
+            if full != name:
+                deps.add(full)
+        graph[name] = deps
+    return graph
+
+
+def _layer(name: str) -> str:
+    """A module's layer: its subpackage, or its own name for a top-level module."""
+    parts = name.split(".")
+    return "__init__" if len(parts) == 1 else parts[1]
+
+
+def _allowed(layer: str, target: str) -> bool:
     rank = {name: i for i, name in enumerate(LAYERS)}
-    found = []
-    for path, tree in _modules():
-        parts = path.relative_to(ROOT).with_suffix("").parts
-        if len(parts) < 2:
-            continue  # a top-level module (cli, errors, ...): shared by all
-        layer = parts[0]
-        package = ".".join(("hopperid",) + parts[:-1])
-        for name in _imported(tree, package):
-            target = name.split(".")[0]
-            if target in SHARED or target == layer or (layer, target) in KNOWN:
-                continue
-            if target not in rank or rank[target] > rank[layer]:
-                found.append((str(path.relative_to(ROOT)), layer, name))
-    return found
+    if layer in TOP or target == layer or (layer, target) in KNOWN:
+        return True
+    if layer in SHARED:
+        return target in SHARED
+    return target in SHARED or (target in rank and rank[target] <= rank[layer])
 
 
-def test_every_subpackage_has_a_layer():
+def upward_imports(modules: Modules | None = None) -> list[tuple[str, str, str]]:
+    """(module, its layer, the module above it that it imports), for every offence."""
+    return sorted((name, _layer(name), target) for name, deps in _graph(modules or _modules()).items()
+                  for target in deps if not _allowed(_layer(name), _layer(target)))
+
+
+def import_cycles(modules: Modules | None = None) -> list[list[str]]:
+    """Every set of modules that import each other round (Tarjan's strongly connected
+    components of more than one module), lazy imports included. An ``__init__`` importing
+    its submodules is not a cycle: a submodule's import of ``from pkg import sub`` counts
+    as importing ``pkg.sub``."""
+    graph = _graph(modules or _modules())
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_every_subpackage_and_top_level_module_has_a_layer():
     packages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
     assert packages == set(LAYERS)
+    top = {p.stem for p in ROOT.glob("*.py")}
+    assert top == SHARED | TOP
 
 
-def test_no_subpackage_imports_one_above_it():
+def test_no_module_imports_one_above_it():
     assert upward_imports() == []
 
 
-def test_the_check_sees_a_lazy_upward_import():
-    tree = ast.parse("def f():\n    from hopperid.pipeline.run import run\n")
-    assert _imported(tree, "hopperid.model") == {"pipeline.run"}
+def test_no_import_cycle():
+    assert import_cycles() == []
+
+
+@pytest.mark.parametrize("source, package, expected", [
+    ("def f():\n    from hopperid.pipeline.run import run\n", "hopperid.model", {"pipeline.run"}),
+    ("import hopperid.pipeline.run\n", "hopperid.model", {"pipeline.run"}),
+    ("from hopperid import pipeline\n", "hopperid.model", {"pipeline"}),
+    ("from .. import pipeline\n", "hopperid.model", {"pipeline"}),
+    ("from ..pipeline.run import run\n", "hopperid.model", {"pipeline.run"}),
+    ("import importlib\nimportlib.import_module('hopperid.pipeline.run')\n", "hopperid.model",
+     {"pipeline.run"}),
+    ("__import__('hopperid.review')\n", "hopperid.model", {"review"}),
+])
+def test_the_check_sees_every_import_form(source, package, expected):
+    known = {"hopperid.pipeline", "hopperid.pipeline.run", "hopperid.review"}
+    assert _imported(ast.parse(source), package, known) == expected
+
+
+def test_the_check_fails_on_an_upward_import_and_a_cycle():
+    """The checks themselves can fail: a shared module importing a stage, a stage importing
+    one above it, and two modules importing each other (one of them lazily)."""
+    fake = {"hopperid.errors": (False, "import hopperid.model\n"),
+            "hopperid.model": (True, ""),
+            "hopperid.model.a": (False, "def f():\n    from hopperid.model import b\n"),
+            "hopperid.model.b": (False, "from hopperid.model.a import f\nfrom .. import review\n"),
+            "hopperid.review": (True, "")}
+    modules = {name: (is_package, ast.parse(text)) for name, (is_package, text) in fake.items()}
+    assert upward_imports(modules) == [("hopperid.errors", "errors", "hopperid.model"),
+                                       ("hopperid.model.b", "model", "hopperid.review")]
+    assert import_cycles(modules) == [["hopperid.model.a", "hopperid.model.b"]]
 
 
 #: Third-party libraries confined to one subpackage (the house style).
@@ -86,8 +213,8 @@ CONFINED = {"mcap": "ingest", "mcap_ros2": "ingest", "rerun": "review"}
 
 def test_mcap_only_in_ingest_and_rerun_only_in_review():
     found = []
-    for path, tree in _modules():
-        layer = path.relative_to(ROOT).parts[0]
+    for name, (_, tree) in _modules().items():
+        layer = _layer(name)
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
@@ -95,6 +222,6 @@ def test_mcap_only_in_ingest_and_rerun_only_in_review():
                 names = [node.module]
             else:
                 continue
-            found += [(str(path.relative_to(ROOT)), n) for n in names
+            found += [(name, n) for n in names
                       if CONFINED.get(n.split(".")[0], layer) != layer]
     assert found == []

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from hopperid.formatting import json_text
-from hopperid.cli import required_options
+from hopperid.options import required_options
 from hopperid.design.problem import DEFAULT_MARGIN, DEFAULT_VARY
 from hopperid.errors import DesignError
 
@@ -61,6 +61,9 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def run_design(args: argparse.Namespace) -> int:
     """Design the supports; print the proposal (JSON with --json)."""
+    if args.verify and not args.setup:
+        raise DesignError("--verify needs --setup SETUP.toml: the rig whose sensors and "
+                          "excitations the virtual rig simulates (e.g. data/setup.toml)")
     from hopperid.design.catalogue import read_catalogue
     from hopperid.design.propose import design
     from hopperid.design.output import design_json, design_text
@@ -150,6 +153,7 @@ def register(subparsers) -> None:
                    help="simulate the proposed rig (sweep + hammer), identify it and check "
                         "that the identified modes are clear")
     p.add_argument("--setup", default=None, metavar="TOML",
-                   help="rig setup for --verify (default the bundled data/setup.toml)")
+                   help="rig setup for --verify (required with it): the sensors and excitations "
+                        "simulated")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run_design)

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from hopperid.design.propose import Design
-from hopperid.errors import DesignError
 from hopperid.model.criterion import clearance_slack, settle_slack
+from hopperid.settings import DEFAULT_BAND_HZ
 
 #: Identified values within this many standard deviations of a limit are not a failure...
 STD_TOLERANCE = 2.0
@@ -34,7 +34,7 @@ ISSUE_SLACK = float(np.log(1.10))
 #: An unpaired identified mode this close (relative) to an unobserved proposal mode is it.
 FREQUENCY_PAIRING = 0.01
 #: Sweep and hammer records [s], output rate [Hz], identification band [Hz].
-SWEEP_S, HAMMER_S, RATE_HZ, BAND_HZ = 60.0, 120.0, 200.0, (2.0, 45.0)
+SWEEP_S, HAMMER_S, RATE_HZ, BAND_HZ = 60.0, 120.0, 200.0, DEFAULT_BAND_HZ
 
 
 @dataclass(frozen=True)
@@ -90,14 +90,6 @@ class Verification:
     statement: str
 
 
-def default_setup() -> Path:
-    """The bundled rig setup (data/setup.toml beside the package)."""
-    path = Path(__file__).resolve().parents[2] / "data" / "setup.toml"
-    if not path.exists():
-        raise DesignError("--verify: no --setup given and no bundled data/setup.toml")
-    return path
-
-
 def _grade(margin: float, std: float, accuracy: float) -> str:
     """``margin`` >= 0 is met; short of it by at most ``STD_TOLERANCE`` std or
     ``accuracy`` (absolute) is within uncertainty."""
@@ -121,14 +113,14 @@ def check_mode(mode, d: Design) -> CheckedMode:
     return CheckedMode(float(f), float(zeta), float(f_std), float(z_std), number, clear, settles)
 
 
-def verify_design(d: Design, setup: str | Path | None = None, seed: int = 0) -> Verification:
+def verify_design(d: Design, setup: str | Path, seed: int = 0) -> Verification:
     """Simulate a sweep and a hammer test of the proposed rig, identify and check them.
 
     Parameters
     ----------
     d : Design
-    setup : str or Path, optional
-        Rig setup (sensors, excitations); the bundled one by default.
+    setup : str or Path
+        Rig setup file: the sensors and excitations the virtual rig simulates.
     seed : int
         Seeds the two simulated tests (``seed``, ``seed + 1``).
     """
@@ -136,7 +128,7 @@ def verify_design(d: Design, setup: str | Path | None = None, seed: int = 0) -> 
     from hopperid.experiment.identify import identify_recordings
     from hopperid.rig.simulate import RigOptions, simulate_test
 
-    rig = load_setup(setup or default_setup())
+    rig = load_setup(setup)
     sweep, _ = simulate_test(d.model, rig, "chirp", duration_s=SWEEP_S, rate_hz=RATE_HZ,
                              band_hz=BAND_HZ, seed=seed)
     hammer, _ = simulate_test(d.model, rig, "hammer", duration_s=HAMMER_S, rate_hz=RATE_HZ,

@@ -7,7 +7,8 @@ import sys
 import warnings
 
 from hopperid.forked import idle_cores
-from hopperid.formatting import format_uncertain, json_text, plural
+from hopperid.formatting import json_text, plural
+from hopperid.experiment.tables import TABLE_HEADER, mode_row
 from hopperid.errors import SetupFileError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
@@ -39,20 +40,6 @@ def add_time_base(p: argparse.ArgumentParser) -> None:
 
 
 #: Header of the modal table (then a ``tests`` column).
-TABLE_HEADER = (f"{'mode':>4} {'f ± std [Hz]':>20} {'zeta ± std [%]':>18} {'MPC':>5} "
-                f"{'model mode (f [Hz])':>19} {'MAC':>5}")
-
-
-def mode_row(k: int, m, model_frequency_hz) -> str:
-    """Row ``k`` (0-based) of the modal table: an identified mode and its model pairing."""
-    model = "-" if m.model_mode is None else \
-        f"{m.model_mode + 1} ({model_frequency_hz[m.model_mode]:.3f})"
-    mac = "-" if m.model_mode is None else f"{m.mac:.3f}"
-    return (f"{k + 1:>4} {format_uncertain(m.frequency_hz, m.frequency_std_hz):>20} "
-            f"{format_uncertain(100 * m.damping_ratio, 100 * m.damping_ratio_std):>18} "
-            f"{m.mpc:5.3f} {model:>19} {mac:>5}  {','.join(str(t + 1) for t in m.tests)}")
-
-
 def emit(result, document: dict, table, as_json: bool, caught=()) -> int:
     """Print ``document`` as JSON or ``table(result)``, then the result's warnings and the
     ``caught`` warning texts on stderr, each once."""
@@ -100,7 +87,7 @@ def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], 
 
 def run_identify(args: argparse.Namespace) -> int:
     """Identify the modes of the logs (or universal files) and print them."""
-    from hopperid.experiment.uff_identify import is_uff, run_identify_uff
+    from hopperid.experiment.uff_cli import is_uff, run_identify_uff
 
     if any(is_uff(p) for p in args.logs):
         return run_identify_uff(args)

@@ -38,6 +38,7 @@ from hopperid.modal.harmonics import Harmonic
 from hopperid.modal.results import ModalResult
 from hopperid.modal.ssi import SsiSettings, identify_ssi_cov
 from hopperid.model import Model, Modes
+from hopperid.settings import DEFAULT_BAND_HZ
 
 #: The test kind of every output-only test.
 OPERATING = "operating (output-only)"
@@ -179,7 +180,7 @@ def _read_and_identified(log: str | Path, ctx: _Context, o: _Options) -> Operati
 
 
 def identify_operational_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
-                              band_hz: tuple[float, float] = (2.0, 45.0),
+                              band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
                               operating_hz: Sequence[float] | None = None,
                               time_base: str = "interpolate",
                               settings: SsiSettings = SsiSettings(),
@@ -217,7 +218,7 @@ def identify_operational_logs(logs: Sequence[str | Path], setup: TestSetup, mode
 
 
 def identify_operational_recordings(recordings: Sequence[Recording], setup: TestSetup,
-                                    model: Model, *, band_hz: tuple[float, float] = (2.0, 45.0),
+                                    model: Model, *, band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
                                     operating_hz: Sequence[float] | None = None,
                                     time_base: str = "interpolate",
                                     settings: SsiSettings = SsiSettings(),

@@ -46,7 +46,7 @@ def output_only_wanted(args: argparse.Namespace, setup: TestSetup) -> bool:
 
 def print_operational_table(result: OperationalIdentification) -> None:
     """Print the output-only modes, the lines apart, and what was not observed."""
-    from hopperid.experiment.identify_cli import TABLE_HEADER, mode_row
+    from hopperid.experiment.tables import TABLE_HEADER, mode_row
 
     print(f"output-only (SSI-cov), band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz; "
           "shapes unscaled (no force: the modal masses are undetermined)")

@@ -18,14 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.formatting import json_text
-from hopperid.errors import IdentificationError, LogFormatError, SetupFileError
+from hopperid.errors import LogFormatError, SetupFileError
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
 from hopperid.exchange.identify import FrfModes, identify_frf_set
 from hopperid.exchange.read import Dof, read_uff
 from hopperid.ingest import TestSetup
-from hopperid.modal.indicators import mac, pair_modes
+from hopperid.modal.indicators import pair_modes
 from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 
@@ -215,91 +214,3 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
-def mode_lines(modes: Sequence, model_modes: Modes | None, model_mode: Sequence[int | None],
-               macs: Sequence[float]) -> list[str]:
-    """The modal table's header and one line per mode (``ModeEstimate``)."""
-    paired = model_modes is not None
-    lines = [f"{'mode':>4} {'f [Hz]':>10} {'+-':>8} {'zeta [%]':>8} {'+-':>6} {'MPC':>5}"
-             + (f" {'model':>12} {'MAC':>5}" if paired else "")]
-    for k, m in enumerate(modes):
-        line = (f"{k + 1:>4} {m.frequency_hz:10.4f} {m.fit_frequency_std_hz:8.4f} "
-                f"{100 * m.damping_ratio:8.3f} {100 * m.fit_damping_ratio_std:6.3f} {m.mpc:5.3f}")
-        if paired:
-            ref = model_mode[k]
-            line += (" " * 13 + "    -" if ref is None else
-                     f" {ref + 1:>3} ({model_modes.frequency_hz[ref]:6.2f}) {macs[k]:5.3f}")
-        lines.append(line)
-    return lines
-
-
-def print_uff_table(result: UffIdentification) -> None:
-    """Print the modal table of ``hopperid identify FILE.uff``."""
-    frf = result.modes.frf
-    for line in mode_lines(result.modes.modal.modes, result.model_modes, result.model_mode,
-                           result.mac):
-        print(line)
-    for item in result.not_observed:
-        print(f"model mode {item['model_mode']} ({item['frequency_hz']:.2f} Hz): "
-              f"not observed: {item['reason']}")
-    role = "references (by reciprocity)" if result.modes.reciprocal else "responses"
-    print(f"{len(result.files)} file(s): {frf.estimate.H.shape[0]} responses x "
-          f"{frf.estimate.H.shape[1]} references, {frf.frf_type} [{frf.unit}], band "
-          f"{result.modes.band_hz[0]:g}..{result.modes.band_hz[1]:g} Hz; shapes at the {role}")
-
-
-def run_identify_uff(args) -> int:
-    """``hopperid identify FILE.uff ...`` (called by the identify command)."""
-    from hopperid.errors import LogFormatError
-    from hopperid.ingest import load_setup
-    from hopperid.model import read_model
-
-    others = [p for p in args.logs if not is_uff(p)]
-    if others:
-        raise LogFormatError(f"{others[0]}: cannot mix test logs with universal files")
-    if args.model and not args.setup:
-        raise SetupFileError("identify: --model needs --setup for .uff files (the setup's "
-                             "sensors place the files' nodes on the model)")
-    if args.method != "plscf":
-        raise IdentificationError(f"identify: --method {args.method}: .uff files take plscf only")
-    setup = load_setup(args.setup) if args.setup else None
-    model = read_model(args.model or setup.model) if setup else None
-    if args.output_only or not holds_frfs(args.logs):
-        return run_uff_operational(args, setup, model)
-    orders = None if args.max_order is None else range(2, args.max_order + 1)
-    result = identify_uff(args.logs, band_hz=args.band, orders=orders, setup=setup, model=model,
-                          test=args.test)
-    if args.json:
-        print(json_text(uff_document(result)))
-    else:
-        print_uff_table(result)
-    return 0
-
-
-def holds_frfs(paths: Sequence[str | Path]) -> bool:
-    """Whether any of the universal files holds an FRF (function type 4); files of time
-    histories alone are identified output-only."""
-    from hopperid.experiment.uff_operational import read_time_functions
-
-    return any(fn.kind == "frf" for fn in read_time_functions(paths)[0])
-
-
-def run_uff_operational(args, setup: TestSetup | None, model: Model | None) -> int:
-    """``hopperid identify FILE.uff --output-only`` (or files of time histories only)."""
-    import json
-    import sys
-
-    from hopperid.experiment.uff_operational import (identify_uff_operational,
-                                                     print_uff_operational,
-                                                     uff_operational_document)
-
-    if not args.output_only:
-        print(f"note: {', '.join(map(str, args.logs))}: time histories, no FRF: identified "
-              "output-only (SSI-cov)", file=sys.stderr)
-    found = identify_uff_operational(args.logs, band_hz=args.band,
-                                     operating_hz=args.operating_hz or (), setup=setup,
-                                     model=model)
-    if args.json:
-        print(json_text(uff_operational_document(found)))
-    else:
-        print_uff_operational(found)
-    return 0

@@ -151,22 +151,3 @@ def uff_operational_document(found: UffOperational) -> dict:
             "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
                          for r in modal.rejected if r.n_stable > 1],
             "notes": list(found.notes)}
-
-
-def print_uff_operational(found: UffOperational) -> None:
-    """Print the modes and the lines of ``hopperid identify FILE.uff --output-only``."""
-    from hopperid.experiment.uff_identify import mode_lines
-
-    for line in mode_lines(found.result.modal.modes, found.model_modes, found.model_mode,
-                           found.mac):
-        print(line)
-    for h in found.result.harmonics:
-        print(f"harmonic {h.frequency_hz:.4f} Hz (not a mode): {h.evidence}")
-    for item in found.not_observed:
-        print(f"model mode {item['model_mode']} ({item['frequency_hz']:.2f} Hz): "
-              f"not observed: {item['reason']}")
-    print(f"{len(found.files)} file(s): {len(found.history.channels)} time histories of "
-          f"{found.history.time_s.size} samples at {found.sample_rate_hz:g} Hz, output-only "
-          f"(SSI-cov), band {found.band_hz[0]:g}..{found.band_hz[1]:g} Hz; shapes unscaled")
-    for note in found.notes:
-        print(f"note: {note}")

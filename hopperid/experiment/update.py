@@ -25,6 +25,7 @@ from hopperid.updating.nuisance import Tolerance
 from hopperid.updating.problem import FrfTest, frf_test_from_estimate
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.update import UpdateResult, update_model
+from hopperid.settings import DEFAULT_BAND_HZ
 
 
 def frf_tests(pairs: Sequence[tuple[Measurement, FrfEstimate]]) -> list[FrfTest]:
@@ -116,7 +117,7 @@ def check_exclusions(reconcile: ReconcileOptions, channels: Sequence[str]) -> No
 
 
 def update_from_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model,
-                     free: Sequence, *, band_hz: tuple[float, float] = (2.0, 45.0),
+                     free: Sequence, *, band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
                      time_base: str = "interpolate", excitation: str = "auto", workers: int = 1,
                      **options) -> UpdateResult:
     """Read the logs, estimate each test's FRF and update the model (no modal step).

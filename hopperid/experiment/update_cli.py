@@ -11,7 +11,7 @@ from pathlib import Path
 from hopperid.errors import ParameterError, UpdateError
 from hopperid.ingest import load_setup
 from hopperid.model import read_model
-from hopperid.cli import required_options
+from hopperid.options import required_options
 from hopperid.forked import idle_cores
 from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
 from hopperid.model.cli import add_required_ratio

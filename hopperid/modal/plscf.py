@@ -31,6 +31,7 @@ from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weig
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
+from hopperid.settings import DEFAULT_ORDERS
 
 
 def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
@@ -194,7 +195,7 @@ def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], 
 
 def plscf_diagram(frequency_hz: np.ndarray, H: np.ndarray, *,
                   band_hz: tuple[float, float] | None = None,
-                  orders: Sequence[int] = range(2, 41),
+                  orders: Sequence[int] = DEFAULT_ORDERS,
                   variance: np.ndarray | None = None,
                   coherence: np.ndarray | None = None,
                   tolerances: StabilityTolerances = StabilityTolerances()) -> StabilizationDiagram:

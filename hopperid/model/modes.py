@@ -10,6 +10,7 @@ Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -256,3 +257,21 @@ def resonance_margins(frequency_hz: np.ndarray, damping_ratio: np.ndarray,
     """
     lo, hi = sorted(float(v) for v in band_hz)
     return judge(frequency_hz, damping_ratio, Criterion((lo, hi), required_ratio, settle_s))
+
+
+def mode_rows(modes: Modes) -> list[dict]:
+    """A model's modes as results rows: ``mode`` (from 1), ``frequency_hz`` [Hz],
+    ``damping_ratio`` [-] and ``shape`` (coordinate -> value)."""
+    return [{"mode": k + 1, "frequency_hz": float(modes.frequency_hz[k]),
+             "damping_ratio": float(modes.damping_ratio[k]),
+             "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
+            for k in range(len(modes.frequency_hz))]
+
+
+def margin_rows(margins: Sequence[Margin]) -> list[dict]:
+    """Resonance margins as results rows: ``mode`` (from 1), ``frequency_hz`` [Hz],
+    ``damping_ratio``, ``margin_hz`` [Hz], ``margin_ratio``, ``side``, ``clear``,
+    ``statement``."""
+    return [{"mode": k + 1, "frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
+             "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
+             "clear": g.clear, "statement": g.statement} for k, g in enumerate(margins)]

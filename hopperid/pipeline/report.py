@@ -58,49 +58,6 @@ def _rig(settings: PipelineSettings):
     return model, setup
 
 
-def driving_channels(info: dict[str, Any], setup: Any, model: Any) -> list[int]:
-    """Indices of the driving-point channel of each input of an FRF: on the excited body,
-    the sensor nearest the excitation point (for a coordinate excitation, the first body
-    the coordinate moves), its axis along the force or, failing that, of largest response."""
-    if setup is None or model is None:
-        return []
-    from hopperid.model import build_chain
-
-    chain = build_chain(model)
-    channels = list(info.get("channels", []))
-    out = []
-    for name in info.get("inputs", []):
-        exc = next((e for e in setup.excitations if e.name == name), None)
-        if exc is None:
-            continue
-        if exc.body:
-            body, point = exc.body, np.asarray(exc.point_m, float)
-        elif exc.dof in chain.coordinates:
-            k = chain.coordinates.index(exc.dof)
-            moving = [b for b in range(len(chain.body_names)) if np.any(chain.d1[b, k])]
-            if not moving:
-                continue
-            body = chain.body_names[moving[0]]
-            point = np.asarray(model.bodies[moving[0]].mass_centre_m, float)
-        else:
-            continue
-        sensors = [s for s in setup.sensors if s.body == body]
-        if not sensors:
-            continue
-        near = min(sensors, key=lambda s: np.linalg.norm(np.asarray(s.position_m) - point))
-        axis = _axis(exc, chain)
-        pick = [c for c, ch in enumerate(channels) if ch == f"{near.name}.{axis}"]
-        out += [c for c in pick if c not in out]
-    return out
-
-
-def _axis(exc: Any, chain: Any) -> str:
-    """The axis (x, y or z) an excitation pushes along: its dof's letter or its first field."""
-    if exc.dof:
-        return exc.dof[0] if exc.dof[0] in "xyz" else "x"
-    return exc.fields[0].rsplit(".", 1)[-1] if exc.fields else "x"
-
-
 def true_parameters(doc: dict[str, Any]) -> dict[str, float]:
     """The true parameters of a virtual-rig test: its logs' truth sidecars
     (``LOG.truth.json``, :mod:`hopperid.rig.truth`); empty for lab data."""
@@ -120,6 +77,7 @@ def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
     ``draw()`` writes the PNG and returns its path (None: nothing to draw)."""
     from hopperid.figures import plots as figures
     from hopperid.figures.shapes import plot_shapes
+    from hopperid.measurement.driving import driving_channels
 
     doc, arrays = result.document, result.arrays
     info = {str(f.get("key")): f for f in doc.get("frfs", [])}

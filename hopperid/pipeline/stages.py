@@ -14,14 +14,12 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from hopperid.errors import UpdateError
 from hopperid.ingest import Recording, TestSetup, load_setup
 from hopperid.ingest.logcache import read_log_cached
-from hopperid.model import Model, assemble, build_basis, modal_analysis, read_model, \
-    resonance_margins
-from hopperid.model.sensors import specific_force_frf
+from hopperid.model import Model, Modes, assemble, modal_analysis, read_model, resonance_margins
+from hopperid.model.modes import margin_rows, mode_rows
 from hopperid.model.spec import model_to_dict
 from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
@@ -30,6 +28,7 @@ from hopperid.pipeline.outputs import file_sha256
 from hopperid.formatting import jsonable
 from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
+from hopperid.experiment.arrays import frf_arrays, stabilization_arrays
 from hopperid.experiment.update import update_from_identification
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.reconcile import parse_exclusion
@@ -42,65 +41,6 @@ def stream_summary(recording: Recording) -> list[dict[str, Any]]:
              "sample_rate_hz": s.checks.sample_rate_hz, "gaps": s.checks.gaps,
              "clipped": s.checks.total_clipped, "nonfinite": s.checks.total_nonfinite}
             for s in recording.streams]
-
-
-def frf_arrays(identification: Identification, nominal: Model, updated: Model | None
-               ) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]]:
-    """Measured FRFs and the model's (initial and updated) per test, and their index."""
-    basis = build_basis(nominal)
-    models = {"model_initial": assemble(nominal, basis)}
-    if updated is not None:
-        models["model_updated"] = assemble(updated, basis)
-    arrays, index = {}, []
-    for k, test in enumerate(identification.tests):
-        m, est = test.measurement, test.frf
-        key = f"frf.{k}"
-        arrays[f"{key}.frequency_hz"] = np.asarray(est.frequency_hz)
-        arrays[f"{key}.H"] = np.asarray(est.H)
-        arrays[f"{key}.coherence"] = np.asarray(est.coherence)
-        arrays[f"{key}.H_variance"] = np.asarray(est.H_variance)
-        for name, lm in models.items():
-            arrays[f"{key}.{name}"] = specific_force_frf(lm, est.frequency_hz, m.input_vectors,
-                                                         m.sensors)
-        index.append({"key": str(k), "log": m.sources[0], "inputs": list(m.input_names),
-                      "channels": list(m.channel_names), "estimator": est.estimator,
-                      "excitation": test.excitation, "unit": "m/(N s^2)"})
-    return arrays, index
-
-
-def stabilization_arrays(identification: Identification) -> dict[str, np.ndarray]:
-    """Every test's stabilization diagram, one row per pole (``stabilization.test`` says
-    which test)."""
-    rows: dict[str, list] = {"test": [], "order": [], "frequency_hz": [], "damping_ratio": [],
-                             "stable": []}
-    for k, test in enumerate(identification.tests):
-        diagram = test.modal.diagram
-        if diagram is None:
-            continue
-        for order in diagram.orders:
-            n = len(order.frequency_hz)
-            rows["test"] += [k] * n
-            rows["order"] += [order.order] * n
-            rows["frequency_hz"] += list(order.frequency_hz)
-            rows["damping_ratio"] += list(order.damping_ratio)
-            rows["stable"] += list(order.stable)
-    return {f"stabilization.{name}": np.asarray(values) for name, values in rows.items()}
-
-
-def model_summary(model: Model, settings: PipelineSettings
-                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """A model's modes (``mode`` from 1, ``frequency_hz = |lambda| / 2 pi``, damping ratio,
-    shape) and their resonance margins to the operating band, from one modal analysis."""
-    modes = modal_analysis(assemble(model))
-    f, z = modes.frequency_hz, modes.damping_ratio
-    listed = [{"mode": k + 1, "frequency_hz": float(f[k]), "damping_ratio": float(z[k]),
-               "shape": dict(zip(modes.coordinates, map(float, modes.shapes[:, k])))}
-              for k in range(len(f))]
-    margins = resonance_margins(f, z, settings.margins.band_hz, settings.margins.required_ratio)
-    return listed, [{"mode": k + 1, "frequency_hz": g.frequency_hz,
-                     "damping_ratio": g.damping_ratio, "margin_hz": g.margin_hz,
-                     "margin_ratio": g.margin_ratio, "side": g.side, "clear": g.clear,
-                     "statement": g.statement} for k, g in enumerate(margins)]
 
 
 #: Keys of the update's per-mode rows that the document's ``margins`` hold once.
@@ -149,16 +89,24 @@ def _verdict(identification: Identification, update: UpdateResult | None, note: 
     return f"{found}{missing}. {update.verdict}"
 
 
+def _modes(model: Model) -> Modes:
+    return modal_analysis(assemble(model))
+
+
 def results_document(settings: PipelineSettings, logs: Sequence[Path],
                      recordings: Sequence[Recording], setup: TestSetup, model: Model,
                      identification: Identification, update: UpdateResult | None,
                      note: str, frfs: list[dict[str, Any]]) -> dict[str, Any]:
     """The results.json document of one test (``model``: the starting model)."""
     ident = identification_document(identification)
-    before, margins = model_summary(model, settings)
-    after = None
-    if update is not None:
-        after, margins = model_summary(update.model, settings)
+    before, after = mode_rows(_modes(model)), None
+    if update is None:
+        modes = _modes(model)
+        margins = margin_rows(resonance_margins(modes.frequency_hz, modes.damping_ratio,
+                                                settings.margins.band_hz,
+                                                settings.margins.required_ratio))
+    else:
+        after, margins = mode_rows(_modes(update.model)), margin_rows(update.margins)
     update_doc = None if update is None else update_document(update)
     doc = {
         "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
@@ -207,7 +155,7 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
             time_base=settings.ingest.time_base)
         update, note = run_update(identification, model, settings)
     final = update.model if update is not None and update.converged else None
-    arrays, frfs = frf_arrays(identification, model, final)
+    arrays, frfs = frf_arrays(identification, model, final)  # the arrays.npz of the run
     arrays.update(stabilization_arrays(identification))
     document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)

@@ -9,7 +9,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from hopperid.cli import required_options
+from hopperid.options import required_options
 from hopperid.errors import OptionError
 from hopperid.ingest.setup import load_setup
 from hopperid.ingest.writers import FORMATS, write_log

@@ -65,6 +65,7 @@ from hopperid.rig.sensors import ACCELEROMETER, FORCE, GYRO, NOISELESS, AntiAlia
     LabFaults, add_noise, anti_alias_filter, decimate, fast_sample_count, \
     fractional_delay, panel_filter, quantize, stamps_ns
 from hopperid.rig.truth import StreamTruth, Truth
+from hopperid.settings import DEFAULT_BAND_HZ
 
 TESTS = ("chirp", "stepped-sine", "random", "hammer", "operating")
 #: Most steps of the simulation grid (duration x rate x oversample): a bound on the memory
@@ -481,7 +482,7 @@ def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, mod
 
 
 def simulate_test(model: Model, setup: TestSetup, test: str = "chirp", *, duration_s: float = 60.0,
-                  rate_hz: float = 1000.0, band_hz: tuple[float, float] = (2.0, 45.0), seed: int = 0,
+                  rate_hz: float = 1000.0, band_hz: tuple[float, float] = DEFAULT_BAND_HZ, seed: int = 0,
                   true_parameters: Mapping[str, float] | None = None, drop_fraction: float = 0.0,
                   clock_offsets_s: Mapping[str, float] | None = None, excitation: str | None = None,
                   options: RigOptions = RigOptions(), drops: DropPattern | None = None

@@ -18,7 +18,7 @@ from hopperid.design.verify import verify_design
 from hopperid.model import set_parameters
 from hopperid.experiment.update import update_from_identification
 from hopperid.updating.update import result_json
-from tests.acceptance.rig_logs import SOFT, TRUE
+from tests.acceptance.rig_logs import SETUP_FILE as SETUP, SOFT, TRUE
 from tests.acceptance.test_update_acceptance import FREE
 from tests.design.test_design import meets_criteria
 
@@ -67,10 +67,10 @@ def test_robust_repair_under_the_update_std(campaign, worn_update):
 def test_verify_confirms_a_proposal_and_rejects_the_nominal(campaign):
     band, clearance, settle = (7.0, 10.0), 0.15, 2.5
     proposal = design(campaign.model, band, clearance, settle)
-    assert verify_design(proposal).confirmed
+    assert verify_design(proposal, SETUP).confirmed
     pinned = design(campaign.model, band, clearance, settle,
                     bounds={n: (v, v) for n, v in zip(proposal.names, proposal.initial)})
     assert not pinned.feasible
-    check = verify_design(pinned)
+    check = verify_design(pinned, SETUP)
     assert not check.confirmed
     assert any(m.clear == "NO" for m in check.modes)

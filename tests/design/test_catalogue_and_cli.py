@@ -104,6 +104,7 @@ def test_bad_catalogue_entry_is_named(tmp_path):
     (["--operating-hz", "7,10", "--bounds", "support.c_x=1"], "expected NAME=LO:HI"),
     (["--operating-hz", "7,10", "--bounds", "rod.b=1:2"], "'rod.b' is not a varied"),
     (["--operating-hz", "7,10", "--vary", "support.c_z,support.3.c_z"], "set the same element"),
+    (["--operating-hz", "7,10", "--verify"], "--verify needs --setup SETUP.toml"),
 ])
 def test_bad_options_exit_2_with_one_line(capsys, args, message):
     assert main(["design", str(MODEL), *args]) == 2

@@ -14,8 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -28,8 +26,9 @@ from hopperid.model import read_model
 from hopperid.model.conditions import Across, interval_ok, refine
 from hopperid.model.criterion import Criterion, judge
 from hopperid.pipeline.design_step import design_document, design_markdown
-from hopperid.pipeline.settings import MarginSettings, load_pipeline
-from hopperid.pipeline.stages import model_summary
+from hopperid.pipeline.settings import load_pipeline
+from hopperid.model import assemble, modal_analysis, resonance_margins
+from hopperid.model.modes import margin_rows
 from tests.design.test_design import MODEL, independent_modes, meets_criteria
 from tests.pipeline.conftest import write_project
 
@@ -77,8 +76,9 @@ def test_design_modes_and_the_run_agree_mode_by_mode(proposals, case):
     argv = ["modes", path, *where, "--required-ratio", clearance, "--json"] + \
         ([] if settle is None else ["--settle-s", settle])
     modes_rows = run(*argv)["modes"]
-    settings = SimpleNamespace(margins=MarginSettings(band, clearance))
-    _, run_margins = model_summary(d.model, settings)
+    modes = modal_analysis(assemble(d.model))      # the run's margins of a model not updated
+    run_margins = margin_rows(resonance_margins(modes.frequency_hz, modes.damping_ratio, band,
+                                                clearance))
     f_ind, rate_ind = independent_modes(d.model)
     for row in doc["modes"]:          # match by frequency: each output orders its own way
         m = min(modes_rows, key=lambda r: abs(r["frequency_hz"] - row["frequency_hz"]))

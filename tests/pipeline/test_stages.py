@@ -190,7 +190,8 @@ def test_report_reads_like_a_modal_test_report(bundled, tmp_path):
     from hopperid.formatting import format_value
     from hopperid.model import read_model
     from hopperid.ingest import load_setup
-    from hopperid.pipeline.report import driving_channels, write_report
+    from hopperid.measurement.driving import driving_channels
+    from hopperid.pipeline.report import write_report
 
     settings, result, _ = bundled
     report, _ = write_report(result, settings, tmp_path, plots=False)
