@@ -12,6 +12,7 @@ import pytest
 
 from hopperid.pipeline.results import read_results
 from hopperid.pipeline.settings import load_pipeline
+from tests.pipeline.conftest import BUNDLED
 
 ROOT = Path(__file__).parents[2]
 PIPELINE = ROOT / "pipelines" / "scaled_hopper.toml"
@@ -259,3 +260,22 @@ def test_the_review_counts_the_update_as_the_report_does(bundled_run):
     said = re.search(r"in (\d+) iterations: (FRF error [\d.]+ dB -> [\d.]+ dB)", document["verdict"])
     assert f"{said.group(1)} iterations: {said.group(2)}" in parameter_table(update)
     assert update.iterations - 1 == int(said.group(1))
+
+
+def test_the_runs_margins_are_the_updates_own(bundled_run):
+    """results.json's margins are the update's (computed once, by the update, on its linear
+    model), no longer a second modal analysis of the written model file. They agree with one
+    to round-off (1e-12), which is why results.json is not byte-identical to the run before
+    this change: its margins were recomputed from the file, and differed in the last digit."""
+    from hopperid.model import assemble, modal_analysis, read_model, resonance_margins
+    from hopperid.model.modes import margin_rows
+
+    doc = json.loads(bundled_run.files["document"].read_text())
+    settings = load_pipeline(BUNDLED)
+    modes = modal_analysis(assemble(read_model(bundled_run.files["model"])))
+    fresh = margin_rows(resonance_margins(modes.frequency_hz, modes.damping_ratio,
+                                          settings.margins.band_hz, settings.margins.required_ratio))
+    assert [m["statement"] for m in doc["margins"]] == [m["statement"] for m in fresh]
+    for kept, again in zip(doc["margins"], fresh):
+        for key in ("frequency_hz", "damping_ratio", "margin_hz", "margin_ratio"):
+            assert kept[key] == pytest.approx(again[key], rel=1e-12, abs=1e-14)
