@@ -196,7 +196,8 @@ def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[
 
 
 def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
-                  band_hz: tuple[float, float] = DEFAULT_BAND_HZ, orders: Sequence[int] = DEFAULT_ORDERS,
+                  band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+                  orders: Sequence[int] = DEFAULT_ORDERS,
                   excitation: str = "auto") -> TestIdentification:
     """FRF estimate, modes and coordinate shapes of one test."""
     with warnings.catch_warnings(record=True) as caught:

@@ -111,8 +111,9 @@ def screened_findings(found: Sequence[Finding], m: Measurement, estimate: FrfEst
     (:data:`~hopperid.findings.LOW_COHERENCE`), with the model-aware one
     (:func:`coherence_warnings`) and the force-scale one (:func:`force_scale_warnings`)."""
     kept = [f for f in found if f.kind != LOW_COHERENCE]
-    return tuple(kept + [Finding(COHERENCE_WHERE_EXPECTED, t) for t in coherence_warnings(m, estimate, lm)]
-                 + [Finding(FORCE_SCALE, t) for t in force_scale_warnings(m, estimate, lm)])
+    aware = [Finding(COHERENCE_WHERE_EXPECTED, t) for t in coherence_warnings(m, estimate, lm)]
+    scale = [Finding(FORCE_SCALE, t) for t in force_scale_warnings(m, estimate, lm)]
+    return tuple(kept + aware + scale)
 
 
 #: Measured / model FRF level beyond this factor (either way) questions the force's unit.

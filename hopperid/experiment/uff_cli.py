@@ -1,5 +1,6 @@
-"""``hopperid identify FILE.uff ...``: modes of universal files, from FRFs (pLSCF) or from time
-histories (output-only), called by the identify command (:mod:`hopperid.experiment.identify_cli`)."""
+"""``hopperid identify FILE.uff ...``: modes of universal files, from FRFs (pLSCF) or from
+time histories (output-only), called by the identify command
+(:mod:`hopperid.experiment.identify_cli`)."""
 
 from __future__ import annotations
 

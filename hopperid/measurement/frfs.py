@@ -155,19 +155,21 @@ def summarize_findings(found: Sequence[Finding], channels: Sequence[str]) -> lis
     """Name the channels of ``found`` (the estimator's ``outputs[k]``) and fold the findings of
     one kind repeated over more than two channels into one (the first one's text shown);
     findings without a channel are kept once each, in order of first appearance."""
-    groups: dict[tuple, list[Finding]] = {}
+    groups: dict[tuple[str, str | None], list[Finding]] = {}
     for f in found:
-        key = (f.kind, f.text) if f.channel is None else (f.kind,)
-        groups.setdefault(key, []).append(f.named(channels))
+        whole = f.text if f.channel is None else None     # a finding of the whole estimate
+        groups.setdefault((f.kind, whole), []).append(f.named(channels))
     out = []
-    for key, items in groups.items():
-        if len(key) == 2 or len(items) <= 2:
-            out += items[:1] if len(key) == 2 else items
-            continue
-        names = ", ".join(f.channel_name or "" for f in items)
-        out.append(Finding(items[0].kind, f"{len(items)} channels ({names}): {items[0].text} "
-                           "(first shown)", band_hz=items[0].band_hz,
-                           values={**items[0].values, "channels": len(items)}))
+    for (_, whole), items in groups.items():
+        if whole is not None:
+            out.append(items[0])
+        elif len(items) <= 2:
+            out += items
+        else:
+            names = ", ".join(f.channel_name or "" for f in items)
+            out.append(Finding(items[0].kind, f"{len(items)} channels ({names}): "
+                               f"{items[0].text} (first shown)", band_hz=items[0].band_hz,
+                               values={**items[0].values, "channels": len(items)}))
     return out
 
 

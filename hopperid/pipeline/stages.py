@@ -14,7 +14,6 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-
 from hopperid.errors import UpdateError
 from hopperid.ingest import Recording, TestSetup, load_setup
 from hopperid.ingest.logcache import read_log_cached
@@ -165,8 +164,8 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
         document["design"] = design_document(settings, final or model, document["update"])
     from hopperid.review.run_inputs import review_inputs
 
-    review = review_inputs(settings.pipeline.name, settings.path, setup, recordings, identification, model, update, arrays,
-                           frfs)
+    review = review_inputs(settings.pipeline.name, settings.path, setup, recordings,
+                           identification, model, update, arrays, frfs)
     if document.get("design"):
         from hopperid.pipeline.design_step import with_design_notes
 
