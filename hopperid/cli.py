@@ -26,7 +26,7 @@ from hopperid.errors import HopperidError
 #: imports none (tests/test_startup.py checks these lines against the modules' own).
 COMMANDS: dict[str, tuple[str, str]] = {
     "modes": ("hopperid.model.cli", "natural frequencies, damping and resonance margins"),
-    "ingest": ("hopperid.pipeline.ingest_cli", "read logs and report per stream: rate, gaps, clipping, NaNs, damage"),
+    "ingest": ("hopperid.exchange.ingest_cli", "read logs and report per stream: rate, gaps, clipping, NaNs, damage"),
     "simulate": ("hopperid.rig.cli", "simulate a lab test on the virtual rig and write its log"),
     "identify": ("hopperid.experiment.identify_cli", "FRFs and modal parameters from test logs"),
     "update": ("hopperid.experiment.update_cli", "update stiffness and damping to measured FRFs"),

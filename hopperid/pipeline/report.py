@@ -234,7 +234,7 @@ def report_markdown(result: TestResult, settings: PipelineSettings, plots: list[
              f"created {meta.get('created_utc', '-')}; result "
              f"{'reused from the cache' if cache_hit else 'computed'}.", "",
              f"**Verdict:** {doc.get('verdict', '-')}", ""]
-    from hopperid.pipeline.design_step import design_markdown
+    from hopperid.design.step import design_markdown
 
     for section in (_inputs_md(doc), _modes_md(doc), _update_md(doc), _margins_md(doc, settings),
                     design_markdown(doc)):

@@ -159,15 +159,16 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)
     if settings.design is not None:
-        from hopperid.pipeline.design_step import design_document
+        from hopperid.design.step import design_document
 
-        document["design"] = design_document(settings, final or model, document["update"])
+        document["design"] = design_document(settings.design, settings.margins, final or model,
+                                             document["update"])
     from hopperid.review.run_inputs import review_inputs
 
     review = review_inputs(settings.pipeline.name, settings.path, setup, recordings,
                            identification, model, update, arrays, frfs)
     if document.get("design"):
-        from hopperid.pipeline.design_step import with_design_notes
+        from hopperid.review.run_inputs import with_design_notes
 
         review = with_design_notes(review, document)
     toml = ""

@@ -6,12 +6,14 @@ results.json), so the recording shows exactly what the files hold.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hopperid.design.step import design_markdown
 from hopperid.formatting import parameter_unit
 from hopperid.ingest import Recording, TestSetup
 from hopperid.model import Model, assemble, build_basis, set_parameters
@@ -125,3 +127,12 @@ def review_inputs(name: str, source: str | Path, setup: TestSetup, recordings: S
         shapes=_shapes(model, geometry, identification),
         update=None if update is None else _update_history(update, model, identification),
         notes="\n".join(notes))
+
+
+def with_design_notes(review: Any, doc: dict[str, Any]) -> Any:
+    """The review inputs with the design section added to the overview notes (the review
+    recording's first page); unchanged when there is no review or no design."""
+    lines = design_markdown(doc)
+    if review is None or not lines or not hasattr(review, "notes"):
+        return review
+    return dataclasses.replace(review, notes="\n".join([review.notes, "", *lines]))

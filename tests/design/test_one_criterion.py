@@ -25,7 +25,7 @@ from hopperid.design.verify import CheckedMode, verdict
 from hopperid.model import read_model
 from hopperid.model.conditions import Across, interval_ok, refine
 from hopperid.model.criterion import Criterion, judge
-from hopperid.pipeline.design_step import design_document, design_markdown
+from hopperid.design.step import design_document, design_markdown
 from hopperid.pipeline.settings import load_pipeline
 from hopperid.model import assemble, modal_analysis, resonance_margins
 from hopperid.model.modes import margin_rows
@@ -199,7 +199,7 @@ across = { "fill.m" = [0.5, 10.0] }
 def test_pipeline_design_section_designs_across_the_load(tmp_path):
     settings = load_pipeline(write_project(tmp_path, ACROSS))
     assert settings.design.across == (("fill.m", 0.5, 10.0),)
-    doc = design_document(settings, read_model(LOADED), None)
+    doc = design_document(settings.design, settings.margins, read_model(LOADED), None)
     assert doc["feasible"] is True and doc["across"]["ranges"] == {"fill.m": [0.5, 10.0]}
     text = "\n".join(design_markdown({"design": doc}))
     assert "Designed across fill.m 0.5-10" in text

@@ -7,7 +7,7 @@ import pytest
 
 from hopperid.errors import PipelineFileError
 from hopperid.model import read_model, set_parameters
-from hopperid.pipeline.design_step import design_document, design_markdown
+from hopperid.design.step import design_document, design_markdown
 from hopperid.pipeline.settings import load_pipeline
 from tests.design.test_design import MODEL, meets_criteria
 from tests.pipeline.conftest import write_project
@@ -43,7 +43,7 @@ def test_bad_design_keys_are_named(tmp_path, text, key):
 def test_design_step_runs_on_the_updated_model_and_reports(tmp_path):
     settings = load_pipeline(write_project(tmp_path, DESIGN))
     updated = set_parameters(read_model(MODEL), {"support.c_z": 84e3, "support.b_x": 105.0})
-    doc = design_document(settings, updated, {"parameters": {}})
+    doc = design_document(settings.design, settings.margins, updated, {"parameters": {}})
     assert doc["feasible"] is True
     proposal = set_parameters(updated, doc["proposal"]["parameters"])
     assert meets_criteria(proposal, (7.0, 10.0), 0.15, 2.5) == (True, True)
@@ -54,7 +54,7 @@ def test_design_step_runs_on_the_updated_model_and_reports(tmp_path):
 
 def test_robust_design_step_without_an_update_says_why(tmp_path):
     settings = load_pipeline(write_project(tmp_path, DESIGN + "robust = true\n"))
-    doc = design_document(settings, read_model(MODEL), None)
+    doc = design_document(settings.design, settings.margins, read_model(MODEL), None)
     assert "not updated" in doc["error"]
     assert design_markdown({"design": doc})[-1] == doc["error"]
 
@@ -63,7 +63,7 @@ def test_design_goes_into_the_review_overview():
     """Into ``ReviewInputs.notes`` (a stand-in with that field: no rerun import here)."""
     import dataclasses
 
-    from hopperid.pipeline.design_step import with_design_notes
+    from hopperid.review.run_inputs import with_design_notes
 
     @dataclasses.dataclass(frozen=True)
     class Inputs:

@@ -1,8 +1,9 @@
 """``hopperid ingest``: test logs (:mod:`hopperid.ingest.cli`) and universal files of time
 histories (:mod:`hopperid.exchange.recording`), one report.
 
-The command is registered here, above both stages, so that ``ingest`` keeps importing
-neither pyuff nor the exchange stage (``docs/layout.md``).
+The command is registered here, in the stage above ``ingest``, so that ``ingest`` itself
+keeps importing neither pyuff nor the exchange stage (``docs/layout.md``); a log's report
+imports nothing of exchange but this module.
 """
 
 from __future__ import annotations

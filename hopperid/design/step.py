@@ -1,4 +1,5 @@
-"""The optional ``[design]`` step: supports for the updated model (docs/design.md)."""
+"""The design step of a run (the pipeline file's ``[design]``, docs/design.md): supports for
+the updated model, as results.json's ``design`` entry and its report.md section."""
 
 from __future__ import annotations
 
@@ -7,15 +8,15 @@ from typing import Any
 
 from hopperid.errors import HopperidError
 from hopperid.model import Model
-from hopperid.pipeline.settings import PipelineSettings
+from hopperid.settings import DesignSettings, MarginSettings
 
 
-def design_document(settings: PipelineSettings, model: Model,
+def design_document(cfg: DesignSettings | None, margins: MarginSettings, model: Model,
                     update_doc: dict[str, Any] | None) -> dict[str, Any] | None:
     """The ``design`` entry of results.json: ``hopperid design --json`` of ``model`` (the
     updated model when the update converged), or ``{"error": why}``; None without a
-    ``[design]`` section."""
-    cfg = settings.design
+    ``[design]`` section (``cfg``). ``margins``: the run's operating band and required
+    ratio, the defaults of the design's own."""
     if cfg is None:
         return None
     from hopperid.design import design, read_catalogue, uncertainty_from_results
@@ -30,8 +31,8 @@ def design_document(settings: PipelineSettings, model: Model,
                 return {"error": "design.robust needs the update's parameter std, and the "
                                  "model was not updated"}
             uncertainty = uncertainty_from_results(update_doc, "update")
-        result = design(model, cfg.band_hz or settings.margins.band_hz,
-                        settings.margins.required_ratio if cfg.clearance is None else cfg.clearance,
+        result = design(model, cfg.band_hz or margins.band_hz,
+                        margins.required_ratio if cfg.clearance is None else cfg.clearance,
                         cfg.settle_s, cfg.vary, {n: (lo, hi) for n, lo, hi in cfg.bounds},
                         uncertainty, read_catalogue(cfg.catalogue) if cfg.catalogue else None,
                         across=[Across(*a) for a in cfg.across],
@@ -75,14 +76,3 @@ def design_markdown(doc: dict[str, Any]) -> list[str]:
         lines += ["", f"Probability clear and settling: {r['probability']:.3f} +- "
                       f"{r['standard_error']:.3f} ({r['samples']} Monte Carlo samples)."]
     return lines
-
-
-def with_design_notes(review: Any, doc: dict[str, Any]) -> Any:
-    """The review inputs with the design section added to the overview notes (the review
-    recording's first page); unchanged when there is no review or no design."""
-    import dataclasses
-
-    lines = design_markdown(doc)
-    if review is None or not lines or not hasattr(review, "notes"):
-        return review
-    return dataclasses.replace(review, notes="\n".join([review.notes, "", *lines]))
