@@ -21,6 +21,7 @@ import numpy as np
 
 from hopperid.errors import LogFormatError
 from hopperid.exchange.units import UnitSystem, function_unit, unit_system
+from hopperid.model.poles import pole_damping_ratio, pole_frequency_hz
 
 #: Function type of record 6 -> the kind read (others are refused).
 FUNCTION_KINDS = {1: "time", 2: "auto_spectrum", 3: "cross_spectrum", 4: "frf",
@@ -321,7 +322,7 @@ def _mode(d: dict, index: int, path: Path, system: UnitSystem) -> UffMode:
         f_hz, zeta = float(d["freq"]), float(d.get("modal_damp_vis", 0.0))
     elif analysis in (3, 7):
         lam = complex(d["eig"])
-        f_hz, zeta = abs(lam) / (2 * np.pi), -lam.real / abs(lam)
+        f_hz, zeta = float(pole_frequency_hz(lam)), float(pole_damping_ratio(lam))
     else:
         raise LogFormatError(f"{where}: analysis type {analysis} not taken (2 normal mode, "
                              "3/7 complex eigenvalue)")

@@ -30,10 +30,11 @@ from hopperid.modal.era import identify_era
 from hopperid.modal.identify import identify_plscf
 from hopperid.modal.indicators import mac, pair_modes
 from hopperid.modal.peak import identify_peaks
-from hopperid.modal.results import ModalResult, ModeEstimate, pole_from_modal
+from hopperid.modal.results import ModalResult, ModeEstimate
 from hopperid.modal.shapes import shapes_to_coordinates
 from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
 from hopperid.model.lagrange import Basis, LinearModel
+from hopperid.model.poles import pole_damping_ratio, pole_frequency_hz, pole_from_modal
 from hopperid.measurement.frfs import stabilized_variance, test_frf
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
 
@@ -130,8 +131,8 @@ def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
         return mode
     pole = correct_exponential_window_poles(
         np.array([pole_from_modal(mode.frequency_hz, mode.damping_ratio)]), tau_s)[0]
-    return dataclasses.replace(mode, frequency_hz=float(abs(pole) / (2 * np.pi)),
-                               damping_ratio=float(-pole.real / abs(pole)))
+    return dataclasses.replace(mode, frequency_hz=float(pole_frequency_hz(pole)),
+                               damping_ratio=float(pole_damping_ratio(pole)))
 
 
 def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float],

@@ -31,6 +31,7 @@ from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weig
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
+from hopperid.model.poles import pole_frequency_hz
 
 
 def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
@@ -141,7 +142,7 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
 def _keep_band(poles: np.ndarray, L: np.ndarray, band_hz: tuple[float, float]
                ) -> tuple[np.ndarray, np.ndarray]:
     """Poles with positive imaginary part whose natural frequency lies in the band."""
-    f = np.abs(poles) / (2 * np.pi)
+    f = pole_frequency_hz(poles)
     keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
     order = np.argsort(f[keep])
     return poles[keep][order], L[:, keep][:, order]

@@ -13,35 +13,13 @@ from typing import Any
 
 import numpy as np
 
-
-def pole_frequency_hz(poles_rad_s: np.ndarray) -> np.ndarray:
-    """Undamped natural frequency ``|lambda| / 2 pi`` [Hz] of poles [rad/s]."""
-    return np.abs(np.asarray(poles_rad_s)) / (2.0 * np.pi)
-
-
-def pole_damping_ratio(poles_rad_s: np.ndarray) -> np.ndarray:
-    """Damping ratio ``-Re(lambda) / |lambda|`` [-] of poles [rad/s]."""
-    poles = np.asarray(poles_rad_s)
-    return -poles.real / np.abs(poles)
-
-
-def modal_std(poles_rad_s: np.ndarray, pole_std_rad_s: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """Standard deviations of natural frequency [Hz] and damping ratio [-] from those of
-    ``(Re lambda, Im lambda)`` [rad/s], shape (n, 2), to first order (independent parts)."""
-    p = np.asarray(poles_rad_s, dtype=complex)
-    sr, si = np.asarray(pole_std_rad_s, dtype=float).T
-    r = np.abs(p)
-    f_std = np.hypot(p.real * sr, p.imag * si) / r / (2 * np.pi)
-    z_std = np.hypot(p.imag ** 2 * sr, p.real * p.imag * si) / r ** 3
-    return f_std, z_std
-
-
-def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.ndarray:
-    """Pole [rad/s] of natural frequency [Hz] and damping ratio [-] (positive imaginary part)."""
-    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
-    zeta = np.asarray(damping_ratio, dtype=float)
-    return -zeta * omega + 1j * omega * np.sqrt(1.0 - zeta**2)
+# the one pole <-> modal-parameter conversion, in the model (re-exported: public names here)
+from hopperid.model.poles import (  # noqa: F401
+    modal_std,
+    pole_damping_ratio,
+    pole_frequency_hz,
+    pole_from_modal,
+)
 
 
 @dataclass(frozen=True, eq=False)

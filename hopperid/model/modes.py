@@ -17,6 +17,7 @@ import numpy as np
 from hopperid.model.assignment import assignment
 from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import LinearModel
+from hopperid.model.poles import pole_damping_ratio
 from hopperid.model.response import state_matrix
 
 #: The paper's operating frequency: the electromagnet at 50 rad/s [Hz].
@@ -138,7 +139,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     pole[rows], vec[:, rows] = poles[upper][cols], normalise_shapes(psi[:, upper])[:, cols]
     wn = np.abs(pole)
     with np.errstate(invalid="ignore", divide="ignore"):
-        zeta = -pole.real / wn
+        zeta = pole_damping_ratio(pole)
     rest = np.setdiff1d(np.arange(n), rows)
     pole[rest], wn[rest], zeta[rest], vec[:, rest] = _real_pairs(
         share[rest][:, real], poles[real].real, normalise_shapes(psi[:, real].real))

@@ -6,6 +6,12 @@ B and C with respect to parameters, the pole gradients from eigenvalue perturbat
 quadratic eigenproblem (M, B, C symmetric, so the left vectors are the right ones):
 ``d lambda = -phi^T (lambda^2 dM + lambda dB + dC) phi / phi^T (2 lambda M + B) phi``.
 Used by the design's solver and by the operating-condition grids of ``hopperid modes``.
+
+Also the one conversion between poles and modal parameters (``docs/conventions.md``):
+``lambda = -zeta omega + i omega sqrt(1 - zeta^2)`` [rad/s], natural frequency
+``|lambda| / 2 pi`` [Hz], damping ratio ``-Re(lambda) / |lambda|`` [-], used by the
+model's modes, the modal stage's estimators and results, the experiment and the
+universal-file reader; and the first-order state matrix of ``M q'' + B q' + C q = 0``.
 """
 
 from __future__ import annotations
@@ -13,6 +19,36 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+def pole_frequency_hz(poles_rad_s: np.ndarray) -> np.ndarray:
+    """Undamped natural frequency ``|lambda| / 2 pi`` [Hz] of poles [rad/s]."""
+    return np.abs(np.asarray(poles_rad_s)) / (2.0 * np.pi)
+
+
+def pole_damping_ratio(poles_rad_s: np.ndarray) -> np.ndarray:
+    """Damping ratio ``-Re(lambda) / |lambda|`` [-] of poles [rad/s]."""
+    poles = np.asarray(poles_rad_s)
+    return -poles.real / np.abs(poles)
+
+
+def modal_std(poles_rad_s: np.ndarray, pole_std_rad_s: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Standard deviations of natural frequency [Hz] and damping ratio [-] from those of
+    ``(Re lambda, Im lambda)`` [rad/s], shape (n, 2), to first order (independent parts)."""
+    p = np.asarray(poles_rad_s, dtype=complex)
+    sr, si = np.asarray(pole_std_rad_s, dtype=float).T
+    r = np.abs(p)
+    f_std = np.hypot(p.real * sr, p.imag * si) / r / (2 * np.pi)
+    z_std = np.hypot(p.imag ** 2 * sr, p.real * p.imag * si) / r ** 3
+    return f_std, z_std
+
+
+def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.ndarray:
+    """Pole [rad/s] of natural frequency [Hz] and damping ratio [-] (positive imaginary part)."""
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
+    zeta = np.asarray(damping_ratio, dtype=float)
+    return -zeta * omega + 1j * omega * np.sqrt(1.0 - zeta**2)
 
 
 @dataclass(frozen=True)
@@ -92,8 +128,7 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
                + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
                + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
         dpoles = -num / den[:, None]
-    f = np.abs(lam) / (2 * np.pi)
-    return ModeSet(lam, f, -lam.real / np.abs(lam), -lam.real, dpoles)
+    return ModeSet(lam, pole_frequency_hz(lam), pole_damping_ratio(lam), -lam.real, dpoles)
 
 
 def condition_gradients(modes: ModeSet) -> np.ndarray:
