@@ -17,8 +17,7 @@ import numpy as np
 from hopperid.model.assignment import assignment
 from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.poles import pole_damping_ratio
-from hopperid.model.response import state_matrix
+from hopperid.model.poles import oscillatory, pole_damping_ratio, real_poles, state_space_poles
 
 #: The paper's operating frequency: the electromagnet at 50 rad/s [Hz].
 PAPER_OPERATING_HZ = 50.0 / (2.0 * np.pi)
@@ -100,12 +99,6 @@ def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray
     return c2 / np.where(total > 0, total, np.inf)
 
 
-def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
-    """All ``2n`` poles [rad/s] and displacement parts of the eigenvectors, shape (n, 2n)."""
-    poles, vectors = np.linalg.eig(state_matrix(lm))
-    return poles, vectors[: len(lm.coordinates)]
-
-
 def modal_analysis(lm: LinearModel) -> Modes:
     """Undamped and damped modes of ``lm``.
 
@@ -129,9 +122,8 @@ def modal_analysis(lm: LinearModel) -> Modes:
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
     frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
     shapes = normalise_shapes(phi)
-    poles, psi = state_space_poles(lm)
-    upper = poles.imag > 1e-9 * np.maximum(np.abs(poles), 1e-300)
-    real = np.abs(poles.imag) <= 1e-9 * np.maximum(np.abs(poles), 1e-300)
+    poles, psi = state_space_poles(lm.M, lm.B, lm.C)
+    upper, real = oscillatory(poles), real_poles(poles)
     share = participation(phi, lm.M, psi)
     cols, rows = _pair(share[:, upper], frequency_hz, poles[upper])
     n = shapes.shape[1]

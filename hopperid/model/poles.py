@@ -95,11 +95,43 @@ class ModeSet:
         return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
 
 
+def state_matrix(M: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """The first-order state matrix ``[[0, I], [-M^-1 C, -M^-1 B]]`` of
+    ``M q'' + B q' + C q = 0`` with state ``x = [q, q']``, shape (2n, 2n).
+
+    Parameters
+    ----------
+    M, B, C : ndarray, shape (n, n)
+        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad].
+    """
+    n = len(M)
+    return np.block([[np.zeros((n, n)), np.eye(n)],
+                     [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
+
+
+def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """All ``2n`` poles [rad/s] of :func:`state_matrix` and the displacement parts of
+    their eigenvectors, shape (n, 2n)."""
+    poles, vectors = np.linalg.eig(state_matrix(M, B, C))
+    return poles, vectors[: len(M)]
+
+
+def oscillatory(poles: np.ndarray) -> np.ndarray:
+    """Poles of an under-damped mode's pair with ``Im > 0`` (beyond round-off) [bool]."""
+    return poles.imag > 1e-9 * np.abs(poles)
+
+
+def real_poles(poles: np.ndarray) -> np.ndarray:
+    """Real poles (``|Im|`` within round-off), those of overdamped and rigid modes [bool]."""
+    return np.abs(poles.imag) <= 1e-9 * np.abs(poles)
+
+
 def _select(poles: np.ndarray, n: int) -> np.ndarray:
     """Indices of one pole per mode: the ``Im > 0`` ones, then the slowest real ones."""
-    upper = np.flatnonzero(poles.imag > 1e-9 * np.abs(poles))
+    upper = np.flatnonzero(oscillatory(poles))
     if len(upper) < n:
-        real = np.flatnonzero(np.abs(poles.imag) <= 1e-9 * np.abs(poles))
+        real = np.flatnonzero(real_poles(poles))
         real = real[np.argsort(np.abs(poles[real].real))]
         upper = np.concatenate([upper, real[: n - len(upper)]])
     return upper[np.argsort(np.abs(poles[upper]))]
@@ -114,12 +146,9 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
     M, B, C : ndarray, shape (n, n)
     derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
     """
-    n = len(M)
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
-    poles, vectors = np.linalg.eig(a)
-    keep = _select(poles, n)
-    lam, phi = poles[keep], vectors[:n, keep]
+    poles, vectors = state_space_poles(M, B, C)
+    keep = _select(poles, len(M))
+    lam, phi = poles[keep], vectors[:, keep]
     dpoles = None
     if derivatives is not None:
         dM, dB, dC = derivatives

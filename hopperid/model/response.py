@@ -16,6 +16,7 @@ import numpy as np
 
 from hopperid.model.kinematics import Chain, point_jacobian
 from hopperid.model.lagrange import LinearModel, generalized_force
+from hopperid.model.poles import state_matrix
 from hopperid.model.spec import AXES, Model
 
 FRF_KINDS = ("receptance", "mobility", "accelerance")
@@ -112,17 +113,10 @@ class ModalDecomposition:
     left_m_inv: np.ndarray
 
 
-def state_matrix(lm: LinearModel) -> np.ndarray:
-    """The first-order state matrix ``[[0, I], [-M^-1 C, -M^-1 B]]``, shape (2n, 2n)."""
-    n = len(lm.coordinates)
-    return np.block([[np.zeros((n, n)), np.eye(n)],
-                     [-np.linalg.solve(lm.M, lm.C), -np.linalg.solve(lm.M, lm.B)]])
-
-
 def decompose(lm: LinearModel) -> ModalDecomposition:
     """Return the modal decomposition used by the fast FRF and the time responses."""
     n = len(lm.coordinates)
-    poles, right = np.linalg.eig(state_matrix(lm))
+    poles, right = np.linalg.eig(state_matrix(lm.M, lm.B, lm.C))
     m_inv = np.vstack([np.zeros((n, n)), np.linalg.inv(lm.M)])
     return ModalDecomposition(poles, right, np.linalg.solve(right, m_inv))
 
@@ -301,7 +295,7 @@ def to_statespace(lm: LinearModel, inputs: dict[str, np.ndarray],
     n = len(lm.coordinates)
     if outputs is None:
         outputs = {c: row for c, row in zip(lm.coordinates, np.eye(n))}
-    a = state_matrix(lm)
+    a = state_matrix(lm.M, lm.B, lm.C)
     m_inv = np.linalg.inv(lm.M)
     q_in = np.column_stack([inputs[k] for k in inputs])
     b = np.vstack([np.zeros((n, q_in.shape[1])), m_inv @ q_in])
