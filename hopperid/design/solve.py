@@ -26,6 +26,7 @@ from scipy.optimize import minimize
 
 from hopperid.design.problem import Criteria, ModeSet, Space, meets, modes_at
 from hopperid.model.criterion import clearance_slack, condition_slacks, settle_slack
+from hopperid.model.modes import generalized_eigh, undamped_frequency_hz
 from hopperid.model.poles import condition_gradients
 
 #: Limits are tightened by this fraction inside the solver, so answers meet them exactly.
@@ -314,8 +315,6 @@ def combination_screen(space: Space, criteria: Criteria, tol: float = 0.1) -> np
     (n + 1,) (``<= log(1 + tol)``: worth solving; damping moves ``|lambda|`` a little).
     Without that structure (a mass varied) every combination gets 0.
     """
-    import scipy.linalg
-
     n = len(space.M0)
     stiff = np.array([np.any(dc) and not np.any(db) for dc, db in zip(space.dC, space.dB)])
     if np.any(space.dM) or np.any(np.linalg.eigvalsh(space.dC[stiff]).min(initial=0) < -1e-9 *
@@ -325,7 +324,7 @@ def combination_screen(space: Space, criteria: Criteria, tol: float = 0.1) -> np
     for end in (space.lower, space.upper):
         values = np.where(stiff, end, space.initial)
         m, _, c = space.matrices(values)
-        freq.append(np.sqrt(np.clip(scipy.linalg.eigh(c, m, eigvals_only=True), 0, None)) / (2 * np.pi))
+        freq.append(undamped_frequency_hz(generalized_eigh(c, m)[0]))
     lo, hi = np.log(criteria.below_hz), np.log(criteria.above_hz)
     short = np.zeros(n + 1)
     for k in range(n + 1):

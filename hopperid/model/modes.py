@@ -120,7 +120,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     """
     omega2, phi = generalized_eigh(lm.C, lm.M)
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
-    frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
+    frequency_hz = np.where(rigid, 0.0, undamped_frequency_hz(omega2))
     shapes = normalise_shapes(phi)
     poles, psi = state_space_poles(lm.M, lm.B, lm.C)
     upper, real = oscillatory(poles), real_poles(poles)
@@ -163,6 +163,12 @@ def generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarr
     A = np.linalg.solve(L, np.linalg.solve(L, C).T)
     w, y = np.linalg.eigh(0.5 * (A + A.T))
     return w, np.linalg.solve(L.T, y)
+
+
+def undamped_frequency_hz(omega2: np.ndarray) -> np.ndarray:
+    """Undamped natural frequencies ``sqrt(omega^2) / 2 pi`` [Hz] of the eigenvalues
+    ``omega^2`` [rad^2/s^2] of :func:`generalized_eigh` (round-off below 0 taken as 0)."""
+    return np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
 
 
 def _assignment(cost: np.ndarray) -> np.ndarray:

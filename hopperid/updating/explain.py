@@ -13,17 +13,22 @@ from __future__ import annotations
 import numpy as np
 
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.modes import generalized_eigh, modal_analysis
+from hopperid.model.modes import generalized_eigh, modal_analysis, undamped_frequency_hz
 from hopperid.updating.problem import UpdateProblem
 
 _NEGLIGIBLE = 1e-6
 
 
 def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
-                   v: np.ndarray, share: float = 0.2) -> tuple[np.ndarray, np.ndarray,
-                                                               np.ndarray]:
-    """Modes (indices), undamped frequencies [Hz] and shapes of the modes ``v`` governs."""
-    omega2, phi = generalized_eigh(lm.C, lm.M)
+                   v: np.ndarray, share: float = 0.2,
+                   undamped: tuple[np.ndarray, np.ndarray] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Modes (indices), undamped frequencies [Hz] and shapes of the modes ``v`` governs.
+
+    ``undamped``: ``lm``'s :func:`~hopperid.model.modes.generalized_eigh`, when computed
+    already.
+    """
+    omega2, phi = generalized_eigh(lm.C, lm.M) if undamped is None else undamped
     w = v * np.exp(theta)
     dm, db, dc = (np.tensordot(w, d, 1) for d in (problem.dM, problem.dB, problem.dC))
     modal = lambda a: np.einsum("ir,ij,jr->r", phi, a, phi)   # noqa: E731
@@ -31,7 +36,7 @@ def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
     damp = np.abs(modal(db)) / np.maximum(np.abs(modal(lm.B)), 1e-300)
     sens = stiff + damp
     keep = np.flatnonzero(sens >= share * sens.max()) if sens.max() > 0 else np.array([], int)
-    return keep, np.sqrt(np.clip(omega2[keep], 0, None)) / (2 * np.pi), phi[:, keep]
+    return keep, undamped_frequency_hz(omega2[keep]), phi[:, keep]
 
 
 def dominant_coordinates(shape: np.ndarray, coordinates: tuple[str, ...],
@@ -83,8 +88,8 @@ def explain(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray, v: np.nd
                 "change along this combination), so no FRF test can determine it",
                 f"a test of the elements themselves, e.g. a static stiffness test of "
                 f"{who} one by one, or a force measurement under each")
-    modes, f_hz, phi = governed_modes(problem, lm, theta, v)
     omega2_all, phi_all = generalized_eigh(lm.C, lm.M)
+    modes, f_hz, phi = governed_modes(problem, lm, theta, v, undamped=(omega2_all, phi_all))
     excited, seen = _excited(problem, phi, f_hz, omega2_all, phi_all)
     coords = []
     for k in range(phi.shape[1]):
