@@ -7,10 +7,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.model.modes import shape_scale
 
 
 def normalise_shape(shape: np.ndarray) -> tuple[np.ndarray, complex]:
-    """Unit-normalise a complex shape and rotate its largest component real positive.
+    """Unit-normalise a complex shape and rotate its largest component real positive
+    (:func:`hopperid.model.modes.shape_scale`; a zero shape is left as it is).
 
     Returns
     -------
@@ -20,12 +22,8 @@ def normalise_shape(shape: np.ndarray) -> tuple[np.ndarray, complex]:
         ``normalised = factor * shape``.
     """
     s = np.asarray(shape, dtype=complex)
-    norm = np.linalg.norm(s)
-    if norm == 0:
-        return s.copy(), 1.0 + 0j
-    big = s[np.argmax(np.abs(s))]
-    factor = np.conj(big) / abs(big) / norm
-    return s * factor, complex(factor)
+    scale = shape_scale(s[:, None])[0]
+    return s / scale, complex(1.0 / scale)
 
 
 def shape_from_residue(residue: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

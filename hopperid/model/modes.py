@@ -61,13 +61,26 @@ class Modes:
     kind: tuple[str, ...] = ()
 
 
-def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
-    """Unit-normalise shape columns and rotate each so its largest component is real > 0."""
+def shape_scale(shapes: np.ndarray) -> np.ndarray:
+    """The divisor of each shape column that makes it unit-norm with its largest component
+    real and positive: ``||s|| s_max / |s_max|`` (1 for a zero column), shape (n_modes,).
+
+    The one shape normalisation of hopperid (the model's modes, the identified shapes of
+    :func:`hopperid.modal.shapes.normalise_shape`).
+    """
     shapes = np.asarray(shapes)
     norms = np.linalg.norm(shapes, axis=0)
     largest = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
-    phase = largest / np.abs(largest)
-    out = shapes / (norms * phase)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = norms * (largest / np.abs(largest))
+    return np.where(norms == 0, 1.0, scale)
+
+
+def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
+    """Unit-normalise shape columns and rotate each so its largest component is real > 0
+    (by :func:`shape_scale`; a zero column is left as it is)."""
+    shapes = np.asarray(shapes)
+    out = shapes / shape_scale(shapes)
     return out.real if np.isrealobj(shapes) else out
 
 

@@ -45,6 +45,24 @@ def test_normalise_and_rank_one_split():
     assert normalise_shape(np.zeros(3))[0].tolist() == [0, 0, 0]
 
 
+def test_one_shape_normalisation_for_model_and_identified_shapes():
+    """The identified shapes are normalised by the model's ``shape_scale`` (division by
+    ``||s|| s_max / |s_max|``); before issue 26 they were multiplied by
+    ``conj(s_max) / |s_max| / ||s||``, so the bundled run's identified shapes and MACs
+    changed in their last digit (relative 1e-16, within round-off), nothing else."""
+    from hopperid.model.modes import normalise_shapes
+
+    rng = np.random.default_rng(3)
+    shapes = rng.standard_normal((5, 3)) + 1j * rng.standard_normal((5, 3))
+    columns = np.column_stack([normalise_shape(s)[0] for s in shapes.T])
+    np.testing.assert_array_equal(columns, normalise_shapes(shapes))
+    big = shapes[np.argmax(np.abs(shapes), axis=0), [0, 1, 2]]
+    former = shapes * (np.conj(big) / np.abs(big) / np.linalg.norm(shapes, axis=0))
+    np.testing.assert_allclose(columns, former, rtol=0, atol=1e-15)
+    shape, factor = normalise_shape(shapes[:, 0])
+    np.testing.assert_allclose(factor * shapes[:, 0], shape, rtol=0, atol=1e-15)
+
+
 def test_shapes_to_coordinates_round_trip_and_rank_error():
     rng = np.random.default_rng(2)
     names = ["x1", "y1", "z1", "theta_x1", "theta_y1", "theta_z1", "x2"]
