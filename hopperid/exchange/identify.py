@@ -29,6 +29,7 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.exchange.functions import FrfSet
 from hopperid.exchange.read import Dof
+from hopperid.frf._checks import band_mask
 from hopperid.frf.filters import running_median
 from hopperid.modal.identify import modes_from_diagram
 from hopperid.modal.lsfd import lsfd
@@ -91,7 +92,7 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     """
     f = frfs.estimate.frequency_hz
     band = tuple(band_hz) if band_hz is not None else default_band(f)
-    mask = (f >= band[0]) & (f <= band[1])
+    mask = band_mask(f, band, where="identify_frf_set", name="band_hz", error=IdentificationError)
     if np.count_nonzero(mask) < 4:
         raise IdentificationError(f"band {band[0]:g}..{band[1]:g} Hz holds fewer than 4 of the "
                                   f"files' {f.size} lines ({f[0]:g}..{f[-1]:g} Hz)")

@@ -90,15 +90,42 @@ def describe_bands(bands: list[tuple[float, float]]) -> str:
 
 
 def band_mask(
-    frequency_hz: np.ndarray, frequency_range_hz: tuple[float, float] | None
+    frequency_hz: np.ndarray,
+    frequency_range_hz: tuple[float, float] | None,
+    *,
+    where: str = "",
+    name: str = "frequency_range_hz",
+    min_lines: int = 0,
+    error: type[Exception] = SignalError,
 ) -> np.ndarray:
-    """Return the lines inside ``frequency_range_hz`` (all lines when it is ``None``)."""
+    """Return the lines inside ``frequency_range_hz`` (all lines when it is ``None``).
+
+    The one band mask of hopperid (the FRF estimators', the modal estimators' through
+    :func:`hopperid.modal._checks.band_mask`, the universal files' identification).
+
+    Parameters
+    ----------
+    frequency_hz : ndarray
+        Frequency lines [Hz].
+    frequency_range_hz : (float, float) or None
+        The band ``(low, high)`` [Hz], ``0 <= low < high``; lines ``low <= f <= high``.
+    where, name : str
+        The function and the argument the messages name (``"plscf_poles: band_hz=..."``).
+    min_lines : int
+        The fewest lines the band must hold.
+    error : type of Exception
+        What is raised for a bad band (the caller's stage's error).
+    """
     if frequency_range_hz is None:
-        return np.ones(frequency_hz.shape, dtype=bool)
-    low, high = frequency_range_hz
-    if not low < high:
-        raise SignalError(f"frequency_range_hz={frequency_range_hz} must satisfy low < high [Hz]")
-    return (frequency_hz >= low) & (frequency_hz <= high)
+        return np.ones(np.shape(frequency_hz), dtype=bool)
+    low, high = (float(b) for b in frequency_range_hz)
+    said = f"{where + ': ' if where else ''}{name}={frequency_range_hz}"
+    if not 0.0 <= low < high:
+        raise error(f"{said} must satisfy 0 <= low < high [Hz]")
+    mask = (frequency_hz >= low) & (frequency_hz <= high)
+    if np.count_nonzero(mask) < min_lines:
+        raise error(f"{said} holds {int(np.count_nonzero(mask))} lines, need >= {min_lines}")
+    return mask
 
 
 def check_excitation(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hopperid.errors import IdentificationError
+from hopperid.frf._checks import band_mask as frf_band_mask
 from hopperid.frf.estimators import coherence_variance
 
 
@@ -44,17 +45,11 @@ def check_frf(where: str, frequency_hz: np.ndarray, H: np.ndarray,
 
 def band_mask(where: str, f: np.ndarray, band_hz: tuple[float, float] | None,
               min_lines: int = 8) -> np.ndarray:
-    """Boolean mask of the lines inside ``band_hz`` (the whole vector if None)."""
-    if band_hz is None:
-        return np.ones(f.size, dtype=bool)
-    low, high = (float(b) for b in band_hz)
-    if not 0.0 <= low < high:
-        raise IdentificationError(f"{where}: band_hz must be 0 <= low < high, got {band_hz}")
-    mask = (f >= low) & (f <= high)
-    if mask.sum() < min_lines:
-        raise IdentificationError(
-            f"{where}: band_hz={band_hz} holds {int(mask.sum())} lines, need >= {min_lines}")
-    return mask
+    """Boolean mask of the lines inside ``band_hz`` (the whole vector if None), at least
+    ``min_lines`` of them: :func:`hopperid.frf._checks.band_mask` raising
+    :class:`IdentificationError` that names ``where``."""
+    return frf_band_mask(f, band_hz, where=where, name="band_hz", min_lines=min_lines,
+                         error=IdentificationError)
 
 
 def check_orders(where: str, orders: range | list[int] | tuple[int, ...]) -> list[int]:
