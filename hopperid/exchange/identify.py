@@ -34,10 +34,12 @@ from hopperid.frf.filters import running_median
 from hopperid.modal.identify import modes_from_diagram
 from hopperid.modal.lsfd import lsfd
 from hopperid.modal.modes import ModeFilters
+from hopperid.modal.peak import power_peaks
 from hopperid.modal.plscf import plscf_diagram
 from hopperid.modal.results import ModalResult, ModeEstimate, RejectedCandidate
 from hopperid.modal.selection import select_poles
 from hopperid.modal.settings import Bootstrap, PoleChoice
+from hopperid.model.response import FRF_POWER, convert_frf
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +98,10 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     if np.count_nonzero(mask) < 4:
         raise IdentificationError(f"band {band[0]:g}..{band[1]:g} Hz holds fewer than 4 of the "
                                   f"files' {f.size} lines ({f[0]:g}..{f[-1]:g} Hz)")
-    H = as_accelerance(frfs.estimate.H, f, frfs.frf_type)
+    # accelerance spreads the modes' levels least over a wide band (same poles and shapes);
+    # an FRF of another kind ("other") is identified as it is
+    H = frfs.estimate.H if frfs.frf_type not in FRF_POWER else \
+        convert_frf(frfs.estimate.H, f, frfs.frf_type, "accelerance")
     reciprocal = H.shape[1] > H.shape[0]
     H = H.transpose(1, 0, 2) if reciprocal else H
     fb, Hb = f[mask], H[:, :, mask]
@@ -114,28 +119,19 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
                     (float(band[0]), float(band[1])), frfs)
 
 
-def as_accelerance(H: np.ndarray, frequency_hz: np.ndarray, frf_type: str) -> np.ndarray:
-    """Mobility times ``i omega``, receptance times ``-omega^2`` (the poles and the shapes
-    are the same; accelerance spreads the modes' levels least over a wide band)."""
-    power = {"mobility": 1, "receptance": 2}.get(frf_type, 0)
-    return H * (2j * np.pi * np.asarray(frequency_hz)) ** power if power else H
-
-
 def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
                         depth_decades: float = 3.0, lowest: int = 60, highest: int = 120
                         ) -> int:
     """Highest pLSCF order for the band: 10 per resonance peak of the summed power.
 
-    Peaks of ``log10 sum |H|^2`` (over rows and columns) that stand out by
+    Peaks of ``log10 sum |H|^2`` (over rows and columns,
+    :func:`hopperid.modal.peak.power_peaks`) that stand out by
     ``prominence_decades`` and lie within ``depth_decades`` of the highest (not in the
     noise floor) are counted; each needs two poles per reference and the noise modes as
     many again, with margin for close pairs hidden in one peak.
     """
-    from scipy.signal import find_peaks
-
-    power = np.log10(np.sum(np.abs(H) ** 2, axis=(0, 1)) + np.finfo(float).tiny)
-    peaks, _ = find_peaks(power, prominence=prominence_decades,
-                          height=power.max() - depth_decades)
+    ln10 = np.log(10.0)
+    peaks = power_peaks(H, prominence_decades * ln10, depth_decades * ln10)
     return int(np.clip(12 * peaks.size // max(H.shape[1], 1), lowest, highest))
 
 

@@ -21,15 +21,7 @@ from hopperid.modal._checks import band_mask, check_frf
 from hopperid.modal.indicators import mpc, mpd
 from hopperid.modal.results import ModalResult, ModeEstimate
 from hopperid.modal.shapes import normalise_shape
-
-_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
-
-
-def _convert(f: np.ndarray, H: np.ndarray, frf_type: str, target: int) -> np.ndarray:
-    if frf_type not in _POWER:
-        raise IdentificationError(f"frf_type={frf_type!r} must be one of {sorted(_POWER)}")
-    return H * (2j * np.pi * f) ** (target - _POWER[frf_type])
-
+from hopperid.model.response import convert_frf
 
 def half_power(frequency_hz: np.ndarray, receptance: np.ndarray, peak: int
                ) -> tuple[float, float]:
@@ -111,12 +103,30 @@ def circle_fit(frequency_hz: np.ndarray, mobility: np.ndarray
     return float(p[1] / (2 * np.pi)), float(p[2]), centre, radius
 
 
-def _peaks(f: np.ndarray, R: np.ndarray, prominence: float) -> np.ndarray:
-    """Peak lines of the summed receptance power (a mode indicator)."""
-    power = np.sum(np.abs(R) ** 2, axis=(0, 1))
+def summed_power(H: np.ndarray) -> np.ndarray:
+    """``sum |H|^2`` over outputs and inputs, shape (n_f,): the mode indicator of peak
+    picking and of the universal files' model order."""
+    return np.sum(np.abs(H) ** 2, axis=(0, 1))
+
+
+def power_peaks(H: np.ndarray, prominence: float, depth: float | None = None) -> np.ndarray:
+    """Lines of the resonance peaks of ``ln`` :func:`summed_power` (the one summed-power
+    peak picking).
+
+    Parameters
+    ----------
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs.
+    prominence : float
+        How far a peak stands out of its neighbourhood in ``ln`` of the power [-].
+    depth : float, optional
+        Peaks only within this much of the highest (not in the noise floor) [-, ln].
+    """
+    power = np.log(summed_power(H) + np.finfo(float).tiny)
     from scipy.signal import find_peaks  # 0.5 s to import: only when peak picking runs
 
-    idx, _ = find_peaks(np.log(power), prominence=prominence)
+    idx, _ = find_peaks(power, prominence=prominence,
+                        height=None if depth is None else power.max() - depth)
     return idx
 
 
@@ -153,19 +163,18 @@ def identify_peaks(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[fl
                                   "'half_power' or 'circle'")
     mask = band_mask("identify_peaks", f, band_hz)
     f, H = f[mask], H[:, :, mask]
-    R = _convert(f, H, frf_type, 0)
+    R = convert_frf(H, f, frf_type, "receptance", name="frf_type", error=IdentificationError)
+    power = np.sqrt(summed_power(R))
     modes = []
-    for k in _peaks(f, R, prominence):
-        power = np.sqrt(np.sum(np.abs(R) ** 2, axis=(0, 1)))
+    for k in power_peaks(R, prominence):
+        ref = int(np.argmax(np.sum(np.abs(R[:, :, k]) ** 2, axis=0)))
         if method == "half_power":
             fn, zeta = half_power(f, power, int(k))
         else:
-            ref = int(np.argmax(np.sum(np.abs(R[:, :, k]) ** 2, axis=0)))
             o = int(np.argmax(np.abs(R[:, ref, k])))
             sl = slice(max(k - circle_lines, 0), k + circle_lines + 1)
-            Y = _convert(f[sl], R[o, ref, sl], "receptance", 1)
+            Y = convert_frf(R[o, ref, sl], f[sl], "receptance", "mobility")
             fn, zeta = circle_fit(f[sl], Y)[:2]
-        ref = int(np.argmax(np.sum(np.abs(R[:, :, k]) ** 2, axis=0)))
         shape, _ = normalise_shape(R[:, ref, k])
         top = int(np.argmax(np.abs(shape)))
         part = R[top, :, k] / shape[top]  # FRF row at the peak, scaled to the shape

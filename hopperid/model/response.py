@@ -19,7 +19,9 @@ from hopperid.model.lagrange import LinearModel, generalized_force
 from hopperid.model.poles import state_matrix
 from hopperid.model.spec import AXES, Model
 
-FRF_KINDS = ("receptance", "mobility", "accelerance")
+#: The power of ``i omega`` that turns a receptance into each kind of FRF.
+FRF_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
+FRF_KINDS = tuple(FRF_POWER)
 
 
 # ------------------------------------------------------------------ input and output maps
@@ -121,11 +123,33 @@ def decompose(lm: LinearModel) -> ModalDecomposition:
     return ModalDecomposition(poles, right, np.linalg.solve(right, m_inv))
 
 
-def _kind_factor(kind: str, omega: np.ndarray) -> np.ndarray:
-    if kind not in FRF_KINDS:
-        raise ValueError(f"{kind=} must be one of {', '.join(FRF_KINDS)}")
-    return {"receptance": np.ones_like(omega, dtype=complex), "mobility": 1j * omega,
-            "accelerance": -(omega ** 2) + 0j}[kind]
+def convert_frf(H: np.ndarray, frequency_hz: np.ndarray, kind: str, to: str, *,
+                name: str = "kind", error: type[Exception] = ValueError) -> np.ndarray:
+    """An FRF of one kind as another: ``H (i omega)^(p_to - p_kind)``, ``p`` 0 for
+    receptance, 1 for mobility, 2 for accelerance (the one FRF type conversion: the
+    model's FRFs, peak picking, the universal files' identification).
+
+    Parameters
+    ----------
+    H : ndarray, shape (..., n_f)
+        FRFs of kind ``kind``, frequency last.
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    kind, to : {"receptance", "mobility", "accelerance"}
+        The kind of ``H`` and the kind wanted.
+    name, error
+        The argument a bad kind is named as, and what is raised for it.
+
+    Returns
+    -------
+    ndarray
+        ``H`` itself when the kinds agree.
+    """
+    for k in (kind, to):
+        if k not in FRF_POWER:
+            raise error(f"{name}={k!r} must be one of {', '.join(FRF_KINDS)}")
+    power = FRF_POWER[to] - FRF_POWER[kind]
+    return H * (2j * np.pi * np.asarray(frequency_hz)) ** power if power else H
 
 
 def frf(lm: LinearModel, frequency_hz: np.ndarray, inputs: np.ndarray,
@@ -170,7 +194,7 @@ def frf(lm: LinearModel, frequency_hz: np.ndarray, inputs: np.ndarray,
         h = np.einsum("or,ri,rf->oif", left, right, g, optimize=True)
     else:
         raise ValueError(f"{method=} must be 'modal' or 'direct'")
-    return h * _kind_factor(kind, omega)
+    return convert_frf(h, frequency_hz, "receptance", kind)
 
 
 # ------------------------------------------------------------------ time responses
