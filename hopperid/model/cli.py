@@ -9,7 +9,8 @@ import numpy as np
 
 from hopperid.formatting import json_text
 from hopperid.model.lagrange import assemble
-from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, modal_analysis, resonance_margins
+from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, dominant_coordinates, modal_analysis, \
+    resonance_margins
 from hopperid.model.spec import read_model
 from hopperid.options import band, non_negative, positive
 
@@ -42,9 +43,8 @@ def _band(args: argparse.Namespace) -> tuple[float, float]:
 
 def dominant(shape: np.ndarray, coordinates: tuple[str, ...], share: float = 0.03) -> str:
     """Coordinates holding at least ``share`` of a unit shape's energy, largest first."""
-    energy = np.abs(shape) ** 2 / np.sum(np.abs(shape) ** 2)
-    order = [k for k in np.argsort(-energy) if energy[k] >= share]
-    return ", ".join(f"{coordinates[k]} {shape[k]:+.2f}" for k in order)
+    return ", ".join(f"{coordinates[k]} {shape[k]:+.2f}"
+                     for k in dominant_coordinates(shape, share))
 
 
 def modes_json(modes: Modes, margins, undamped: bool = False) -> dict:

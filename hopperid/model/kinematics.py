@@ -20,7 +20,34 @@ import numpy as np
 
 from hopperid.model.spec import AXES, GROUND, Body, Model
 
-_FREE_DOFS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")
+#: A free joint's coordinates: (name stem, rotation, axis), translations first.
+_FREE_DOFS = tuple((f"theta_{a}" if rotation else a, rotation, a)
+                   for rotation in (False, True) for a in AXES)
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    """What one generalized coordinate moves.
+
+    Attributes
+    ----------
+    name : str
+        ``"x1"``, ``"theta_y1"``, ``"x2"``, ...
+    body : str
+        The body whose joint adds it.
+    joint : str
+        That joint's kind (``"free"``, ``"prismatic"``).
+    rotation : bool
+        A rotation [rad] about ``axis`` (else a translation [m] along it).
+    axis : str
+        ``"x"``, ``"y"`` or ``"z"`` of the parent frame.
+    """
+
+    name: str
+    body: str
+    joint: str
+    rotation: bool
+    axis: str
 
 
 @dataclass(frozen=True)
@@ -61,13 +88,26 @@ def _translation(offset: np.ndarray) -> np.ndarray:
     return out
 
 
+def joint_dofs(body: Body, number: int) -> tuple[Coordinate, ...]:
+    """Return the coordinates a body's joint adds (``number`` is 1-based)."""
+    if body.joint == "free":
+        return tuple(Coordinate(f"{stem}{number}", body.name, body.joint, rotation, axis)
+                     for stem, rotation, axis in _FREE_DOFS)
+    if body.joint == "prismatic":
+        return (Coordinate(f"{body.axis}{number}", body.name, body.joint, False, body.axis),)
+    return ()
+
+
 def joint_coordinates(body: Body, number: int) -> tuple[str, ...]:
     """Return the coordinate names a body's joint adds (``number`` is 1-based)."""
-    if body.joint == "free":
-        return tuple(f"{dof}{number}" for dof in _FREE_DOFS)
-    if body.joint == "prismatic":
-        return (f"{body.axis}{number}",)
-    return ()
+    return tuple(c.name for c in joint_dofs(body, number))
+
+
+def model_coordinates(model: Model) -> tuple[Coordinate, ...]:
+    """Every generalized coordinate of ``model`` with what it moves, in matrix order
+    (that of :attr:`Chain.coordinates`)."""
+    return tuple(c for number, body in enumerate(model.bodies, start=1)
+                 for c in joint_dofs(body, number))
 
 
 def joint_transform(body: Body, parent_origin: np.ndarray, q: np.ndarray) -> np.ndarray:

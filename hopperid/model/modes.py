@@ -84,6 +84,14 @@ def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
     return out.real if np.isrealobj(shapes) else out
 
 
+def dominant_coordinates(shape: np.ndarray, share: float) -> list[int]:
+    """Indices of the coordinates holding at least ``share`` [-] of a shape's energy
+    ``|s_k|^2 / sum |s|^2``, largest first (the one such ranking: ``hopperid modes``'s
+    listing, the update's explanation of an undetermined combination)."""
+    energy = np.abs(shape) ** 2 / np.sum(np.abs(shape) ** 2)
+    return [int(k) for k in np.argsort(-energy) if energy[k] >= share]
+
+
 def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray:
     """Share [-] of each vector in each undamped mode, by mass-orthogonality.
 

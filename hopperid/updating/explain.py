@@ -10,13 +10,19 @@ other modes', and seen if its sensor response ``|S(omega_r) phi_r|`` is not.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
+from hopperid.model.kinematics import Coordinate, model_coordinates
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.modes import generalized_eigh, modal_analysis, undamped_frequency_hz
+from hopperid.model.modes import dominant_coordinates, generalized_eigh, modal_analysis, \
+    undamped_frequency_hz
 from hopperid.updating.problem import UpdateProblem
 
 _NEGLIGIBLE = 1e-6
+#: The share of a governed mode's energy that makes a coordinate one it moves [-].
+_DOMINANT_SHARE = 0.1
 
 
 def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
@@ -39,19 +45,14 @@ def governed_modes(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray,
     return keep, undamped_frequency_hz(omega2[keep]), phi[:, keep]
 
 
-def dominant_coordinates(shape: np.ndarray, coordinates: tuple[str, ...],
-                         share: float = 0.1) -> list[str]:
-    """Coordinates holding at least ``share`` of a shape's energy, largest first."""
-    energy = np.abs(shape) ** 2 / np.sum(np.abs(shape) ** 2)
-    return [coordinates[k] for k in np.argsort(-energy) if energy[k] >= share]
-
-
-def suggested_test(coordinates: list[str]) -> str:
+def suggested_test(coordinates: Sequence[Coordinate]) -> str:
     """A test that excites motion in ``coordinates`` (e.g. "a hammer impact with a y
-    component")."""
-    forces = sorted({c[0] for c in coordinates if not c.startswith("theta") and c[-1] == "1"})
-    moments = sorted({c[6] for c in coordinates if c.startswith("theta_")})
-    rod = [c for c in coordinates if not c.startswith("theta") and c[-1] != "1"]
+    component"): a force along the free bodies' translations, a moment about their
+    rotations, an excitation along a slide for a prismatic joint's coordinate."""
+    free = [c for c in coordinates if c.joint == "free"]
+    forces = sorted({c.axis for c in free if not c.rotation})
+    moments = sorted({c.axis for c in free if c.rotation})
+    slides = [c for c in coordinates if c.joint != "free"]
     parts = []
     if forces:
         parts.append(f"a hammer impact with a {' and '.join(forces)} component")
@@ -59,9 +60,10 @@ def suggested_test(coordinates: list[str]) -> str:
         about = " and ".join(moments)
         parts.append(("an impact" if not forces else "struck") +
                      f" off the mass centre so that it gives a moment about {about}")
-    if rod:
-        parts.append(f"an excitation of the rod along its slide ({', '.join(rod)}: the "
-                     "magnet, or an impact on the rod)")
+    for body in dict.fromkeys(c.body for c in slides):
+        names = ", ".join(c.name for c in slides if c.body == body)
+        parts.append(f"an excitation of the {body} along its slide ({names}: the "
+                     f"magnet, or an impact on the {body})")
     return ", ".join(parts) if parts else "a reference that excites the modes it governs"
 
 
@@ -91,15 +93,13 @@ def explain(problem: UpdateProblem, lm: LinearModel, theta: np.ndarray, v: np.nd
     omega2_all, phi_all = generalized_eigh(lm.C, lm.M)
     modes, f_hz, phi = governed_modes(problem, lm, theta, v, undamped=(omega2_all, phi_all))
     excited, seen = _excited(problem, phi, f_hz, omega2_all, phi_all)
-    coords = []
-    for k in range(phi.shape[1]):
-        coords += [c for c in dominant_coordinates(phi[:, k], lm.coordinates) if c not in coords]
+    dominant = [dominant_coordinates(phi[:, k], _DOMINANT_SHARE) for k in range(phi.shape[1])]
     shown_hz = modal_analysis(lm).frequency_hz[modes]    # |lambda| / 2 pi, as every output
-    listing = ", ".join(f"{m + 1} ({f:.2f} Hz: "
-                        f"{', '.join(dominant_coordinates(phi[:, k], lm.coordinates))})"
-                        for k, (m, f) in enumerate(zip(modes, shown_hz)))
+    listing = ", ".join(f"{m + 1} ({f:.2f} Hz: {', '.join(lm.coordinates[i] for i in dom)})"
+                        for m, f, dom in zip(modes, shown_hz, dominant))
     refs = ", ".join(a.name for a in problem.tests)
-    test = suggested_test(coords)
+    structure = model_coordinates(problem.model)
+    test = suggested_test([structure[i] for i in dict.fromkeys(i for d in dominant for i in d)])
     if not np.any(excited):
         reason = f"no reference of the tests ({refs}) excites the mode(s) it governs: {listing}"
     elif not np.any(seen):

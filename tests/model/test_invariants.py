@@ -145,3 +145,32 @@ def test_accelerometer_reads_gravity_at_rest_and_tilt_under_rotation(hopper):
     rec = frf(lm, f, np.eye(7)[:, [0]])
     expected_x = -(2 * np.pi * f) ** 2 * rec[0, 0] - 9.81 * rec[4, 0]
     np.testing.assert_allclose(h[0, 0], expected_x)
+
+
+def test_coordinates_say_what_they_move(hopper):
+    """The structure the update's explanation reads (no parsing of names): the hopper's
+    free joint gives three translations and three rotations, the rod's prismatic joint one
+    translation along x, in the chain's order."""
+    from hopperid.model.kinematics import model_coordinates
+
+    model, lm, chain = hopper
+    coords = model_coordinates(model)
+    assert tuple(c.name for c in coords) == chain.coordinates == lm.coordinates
+    assert [(c.body, c.joint, c.rotation, c.axis) for c in coords] == (
+        [("hopper", "free", False, a) for a in "xyz"]
+        + [("hopper", "free", True, a) for a in "xyz"] + [("rod", "prismatic", False, "x")])
+
+
+def test_frf_kinds_are_powers_of_i_omega():
+    """convert_frf: mobility = i omega receptance, accelerance = -omega^2 receptance, and
+    back (an SDOF 1 / (k - omega^2 m + i omega c))."""
+    from hopperid.model.response import convert_frf
+
+    f = np.array([0.5, 2.0, 7.0])
+    w = 2 * np.pi * f
+    h = 1.0 / (100.0 - w ** 2 * 2.0 + 1j * w * 0.3)
+    np.testing.assert_allclose(convert_frf(h, f, "receptance", "mobility"), 1j * w * h)
+    np.testing.assert_allclose(convert_frf(h, f, "receptance", "accelerance"), -w ** 2 * h)
+    np.testing.assert_allclose(convert_frf(-w ** 2 * h, f, "accelerance", "mobility"), 1j * w * h)
+    with pytest.raises(ValueError, match="kind='velocity' must be one of receptance"):
+        convert_frf(h, f, "velocity", "receptance")

@@ -149,3 +149,22 @@ def test_exhausted_evaluations_give_a_marked_result(tests_small):
                           FitOptions(max_evaluations=2))
     assert result.converged and result.status == "best-effort"
     assert "before converging" in result.misfit
+
+
+def test_suggested_test_from_what_the_coordinates_move():
+    """The remedy reads the coordinates' structure, not their names' characters: a free
+    body's translations ask for a force, its rotations for a moment, a slide for an
+    excitation along it (body 11's ``x11``, which the reading of names by character
+    position took for a translation of body 1)."""
+    from hopperid.model.kinematics import Coordinate
+    from hopperid.updating.explain import suggested_test
+
+    coords = [Coordinate("y1", "hopper", "free", False, "y"),
+              Coordinate("theta_z1", "hopper", "free", True, "z"),
+              Coordinate("x11", "carriage", "prismatic", False, "x")]
+    assert suggested_test(coords) == (
+        "a hammer impact with a y component, struck off the mass centre so that it gives a "
+        "moment about z, an excitation of the carriage along its slide (x11: the magnet, or "
+        "an impact on the carriage)")
+    assert suggested_test(coords[1:2]).startswith("an impact off the mass centre")
+    assert suggested_test([]) == "a reference that excites the modes it governs"
