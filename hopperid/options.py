@@ -56,12 +56,30 @@ non_negative = number(0.0)
 fraction = number(0.0, 1.0)
 
 
+def band_values(text: str, *, single: bool = False) -> tuple[float, float]:
+    """``"LO,HI"`` -> (lo, hi) [Hz], and with ``single`` also ``"F"`` -> (F, F), not yet
+    checked for range (the one band parser: :func:`band`, the design's operating band).
+
+    Raises
+    ------
+    ValueError
+        ``"expected LO,HI in Hz"`` when the text is not that (the caller names it).
+    """
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in ((1, 2) if single else (2,)):
+        raise ValueError("expected LO,HI in Hz")
+    return values[0], values[-1]
+
+
 def band(text: str) -> tuple[float, float]:
     """An argparse ``type``: ``"LO,HI"`` -> (lo, hi) [Hz], finite with ``0 <= LO < HI``."""
     try:
-        lo, hi = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LO,HI in Hz, got {text!r}") from None
+        lo, hi = band_values(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{exc}, got {text!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
         raise argparse.ArgumentTypeError(f"band {text!r} must be finite with 0 <= LO < HI")
     return lo, hi

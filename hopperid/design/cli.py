@@ -9,17 +9,17 @@ from hopperid.formatting import json_text
 from hopperid.cli import required_options
 from hopperid.design.problem import DEFAULT_MARGIN, DEFAULT_VARY
 from hopperid.errors import DesignError
+from hopperid.options import band_values
 
 
 def parse_band(text: str) -> tuple[float, float]:
-    """``"7,10"`` -> (7.0, 10.0); ``"7.96"`` -> (7.96, 7.96) [Hz]."""
+    """``"7,10"`` -> (7.0, 10.0); ``"7.96"`` -> (7.96, 7.96) [Hz]
+    (:func:`hopperid.options.band_values`; :class:`~hopperid.design.problem.Criteria`
+    checks the range)."""
     try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise DesignError(f"--operating-hz {text!r}: expected LO,HI in Hz, e.g. 7,10") from None
-    if len(values) not in (1, 2):
-        raise DesignError(f"--operating-hz {text!r}: expected LO,HI in Hz, e.g. 7,10")
-    return (values[0], values[-1])
+        return band_values(text, single=True)
+    except ValueError as exc:
+        raise DesignError(f"--operating-hz {text!r}: {exc}, e.g. 7,10") from None
 
 
 def parse_bounds(text: str | None) -> dict[str, tuple[float, float]]:

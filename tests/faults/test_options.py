@@ -88,3 +88,20 @@ def test_a_bad_exclusion_in_a_pipeline_file_is_refused_on_loading(tmp_path, entr
     path.write_text(text.replace("regularization = 0.0", f'regularization = 0.0\nexclude = ["{entry}"]'))
     with pytest.raises(PipelineFileError, match=rf"p\.toml: update\.exclude\[0\]: .*{re.escape(message)}"):
         load_pipeline(path)
+
+
+@pytest.mark.parametrize("text, single, expected", [
+    ("2,45", False, (2.0, 45.0)), ("7.96", True, (7.96, 7.96)), ("7,10", True, (7.0, 10.0)),
+    ("10,7", True, (10.0, 7.0)),          # the range is the caller's to check
+    ("7.96", False, None), ("1,2,3", True, None), ("2-45", True, None), ("", True, None),
+])
+def test_one_band_parser_for_every_band_option(text, single, expected):
+    """``options.band_values``: the syntax of ``--band`` (identify, modes) and of the
+    design's ``--operating-hz``, which also takes one frequency."""
+    from hopperid.options import band_values
+
+    if expected is None:
+        with pytest.raises(ValueError, match="expected LO,HI in Hz"):
+            band_values(text, single=single)
+    else:
+        assert band_values(text, single=single) == expected
