@@ -43,6 +43,7 @@ import tomli_w
 
 from hopperid.ingest import load_setup, write_log
 from hopperid.ingest.setup import TestSetup
+from hopperid.modal import mac
 from hopperid.model import assemble, modal_analysis, read_model, set_parameters
 from hopperid.model.response import decompose
 from hopperid.model.spec import Model
@@ -272,12 +273,6 @@ def true_modes(model: Model, truth: Truth) -> TrueModes:
     in_plane = np.sum(modes.shapes[rows] ** 2, axis=0) / np.sum(modes.shapes ** 2, axis=0)
     return TrueModes(np.array(truth.frequency_hz), np.array(truth.damping_ratio),
                      modes.shapes, in_plane > 0.99)
-
-
-def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion of the columns of two real shape matrices."""
-    num = np.abs(a.T @ b) ** 2
-    return num / np.outer(np.sum(a ** 2, axis=0), np.sum(b ** 2, axis=0))
 
 
 def nominal_mode_of(model: Model, truth_shapes: np.ndarray, k: int) -> int:
