@@ -28,6 +28,7 @@ from hopperid.modal.selection import PoleSelection, select_poles
 from hopperid.modal.settings import HankelSize, PoleChoice, StabilityTolerances
 from hopperid.modal.shapes import normalise_shape
 from hopperid.modal.stabilization import build_diagram
+from hopperid.model.poles import poles_in_band
 
 
 def frf_to_irf(frequency_hz: np.ndarray, H: np.ndarray,
@@ -96,9 +97,7 @@ def era_poles(YY: np.ndarray, dt_s: float, orders: Sequence[int], band_hz: tuple
     out = []
     for r in orders:
         poles, shapes, L = _modal_form(A[:r, :r], B[:r], C[:, :r], dt_s)
-        f = pole_frequency_hz(poles)
-        keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
-        idx = np.flatnonzero(keep)[np.argsort(f[keep])]
+        idx = poles_in_band(poles, band_hz)
         out.append((r, poles[idx], L[:, idx], shapes[:, idx]))
     return out
 

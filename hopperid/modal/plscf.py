@@ -31,7 +31,7 @@ from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weig
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
-from hopperid.model.poles import pole_frequency_hz
+from hopperid.model.poles import poles_in_band
 
 
 def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
@@ -139,15 +139,6 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
     return poles, V[:n_in, :]
 
 
-def _keep_band(poles: np.ndarray, L: np.ndarray, band_hz: tuple[float, float]
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """Poles with positive imaginary part whose natural frequency lies in the band."""
-    f = pole_frequency_hz(poles)
-    keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
-    order = np.argsort(f[keep])
-    return poles[keep][order], L[:, keep][:, order]
-
-
 def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], *,
                 band_hz: tuple[float, float] | None = None,
                 variance: np.ndarray | None = None,
@@ -188,8 +179,9 @@ def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], 
     out = []
     for n, M in zip(orders, _reduced_normal_matrices(sums, orders, n_max)):
         alpha = _denominator(M, n, H.shape[1])
-        poles, L = _keep_band(*_companion_poles(alpha, dt), band)
-        out.append((n, poles, L))
+        poles, L = _companion_poles(alpha, dt)
+        idx = poles_in_band(poles, band)
+        out.append((n, poles[idx], L[:, idx]))
     return out
 
 

@@ -50,6 +50,7 @@ from hopperid.modal.results import (ModalResult, ModeEstimate, RejectedCandidate
 from hopperid.modal.selection import PoleSelection, select_poles
 from hopperid.modal.settings import PoleChoice, StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
+from hopperid.model.poles import poles_in_band
 
 
 @dataclass(frozen=True)
@@ -188,9 +189,7 @@ def ssi_cov_poles(T: np.ndarray, n_out: int, dt_s: float, orders: Sequence[int],
     out = []
     for n in orders:
         poles, shapes = _realize(U, S, n, n_out, dt_s)
-        f = pole_frequency_hz(poles)
-        keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
-        idx = np.flatnonzero(keep)[np.argsort(f[keep])]
+        idx = poles_in_band(poles, band_hz)
         out.append((n, poles[idx], shapes[:, idx]))
     return out
 

@@ -117,6 +117,14 @@ def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
     return poles, vectors[: len(M)]
 
 
+def poles_in_band(poles: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
+    """Indices of the finite poles with ``Im > 0`` whose natural frequency [Hz] lies in
+    ``band_hz`` [Hz], by ascending frequency (the estimators' poles of one model order)."""
+    f = pole_frequency_hz(poles)
+    keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
+    return np.flatnonzero(keep)[np.argsort(f[keep])]
+
+
 def oscillatory(poles: np.ndarray) -> np.ndarray:
     """Poles of an under-damped mode's pair with ``Im > 0`` (beyond round-off) [bool]."""
     return poles.imag > 1e-9 * np.abs(poles)
