@@ -28,7 +28,7 @@ from hopperid.modal.selection import PoleSelection, select_poles
 from hopperid.modal.settings import HankelSize, PoleChoice, StabilityTolerances
 from hopperid.modal.shapes import normalise_shape
 from hopperid.modal.stabilization import build_diagram
-from hopperid.model.poles import poles_in_band
+from hopperid.model.poles import continuous_poles, poles_in_band
 
 
 def frf_to_irf(frequency_hz: np.ndarray, H: np.ndarray,
@@ -70,9 +70,7 @@ def _modal_form(A: np.ndarray, B: np.ndarray, C: np.ndarray, dt: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Poles [rad/s], shapes ``C psi`` and participation rows of ``psi^-1 B``."""
     z, psi = np.linalg.eig(A)
-    with np.errstate(divide="ignore"):
-        poles = np.log(z.astype(complex)) / dt
-    return poles, C @ psi, np.linalg.solve(psi, B).T
+    return continuous_poles(z, dt), C @ psi, np.linalg.solve(psi, B).T
 
 
 def era_poles(YY: np.ndarray, dt_s: float, orders: Sequence[int], band_hz: tuple[float, float],

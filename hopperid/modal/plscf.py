@@ -31,7 +31,7 @@ from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weig
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
-from hopperid.model.poles import poles_in_band
+from hopperid.model.poles import continuous_poles, poles_in_band
 
 
 def _toeplitz_sums(omega: np.ndarray, H: np.ndarray, w: np.ndarray, dt: float,
@@ -134,9 +134,7 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
         V = np.ones((1, z.size), dtype=complex)
     else:
         z, V = np.linalg.eig(C)
-    with np.errstate(divide="ignore"):
-        poles = np.log(z.astype(complex)) / dt
-    return poles, V[:n_in, :]
+    return continuous_poles(z, dt), V[:n_in, :]
 
 
 def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], *,

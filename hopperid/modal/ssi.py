@@ -50,7 +50,7 @@ from hopperid.modal.results import (ModalResult, ModeEstimate, RejectedCandidate
 from hopperid.modal.selection import PoleSelection, select_poles
 from hopperid.modal.settings import PoleChoice, StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
-from hopperid.model.poles import poles_in_band
+from hopperid.model.poles import continuous_poles, poles_in_band
 
 
 @dataclass(frozen=True)
@@ -174,9 +174,7 @@ def _realize(U: np.ndarray, S: np.ndarray, n: int, n_out: int, dt_s: float
     O = U[:, :n] * np.sqrt(S[:n])
     A = np.linalg.lstsq(O[:-n_out], O[n_out:], rcond=None)[0]
     mu, psi = np.linalg.eig(A)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        poles = np.log(mu.astype(complex)) / dt_s
-    return poles, O[:n_out] @ psi
+    return continuous_poles(mu, dt_s), O[:n_out] @ psi
 
 
 def ssi_cov_poles(T: np.ndarray, n_out: int, dt_s: float, orders: Sequence[int],

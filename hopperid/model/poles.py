@@ -117,6 +117,14 @@ def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
     return poles, vectors[: len(M)]
 
 
+def continuous_poles(z: np.ndarray, dt_s: float) -> np.ndarray:
+    """Poles ``ln(z) / dt`` [rad/s] of the eigenvalues ``z`` of a discrete-time model of
+    step ``dt_s`` [s] (pLSCF's companion matrix, ERA's and SSI's realizations); a zero
+    eigenvalue gives ``-inf``, left to the band selection to drop."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(np.asarray(z).astype(complex)) / dt_s
+
+
 def poles_in_band(poles: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
     """Indices of the finite poles with ``Im > 0`` whose natural frequency [Hz] lies in
     ``band_hz`` [Hz], by ascending frequency (the estimators' poles of one model order)."""
