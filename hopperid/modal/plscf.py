@@ -31,6 +31,7 @@ from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weig
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
 from hopperid.modal.stabilization import build_diagram
+from hopperid.model.poles import continuous_poles, poles_in_band
 from hopperid.settings import DEFAULT_ORDERS
 
 
@@ -134,18 +135,7 @@ def _companion_poles(alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
         V = np.ones((1, z.size), dtype=complex)
     else:
         z, V = np.linalg.eig(C)
-    with np.errstate(divide="ignore"):
-        poles = np.log(z.astype(complex)) / dt
-    return poles, V[:n_in, :]
-
-
-def _keep_band(poles: np.ndarray, L: np.ndarray, band_hz: tuple[float, float]
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """Poles with positive imaginary part whose natural frequency lies in the band."""
-    f = np.abs(poles) / (2 * np.pi)
-    keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
-    order = np.argsort(f[keep])
-    return poles[keep][order], L[:, keep][:, order]
+    return continuous_poles(z, dt), V[:n_in, :]
 
 
 def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], *,
@@ -188,8 +178,9 @@ def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], 
     out = []
     for n, M in zip(orders, _reduced_normal_matrices(sums, orders, n_max)):
         alpha = _denominator(M, n, H.shape[1])
-        poles, L = _keep_band(*_companion_poles(alpha, dt), band)
-        out.append((n, poles, L))
+        poles, L = _companion_poles(alpha, dt)
+        idx = poles_in_band(poles, band)
+        out.append((n, poles[idx], L[:, idx]))
     return out
 
 

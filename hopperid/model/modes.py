@@ -18,7 +18,7 @@ import numpy as np
 from hopperid.model.assignment import assignment
 from hopperid.model.criterion import Criterion, Verdict, judge
 from hopperid.model.lagrange import LinearModel
-from hopperid.model.response import state_matrix
+from hopperid.model.poles import oscillatory, pole_damping_ratio, real_poles, state_space_poles
 
 #: The paper's operating frequency: the electromagnet at 50 rad/s [Hz].
 PAPER_OPERATING_HZ = 50.0 / (2.0 * np.pi)
@@ -62,14 +62,35 @@ class Modes:
     kind: tuple[str, ...] = ()
 
 
-def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
-    """Unit-normalise shape columns and rotate each so its largest component is real > 0."""
+def shape_scale(shapes: np.ndarray) -> np.ndarray:
+    """The divisor of each shape column that makes it unit-norm with its largest component
+    real and positive: ``||s|| s_max / |s_max|`` (1 for a zero column), shape (n_modes,).
+
+    The one shape normalisation of hopperid (the model's modes, the identified shapes of
+    :func:`hopperid.modal.shapes.normalise_shape`).
+    """
     shapes = np.asarray(shapes)
     norms = np.linalg.norm(shapes, axis=0)
     largest = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
-    phase = largest / np.abs(largest)
-    out = shapes / (norms * phase)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = norms * (largest / np.abs(largest))
+    return np.where(norms == 0, 1.0, scale)
+
+
+def normalise_shapes(shapes: np.ndarray) -> np.ndarray:
+    """Unit-normalise shape columns and rotate each so its largest component is real > 0
+    (by :func:`shape_scale`; a zero column is left as it is)."""
+    shapes = np.asarray(shapes)
+    out = shapes / shape_scale(shapes)
     return out.real if np.isrealobj(shapes) else out
+
+
+def dominant_coordinates(shape: np.ndarray, share: float) -> list[int]:
+    """Indices of the coordinates holding at least ``share`` [-] of a shape's energy
+    ``|s_k|^2 / sum |s|^2``, largest first (the one such ranking: ``hopperid modes``'s
+    listing, the update's explanation of an undetermined combination)."""
+    energy = np.abs(shape) ** 2 / np.sum(np.abs(shape) ** 2)
+    return [int(k) for k in np.argsort(-energy) if energy[k] >= share]
 
 
 def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -100,12 +121,6 @@ def participation(phi: np.ndarray, M: np.ndarray, psi: np.ndarray) -> np.ndarray
     return c2 / np.where(total > 0, total, np.inf)
 
 
-def state_space_poles(lm: LinearModel) -> tuple[np.ndarray, np.ndarray]:
-    """All ``2n`` poles [rad/s] and displacement parts of the eigenvectors, shape (n, 2n)."""
-    poles, vectors = np.linalg.eig(state_matrix(lm))
-    return poles, vectors[: len(lm.coordinates)]
-
-
 def modal_analysis(lm: LinearModel) -> Modes:
     """Undamped and damped modes of ``lm``.
 
@@ -127,11 +142,10 @@ def modal_analysis(lm: LinearModel) -> Modes:
     """
     omega2, phi = generalized_eigh(lm.C, lm.M)
     rigid = omega2 <= 1e-12 * max(float(np.max(np.abs(omega2))), 1e-300)
-    frequency_hz = np.where(rigid, 0.0, np.sqrt(np.clip(omega2, 0.0, None))) / (2 * np.pi)
+    frequency_hz = np.where(rigid, 0.0, undamped_frequency_hz(omega2))
     shapes = normalise_shapes(phi)
-    poles, psi = state_space_poles(lm)
-    upper = poles.imag > 1e-9 * np.maximum(np.abs(poles), 1e-300)
-    real = np.abs(poles.imag) <= 1e-9 * np.maximum(np.abs(poles), 1e-300)
+    poles, psi = state_space_poles(lm.M, lm.B, lm.C)
+    upper, real = oscillatory(poles), real_poles(poles)
     share = participation(phi, lm.M, psi)
     cols, rows = _pair(share[:, upper], frequency_hz, poles[upper])
     n = shapes.shape[1]
@@ -139,7 +153,7 @@ def modal_analysis(lm: LinearModel) -> Modes:
     pole[rows], vec[:, rows] = poles[upper][cols], normalise_shapes(psi[:, upper])[:, cols]
     wn = np.abs(pole)
     with np.errstate(invalid="ignore", divide="ignore"):
-        zeta = -pole.real / wn
+        zeta = pole_damping_ratio(pole)
     rest = np.setdiff1d(np.arange(n), rows)
     pole[rest], wn[rest], zeta[rest], vec[:, rest] = _real_pairs(
         share[rest][:, real], poles[real].real, normalise_shapes(psi[:, real].real))
@@ -171,6 +185,12 @@ def generalized_eigh(C: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarr
     A = np.linalg.solve(L, np.linalg.solve(L, C).T)
     w, y = np.linalg.eigh(0.5 * (A + A.T))
     return w, np.linalg.solve(L.T, y)
+
+
+def undamped_frequency_hz(omega2: np.ndarray) -> np.ndarray:
+    """Undamped natural frequencies ``sqrt(omega^2) / 2 pi`` [Hz] of the eigenvalues
+    ``omega^2`` [rad^2/s^2] of :func:`generalized_eigh` (round-off below 0 taken as 0)."""
+    return np.sqrt(np.clip(omega2, 0.0, None)) / (2 * np.pi)
 
 
 def _assignment(cost: np.ndarray) -> np.ndarray:

@@ -6,6 +6,12 @@ B and C with respect to parameters, the pole gradients from eigenvalue perturbat
 quadratic eigenproblem (M, B, C symmetric, so the left vectors are the right ones):
 ``d lambda = -phi^T (lambda^2 dM + lambda dB + dC) phi / phi^T (2 lambda M + B) phi``.
 Used by the design's solver and by the operating-condition grids of ``hopperid modes``.
+
+Also the one conversion between poles and modal parameters (``docs/conventions.md``):
+``lambda = -zeta omega + i omega sqrt(1 - zeta^2)`` [rad/s], natural frequency
+``|lambda| / 2 pi`` [Hz], damping ratio ``-Re(lambda) / |lambda|`` [-], used by the
+model's modes, the modal stage's estimators and results, the experiment and the
+universal-file reader; and the first-order state matrix of ``M q'' + B q' + C q = 0``.
 """
 
 from __future__ import annotations
@@ -13,6 +19,36 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+def pole_frequency_hz(poles_rad_s: np.ndarray) -> np.ndarray:
+    """Undamped natural frequency ``|lambda| / 2 pi`` [Hz] of poles [rad/s]."""
+    return np.abs(np.asarray(poles_rad_s)) / (2.0 * np.pi)
+
+
+def pole_damping_ratio(poles_rad_s: np.ndarray) -> np.ndarray:
+    """Damping ratio ``-Re(lambda) / |lambda|`` [-] of poles [rad/s]."""
+    poles = np.asarray(poles_rad_s)
+    return -poles.real / np.abs(poles)
+
+
+def modal_std(poles_rad_s: np.ndarray, pole_std_rad_s: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Standard deviations of natural frequency [Hz] and damping ratio [-] from those of
+    ``(Re lambda, Im lambda)`` [rad/s], shape (n, 2), to first order (independent parts)."""
+    p = np.asarray(poles_rad_s, dtype=complex)
+    sr, si = np.asarray(pole_std_rad_s, dtype=float).T
+    r = np.abs(p)
+    f_std = np.hypot(p.real * sr, p.imag * si) / r / (2 * np.pi)
+    z_std = np.hypot(p.imag ** 2 * sr, p.real * p.imag * si) / r ** 3
+    return f_std, z_std
+
+
+def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.ndarray:
+    """Pole [rad/s] of natural frequency [Hz] and damping ratio [-] (positive imaginary part)."""
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
+    zeta = np.asarray(damping_ratio, dtype=float)
+    return -zeta * omega + 1j * omega * np.sqrt(1.0 - zeta**2)
 
 
 @dataclass(frozen=True)
@@ -59,11 +95,59 @@ class ModeSet:
         return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
 
 
+def state_matrix(M: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """The first-order state matrix ``[[0, I], [-M^-1 C, -M^-1 B]]`` of
+    ``M q'' + B q' + C q = 0`` with state ``x = [q, q']``, shape (2n, 2n).
+
+    Parameters
+    ----------
+    M, B, C : ndarray, shape (n, n)
+        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad].
+    """
+    n = len(M)
+    return np.block([[np.zeros((n, n)), np.eye(n)],
+                     [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
+
+
+def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """All ``2n`` poles [rad/s] of :func:`state_matrix` and the displacement parts of
+    their eigenvectors, shape (n, 2n)."""
+    poles, vectors = np.linalg.eig(state_matrix(M, B, C))
+    return poles, vectors[: len(M)]
+
+
+def continuous_poles(z: np.ndarray, dt_s: float) -> np.ndarray:
+    """Poles ``ln(z) / dt`` [rad/s] of the eigenvalues ``z`` of a discrete-time model of
+    step ``dt_s`` [s] (pLSCF's companion matrix, ERA's and SSI's realizations); a zero
+    eigenvalue gives ``-inf``, left to the band selection to drop."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(np.asarray(z).astype(complex)) / dt_s
+
+
+def poles_in_band(poles: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
+    """Indices of the finite poles with ``Im > 0`` whose natural frequency [Hz] lies in
+    ``band_hz`` [Hz], by ascending frequency (the estimators' poles of one model order)."""
+    f = pole_frequency_hz(poles)
+    keep = np.isfinite(poles) & (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
+    return np.flatnonzero(keep)[np.argsort(f[keep])]
+
+
+def oscillatory(poles: np.ndarray) -> np.ndarray:
+    """Poles of an under-damped mode's pair with ``Im > 0`` (beyond round-off) [bool]."""
+    return poles.imag > 1e-9 * np.abs(poles)
+
+
+def real_poles(poles: np.ndarray) -> np.ndarray:
+    """Real poles (``|Im|`` within round-off), those of overdamped and rigid modes [bool]."""
+    return np.abs(poles.imag) <= 1e-9 * np.abs(poles)
+
+
 def _select(poles: np.ndarray, n: int) -> np.ndarray:
     """Indices of one pole per mode: the ``Im > 0`` ones, then the slowest real ones."""
-    upper = np.flatnonzero(poles.imag > 1e-9 * np.abs(poles))
+    upper = np.flatnonzero(oscillatory(poles))
     if len(upper) < n:
-        real = np.flatnonzero(np.abs(poles.imag) <= 1e-9 * np.abs(poles))
+        real = np.flatnonzero(real_poles(poles))
         real = real[np.argsort(np.abs(poles[real].real))]
         upper = np.concatenate([upper, real[: n - len(upper)]])
     return upper[np.argsort(np.abs(poles[upper]))]
@@ -78,12 +162,9 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
     M, B, C : ndarray, shape (n, n)
     derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
     """
-    n = len(M)
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
-    poles, vectors = np.linalg.eig(a)
-    keep = _select(poles, n)
-    lam, phi = poles[keep], vectors[:n, keep]
+    poles, vectors = state_space_poles(M, B, C)
+    keep = _select(poles, len(M))
+    lam, phi = poles[keep], vectors[:, keep]
     dpoles = None
     if derivatives is not None:
         dM, dB, dC = derivatives
@@ -92,8 +173,7 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
                + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
                + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
         dpoles = -num / den[:, None]
-    f = np.abs(lam) / (2 * np.pi)
-    return ModeSet(lam, f, -lam.real / np.abs(lam), -lam.real, dpoles)
+    return ModeSet(lam, pole_frequency_hz(lam), pole_damping_ratio(lam), -lam.real, dpoles)
 
 
 def condition_gradients(modes: ModeSet) -> np.ndarray:

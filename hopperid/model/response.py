@@ -16,9 +16,12 @@ import numpy as np
 
 from hopperid.model.kinematics import Chain, point_jacobian
 from hopperid.model.lagrange import LinearModel, generalized_force
+from hopperid.model.poles import state_matrix
 from hopperid.model.spec import AXES, Model
 
-FRF_KINDS = ("receptance", "mobility", "accelerance")
+#: The power of ``i omega`` that turns a receptance into each kind of FRF.
+FRF_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
+FRF_KINDS = tuple(FRF_POWER)
 
 
 # ------------------------------------------------------------------ input and output maps
@@ -112,26 +115,41 @@ class ModalDecomposition:
     left_m_inv: np.ndarray
 
 
-def state_matrix(lm: LinearModel) -> np.ndarray:
-    """The first-order state matrix ``[[0, I], [-M^-1 C, -M^-1 B]]``, shape (2n, 2n)."""
-    n = len(lm.coordinates)
-    return np.block([[np.zeros((n, n)), np.eye(n)],
-                     [-np.linalg.solve(lm.M, lm.C), -np.linalg.solve(lm.M, lm.B)]])
-
-
 def decompose(lm: LinearModel) -> ModalDecomposition:
     """Return the modal decomposition used by the fast FRF and the time responses."""
     n = len(lm.coordinates)
-    poles, right = np.linalg.eig(state_matrix(lm))
+    poles, right = np.linalg.eig(state_matrix(lm.M, lm.B, lm.C))
     m_inv = np.vstack([np.zeros((n, n)), np.linalg.inv(lm.M)])
     return ModalDecomposition(poles, right, np.linalg.solve(right, m_inv))
 
 
-def _kind_factor(kind: str, omega: np.ndarray) -> np.ndarray:
-    if kind not in FRF_KINDS:
-        raise ValueError(f"{kind=} must be one of {', '.join(FRF_KINDS)}")
-    return {"receptance": np.ones_like(omega, dtype=complex), "mobility": 1j * omega,
-            "accelerance": -(omega ** 2) + 0j}[kind]
+def convert_frf(H: np.ndarray, frequency_hz: np.ndarray, kind: str, to: str, *,
+                name: str = "kind", error: type[Exception] = ValueError) -> np.ndarray:
+    """An FRF of one kind as another: ``H (i omega)^(p_to - p_kind)``, ``p`` 0 for
+    receptance, 1 for mobility, 2 for accelerance (the one FRF type conversion: the
+    model's FRFs, peak picking, the universal files' identification).
+
+    Parameters
+    ----------
+    H : ndarray, shape (..., n_f)
+        FRFs of kind ``kind``, frequency last.
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    kind, to : {"receptance", "mobility", "accelerance"}
+        The kind of ``H`` and the kind wanted.
+    name, error
+        The argument a bad kind is named as, and what is raised for it.
+
+    Returns
+    -------
+    ndarray
+        ``H`` itself when the kinds agree.
+    """
+    for k in (kind, to):
+        if k not in FRF_POWER:
+            raise error(f"{name}={k!r} must be one of {', '.join(FRF_KINDS)}")
+    power = FRF_POWER[to] - FRF_POWER[kind]
+    return H * (2j * np.pi * np.asarray(frequency_hz)) ** power if power else H
 
 
 def frf(lm: LinearModel, frequency_hz: np.ndarray, inputs: np.ndarray,
@@ -176,7 +194,7 @@ def frf(lm: LinearModel, frequency_hz: np.ndarray, inputs: np.ndarray,
         h = np.einsum("or,ri,rf->oif", left, right, g, optimize=True)
     else:
         raise ValueError(f"{method=} must be 'modal' or 'direct'")
-    return h * _kind_factor(kind, omega)
+    return convert_frf(h, frequency_hz, "receptance", kind)
 
 
 # ------------------------------------------------------------------ time responses
@@ -301,7 +319,7 @@ def to_statespace(lm: LinearModel, inputs: dict[str, np.ndarray],
     n = len(lm.coordinates)
     if outputs is None:
         outputs = {c: row for c, row in zip(lm.coordinates, np.eye(n))}
-    a = state_matrix(lm)
+    a = state_matrix(lm.M, lm.B, lm.C)
     m_inv = np.linalg.inv(lm.M)
     q_in = np.column_stack([inputs[k] for k in inputs])
     b = np.vstack([np.zeros((n, q_in.shape[1])), m_inv @ q_in])
