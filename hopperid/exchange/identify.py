@@ -37,7 +37,7 @@ from hopperid.modal.lsfd import lsfd
 from hopperid.modal.modes import ModeFilters
 from hopperid.modal.peak import power_peaks
 from hopperid.modal.plscf import plscf_diagram
-from hopperid.modal.results import ModalResult, ModeEstimate, RejectedCandidate
+from hopperid.modal.results import ModalResult, RejectedCandidate
 from hopperid.modal.selection import select_poles
 from hopperid.modal.settings import Bootstrap, PoleChoice
 from hopperid.model.response import FRF_POWER, convert_frf
