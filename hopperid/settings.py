@@ -37,10 +37,15 @@ class FrfSettings:
 
 @dataclass(frozen=True)
 class IdentifySettings:
-    """``[identify]``: ``method`` (plscf | era | peak) and model ``orders`` (lo, hi)."""
+    """``[identify]``: ``method`` (plscf | era | peak) and model ``orders`` (lo, hi) of FRF
+    tests; ``output_only`` (None: automatic, when no log holds an excitation stream of the
+    setup; True: always; False: never) and the known ``operating_hz`` [Hz] of output-only
+    tests (None: the model file's excitation frequencies)."""
 
     method: str = "plscf"
     orders: tuple[int, int] = (2, 60)
+    output_only: bool | None = None
+    operating_hz: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -286,6 +286,46 @@ def missing_excitation(recording: Recording, setup: TestSetup) -> bool:
     return not any(e.topic in recording.topics for e in setup.excitations)
 
 
+def output_only_test(recordings: Sequence[Recording], setup: TestSetup,
+                     wanted: bool | None = None, *, ask: str = "--output-only"
+                     ) -> tuple[bool, str]:
+    """Whether a test is identified output-only, and the note that says it was so decided.
+
+    Parameters
+    ----------
+    recordings : sequence of Recording
+        The test's logs, read.
+    setup : TestSetup
+        Its excitations name the force streams.
+    wanted : bool or None
+        True or False: as told (the note is ""); None: automatic, output-only when the
+        setup has no excitation or no recording holds an excitation stream of it.
+    ask : str
+        How the user asks for output-only (named in the error).
+
+    Raises
+    ------
+    IdentificationError
+        Automatic, and some recordings hold an excitation stream and some do not (they are
+        named, and how to identify them all from their responses).
+    """
+    if wanted is not None:
+        return bool(wanted), ""
+    if not setup.excitations:
+        return True, ""
+    bare = [s for r in recordings if missing_excitation(r, setup) for s in r.sources]
+    if bare and len(bare) < sum(len(r.sources) for r in recordings):
+        raise IdentificationError(
+            f"identify: {', '.join(map(str, bare))} hold no excitation stream of the setup, "
+            f"the other logs do: give {ask} to identify every log from its responses "
+            "alone, or identify them apart")
+    if not bare:
+        return False, ""
+    listed = ", ".join(f"{e.name} ({e.topic})" for e in setup.excitations)
+    return True, (f"no excitation stream ({listed}) in {', '.join(map(str, bare))}: "
+                  "identified output-only (SSI-cov on the accelerometers)")
+
+
 def harmonic_documents(harmonics: Sequence[Harmonic]) -> list[dict]:
     """The ``harmonics`` of the JSON document (plain numbers, nan as None)."""
     def plain(v):

@@ -26,22 +26,15 @@ def output_only_wanted(args: argparse.Namespace, setup: TestSetup) -> bool:
         Some logs hold an excitation stream and some do not (name them; ask for
         ``--output-only`` to identify them all from their responses).
     """
-    from hopperid.experiment.operational import missing_excitation
+    from hopperid.experiment.operational import output_only_test
     from hopperid.ingest.logcache import read_log_cached
 
-    if args.output_only or not setup.excitations:
+    if args.output_only:
         return True
-    bare = [log for log in args.logs if missing_excitation(read_log_cached(log), setup)]
-    if bare and len(bare) < len(args.logs):
-        raise IdentificationError(
-            f"identify: {', '.join(map(str, bare))} hold no excitation stream of the setup, "
-            "the other logs do: give --output-only to identify every log from its responses "
-            "alone, or identify them apart")
-    if bare:
-        listed = ", ".join(f"{e.name} ({e.topic})" for e in setup.excitations)
-        print(f"note: no excitation stream ({listed}) in {', '.join(map(str, bare))}: "
-              "identified output-only (SSI-cov on the accelerometers)", file=sys.stderr)
-    return bool(bare)
+    wanted, note = output_only_test([read_log_cached(log) for log in args.logs], setup)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    return wanted
 
 
 def print_operational_table(result: OperationalIdentification) -> None:

@@ -135,8 +135,7 @@ def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
             jobs.append((4.0, partial(figures.plot_frf_grid, arrays, k, frf,
                                       out_dir / f"frf_{name}_all.png", log_frequency=log_f)))
     if "stabilization.order" in arrays:
-        jobs.append((2.0, partial(figures.plot_stabilization, arrays, doc,
-                                  out_dir / "stabilization.png")))
+        jobs.append(_stabilization_job(arrays, doc, out_dir))
     if doc.get("modes") and model is not None:
         first = model.bodies[0].name
         positions = np.array([s.position_m for s in setup.sensors if s.body == first]
@@ -151,6 +150,19 @@ def plot_jobs(result: TestResult, settings: PipelineSettings, out_dir: Path
     jobs.append((1.0, partial(figures.plot_coverage, (doc.get("update") or {}).get("parameters", {}),
                               true_parameters(doc), out_dir / "coverage.png")))
     return jobs
+
+
+def _stabilization_job(arrays: dict[str, np.ndarray], doc: dict[str, Any], out_dir: Path
+                       ) -> tuple[float, Callable[[], Path | None]]:
+    """The stabilization figure: ``ssi_stabilization.png`` of an output-only test (harmonics
+    marked apart), else ``stabilization.png`` (over the FRFs)."""
+    if (doc.get("identify") or {}).get("output_only"):
+        from hopperid.figures.operational import plot_ssi_stabilization
+
+        return 2.0, partial(plot_ssi_stabilization, arrays, doc, out_dir / "ssi_stabilization.png")
+    from hopperid.figures.plots import plot_stabilization
+
+    return 2.0, partial(plot_stabilization, arrays, doc, out_dir / "stabilization.png")
 
 
 def make_plots(result: TestResult, settings: PipelineSettings, out_dir: Path) -> list[Path]:
@@ -192,6 +204,23 @@ def _modes_md(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _harmonics_md(doc: dict[str, Any]) -> list[str]:
+    """The harmonics table of an output-only test ([] for an FRF test): lines of the
+    running machine, apart from the modes."""
+    if not (doc.get("identify") or {}).get("output_only"):
+        return []
+    rows = [[f"h{i}", format_value(h.get("frequency_hz"), decimals=4), _fmt(h.get("multiple")),
+             format_value(_pct(h.get("damping_ratio")), decimals=3), _fmt(h.get("evidence"))]
+            for i, h in enumerate(doc.get("harmonics", []), start=1)]
+    why = doc["identify"].get("output_only_reason") or "output-only"
+    lines = ["## Harmonics (lines of the running machine, not modes)", "",
+             f"Output-only test ({why}). These spectral lines are the machine's (the "
+             "operating frequency and its multiples), told apart from the modes; mass scale "
+             f"{doc.get('mass_scale', 'undetermined')}.", ""]
+    return lines + (_table(["harmonic", "f [Hz]", "multiple", "pole ζ [%]", "evidence"], rows)
+                    if rows else ["None found."])
+
+
 def _pct(value: Any) -> Any:
     return None if value is None else 100 * value
 
@@ -218,13 +247,9 @@ def _update_md(doc: dict[str, Any]) -> list[str]:
              format_value(p["value"] / p["initial"], decimals=3)
              if p.get("initial") and p.get("value") is not None else "-"]
             for name, p in params.items()]
-    err = update.get("frf_error_db", {})
-    n = _iterations(update)
     lines = ["## Model update", ""] + _table(
         ["parameter", "unit", "initial", "updated ± std", "updated / initial [-]"], rows)
-    lines += ["", f"FRF error: {format_value(_overall(err.get('before')), 'dB', decimals=2)} "
-                  f"before, {format_value(_overall(err.get('after')), 'dB', decimals=2)} "
-                  f"after; {n} iteration{'' if n == 1 else 's'}."]
+    lines += ["", _fit_line(update)]
     before = doc.get("model_modes", {}).get("before", [])
     after = doc.get("model_modes", {}).get("after") or []
     if before or after:
@@ -239,6 +264,21 @@ def _update_md(doc: dict[str, Any]) -> list[str]:
         lines += _table(["mode", "f initial [Hz]", "f updated [Hz]", "ζ initial [%]",
                          "ζ updated [%]"], rows)
     return lines
+
+
+def _fit_line(update: dict[str, Any]) -> str:
+    """The FRF fit's error before and after, or the modal fit's method and what it cannot
+    determine."""
+    if "frf_error_db" not in update:
+        missing = "; ".join(update.get("undetermined", []))
+        return (f"{update.get('method', 'modal fit')}, "
+                f"{'converged' if update.get('converged') else 'not converged'}. "
+                f"Not determined: {missing or '-'}.")
+    err = update.get("frf_error_db", {})
+    n = _iterations(update)
+    return (f"FRF error: {format_value(_overall(err.get('before')), 'dB', decimals=2)} "
+            f"before, {format_value(_overall(err.get('after')), 'dB', decimals=2)} "
+            f"after; {n} iteration{'' if n == 1 else 's'}.")
 
 
 def _margins_md(doc: dict[str, Any], settings: PipelineSettings) -> list[str]:
@@ -278,7 +318,8 @@ def report_markdown(result: TestResult, settings: PipelineSettings, plots: list[
              f"**Verdict:** {doc.get('verdict', '-')}", ""]
     from hopperid.pipeline.design_step import design_markdown
 
-    for section in (_inputs_md(doc), _modes_md(doc), _update_md(doc), _margins_md(doc, settings),
+    for section in (_inputs_md(doc), _modes_md(doc), _harmonics_md(doc), _update_md(doc),
+                    _margins_md(doc, settings),
                     design_markdown(doc)):
         lines += section + [""] if section else []
     lines += ["## Plots", ""] + ([f"![{p.stem}]({p.name})" for p in plots] or ["Not drawn."]) + [""]

@@ -128,7 +128,13 @@ def _identify(t: dict[str, Any], w: Where) -> IdentifySettings:
     orders = _pair(t, w, "orders", IdentifySettings.orders)
     if orders[0] < 1:
         raise w.at("orders").fail(f"the lowest order must be >= 1, got {orders[0]}")
-    return IdentifySettings(method=t.get("method", "plscf"), orders=orders)
+    output_only = t.get("output_only")
+    operating = t.get("operating_hz")
+    if operating is not None and output_only is False:
+        raise w.at("operating_hz").fail("only output-only tests use it, and output_only = false")
+    return IdentifySettings(method=t.get("method", "plscf"), orders=orders,
+                            output_only=output_only,
+                            operating_hz=None if operating is None else tuple(operating))
 
 
 def _update(t: dict[str, Any], w: Where) -> UpdateSettings:
@@ -226,7 +232,8 @@ _SECTIONS: dict[str, tuple[Table, Callable[[dict[str, Any], Where], Any]]] = {
                lambda t, w: IngestSettings(t.get("time_base", "interpolate"))),
     "frf": (Table({"band_hz": _BAND}),
             lambda t, w: FrfSettings(_pair(t, w, "band_hz", FrfSettings.band_hz))),
-    "identify": (Table({"method": OneOf(METHODS), "orders": ListOf(int, 2)}), _identify),
+    "identify": (Table({"method": OneOf(METHODS), "orders": ListOf(int, 2), "output_only": bool,
+                        "operating_hz": ListOf(Number(above=0))}), _identify),
     "update": (Table({"free": _GLOBS, "band_hz": _BAND, "regularization": Number(at_least=0),
                       "exclude": _GLOBS, "gross_errors": bool}), _update),
     "margins": (Table({"operating_hz": Number(above=0), "band_hz": _BAND, "required_ratio": float}),

@@ -25,6 +25,7 @@ from hopperid.model.sensors import specific_force_frf
 from hopperid.model.spec import model_to_dict
 from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
+from hopperid.experiment.operational import output_only_test
 from hopperid.pipeline.cache import hopperid_version
 from hopperid.pipeline.outputs import file_sha256
 from hopperid.formatting import jsonable
@@ -149,6 +150,20 @@ def _verdict(identification: Identification, update: UpdateResult | None, note: 
     return f"{found}{missing}. {update.verdict}"
 
 
+def provenance(settings: PipelineSettings, logs: Sequence[Path], recordings: Sequence[Recording],
+               setup: TestSetup, model: Model) -> dict[str, Any]:
+    """The ``pipeline`` and ``inputs`` parts of results.json (``model``: the starting one)."""
+    return {
+        "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
+                     "hopperid_version": hopperid_version(),
+                     "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
+        "inputs": {"logs": [{"path": str(p), "sha256": file_sha256(p), "streams": stream_summary(r),
+                             "read": {"complete": r.reads[0].complete if r.reads else True,
+                                      "messages_read": sum(x.messages_read for x in r.reads)}}
+                            for p, r in zip(logs, recordings)],
+                   "setup": str(setup.path), "model": model.source}}
+
+
 def results_document(settings: PipelineSettings, logs: Sequence[Path],
                      recordings: Sequence[Recording], setup: TestSetup, model: Model,
                      identification: Identification, update: UpdateResult | None,
@@ -161,14 +176,7 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
         after, margins = model_summary(update.model, settings)
     update_doc = None if update is None else update_document(update)
     doc = {
-        "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
-                     "hopperid_version": hopperid_version(),
-                     "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
-        "inputs": {"logs": [{"path": str(p), "sha256": file_sha256(p), "streams": stream_summary(r),
-                             "read": {"complete": r.reads[0].complete if r.reads else True,
-                                      "messages_read": sum(x.messages_read for x in r.reads)}}
-                            for p, r in zip(logs, recordings)],
-                   "setup": str(setup.path), "model": model.source},
+        **provenance(settings, logs, recordings, setup, model),
         "identify": {k: ident[k] for k in ("method", "band_hz", "tests")},
         "modes": ident["modes"], "not_observed": ident["not_observed"],
         "not_resolved": ident["not_resolved"], "update": update_doc,
@@ -197,9 +205,17 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     """
     setup = load_setup(settings.pipeline.setup)
     model = read_model(settings.pipeline.model or setup.model)
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as read:
         warnings.simplefilter("always")
         recordings = [read_log_cached(p) for p in logs]
+    if output_only_test(recordings, setup, settings.identify.output_only,
+                        ask="identify.output_only = true")[0]:
+        from hopperid.pipeline.operational_step import process_operational
+
+        return process_operational(settings, logs, recordings, setup, model,
+                                   tuple(str(w.message) for w in read))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         lo, hi = settings.identify.orders
         identification = identify_recordings(
             recordings, setup, model, method=settings.identify.method,
@@ -211,14 +227,23 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     arrays.update(stabilization_arrays(identification))
     document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)
-    if settings.design is not None:
-        from hopperid.pipeline.design_step import design_document
-
-        document["design"] = design_document(settings, final or model, document["update"])
     from hopperid.review.run_inputs import review_inputs
 
     review = review_inputs(settings.pipeline.name, settings.path, setup, recordings, identification, model, update, arrays,
                            frfs)
+    return finished(settings, document, arrays, review, model, final,
+                    [str(w.message) for w in (*read, *caught)])
+
+
+def finished(settings: PipelineSettings, document: dict[str, Any], arrays: dict[str, np.ndarray],
+             review: Any, model: Model, final: Model | None, caught: Sequence[str]) -> TestResult:
+    """The test's result: the design step (with a ``[design]`` section) on the updated model
+    (``final``, else the starting ``model``) and its notes in the review, the updated model
+    file's text, the document's warnings and then those ``caught`` on the way."""
+    if settings.design is not None:
+        from hopperid.pipeline.design_step import design_document
+
+        document["design"] = design_document(settings, final or model, document["update"])
     if document.get("design"):
         from hopperid.pipeline.design_step import with_design_notes
 
@@ -228,5 +253,5 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
         import tomli_w
 
         toml = tomli_w.dumps(model_to_dict(final))
-    notes = tuple(dict.fromkeys([*document["warnings"], *(str(w.message) for w in caught)]))
+    notes = tuple(dict.fromkeys([*document["warnings"], *caught]))
     return TestResult(document, arrays, toml, review, notes)

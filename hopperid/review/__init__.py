@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 from hopperid.review.inputs import FrfReview, Geometry, ModalReview, ReviewInputs, ShapeAnimation, \
-    StabilizationReview, StreamTrace, UpdateHistory
+    SpectraReview, StabilizationReview, StreamTrace, UpdateHistory
 from hopperid.review.store import INPUTS_FILE, load_inputs, save_inputs
 
 
@@ -29,5 +29,5 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'hopperid.review' has no attribute {name!r}")
 
 
-__all__ = ["FrfReview", "Geometry", "ModalReview", "ReviewInputs", "ShapeAnimation", "StabilizationReview",
+__all__ = ["FrfReview", "Geometry", "ModalReview", "ReviewInputs", "ShapeAnimation", "SpectraReview", "StabilizationReview",
            "StreamTrace", "UpdateHistory", "INPUTS_FILE", "load_inputs", "save_inputs", "write_review"]

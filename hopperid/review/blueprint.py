@@ -20,9 +20,11 @@ from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
 from hopperid.review.modal import mac_bounds, stabilization_plot
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, grid_path, largest_path, log_path, mode_root, slug
+from hopperid.review.paths import HARMONICS_TABLE_PATH, SPECTRA_PATH, TIME, grid_path, largest_path, log_path, \
+    mode_root, slug
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import logs, strip_bounds
+from hopperid.review.spectra import spectra_plot
 from hopperid.review.update import CONVERGING_PATH, converging_bounds, converging_frfs, cost_plot, ratio_plot
 
 
@@ -159,6 +161,8 @@ def overview_tab(inputs: ReviewInputs) -> rrb.Horizontal:
     views: list[rrb.View] = []
     if inputs.modal is not None:
         views.append(rrb.TextDocumentView(origin="modal/table", name="modal table and MAC"))
+    if inputs.spectra is not None:
+        views.append(rrb.TextDocumentView(origin=HARMONICS_TABLE_PATH, name="harmonics (not modes)"))
     views.append(rrb.TextDocumentView(origin="overview", name=inputs.title))
     return rrb.Horizontal(*views, name="Overview")
 
@@ -172,6 +176,9 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
     if inputs.stabilization is not None:
         tabs.append(plot_view("stabilization", "Stabilization (order vs frequency [Hz])",
                               stabilization_plot(inputs.stabilization)))
+    if inputs.spectra is not None:
+        tabs.append(scene_view(SPECTRA_PATH, "Spectra: modes and harmonics (dB over Hz)",
+                               spectra_plot(inputs.spectra).bounds()))
     if inputs.shapes or mac_rig_views(inputs):
         tabs.append(modes_tab(inputs, inner))
     if inputs.update is not None:
@@ -188,6 +195,7 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
 def tab_names(inputs: ReviewInputs) -> list[str]:
     """Names of the top tabs, in order (for tests and screenshots)."""
     names = ["Overview"] + (["FRFs"] if inputs.frfs else []) + (["Stabilization"] if inputs.stabilization else [])
+    names += ["Spectra"] if inputs.spectra else []
     names += (["Modes"] if inputs.shapes or inputs.modal or inputs.geometry else [])
     names += ["Update"] if inputs.update else []
     return names + (["Signals"] if inputs.streams else [])

@@ -372,6 +372,47 @@ class UpdateHistory:
 
 
 @dataclass(frozen=True)
+class SpectraReview:
+    """An output-only test's response spectra, its modes and, apart, the machine's lines.
+
+    Attributes
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+    level_db : ndarray, shape (n_f,)
+        The response channels' power spectral densities, each over its median, averaged
+        [dB re the median level].
+    channels : tuple of str
+        The channels averaged.
+    mode_hz : ndarray, shape (n_modes,)
+        Frequencies of the identified modes [Hz].
+    harmonic_hz : ndarray, shape (n_lines,)
+        Frequencies of the lines (harmonics of the running machine, not modes) [Hz].
+    harmonic_multiple : ndarray of int, shape (n_lines,)
+        ``k`` when a line is ``k`` x a known operating frequency, 0 when not.
+    harmonic_evidence : tuple of str
+        Which tests called each line a line.
+    """
+
+    frequency_hz: np.ndarray
+    level_db: np.ndarray
+    channels: tuple[str, ...]
+    mode_hz: np.ndarray
+    harmonic_hz: np.ndarray
+    harmonic_multiple: np.ndarray
+    harmonic_evidence: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        for name in ("frequency_hz", "level_db", "mode_hz", "harmonic_hz"):
+            object.__setattr__(self, name, _array(getattr(self, name)).reshape(-1))
+        object.__setattr__(self, "harmonic_multiple", _array(self.harmonic_multiple, np.int64).reshape(-1))
+        _check(self.level_db.size == self.frequency_hz.size,
+               f"spectra level_db: {self.level_db.size} values for {self.frequency_hz.size} lines")
+        n = self.harmonic_hz.size
+        _check(self.harmonic_multiple.size == n and len(self.harmonic_evidence) == n,
+               f"spectra: {n} harmonics need one multiple and one evidence each")
+
+
+@dataclass(frozen=True)
 class ReviewInputs:
     """Everything one review recording shows; absent parts are ``None`` or empty.
 
@@ -390,6 +431,8 @@ class ReviewInputs:
     update : UpdateHistory or None
     notes : str
         Markdown shown on the overview page (settings, warnings, provenance).
+    spectra : SpectraReview or None
+        An output-only test's response spectra with the harmonics apart from the modes.
     """
 
     title: str = "hopperid review"
@@ -401,6 +444,7 @@ class ReviewInputs:
     shapes: tuple[ShapeAnimation, ...] = ()
     update: UpdateHistory | None = None
     notes: str = ""
+    spectra: SpectraReview | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "frfs", tuple(self.frfs))

@@ -66,3 +66,11 @@ def mode_root(k: int) -> str:
 def mode_path(k: int, label: str) -> str:
     """Entity of mode ``k`` (0-based) drawn with the ``label`` ("model"/"measured") shapes."""
     return f"{mode_root(k)}/{slug(label)}"
+
+
+#: An output-only test's response spectra with the modes and, apart, the harmonics (a plot).
+SPECTRA_PATH = "spectra/plot"
+#: Its table of the harmonics (markdown), apart from the modal table.
+HARMONICS_TABLE_PATH = "spectra/harmonics"
+#: The harmonics marked on the stabilization diagram (their own entity, not the modes').
+STABILIZATION_HARMONICS_PATH = "stabilization/harmonics"

@@ -26,7 +26,8 @@ INPUTS_FILE = "review-inputs.npz"
 FORMAT = 1
 _CLASSES = {c.__name__: c for c in (_inputs.StreamTrace, _inputs.FrfReview, _inputs.StabilizationReview,
                                     _inputs.ModalReview, _inputs.Geometry, _inputs.ShapeAnimation,
-                                    _inputs.UpdateHistory, _inputs.ReviewInputs)}
+                                    _inputs.UpdateHistory, _inputs.SpectraReview,
+                                    _inputs.ReviewInputs)}
 
 
 def _encode(value: Any, arrays: dict[str, np.ndarray]) -> Any:

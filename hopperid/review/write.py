@@ -13,6 +13,7 @@ from hopperid.review.inputs import ReviewInputs
 from hopperid.review.modal import log_modal, log_stabilization
 from hopperid.review.paths import MODE_PHASE, TIME
 from hopperid.review.signals import log_signals, logs
+from hopperid.review.spectra import log_spectra, log_stabilization_harmonics
 from hopperid.review.update import log_update
 
 APPLICATION_ID = "hopperid_review"
@@ -24,6 +25,10 @@ GUIDE = f"""### Reading this recording
   channel as a small plot (scroll to zoom).
 - **Stabilization**: stable poles green, unstable grey, selected modes red; the sum of the
   FRF magnitudes behind.
+- **Spectra** (an output-only test): the sum of the response spectra, the identified modes
+  (red, numbered) and, apart, the harmonics of the running machine (orange, `h1`, `h2`...:
+  lines, not modes; their table is on the Overview, apart from the modal table; they are
+  also marked orange on the stabilization diagram).
 - **Modes**: each mode over one cycle (press play; timeline `{MODE_PHASE}`, or the first
   second of `{TIME}`), over the undeformed rig in grey; the camera is fixed. Last: the MAC
   drawn as cells and the rig at rest as the model file and the setup draw it.
@@ -62,6 +67,10 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
         log_frfs(rec, frf)
     if inputs.stabilization is not None:
         log_stabilization(rec, inputs.stabilization, inputs.frfs)
+    if inputs.spectra is not None:
+        log_spectra(rec, inputs.spectra)
+        if inputs.stabilization is not None:
+            log_stabilization_harmonics(rec, inputs.stabilization, inputs.spectra)
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
     rec.flush()

@@ -1,0 +1,206 @@
+"""An output-only (operational) test of the pipeline: SSI-cov modes, the lines apart, and
+the update through the modal fit.
+
+:func:`hopperid.pipeline.stages.process_test` hands a test here when it is output-only
+(``[identify] output_only = true``, or automatically when no log holds an excitation stream
+of the setup). The modes come from
+:func:`hopperid.experiment.operational.identify_operational_recordings` (SSI-cov with
+FDD's second opinion, the machine's lines under ``harmonics``, never as modes); the model
+is updated by :func:`hopperid.updating.modal_fit.fit_modes` (frequencies, damping ratios
+and MAC; the mass scale undetermined), not by the FRF fit: an output-only test has no FRF.
+The document has the FRF test's keys (schema in docs/pipeline-file.md) with ``frfs`` empty,
+``harmonics`` and ``spectra`` added, and the arrays the response spectra behind the plots.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopperid.errors import UpdateError
+from hopperid.experiment.modes_update import fit_json, targets_from_document
+from hopperid.experiment.operational import (OperationalIdentification,
+                                             identify_operational_recordings,
+                                             operational_document, output_only_test)
+from hopperid.formatting import jsonable
+from hopperid.ingest import Recording, TestSetup
+from hopperid.model import Model, set_parameters
+from hopperid.pipeline.results import TestResult
+from hopperid.pipeline.settings import PipelineSettings
+from hopperid.pipeline.stages import finished, model_summary, provenance, stabilization_arrays
+from hopperid.updating.free import free_parameters
+from hopperid.updating.modal_fit import ModalFit, fit_modes
+
+#: Length of the Welch segments of the response spectra [s] (0.05 Hz lines: the machine's
+#: lines stand out as peaks one line wide).
+SPECTRUM_SEGMENT_S = 20.0
+#: Unit of the response spectra (accelerations).
+SPECTRUM_UNIT = "(m/s^2)^2/Hz"
+
+
+def spectrum_arrays(identification: OperationalIdentification, band_hz: tuple[float, float]
+                    ) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]]:
+    """Each test's response power spectra up to the band's upper edge, and their index.
+
+    Returns
+    -------
+    arrays : dict
+        ``spectrum.<k>.frequency_hz`` [Hz], ``spectrum.<k>.psd`` ``[channel, f]``
+        [(m/s^2)^2/Hz], of the responses as recorded (lines included, means removed), and
+        ``spectrum.<k>.level_db`` [dB] (:func:`spectrum_level_db`).
+    index : list of dict
+        ``{"key", "log", "channels", "unit"}`` per test.
+    """
+    from hopperid.frf.spectra import power_spectral_density
+
+    arrays, index = {}, []
+    for k, test in enumerate(identification.tests):
+        m = test.measurement
+        y = m.outputs - m.outputs.mean(axis=1, keepdims=True)
+        segment = min(y.shape[1], int(round(SPECTRUM_SEGMENT_S * m.sample_rate_hz)))
+        f, psd = power_spectral_density(y, m.sample_rate_hz, nperseg=segment)
+        keep = f <= min(1.1 * band_hz[1], f[-1])
+        arrays[f"spectrum.{k}.frequency_hz"] = np.asarray(f[keep])
+        arrays[f"spectrum.{k}.psd"] = np.asarray(psd[:, keep])
+        arrays[f"spectrum.{k}.level_db"] = spectrum_level_db(psd[:, keep])
+        index.append({"key": str(k), "log": m.sources[0], "channels": list(m.channel_names),
+                      "unit": SPECTRUM_UNIT})
+    return arrays, index
+
+
+def spectrum_level_db(psd: np.ndarray) -> np.ndarray:
+    """The channels' spectra, each over its own median, averaged [dB re the median level]:
+    every channel weighs alike, so that a line strong in one weak channel (the magnet's in
+    the rod's) stands out as it does in that channel (the median: a line does not raise
+    its channel's level).
+
+    Parameters
+    ----------
+    psd : ndarray, shape (n_channels, n_f)
+        Power spectral densities [any unit^2/Hz].
+
+    Returns
+    -------
+    ndarray, shape (n_f,)
+    """
+    scale = np.maximum(np.median(psd, axis=1, keepdims=True), np.finfo(float).tiny)
+    return 10.0 * np.log10(np.maximum((psd / scale).mean(axis=0), 1e-30))
+
+
+def run_modal_fit(document: dict[str, Any], model: Model, settings: PipelineSettings
+                  ) -> tuple[ModalFit | None, str]:
+    """The modal fit of ``[update] free`` to the document's modes; ``(None, why)`` when it
+    cannot run (the nominal model is kept)."""
+    if not settings.update.free:
+        return None, "no free parameters: the model was not updated"
+    from hopperid.model import assemble, modal_analysis
+
+    coordinates = tuple(modal_analysis(assemble(model)).coordinates)
+    try:
+        targets = targets_from_document(document, coordinates, "the output-only modes")
+        return fit_modes(model, free_parameters(model, list(settings.update.free)), targets), ""
+    except UpdateError as exc:
+        return None, f"model not updated: {exc}"
+    except KeyError as exc:
+        return None, f"model not updated: update.free: {exc}"
+
+
+def unused_update_keys(settings: PipelineSettings) -> list[str]:
+    """Warnings for the ``[update]`` keys of the FRF fit that the modal fit does not use."""
+    u = settings.update
+    used = [k for k, given in (("exclude", bool(u.exclude)),
+                               ("regularization", u.regularization != 0.0)) if given]
+    return [f"update.{k}: not used by the modal fit of an output-only test" for k in used]
+
+
+def _verdict(ident: OperationalIdentification, fit: ModalFit | None, note: str,
+             margins: list[dict[str, Any]]) -> str:
+    found = (f"{len(ident.modes)} modes identified output-only, "
+             f"{len(ident.harmonics)} lines of the running machine listed apart as harmonics")
+    missing = f", {len(ident.not_observed)} model modes not observed" \
+        if ident.not_observed else ""
+    band = "clear of resonance" if all(m["clear"] for m in margins) else \
+        "NOT clear of resonance"
+    if fit is None:
+        return f"{found}{missing}. {note}. With the nominal model the operating band is {band}."
+    how = "converged" if fit.converged else "did not converge (the nominal model is kept)"
+    which = "updated" if fit.converged else "nominal"
+    return (f"{found}{missing}. The modal fit of {len(fit.names)} parameters to the "
+            f"frequencies, damping and MAC {how}; the mass scale is not determined. With the "
+            f"{which} model the operating band is {band}.")
+
+
+def operational_results(settings: PipelineSettings, logs: Sequence[Path],
+                        recordings: Sequence[Recording], setup: TestSetup, model: Model,
+                        ident: OperationalIdentification, spectra: list[dict[str, Any]],
+                        notes: Sequence[str]) -> tuple[dict[str, Any], Model | None]:
+    """The results.json document of an output-only test and the updated model (None when
+    not updated)."""
+    doc = operational_document(ident)
+    fit, note = run_modal_fit(doc, model, settings)
+    final = set_parameters(model, dict(zip(fit.names, map(float, fit.values)))) \
+        if fit is not None and fit.converged else None
+    before, margins = model_summary(model, settings)
+    after = None
+    if final is not None:
+        after, margins = model_summary(final, settings)
+    document = {
+        **provenance(settings, logs, recordings, setup, model),
+        "identify": {k: doc[k] for k in ("method", "output_only", "band_hz", "operating_hz",
+                                         "tests")},
+        "modes": doc["modes"], "harmonics": doc["harmonics"],
+        "not_observed": doc["not_observed"], "not_resolved": doc["not_resolved"],
+        "mass_scale": doc["mass_scale"],
+        "update": None if fit is None else fit_json(fit), "update_note": note,
+        "model_modes": {"before": before, "after": after}, "margins": margins,
+        "frfs": [], "spectra": spectra,
+        "warnings": list(dict.fromkeys([*notes, *doc["warnings"]])),
+    }
+    document["verdict"] = _verdict(ident, fit, note, margins)
+    return jsonable(document), final
+
+
+def process_operational(settings: PipelineSettings, logs: list[Path],
+                        recordings: Sequence[Recording], setup: TestSetup, model: Model,
+                        read_warnings: Sequence[str] = ()) -> TestResult:
+    """Identify an output-only test, update the model by the modal fit, build its result.
+
+    Parameters
+    ----------
+    settings : PipelineSettings
+        ``frf.band_hz`` is the identification band, ``identify.operating_hz`` the known
+        operating frequencies, ``update.free`` the fitted parameters.
+    logs : list of Path
+    recordings : sequence of Recording
+        The logs, read.
+    setup : TestSetup
+    model : Model
+        The starting model.
+    read_warnings : sequence of str
+        The warnings of reading the logs.
+
+    Returns
+    -------
+    TestResult
+    """
+    _, auto = output_only_test(recordings, setup, settings.identify.output_only)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ident = identify_operational_recordings(
+            recordings, setup, model, band_hz=settings.frf.band_hz,
+            operating_hz=settings.identify.operating_hz, time_base=settings.ingest.time_base)
+    arrays, spectra = spectrum_arrays(ident, ident.band_hz)
+    arrays.update(stabilization_arrays(ident))
+    document, final = operational_results(settings, logs, recordings, setup, model, ident,
+                                          spectra, unused_update_keys(settings))
+    document["identify"]["output_only_reason"] = auto or "identify.output_only = true"
+    from hopperid.review.operational import operational_review
+
+    review = operational_review(settings.pipeline.name, settings.path, setup, recordings,
+                                ident, model, arrays, document)
+    return finished(settings, document, arrays, review, model, final,
+                    [*read_warnings, *(str(w.message) for w in caught)])
