@@ -18,8 +18,10 @@ them apart (``/work``'s OPERATIONAL-FACTS; Brincker et al. [1]_):
   channels' summed power spectrum; such a peak is a line when its band is flat-topped;
 - **known operating frequencies** (``operating_hz``, e.g. the model file's magnet
   frequency or ``--operating-hz``): a low-damping candidate within ``frequency_tol`` of a
-  multiple is a line whatever its kurtosis; a multiple with no subspace pole near it is
-  still listed when its band is flat-topped.
+  multiple, or with the multiple inside its kurtosis band, is that multiple's line (one
+  line, whatever its kurtosis; failing a multiple, a sharp spectral peak in its band is
+  its frequency); a multiple with no subspace pole near it is still listed when its band
+  is flat-topped.
 
 A structural mode next to a line keeps its own, damped, pole: only candidates that pass
 the damping test are ever taken for lines, and :func:`remove_lines` subtracts the lines'
@@ -213,13 +215,15 @@ def find_harmonics(diagram: StabilizationDiagram, outputs: np.ndarray, sample_ra
         Ascending frequency.
     """
     length_s = outputs.shape[1] / sample_rate_hz
-    found: list[Harmonic] = []
-    for f, z, _ in line_candidates(diagram, tests):
-        k, f0 = _multiple(f, operating_hz, tests.frequency_tol)
-        found += _tested(outputs, sample_rate_hz, length_s, f, z, k, f0, tests, pole=True)
     known = [(f, k, f0) for f, k, f0 in _known_lines(operating_hz, diagram.band_hz)]
     peaks = [(f, *_multiple(f, operating_hz, tests.frequency_tol))
              for f in spectral_peaks(outputs, sample_rate_hz, diagram.band_hz)]
+    found: list[Harmonic] = []
+    for f, z, _ in line_candidates(diagram, tests):
+        f, k, f0 = _at_line(f, known, tests, length_s) or _at_line(f, peaks, tests, length_s) \
+            or (f, None, None)
+        if not any(abs(h.frequency_hz / f - 1) < tests.frequency_tol for h in found):
+            found += _tested(outputs, sample_rate_hz, length_s, f, z, k, f0, tests, pole=True)
     for f, k, f0 in known + peaks:
         if not any(abs(h.frequency_hz / f - 1) < tests.frequency_tol for h in found):
             found += _tested(outputs, sample_rate_hz, length_s, f, float("nan"), k, f0, tests,
@@ -251,10 +255,28 @@ def spectral_peaks(outputs: np.ndarray, sample_rate_hz: float, band_hz: tuple[fl
     return out
 
 
+def _band_width_hz(f: float, tests: LineTests, length_s: float) -> float:
+    """Half width [Hz] of a candidate's kurtosis band."""
+    return max(tests.half_width * f, 5.0 / length_s)
+
+
+def _at_line(f: float, lines: Sequence[tuple[float, int | None, float | None]],
+             tests: LineTests, length_s: float
+             ) -> tuple[float, int | None, float | None] | None:
+    """The line of ``lines`` (``(frequency_hz, multiple, operating_hz)``: the known
+    multiples, or the spectral peaks) that a low-damping pole group at ``f`` [Hz] is: the
+    nearest within ``frequency_tol`` or inside the pole's kurtosis band (the band's flat
+    top is that line's: a strong line's pole is biased by the record, seen 0.5 % off the
+    magnet's line in a 120 s rig log); None when there is none."""
+    width = _band_width_hz(f, tests, length_s)
+    near = [line for line in lines if abs(line[0] - f) < max(width, tests.frequency_tol * line[0])]
+    return min(near, key=lambda line: abs(line[0] - f)) if near else None
+
+
 def _tested(outputs: np.ndarray, rate_hz: float, length_s: float, f: float, z: float,
             k: int | None, f0: float | None, tests: LineTests, pole: bool) -> list[Harmonic]:
     """The candidate as a one-element list if the tests call it a line, else empty."""
-    width = max(tests.half_width * f, 5.0 / length_s)
+    width = _band_width_hz(f, tests, length_s)
     if not width < f < rate_hz / 2 - width:
         return []
     kurt = bandpassed_kurtosis(outputs, rate_hz, f, width)

@@ -149,3 +149,22 @@ def test_fdd_second_opinion_of_the_known_system(clean):
         assert abs(mode.frequency_hz - f) <= line_hz
         assert mode.mac > 0.99
         assert mode.damping_ratio == pytest.approx(z, rel=0.3)
+
+
+def test_a_pole_off_a_known_multiple_but_in_its_band_is_that_line_once(monkeypatch):
+    """A strong line's low-damping poles can sit 0.5 % off it in a short record (seen at
+    7.995 Hz beside the magnet's 7.958 Hz in a 120 s rig log): its kurtosis band holds the
+    line, so it is the known multiple's line, listed once at the multiple (without one, at
+    the spectral peak in its band)."""
+    import types
+
+    from hopperid.modal import harmonics
+
+    y = responses(5, lines_hz=(6.0,), line_amplitude=1.0)
+    monkeypatch.setattr(harmonics, "line_candidates", lambda diagram, tests: [(6.03, 0.0012, 30)])
+    found = harmonics.find_harmonics(types.SimpleNamespace(band_hz=(1.0, 30.0)), y, RATE_HZ,
+                                     operating_hz=(6.0,))
+    assert [(h.frequency_hz, h.multiple) for h in found] == [(6.0, 1)]
+    assert "pole damping 0.00120" in found[0].evidence
+    alone = harmonics.find_harmonics(types.SimpleNamespace(band_hz=(1.0, 30.0)), y, RATE_HZ)
+    assert [(round(h.frequency_hz, 2), h.multiple) for h in alone] == [(6.0, None)]   # the peak
