@@ -32,7 +32,8 @@ def _modes_lines(doc: dict[str, Any]) -> list[str]:
         lines.append(
             f"  mode {i}: f = {format_uncertain(m.get('frequency_hz'), m.get('frequency_std_hz'), 'Hz')}, "
             f"zeta = {format_uncertain(m.get('damping_ratio'), m.get('damping_ratio_std'))}, {paired}")
-    return lines
+    return lines + [f"  harmonic {h['frequency_hz']:.4f} Hz (a line of the running machine, not "
+                    f"a mode): {h.get('evidence', '')}" for h in doc.get("harmonics", [])]
 
 
 def run_summary(outcome: RunOutcome) -> str:

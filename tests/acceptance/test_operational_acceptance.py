@@ -8,7 +8,9 @@ excitation stream). Oracle: the rig's truth (the true model's modes).
 
 - slow: 300 s at 200 Hz, at least 6 of the 7 modes with f within 0.5 % and damping within
   20 %, the three lines under ``harmonics``, none as a mode, no spurious mode;
-- default suite: 120 s, the lines apart and the lightly damped modes within 1 %.
+- default suite: 120 s, the lines apart and the lightly damped modes within 1 %;
+- slow: the same 300 s log as a pipeline test (``hopperid run``, item 5): the same bar in
+  results.json, the update by the modal fit (the free stiffnesses within 4 std of the rig's).
 """
 
 from __future__ import annotations
@@ -108,3 +110,26 @@ def test_logs_with_and_without_a_force_stream_are_not_mixed(campaign, capsys):
     err = capsys.readouterr().err
     assert code == 2
     assert "short_operating.mcap hold no excitation stream" in err and "--output-only" in err
+
+
+@pytest.mark.slow
+def test_operating_log_acceptance_through_the_pipeline(campaign, tmp_path):
+    """``hopperid run`` of a pipeline file whose one log is the 300 s operating test."""
+    from hopperid.pipeline.run import run
+
+    setup = campaign.setup_path("bundled")
+    free = ["support.c_x", "support.c_y", "support.c_z", "rod.c"]
+    path = tmp_path / "pipeline.toml"
+    path.write_text(f"""[pipeline]\nname = "running"\nsetup = "{setup.as_posix()}"
+logs = ["{campaign.log('operating').as_posix()}"]\nout = "results"
+[update]\nfree = {json.dumps(free)}\n[review]\nenabled = false\n""", encoding="utf-8")
+    outcome = run(path, plots=False, use_cache=False)
+    doc = outcome.result.document
+    assert doc["identify"]["output_only"] and outcome.warnings == ()
+    _lines_apart(doc)
+    matched = _matched(doc, true_modes(campaign.model, campaign.truth("operating")))
+    assert len({k for k, df, dz in matched if abs(df) < 0.005 and abs(dz) < 0.2}) >= 6, matched
+    assert len({k for k, _, _ in matched}) == len(matched), matched     # no spurious mode
+    for name in free:
+        p = doc["update"]["parameters"][name]
+        assert abs(p["value"] - TRUE[name]) < 4 * p["std"], (name, p)

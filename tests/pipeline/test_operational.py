@@ -224,3 +224,15 @@ def test_bad_keys_are_named(tmp_path, extra, message):
     path = project(tmp_path, HAMMER, f"[identify]\n{extra}\n")
     with pytest.raises(PipelineFileError, match=message):
         load_pipeline(path)
+
+
+def test_the_summary_lists_the_harmonics_after_the_modes(operating, capsys):
+    _, out, _ = operating
+    code = main(["run", str(out.parent / "pipeline.toml")])
+    text = capsys.readouterr().out
+    assert code == 0 and "(cache used)" in text
+    lines = text.splitlines()
+    heard = [i for i, line in enumerate(lines) if line.startswith("  harmonic ")]
+    modes = [i for i, line in enumerate(lines) if line.startswith("  mode ") and " f = " in line]
+    assert len(heard) == 3 and min(heard) > max(modes)
+    assert "7.957" in lines[heard[0]] and "not a mode" in lines[heard[0]]
