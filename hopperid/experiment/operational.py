@@ -298,8 +298,9 @@ def output_only_test(recordings: Sequence[Recording], setup: TestSetup,
     setup : TestSetup
         Its excitations name the force streams.
     wanted : bool or None
-        True or False: as told (the note is ""); None: automatic, output-only when the
-        setup has no excitation or no recording holds an excitation stream of it.
+        True or False: as told (the note is ""); None: automatic, output-only (said in
+        the note) when the setup has no excitation or no recording holds an excitation
+        stream of it.
     ask : str
         How the user asks for output-only (named in the error).
 
@@ -312,7 +313,8 @@ def output_only_test(recordings: Sequence[Recording], setup: TestSetup,
     if wanted is not None:
         return bool(wanted), ""
     if not setup.excitations:
-        return True, ""
+        return True, ("the setup lists no excitation: identified output-only (SSI-cov on the "
+                      "accelerometers)")
     bare = [s for r in recordings if missing_excitation(r, setup) for s in r.sources]
     if bare and len(bare) < sum(len(r.sources) for r in recordings):
         raise IdentificationError(

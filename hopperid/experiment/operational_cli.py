@@ -29,7 +29,7 @@ def output_only_wanted(args: argparse.Namespace, setup: TestSetup) -> bool:
     from hopperid.experiment.operational import output_only_test
     from hopperid.ingest.logcache import read_log_cached
 
-    if args.output_only:
+    if args.output_only or not setup.excitations:
         return True
     wanted, note = output_only_test([read_log_cached(log) for log in args.logs], setup)
     if note:

@@ -25,10 +25,10 @@ from hopperid.errors import UpdateError
 from hopperid.experiment.modes_update import fit_json, targets_from_document
 from hopperid.experiment.operational import (OperationalIdentification,
                                              identify_operational_recordings,
-                                             operational_document, output_only_test)
+                                             operational_document)
 from hopperid.formatting import jsonable
 from hopperid.ingest import Recording, TestSetup
-from hopperid.model import Model, set_parameters
+from hopperid.model import Model, assemble, modal_analysis, set_parameters
 from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.pipeline.stages import finished, model_summary, provenance, stabilization_arrays
@@ -97,8 +97,6 @@ def run_modal_fit(document: dict[str, Any], model: Model, settings: PipelineSett
     cannot run (the nominal model is kept)."""
     if not settings.update.free:
         return None, "no free parameters: the model was not updated"
-    from hopperid.model import assemble, modal_analysis
-
     coordinates = tuple(modal_analysis(assemble(model)).coordinates)
     try:
         targets = targets_from_document(document, coordinates, "the output-only modes")
@@ -166,7 +164,7 @@ def operational_results(settings: PipelineSettings, logs: Sequence[Path],
 
 def process_operational(settings: PipelineSettings, logs: list[Path],
                         recordings: Sequence[Recording], setup: TestSetup, model: Model,
-                        read_warnings: Sequence[str] = ()) -> TestResult:
+                        reason: str, read_warnings: Sequence[str] = ()) -> TestResult:
     """Identify an output-only test, update the model by the modal fit, build its result.
 
     Parameters
@@ -180,6 +178,8 @@ def process_operational(settings: PipelineSettings, logs: list[Path],
     setup : TestSetup
     model : Model
         The starting model.
+    reason : str
+        Why the test is output-only (``identify.output_only_reason``).
     read_warnings : sequence of str
         The warnings of reading the logs.
 
@@ -187,7 +187,6 @@ def process_operational(settings: PipelineSettings, logs: list[Path],
     -------
     TestResult
     """
-    _, auto = output_only_test(recordings, setup, settings.identify.output_only)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ident = identify_operational_recordings(
@@ -197,7 +196,7 @@ def process_operational(settings: PipelineSettings, logs: list[Path],
     arrays.update(stabilization_arrays(ident))
     document, final = operational_results(settings, logs, recordings, setup, model, ident,
                                           spectra, unused_update_keys(settings))
-    document["identify"]["output_only_reason"] = auto or "identify.output_only = true"
+    document["identify"]["output_only_reason"] = reason
     from hopperid.review.operational import operational_review
 
     review = operational_review(settings.pipeline.name, settings.path, setup, recordings,

@@ -208,11 +208,13 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     with warnings.catch_warnings(record=True) as read:
         warnings.simplefilter("always")
         recordings = [read_log_cached(p) for p in logs]
-    if output_only_test(recordings, setup, settings.identify.output_only,
-                        ask="identify.output_only = true")[0]:
+    output_only, reason = output_only_test(recordings, setup, settings.identify.output_only,
+                                           ask="identify.output_only = true")
+    if output_only:
         from hopperid.pipeline.operational_step import process_operational
 
         return process_operational(settings, logs, recordings, setup, model,
+                                   reason or "identify.output_only = true",
                                    tuple(str(w.message) for w in read))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
