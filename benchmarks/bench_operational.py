@@ -18,6 +18,11 @@ seed; and the universal file of the four upper-corner accelerometers at 2 kHz (1
   where the modes are (pyOMA2 has no automatic harmonic detection; its clustering needs
   tuning per record). The UFF record is decimated to 250 Hz first (as hopperid does).
 
+``--uff-only``: that record written as a 58b file (pyuff) and identified by the command
+``hopperid identify FILE.uff --output-only --band 2,45 --json`` (its wall time), then the
+CPU time of reading the file and identifying, hopperid against pyOMA2 (pyuff's reader,
+decimated to 250 Hz) in this process.
+
 Cells: frequency error %, damping-ratio error % per true mode (``-`` when missing);
 hopperid's count of modes within 0.5 % / 20 %, lines reported as modes and spurious modes.
 Last, the coverage of hopperid's jackknife std over every matched mode of every record.
@@ -144,12 +149,80 @@ def report(label: str, y: np.ndarray, rate_hz: float, f_true, z_true, decimate: 
               + f" {good:>4} {lines:>5} {spur:>5} {t_py:9.2f}")
 
 
+def pyoma2_from_uff(path: Path, sel_hz: np.ndarray, decimate: int, br: int
+                    ) -> tuple[np.ndarray, np.ndarray, float]:
+    """pyOMA2 on a universal file: read with pyuff (pyOMA2 reads no UFF), decimated, SSI-cov
+    picked at ``sel_hz``: (f, zeta, CPU seconds of it all)."""
+    import pyuff
+    from scipy.signal import decimate as scipy_decimate
+
+    t0 = clock()
+    sets = [d for d in pyuff.UFF(str(path)).read_sets() if d.get("type") == 58]
+    y = np.array([d["data"] for d in sets], float)
+    rate = 1.0 / sets[0]["abscissa_inc"]
+    y = scipy_decimate(y - y.mean(axis=1, keepdims=True), decimate, ftype="fir", axis=1,
+                       zero_phase=True)
+    f, z, seconds = pyoma2_ssicov(y, rate / decimate, sel_hz, br)
+    return f, z, clock() - t0
+
+
+def uff_file_report(folder: Path) -> None:
+    """The 58b file of the four upper-corner accelerometers (2 kHz, 120 s) through
+    ``hopperid identify FILE.uff --output-only --band 2,45 --json`` (its wall time, and the
+    library call's CPU time in this process) against pyOMA2 on the same file."""
+    import json
+    import subprocess
+
+    from hopperid.experiment.uff_operational import identify_uff_operational
+    from tests.acceptance.rig_logs import write_operational_uff
+
+    channels = operational_channels(seed=31, duration_s=120.0, rate_hz=2000.0)
+    path = write_operational_uff(folder / "running_58b.uff", channels, binary=True)
+    truth = channels[3]
+    f_true, z_true = np.array(truth.frequency_hz[:6]), np.array(truth.damping_ratio[:6])
+    print(f"\n== UFF 58b file {path.name} ({path.stat().st_size / 1e6:.1f} MB): 4 accelerometers, "
+          "2 kHz, 120 s; the rod mode unobserved")
+    wall = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "hopperid", "identify", str(path), "--output-only",
+                          "--band", f"{BAND[0]:g},{BAND[1]:g}", "--json"], capture_output=True,
+                         text=True, check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    wall = time.perf_counter() - wall
+    doc = json.loads(out.stdout)
+    f = np.array([m["frequency_hz"] for m in doc["modes"]])
+    z = np.array([m["damping_ratio"] for m in doc["modes"]])
+    row, good, lines, spur = cells(f, z, f_true, z_true)
+    print(f"{'method':<30}" + "".join(f"{x:>13.3f} Hz" for x in f_true) + "   ok  lines  spur")
+    print(f"{'hopperid identify (command)':<30}" + " ".join(row) + f" {good:>4} {lines:>5} {spur:>5}")
+    heard = ", ".join(f"{h['frequency_hz']:.4f}" for h in doc["harmonics"])
+    print(f"{'':<30}harmonics listed: {heard} Hz; the command's wall time {wall:.2f} s "
+          "(start-up and imports included)")
+    t0 = clock()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        identify_uff_operational([path], band_hz=BAND)
+    t_hop = clock() - t0
+    rows = [_block_rows(SsiSettings(), 2000.0 / 8, BAND, 4), 20]
+    for br in sorted(set(rows)):
+        f, z, t_py = pyoma2_from_uff(path, f_true, 8, br)
+        row, good, lines, spur = cells(f, z, f_true, z_true)
+        print(f"{f'pyOMA2 SSI-cov br={br} (picked)':<30}" + " ".join(row)
+              + f" {good:>4} {lines:>5} {spur:>5}")
+        print(f"{'':<30}CPU time, file read + identification: hopperid {t_hop:.2f} s, pyOMA2 "
+              f"{t_py:.2f} s (hopperid / pyOMA2 = {t_hop / t_py:.2f})")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="21,22,23,24,25,26",
                         help="seeds of the 300 s operating logs (21: the acceptance test's)")
     parser.add_argument("--no-uff", action="store_true", help="skip the 2 kHz UFF record")
+    parser.add_argument("--uff-only", action="store_true",
+                        help="only the UFF 58b file (hopperid identify FILE.uff vs pyOMA2)")
     args = parser.parse_args()
+    if args.uff_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            uff_file_report(Path(tmp))
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         campaign = Campaign(Path(tmp))
         basis = build_basis(campaign.model)
@@ -167,6 +240,8 @@ def main() -> int:
         hopper = np.array(truth.frequency_hz[:6]), np.array(truth.damping_ratio[:6])
         report("UFF record (4 hopper accelerometers, 2 kHz, 120 s; the rod mode unobserved)",
                values - values.mean(axis=1, keepdims=True), 2000.0, *hopper, decimate=8)
+        with tempfile.TemporaryDirectory() as tmp:
+            uff_file_report(Path(tmp))
     z = np.array(Z_SCORES)
     print(f"\n== hopperid's jackknife std against the truth, {len(z)} modes of every record: "
           f"within 2 std: frequency {np.mean(np.abs(z[:, 0]) < 2):.0%}, damping "

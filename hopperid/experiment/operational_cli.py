@@ -9,8 +9,6 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from hopperid.errors import IdentificationError
-
 if TYPE_CHECKING:     # the command's options are built without loading the stages
     from hopperid.experiment.operational import OperationalIdentification
     from hopperid.ingest import TestSetup

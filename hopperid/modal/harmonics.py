@@ -264,13 +264,17 @@ def _at_line(f: float, lines: Sequence[tuple[float, int | None, float | None]],
              tests: LineTests, length_s: float
              ) -> tuple[float, int | None, float | None] | None:
     """The line of ``lines`` (``(frequency_hz, multiple, operating_hz)``: the known
-    multiples, or the spectral peaks) that a low-damping pole group at ``f`` [Hz] is: the
-    nearest within ``frequency_tol`` or inside the pole's kurtosis band (the band's flat
-    top is that line's: a strong line's pole is biased by the record, seen 0.5 % off the
-    magnet's line in a 120 s rig log); None when there is none."""
+    multiples, or the spectral peaks) that a low-damping pole group at ``f`` [Hz] is, the
+    nearest: within ``frequency_tol`` (at the pole's frequency, the line's multiple), or
+    inside the pole's kurtosis band (at the line's frequency: the band's flat top is that
+    line's, and a strong line's pole is biased by the record, seen 0.5 % off the magnet's
+    line in a 120 s rig log); None when there is none."""
     width = _band_width_hz(f, tests, length_s)
     near = [line for line in lines if abs(line[0] - f) < max(width, tests.frequency_tol * line[0])]
-    return min(near, key=lambda line: abs(line[0] - f)) if near else None
+    if not near:
+        return None
+    g, k, f0 = min(near, key=lambda line: abs(line[0] - f))
+    return (f, k, f0) if abs(f / g - 1) < tests.frequency_tol else (g, k, f0)
 
 
 def _tested(outputs: np.ndarray, rate_hz: float, length_s: float, f: float, z: float,

@@ -8,15 +8,19 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hopperid.ingest import Recording, TestSetup
 from hopperid.model import Model
 
+if TYPE_CHECKING:
+    from hopperid.review.inputs import ReviewInputs, SpectraReview
 
-def spectra_review(arrays: dict[str, np.ndarray], document: dict[str, Any], key: str = "0"):
+
+def spectra_review(arrays: dict[str, np.ndarray], document: dict[str, Any], key: str = "0"
+                   ) -> SpectraReview:
     """The :class:`~hopperid.review.inputs.SpectraReview` of test ``key``'s spectrum arrays
     (``spectrum.<key>.*``) and the document's modes and harmonics."""
     from hopperid.review.inputs import SpectraReview
@@ -46,7 +50,7 @@ def fit_notes(document: dict[str, Any]) -> list[str]:
 
 def operational_review(name: str, source: str | Path, setup: TestSetup, recordings: Sequence[Recording],
                        identification: Any, model: Model, arrays: dict[str, np.ndarray],
-                       document: dict[str, Any]):
+                       document: dict[str, Any]) -> ReviewInputs:
     """The :class:`~hopperid.review.inputs.ReviewInputs` of an output-only test of the
     pipeline ``name`` (its file ``source``): ``identification`` an
     :class:`~hopperid.experiment.operational.OperationalIdentification`, ``document`` its
