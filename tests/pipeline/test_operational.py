@@ -236,3 +236,17 @@ def test_the_summary_lists_the_harmonics_after_the_modes(operating, capsys):
     modes = [i for i, line in enumerate(lines) if line.startswith("  mode ") and " f = " in line]
     assert len(heard) == 3 and min(heard) > max(modes)
     assert "7.957" in lines[heard[0]] and "not a mode" in lines[heard[0]]
+
+
+def test_hopperid_review_rebuilds_the_harmonics_from_the_folder(operating, tmp_path, capsys):
+    """``hopperid review DIR`` (from review-inputs.npz alone) draws the same harmonics."""
+    from hopperid.review.paths import HARMONICS_TABLE_PATH, STABILIZATION_HARMONICS_PATH
+    from tests.review.readback import column, read_entities
+
+    _, out, _ = operating
+    again = tmp_path / "again.rrd"
+    assert main(["review", str(out), "--save", str(again)]) == 0, capsys.readouterr().err
+    ents, first = read_entities(again), read_entities(out / "review.rrd")
+    for path in (HARMONICS_TABLE_PATH, STABILIZATION_HARMONICS_PATH):
+        kind = "TextDocument:text" if path == HARMONICS_TABLE_PATH else "Points2D:labels"
+        assert column(ents[path], kind) == column(first[path], kind)
