@@ -13,13 +13,14 @@ import argparse
 import json
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from hopperid.errors import UpdateError
 from hopperid.formatting import format_uncertain, format_value, json_text, parameter_unit
-from hopperid.model import Model, set_parameters, write_model
+from hopperid.model import Model, assemble, modal_analysis, set_parameters, write_model
 from hopperid.updating.free import free_parameters
 from hopperid.updating.modal_fit import ModalFit, ModalTargets, fit_modes
 
@@ -72,6 +73,22 @@ def fit_json(fit: ModalFit) -> dict:
                                             fit.damping_after, fit.mac_after)],
             "undetermined": list(fit.undetermined), "cost": fit.cost}
 
+
+
+def fit_document_modes(document: dict, model: Model, free: Sequence[str]
+                       ) -> tuple[ModalFit | None, str]:
+    """The modal fit of the parameters ``free`` to a results document's (output-only)
+    modes; ``(None, why)`` when it cannot run (the nominal model is kept)."""
+    if not free:
+        return None, "no free parameters: the model was not updated"
+    coordinates = tuple(modal_analysis(assemble(model)).coordinates)
+    try:
+        targets = targets_from_document(document, coordinates, "the output-only modes")
+        return fit_modes(model, free_parameters(model, list(free)), targets), ""
+    except UpdateError as exc:
+        return None, f"model not updated: {exc}"
+    except KeyError as exc:
+        return None, f"model not updated: update.free: {exc}"
 
 def run_from_modes(args: argparse.Namespace, model: Model, model_path: str) -> int:
     """Fit, write the updated model, print the table (or the JSON document)."""

@@ -295,3 +295,12 @@ def margin_rows(margins: Sequence[Margin]) -> list[dict]:
     return [{"mode": k + 1, "frequency_hz": g.frequency_hz, "damping_ratio": g.damping_ratio,
              "margin_hz": g.margin_hz, "margin_ratio": g.margin_ratio, "side": g.side,
              "clear": g.clear, "statement": g.statement} for k, g in enumerate(margins)]
+
+
+def summary_rows(lm: LinearModel, band_hz: tuple[float, float], required_ratio: float
+                 ) -> tuple[list[dict], list[dict]]:
+    """A model's mode rows (:func:`mode_rows`) and their resonance margins to the operating
+    band [Hz] (:func:`margin_rows`), from one modal analysis."""
+    modes = modal_analysis(lm)
+    return mode_rows(modes), margin_rows(resonance_margins(
+        modes.frequency_hz, modes.damping_ratio, band_hz, required_ratio))

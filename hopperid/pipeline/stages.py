@@ -10,21 +10,20 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
+
 
 from hopperid.errors import UpdateError
 from hopperid.ingest import Recording, TestSetup, load_setup
 from hopperid.ingest.logcache import read_log_cached
-from hopperid.model import Model, Modes, assemble, modal_analysis, read_model, resonance_margins
-from hopperid.model.modes import margin_rows, mode_rows
-from hopperid.model.spec import model_to_dict
+from hopperid.model import Model, assemble, modal_analysis, read_model
+from hopperid.model.modes import margin_rows, mode_rows, summary_rows
 from hopperid.experiment.identify import Identification, identification_document, \
     identify_recordings
-from hopperid.pipeline.cache import hopperid_version
-from hopperid.pipeline.outputs import file_sha256
+from hopperid.experiment.operational import output_only_test
 from hopperid.formatting import jsonable
+from hopperid.pipeline.outcome import finished, provenance
 from hopperid.pipeline.results import TestResult
 from hopperid.pipeline.settings import PipelineSettings
 from hopperid.experiment.arrays import frf_arrays, stabilization_arrays
@@ -32,14 +31,6 @@ from hopperid.experiment.update import update_from_identification
 from hopperid.updating.settings import FitOptions, MarginOptions, ReconcileOptions
 from hopperid.updating.reconcile import parse_exclusion
 from hopperid.updating.update import UpdateResult, accepted_iterations, result_json
-
-
-def stream_summary(recording: Recording) -> list[dict[str, Any]]:
-    """Per stream: topic, samples, rate, gaps, clipped and non-finite counts."""
-    return [{"topic": s.topic, "message_type": s.message_type, "samples": s.samples,
-             "sample_rate_hz": s.checks.sample_rate_hz, "gaps": s.checks.gaps,
-             "clipped": s.checks.total_clipped, "nonfinite": s.checks.total_nonfinite}
-            for s in recording.streams]
 
 
 #: Keys of the update's per-mode rows that the document's ``margins`` hold once.
@@ -88,34 +79,21 @@ def _verdict(identification: Identification, update: UpdateResult | None, note: 
     return f"{found}{missing}. {update.verdict}"
 
 
-def _modes(model: Model) -> Modes:
-    return modal_analysis(assemble(model))
-
-
 def results_document(settings: PipelineSettings, logs: Sequence[Path],
                      recordings: Sequence[Recording], setup: TestSetup, model: Model,
                      identification: Identification, update: UpdateResult | None,
                      note: str, frfs: list[dict[str, Any]]) -> dict[str, Any]:
     """The results.json document of one test (``model``: the starting model)."""
     ident = identification_document(identification)
-    before, after = mode_rows(_modes(model)), None
-    if update is None:
-        modes = _modes(model)
-        margins = margin_rows(resonance_margins(modes.frequency_hz, modes.damping_ratio,
-                                                settings.margins.band_hz,
-                                                settings.margins.required_ratio))
-    else:
-        after, margins = mode_rows(_modes(update.model)), margin_rows(update.margins)
+    before, margins = summary_rows(assemble(model), settings.margins.band_hz,
+                                   settings.margins.required_ratio)
+    after = None
+    if update is not None:      # the update's own margins, of its linear model
+        after = mode_rows(modal_analysis(assemble(update.model)))
+        margins = margin_rows(update.margins)
     update_doc = None if update is None else update_document(update)
     doc = {
-        "pipeline": {"name": settings.pipeline.name, "file": str(settings.path),
-                     "hopperid_version": hopperid_version(),
-                     "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")},
-        "inputs": {"logs": [{"path": str(p), "sha256": file_sha256(p), "streams": stream_summary(r),
-                             "read": {"complete": r.reads[0].complete if r.reads else True,
-                                      "messages_read": sum(x.messages_read for x in r.reads)}}
-                            for p, r in zip(logs, recordings)],
-                   "setup": str(setup.path), "model": model.source},
+        **provenance(settings, logs, recordings, setup, model),
         "identify": {k: ident[k] for k in ("method", "band_hz", "tests")},
         "modes": ident["modes"], "not_observed": ident["not_observed"],
         "not_resolved": ident["not_resolved"], "update": update_doc,
@@ -144,9 +122,19 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     """
     setup = load_setup(settings.pipeline.setup)
     model = read_model(settings.pipeline.model or setup.model)
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as read:
         warnings.simplefilter("always")
         recordings = [read_log_cached(p) for p in logs]
+    output_only, reason = output_only_test(recordings, setup, settings.identify.output_only,
+                                           ask="identify.output_only = true")
+    if output_only:
+        from hopperid.pipeline.operational_step import process_operational
+
+        return process_operational(settings, logs, recordings, setup, model,
+                                   reason or "identify.output_only = true",
+                                   tuple(str(w.message) for w in read))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         lo, hi = settings.identify.orders
         identification = identify_recordings(
             recordings, setup, model, method=settings.identify.method,
@@ -158,23 +146,9 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
     arrays.update(stabilization_arrays(identification))
     document = results_document(settings, logs, recordings, setup, model, identification,
                                 update, note, frfs)
-    if settings.design is not None:
-        from hopperid.design.step import design_document
-
-        document["design"] = design_document(settings.design, settings.margins, final or model,
-                                             document["update"])
     from hopperid.review.run_inputs import review_inputs
 
     review = review_inputs(settings.pipeline.name, settings.path, setup, recordings,
                            identification, model, update, arrays, frfs)
-    if document.get("design"):
-        from hopperid.review.run_inputs import with_design_notes
-
-        review = with_design_notes(review, document)
-    toml = ""
-    if final is not None:
-        import tomli_w
-
-        toml = tomli_w.dumps(model_to_dict(final))
-    notes = tuple(dict.fromkeys([*document["warnings"], *(str(w.message) for w in caught)]))
-    return TestResult(document, arrays, toml, review, notes)
+    return finished(settings, document, arrays, review, model, final,
+                    [str(w.message) for w in (*read, *caught)])
