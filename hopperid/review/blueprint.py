@@ -3,8 +3,9 @@
 FRFs, the stabilization diagram, the MAC, the update's plots, the signals' strip charts and
 the rig are static 2D/3D drawings; the mode animations are on ``mode_phase`` and on
 ``time`` (a cycle over the first second, where the viewer opens), so they are right on
-either; the gap logs are on ``time``. Every 3D view has a fixed camera (the eye does not
-refit per frame). Few views: the web viewer's load time grows with them, hidden tabs'
+either; the gap logs are on ``time``. Every 3D view has the same fixed camera relative to its rig
+(the eye does not refit per frame, and a mode's shape sets, each in a view of its own side
+by side, are seen alike). Few views: the web viewer's load time grows with them, hidden tabs'
 included (``docs/review.md``).
 """
 
@@ -18,9 +19,9 @@ import rerun.blueprint as rrb
 from hopperid.review.frfs import grid_bounds, largest_bounds
 from hopperid.review.geometry import GHOST_ROOT, camera
 from hopperid.review.inputs import Geometry, ModalReview, ReviewInputs, ShapeAnimation
-from hopperid.review.modal import mac_bounds, stabilization_plot
+from hopperid.review.modal import mac_bounds, stabilization_bounds
 from hopperid.formatting import format_value
-from hopperid.review.paths import TIME, grid_path, largest_path, log_path, mode_root, slug
+from hopperid.review.paths import TIME, grid_path, largest_path, log_path, mode_path, slug
 from hopperid.review.plot2d import Plot
 from hopperid.review.signals import logs, strip_bounds
 from hopperid.review.update import CONVERGING_PATH, converging_bounds, converging_frfs, cost_plot, ratio_plot
@@ -55,18 +56,24 @@ def plot_view(origin: str, name: str, plot: Plot) -> rrb.Spatial2DView:
     return scene_view(origin, name, plot.bounds())
 
 
-def eye(geometry: Geometry, slots: int = 1) -> rrb.EyeControls3D:
-    """The fixed camera of a rig view (``slots`` rigs side by side)."""
-    position, target = camera(geometry, slots)
+def eye(geometry: Geometry) -> rrb.EyeControls3D:
+    """The fixed camera of every rig view."""
+    position, target = camera(geometry)
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=target, eye_up=(0, 0, 1))
 
 
-def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False, slots: int = 1) -> rrb.Spatial3DView:
-    """A 3D view of the rig with the fixed camera (and the undeformed ghosts), on a light
+def rig_view(origin: str, name: str, geometry: Geometry, ghost: bool = False) -> rrb.Spatial3DView:
+    """A 3D view of the rig with the fixed camera (and the undeformed ghost), on a light
     background (the rig's dark lines read in either viewer theme)."""
     contents = ["$origin/**"] + ([f"/{GHOST_ROOT}/**"] if ghost else [])
-    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry, slots),
+    return rrb.Spatial3DView(origin=origin, name=name, contents=contents, eye_controls=eye(geometry),
                              background=(250, 250, 250))
+
+
+def set_name(label: str) -> str:
+    """What a shape set is called: ``"initial model"`` (the pipeline pairs with the nominal
+    model) or its label."""
+    return "initial model" if label == "model" else label
 
 
 def frf_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
@@ -94,8 +101,7 @@ def signals_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
 
 def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str:
     """``initial-model mode 3: 12.58 Hz, ζ 10.5 %, MAC 1.00 (identified 3), largest motion drawn 40 mm``."""
-    label = "initial-model" if shapes.label == "model" else shapes.label   # the pipeline pairs with the nominal model
-    text = f"{label} mode {k + 1}: {format_value(shapes.frequency_hz[k])} Hz"
+    text = f"{set_name(shapes.label).replace(' ', '-')} mode {k + 1}: {format_value(shapes.frequency_hz[k])} Hz"
     if np.isfinite(shapes.damping_ratio[k]):
         text += f", ζ {format_value(100 * shapes.damping_ratio[k], digits=3)} %"
     if modal is not None:
@@ -123,14 +129,22 @@ def mac_rig_views(inputs: ReviewInputs) -> list[rrb.View]:
     return views
 
 
+def mode_views(inputs: ReviewInputs, k: int) -> rrb.Horizontal:
+    """Mode ``k`` of every shape set that has it, a view each, side by side, every view with
+    the same camera on its own rig (each view holds only its set's entities: the viewer's
+    load time grows with views times entities)."""
+    views = [rig_view(mode_path(k, s.label), set_name(s.label), inputs.geometry, ghost=True)
+             for s in inputs.shapes if k < s.frequency_hz.size]
+    return rrb.Horizontal(*views, name=f"mode {k + 1}")
+
+
 def modes_tab(inputs: ReviewInputs, inner: int = 0) -> rrb.Tabs:
-    """One tab per mode, one view: the shape sets side by side (one view per mode: the viewer's
-    load time grows with views times entities), the same fixed camera; then the MAC and the
-    rig at rest."""
+    """One tab per mode: the shape sets side by side, a view each with the same fixed camera;
+    then the MAC and the rig at rest."""
     count = max((s.frequency_hz.size for s in inputs.shapes), default=0)
     tabs: list[rrb.Container] = []
     for k in range(count):   # the sets' titles are in the scene, above each rig
-        tabs.append(rig_view(mode_root(k), f"mode {k + 1}", inputs.geometry, ghost=True, slots=len(inputs.shapes)))
+        tabs.append(mode_views(inputs, k))
     extra = mac_rig_views(inputs)
     if extra:
         tabs.append(rrb.Horizontal(*extra, name="MAC, rig at rest"))
@@ -170,8 +184,8 @@ def review_blueprint(inputs: ReviewInputs, start: Start = Start()) -> rrb.Bluepr
     if inputs.frfs:
         tabs.append(frf_tab(inputs, inner))
     if inputs.stabilization is not None:
-        tabs.append(plot_view("stabilization", "Stabilization (order vs frequency [Hz])",
-                              stabilization_plot(inputs.stabilization)))
+        tabs.append(scene_view("stabilization", "Stabilization (order vs frequency [Hz])",
+                               stabilization_bounds(inputs.stabilization)))
     if inputs.shapes or mac_rig_views(inputs):
         tabs.append(modes_tab(inputs, inner))
     if inputs.update is not None:

@@ -1,12 +1,15 @@
 """FRFs as line plots over frequency [Hz]: magnitude [dB] with the measured, initial-model
-and updated-model curves in distinct colours and widths, coherence beneath.
+and updated-model curves in distinct colours and widths, the phase [deg] and the coherence
+beneath.
 
 Drawn as static 2D plots (:mod:`hopperid.review.plot2d`): readable whatever timeline is
 active. A model curve of a channel the model does not excite (below ``NO_RESPONSE_DB``
-under the test's largest response) is not drawn; the legend says so.
+under the test's largest response) is not drawn; the plot's title says so. The legend is
+one row above the plots, outside every box (it hides no data); the coherence axis reaches
+``COHERENCE_TOP`` > 1, so that a coherence of 1 is drawn inside the box, not on its frame.
 
 Per test, the ``SHOWN`` outputs with the largest measured response are drawn large, with
-their coherence, in one scene (``frf/<inputs>``, ``LARGEST_COLUMNS`` plots a row);
+their phase and coherence, in one scene (``frf/<inputs>``, ``LARGEST_COLUMNS`` plots a row);
 every pair is also drawn, small, in one grid scene (``frf_grid/<inputs>``: a row per sensor,
 a column per axis, in the test's output order). So a test is two views of two entities
 each: the web viewer's load time grows with the views and entities of the recording, not
@@ -28,12 +31,20 @@ COLOURS = {"measured": (30, 100, 220), "model_initial": (150, 150, 150),
 WIDTHS = {"measured": 1.2, "model_initial": 1.5, "model_updated": 3.0}
 LABELS = {"measured": "measured", "model_initial": "initial model", "model_updated": "updated model"}
 NO_RESPONSE_DB = 120.0
+#: Height of the legend row over the first plot's lower edge, in box heights (above its title).
+LEGEND_AT = 1.55
 RANGE_DB = 80.0
 #: Outputs per test drawn large (largest measured response first), in rows of ``LARGEST_COLUMNS``.
 SHOWN = 4
 LARGEST_COLUMNS = 2
-#: Scene distance between the large plots' boxes (room for ticks, titles and the coherence).
-LARGEST_PITCH = (240.0, 205.0)
+#: Scene distance between the large plots' boxes (room for ticks, titles, phase and coherence).
+LARGEST_PITCH = (240.0, 270.0)
+#: Heights of the phase and coherence plots under a magnitude plot, as fractions of its height.
+PHASE_HEIGHT, COHERENCE_HEIGHT = 0.45, 0.3
+#: Scene gap between the stacked boxes of one pair (room for the tick labels).
+STACK_GAP = 16.0
+#: Top of the coherence axis: a coherence of 1 lies inside the box.
+COHERENCE_TOP = 1.05
 #: Columns of the small-multiples grid (x, y, z of one sensor per row).
 GRID_COLUMNS = 3
 GRID_WIDTH, GRID_HEIGHT = 160.0, 45.0
@@ -76,33 +87,71 @@ def magnitude_plot(frf: FrfReview, o: int, i: int, height: float = 100.0, origin
                 f"|H| [dB{unit}]", height=height, origin=origin)
 
 
+def stacked_plot(magnitude: Plot, above: Plot, y_range: tuple[float, float], x_label: str, y_label: str,
+                 fraction: float) -> Plot:
+    """A flat plot on ``magnitude``'s frequency axis, ``fraction`` of its height, under ``above``."""
+    ox, oy = above.origin
+    height = magnitude.height * fraction
+    return Plot(magnitude.x_range, y_range, x_label, y_label, height=height, origin=(ox, oy + height + STACK_GAP),
+                y_title_above=False)
+
+
+def phase_plot(frf: FrfReview, magnitude: Plot) -> Plot:
+    """The phase plot [deg, -180..180] under ``magnitude``."""
+    return stacked_plot(magnitude, magnitude, (-180.0, 180.0), "", "phase [deg]", PHASE_HEIGHT)
+
+
 def coherence_plot(frf: FrfReview, magnitude: Plot) -> Plot:
-    """The coherence plot under ``magnitude``."""
-    ox, oy = magnitude.origin
-    return Plot(magnitude.x_range, (0.0, 1.0), "frequency [Hz]", "coherence", height=magnitude.height * 0.3,
-                origin=(ox, oy + magnitude.height * 0.3 + 16.0), y_title_above=False)
+    """The coherence plot (0..``COHERENCE_TOP``) under the phase plot of ``magnitude``."""
+    return stacked_plot(magnitude, phase_plot(frf, magnitude), (0.0, COHERENCE_TOP), "frequency [Hz]", "coherence",
+                        COHERENCE_HEIGHT)
+
+
+def phase_runs(f: np.ndarray, h: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The phase of ``h`` [deg] over ``f`` [Hz] as runs without a wrap: split where it jumps
+    by more than 180 deg (so that no line crosses the plot at a wrap)."""
+    deg = phase_deg(h)
+    cuts = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
+    return [(fr, d) for fr, d in zip(np.split(f, cuts), np.split(deg, cuts)) if fr.size > 1]
+
+
+def no_response_note(frf: FrfReview, o: int, i: int) -> str:
+    """``" (initial model: no modelled response)"`` for the model curves of pair ``(o, i)``
+    not drawn, else ``""``."""
+    missing = [LABELS[n] for n, h in curves(frf).items() if n != "measured" and not responding(frf, h)[o, i]]
+    return f" ({' and '.join(missing)}: no modelled response)" if missing else ""
+
+
+def drawn_curves(frf: FrfReview, o: int, i: int) -> dict[str, np.ndarray]:
+    """The pair's curves ``H[o, i]`` that are drawn, the measured one last (on top)."""
+    found = {n: h[o, i] for n, h in curves(frf).items() if n == "measured" or responding(frf, h)[o, i]}
+    return dict(sorted(found.items(), key=lambda item: item[0] == "measured"))
 
 
 def draw_pair(frf: FrfReview, o: int, i: int, plot: Plot, frame: Lines, labels: Labels, data: Lines,
-              title: str, coherence: bool = True) -> None:
-    """Add the pair's magnitude curves (measured on top), legend and coherence to ``plot``."""
+              title: str, below: bool = True) -> None:
+    """Add the pair's magnitude curves (measured on top) to ``plot``, titled ``title`` and
+    what has no modelled response; with ``below``, its phase and coherence beneath."""
     f = frf.frequency_hz
-    axes(plot, frame, labels, title)
-    present = curves(frf)
-    drawn = {name: name == "measured" or bool(responding(frf, h)[o, i]) for name, h in present.items()}
-    for name in sorted(present, key=lambda n: n == "measured"):   # the measured curve on top
-        if drawn[name]:
-            draw_curves(plot, data, [(f, magnitude_db(present[name][o, i]))], COLOURS[name], WIDTHS[name])
-    if coherence:
-        names = [LABELS[n] + ("" if drawn[n] else ": no modelled response") for n in present]
-        legend(plot, frame, labels, names, [COLOURS[n] for n in curves(frf)])
-        coh = coherence_plot(frf, plot)
+    axes(plot, frame, labels, title + no_response_note(frf, o, i))
+    shown = drawn_curves(frf, o, i)
+    for name, h in shown.items():
+        draw_curves(plot, data, [(f, magnitude_db(h))], COLOURS[name], WIDTHS[name])
+    if below:
+        phase, coh = phase_plot(frf, plot), coherence_plot(frf, plot)
+        axes(phase, frame, labels)
         axes(coh, frame, labels)
+        for name, h in shown.items():
+            draw_curves(phase, data, phase_runs(f, h), COLOURS[name], WIDTHS[name])
         draw_curves(coh, data, [(f, frf.coherence[o, i])], COLOURS["coherence"], 1.0)
-    elif not all(drawn.values()):
-        x0, x1 = plot.x_range   # inside the box, clear of the tick labels
-        labels.add(plot.scene([x0 + 0.3 * (x1 - x0)], [plot.y_range[1]]) + (0.0, 0.05 * plot.height),
-                   ["no modelled response"], COLOURS["model_updated"])
+
+
+def curve_legend(frf: FrfReview, top: Plot, frame: Lines, labels: Labels, pitch: float) -> None:
+    """The curves' legend in one row above ``top`` (the scene's first plot), ``pitch`` of
+    its width apart: outside every box."""
+    names = list(curves(frf)) + ["coherence"]
+    legend(top, frame, labels, [LABELS.get(n, n) for n in names], [COLOURS[n] for n in names],
+           at=(0.05, LEGEND_AT), step=0.0, across=pitch)
 
 
 def largest_cells(frf: FrfReview) -> list[tuple[int, int]]:
@@ -116,18 +165,22 @@ def largest_plot(frf: FrfReview, o: int, i: int, cell: int) -> Plot:
 
 
 def log_frf_largest(rec: rr.RecordingStream, frf: FrfReview) -> None:
-    """The largest responses, each magnitude (every curve, legend) over coherence, in one scene."""
+    """The largest responses, each magnitude (every curve) over phase and coherence, and the
+    legend above them, in one scene."""
     frame, labels, data = Lines(), Labels(), Lines()
     for cell, (o, i) in enumerate(largest_cells(frf)):
         draw_pair(frf, o, i, largest_plot(frf, o, i, cell), frame, labels, data, f"{frf.outputs[o]} / {frf.inputs[i]}")
+    curve_legend(frf, largest_plot(frf, *largest_cells(frf)[0], 0), frame, labels, 0.55)
     log_plot(rec, largest_path(frf.inputs), frame, labels, data)
 
 
 def largest_bounds(frf: FrfReview) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Scene ranges of the large plots' view (every box, its coherence and their labels)."""
+    """Scene ranges of the large plots' view (every box, its phase and coherence, their
+    labels and the legend above)."""
     plots = [largest_plot(frf, o, i, c) for c, (o, i) in enumerate(largest_cells(frf))]
     x, (y0, y1) = scene_bounds(plots + [coherence_plot(frf, p) for p in plots])
-    return x, (y0, y1 + 0.15 * plots[0].height)   # room for the coherence's tick labels and title
+    legend_y = plots[0].origin[1] - plots[0].height * (LEGEND_AT + 0.1)
+    return x, (min(y0, legend_y), y1 + 0.15 * plots[0].height)
 
 
 def grid_plot(frf: FrfReview, o: int, i: int, cell: int) -> Plot:
@@ -147,12 +200,11 @@ def log_frf_grid(rec: rr.RecordingStream, frf: FrfReview) -> None:
     frame, labels, data = Lines(), Labels(), Lines()
     for cell, (o, i) in enumerate(grid_cells(frf)):
         draw_pair(frf, o, i, grid_plot(frf, o, i, cell), frame, labels, data,
-                  f"{frf.outputs[o]} / {frf.inputs[i]}", coherence=False)
+                  f"{frf.outputs[o]} / {frf.inputs[i]}", below=False)
     top = grid_plot(frf, 0, 0, 0)
-    for k, name in enumerate(curves(frf)):   # one row above the grid
-        x, y = top.origin[0] + k * 0.9 * GRID_WIDTH, top.origin[1] - 1.75 * GRID_HEIGHT
-        frame.add([np.array([[x, y], [x + 0.12 * GRID_WIDTH, y]])], COLOURS[name], 2.5)
-        labels.add(np.array([x + 0.14 * GRID_WIDTH, y - 0.05 * GRID_HEIGHT]), [LABELS[name]], COLOURS[name])
+    names = list(curves(frf))   # one row above the grid
+    legend(top, frame, labels, [LABELS[n] for n in names], [COLOURS[n] for n in names], at=(0.1, 1.75),
+           step=0.0, across=0.9)
     log_plot(rec, grid_path(frf.inputs), frame, labels, data)
 
 

@@ -6,15 +6,16 @@ supports as springs from their attachment points down to the ground, the rod on 
 (red/green/blue, as in the signal plots), the excitation points (magnet, hammer; drawn on
 the hopper) and an axis triad. Colours are the same in every view and mode.
 
-``geometry/{boxes,lines,points,arrows}`` is the rig at rest; ``modes/rig/<slot>/...`` the
-same in translucent grey, the ghost every mode view includes. The shape sets (initial model,
-measured) of one mode share one view, side by side: set ``j`` is drawn shifted by
-:func:`slot_offset` (a static transform on ``modes/mode_<k>/<label>`` and on its ghost).
-Per mode and label, ``modes/mode_<k>/<label>/<body>`` holds a transform per frame with the
-body's drawing static in its own frame, and ``.../supports`` the springs per frame and the
-set's title above the rig. Frames are indexed on
-``mode_phase`` and also on ``time`` (one cycle over the first second), so the views are
-right on either timeline.
+``geometry/{boxes,lines,points,arrows}`` is the rig at rest; ``modes/rig/...`` the same
+in translucent grey, the ghost every mode view includes. Every shape set (initial model,
+measured) of a mode is drawn in the same place, the rig's own, and shown in a view of its
+own with the same fixed camera (:func:`camera`), the views side by side: equal geometry
+looks equal (two rigs side by side in one perspective view are seen from two directions,
+so a box at rest looks sheared). Per mode and label, ``modes/mode_<k>/<label>/<body>``
+holds a transform per frame with the body's drawing static in its own frame, and
+``.../supports`` the springs per frame and the set's title above the rig. Frames are
+indexed on ``mode_phase`` and also on ``time`` (one cycle over the first second), so the
+views are right on either timeline.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ SUPPORT_DROP_M = 0.08
 SENSOR_AXIS_M = 0.05
 #: The undeformed rig, drawn once and shown in every mode view.
 GHOST_ROOT = "modes/rig"
-#: Centre distance of side-by-side shape sets, in rig diameters.
-SLOT_SPACING = 1.1
+#: Eye distance from the rig's centre, in rig radii.
+EYE_DISTANCE = 2.8
 
 
 def local_points(transform: np.ndarray, points_m: np.ndarray) -> np.ndarray:
@@ -163,21 +164,10 @@ def extent(geometry: Geometry) -> tuple[np.ndarray, float]:
     return (pts.min(axis=0) + pts.max(axis=0)) / 2, float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) / 2
 
 
-def slot_offset(geometry: Geometry, slot: int) -> np.ndarray:
-    """Shift [m] of shape set ``slot`` in a mode view: to the right as the camera sees it."""
-    _, radius = extent(geometry)
-    right = np.array([1.0, 0.55, 0.0])
-    return slot * SLOT_SPACING * 2 * radius * right / np.linalg.norm(right)
-
-
-def log_rest(rec: rr.RecordingStream, geometry: Geometry, root: str = "geometry", slots: int = 1) -> None:
-    """The rig at rest (static) and, under ``modes/rig/<slot>``, the ghost of each of the
-    ``slots`` shape sets a mode view shows side by side."""
+def log_rest(rec: rr.RecordingStream, geometry: Geometry, root: str = "geometry") -> None:
+    """The rig at rest (static) and its ghost under ``modes/rig``, which every mode view shows."""
     log_world(rec, geometry, root)
-    for j in range(slots):
-        ghost = f"{GHOST_ROOT}/{j + 1}"
-        rr.log(ghost, rr.Transform3D(translation=slot_offset(geometry, j)), static=True, recording=rec)
-        log_world(rec, geometry, ghost, GHOST_COLOUR)
+    log_world(rec, geometry, GHOST_ROOT, GHOST_COLOUR)
 
 
 def frame_index(frames: int) -> list[rr.TimeColumn]:
@@ -187,13 +177,11 @@ def frame_index(frames: int) -> list[rr.TimeColumn]:
             rr.TimeColumn(TIME, duration=(k * (1e9 / frames)).astype("timedelta64[ns]"))]
 
 
-def log_mode(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation, k: int, slot: int = 0,
-             title: str = "") -> None:
-    """Mode ``k`` of ``shapes`` in side-by-side ``slot``: each body's drawing and its transform
+def log_mode(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation, k: int, title: str = "") -> None:
+    """Mode ``k`` of ``shapes``, in the rig's place: each body's drawing and its transform
     per frame, the springs, ``title`` above the rig."""
     root, frames = mode_path(k, shapes.label), shapes.frames
     index = frame_index(frames)
-    rr.log(root, rr.Transform3D(translation=slot_offset(geometry, slot)), static=True, recording=rec)
     for b, name in enumerate(geometry.body_names):
         log_body(rec, geometry, root, b)
         t = shapes.transforms[k, :, b]
@@ -212,19 +200,16 @@ def log_mode(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation
                     columns=rr.LineStrips3D.columns(strips=list(strips)).partition([n] * frames), recording=rec)
 
 
-def log_shapes(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation, slot: int = 0,
+def log_shapes(rec: rr.RecordingStream, geometry: Geometry, shapes: ShapeAnimation,
                titles: tuple[str, ...] = ()) -> None:
-    """Every mode of one shape set, in side-by-side ``slot``, titled ``titles[k]``."""
+    """Every mode of one shape set, titled ``titles[k]``."""
     for k in range(shapes.frequency_hz.size):
-        log_mode(rec, geometry, shapes, k, slot, titles[k] if k < len(titles) else "")
+        log_mode(rec, geometry, shapes, k, titles[k] if k < len(titles) else "")
 
 
-def camera(geometry: Geometry, slots: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """A fixed eye position and look target [m] that hold the whole rig (``slots`` of them
-    side by side), seen from the front right and above."""
+def camera(geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """A fixed eye position and look target [m] that hold the whole rig, seen from the front
+    right and above (far enough for a view of half the window's width)."""
     centre, radius = extent(geometry)
-    last = slot_offset(geometry, slots - 1)
-    centre, radius = centre + last / 2, radius + float(np.linalg.norm(last)) / 2
     direction = np.array([0.55, -1.0, 0.55])
-    distance = 2.8 if slots == 1 else 1.9   # one rig: room for half-width views; several: a full-width view
-    return centre + direction / np.linalg.norm(direction) * radius * distance, centre
+    return centre + direction / np.linalg.norm(direction) * radius * EYE_DISTANCE, centre

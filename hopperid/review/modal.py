@@ -3,7 +3,7 @@
 The stabilization diagram is a static 2D plot (:mod:`hopperid.review.plot2d`): frequency
 [Hz] across, model order up, stable poles green over unstable grey ones, the selected
 modes as faint red lines labelled in staggered rows, and the sum of the FRF magnitudes
-behind (its own dB scale, right). The MAC is an image, one cell per mode pair, with its
+behind (its own dB scale, right); the legend right of the box, where it hides no pole. The MAC is an image, one cell per mode pair, with its
 value written in every cell, mode numbers on both axes and a colour scale (in the Modes
 tab); the Overview shows the MAC as a table under the modal table, text only, so that the
 first tab draws without any 2D or 3D view.
@@ -23,6 +23,8 @@ from hopperid.review.plot2d import curves as draw_curves
 STABLE, UNSTABLE, SELECTED, BACKGROUND = (20, 160, 50), (175, 175, 175), (235, 120, 120), (120, 150, 200)
 LABEL_ROWS = 3
 LABEL_LIFT = 0.2
+#: Where the legend starts, in fractions of the box (right of it).
+LEGEND_AT = (1.13, 0.95)
 
 
 def stabilization_plot(stab: StabilizationReview) -> Plot:
@@ -30,6 +32,13 @@ def stabilization_plot(stab: StabilizationReview) -> Plot:
     every = np.concatenate(stab.frequency_hz + (stab.selected_hz, np.ones(1)))
     return Plot((0.0, float(np.nanmax(every)) * 1.05), (0.0, float(stab.orders.max()) * 1.12), "frequency [Hz]",
                 "model order")
+
+
+def stabilization_bounds(stab: StabilizationReview) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Scene ranges of the stabilization view: the plot with its labels and the legend right of it."""
+    plot = stabilization_plot(stab)
+    (x0, x1), y = plot.bounds()
+    return (x0, max(x1, plot.origin[0] + (LEGEND_AT[0] + 0.17) * plot.width)), y
 
 
 def background(frfs: tuple[FrfReview, ...]) -> tuple[np.ndarray, np.ndarray] | None:
@@ -70,7 +79,8 @@ def log_stabilization(rec: rr.RecordingStream, stab: StabilizationReview, frfs: 
         [np.zeros(rows.size), 4.0 + 6.0 * rows])
     labels.add(at, [f"{k + 1}: {format_value(f)} Hz" for k, f in enumerate(stab.selected_hz)], (190, 30, 30))
     names = ["stable pole", "unstable pole", "selected mode"] + (["sum of |H| (dB, scaled)"] if curve else [])
-    legend(plot, frame, labels, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)], at=(0.02, 0.95))
+    legend(plot, frame, labels, names, [STABLE, UNSTABLE, SELECTED, BACKGROUND][: len(names)], at=LEGEND_AT,
+           step=0.09)
     log_plot(rec, "stabilization", frame, labels, data)
     for name, colour, want, radius, order in (("unstable", UNSTABLE, False, 2.0, 1.0), ("stable", STABLE, True, 3.0, 2.0)):
         f, n = _poles(stab, want)

@@ -59,7 +59,7 @@ def grid_path(inputs: tuple[str, ...] | list[str]) -> str:
 
 
 def mode_root(k: int) -> str:
-    """Entity of mode ``k`` (0-based): every shape set of it, side by side in one view."""
+    """Entity of mode ``k`` (0-based): every shape set of it (a view each, side by side)."""
     return f"modes/mode_{k + 1}"
 
 

@@ -194,15 +194,17 @@ def curves(plot: Plot, data: Lines, xy: Sequence[tuple[np.ndarray, np.ndarray]],
 
 
 def legend(plot: Plot, frame: Lines, labels: Labels, names: Sequence[str], colours: Sequence[tuple[int, ...]],
-           at: tuple[float, float] = (0.66, 0.93), step: float = 0.07) -> None:
-    """Add a legend: a short line per name, from ``at`` (fractions of the box) downwards,
-    ``step`` of the box's height apart."""
+           at: tuple[float, float] = (0.72, 0.93), step: float = 0.07, across: float = 0.0) -> None:
+    """Add a legend: per name a short line with the name centred beneath it (the viewer
+    centres a label under its point, on a background of its own), the first at ``at``
+    (fractions of the box from its lower left: beyond 0..1 is outside the box), each next
+    one ``step`` of the box's height lower and ``across`` of its width to the right."""
     ox, oy = plot.origin
-    x0, x1 = ox + at[0] * plot.width, ox + (at[0] + 0.05) * plot.width
+    half = 0.025 * plot.width
     for k, (name, colour) in enumerate(zip(names, colours)):
-        y = oy - plot.height * (at[1] - step * k)
-        frame.add([np.array([[x0, y], [x1, y]])], colour, 2.5)
-        labels.add(np.array([x1 + 0.01 * plot.width, y - 0.02 * plot.height]), [name], colour)   # drawn below its point
+        x, y = ox + plot.width * (at[0] + across * k), oy - plot.height * (at[1] - step * k)
+        frame.add([np.array([[x - half, y], [x + half, y]])], colour, 2.5)
+        labels.add(np.array([x, y + 0.015 * plot.height + 1.0]), [name], colour)
 
 
 def log_plot(rec: rr.RecordingStream, root: str, frame: Lines, labels: Labels, data: Lines) -> None:

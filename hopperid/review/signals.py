@@ -139,7 +139,7 @@ def log_signals(rec: rr.RecordingStream, traces: Sequence[StreamTrace]) -> None:
                 marks.append(plot.scene(trace.time_s[clipped], trace.values[c, clipped] - offset))
                 mark_colours += [CLIP_COLOUR] * clipped.size
         legend(plot, frame, labels, [series_name(trace, c, o) for c, o in zip(members, offsets)], colours,
-               at=(1.03, 0.9), step=0.3)
+               at=(1.09, 0.9), step=0.3)
         if trace.gap_index.size:
             before = trace.time_s[trace.gap_index - 1]
             marks.append(plot.scene(before, np.full(before.size, plot.y_range[1])))

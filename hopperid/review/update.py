@@ -84,7 +84,7 @@ def log_history(rec: rr.RecordingStream, update: UpdateHistory) -> None:
     colours = [PALETTE[p % len(PALETTE)] for p in range(len(update.parameter_names))]
     for p, colour in enumerate(colours):
         draw_curves(ratio, data, [(k, update.parameters[:, p] / initial[p])], colour, 2.0)
-    legend(ratio, frame, labels, update.parameter_names, colours, at=(0.62, 0.95))
+    legend(ratio, frame, labels, update.parameter_names, colours, at=(0.68, 0.95))
     log_plot(rec, "update/parameters", frame, labels, data)
     rr.log("update/table", rr.TextDocument(parameter_table(update), media_type="text/markdown"), static=True,
            recording=rec)

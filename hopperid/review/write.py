@@ -25,7 +25,8 @@ GUIDE = f"""### Reading this recording
 - **Stabilization**: stable poles green, unstable grey, selected modes red; the sum of the
   FRF magnitudes behind.
 - **Modes**: each mode over one cycle (press play; timeline `{MODE_PHASE}`, or the first
-  second of `{TIME}`), over the undeformed rig in grey; the camera is fixed. Last: the MAC
+  second of `{TIME}`), over the undeformed rig in grey; the initial model and the measured
+  shape side by side, each in its own view with the same fixed camera. Last: the MAC
   drawn as cells and the rig at rest as the model file and the setup draw it.
 - **Update**: cost (log) and parameters over the iterations, the table, the model FRF of
   every iteration (grey to orange) over the measured one.
@@ -56,7 +57,7 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.modal is not None:
         log_modal(rec, inputs.modal)
     if inputs.geometry is not None:
-        log_rest(rec, inputs.geometry, slots=max(len(inputs.shapes), 1))
+        log_rest(rec, inputs.geometry)
     rec.flush()
     for frf in inputs.frfs:
         log_frfs(rec, frf)
@@ -65,9 +66,9 @@ def log_review(rec: rr.RecordingStream, inputs: ReviewInputs) -> None:
     if inputs.update is not None:
         log_update(rec, inputs.update, inputs.frfs)
     rec.flush()
-    for slot, shapes in enumerate(inputs.shapes):
+    for shapes in inputs.shapes:
         titles = tuple(mode_title(shapes, k, inputs.modal) for k in range(shapes.frequency_hz.size))
-        log_shapes(rec, inputs.geometry, shapes, slot, titles)
+        log_shapes(rec, inputs.geometry, shapes, titles)
     rec.flush()
     for traces in logs(inputs.streams).values():
         log_signals(rec, traces)

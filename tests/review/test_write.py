@@ -11,7 +11,7 @@ import rerun as rr
 from hopperid.errors import SignalError
 from hopperid.review import FrfReview, ReviewInputs, StreamTrace, load_inputs, save_inputs, write_review
 from hopperid.review.frfs import (COLOURS, SHOWN, coherence_plot, grid_cells, grid_plot, largest_cells,
-                                  largest_plot, magnitude_db, responding, shown_outputs)
+                                  largest_plot, magnitude_db, no_response_note, responding, shown_outputs)
 from hopperid.review.modal import SELECTED, stabilization_plot
 from hopperid.review.paths import FRF_CURVES, grid_path, largest_path, log_path, mode_path, slug, stream_path
 from hopperid.review.plot2d import envelope_index
@@ -183,8 +183,8 @@ def test_grid_draws_every_pair_with_every_curve(written):
     frf = inputs.frfs[0]
     drawn = curves_of(ents, grid_path(frf.inputs))
     titles = column(ents[f"{grid_path(frf.inputs)}/frame"], "Points2D:labels")[0]
-    for cell, (o, i) in enumerate(grid_cells(frf)):
-        assert f"{frf.outputs[o]} / {frf.inputs[i]}" in titles
+    for cell, (o, i) in enumerate(grid_cells(frf)):   # a model that does not respond is named in the title
+        assert f"{frf.outputs[o]} / {frf.inputs[i]}{no_response_note(frf, o, i)}" in titles
         assert_curves(frf, o, drawn, grid_plot(frf, o, i, cell))
     assert apart([grid_plot(frf, o, i, c) for c, (o, i) in enumerate(grid_cells(frf))])      # cells apart
 
