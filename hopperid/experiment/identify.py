@@ -594,7 +594,7 @@ def mode_documents(result) -> list[dict]:
              "shape": None if m.shape is None else
              {c: (float(v) if np.isfinite(v) else None) for c, v in zip(coords, m.shape)},
              "model_mode": None if m.model_mode is None else m.model_mode + 1,
-             "model_frequency_hz": None if m.model_mode is None else
+             "initial_model_frequency_hz": None if m.model_mode is None else
              float(result.model_modes.frequency_hz[m.model_mode]),
              "mac": None if np.isnan(m.mac) else m.mac,
              "tests": [str(result.tests[t].measurement.sources[0]) for t in m.tests]}

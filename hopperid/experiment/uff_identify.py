@@ -187,7 +187,7 @@ def uff_mode_documents(modes: Sequence, dofs: Sequence[Dof], model_modes: Modes 
         if model_modes is not None:
             ref = model_mode[k]
             doc.update(model_mode=None if ref is None else ref + 1, mac=_finite(macs[k]),
-                       model_frequency_hz=None if ref is None
+                       initial_model_frequency_hz=None if ref is None
                        else float(model_modes.frequency_hz[ref]))
         out.append(doc)
     return out

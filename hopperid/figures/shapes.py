@@ -162,6 +162,7 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
     frame = wireframe(model, sensor_positions_m)
     models = (document.get("model_modes") or {})
     reference = models.get("after") or models.get("before") or []
+    which, number = ("updated model", "updated_model_mode") if models.get("after") else ("initial model", "model_mode")
     modes = document.get("modes", [])
     per_row = 2
     rows = -(-len(modes) // per_row)
@@ -169,7 +170,7 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.75 / (3.0 * rows + 0.5),
                         wspace=0.02, hspace=0.12)
     for i, mode in enumerate(modes):
-        k = mode.get("model_mode")
+        k = mode.get(number)   # the mode of the model drawn (the update pairs the two models' modes)
         ref = reference[k - 1] if isinstance(k, int) and 0 < k <= len(reference) else None
         measured = _vector(mode.get("shape"), coordinates)
         model_shape = None if ref is None else _vector(ref.get("shape"), coordinates)
@@ -179,7 +180,7 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
         left = fig.add_subplot(rows, 2 * per_row, 2 * i + 1, projection="3d")
         right = fig.add_subplot(rows, 2 * per_row, 2 * i + 2, projection="3d")
         name = "no paired model mode" if ref is None else \
-            f"mode {i + 1}: model mode {k}, {ref['frequency_hz']:.2f} Hz"
+            f"mode {i + 1}: {which} mode {k}, {ref['frequency_hz']:.2f} Hz"
         _draw(left, model, frame, model_shape, name, "C2")
         mac_text = "" if mac is None else f", MAC {mac:.3f}"
         _draw(right, model, frame, measured,

@@ -286,7 +286,7 @@ def _rows(doc: dict[str, Any]) -> list[tuple[str, str, str, float]]:
     for i, m in enumerate(doc.get("modes", []), start=1):
         paired = isinstance(m.get("model_mode"), int)      # model mode number, from 1
         item = f"mode{m['model_mode']}" if paired else f"unpaired{i}"
-        rows += [("mode", item, q, m.get(q)) for q in MODE_COLUMNS if q != "model_mode"]
+        rows += [("mode", item, q, m.get(q)) for q in MODE_COLUMNS if not q.endswith("model_mode")]
     for name, p in (doc.get("update") or {}).get("parameters", {}).items():
         rows += [("parameter", name, q, p.get(q)) for q in ("value", "std", "initial")]
     err = (doc.get("update") or {}).get("frf_error_db", {})

@@ -27,8 +27,10 @@ if TYPE_CHECKING:  # campaigns load pandas and Dask: only `hopperid campaign` / 
 def _modes_lines(doc: dict[str, Any]) -> list[str]:
     lines = [f"identified modes ({len(doc.get('modes', []))}):"]
     for i, m in enumerate(doc.get("modes", []), start=1):
-        paired = (f"MAC {format_value(m.get('mac'), decimals=3)} to model mode {m['model_mode']}"
+        paired = (f"MAC {format_value(m.get('mac'), decimals=3)} to initial model mode {m['model_mode']}"
                   if isinstance(m.get("model_mode"), int) else "not paired with a model mode")
+        if isinstance(m.get("updated_model_mode"), int):
+            paired += f" (updated model mode {m['updated_model_mode']})"
         lines.append(
             f"  mode {i}: f = {format_uncertain(m.get('frequency_hz'), m.get('frequency_std_hz'), 'Hz')}, "
             f"zeta = {format_uncertain(m.get('damping_ratio'), m.get('damping_ratio_std'))}, {paired}")

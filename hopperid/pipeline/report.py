@@ -175,18 +175,22 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def _modes_md(doc: dict[str, Any]) -> list[str]:
+    updated = bool((doc.get("model_modes") or {}).get("after"))
     rows = [[str(i), format_uncertain(m.get("frequency_hz"), m.get("frequency_std_hz")),
              format_uncertain(_pct(m.get("damping_ratio")), _pct(m.get("damping_ratio_std"))),
              format_value(m.get("mpc"), decimals=3), format_value(m.get("mac"), decimals=3),
-             _fmt(m.get("model_mode")), format_value(m.get("model_frequency_hz"), decimals=2)]
+             _fmt(m.get("model_mode")), format_value(m.get("initial_model_frequency_hz"), decimals=2)]
+            + ([_fmt(m.get("updated_model_mode")), format_value(m.get("updated_model_frequency_hz"), decimals=2)]
+               if updated else [])
             for i, m in enumerate(doc.get("modes", []), start=1)]
     lines = ["## Identified modes", ""]
-    lines += _table(["mode", "f [Hz]", "ζ [%]", "MPC [-]", "MAC [-]", "model mode",
-                     "initial model f [Hz]"], rows)
+    lines += _table(["mode", "f [Hz]", "ζ [%]", "MPC [-]", "MAC to initial model [-]", "initial model mode",
+                     "initial model f [Hz]"] + (["updated model mode", "updated model f [Hz]"] if updated else []),
+                    rows)
     missing = doc.get("not_observed", [])
     if missing:
         lines += ["", "Not observed: " + "; ".join(
-            f"model mode {_fmt(m.get('model_mode'))} "
+            f"initial model mode {_fmt(m.get('model_mode'))} "
             f"({format_value(m.get('frequency_hz'), 'Hz', decimals=2)}): "
             f"{m.get('reason', '')}" for m in missing)]
     return lines

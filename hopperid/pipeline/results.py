@@ -21,8 +21,12 @@ if TYPE_CHECKING:
 from hopperid.formatting import jsonable
 
 REQUIRED_KEYS = ("pipeline", "inputs", "modes", "verdict")
+#: ``model_mode``, ``mac`` and ``initial_model_frequency_hz`` name the starting (initial)
+#: model's mode the identified one pairs with; ``updated_model_*`` the updated model's mode
+#: paired with that one by the update (empty without an update).
 MODE_COLUMNS = ("frequency_hz", "damping_ratio", "frequency_std_hz", "damping_ratio_std",
-                "mpc", "mac", "model_mode", "model_frequency_hz")
+                "mpc", "mac", "model_mode", "initial_model_frequency_hz", "updated_model_mode",
+                "updated_model_frequency_hz")
 FILES = {"document": "results.json", "modes": "modes.csv", "arrays": "arrays.npz",
          "model": "updated_model.toml"}
 

@@ -120,6 +120,20 @@ def update_document(update: UpdateResult) -> dict[str, Any]:
     return doc
 
 
+def with_updated_model(modes: list[dict[str, Any]], update_doc: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The identified modes with the updated model's mode each pairs with through its
+    initial-model mode (the update pairs the two models' modes by MAC):
+    ``updated_model_mode`` (from 1) and ``updated_model_frequency_hz``, None without an
+    update or a pairing."""
+    after = {m["mode_before"]: m for m in (update_doc or {}).get("modes", [])}
+    out = []
+    for m in modes:
+        partner = after.get(m.get("model_mode"))
+        out.append({**m, "updated_model_mode": None if partner is None else partner["mode"],
+                    "updated_model_frequency_hz": None if partner is None else partner["frequency_hz"]})
+    return out
+
+
 def run_update(identification: Identification, model: Model, settings: PipelineSettings
                ) -> tuple[UpdateResult | None, str]:
     """The update step; ``(None, why)`` when it cannot run (the nominal model is kept)."""
@@ -170,7 +184,7 @@ def results_document(settings: PipelineSettings, logs: Sequence[Path],
                             for p, r in zip(logs, recordings)],
                    "setup": str(setup.path), "model": model.source},
         "identify": {k: ident[k] for k in ("method", "band_hz", "tests")},
-        "modes": ident["modes"], "not_observed": ident["not_observed"],
+        "modes": with_updated_model(ident["modes"], update_doc), "not_observed": ident["not_observed"],
         "not_resolved": ident["not_resolved"], "update": update_doc,
         "update_note": note,
         "model_modes": {"before": before, "after": after},

@@ -112,7 +112,7 @@ def mode_title(shapes: ShapeAnimation, k: int, modal: ModalReview | None) -> str
             match = [(r, m) for r, m in pairs if np.isclose(modal.frequency_hz[r], shapes.frequency_hz[k])]
         if match:
             r, m = match[0]
-            other = f"identified {r + 1}" if shapes.label == "model" else f"model {m + 1}"
+            other = f"identified {r + 1}" if shapes.label == "model" else f"initial-model {m + 1}"
             text += f", MAC {modal.mac[r, m]:.2f} ({other})"
     return text + f", largest motion drawn {1000 * shapes.peak_m:.0f} mm"
 

@@ -140,7 +140,7 @@ def log_mac(rec: rr.RecordingStream, modal: ModalReview) -> None:
     labels.add([[c + 0.5, -0.35 - lift] for c in range(n_model)], [f"{c + 1}" for c in range(n_model)], (40, 40, 40))
     labels.add([[-0.35, r + 0.5 - lift] for r in range(n_id)], [f"{r + 1}" for r in range(n_id)], (40, 40, 40))
     labels.add([[n_model / 2, -0.85 - lift], [-1.3, n_id / 2 - lift], [n_model + 0.75, -0.35 - lift]],
-               ["model mode", "identified\nmode", "MAC"], (20, 20, 20))
+               ["initial-model mode", "identified\nmode", "MAC"], (20, 20, 20))
     labels.add([[n_model + 1.3, 0.1], [n_model + 1.3, n_id / 2], [n_model + 1.3, n_id - 0.1]],
                ["1.0", "0.5", "0.0"], (40, 40, 40))
     rr.log("modal/mac/labels", rr.Points2D(np.array(labels.points), labels=labels.texts, colors=labels.colours,

@@ -66,6 +66,8 @@ class ModeChange:
         Damping ratios.
     mac : float
         MAC of the shapes before and after.
+    index_before : int
+        Number of the starting model's mode it pairs with, from 1.
     """
 
     index: int
@@ -74,6 +76,7 @@ class ModeChange:
     damping_before: float
     damping_after: float
     mac: float
+    index_before: int
 
 
 def compare_modes(before: LinearModel, after: LinearModel) -> tuple[ModeChange, ...]:
@@ -85,7 +88,7 @@ def compare_modes(before: LinearModel, after: LinearModel) -> tuple[ModeChange, 
     _, cols = assignment(-m)
     return tuple(ModeChange(k + 1, float(mb.frequency_hz[c]), float(ma.frequency_hz[k]),
                             float(mb.damping_ratio[c]), float(ma.damping_ratio[k]),
-                            float(m[k, c])) for k, c in enumerate(cols))
+                            float(m[k, c]), int(c) + 1) for k, c in enumerate(cols))
 
 
 def margins_of(lm: LinearModel, band_hz: tuple[float, float],

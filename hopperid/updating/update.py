@@ -439,7 +439,7 @@ def result_json(result: UpdateResult) -> dict:
             "criterion": {"rtol": ident.rtol, "max_relative_std": ident.max_relative_std}},
         "frf_error_db": {"before": dict(result.frf_error_db_before),
                          "after": dict(result.frf_error_db_after)},
-        "modes": [{"index": m.index, "frequency_before_hz": m.frequency_before_hz,
+        "modes": [{"index": m.index, "mode_before": m.index_before, "frequency_before_hz": m.frequency_before_hz,
                    "frequency_hz": m.frequency_after_hz, "damping_before": m.damping_before,
                    "damping_ratio": m.damping_after, "mac": m.mac, "clear": g.clear,
                    "margin_hz": g.margin_hz, "statement": g.statement}

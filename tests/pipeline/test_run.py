@@ -148,7 +148,7 @@ def test_cli_summary_json_and_cache(project, monkeypatch, capsys):
     assert "the operating frequency 7.96 Hz is clear of resonance" in out
     # the bundled hammer log: the worn rig's first mode at 6.06 Hz, c_x = 33 000 N/m
     assert re.search(r"mode 1: f = 6\.05\d+ ± 0\.0000\d Hz, zeta = 0\.015\d+ ± 0\.00000\d, "
-                     r"MAC 1\.000 to model mode 1\n", out)
+                     r"MAC 1\.000 to initial model mode 1 \(updated model mode 1\)\n", out)
     assert re.search(r"support\.c_x = 33 0\d\d ± \d\d N/m \(initial 35 000 N/m\)", out)
     assert main(["run", str(project), "--json", "--quiet", "--no-plots"]) == 0
     out, err = capsys.readouterr()

@@ -98,6 +98,7 @@ def test_review_recording_holds_what_the_results_say(bundled, tmp_path):
     # one FRF plot per channel and excitation, for every test (in its grid of small plots)
     titles = [t for k in ents if k.startswith("frf_grid/") and k.endswith("/frame")
               for t in column(ents[k], "Points2D:labels")[0] if " / " in t]
+    titles = [t.split(" (")[0] for t in titles]   # "(updated model: no modelled response)" apart
     expected = {f"{c} / {i}" for f in doc["frfs"] for c in f["channels"] for i in f["inputs"]}
     assert set(titles) == expected and len(titles) == sum(len(f["channels"]) * len(f["inputs"]) for f in doc["frfs"])
     # one animation per mode (model and measured)
@@ -149,10 +150,19 @@ def test_the_same_model_modes_are_the_same_numbers_in_every_output(bundled, caps
     # identified modes name their model mode from 1, in results.json and modes.csv alike
     paired = [m["model_mode"] for m in doc["modes"]]
     assert sorted(paired) == list(range(1, 8))
+    # and say which model: the initial one they pair with, the updated one the update pairs it with
+    before = [m["frequency_hz"] for m in doc["model_modes"]["before"]]
+    pairs = {m["mode_before"]: m["mode"] for m in doc["update"]["modes"]}
     for m in doc["modes"]:
-        assert m["model_frequency_hz"] == pytest.approx(
-            doc["model_modes"]["before"][m["model_mode"] - 1]["frequency_hz"], rel=1e-12)
-    assert list(modes_table(doc)["model_mode"]) == paired
+        assert m["initial_model_frequency_hz"] == pytest.approx(before[m["model_mode"] - 1], rel=1e-12)
+        assert m["updated_model_mode"] == pairs[m["model_mode"]]
+        assert m["updated_model_frequency_hz"] == pytest.approx(f[m["updated_model_mode"] - 1], rel=1e-12)
+    table = modes_table(doc)
+    assert list(table["model_mode"]) == paired
+    assert "model_frequency_hz" not in table.columns
+    np.testing.assert_allclose(table["updated_model_frequency_hz"],
+                               [f[m["updated_model_mode"] - 1] for m in doc["modes"]], rtol=1e-12)
+    np.testing.assert_allclose(table["initial_model_frequency_hz"], [before[k - 1] for k in paired], rtol=1e-12)
     assert [m["mode"] for m in after] == [m["mode"] for m in doc["margins"]] == list(range(1, 8))
     # one margin statement per mode, and one iteration count
     assert not any("statement" in m for m in doc["update"]["modes"])
