@@ -365,7 +365,7 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     recording = remove_mean(recording, [s.topic for s in setup.sensors])
     outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
     names = channel_names(setup)
-    dead = dead_channels(outputs, names)
+    dead = {n: why for n, why in dead_channels(outputs, names).items() if n not in clipped}   # named once
     keep = [k for k, name in enumerate(names) if name not in clipped and name not in dead]
     if not keep:
         raise StreamError(f"{', '.join(recording.sources)}: every accelerometer channel is "

@@ -372,6 +372,24 @@ def _check_points(bodies: list[Body], elements: list[Element], excitations: list
                     f"bodies lie within {size:.3g} m of it: a unit error (mm given as m)?")
 
 
+def _check_body_points(bodies: list[Body], elements: list[Element], excitations: list[Excitation],
+                       top: Where) -> None:
+    """Refuse a body's mass centre or origin far from the points its elements and
+    excitations act at (mm given as m: the rod's mass centre at 738 m was accepted)."""
+    points = np.array([*(e.point_m for e in elements), *(e.point_m for e in excitations)]).reshape(-1, 3)
+    if not len(points):
+        return
+    centre = points.mean(axis=0)
+    size = max(float(np.max(np.linalg.norm(points - centre, axis=1))), _gyration_radius(bodies))
+    for i, body in enumerate(bodies):
+        for key in ("mass_centre_m", "origin_m"):
+            distance = float(np.linalg.norm(np.array(getattr(body, key)) - centre))
+            if distance > POINT_EXTENT_FACTOR * size:
+                raise top.at("body").at(i).at(key).fail(
+                    f"{list(getattr(body, key))} is {distance:.3g} m from the elements' points, but "
+                    f"they lie within {size:.3g} m of their centre: a unit error (mm given as m)?")
+
+
 def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     """Build and validate a :class:`Model` from a parsed model-file mapping.
 
@@ -400,6 +418,7 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> Model:
     excitations = [_read_excitation(item, top.at("excitation").at(i), names)
                    for i, item in enumerate(doc.get("excitation", []))]
     _unique([e.name for e in excitations], top.at("excitation"), "excitation")
+    _check_body_points(bodies, elements, excitations, top)
     _check_points(bodies, elements, excitations, top)
     meta = doc["model"]
     return Model(name=_name(meta["name"], top.at("model").at("name")),

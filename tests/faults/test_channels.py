@@ -99,11 +99,14 @@ def _setup_with_force_range(tmp_path, full_scale_n: float) -> str:
     return str(path)
 
 
-def test_a_clipped_hammer_force_is_refused_naming_it(tmp_path, capsys):
+@FAST
+@given(fraction=st.floats(0.3, 0.95))
+def test_a_clipped_hammer_force_is_refused_naming_it(tmp_path_factory, capsys, fraction):
     """1-2 samples an impact at the range: not seen before (no full scale for forces)."""
+    tmp_path = tmp_path_factory.mktemp("clipped-force")
     peak = float(np.max(np.abs([s for s in HAMMER.streams if s.topic == "/rig/hammer"][0].values)))
-    log = _write(tmp_path, _clipped_force(0.85 * peak))
-    setup = _setup_with_force_range(tmp_path, 0.85 * peak)
+    log = _write(tmp_path, _clipped_force(fraction * peak))
+    setup = _setup_with_force_range(tmp_path, fraction * peak)
     assert main(["identify", log, "--setup", setup]) == 2
     err = capsys.readouterr().err
     assert "the force 'hammer' (/rig/hammer wrench.force." in err and "is clipped at" in err
@@ -117,3 +120,61 @@ def test_a_force_within_its_declared_range_is_taken(tmp_path, capsys):
     setup = _setup_with_force_range(tmp_path, 1000.0)
     assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup]) == 0
     assert "7 modes" in capsys.readouterr().out
+
+
+def _clipped_axis(sensor: str, fraction: float) -> tuple[list, int, float]:
+    """The hammer log with ``sensor``'s liveliest axis clipped at its declared range: a level
+    above the other axes' largest reading and above the axis's own rest reading (gravity),
+    ``fraction`` of the way to its peak. Returns (streams, axis, level [m/s^2])."""
+    out, axis, level = [], -1, float("nan")
+    for s in HAMMER.streams:
+        if s.topic == f"/rig/imu/{sensor}":
+            v = s.values.copy()
+            peaks = np.abs(v[:3]).max(axis=1)
+            axis = int(np.argmax(peaks))
+            low = max(float(np.delete(peaks, axis).max()), abs(float(np.median(v[axis]))))
+            level = low + fraction * (float(peaks[axis]) - low)
+            v[axis] = np.clip(v[axis], -level, level)
+            s = dataclasses.replace(s, values=v)
+        out.append(s)
+    return out, axis, level
+
+
+def _setup_with_sensor_range(tmp_path, sensor: str, full_scale_m_s2: float) -> str:
+    text = (DATA / "setup.toml").read_text().replace('"models/', f'"{DATA}/models/')
+    marker = f'name = "{sensor}"\n'
+    assert marker in text
+    path = tmp_path / "setup.toml"
+    path.write_text(text.replace(marker, f"{marker}full_scale_m_s2 = {full_scale_m_s2!r}\n", 1))
+    return str(path)
+
+
+@FAST
+@given(sensor=st.sampled_from(SENSORS), fraction=st.floats(0.2, 0.9))
+def test_a_clipped_accelerometer_axis_is_named_once_and_left_out(tmp_path_factory, capsys, sensor, fraction):
+    """A channel at its range is not a linear response: it is left out, named once (as
+    clipped, even when the clipping also flattens it), and no other channel with it."""
+    tmp_path = tmp_path_factory.mktemp("clipped-axis")
+    streams, axis, level = _clipped_axis(sensor, fraction)
+    log = _write(tmp_path, streams)
+    setup = _setup_with_sensor_range(tmp_path, sensor, level)
+    assert main(["identify", log, "--setup", setup]) == 0
+    err = capsys.readouterr().err
+    named = [line for line in err.splitlines() if "left out" in line]
+    assert len(named) == 1 and f"left out clipped channel {sensor}.{'xyz'[axis]}:" in named[0], err
+
+
+def test_a_channel_clipped_flat_is_named_once(tmp_path, capsys):
+    """Clipped below its rest reading (gravity), s2.z reads its range throughout: clipped
+    and constant, one channel, one line (it was named twice, as clipped and as dead)."""
+    streams = []
+    for s in HAMMER.streams:
+        if s.topic == "/rig/imu/s2":
+            v = s.values.copy()
+            v[2] = np.clip(v[2], -7.5, 7.5)
+            s = dataclasses.replace(s, values=v)
+        streams.append(s)
+    log = _write(tmp_path, streams)
+    assert main(["identify", log, "--setup", _setup_with_sensor_range(tmp_path, "s2", 7.5)]) == 0
+    named = [line for line in capsys.readouterr().err.splitlines() if "left out" in line]
+    assert len(named) == 1 and "left out clipped channel s2.z: 10000 clipped samples" in named[0]

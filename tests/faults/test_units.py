@@ -36,13 +36,20 @@ def _table_of(text: str, site: re.Match) -> tuple[str, int]:
     return table, before.count(f"[[{table}]]") - 1
 
 
-@pytest.mark.parametrize("k", range(len(_lists(MODEL_TEXT, "point_m"))))
-def test_a_model_point_in_mm_is_refused(tmp_path, k):
-    site = _lists(MODEL_TEXT, "point_m")[k]
+#: Every length of the bundled model off the origin (a point at the origin reads the same in mm).
+MODEL_SITES = [(key, k) for key in ("point_m", "mass_centre_m", "origin_m")
+               for k, m in enumerate(_lists(MODEL_TEXT, key)) if any(float(v) for v in m.group(1).split(","))]
+
+
+@pytest.mark.parametrize("key, k", MODEL_SITES)
+def test_a_model_length_in_mm_is_refused(tmp_path, key, k):
+    """Element and excitation points, and the bodies' mass centres and origins (the rod's
+    mass centre at 738 m was accepted: points were measured against the bodies' own)."""
+    site = _lists(MODEL_TEXT, key)[k]
     table, i = _table_of(MODEL_TEXT, site)
     path = tmp_path / "model.toml"
     path.write_text(_in_mm(MODEL_TEXT, site))
-    with pytest.raises(ModelFileError, match=rf"model\.toml: {table}\[{i}\]\.point_m: .* a "
+    with pytest.raises(ModelFileError, match=rf"model\.toml: {table}\[{i}\]\.{key}: .* a "
                                              r"unit error \(mm given as m\)\?"):
         read_model(path)
 
