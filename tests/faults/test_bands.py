@@ -16,13 +16,30 @@ HAMMER = str(DATA / "logs" / "hammer.mcap")          # sampled at 200 Hz: Nyquis
 
 
 @FAST
-@given(high=st.floats(100.01, 5000.0), command=st.sampled_from(["identify", "update"]))
+@given(high=st.floats(100.01, 5000.0), command=st.sampled_from(["identify", "update", "output-only"]))
 def test_a_band_above_nyquist_is_refused(capsys, tmp_path_factory, high, command):
     extra = (["--free", "support.c_z", "--out", str(tmp_path_factory.mktemp("u") / "u.toml")]
-             if command == "update" else [])
+             if command == "update" else ["--output-only"] if command == "output-only" else [])
+    command = "identify" if command == "output-only" else command
     code = main([command, HAMMER, "--setup", SETUP, "--band", f"2,{high!r}", *extra])
     err = capsys.readouterr().err
     assert code == 2 and "above the Nyquist frequency 100 Hz" in err and err.count("\n") == 1
+
+
+def test_a_pipeline_band_above_nyquist_is_refused(capsys, tmp_path):
+    pipeline = tmp_path / "p.toml"
+    pipeline.write_text(f"""[pipeline]
+name = "band"
+setup = "{SETUP}"
+logs = ["{HAMMER}"]
+out = "{tmp_path / 'out'}"
+
+[frf]
+band_hz = [2.0, 500.0]
+""")
+    assert main(["run", str(pipeline), "--no-cache", "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert "the band 2-500 Hz reaches above the Nyquist frequency 100 Hz" in err and "Traceback" not in err
 
 
 def test_a_band_into_the_anti_alias_filter_is_cut_to_its_passband(capsys):
