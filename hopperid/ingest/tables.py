@@ -90,7 +90,9 @@ def _load(path: str, enc: str) -> pd.DataFrame:
         if enc == "csv":
             header = list(pd.read_csv(path, nrows=0).columns)
             dtypes = {c: ("Int64" if c.endswith("stamp_ns") else "float64") for c in header}
-            return pd.read_csv(path, dtype=dtypes)
+            # round_trip: the parser that reads back every %.17g float exactly (pandas' default
+            # C parser is 1 ulp off on about a third of them with numpy 2.0 / pandas 3.0)
+            return pd.read_csv(path, dtype=dtypes, float_precision="round_trip")
         # int64 columns as nullable Int64: padded stamp cells must not turn stamps into floats
         return pq.read_table(path).to_pandas(types_mapper={pa.int64(): pd.Int64Dtype()}.get)
     except (ValueError, TypeError, OSError, pd.errors.ParserError) as exc:
