@@ -85,14 +85,21 @@ def _topic_stream(frame: pd.DataFrame, topic: str, tcol: str, cols: list[tuple[s
     return s, warnings + list(s.checks.warnings), history
 
 
+def exact_floats() -> dict[str, str]:
+    """``read_csv`` options that read every ``%.17g`` float back bit for bit: before pandas
+    3.1 the default C parser is 1 ulp off on about a third of them (seen with pandas 3.0.6
+    on numpy 2.0.0), so the ``round_trip`` parser; from 3.1 the default is exact and
+    ``float_precision`` deprecated."""
+    major, minor = (int(part) for part in pd.__version__.split(".")[:2])
+    return {} if (major, minor) >= (3, 1) else {"float_precision": "round_trip"}
+
+
 def _load(path: str, enc: str) -> pd.DataFrame:
     try:
         if enc == "csv":
             header = list(pd.read_csv(path, nrows=0).columns)
             dtypes = {c: ("Int64" if c.endswith("stamp_ns") else "float64") for c in header}
-            # round_trip: the parser that reads back every %.17g float exactly (pandas' default
-            # C parser is 1 ulp off on about a third of them with numpy 2.0 / pandas 3.0)
-            return pd.read_csv(path, dtype=dtypes, float_precision="round_trip")
+            return pd.read_csv(path, dtype=dtypes, **exact_floats())
         # int64 columns as nullable Int64: padded stamp cells must not turn stamps into floats
         return pq.read_table(path).to_pandas(types_mapper={pa.int64(): pd.Int64Dtype()}.get)
     except (ValueError, TypeError, OSError, pd.errors.ParserError) as exc:
