@@ -535,10 +535,21 @@ def _context(setup: TestSetup, model: Model) -> _Context:
 
 def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentification:
     """One test: measurement, FRF, modes, shapes; its warnings screened against the model."""
+    return _identified_measurement(_measured(recording, ctx, o), ctx, o)
+
+
+def _measured(recording: Recording, ctx: _Context, o: _Options) -> Measurement:
+    """The test's measurement (the recording is not needed after it)."""
+    with naming_the_log(recording.sources):
+        return measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain,
+                                          o.time_base)
+
+
+def _identified_measurement(m: Measurement, ctx: _Context, o: _Options) -> TestIdentification:
+    """FRF, modes and shapes of one measurement, its warnings screened against the model."""
     from hopperid.experiment.quality import screened_warnings
 
-    with naming_the_log(recording.sources):
-        m = measurement_from_recording(recording, ctx.setup, ctx.model, ctx.basis.chain, o.time_base)
+    with naming_the_log(m.sources):
         band_hz = usable_band(m, o.band_hz)
         test = identify_test(m, ctx.basis.chain.coordinates, method=o.method, band_hz=band_hz,
                              orders=o.orders, excitation=o.excitation)
@@ -546,8 +557,9 @@ def _identified(recording: Recording, ctx: _Context, o: _Options) -> TestIdentif
 
 
 def _read_and_identified(log: str | Path, ctx: _Context, o: _Options) -> TestIdentification:
-    """One test log read (through the decoded-log cache) and identified."""
-    return _identified(read_log_cached(log), ctx, o)
+    """One test log read (through the decoded-log cache) and identified; the decoded log
+    is released once its measurement is built (it would double the peak memory)."""
+    return _identified_measurement(_measured(read_log_cached(log), ctx, o), ctx, o)
 
 
 def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,

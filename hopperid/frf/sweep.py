@@ -28,6 +28,7 @@ is still exciting there: the estimate then carries leakage.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -162,6 +163,13 @@ def _noise_spectra(
     return np.stack([np.interp(frequency_hz, f, channel) for channel in psd])
 
 
+def _lines(spectra: SpectralMatrices, keep: np.ndarray) -> SpectralMatrices:
+    """The spectral matrices on the lines ``keep`` only."""
+    return dataclasses.replace(spectra, frequency_hz=spectra.frequency_hz[keep],
+                               Gxx=spectra.Gxx[..., keep], Gyx=spectra.Gyx[..., keep],
+                               Gyy=spectra.Gyy[..., keep])
+
+
 def _whole_record_variance(
     spectra: SpectralMatrices,
     h: np.ndarray,
@@ -199,14 +207,16 @@ def _single_sweep(
     floor_db, band = options["excitation_floor_db"], options["frequency_range_hz"]
     unexcited = input_unexcited_lines(spectra, floor_db)
     check_excitation(spectra.frequency_hz, unexcited, band, floor_db)
+    keep = band_mask(spectra.frequency_hz, band)
+    n_outside = int((~keep).sum())
+    # every later step is line by line: only the band's lines are formed (a long record's
+    # whole-record spectra are most of identify's memory otherwise)
+    spectra, unexcited = _lines(spectra, keep), unexcited[keep]
     h = h1(spectra, unexcited)
     snn_x = _noise_spectra(nx, sample_rate_hz, spectra.frequency_hz)
     snn_y = _noise_spectra(ny, sample_rate_hz, spectra.frequency_hz)
     variance, coherence = _whole_record_variance(spectra, h, snn_x, snn_y, unexcited)
-    keep = band_mask(spectra.frequency_hz, band)
-    warn_low_coherence(
-        spectra.frequency_hz[keep], coherence[:, keep], ~unexcited[keep], options["min_coherence"]
-    )
+    warn_low_coherence(spectra.frequency_hz, coherence, ~unexcited, options["min_coherence"])
     settings = (
         dict(spectra.settings)
         | chosen
@@ -214,17 +224,17 @@ def _single_sweep(
         | dict(
             excitation="chirp",
             n_sweeps=1,
-            n_lines_outside_range=int((~keep).sum()),
-            n_lines_unexcited=int(unexcited[keep].sum()),
+            n_lines_outside_range=n_outside,
+            n_lines_unexcited=int(unexcited.sum()),
             variance_from="noise spectra",
         )
     )
     return FrfEstimate(
-        spectra.frequency_hz[keep],
-        h[..., keep],
-        coherence[:, keep],
+        spectra.frequency_hz,
+        h,
+        coherence,
         1,
-        variance[..., keep],
+        variance,
         "whole-record",
         "boxcar",
         settings,

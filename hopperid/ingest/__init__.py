@@ -12,7 +12,8 @@ from typing import Any
 
 _EXPORTS = {
     "StreamChecks": "checks", "check_stream": "checks",
-    "remove_mean": "preprocess", "to_common_time_base": "preprocess",
+    "channel_means": "preprocess", "remove_mean": "preprocess",
+    "to_common_time_base": "preprocess",
     "read_log": "readers", "read_logs": "readers",
     "ReadReport": "recording", "Recording": "recording", "Stream": "recording", "get_stream": "recording",
     "make_stream": "recording", "merge_recordings": "recording",

@@ -37,11 +37,31 @@ def remove_mean(recording: Recording, topics: Sequence[str] | None = None) -> Re
         New streams (checks recomputed); the history lists the means removed, with units.
         Non-finite samples are ignored in the mean and stay as they are.
     """
+    means = channel_means(recording, topics)
+    streams = tuple(_restream(s, s.stamp_ns, s.values - means[s.topic][0][:, None])
+                    if s.topic in means else s for s in recording.streams)
+    history = (*recording.history, *(line for _, line in means.values()))
+    return replace(recording, streams=streams, history=history)
+
+
+def channel_means(recording: Recording, topics: Sequence[str] | None = None
+                  ) -> dict[str, tuple[np.ndarray, str]]:
+    """Each channel's mean [channel unit] of the streams of ``topics``, as
+    :func:`remove_mean` subtracts it, with the history line that says so.
+
+    Non-finite samples are ignored (a channel with none finite has mean 0); streams
+    without samples are left out. For subtracting the means from arrays already taken
+    from the streams, without a second copy of every stream.
+
+    Returns
+    -------
+    dict
+        ``{topic: (mean[channel], history line)}``, in recording order.
+    """
     wanted = set(_selected(recording, topics))
-    streams, history = [], list(recording.history)
+    out = {}
     for s in recording.streams:
         if s.topic not in wanted or s.samples == 0:
-            streams.append(s)
             continue
         if np.isfinite(s.values).all():  # the usual case: a plain mean
             mean = s.values.mean(axis=1)
@@ -49,10 +69,9 @@ def remove_mean(recording: Recording, topics: Sequence[str] | None = None) -> Re
             finite = np.where(np.isfinite(s.values), s.values, np.nan)
             mean = np.nanmean(finite, axis=1) if np.isfinite(finite).any() else np.zeros(len(s.channels))
             mean = np.nan_to_num(mean)
-        streams.append(_restream(s, s.stamp_ns, s.values - mean[:, None]))
         desc = ", ".join(f"{c} {m:.6g} {u}" for c, m, u in zip(s.channels, mean, s.units))
-        history.append(f"removed mean from {s.topic} (gravity/DC): {desc}")
-    return replace(recording, streams=tuple(streams), history=tuple(history))
+        out[s.topic] = (mean, f"removed mean from {s.topic} (gravity/DC): {desc}")
+    return out
 
 
 def _restream(s: Stream, stamp_ns: np.ndarray, values: np.ndarray) -> Stream:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import SetupFileError, StreamError
-from hopperid.ingest import Recording, TestSetup, full_scales, get_stream, remove_mean, \
+from hopperid.ingest import Recording, TestSetup, channel_means, full_scales, get_stream, \
     to_common_time_base
 from hopperid.ingest.recording import recheck
 from hopperid.ingest.setup import Excitation as SetupExcitation
@@ -245,6 +245,19 @@ def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> 
     return stream.values[[stream.channels.index(f) for f in fields]]
 
 
+def _centred_outputs(recording: Recording, setup: TestSetup) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The sensors' channels stacked ``[channel, sample]``, each less its mean (gravity/DC)
+    as :func:`~hopperid.ingest.preprocess.remove_mean` removes it, and its history lines;
+    the stack is the one copy of the samples (no mean-free copy of every stream)."""
+    means = channel_means(recording, [s.topic for s in setup.sensors])
+    outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
+    mean = np.concatenate([
+        means[s.topic][0][[get_stream(recording, s.topic).channels.index(f) for f in s.fields]]
+        if s.topic in means else np.zeros(len(s.fields)) for s in setup.sensors])
+    outputs -= mean[:, None]
+    return outputs, tuple(line for _, line in means.values())
+
+
 def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
     """Recheck sensor and force streams against the full scale their setup entry declares."""
     declared = full_scales(setup)
@@ -362,8 +375,7 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
     refuse_clipped_force(recording, excitations)
-    recording = remove_mean(recording, [s.topic for s in setup.sensors])
-    outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
+    outputs, centred = _centred_outputs(recording, setup)
     names = channel_names(setup)
     dead = dead_channels(outputs, names)
     keep = [k for k, name in enumerate(names) if name not in clipped and name not in dead]
@@ -386,8 +398,9 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     if known:
         known["outputs_known"] = known["outputs_known"][keep]
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
-                       inputs, tuple(e.name for e in excitations), vectors, outputs[keep],
+                       inputs, tuple(e.name for e in excitations), vectors,
+                       outputs if len(keep) == len(names) else outputs[keep],
                        tuple(names[k] for k in keep), sensors,
-                       (*recording.history, *resampled, *notes, *dropped),
+                       (*recording.history, *centred, *resampled, *notes, *dropped),
                        (*recording.warnings, *checked, *resampled, *([note] if note else []),
                         *dropped), **known)

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from hopperid.errors import StreamError
-from hopperid.ingest import Recording, get_stream, make_stream, remove_mean, to_common_time_base
+from hopperid.ingest import Recording, channel_means, get_stream, make_stream, remove_mean, \
+    to_common_time_base
 
 T0 = 1_000_000_000
 
@@ -25,6 +26,16 @@ def test_remove_mean_subtracts_and_records_it():
     assert get_stream(out, "/b") is get_stream(rec, "/b")
     assert out.history == ("removed mean from /a (gravity/DC): x 2 m/s^2, z 10.3095 m/s^2",)
     assert get_stream(rec, "/a").values[0, 0] == 2.0  # the input is untouched
+
+
+def test_channel_means_are_what_remove_mean_subtracts():
+    # the measurement subtracts them from its stacked channels instead of copying every stream
+    rec = _rec()
+    means = channel_means(rec, topics=["/a"])
+    assert list(means) == ["/a"] and means["/a"][1] == remove_mean(rec, ["/a"]).history[0]
+    np.testing.assert_allclose(means["/a"][0], [2.0, 9.81 + 0.4995], rtol=1e-12)  # mean of 0..0.999 s
+    np.testing.assert_array_equal(get_stream(rec, "/a").values - means["/a"][0][:, None],
+                                  get_stream(remove_mean(rec, ["/a"]), "/a").values)
 
 
 def test_common_time_base_is_exact_for_linear_signals_and_recorded():
