@@ -74,11 +74,36 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+#: Arrays at least this large [bytes] get their own memory map, returned to the system when
+#: freed (glibc's ``M_MMAP_THRESHOLD``; -3 is its ``mallopt`` parameter number).
+MMAP_THRESHOLD_BYTES = 1 << 20
+
+
+def return_freed_arrays() -> bool:
+    """Fix glibc's threshold above which an allocation is a memory map of its own.
+
+    glibc raises the threshold (up to 32 MiB) each time a mapped block is freed, after
+    which arrays of a few MiB come from the heap, which fragments and does not shrink: on
+    240 s logs ``hopperid identify`` kept some 40 MiB it had freed. A fixed threshold (as
+    the ``MALLOC_MMAP_THRESHOLD_`` variable sets it) keeps the peak to what is in use.
+    Returns whether it was set (not on another C library).
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        return bool(ctypes.CDLL(None).mallopt(-3, MMAP_THRESHOLD_BYTES))
+    except (AttributeError, OSError):   # musl and others have no mallopt
+        return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (2 for bad input, 0 for success)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
+    return_freed_arrays()
     try:
         return int(args.func(args) or 0)
     except HopperidError as exc:

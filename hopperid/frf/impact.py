@@ -225,15 +225,21 @@ def _impact_segments(
     """Windowed FFTs of the impact segments, one density scale for both sides."""
     input_window, output_window = windows
     n = input_window.size
-    xs = np.stack([x[:, s : s + n] for s in starts]) * input_window
-    ys = np.stack([y[:, s : s + n] for s in starts]) * output_window
     flat = np.ones(n)
     scale = density_scale(flat, sample_rate_hz)
     frequency_hz = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
     return (
-        SegmentSpectra(frequency_hz, np.fft.rfft(xs, axis=-1), scale, flat, 0),
-        SegmentSpectra(frequency_hz, np.fft.rfft(ys, axis=-1), scale, flat, 0),
+        SegmentSpectra(frequency_hz, _windowed_fft(x, starts, input_window), scale, flat, 0),
+        SegmentSpectra(frequency_hz, _windowed_fft(y, starts, output_window), scale, flat, 0),
     )
+
+
+def _windowed_fft(signals: np.ndarray, starts: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """FFTs ``[segment, channel, line]`` of the segments from ``starts``, windowed in place
+    (the segments of a long hammer test are about the whole record: one copy, not two)."""
+    segments = np.stack([signals[:, s : s + window.size] for s in starts])
+    segments *= window
+    return np.fft.rfft(segments, axis=-1)
 
 
 def _pulse_end_s(

@@ -238,7 +238,8 @@ def average_spectral_matrices(
     scale = inputs.density_scale / n
     gxx = np.einsum("sif,sjf->ijf", x, x.conj()) * scale
     gyx = np.einsum("sof,sif->oif", y, x.conj()) * scale
-    gyy = np.einsum("sof,sof->of", y, y.conj()).real * scale
+    # |Y|^2 from the real and imaginary parts' views: no conjugated copy of every segment
+    gyy = (np.einsum("sof,sof->of", y.real, y.real) + np.einsum("sof,sof->of", y.imag, y.imag)) * scale
     n_eff = effective_averages(inputs.window, inputs.noverlap, n)
     return SpectralMatrices(
         inputs.frequency_hz, gxx, gyx, gyy, n, n_eff, window_name, MappingProxyType(dict(settings))

@@ -53,6 +53,12 @@ def channel_means(recording: Recording, topics: Sequence[str] | None = None
     without samples are left out. For subtracting the means from arrays already taken
     from the streams, without a second copy of every stream.
 
+    Parameters
+    ----------
+    recording : Recording
+    topics : sequence of str, optional
+        Default: every stream.
+
     Returns
     -------
     dict

@@ -236,13 +236,34 @@ def _known(original: Recording, aligned: Recording, setup: TestSetup,
     return dict(inputs_known=inputs, outputs_known=outputs, missing_samples=missing)
 
 
-def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
+def _field_index(recording: Recording, topic: str, fields: tuple[str, ...]) -> list[int]:
+    """The rows of ``fields`` in the stream of ``topic``."""
     stream = get_stream(recording, topic)
     missing = [f for f in fields if f not in stream.channels]
     if missing:
         raise StreamError(f"{topic}: no channel {missing[0]!r}; channels: "
                           f"{', '.join(stream.channels)}")
-    return stream.values[[stream.channels.index(f) for f in fields]]
+    return [stream.channels.index(f) for f in fields]
+
+
+def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
+    return get_stream(recording, topic).values[_field_index(recording, topic, fields)]
+
+
+def _excitation_inputs(recording: Recording, excitations: Sequence[SetupExcitation], model: Model,
+                       chain: Chain, samples: int) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The excitations' reference signals ``[input, sample]`` [N], their generalized-force
+    vectors (columns) and notes (:func:`excitation_input`)."""
+    signals, vectors, notes = [], [], []
+    for exc in excitations:
+        signal, vector, text = excitation_input(
+            exc, _stack_fields(recording, exc.topic, exc.fields), model, chain)
+        signals.append(signal)
+        vectors.append(vector)
+        notes += [text] if text else []
+    inputs = np.vstack(signals) if signals else np.zeros((0, samples))
+    vectors = np.column_stack(vectors) if vectors else np.zeros((len(chain.coordinates), 0))
+    return inputs, vectors, notes
 
 
 def _centred_outputs(recording: Recording, setup: TestSetup) -> tuple[np.ndarray, tuple[str, ...]]:
@@ -250,11 +271,16 @@ def _centred_outputs(recording: Recording, setup: TestSetup) -> tuple[np.ndarray
     as :func:`~hopperid.ingest.preprocess.remove_mean` removes it, and its history lines;
     the stack is the one copy of the samples (no mean-free copy of every stream)."""
     means = channel_means(recording, [s.topic for s in setup.sensors])
-    outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
-    mean = np.concatenate([
-        means[s.topic][0][[get_stream(recording, s.topic).channels.index(f) for f in s.fields]]
-        if s.topic in means else np.zeros(len(s.fields)) for s in setup.sensors])
-    outputs -= mean[:, None]
+    samples = get_stream(recording, setup.sensors[0].topic).samples
+    outputs = np.empty((sum(len(s.fields) for s in setup.sensors), samples))
+    row = 0
+    for s in setup.sensors:
+        rows = outputs[row:row + len(s.fields)]
+        np.take(get_stream(recording, s.topic).values, _field_index(recording, s.topic, s.fields),
+                axis=0, out=rows, mode="clip")   # valid rows: no buffered copy
+        if s.topic in means:
+            rows -= means[s.topic][0][_field_index(recording, s.topic, s.fields)][:, None]
+        row += len(s.fields)
     return outputs, tuple(line for _, line in means.values())
 
 
@@ -375,6 +401,9 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
     refuse_clipped_force(recording, excitations)
+    stream = get_stream(recording, setup.sensors[0].topic)
+    # the inputs first: their transients then come before the outputs' copy is held
+    inputs, vectors, texts = _excitation_inputs(recording, excitations, model, chain, stream.samples)
     outputs, centred = _centred_outputs(recording, setup)
     names = channel_names(setup)
     dead = dead_channels(outputs, names)
@@ -384,16 +413,7 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
                           "clipped or dead; nothing linear is left to analyse")
     dropped = [f"left out clipped channel {name}: {why}" for name, why in clipped.items()]
     dropped += [f"left out dead channel {name}: {why}" for name, why in dead.items()]
-    signals, vectors, notes = [], [], [note] if note else []
-    for exc in excitations:
-        signal, vector, text = excitation_input(
-            exc, _stack_fields(recording, exc.topic, exc.fields), model, chain)
-        signals.append(signal)
-        vectors.append(vector)
-        notes += [text] if text else []
-    stream = get_stream(recording, setup.sensors[0].topic)
-    inputs = np.vstack(signals) if signals else np.zeros((0, stream.samples))
-    vectors = np.column_stack(vectors) if vectors else np.zeros((len(chain.coordinates), 0))
+    notes = [*([note] if note else []), *texts]
     sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
     if known:
         known["outputs_known"] = known["outputs_known"][keep]

@@ -6,7 +6,7 @@ x_scale="jac")`` runs it: the same trust region in variables scaled by the Jacob
 column norms, the same updates of its radius, the same tests of convergence (``ftol``,
 ``xtol``, ``gtol``) and residual evaluations counted against ``max_nfev`` as lmder counts
 them. The step within the trust region is solved exactly from a singular value
-decomposition of the scaled Jacobian, once per Jacobian (MINPACK's ``lmpar`` iterates to
+decomposition of the scaled Jacobian's triangle, once per Jacobian (MINPACK's ``lmpar`` iterates to
 within 10 % of the radius from a pivoted QR factorization), so that the path may differ
 from scipy's by that inner tolerance; the minimum found is the same (the pole refinement's
 acceptance figures equal scipy's to 2e-11; a damped-cosine fit to rounding, with the same
@@ -57,11 +57,27 @@ class LeastSquaresFit:
     status: int
 
 
-def _decomposed(Js: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Singular values ``s`` and right vectors ``Vt`` of the scaled Jacobian ``Js``, and
-    ``b = s U^T f``: all a step needs, once per Jacobian (MINPACK's QR factorization)."""
-    U, s, Vt = np.linalg.svd(Js, full_matrices=False)
-    return s, Vt, s * (U.T @ f)
+#: Rows of the scaled Jacobian per block of :func:`_decomposed`'s QR factorization.
+BLOCK_ROWS = 4096
+
+
+def _decomposed(J: np.ndarray, diag: np.ndarray, f: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Singular values ``s`` and right vectors ``Vt`` of the scaled Jacobian
+    ``Js = J / diag``, and ``b = s U^T f``: all a step needs, once per Jacobian.
+
+    MINPACK's QR factorization, of ``[Js, f]`` by blocks of :data:`BLOCK_ROWS` rows (each
+    block's rows stacked under the triangle so far, a tall-skinny QR), so that no second
+    array of the Jacobian's size is formed; ``R = [[R_J, Q^T f], [0, .]]`` and the SVD of
+    the small ``R_J = U_r S Vt`` give ``s``, ``Vt`` and ``U^T f = U_r^T Q^T f``."""
+    n = J.shape[1]
+    R = np.zeros((0, n + 1))
+    for start in range(0, J.shape[0], BLOCK_ROWS):
+        block = np.column_stack([J[start:start + BLOCK_ROWS] / diag, f[start:start + BLOCK_ROWS]])
+        R = np.linalg.qr(np.vstack([R, block]), mode="r")
+    k = min(R.shape[0], n)
+    U, s, Vt = np.linalg.svd(R[:k, :n], full_matrices=False)
+    return s, Vt, s * (U.T @ R[:k, n])
 
 
 def _step(s: np.ndarray, Vt: np.ndarray, b: np.ndarray, delta: float) -> tuple[np.ndarray, float]:
@@ -135,7 +151,7 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], np.ndarray],
 def _inner(fun, J, x, f, fnorm, diag, delta, nfev, max_nfev, tols, first):
     """MINPACK's inner loop: trial steps on one Jacobian until one lowers the cost enough."""
     ftol, xtol = tols
-    s, Vt, b = _decomposed(J / diag, f)
+    s, Vt, b = _decomposed(J, diag, f)
     while True:
         q, par = _step(s, Vt, b, delta)
         p = q / diag

@@ -76,25 +76,38 @@ class _Problem:
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         self._evaluate(x)
-        n = self.poles.size
+        n, n_f = self.poles.size, self.omega.size
         s = 1j * self.omega[:, None]
         a2 = 1.0 / (s - self.poles[None, :]) ** 2  # (f, k)
         b2 = 1.0 / (s - np.conj(self.poles)[None, :]) ** 2
         R = self.c[..., 0:2 * n:2] + 1j * self.c[..., 1:2 * n:2]  # (o, i, k)
-        Ra, Rb = R[:, :, None, :] * a2, np.conj(R)[:, :, None, :] * b2  # (o, i, f, k)
-        w = self.w[..., None]
-        d = np.empty(Ra.shape[:3] + (2 * n,), dtype=complex)  # weighted d model / d (Re, Im) of each pole
-        d[..., 0::2], d[..., 1::2] = w * (Ra + Rb), w * (1j * (Ra - Rb))
         # its projection onto the design: basis^H (w^2 d) from two products of the squared
         # weights with the lines' basis x pole-derivative outer products (not per channel)
-        B, w2 = self.proj.basis, (self.w ** 2).reshape(-1, self.omega.size)
-        P = (w2 @ (B.conj()[:, :, None] * a2[:, None, :]).reshape(self.omega.size, -1)).reshape(*R.shape[:2], B.shape[1], n)
-        Q = (w2 @ (B.conj()[:, :, None] * b2[:, None, :]).reshape(self.omega.size, -1)).reshape(*R.shape[:2], B.shape[1], n)
+        B, w2 = self.proj.basis, (self.w ** 2).reshape(-1, n_f)
+        P = (w2 @ (B.conj()[:, :, None] * a2[:, None, :]).reshape(n_f, -1)).reshape(*R.shape[:2], B.shape[1], n)
+        Q = (w2 @ (B.conj()[:, :, None] * b2[:, None, :]).reshape(n_f, -1)).reshape(*R.shape[:2], B.shape[1], n)
         Rp, Rq = R[:, :, None, :] * P, np.conj(R)[:, :, None, :] * Q  # (o, i, p, k)
         At = np.empty(P.shape[:3] + (2 * n,))
         At[..., 0::2], At[..., 1::2] = (Rp + Rq).real, (1j * (Rp - Rq)).real
-        V = self.proj.residual(d, self.proj.G_inv @ At)  # (o, i, f, 2k), projected
-        return -np.concatenate([V.real, V.imag], axis=2).reshape(-1, 2 * n)
+        coef = self.proj.G_inv @ At
+        # one output at a time into the real Jacobian [o, i, (Re, Im), f, 2k]: the complex
+        # (o, i, f, 2k) intermediates of every output at once were most of identify's memory
+        J = np.empty(R.shape[:2] + (2, n_f, 2 * n))
+        for o in range(R.shape[0]):
+            V = self._projected_derivative(o, R[o], a2, b2, coef[o])
+            J[o, :, 0], J[o, :, 1] = V.real, V.imag
+        return np.negative(J, out=J).reshape(-1, 2 * n)
+
+    def _projected_derivative(self, o: int, R: np.ndarray, a2: np.ndarray, b2: np.ndarray,
+                              coef: np.ndarray) -> np.ndarray:
+        """Output ``o``'s weighted model derivative by (Re, Im) of each pole ``(i, f, 2k)``,
+        less its projection onto the design (``coef``, ``(i, p, 2k)``)."""
+        n = R.shape[-1]
+        Ra, Rb = R[:, None, :] * a2, np.conj(R)[:, None, :] * b2  # (i, f, k)
+        w = self.w[o][..., None]
+        d = np.empty(Ra.shape[:2] + (2 * n,), dtype=complex)
+        d[..., 0::2], d[..., 1::2] = w * (Ra + Rb), w * (1j * (Ra - Rb))
+        return d - w * (self.proj.basis @ coef)
 
 
 def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarray, *,
