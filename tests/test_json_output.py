@@ -22,17 +22,24 @@ HAMMER = f"{DATA}/logs/hammer.mcap"
 
 
 def _commands(tmp_path, tmp_path_factory) -> dict[str, list[list[str]]]:
-    uff = write_with_pyuff(tmp_path / "lab.uff", make_system(), binary=False)
     return {
         "modes": [["modes", MODEL, "--band", "7,9"], ["modes", MODEL, "--undamped"]],
         "ingest": [["ingest", HAMMER, "--setup", SETUP]],
-        "identify": [["identify", HAMMER, "--setup", SETUP], ["identify", str(uff)]],
+        "identify": [["identify", HAMMER, "--setup", SETUP],
+                     ["identify", str(write_with_pyuff(tmp_path / "lab.uff", make_system(), binary=False))]],
         "update": [["update", HAMMER, "--setup", SETUP, "--free", "support.c_z",
                     "--out", str(tmp_path / "u.toml")]],
         "design": [["design", MODEL, "--operating-hz", "7,10"]],
         "run": [["run", str(fixed_project(tmp_path_factory)), "--out", str(tmp_path / "r"),
                  "--no-plots"]],
     }
+
+
+#: The commands run here: all with ``--json`` but a Dask campaign (not quick). ``run``, the
+#: longest, is under ``-m slow``; tests/pipeline/test_run.py reads its ``--json`` in the
+#: default suite too.
+RUN = ["modes", "ingest", "identify", "update", "design",
+       pytest.param("run", marks=pytest.mark.slow)]
 
 
 def _with_json() -> set[str]:
@@ -46,18 +53,20 @@ def _with_json() -> set[str]:
     return found
 
 
-def test_every_commands_json_is_read_by_json_loads(tmp_path, tmp_path_factory, capsys,
+def test_every_command_with_json_is_run_here():
+    missing = _with_json() - {"modes", "ingest", "identify", "update", "design", "run", "campaign"}
+    assert not missing, f"--json of {missing} not run here"
+
+
+@pytest.mark.parametrize("name", RUN)
+def test_every_commands_json_is_read_by_json_loads(name, tmp_path, tmp_path_factory, capsys,
                                                    monkeypatch):
     monkeypatch.chdir(__file__.rsplit("/tests/", 1)[0])
-    commands = _commands(tmp_path, tmp_path_factory)
-    missing = _with_json() - set(commands) - {"campaign"}     # a Dask campaign: not quick
-    assert not missing, f"--json of {missing} not run here"
-    for name, runs in commands.items():
-        for argv in runs:
-            code = main([*argv, "--json"])
-            out = capsys.readouterr().out
-            assert code in (0, 1), argv
-            assert isinstance(json.loads(out), dict), argv
+    for argv in _commands(tmp_path, tmp_path_factory)[name]:
+        code = main([*argv, "--json"])
+        out = capsys.readouterr().out
+        assert code in (0, 1), argv
+        assert isinstance(json.loads(out), dict), argv
 
 
 def test_the_encoder_takes_numpy_and_non_finite_values():

@@ -28,10 +28,30 @@ def channels():
     return operational_channels(seed=41, duration_s=90.0, rate_hz=1000.0)
 
 
+@pytest.fixture(scope="module")
+def written(channels, tmp_path_factory):
+    """``binary -> the universal file`` of the channels, each written once."""
+    folder, files = tmp_path_factory.mktemp("uff"), {}
+
+    def write(binary: bool) -> Path:
+        if binary not in files:
+            path = folder / f"running_{'bin' if binary else 'ascii'}.uff"
+            files[binary] = write_operational_uff(path, channels, binary=binary)
+        return files[binary]
+    return write
+
+
 @pytest.fixture(scope="module", params=[True, False], ids=["58b", "58-ascii"])
-def uff_file(request, channels, tmp_path_factory):
-    path = tmp_path_factory.mktemp("uff") / f"running_{'bin' if request.param else 'ascii'}.uff"
-    return write_operational_uff(path, channels, binary=request.param)
+def uff_file(request, written):
+    return written(request.param)
+
+
+#: The identifications of the ASCII file are under ``-m slow``: both formats read back the
+#: same histories (test_time_histories_read_back_in_si), which is all they share.
+@pytest.fixture(scope="module", params=[True, pytest.param(False, marks=pytest.mark.slow)],
+                ids=["58b", "58-ascii"])
+def identified_file(request, written):
+    return written(request.param)
 
 
 def _identify(args: list[str], capsys) -> dict:
@@ -49,9 +69,9 @@ def test_time_histories_read_back_in_si(uff_file, channels):
     np.testing.assert_allclose(history.values, values, rtol=1e-6, atol=1e-6)
 
 
-def test_identify_uff_output_only_lines_apart(uff_file, channels, capsys):
+def test_identify_uff_output_only_lines_apart(identified_file, channels, capsys):
     truth = channels[3]
-    doc = _identify([str(uff_file), "--output-only", "--band", "2,45"], capsys)
+    doc = _identify([str(identified_file), "--output-only", "--band", "2,45"], capsys)
     assert doc["output_only"] and doc["sample_rate_hz"] == pytest.approx(1000.0)
     lines = np.array([h["frequency_hz"] for h in doc["harmonics"]])
     np.testing.assert_allclose(lines, LINES_HZ, rtol=2e-4)
@@ -62,8 +82,8 @@ def test_identify_uff_output_only_lines_apart(uff_file, channels, capsys):
         assert np.min(np.abs(f / true_f[k] - 1)) < 0.01, (k, f)
 
 
-def test_identify_uff_with_setup_pairs_with_the_model(uff_file, capsys):
-    doc = _identify([str(uff_file), "--band", "2,45", "--setup", str(SETUP_FILE)], capsys)
+def test_identify_uff_with_setup_pairs_with_the_model(identified_file, capsys):
+    doc = _identify([str(identified_file), "--band", "2,45", "--setup", str(SETUP_FILE)], capsys)
     paired = [m for m in doc["modes"] if m["model_mode"] is not None]
     assert len(paired) >= 5 and all(m["mac"] > 0.8 for m in paired)
     assert {m["model_mode"] for m in paired} >= {1, 2, 5}
@@ -104,7 +124,8 @@ def test_unused_dataset_types_are_skipped_with_a_note(tmp_path, capsys):
     assert "type 1858" in json.loads(out.out)["notes"][0]
 
 
-def test_ingest_reports_the_time_histories(uff_file, capsys):
+def test_ingest_reports_the_time_histories(identified_file, capsys):
+    uff_file = identified_file
     assert main(["ingest", str(uff_file), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     (stream,) = doc["streams"]

@@ -21,6 +21,11 @@ from hopperid.errors import LogFormatError
 from hopperid.ingest.mcap_file import read_mcap
 from tests.ingest.rig_files import write_rig_file
 
+#: Hypothesis examples per property: a few in the default suite, many under ``-m slow``.
+FAST = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+THOROUGH = settings(max_examples=120, deadline=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture])
+
 
 def _chunks(path):
     """[(start offset, end offset, data start, data end, {topic: sorted log times})] from mcap."""
@@ -74,9 +79,7 @@ def _read(tmp_path, data):
     return path, read_mcap(str(path))
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(fraction=st.floats(0.0, 1.0))
-def test_cut_anywhere_keeps_every_complete_chunk(tmp_path, fraction):
+def _cut_anywhere(tmp_path, fraction):
     data, chunks = _small()
     cut = int(fraction * len(data))
     expected = _expected(chunks, lambda k: chunks[k][1] <= cut)
@@ -97,9 +100,12 @@ def test_cut_anywhere_keeps_every_complete_chunk(tmp_path, fraction):
         assert report.complete and report.stopped_at_byte == -1
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(which=st.integers(0, 10**6), where=st.floats(0.0, 0.999))
-def test_flipped_byte_in_chunk_data_loses_that_chunk_only(tmp_path, which, where):
+CUT = given(fraction=st.floats(0.0, 1.0))
+test_cut_anywhere_keeps_every_complete_chunk = FAST(CUT(_cut_anywhere))
+test_cut_anywhere_thorough = pytest.mark.slow(THOROUGH(CUT(_cut_anywhere)))
+
+
+def _flipped_byte(tmp_path, which, where):
     data, chunks = _small()
     k = which % len(chunks)
     _, _, a, b, _ = chunks[k]
@@ -114,13 +120,12 @@ def test_flipped_byte_in_chunk_data_loses_that_chunk_only(tmp_path, which, where
     assert rec.reads[0].messages_lost == n and not rec.reads[0].complete
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(pos=st.integers(8, 10**9), value=st.integers(0, 255))
-@example(pos=74907, value=128)  # a summary chunk index's length: read bounded by the file
-@example(pos=74905, value=1)
-@example(pos=70783, value=128)  # a summary chunk index's start offset: past the end, not sought
-@example(pos=70781, value=1)
-def test_any_corrupted_byte_never_crashes_nor_invents_messages(tmp_path, pos, value):
+FLIP = given(which=st.integers(0, 10**6), where=st.floats(0.0, 0.999))
+test_flipped_byte_in_chunk_data_loses_that_chunk_only = FAST(FLIP(_flipped_byte))
+test_flipped_byte_thorough = pytest.mark.slow(THOROUGH(FLIP(_flipped_byte)))
+
+
+def _any_byte(tmp_path, pos, value):
     data, chunks = _small()
     damaged = bytearray(data)
     damaged[pos % len(data)] = value
@@ -132,6 +137,22 @@ def test_any_corrupted_byte_never_crashes_nor_invents_messages(tmp_path, pos, va
     truth = _expected(chunks, lambda k: True)
     for topic, stamps in _got(rec).items():  # a message read is a message written (or its header byte changed)
         assert len(stamps) <= len(truth.get(topic, ()))
+
+
+EXAMPLES = [example(pos=74907, value=128),  # a summary chunk index's length: read bounded by the file
+            example(pos=74905, value=1),
+            example(pos=70783, value=128),  # a summary chunk index's start offset: past the end, not sought
+            example(pos=70781, value=1)]
+
+
+def ANY_BYTE(test):  # noqa: N802  (a decorator, as CUT and FLIP)
+    """``test`` given any byte position and value, the known hard cases first."""
+    return given(pos=st.integers(8, 10**9), value=st.integers(0, 255))(
+        functools.reduce(lambda f, e: e(f), EXAMPLES, functools.wraps(test)(lambda *a, **k: test(*a, **k))))
+
+
+test_any_corrupted_byte_never_crashes_nor_invents_messages = FAST(ANY_BYTE(_any_byte))
+test_any_corrupted_byte_thorough = pytest.mark.slow(THOROUGH(ANY_BYTE(_any_byte)))
 
 
 def test_no_summary_after_data_end(tmp_path, small):

@@ -57,6 +57,7 @@ def test_noiseless_random_frf_equals_the_model_frf_where_coherent(model, setup):
     assert np.max(np.abs(np.angle(h[use] / true[use]))) < np.deg2rad(1.0)
 
 
+@pytest.mark.slow   # the estimator's variance against a known system: tests/frf/test_estimators.py
 def test_noisy_random_frf_errors_match_the_estimated_variance(model, setup):
     rec, _ = simulate_test(model, setup, "random", duration_s=160, rate_hz=RATE, seed=5, true_parameters=TRUE,
                            options=RigOptions())
