@@ -49,3 +49,18 @@ def test_rosenbrock_and_the_evaluation_limit():
     assert np.allclose(levenberg_marquardt(f, j, np.array([-1.2, 1.0]), max_nfev=100).x, [1, 1])
     short = levenberg_marquardt(f, j, np.array([-1.2, 1.0]), max_nfev=3)
     assert short.nfev == 3 and short.status == 0
+
+
+def test_blockwise_factorization_is_the_svd_of_the_scaled_jacobian():
+    # over several row blocks (the refinement's Jacobians are tall): the singular values,
+    # the right vectors' span and s U^T f that the steps use, as one SVD of J / diag gives
+    from hopperid.modal.lm import BLOCK_ROWS, _decomposed
+
+    rng = np.random.default_rng(7)
+    J = rng.standard_normal((2 * BLOCK_ROWS + 123, 6)) * [1, 10, 1e-3, 5, 1, 1e2]
+    diag, f = np.abs(rng.standard_normal(6)) + 0.5, rng.standard_normal(J.shape[0])
+    s, Vt, b = _decomposed(J, diag, f)
+    U0, s0, Vt0 = np.linalg.svd(J / diag, full_matrices=False)
+    np.testing.assert_allclose(s, s0, rtol=1e-12)
+    np.testing.assert_allclose(Vt.T * (b / s ** 2), Vt0.T * (s0 * (U0.T @ f) / s0 ** 2),
+                               rtol=1e-9, atol=1e-13)   # each direction's Gauss-Newton share
