@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopperid.errors import SetupFileError, StreamError
-from hopperid.ingest import Recording, TestSetup, full_scales, get_stream, remove_mean, \
+from hopperid.ingest import Recording, TestSetup, channel_means, full_scales, get_stream, \
     to_common_time_base
 from hopperid.ingest.recording import recheck
 from hopperid.ingest.setup import Excitation as SetupExcitation
@@ -240,13 +240,52 @@ def _known(original: Recording, aligned: Recording, setup: TestSetup,
     return dict(inputs_known=inputs, outputs_known=outputs, missing_samples=missing)
 
 
-def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
+def _field_index(recording: Recording, topic: str, fields: tuple[str, ...]) -> list[int]:
+    """The rows of ``fields`` in the stream of ``topic``."""
     stream = get_stream(recording, topic)
     missing = [f for f in fields if f not in stream.channels]
     if missing:
         raise StreamError(f"{topic}: no channel {missing[0]!r}; channels: "
                           f"{', '.join(stream.channels)}")
-    return stream.values[[stream.channels.index(f) for f in fields]]
+    return [stream.channels.index(f) for f in fields]
+
+
+def _stack_fields(recording: Recording, topic: str, fields: tuple[str, ...]) -> np.ndarray:
+    return get_stream(recording, topic).values[_field_index(recording, topic, fields)]
+
+
+def _excitation_inputs(recording: Recording, excitations: Sequence[SetupExcitation], model: Model,
+                       chain: Chain, samples: int) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The excitations' reference signals ``[input, sample]`` [N], their generalized-force
+    vectors (columns) and notes (:func:`excitation_input`)."""
+    signals, vectors, notes = [], [], []
+    for exc in excitations:
+        signal, vector, text = excitation_input(
+            exc, _stack_fields(recording, exc.topic, exc.fields), model, chain)
+        signals.append(signal)
+        vectors.append(vector)
+        notes += [text] if text else []
+    inputs = np.vstack(signals) if signals else np.zeros((0, samples))
+    vectors = np.column_stack(vectors) if vectors else np.zeros((len(chain.coordinates), 0))
+    return inputs, vectors, notes
+
+
+def _centred_outputs(recording: Recording, setup: TestSetup) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The sensors' channels stacked ``[channel, sample]``, each less its mean (gravity/DC)
+    as :func:`~hopperid.ingest.preprocess.remove_mean` removes it, and its history lines;
+    the stack is the one copy of the samples (no mean-free copy of every stream)."""
+    means = channel_means(recording, [s.topic for s in setup.sensors])
+    samples = get_stream(recording, setup.sensors[0].topic).samples
+    outputs = np.empty((sum(len(s.fields) for s in setup.sensors), samples))
+    row = 0
+    for s in setup.sensors:
+        rows = outputs[row:row + len(s.fields)]
+        np.take(get_stream(recording, s.topic).values, _field_index(recording, s.topic, s.fields),
+                axis=0, out=rows, mode="clip")   # valid rows: no buffered copy
+        if s.topic in means:
+            rows -= means[s.topic][0][_field_index(recording, s.topic, s.fields)][:, None]
+        row += len(s.fields)
+    return outputs, tuple(line for _, line in means.values())
 
 
 def _declared_full_scale(recording: Recording, setup: TestSetup) -> Recording:
@@ -366,8 +405,10 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
     known = _known(original, recording, setup, excitations) if note else {}
     clipped = clipped_channels(recording, setup) if drop_clipped else {}
     refuse_clipped_force(recording, excitations)
-    recording = remove_mean(recording, [s.topic for s in setup.sensors])
-    outputs = np.vstack([_stack_fields(recording, s.topic, s.fields) for s in setup.sensors])
+    stream = get_stream(recording, setup.sensors[0].topic)
+    # the inputs first: their transients then come before the outputs' copy is held
+    inputs, vectors, texts = _excitation_inputs(recording, excitations, model, chain, stream.samples)
+    outputs, centred = _centred_outputs(recording, setup)
     names = channel_names(setup)
     dead = {n: why for n, why in dead_channels(outputs, names).items() if n not in clipped}   # named once
     keep = [k for k, name in enumerate(names) if name not in clipped and name not in dead]
@@ -376,22 +417,14 @@ def measurement_from_recording(recording: Recording, setup: TestSetup, model: Mo
                           "clipped or dead; nothing linear is left to analyse")
     dropped = [f"left out clipped channel {name}: {why}" for name, why in clipped.items()]
     dropped += [f"left out dead channel {name}: {why}" for name, why in dead.items()]
-    signals, vectors, notes = [], [], [note] if note else []
-    for exc in excitations:
-        signal, vector, text = excitation_input(
-            exc, _stack_fields(recording, exc.topic, exc.fields), model, chain)
-        signals.append(signal)
-        vectors.append(vector)
-        notes += [text] if text else []
-    stream = get_stream(recording, setup.sensors[0].topic)
-    inputs = np.vstack(signals) if signals else np.zeros((0, stream.samples))
-    vectors = np.column_stack(vectors) if vectors else np.zeros((len(chain.coordinates), 0))
+    notes = [*([note] if note else []), *texts]
     sensors = AccelerometerMap(full.displacement[keep], full.tilt[keep], full.rest_m_s2[keep])
     if known:
         known["outputs_known"] = known["outputs_known"][keep]
     return Measurement(recording.sources, stream.checks.sample_rate_hz, stream.time_s,
-                       inputs, tuple(e.name for e in excitations), vectors, outputs[keep],
+                       inputs, tuple(e.name for e in excitations), vectors,
+                       outputs if len(keep) == len(names) else outputs[keep],
                        tuple(names[k] for k in keep), sensors,
-                       (*recording.history, *resampled, *notes, *dropped),
+                       (*recording.history, *centred, *resampled, *notes, *dropped),
                        (*recording.warnings, *checked, *resampled, *([note] if note else []),
                         *dropped), **known, common_span=bool(note))
