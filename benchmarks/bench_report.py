@@ -12,8 +12,8 @@ import time
 from pathlib import Path
 
 from hopperid.figures import plots as figures
-from hopperid.pipeline.report import make_plots
-from hopperid.pipeline.results import frf_keys
+from hopperid.figures.report import frf_keys, make_plots
+from hopperid.pipeline.report import report_options
 from hopperid.pipeline.run import run
 from hopperid.pipeline.settings import load_pipeline
 
@@ -33,7 +33,7 @@ def main() -> None:
                       plots=False)    # (also writes review.rrd, not timed)
         result, settings = outcome.result, load_pipeline(ROOT / "pipelines" / "scaled_hopper.toml")
         plots: list[Path] = []
-        ours = cpu(lambda: plots.extend(make_plots(result, settings, out)))
+        ours = cpu(lambda: plots.extend(make_plots(result.document, result.arrays, report_options(settings), out)))
         info = {str(f["key"]): f for f in result.document["frfs"]}
 
         def every_channel() -> None:

@@ -2,7 +2,7 @@
 
 The one implementation behind ``hopperid identify`` (one test log per job,
 :func:`hopperid.experiment.identify.identify_logs`) and the report's figures
-(:func:`hopperid.pipeline.report.make_plots`). Pure-Python work such as reading a log or
+(:func:`hopperid.figures.report.make_plots`). Pure-Python work such as reading a log or
 drawing a figure does not run in two threads at once; in two processes it does.
 
 This process runs the first share of the jobs; each further share runs in a forked child,

@@ -140,8 +140,3 @@ def read_results(out_dir: str | Path) -> TestResult:
     text = model.read_text(encoding="utf-8") if model.exists() else ""
     return TestResult(document=document, arrays=arrays, updated_model_toml=text,
                       warnings=tuple(document.get("warnings", ())))
-
-
-def frf_keys(arrays: dict[str, np.ndarray]) -> list[str]:
-    """The ``<key>`` of every ``frf.<key>.H`` array, sorted."""
-    return sorted(k[len("frf."):-len(".H")] for k in arrays if k.startswith("frf.") and k.endswith(".H"))

@@ -4,7 +4,7 @@ beside a virtual-rig log; nothing for lab data."""
 import json
 
 from hopperid.figures.plots import plot_coverage
-from hopperid.pipeline.report import true_parameters
+from hopperid.figures.report import true_parameters
 
 
 def test_coverage_plot_from_the_truth_sidecar(tmp_path):

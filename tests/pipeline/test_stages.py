@@ -164,8 +164,9 @@ def test_the_same_model_modes_are_the_same_numbers_in_every_output(bundled, caps
     np.testing.assert_allclose(table["updated_model_frequency_hz"],
                                [f[m["updated_model_mode"] - 1] for m in doc["modes"]], rtol=1e-12)
     np.testing.assert_allclose(table["initial_model_frequency_hz"], [before[k - 1] for k in paired], rtol=1e-12)
-    from hopperid.pipeline.report import report_markdown
-    report = report_markdown(result, bundled[0], [])
+    from hopperid.figures.report import report_markdown
+    from hopperid.pipeline.report import report_options
+    report = report_markdown(result.document, result.warnings, report_options(bundled[0]), [])
     header = next(line for line in report.splitlines() if line.startswith("| mode | f [Hz]"))
     assert "| initial model mode | initial model f [Hz] | updated model mode | updated model f [Hz] |" in header
     assert [m["mode"] for m in after] == [m["mode"] for m in doc["margins"]] == list(range(1, 8))
