@@ -132,3 +132,28 @@ def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
             f"the record is {length:.3g} s long ({n} samples): FRFs down to {low:g} Hz need "
             f"at least {MIN_PERIODS / low:.3g} s ({MIN_PERIODS:g} periods of the band's "
             "lowest frequency)")
+
+
+#: Identified / paired model frequency beyond this factor (median over the pairs, either
+#: way) questions the model file: its units or its form.
+MODEL_SCALE_FACTOR = 2.0
+
+
+def model_scale_warnings(frequency_hz: Sequence[float], model_frequency_hz: Sequence[float]
+                         ) -> list[str]:
+    """One warning when the identified modes are ``MODEL_SCALE_FACTOR`` times the
+    frequencies [Hz] of the model modes they pair with (by shape) or more, either way, as
+    the median over the pairs: a unit of the model file (a mass in g, a stiffness in kN/m
+    moves every frequency by sqrt(1000) = 31.6), or a model far from the structure."""
+    f, fm = np.asarray(frequency_hz, float), np.asarray(model_frequency_hz, float)
+    ok = np.isfinite(f) & np.isfinite(fm) & (fm > 0)
+    if not ok.any():
+        return []
+    ratio = float(np.median(f[ok] / fm[ok]))
+    if 1 / MODEL_SCALE_FACTOR <= ratio <= MODEL_SCALE_FACTOR:
+        return []
+    return [f"the identified modes are {ratio:.3g} x the frequencies of the model modes they "
+            f"pair with by shape (median over {plural(int(ok.sum()), 'pair')}): the model "
+            "file's units are likely wrong (a mass in g, or a stiffness in kN/m, moves every "
+            "frequency by 31.6 x), or the model is far from the structure; the pairing, and an "
+            "update from this model, are not to be trusted"]

@@ -22,7 +22,8 @@ import numpy as np
 from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
 from hopperid.findings import NOTE, Finding, as_finding
-from hopperid.experiment.checks import check_variance, supported_orders, usable_band
+from hopperid.experiment.checks import check_variance, model_scale_warnings, supported_orders, \
+    usable_band
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup
@@ -578,7 +579,10 @@ def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,
     keep, unresolved = resolved_modes(tests, gate)
     merged = merge_tests(tests, keep=keep)
     paired, not_observed, mac_matrix = pair_with_model(merged, ctx.model_modes, tests, unresolved)
-    notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
+    pairs = [(m.frequency_hz, ctx.model_modes.frequency_hz[m.model_mode]) for m in paired
+             if m.model_mode is not None]
+    scale = model_scale_warnings(*zip(*pairs)) if pairs else []
+    notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings)) + tuple(scale)
     return Identification(tuple(tests), tuple(paired), not_observed, tuple(unresolved),
                           ctx.model_modes, mac_matrix, o.method, o.band_hz, notes)
 

@@ -134,3 +134,41 @@ def test_the_bundled_logs_are_at_the_models_level():
             warnings.simplefilter("ignore")
             estimate = test_frf(m, (2.0, 45.0))[1]
         assert 0.7 < frf_level_ratio(m, estimate, assemble(MODEL, basis)) < 1.3
+
+
+def _scaled_numbers(text: str, key: str, factor: float) -> str:
+    """``text`` with every number of ``key = <number or inline table>`` times ``factor``."""
+    def scale(m: re.Match) -> str:
+        return m.group(1) + re.sub(r"-?\d+(?:\.\d*)?(?:e-?\d+)?",
+                                   lambda n: f"{factor * float(n.group()):g}", m.group(2))
+    return re.sub(rf"(?m)^({key} = )(.*)$", scale, text)
+
+
+@pytest.mark.parametrize("ratio", [24.3, 1 / 31.6, 0.3, 3.0])
+def test_a_model_far_from_the_identified_modes_is_questioned(ratio):
+    from hopperid.experiment.checks import model_scale_warnings
+
+    f = [6.06, 10.49, 12.27, 14.62]
+    [text] = model_scale_warnings(f, [v / ratio for v in f])
+    assert f"the identified modes are {ratio:.3g} x the frequencies" in text
+    assert "a mass in g, or a stiffness in kN/m" in text
+    assert model_scale_warnings(f, [v * 1.2 for v in f]) == []       # a model-form error
+    assert model_scale_warnings(f, [float("nan")] * 4) == []
+
+
+def test_stiffnesses_in_kn_per_m_are_questioned_by_identify(tmp_path, capsys):
+    """Stiffnesses in kN/m where N/m is declared put every model mode 31.6 x too low; the
+    modes still paired by shape (10.49 Hz with a model mode at 0.33 Hz), with no word."""
+    from hopperid.cli import main
+
+    text = _scaled_numbers(MODEL_TEXT, "stiffness_n_m", 1e-3)
+    assert text != MODEL_TEXT
+    model = tmp_path / "kn.toml"
+    model.write_text(text)
+    setup = str(DATA / "setup.toml")
+    assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup,
+                 "--model", str(model)]) == 0
+    err = capsys.readouterr().err
+    assert re.search(r"the identified modes are 3\d(\.\d)? x the frequencies of the model", err), err
+    assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup]) == 0
+    assert "x the frequencies of the model" not in capsys.readouterr().err
