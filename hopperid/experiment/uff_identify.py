@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.errors import LogFormatError, SetupFileError
+from hopperid.experiment.checks import model_scale_warnings
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
 from hopperid.exchange.identify import FrfModes, identify_frf_set
@@ -152,6 +153,10 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
         shapes = coordinate_shapes(found.modal, _SensorView(sensors, files),
                                    basis.chain.coordinates)
     paired, macs, not_observed = _pair(shapes, model_modes)
+    pairs = [(m.frequency_hz, model_modes.frequency_hz[k])
+             for m, k in zip(found.modal.modes, paired) if k is not None]
+    for text in model_scale_warnings(*zip(*pairs)) if pairs else []:
+        warnings.warn(f"{', '.join(files)}: {text}", stacklevel=2)
     return UffIdentification(files, found, model_modes, shapes, paired, macs, not_observed)
 
 

@@ -7,6 +7,8 @@ heavily damped one (mode 4, 8 % damping).
 
 import json
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -135,7 +137,10 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     result = TestResult(document=doc, arrays={"frf.0.frequency_hz": f, "frf.0.H": noisy,
                                               "frf.0.model_initial": H})
     path = write_results_uff(result.document, result.arrays, setup.path, None, tmp_path)
-    found = identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=model)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        found = identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=model)
+    assert not [w for w in caught if "x the frequencies of the model" in str(w.message)]
     assert found.modes.frf.estimate.settings["model_frfs_left_out"] == H.shape[0] * 2
     assert len(found.modes.modal.modes) == 7
     assert found.model_mode == tuple(range(7)) and min(found.mac) > 0.95
@@ -217,3 +222,21 @@ def test_cli_errors_name_the_missing_option(binary_file, tmp_path, capsys):
     assert "--model needs --setup" in capsys.readouterr().err
     assert main(["identify", str(binary_file), str(log)]) == 2
     assert "cannot mix test logs with universal files" in capsys.readouterr().err
+
+
+def test_a_model_in_the_wrong_units_is_questioned_for_universal_files(tmp_path):
+    """The hopper's FRFs identified against its model with every stiffness in kN/m (the
+    modes 31.6 x too low, paired by shape all the same): a warning says so."""
+    from hopperid.exchange.results import write_results_uff
+    from hopperid.model import get_parameter, parameter_names, set_parameters
+
+    f = np.arange(2.0, 45.0, 1 / 16)
+    setup, model, _, H, noisy = _hopper_frfs(f)
+    doc = {"pipeline": {"name": "units"}, "modes": [], "frfs": [_frf_entry("0", setup)]}
+    path = write_results_uff(doc, {"frf.0.frequency_hz": f, "frf.0.H": noisy}, setup.path,
+                             None, tmp_path)
+    stiff = [n for n in parameter_names(model) if n.split(".")[-1].startswith("c")]
+    kn = set_parameters(model, {n: get_parameter(model, n) / 1000 for n in stiff})
+    with pytest.warns(UserWarning, match=r"the identified modes are 3\d(\.\d)? x the "
+                                         r"frequencies of the model modes"):
+        identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=kn)
