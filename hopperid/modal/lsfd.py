@@ -188,10 +188,15 @@ def fit_at(fb: np.ndarray, Hb: np.ndarray, w: np.ndarray, poles: np.ndarray,
            residuals: bool = True) -> LsfdResult:
     """LSFD on already-selected lines ``fb`` with weights ``w[o, i, f]`` (no checks)."""
     basis = real_basis(2 * np.pi * fb, poles, residuals)
-    c, _, _ = solve_real(basis, Hb, w)
+    return result_from(fb, basis, solve_real(basis, Hb, w)[0], poles, residuals)
+
+
+def result_from(fb: np.ndarray, basis: np.ndarray, c: np.ndarray, poles: np.ndarray,
+                residuals: bool = True) -> LsfdResult:
+    """The LSFD result of coefficients ``c[o, i, p]`` of :func:`solve_real` on ``basis``."""
     n = poles.size
     R = c[..., 0:2 * n:2] + 1j * c[..., 1:2 * n:2]
-    zero = np.zeros(Hb.shape[:2], dtype=complex)
+    zero = np.zeros(c.shape[:2], dtype=complex)
     LR = c[..., 2 * n] + 1j * c[..., 2 * n + 1] if residuals else zero
     UR = c[..., 2 * n + 2] + 1j * c[..., 2 * n + 3] if residuals else zero
     return LsfdResult(poles, R, LR, UR, fb, c @ basis.T)

@@ -27,7 +27,7 @@ import numpy as np
 from hopperid.errors import IdentificationError, RefinementDivergedError
 from hopperid.modal._checks import band_mask, check_frf
 from hopperid.modal.lm import levenberg_marquardt
-from hopperid.modal.lsfd import LsfdResult, fit_at, fit_weights, real_basis, solve_real
+from hopperid.modal.lsfd import LsfdResult, fit_weights, real_basis, result_from, solve_real
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +61,7 @@ class _Problem:
     def __init__(self, omega: np.ndarray, H: np.ndarray, w: np.ndarray) -> None:
         self.omega, self.H, self.w = omega, H, w
         self._x: bytes | None = None
+        self._jx: bytes | None = None
 
     def _evaluate(self, x: np.ndarray) -> None:
         if self._x == x.tobytes():
@@ -74,7 +75,19 @@ class _Problem:
         self._evaluate(x)
         return self.resid.ravel()
 
+    def fit(self, x: np.ndarray, fb: np.ndarray) -> LsfdResult:
+        """The LSFD fit at ``x`` on the lines ``fb`` [Hz] (the solve the residual made)."""
+        self._evaluate(x)
+        return result_from(fb, self.proj.basis, self.c, self.poles)
+
     def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """The Jacobian at ``x``, kept for a second call at the same ``x`` (the solver's
+        last, for the std, is often at the point of its last iteration)."""
+        if self._jx != x.tobytes():
+            self._jac, self._jx = self._jacobian(x), x.tobytes()
+        return self._jac
+
+    def _jacobian(self, x: np.ndarray) -> np.ndarray:
         self._evaluate(x)
         n, n_f = self.poles.size, self.omega.size
         s = 1j * self.omega[:, None]
@@ -148,6 +161,7 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
     w = fit_weights(Hb, None if variance is None else variance[:, :, mask])
     prob = _Problem(2 * np.pi * f[mask], Hb, w)
     x0 = np.column_stack([poles.real, poles.imag]).ravel()
+    cost_start = float(np.sum(prob.residual(x0) ** 2))   # the solver's first residual
     sol = levenberg_marquardt(prob.residual, prob.jacobian, x0, max_nfev=max_nfev)
     new = sol.x[0::2] + 1j * sol.x[1::2]
     fb = f[mask]
@@ -155,8 +169,7 @@ def refine_poles(frequency_hz: np.ndarray, H: np.ndarray, poles_rad_s: np.ndarra
             np.any(np.abs(new) / (2 * np.pi) > fb[-1] * 1.2):
         raise RefinementDivergedError(
             f"refine_poles: refinement diverged (poles {np.round(new, 3)} rad/s)")
-    fit = fit_at(fb, Hb, w, new)
-    return RefinedPoles(fit, _pole_std(sol, int(mask.sum())), float(np.sum(prob.residual(x0) ** 2)),
+    return RefinedPoles(prob.fit(sol.x, fb), _pole_std(sol, int(mask.sum())), cost_start,
                         float(2 * sol.cost), int(sol.nfev))
 
 
