@@ -107,11 +107,13 @@ def normal_matrix(basis: np.ndarray, weight: np.ndarray) -> np.ndarray:
     (channels x lines) with the lines' outer products, instead of one product per channel.
     Shape (n_out, n_in, n_p, n_p).
     """
-    br, bi = basis.real, basis.imag
-    outer = br[:, :, None] * br[:, None, :] + bi[:, :, None] * bi[:, None, :]  # (f, p, q)
     n_p = basis.shape[1]
+    p, q = np.triu_indices(n_p)   # the upper triangle's products only: A^T A is symmetric
+    outer = basis.real[:, p] * basis.real[:, q] + basis.imag[:, p] * basis.imag[:, q]
     w2 = (weight ** 2).reshape(-1, weight.shape[-1])
-    return (w2 @ outer.reshape(basis.shape[0], -1)).reshape(*weight.shape[:2], n_p, n_p)
+    G = np.empty((w2.shape[0], n_p, n_p))
+    G[:, p, q] = G[:, q, p] = w2 @ outer
+    return G.reshape(*weight.shape[:2], n_p, n_p)
 
 
 def solve_real(basis: np.ndarray, H: np.ndarray, weight: np.ndarray

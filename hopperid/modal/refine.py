@@ -190,14 +190,33 @@ def _pole_std(sol, n_lines: int) -> np.ndarray:
         a_inv = np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
         return np.full((J.shape[1] // 2, 2), np.nan)
-    block = np.arange(J.shape[0]) % (2 * n_lines) % n_lines // BLOCK_LINES
-    a = J.T @ J
-    order = np.argsort(block, kind="stable")
-    steps = []
-    for rows in np.split(order, np.flatnonzero(np.diff(block[order])) + 1):   # jackknife
-        jb, rb = J[rows], r[rows]
-        steps.append(np.linalg.lstsq(a - jb.T @ jb, jb.T @ rb, rcond=None)[0])
-    d = np.array(steps)
+    gram, moment = _block_sums(J, r, n_lines)
+    try:   # the jackknife: one Gauss-Newton step without each block
+        d = np.linalg.solve(J.T @ J - gram, moment[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        d = np.array([np.linalg.lstsq(J.T @ J - g, m, rcond=None)[0]
+                      for g, m in zip(gram, moment)])
     robust = (len(d) - 1) / max(len(d), 1) * (d.T @ d)
     var = np.maximum(np.diag(a_inv) * s2, np.diag(robust))
     return np.sqrt(np.clip(var, 0, None)).reshape(-1, 2)
+
+
+def _block_sums(J: np.ndarray, r: np.ndarray, n_lines: int) -> tuple[np.ndarray, np.ndarray]:
+    """``J_b^T J_b`` and ``J_b^T r_b`` of each block ``b`` of :data:`BLOCK_LINES` lines
+    (rows of ``J`` run over lines fastest, then Re / Im, then channels), ``(n_b, n, n)``
+    and ``(n_b, n)``: summed over the channels' rows one at a time (no copy of ``J``)."""
+    n = J.shape[1]
+    J3, r3 = J.reshape(-1, n_lines, n), r.reshape(-1, n_lines)
+    edges = np.r_[np.arange(0, n_lines, BLOCK_LINES), n_lines]
+    n_full = n_lines // BLOCK_LINES
+    gram, moment = np.zeros((edges.size - 1, n, n)), np.zeros((edges.size - 1, n))
+    for Jc, rc in zip(J3, r3):
+        blocks = Jc[:n_full * BLOCK_LINES].reshape(n_full, BLOCK_LINES, n)
+        gram[:n_full] += blocks.transpose(0, 2, 1) @ blocks
+        moment[:n_full] += np.einsum("blm,bl->bm", blocks,
+                                     rc[:n_full * BLOCK_LINES].reshape(n_full, BLOCK_LINES))
+        if n_full < edges.size - 1:   # the last, shorter block
+            tail = Jc[n_full * BLOCK_LINES:]
+            gram[-1] += tail.T @ tail
+            moment[-1] += tail.T @ rc[n_full * BLOCK_LINES:]
+    return gram, moment
