@@ -107,11 +107,13 @@ def normal_matrix(basis: np.ndarray, weight: np.ndarray) -> np.ndarray:
     (channels x lines) with the lines' outer products, instead of one product per channel.
     Shape (n_out, n_in, n_p, n_p).
     """
-    br, bi = basis.real, basis.imag
-    outer = br[:, :, None] * br[:, None, :] + bi[:, :, None] * bi[:, None, :]  # (f, p, q)
     n_p = basis.shape[1]
+    p, q = np.triu_indices(n_p)   # the upper triangle's products only: A^T A is symmetric
+    outer = basis.real[:, p] * basis.real[:, q] + basis.imag[:, p] * basis.imag[:, q]
     w2 = (weight ** 2).reshape(-1, weight.shape[-1])
-    return (w2 @ outer.reshape(basis.shape[0], -1)).reshape(*weight.shape[:2], n_p, n_p)
+    G = np.empty((w2.shape[0], n_p, n_p))
+    G[:, p, q] = G[:, q, p] = w2 @ outer
+    return G.reshape(*weight.shape[:2], n_p, n_p)
 
 
 def solve_real(basis: np.ndarray, H: np.ndarray, weight: np.ndarray
@@ -188,10 +190,15 @@ def fit_at(fb: np.ndarray, Hb: np.ndarray, w: np.ndarray, poles: np.ndarray,
            residuals: bool = True) -> LsfdResult:
     """LSFD on already-selected lines ``fb`` with weights ``w[o, i, f]`` (no checks)."""
     basis = real_basis(2 * np.pi * fb, poles, residuals)
-    c, _, _ = solve_real(basis, Hb, w)
+    return result_from(fb, basis, solve_real(basis, Hb, w)[0], poles, residuals)
+
+
+def result_from(fb: np.ndarray, basis: np.ndarray, c: np.ndarray, poles: np.ndarray,
+                residuals: bool = True) -> LsfdResult:
+    """The LSFD result of coefficients ``c[o, i, p]`` of :func:`solve_real` on ``basis``."""
     n = poles.size
     R = c[..., 0:2 * n:2] + 1j * c[..., 1:2 * n:2]
-    zero = np.zeros(Hb.shape[:2], dtype=complex)
+    zero = np.zeros(c.shape[:2], dtype=complex)
     LR = c[..., 2 * n] + 1j * c[..., 2 * n + 1] if residuals else zero
     UR = c[..., 2 * n + 2] + 1j * c[..., 2 * n + 3] if residuals else zero
     return LsfdResult(poles, R, LR, UR, fb, c @ basis.T)
