@@ -7,13 +7,14 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from hopperid.cli import main
 from hopperid.ingest import read_log
 from hopperid.ingest.writers import write_log
-from tests.faults.conftest import DATA, FAST
+from tests.faults.conftest import DATA, FEW, MANY
 
 SETUP = str(DATA / "setup.toml")
 HAMMER = read_log(DATA / "logs" / "hammer.mcap")
@@ -35,10 +36,7 @@ def _dead(sensor: str, axes: list[int]):
         yield s
 
 
-@FAST
-@given(sensor=st.sampled_from(SENSORS), axes=st.lists(st.integers(0, 2), min_size=1,
-                                                      max_size=3, unique=True))
-def test_a_dead_sensor_axis_is_named_and_left_out(tmp_path_factory, capsys, sensor, axes):
+def _dead_axis_named(tmp_path_factory, capsys, sensor, axes):
     path = _write(tmp_path_factory.mktemp("dead"), _dead(sensor, axes))
     code = main(["identify", path, "--setup", SETUP])
     out, err = capsys.readouterr()
@@ -46,6 +44,12 @@ def test_a_dead_sensor_axis_is_named_and_left_out(tmp_path_factory, capsys, sens
         assert f"left out dead channel {sensor}.{'xyz'[k]}: constant over the record" in err
     assert code == 0 and "error" not in err
     assert sum(f"left out dead channel" in line for line in err.splitlines()) == len(axes)
+
+
+DEAD = given(sensor=st.sampled_from(SENSORS),
+             axes=st.lists(st.integers(0, 2), min_size=1, max_size=3, unique=True))
+test_a_dead_sensor_axis_is_named_and_left_out = FEW(DEAD(_dead_axis_named))
+test_a_dead_sensor_axis_is_named_and_left_out_thorough = pytest.mark.slow(MANY(DEAD(_dead_axis_named)))
 
 
 def test_a_dead_sensor_keeps_the_modes_of_the_others(tmp_path, capsys):
@@ -99,9 +103,7 @@ def _setup_with_force_range(tmp_path, full_scale_n: float) -> str:
     return str(path)
 
 
-@FAST
-@given(fraction=st.floats(0.3, 0.95))
-def test_a_clipped_hammer_force_is_refused_naming_it(tmp_path_factory, capsys, fraction):
+def _clipped_force_refused(tmp_path_factory, capsys, fraction):
     """1-2 samples an impact at the range: not seen before (no full scale for forces)."""
     tmp_path = tmp_path_factory.mktemp("clipped-force")
     peak = float(np.max(np.abs([s for s in HAMMER.streams if s.topic == "/rig/hammer"][0].values)))
@@ -114,6 +116,11 @@ def test_a_clipped_hammer_force_is_refused_naming_it(tmp_path_factory, capsys, f
     doc = __import__("json").loads(capsys.readouterr().out)
     force = next(s for s in doc["streams"] if s["topic"] == "/rig/hammer")
     assert sum(force["clipped"].values()) > 0
+
+
+FORCE = given(fraction=st.floats(0.3, 0.95))
+test_a_clipped_hammer_force_is_refused_naming_it = FEW(FORCE(_clipped_force_refused))
+test_a_clipped_hammer_force_is_refused_thorough = pytest.mark.slow(MANY(FORCE(_clipped_force_refused)))
 
 
 def test_a_force_within_its_declared_range_is_taken(tmp_path, capsys):
@@ -149,9 +156,7 @@ def _setup_with_sensor_range(tmp_path, sensor: str, full_scale_m_s2: float) -> s
     return str(path)
 
 
-@FAST
-@given(sensor=st.sampled_from(SENSORS), fraction=st.floats(0.2, 0.9))
-def test_a_clipped_accelerometer_axis_is_named_once_and_left_out(tmp_path_factory, capsys, sensor, fraction):
+def _clipped_axis_named_once(tmp_path_factory, capsys, sensor, fraction):
     """A channel at its range is not a linear response: it is left out, named once (as
     clipped, even when the clipping also flattens it), and no other channel with it."""
     tmp_path = tmp_path_factory.mktemp("clipped-axis")
@@ -162,6 +167,11 @@ def test_a_clipped_accelerometer_axis_is_named_once_and_left_out(tmp_path_factor
     err = capsys.readouterr().err
     named = [line for line in err.splitlines() if "left out" in line]
     assert len(named) == 1 and f"left out clipped channel {sensor}.{'xyz'[axis]}:" in named[0], err
+
+
+AXIS = given(sensor=st.sampled_from(SENSORS), fraction=st.floats(0.2, 0.9))
+test_a_clipped_accelerometer_axis_is_named_once_and_left_out = FEW(AXIS(_clipped_axis_named_once))
+test_a_clipped_accelerometer_axis_thorough = pytest.mark.slow(MANY(AXIS(_clipped_axis_named_once)))
 
 
 def test_a_channel_clipped_flat_is_named_once(tmp_path, capsys):

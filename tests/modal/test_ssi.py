@@ -88,18 +88,32 @@ def test_a_known_operating_frequency_names_the_multiple():
                                rtol=0.005)
 
 
-def test_jackknife_std_covers_the_error_across_seeds():
-    """|error| / std over 12 seeds x 3 modes: about normal (95 % within 2 std when honest;
-    neither far too small nor far too large)."""
+def _error_over_std(seeds) -> tuple[np.ndarray, np.ndarray]:
+    """(frequency, damping) error / jackknife std of the 3 modes over ``seeds``, 120 s each."""
     ratios_f, ratios_z = [], []
-    for seed in range(10, 22):
+    for seed in seeds:
         modes = identify_ssi_cov(responses(seed, duration_s=120.0), RATE_HZ,
                                  band_hz=(1.0, 30.0)).modal.modes
         assert len(modes) == 3
         for m, f, z in zip(modes, FREQUENCY_HZ, DAMPING_RATIO):
             ratios_f.append((m.frequency_hz - f) / m.fit_frequency_std_hz)
             ratios_z.append((m.damping_ratio - z) / m.fit_damping_ratio_std)
-    for ratios in (np.array(ratios_f), np.array(ratios_z)):
+    return np.array(ratios_f), np.array(ratios_z)
+
+
+def test_jackknife_std_is_the_size_of_the_error():
+    """3 seeds x 3 modes (the first of the slow test's 12): every error within 3 std (the
+    std not far too small) and their RMS above 0.2 std (not far too large)."""
+    for ratios in _error_over_std(range(10, 13)):
+        assert np.all(np.abs(ratios) < 3.0), np.round(ratios, 2)
+        assert np.sqrt(np.mean(ratios ** 2)) > 0.2, np.round(ratios, 2)
+
+
+@pytest.mark.slow
+def test_jackknife_std_covers_the_error_across_seeds():
+    """|error| / std over 12 seeds x 3 modes: about normal (95 % within 2 std when honest;
+    neither far too small nor far too large)."""
+    for ratios in _error_over_std(range(10, 22)):
         assert np.mean(np.abs(ratios) < 2.0) >= 0.8, np.round(ratios, 2)
         assert 0.5 < np.sqrt(np.mean(ratios ** 2)) < 1.6, np.round(ratios, 2)
 
