@@ -72,7 +72,10 @@ class Finding:
 class FindingWarning(UserWarning):
     """A warning that carries a :class:`Finding` (``.finding``); its text is the render."""
 
-    def __init__(self, finding: Finding) -> None:
+    def __init__(self, finding: Finding | str) -> None:
+        # a tool that rebuilds a warning from its text (``cls(*args)``: pytest-xdist, copy)
+        # gets a NOTE of that text
+        finding = finding if isinstance(finding, Finding) else Finding(NOTE, str(finding))
         super().__init__(finding.render())
         self.finding = finding
 

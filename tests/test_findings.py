@@ -50,6 +50,8 @@ def test_a_finding_survives_pickling_and_the_forked_jobs():
     finding = Finding(REFINEMENT_DIVERGED, "text", source="s.mcap", values={"x": 1.0})
     back = pickle.loads(pickle.dumps(FindingWarning(finding)))
     assert back.finding == finding and str(back) == "s.mcap: text"
+    rebuilt = FindingWarning(*FindingWarning(finding).args)    # as pytest-xdist rebuilds it
+    assert str(rebuilt) == "s.mcap: text" and rebuilt.finding.kind == NOTE
     if not forked.can_fork():
         pytest.skip("no fork on this platform")
 

@@ -154,18 +154,26 @@ def best_attempt(f: np.ndarray, H: np.ndarray, band: tuple[float, float],
                  order_lists: Sequence[Sequence[int]], variance: np.ndarray | None):
     """Identify with each list of orders in turn until one neither diverges nor gives a
     mode of low MPC; return the best ``(key, modal, warnings)``: no divergence first,
-    then the most collinear modes, then the first tried."""
-    tried = []
+    then the most collinear modes, then the first tried. A list of orders too high for the
+    band (:class:`IdentificationError`) is passed over; the first such error is raised
+    when every list is."""
+    tried, failed = [], []
     for k, orders in enumerate(order_lists):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            modal = _identify(f, H, band, orders, variance)
+            try:
+                modal = _identify(f, H, band, orders, variance)
+            except IdentificationError as exc:   # orders too high for the band: try the next
+                failed.append(exc)
+                continue
         diverged = bool(findings_of(caught, REFINEMENT_DIVERGED))
         tried.append(((not diverged, clean_count(modal), -k), modal, list(caught)))
         if not diverged and clean_count(modal) == len(modal.modes):
             break
+    if not tried:
+        raise failed[0]
     key, modal, caught = max(tried, key=lambda t: t[0])
-    settings = {**modal.settings, "orders_tried": [max(o) for o in order_lists[:len(tried)]]}
+    settings = {**modal.settings, "orders_tried": [max(o) for o in order_lists[:len(tried) + len(failed)]]}
     return key[:2], dataclasses.replace(modal, settings=settings), caught
 
 

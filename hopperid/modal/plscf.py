@@ -27,6 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hopperid.errors import IdentificationError
 from hopperid.modal._checks import band_mask, check_frf, check_orders, line_weights
 from hopperid.modal.results import StabilizationDiagram
 from hopperid.modal.settings import StabilityTolerances
@@ -175,8 +176,15 @@ def plscf_poles(frequency_hz: np.ndarray, H: np.ndarray, orders: Sequence[int], 
     dt = 1.0 / (2.0 * band[1])
     n_max = orders[-1]
     sums = _toeplitz_sums(2 * np.pi * f[mask], Hb, w, dt, n_max)
+    try:
+        reduced = _reduced_normal_matrices(sums, orders, n_max)
+    except np.linalg.LinAlgError:   # the band's lines cannot tell that many coefficients apart
+        raise IdentificationError(
+            f"pLSCF: the band {band[0]:g}-{band[1]:g} Hz ({int(mask.sum())} lines) cannot "
+            f"support model order {n_max} (its weighted normal matrix is singular): lower "
+            "the highest order or widen the band") from None
     out = []
-    for n, M in zip(orders, _reduced_normal_matrices(sums, orders, n_max)):
+    for n, M in zip(orders, reduced):
         alpha = _denominator(M, n, H.shape[1])
         poles, L = _companion_poles(alpha, dt)
         idx = poles_in_band(poles, band)
