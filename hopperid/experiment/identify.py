@@ -39,9 +39,7 @@ from hopperid.model.lagrange import Basis, LinearModel
 from hopperid.model.poles import pole_damping_ratio, pole_frequency_hz, pole_from_modal
 from hopperid.measurement.frfs import stabilized_variance, test_frf
 from hopperid.measurement.measurement import Measurement, measurement_from_recording
-from hopperid.settings import DEFAULT_BAND_HZ, DEFAULT_ORDERS
-
-METHODS = ("plscf", "era", "peak")
+from hopperid.settings import DEFAULT_BAND_HZ, DEFAULT_ORDERS, METHODS
 
 
 @dataclass(frozen=True)

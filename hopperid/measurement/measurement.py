@@ -27,8 +27,7 @@ from hopperid.model.response import signed_axis
 from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
 from hopperid.model.spec import model_extent_m
 from hopperid.measurement.checks import check_finite, gravity_unit_warnings, match_force_rate
-
-TIME_BASES = ("strict", "interpolate")
+from hopperid.settings import TIME_BASES
 
 
 @dataclass(frozen=True)
