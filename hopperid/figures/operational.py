@@ -14,9 +14,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from hopperid.figures.plots import SELECTED_SPREAD, TITLE_Y, fixed_margins, save
+from hopperid.figures.plots import SELECTED_SPREAD, TITLE_Y, per_test_panels
 
 #: Colour of the harmonics (the modes are red, ``C3``).
 HARMONIC_COLOUR = "C1"
@@ -89,14 +88,6 @@ def plot_ssi_stabilization(arrays: dict[str, np.ndarray], document: dict[str, An
     -------
     Path
     """
-    tests = arrays.get("stabilization.test",
-                       np.zeros(len(arrays["stabilization.order"]))).astype(int)
-    keys = sorted(set(tests.tolist()))
-    fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4))
-    fig.subplots_adjust(**fixed_margins(fig, 0.65, 3.3, 0.75, 0.5, hspace=0.28))
-    axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
-    for ax, k in zip(axes, keys):
-        _panel(ax, arrays, document, k, tests == k)
-    axes[-1].set_xlabel("frequency [Hz]")
-    fig.suptitle("SSI-cov stabilization diagrams: modes and, apart, the harmonics")
-    return save(fig, path)
+    return per_test_panels(arrays, lambda ax, k, rows: _panel(ax, arrays, document, k, rows),
+                           "SSI-cov stabilization diagrams: modes and, apart, the harmonics",
+                           path, right_in=3.3)

@@ -8,7 +8,7 @@ beneath; a channel where the model predicts no response is listed, not drawn.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -289,17 +289,29 @@ def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
     -------
     Path
     """
+    info = {str(f.get("key")): f for f in document.get("frfs", [])}
+    return per_test_panels(
+        arrays, lambda ax, k, rows: _stabilization_panel(ax, arrays, document,
+                                                         info.get(str(k), {}), k, rows),
+        "stabilization diagrams", path, right_in=2.75)
+
+
+def per_test_panels(arrays: dict[str, np.ndarray], panel: Callable[[Any, int, np.ndarray], None],
+                    title: str, path: Path, right_in: float) -> Path:
+    """A stabilization figure of one panel per test (``stabilization.test``; one test when
+    absent), stacked on a shared frequency axis; ``panel(ax, test, rows)`` draws a test's
+    poles (``rows``: its rows of the ``stabilization.*`` arrays); ``right_in`` [in] is the
+    right margin, for the legend."""
     tests = arrays.get("stabilization.test",
                        np.zeros(len(arrays["stabilization.order"]))).astype(int)
-    info = {str(f.get("key")): f for f in document.get("frfs", [])}
     keys = sorted(set(tests.tolist()))
     fig = Figure(figsize=(11, 3.3 * len(keys) + 0.4))
-    fig.subplots_adjust(**fixed_margins(fig, 0.65, 2.75, 0.75, 0.5, hspace=0.28))
+    fig.subplots_adjust(**fixed_margins(fig, 0.65, right_in, 0.75, 0.5, hspace=0.28))
     axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
     for ax, k in zip(axes, keys):
-        _stabilization_panel(ax, arrays, document, info.get(str(k), {}), k, tests == k)
+        panel(ax, k, tests == k)
     axes[-1].set_xlabel("frequency [Hz]")
-    fig.suptitle("stabilization diagrams")
+    fig.suptitle(title)
     return save(fig, path)
 
 

@@ -4,7 +4,7 @@ modes (matplotlib Agg), on a synthetic diagram whose poles and lines are known."
 import matplotlib.colors as mcolors
 import numpy as np
 
-from hopperid.figures import operational
+from hopperid.figures import operational, plots
 
 MODES_HZ = [6.0, 18.0]
 LINES_HZ = [7.96, 15.92, 23.87]
@@ -36,7 +36,7 @@ def _vertical_lines(ax, colour):
 
 def test_harmonics_are_marked_apart_from_the_modes(tmp_path, monkeypatch):
     drawn = {}
-    monkeypatch.setattr(operational, "save", lambda fig, path: drawn.setdefault("fig", fig) and path)
+    monkeypatch.setattr(plots, "save", lambda fig, path: drawn.setdefault("fig", fig) and path)
     arrays, doc = _inputs()
     operational.plot_ssi_stabilization(arrays, doc, tmp_path / "ssi.png")
     ax = drawn["fig"].axes[0]
