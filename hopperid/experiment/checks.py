@@ -139,21 +139,28 @@ def check_record_length(m: Measurement, band_hz: tuple[float, float]) -> None:
 MODEL_SCALE_FACTOR = 2.0
 
 
-def model_scale_warnings(frequency_hz: Sequence[float], model_frequency_hz: Sequence[float]
-                         ) -> list[str]:
+def model_scale_warnings(pairs: Sequence[tuple[float, float]], model: str) -> list[str]:
     """One warning when the identified modes are ``MODEL_SCALE_FACTOR`` times the
-    frequencies [Hz] of the model modes they pair with (by shape) or more, either way, as
-    the median over the pairs: a unit of the model file (a mass in g, a stiffness in kN/m
-    moves every frequency by sqrt(1000) = 31.6), or a model far from the structure."""
-    f, fm = np.asarray(frequency_hz, float), np.asarray(model_frequency_hz, float)
+    frequencies of the model modes they pair with (by shape) or more, either way, as the
+    median over the pairs: a unit of the model file ``model`` (a mass in g, a stiffness in
+    kN/m moves every frequency by sqrt(1000) = 31.6), or a model far from the structure.
+
+    Parameters
+    ----------
+    pairs : sequence of (float, float)
+        (identified, paired model) natural frequency [Hz] of each pair; may be empty.
+    model : str
+        The model file, named in the warning.
+    """
+    f, fm = np.asarray(pairs, float).reshape(-1, 2).T
     ok = np.isfinite(f) & np.isfinite(fm) & (fm > 0)
     if not ok.any():
         return []
     ratio = float(np.median(f[ok] / fm[ok]))
     if 1 / MODEL_SCALE_FACTOR <= ratio <= MODEL_SCALE_FACTOR:
         return []
-    return [f"the identified modes are {ratio:.3g} x the frequencies of the model modes they "
-            f"pair with by shape (median over {plural(int(ok.sum()), 'pair')}): the model "
-            "file's units are likely wrong (a mass in g, or a stiffness in kN/m, moves every "
-            "frequency by 31.6 x), or the model is far from the structure; the pairing, and an "
-            "update from this model, are not to be trusted"]
+    return [f"{model}: the identified modes are {ratio:.3g} x the frequencies of the model "
+            f"modes they pair with by shape (median over {plural(int(ok.sum()), 'pair')}): "
+            "the model file's units are likely wrong (a mass in g, or a stiffness in kN/m, "
+            "moves every frequency by 31.6 x), or the model is far from the structure; the "
+            "pairing, and an update from this model, are not to be trusted"]

@@ -579,8 +579,8 @@ def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,
     paired, not_observed, mac_matrix = pair_with_model(merged, ctx.model_modes, tests, unresolved)
     pairs = [(m.frequency_hz, ctx.model_modes.frequency_hz[m.model_mode]) for m in paired
              if m.model_mode is not None]
-    scale = model_scale_warnings(*zip(*pairs)) if pairs else []
-    notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings)) + tuple(scale)
+    notes = tuple(w for t in tests for w in (*t.measurement.warnings, *t.warnings))
+    notes += tuple(model_scale_warnings(pairs, ctx.model.source))
     return Identification(tuple(tests), tuple(paired), not_observed, tuple(unresolved),
                           ctx.model_modes, mac_matrix, o.method, o.band_hz, notes)
 

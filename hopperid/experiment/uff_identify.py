@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.errors import LogFormatError, SetupFileError
+from hopperid.errors import IdentificationError, LogFormatError, SetupFileError
 from hopperid.experiment.checks import model_scale_warnings
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
@@ -139,8 +139,12 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     test : str, optional
         The test of a results.uff that holds several (see :func:`read_frf_files`).
     """
-    found = identify_frf_set(read_frf_files(paths, test), band_hz=band_hz, orders=orders)
     files = tuple(str(p) for p in paths)
+    frfs = read_frf_files(paths, test)
+    try:
+        found = identify_frf_set(frfs, band_hz=band_hz, orders=orders)
+    except IdentificationError as exc:      # name the files the data came from
+        raise IdentificationError(f"{', '.join(files)}: {exc}") from None
     if setup is None:
         return UffIdentification(files, found)
     from hopperid.experiment.identify import coordinate_shapes
@@ -155,7 +159,7 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     paired, macs, not_observed = _pair(shapes, model_modes)
     pairs = [(m.frequency_hz, model_modes.frequency_hz[k])
              for m, k in zip(found.modal.modes, paired) if k is not None]
-    for text in model_scale_warnings(*zip(*pairs)) if pairs else []:
+    for text in model_scale_warnings(pairs, model.source):
         warnings.warn(f"{', '.join(files)}: {text}", stacklevel=2)
     return UffIdentification(files, found, model_modes, shapes, paired, macs, not_observed)
 

@@ -176,7 +176,7 @@ def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_pa
     # a band too narrow for the orders was a LinAlgError traceback from pLSCF's Cholesky
     assert main(["identify", str(path), "--test", "1", "--band", "3,8"]) == 2
     err = capsys.readouterr().err
-    assert "the band 3-8 Hz (101 lines) cannot support model order" in err
+    assert f"{path}: pLSCF: the band 3-8 Hz (101 lines) cannot support model order" in err
     assert "Traceback" not in err and err.count("\n") == 1
 
 

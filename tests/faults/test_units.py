@@ -149,11 +149,12 @@ def test_a_model_far_from_the_identified_modes_is_questioned(ratio):
     from hopperid.experiment.checks import model_scale_warnings
 
     f = [6.06, 10.49, 12.27, 14.62]
-    [text] = model_scale_warnings(f, [v / ratio for v in f])
-    assert f"the identified modes are {ratio:.3g} x the frequencies" in text
+    [text] = model_scale_warnings([(v, v / ratio) for v in f], "m.toml")
+    assert text.startswith(f"m.toml: the identified modes are {ratio:.3g} x the frequencies")
     assert "a mass in g, or a stiffness in kN/m" in text
-    assert model_scale_warnings(f, [v * 1.2 for v in f]) == []       # a model-form error
-    assert model_scale_warnings(f, [float("nan")] * 4) == []
+    assert model_scale_warnings([(v, v * 1.2) for v in f], "m.toml") == []   # a model-form error
+    assert model_scale_warnings([(v, float("nan")) for v in f], "m.toml") == []
+    assert model_scale_warnings([], "m.toml") == []
 
 
 def test_stiffnesses_in_kn_per_m_are_questioned_by_identify(tmp_path, capsys):
@@ -169,6 +170,7 @@ def test_stiffnesses_in_kn_per_m_are_questioned_by_identify(tmp_path, capsys):
     assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup,
                  "--model", str(model)]) == 0
     err = capsys.readouterr().err
-    assert re.search(r"the identified modes are 3\d(\.\d)? x the frequencies of the model", err), err
+    assert re.search(rf"{re.escape(str(model))}: the identified modes are 3\d(\.\d)? x the "
+                     r"frequencies of the model", err), err
     assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup]) == 0
     assert "x the frequencies of the model" not in capsys.readouterr().err
