@@ -38,17 +38,36 @@ NO_RESPONSE = 1e-6
 MIN_LINES, MIN_FRACTION = 5, 0.02
 
 def expected_response(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> np.ndarray:
-    """Lines where the model expects a response, ``[channel, f]`` (bool): above the noise
-    floor by :data:`EXPECTED_SNR`, or within :data:`NEAR_PEAK_DB` of the channel's peak on a
-    channel the model moves at all."""
-    h_model = np.abs(specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors))
-    variance = np.asarray(estimate.H_variance, dtype=float)
-    usable = np.isfinite(variance) & (variance > 0)
-    snr = np.max(h_model ** 2 / np.where(usable, variance, np.inf), axis=1)
+    """Lines where the model expects a response, ``[channel, f]`` (bool):
+    :func:`expected_lines` of the test's modelled FRF and its FRF variance."""
+    h_model = specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors)
+    return expected_lines(h_model, estimate.H_variance)
+
+
+def expected_lines(h_model: np.ndarray, variance: np.ndarray | None = None) -> np.ndarray:
+    """Lines where the model expects a response, ``[channel, f]`` (bool).
+
+    Parameters
+    ----------
+    h_model : ndarray, shape (n_channels, n_in, n_f)
+        The model's FRFs of the channels [(m/s^2)/N].
+    variance : ndarray, shape of ``h_model``, optional
+        The measured FRF's variance [((m/s^2)/N)^2] (NaN or 0 where the force had no
+        energy). A line is expected above the noise floor by :data:`EXPECTED_SNR`, or
+        within :data:`NEAR_PEAK_DB` of the channel's peak on a channel the model moves at
+        all and on a line with a usable variance. None (a universal file carries no
+        variance): the lines near the peak alone.
+    """
+    h_model = np.abs(h_model)
     level = h_model.max(axis=1)                                       # [channel, f]
     peak = level.max(axis=1, keepdims=True)
     moves = peak > NO_RESPONSE * max(float(peak.max()), np.finfo(float).tiny)
     near_peak = moves & (level >= peak * 10 ** (-NEAR_PEAK_DB / 20))
+    if variance is None:
+        return near_peak
+    variance = np.asarray(variance, dtype=float)
+    usable = np.isfinite(variance) & (variance > 0)
+    snr = np.max(h_model ** 2 / np.where(usable, variance, np.inf), axis=1)
     excited = np.any(usable, axis=1)
     return (snr > EXPECTED_SNR) | (near_peak & excited)
 
@@ -109,45 +128,82 @@ def screened_findings(found: Sequence[Finding], m: Measurement, estimate: FrfEst
                       lm: LinearModel) -> tuple[Finding, ...]:
     """``found`` without the estimator's model-blind coherence findings
     (:data:`~hopperid.findings.LOW_COHERENCE`), with the model-aware one
-    (:func:`coherence_warnings`) and the force-scale one (:func:`force_scale_warnings`)."""
+    (:func:`coherence_warnings`) and the force-scale one (:func:`force_scale_findings`)."""
     kept = [f for f in found if f.kind != LOW_COHERENCE]
     aware = [Finding(COHERENCE_WHERE_EXPECTED, t) for t in coherence_warnings(m, estimate, lm)]
-    scale = [Finding(FORCE_SCALE, t) for t in force_scale_warnings(m, estimate, lm)]
-    return tuple(kept + aware + scale)
+    return tuple(kept + aware + force_scale_findings(m, estimate, lm))
 
 
 #: Measured / model FRF level beyond this factor (either way) questions the force's unit.
 FORCE_SCALE_FACTOR = 2.0
-#: Unit mistakes a level ratio points to: (ratio, what).
+#: Unit mistakes a log's level ratio points to: (ratio, what).
 _FORCE_GUESSES = ((1000.0, "kN logged as N"), (1e-3, "mN logged as N"),
                   (4.448, "lbf logged as N"), (9.80665, "kgf logged as N"))
 
 
-def frf_level_ratio(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> float:
-    """The measured FRF's level over the model's: per channel the RMS ratio over the lines
+def level_ratio(h: np.ndarray, h_model: np.ndarray, expected: np.ndarray) -> float:
+    """Measured FRF level over the model's: per channel the RMS ratio over the lines
     where the model expects a response, the median over the channels (nan if none).
 
-    The model's masses set the level of its FRFs (the mass line), its stiffnesses mainly
-    where the peaks are; a force in the wrong unit scales every measured FRF alike, which
-    the accelerometers' gravity check cannot see."""
-    h_model = np.abs(specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors))
-    h = np.abs(np.asarray(estimate.H))
-    expected = expected_response(m, estimate, lm)[:, None, :] & np.isfinite(h)
-    num = np.sum(np.where(expected, h ** 2, 0.0), axis=(1, 2))
-    den = np.sum(np.where(expected, h_model ** 2, 0.0), axis=(1, 2))
+    Parameters
+    ----------
+    h, h_model : ndarray, shape (n_channels, n_in, n_f)
+        Measured and modelled FRFs of one kind (NaN where not measured).
+    expected : ndarray of bool, shape (n_channels, n_f)
+        The lines to compare (:func:`expected_lines`).
+    """
+    h, h_model = np.abs(np.asarray(h)), np.abs(h_model)
+    use = expected[:, None, :] & np.isfinite(h)
+    num = np.sum(np.where(use, h, 0.0) ** 2, axis=(1, 2))
+    den = np.sum(np.where(use, h_model ** 2, 0.0), axis=(1, 2))
     used = den > 0
     return float(np.median(np.sqrt(num[used] / den[used]))) if used.any() else float("nan")
 
 
-def force_scale_warnings(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> list[str]:
-    """One warning when the measured FRFs are ``FORCE_SCALE_FACTOR`` times the model's or
-    more (either way): the force's declared unit, or the model's masses, is wrong."""
-    ratio = frf_level_ratio(m, estimate, lm)
+def frf_level_ratio(m: Measurement, estimate: FrfEstimate, lm: LinearModel) -> float:
+    """The test's FRF level over the model's (:func:`level_ratio` over
+    :func:`expected_lines`).
+
+    The model's masses set the level of its FRFs (the mass line), its stiffnesses mainly
+    where the peaks are; a force in the wrong unit scales every measured FRF alike, which
+    the accelerometers' gravity check cannot see."""
+    h_model = specific_force_frf(lm, estimate.frequency_hz, m.input_vectors, m.sensors)
+    return level_ratio(estimate.H, h_model, expected_lines(h_model, estimate.H_variance))
+
+
+def scale_finding(ratio: float, source: str, guesses: Sequence[tuple[float, str]],
+                  suspect: str, checked: str = "") -> Finding | None:
+    """A :data:`~hopperid.findings.FORCE_SCALE` finding when the measured FRFs are
+    ``FORCE_SCALE_FACTOR`` times the model's or more (either way), else None.
+
+    Parameters
+    ----------
+    ratio : float
+        Measured over model level (:func:`level_ratio`); nan: no finding.
+    source : str
+        The log(s) or file(s).
+    guesses : sequence of (float, str)
+        Unit mistakes and the ratio each gives; the nearest within 1.5x is named.
+    suspect : str
+        What is likely wrong (``"the force's declared unit"``).
+    checked : str, optional
+        What was ruled out, appended to the sentence.
+    """
     if not np.isfinite(ratio) or 1 / FORCE_SCALE_FACTOR <= ratio <= FORCE_SCALE_FACTOR:
-        return []
-    guess = min(_FORCE_GUESSES, key=lambda g: abs(np.log(ratio / g[0])))
+        return None
+    guess = min(guesses, key=lambda g: abs(np.log(ratio / g[0])))
     hint = f" ({guess[1]}?)" if abs(np.log(ratio / guess[0])) < np.log(1.5) else ""
-    return [f"{', '.join(m.sources)}: the measured FRFs are {ratio:.3g} x the model's over "
-            f"the band (median over the channels): the force's declared unit is likely "
-            f"wrong{hint}, or the model's masses are; the accelerometers' units were checked "
-            "against gravity"]
+    return Finding(FORCE_SCALE, f"the measured FRFs are {ratio:.3g} x the model's over the "
+                   f"band (median over the channels): {suspect} is likely wrong{hint}, or "
+                   f"the model's masses are{'; ' + checked if checked else ''}",
+                   source=source, values={"ratio": ratio})
+
+
+def force_scale_findings(m: Measurement, estimate: FrfEstimate, lm: LinearModel
+                         ) -> list[Finding]:
+    """One finding when the test's FRFs are ``FORCE_SCALE_FACTOR`` times the model's or
+    more (either way): the force's declared unit, or the model's masses, is wrong."""
+    found = scale_finding(frf_level_ratio(m, estimate, lm), ", ".join(m.sources),
+                          _FORCE_GUESSES, "the force's declared unit",
+                          "the accelerometers' units were checked against gravity")
+    return [] if found is None else [found]

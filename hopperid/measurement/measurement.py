@@ -144,17 +144,57 @@ def excitation_input(exc: SetupExcitation, force: np.ndarray, model: Model,
     force vector (a hammer) becomes one reference along its principal direction.
     """
     if exc.dof:
-        if exc.dof not in chain.coordinates:
-            raise SetupFileError(f"excitation {exc.name!r}: dof {exc.dof!r} is not a model "
-                                 f"coordinate ({', '.join(chain.coordinates)})")
+        vector = input_vector(exc, model, chain)
         if force.shape[0] != 1:
             raise SetupFileError(f"excitation {exc.name!r}: a dof force takes one field, "
                                  f"got {force.shape[0]}")
-        return force[0], np.eye(len(chain.coordinates))[chain.coordinates.index(exc.dof)], ""
+        return force[0], vector, ""
+    direction, signal, note = _direction(force, exc)
+    return signal, input_vector(exc, model, chain, direction), note
+
+
+def input_vector(exc: SetupExcitation, model: Model, chain: Chain,
+                 direction: np.ndarray | None = None) -> np.ndarray:
+    """Generalized force of 1 N of one excitation, shape (n_dof,) (the columns of
+    :attr:`Measurement.input_vectors`).
+
+    Parameters
+    ----------
+    exc : SetupExcitation
+    model : Model
+    chain : Chain
+    direction : ndarray, shape (3,), optional
+        Unit direction of a point force in hopper axes (ignored for a ``dof`` force);
+        default :func:`declared_direction`.
+
+    Raises
+    ------
+    SetupFileError
+        The dof or body is not the model's, or a point force's direction is not given and
+        not declared (a force vector: its direction comes from the record).
+    """
+    if exc.dof:
+        if exc.dof not in chain.coordinates:
+            raise SetupFileError(f"excitation {exc.name!r}: dof {exc.dof!r} is not a model "
+                                 f"coordinate ({', '.join(chain.coordinates)})")
+        return np.eye(len(chain.coordinates))[chain.coordinates.index(exc.dof)]
     if exc.body not in {b.name for b in model.bodies}:
         raise SetupFileError(f"excitation {exc.name!r}: body {exc.body!r} is not in the model")
-    direction, signal, note = _direction(force, exc)
-    return signal, generalized_force(chain, exc.body, np.asarray(exc.point_m), direction), note
+    direction = declared_direction(exc) if direction is None else direction
+    if direction is None:
+        raise SetupFileError(f"excitation {exc.name!r}: a force vector of {len(exc.fields)} "
+                             "fields: its direction comes from the record")
+    return generalized_force(chain, exc.body, np.asarray(exc.point_m), direction)
+
+
+def declared_direction(exc: SetupExcitation) -> np.ndarray | None:
+    """The unit direction in hopper axes of a point force along one declared axis (the
+    record's principal direction :func:`excitation_input` finds for it, up to its sign);
+    None for a force vector of several fields."""
+    axes = _field_axes(exc)
+    if len(axes) != 1:
+        return None
+    return np.eye(3)[signed_axis(axes[0])[1]]
 
 
 def _check_time_base(recording: Recording, topics: list[str]) -> str:
