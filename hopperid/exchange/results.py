@@ -28,6 +28,8 @@ from hopperid.model.response import point_outputs, signed_axis
 FILE = "results.uff"
 BOX_NODES = tuple(range(101, 109))
 ROD_NODES = (201, 202)
+#: Node of the setup's first excitation; excitation ``j`` (0-based) is node ``301 + j``.
+EXCITATION_NODE = 301
 #: The hopper box as one trace: bottom loop, top loop, then the four verticals (0 lifts).
 BOX_TRACE = (101, 102, 103, 104, 101, 105, 106, 107, 108, 105, 0, 102, 106, 0, 103, 107,
              0, 104, 108)
@@ -56,7 +58,7 @@ def geometry(setup: TestSetup, model) -> tuple[list[int], np.ndarray, list[str]]
         on += [rods[0].name, rods[0].name]
     for j, exc in enumerate(setup.excitations):
         if exc.point_m and exc.body in bodies:
-            nums.append(301 + j)
+            nums.append(EXCITATION_NODE + j)
             xyz.append(list(exc.point_m))
             on.append(exc.body)
     return nums, np.asarray(xyz, dtype=float), on
@@ -91,7 +93,7 @@ def reference_dofs(inputs: Sequence[str], setup: TestSetup) -> list[Dof]:
                 (exc.axes[0] if exc and exc.axes else (exc.fields[0][-1] if exc else "")))
         direction = int(signed_axis(axis)[0]) * ("xyz".index(axis[-1]) + 1) \
             if axis and axis[-1] in "xyz" else 0
-        out.append(Dof(301 + j, direction))
+        out.append(Dof(EXCITATION_NODE + j, direction))
     return out
 
 

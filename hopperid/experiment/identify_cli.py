@@ -47,9 +47,14 @@ def emit(result, document: dict, table, as_json: bool, caught=()) -> int:
         print(json_text(document))
     else:
         table(result)
-    for w in dict.fromkeys([*result.warnings, *caught]):
-        print(f"warning: {w}", file=sys.stderr)
+    print_warnings([*result.warnings, *caught])
     return 0
+
+
+def print_warnings(texts) -> None:
+    """One ``warning: TEXT`` line on stderr per distinct text, in order."""
+    for w in dict.fromkeys(texts):
+        print(f"warning: {w}", file=sys.stderr)
 
 
 def print_table(result: Identification) -> None:
@@ -90,7 +95,11 @@ def run_identify(args: argparse.Namespace) -> int:
     from hopperid.experiment.uff_cli import is_uff, run_identify_uff
 
     if any(is_uff(p) for p in args.logs):
-        return run_identify_uff(args)
+        with warnings.catch_warnings(record=True) as caught:   # as for logs (below)
+            warnings.simplefilter("always")
+            code = run_identify_uff(args)
+        print_warnings(str(c.message) for c in caught)
+        return code
     if args.test is not None:
         raise SetupFileError("identify: --test picks a test of a results.uff; test logs are "
                              "one test each")

@@ -57,6 +57,17 @@ def print_uff_table(result: UffIdentification) -> None:
     print(f"{len(result.files)} file(s): {frf.estimate.H.shape[0]} responses x "
           f"{frf.estimate.H.shape[1]} references, {frf.frf_type} [{frf.unit}], band "
           f"{result.modes.band_hz[0]:g}..{result.modes.band_hz[1]:g} Hz; shapes at the {role}")
+    if result.model_modes is not None:
+        print(level_line(result.level_check))
+
+
+def level_line(check) -> str:
+    """The line of a universal file's level check (a ``LevelCheck``)."""
+    if check.reason:
+        return f"FRF level against the model: not checked: {check.reason}"
+    left = "".join(f"; {ref} left out: {why}" for ref, why in check.not_used)
+    return (f"FRF level against the model: {check.ratio:.3g} x (references "
+            f"{', '.join(check.references)}){left}")
 
 
 def print_uff_operational(found: UffOperational) -> None:

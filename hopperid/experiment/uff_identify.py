@@ -4,7 +4,9 @@ Without a setup: pLSCF with automatic selection on the files' FRFs, shapes at th
 node/directions, no model. With ``--setup`` (and optionally ``--model``): each file node
 ``k`` is the setup's k-th sensor (1-based, the numbering :mod:`hopperid.exchange.write`
 uses), each direction ``+-1/2/3`` the hopper axis ``+-x/y/z`` at that sensor; the shapes
-are then mapped onto the model coordinates and paired with the model's modes by MAC.
+are then mapped onto the model coordinates and paired with the model's modes by MAC, and
+the files' FRF level is compared with the model's (:func:`level_check`: a unit label wrong
+by a factor is warned, as a force in the wrong unit is for test logs).
 """
 
 from __future__ import annotations
@@ -20,14 +22,22 @@ import numpy as np
 
 from hopperid.errors import IdentificationError, LogFormatError, SetupFileError
 from hopperid.experiment.checks import model_scale_warnings
+from hopperid.experiment.quality import expected_lines, level_ratio, scale_finding
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
 from hopperid.exchange.identify import FrfModes, identify_frf_set
 from hopperid.exchange.read import Dof, read_uff
+from hopperid.exchange.results import EXCITATION_NODE
+from hopperid.findings import warn_finding
 from hopperid.ingest import TestSetup
+from hopperid.measurement.measurement import declared_direction, input_vector
 from hopperid.modal.indicators import pair_modes
 from hopperid.model import Model, Modes, assemble, build_basis, modal_analysis
-from hopperid.model.sensors import AccelerometerMap, accelerometer_map, stack_maps
+from hopperid.model.kinematics import Chain
+from hopperid.model.lagrange import LinearModel
+from hopperid.model.response import FRF_POWER, convert_frf
+from hopperid.model.sensors import AccelerometerMap, accelerometer_map, specific_force_frf, \
+    stack_maps
 
 @dataclass(frozen=True)
 class _SensorView:
@@ -35,6 +45,36 @@ class _SensorView:
 
     sensors: AccelerometerMap
     sources: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class LevelCheck:
+    """The files' FRF level against the model's at the same DOFs (:func:`level_check`).
+
+    Attributes
+    ----------
+    ratio : float
+        Measured over model level (:func:`hopperid.experiment.quality.level_ratio`); nan
+        when the check was not made.
+    reason : str
+        Why it was not made ("" when it was).
+    references : tuple of str
+        The file references compared (labels, ``"301+X"``).
+    not_used : tuple of (str, str)
+        The file references left out, and why.
+    """
+
+    ratio: float = float("nan")
+    reason: str = ""
+    references: tuple[str, ...] = ()
+    not_used: tuple[tuple[str, str], ...] = ()
+
+
+#: Without a setup nothing places the files' DOFs on a model.
+NO_SETUP = LevelCheck(reason="no --setup: the files' DOFs are not placed on a model")
+#: A model whose modes are far from the identified ones has its FRF level elsewhere too.
+OFF_SCALE = LevelCheck(reason="the model's modes are far from the identified ones (warned): "
+                              "its FRF level is no measure of the files' units")
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,6 +91,8 @@ class UffIdentification:
         Paired model mode of each identified mode (0-based), None when unpaired.
     mac : tuple of float
     not_observed : tuple of dict
+    level_check : LevelCheck
+        The files' FRF level against the model's (:data:`NO_SETUP` without a setup).
     """
 
     files: tuple[str, ...]
@@ -60,6 +102,7 @@ class UffIdentification:
     model_mode: tuple[int | None, ...] = ()
     mac: tuple[float, ...] = ()
     not_observed: tuple[dict, ...] = ()
+    level_check: LevelCheck = NO_SETUP
 
 
 #: ID line 1 of the model FRFs hopperid writes into results.uff (left out when identifying).
@@ -121,6 +164,87 @@ def dof_sensors(dofs: Sequence[Dof], setup: TestSetup, model: Model, chain) -> A
     return stack_maps(rows)
 
 
+def reference_vector(ref: Dof, setup: TestSetup, model: Model, chain: Chain
+                     ) -> tuple[np.ndarray | None, str]:
+    """Generalized force of 1 N at a file reference, or None and why it has none.
+
+    Node ``301 + j`` is the setup's excitation ``j`` (0-based, as
+    :func:`hopperid.exchange.results.reference_dofs` writes it): a dof force, or a point
+    force along its one declared axis (:func:`~hopperid.measurement.measurement.input_vector`).
+    A force vector's direction comes from its record and is not in the file: no guess."""
+    j = ref.node - EXCITATION_NODE
+    if not 0 <= j < len(setup.excitations):
+        last = EXCITATION_NODE + len(setup.excitations) - 1
+        return None, (f"node {ref.node} is none of the setup's excitations (nodes "
+                      f"{EXCITATION_NODE}..{last})")
+    exc = setup.excitations[j]
+    direction = None if exc.dof else declared_direction(exc)
+    if not exc.dof and direction is None:
+        return None, (f"excitation {exc.name!r} is a force vector: its direction comes from "
+                      "the record, the file does not give it")
+    axis = None if direction is None else int(np.argmax(direction))
+    if axis is not None and abs(ref.direction) != axis + 1:
+        return None, (f"excitation {exc.name!r} acts along {'XYZ'[axis]}, the file's "
+                      f"reference is {ref.label}")
+    try:
+        return input_vector(exc, model, chain, direction), ""
+    except SetupFileError as error:
+        return None, str(error)
+
+
+#: Unit mistakes a universal file's level ratio points to: (ratio, what).
+_LABEL_GUESSES = ((1000.0, "kN labelled N"), (1e-3, "mN labelled N"), (4.448, "lbf labelled N"),
+                  (9.80665, "(m/s^2)/N labelled g/N, or kgf labelled N"),
+                  (1 / 9.80665, "g/N labelled (m/s^2)/N"))
+
+
+def level_check(frfs: FrfSet, band_hz: tuple[float, float], setup: TestSetup, model: Model,
+                chain: Chain, lm: LinearModel) -> LevelCheck:
+    """The files' FRF level over the model's at the same response and reference DOFs.
+
+    As for a test log (:func:`hopperid.experiment.quality.frf_level_ratio`): per channel
+    the RMS ratio over the lines of ``band_hz`` [Hz] where the model expects a response,
+    the median over the channels; the files' FRFs as accelerance. The references that map
+    to no excitation (:func:`reference_vector`) are left out; with none left, or responses
+    off the setup's sensors, the check is not made and the reason says why.
+    """
+    if frfs.frf_type not in FRF_POWER:
+        return LevelCheck(reason=f"the FRFs are {frfs.unit}, not accelerance, mobility or "
+                                 "receptance")
+    try:
+        sensors = dof_sensors(frfs.responses, setup, model, chain)
+    except SetupFileError as exc:
+        return LevelCheck(reason=f"the responses are not the setup's sensors: {exc}")
+    found = [reference_vector(ref, setup, model, chain) for ref in frfs.references]
+    used = [k for k, (vector, _) in enumerate(found) if vector is not None]
+    not_used = tuple((frfs.references[k].label, why) for k, (v, why) in enumerate(found)
+                     if v is None)
+    if not used:
+        return LevelCheck(reason="no reference maps to an excitation of the setup ("
+                          + "; ".join(f"{ref}: {why}" for ref, why in not_used) + ")",
+                          not_used=not_used)
+    f = frfs.estimate.frequency_hz
+    lines = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0)
+    h = convert_frf(frfs.estimate.H[:, used][:, :, lines], f[lines], frfs.frf_type, "accelerance")
+    h_model = specific_force_frf(lm, f[lines], np.column_stack([found[k][0] for k in used]),
+                                 sensors)
+    ratio = level_ratio(h, h_model, expected_lines(h_model))
+    labels = tuple(frfs.references[k].label for k in used)
+    if not np.isfinite(ratio):
+        return LevelCheck(reason="the model expects no response at these DOFs in the band",
+                          references=labels, not_used=not_used)
+    return LevelCheck(ratio, "", labels, not_used)
+
+
+def warn_level(check: LevelCheck, files: Sequence[str]) -> None:
+    """A :data:`~hopperid.findings.FORCE_SCALE` warning when the files' level is 2x the
+    model's or more, either way (:func:`hopperid.experiment.quality.scale_finding`)."""
+    found = scale_finding(check.ratio, ", ".join(files), _LABEL_GUESSES,
+                          "the files' unit label")
+    if found is not None:
+        warn_finding(found, stacklevel=3)
+
+
 def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | None = None,
                  orders: Sequence[int] | None = None, setup: TestSetup | None = None,
                  model: Model | None = None, test: str | None = None) -> UffIdentification:
@@ -150,7 +274,8 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     from hopperid.experiment.identify import coordinate_shapes
 
     basis = build_basis(model)
-    model_modes = modal_analysis(assemble(model, basis))
+    lm = assemble(model, basis)
+    model_modes = modal_analysis(lm)
     sensors = dof_sensors(found.shape_dofs, setup, model, basis.chain)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # unresolved coordinates are NaN, reported
@@ -159,9 +284,14 @@ def identify_uff(paths: Sequence[str | Path], *, band_hz: tuple[float, float] | 
     paired, macs, not_observed = _pair(shapes, model_modes)
     pairs = [(m.frequency_hz, model_modes.frequency_hz[k])
              for m, k in zip(found.modal.modes, paired) if k is not None]
-    for text in model_scale_warnings(pairs, model.source):
+    off_scale = model_scale_warnings(pairs, model.source)
+    for text in off_scale:
         warnings.warn(f"{', '.join(files)}: {text}", stacklevel=2)
-    return UffIdentification(files, found, model_modes, shapes, paired, macs, not_observed)
+    level = OFF_SCALE if off_scale else \
+        level_check(frfs, found.band_hz, setup, model, basis.chain, lm)
+    warn_level(level, files)
+    return UffIdentification(files, found, model_modes, shapes, paired, macs, not_observed,
+                             level)
 
 
 def _pair(shapes: np.ndarray, model_modes: Modes, min_mac: float = 0.5):
@@ -215,8 +345,17 @@ def uff_document(result: UffIdentification) -> dict:
             "references": [d.label for d in frf.references],
             "reciprocal": result.modes.reciprocal, "modes": modes,
             "not_observed": list(result.not_observed),
+            "level_check": level_document(result.level_check),
             "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
                          for r in result.modes.modal.rejected]}
+
+
+def level_document(check: LevelCheck) -> dict:
+    """The ``level_check`` entry of the JSON document: the ratio (null when not made), the
+    reason it was not made, the references compared and those left out."""
+    return {"ratio": _finite(check.ratio), "reason": check.reason or None,
+            "references": list(check.references),
+            "not_used": [{"reference": ref, "reason": why} for ref, why in check.not_used]}
 
 
 def _finite(value: float) -> float | None:

@@ -16,6 +16,7 @@ from hopperid.cli import main
 from hopperid.exchange.identify import identify_frf_set
 from hopperid.exchange.functions import frf_set
 from hopperid.exchange.read import read_uff
+from hopperid.findings import FORCE_SCALE, findings_of
 from hopperid.modal import mac
 from hopperid.experiment.uff_identify import identify_uff
 from tests.exchange.uff_system import (make_system, true_damping_ratio, true_frequency_hz,
@@ -243,5 +244,9 @@ def test_a_model_in_the_wrong_units_is_questioned_for_universal_files(tmp_path):
     stiff = [n for n in parameter_names(model) if n.split(".")[-1].startswith("c")]
     kn = set_parameters(model, {n: get_parameter(model, n) / 1000 for n in stiff})
     with pytest.warns(UserWarning, match=r"the identified modes are 3\d(\.\d)? x the "
-                                         r"frequencies of the model modes"):
-        identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=kn)
+                                         r"frequencies of the model modes") as caught:
+        found = identify_uff([path], band_hz=(3.0, 42.0), setup=setup, model=kn)
+    # the model's level is off with its modes (5.6 x the files', "lbf labelled N?"): the
+    # files' units are not questioned by it
+    assert not findings_of(caught, FORCE_SCALE)
+    assert found.level_check.reason.startswith("the model's modes are far from the identified")

@@ -174,3 +174,197 @@ def test_stiffnesses_in_kn_per_m_are_questioned_by_identify(tmp_path, capsys):
                      r"frequencies of the model", err), err
     assert main(["identify", str(DATA / "logs" / "hammer.mcap"), "--setup", setup]) == 0
     assert "x the frequencies of the model" not in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- universal files of FRFs
+# Issue 28: a universal file of FRFs with a wrong unit label (the force in kN labelled N,
+# (m/s^2)/N labelled g/N) was identified with exit 0 and no word. The truth is the bundled
+# chirp log's FRF (the magnet on x2, 18 channels), whose level against the model the log
+# check measures (0.80: the model's supports are off the rig's); written as a run writes
+# results.uff, then scaled or relabelled by a known factor.
+
+#: Unit mistakes of a file's FRFs: the factor they put on the values, the guess named.
+LABEL_MISTAKES = [(1000.0, "kN labelled N"), (1e-3, "mN labelled N"),
+                  (9.80665, "(m/s^2)/N labelled g/N, or kgf labelled N"),
+                  (4.4482216152605, "lbf labelled N"), (1 / 9.80665, "g/N labelled (m/s^2)/N")]
+
+
+@pytest.fixture(scope="module")
+def chirp():
+    """The chirp log's measurement, FRF and level ratio by the log check (variance-aware)."""
+    import warnings
+
+    from hopperid.experiment.quality import frf_level_ratio
+    from hopperid.ingest import read_log
+    from hopperid.measurement import measurement_from_recording
+    from hopperid.measurement.frfs import test_frf
+    from hopperid.model import assemble, build_basis
+
+    setup = load_setup(DATA / "setup.toml")
+    basis = build_basis(MODEL)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = measurement_from_recording(read_log(DATA / "logs" / "chirp.mcap"), setup, MODEL,
+                                       basis.chain)
+        estimate = test_frf(m, (2.0, 45.0))[1]
+    return setup, m, estimate, frf_level_ratio(m, estimate, assemble(MODEL, basis))
+
+
+def _results_uff(path, chirp, factor=1.0, **changes):
+    """The chirp FRF (times ``factor``, a number or one per line) as ``hopperid run`` writes results.uff, every
+    dataset 58 with ``changes`` (a unit label, a reference node)."""
+    from hopperid.exchange.results import results_datasets
+    from hopperid.exchange.write import write_uff
+
+    setup, m, estimate, _ = chirp
+    doc = {"pipeline": {"name": "units"}, "modes": [],
+           "frfs": [{"key": "0", "channels": list(m.channel_names), "inputs": list(m.input_names)}]}
+    arrays = {"frf.0.frequency_hz": estimate.frequency_hz, "frf.0.H": estimate.H * factor}
+    sets = [{**d, **changes} if d["type"] == 58 else d
+            for d in results_datasets(doc, arrays, setup, MODEL)]
+    return write_uff(path, sets)
+
+
+def _file_check(path, setup):
+    """The level check of a file's FRFs over their band (as ``identify`` makes it), and
+    the warnings it gives."""
+    import warnings
+
+    from hopperid.exchange.identify import default_band
+    from hopperid.experiment.uff_identify import level_check, read_frf_files, warn_level
+    from hopperid.model import assemble, build_basis
+
+    basis = build_basis(MODEL)
+    frfs = read_frf_files([path])
+    check = level_check(frfs, default_band(frfs.estimate.frequency_hz), setup, MODEL,
+                        basis.chain, assemble(MODEL, basis))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warn_level(check, [str(path)])
+    return check, [w.message for w in caught]
+
+
+def _identify_json(path, capsys) -> tuple[dict, str]:
+    import json
+
+    from hopperid.cli import main
+
+    code = main(["identify", str(path), "--setup", str(DATA / "setup.toml"), "--max-order",
+                 "20", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return json.loads(out), err
+
+
+def test_a_universal_file_at_the_models_level_passes(chirp, tmp_path):
+    """The clean file: no warning, and the level the log check finds for the same test
+    (file 0.796, log 0.800: the file carries no variance, so only the lines near each
+    channel's modelled peak count)."""
+    import warnings
+
+    from hopperid.experiment.uff_identify import identify_uff
+
+    path = _results_uff(tmp_path / "results.uff", chirp)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        found = identify_uff([path], setup=chirp[0], model=MODEL, orders=range(2, 21))
+    assert [str(w.message) for w in caught] == []
+    check = found.level_check
+    assert check.reason == "" and check.references == ("301+X",) and check.not_used == ()
+    assert 0.5 < check.ratio < 2.0
+    assert check.ratio == pytest.approx(chirp[3], rel=0.03)
+
+
+def test_a_force_in_kn_labelled_n_is_questioned(chirp, tmp_path, capsys):
+    """The values x 1000 ((m/s^2)/kN labelled (m/s^2)/N): a warning on stderr naming the
+    file, the ratio and the guess; the JSON on stdout intact, with the ratio."""
+    path = _results_uff(tmp_path / "kn.uff", chirp, 1000.0)
+    doc, err = _identify_json(path, capsys)
+    assert "the files' unit label is likely wrong (kN labelled N?)" in err
+    clean = _file_check(_results_uff(tmp_path / "clean.uff", chirp), chirp[0])[0].ratio
+    assert doc["level_check"]["ratio"] == pytest.approx(1000 * clean, rel=1e-9)
+    assert f"warning: {path}: the measured FRFs are {1000 * clean:.3g} x the model's" in err
+
+
+def test_g_labelled_data_in_m_s2_are_questioned(chirp, tmp_path):
+    """(m/s^2)/N values labelled g/N: read 9.81 x too high, and said so."""
+    from hopperid.findings import FORCE_SCALE
+
+    clean = _file_check(_results_uff(tmp_path / "clean.uff", chirp), chirp[0])[0]
+    check, [warning] = _file_check(_results_uff(tmp_path / "g.uff", chirp,
+                                                ordinate_axis_units_lab="g"), chirp[0])
+    assert check.ratio / clean.ratio == pytest.approx(9.80665, rel=1e-9)
+    assert warning.finding.kind == FORCE_SCALE
+    assert "(m/s^2)/N labelled g/N" in str(warning)
+
+
+@pytest.mark.parametrize("factor, guess", LABEL_MISTAKES)
+def test_every_unit_mistake_of_a_file_is_questioned(chirp, tmp_path, factor, guess):
+    """The class: each mistake scales the level by its factor exactly, is warned as a
+    force-scale finding with its ratio and named; the clean file is not warned."""
+    from hopperid.findings import FORCE_SCALE
+
+    clean, none = _file_check(_results_uff(tmp_path / "clean.uff", chirp), chirp[0])
+    assert none == [] and 0.5 < clean.ratio < 2.0
+    check, [warning] = _file_check(_results_uff(tmp_path / "x.uff", chirp, factor), chirp[0])
+    assert check.ratio == pytest.approx(factor * clean.ratio, rel=1e-9)
+    assert warning.finding.kind == FORCE_SCALE
+    assert warning.finding.values["ratio"] == check.ratio
+    assert f"({guess}?)" in str(warning)
+
+
+@pytest.mark.parametrize("power, code, label, scale", [(-1, 11, "m/s", 1.0),
+                                                      (-2, 8, "mm", 1e3)])
+def test_mobility_and_receptance_files_are_checked_as_accelerance(chirp, tmp_path, power,
+                                                                  code, label, scale):
+    """The same FRF as mobility [m/(N s)] or receptance in mm/N: the same level (to the
+    single precision a dataset 58 stores its frequency lines in)."""
+    import numpy as np
+
+    clean = _file_check(_results_uff(tmp_path / "clean.uff", chirp), chirp[0])[0]
+    factor = scale * (2j * np.pi * chirp[2].frequency_hz) ** power
+    path = _results_uff(tmp_path / "other.uff", chirp, factor, ordinate_spec_data_type=code,
+                        ordinate_axis_units_lab=label)
+    check, warned = _file_check(path, chirp[0])
+    assert warned == [] and check.ratio == pytest.approx(clean.ratio, rel=1e-5)
+
+
+def test_a_foreign_file_is_not_checked_and_says_why(chirp, tmp_path, capsys):
+    """References that are none of the setup's excitations (node 7 of another numbering):
+    no guess, no warning, the reason in the document; even with the values x 1000."""
+    path = _results_uff(tmp_path / "foreign.uff", chirp, 1000.0, ref_node=7)
+    doc, err = _identify_json(path, capsys)
+    assert err == ""
+    assert doc["level_check"]["ratio"] is None and doc["level_check"]["references"] == []
+    assert doc["level_check"]["reason"] == (
+        "no reference maps to an excitation of the setup (7+X: node 7 is none of the "
+        "setup's excitations (nodes 301..302))")
+
+
+@pytest.mark.parametrize("node, direction, reason", [
+    (0, 0, "node 0 is none of the setup's excitations"),
+    (302, 1, "excitation 'hammer' is a force vector: its direction comes from the record"),
+])
+def test_a_reference_without_a_known_force_is_left_out(chirp, tmp_path, node, direction,
+                                                       reason):
+    """A reference at node 0, or at the hammer (a force vector whose direction hopperid
+    takes from its record; results.uff gives the axis of its first field): not checked."""
+    path = _results_uff(tmp_path / "ref.uff", chirp, 1000.0, ref_node=node, ref_dir=direction)
+    check, warned = _file_check(path, chirp[0])
+    assert warned == [] and check.ratio != check.ratio          # nan: not made
+    assert reason in check.reason and reason in check.not_used[0][1]
+
+
+def test_a_reference_off_its_excitations_axis_is_left_out(chirp, tmp_path):
+    """A one-axis hammer (a force cell along z) whose file reference says X: not checked;
+    along Z it is (the direction is the setup's, the sign immaterial to a level)."""
+    path = tmp_path / "setup.toml"
+    path.write_text(SETUP_TEXT.replace('fields = ["wrench.force.x", "wrench.force.y", '
+                                       '"wrench.force.z"]', 'fields = ["wrench.force.z"]'))
+    setup = load_setup(path)
+    check = _file_check(_results_uff(tmp_path / "x.uff", chirp, ref_node=302), setup)[0]
+    assert check.reason.endswith("(302+X: excitation 'hammer' acts along Z, the file's "
+                                 "reference is 302+X)")
+    check = _file_check(_results_uff(tmp_path / "z.uff", chirp, ref_node=302, ref_dir=-3),
+                        setup)[0]
+    assert check.reason == "" and check.references == ("302-Z",) and check.ratio > 0
