@@ -89,6 +89,29 @@ def uniform_history(functions: Sequence[UffFunction]) -> tuple[TimeHistory, floa
     return history, float(1.0 / dt[0]), tuple(str(w.message) for w in caught)
 
 
+#: (length, force, time) exponents of an acceleration.
+ACCELERATION = (1, 0, -2)
+
+
+def refuse_non_accelerations(functions: Sequence[UffFunction]) -> None:
+    """Refuse time responses that are not accelerations: with a setup the channels are its
+    accelerometers (node ``k`` = sensor ``k``), and a displacement, velocity or pressure
+    would be paired with the model as one.
+
+    Raises
+    ------
+    LogFormatError
+        Naming the first such dataset, its channel and unit, and how many there are.
+    """
+    wrong = [fn for fn in functions if fn.kind == "time" and tuple(fn.dimension) != ACCELERATION]
+    if wrong:
+        fn = wrong[0]
+        raise LogFormatError(f"{fn.source}: dataset {fn.index}: channel {fn.response.label} is "
+                             f"in {fn.unit} (from {fn.unit_source!r}), not an acceleration "
+                             f"({len(wrong)} such channel(s)): with --setup the channels are "
+                             "the setup's accelerometers")
+
+
 def identify_uff_operational(paths: Sequence[str | Path], *,
                              band_hz: tuple[float, float] | None = None,
                              operating_hz: Sequence[float] = (), setup: TestSetup | None = None,
@@ -110,6 +133,8 @@ def identify_uff_operational(paths: Sequence[str | Path], *,
     settings : SsiSettings
     """
     functions, notes = read_time_functions(paths)
+    if setup is not None:
+        refuse_non_accelerations(functions)
     history, rate, more = uniform_history(functions)
     band = (1.0, 0.2 * rate) if band_hz is None else (float(band_hz[0]), float(band_hz[1]))
     y = np.asarray(history.values, dtype=float)

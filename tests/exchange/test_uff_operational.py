@@ -133,3 +133,19 @@ def test_ingest_reports_the_time_histories(identified_file, capsys):
     assert stream["sample_rate_hz"] == pytest.approx(1000.0) and stream["gaps"] == 0
     assert main(["ingest", str(uff_file)]) == 0
     assert "uff/58 time history" in capsys.readouterr().out
+
+
+def test_time_histories_not_of_acceleration_are_refused_with_a_setup(tmp_path, capsys):
+    """Issue 28: with --setup the file nodes are the setup's accelerometers; displacements
+    in mm were paired with the model as accelerations (exit 0). Without a setup any
+    quantity is identified at the file DOFs (a microphone's Pa: the real-files test)."""
+    t = np.arange(4000) / 200.0
+    rng = np.random.default_rng(7)
+    sets = time_datasets(t, rng.standard_normal((3, t.size)), [Dof(1, 1), Dof(1, 2), Dof(1, 3)])
+    path = write_uff(tmp_path / "mm.uff", [{**d, "ordinate_spec_data_type": 8,
+                                            "ordinate_axis_units_lab": "mm"} for d in sets])
+    assert main(["identify", str(path), "--band", "2,40", "--setup", str(SETUP_FILE)]) == 2
+    err = capsys.readouterr().err
+    assert (f"{path}: dataset 0: channel 1+X is in m (from 'mm'), not an acceleration (3 "
+            "such channel(s)): with --setup the channels are the setup's accelerometers") in err
+    assert _identify([str(path), "--output-only", "--band", "2,40"], capsys)["units"] == ["m"] * 3
