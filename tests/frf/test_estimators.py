@@ -6,6 +6,7 @@ import pytest
 import scipy.signal
 
 from hopperid.errors import IdentificationError
+from hopperid.findings import FindingWarning
 from hopperid.frf import coherence_variance, estimate_frf_random, h1, h2, hv, multiple_coherence
 from hopperid.frf.spectra import cross_spectral_matrices
 from tests.frf.simulate import three_dof
@@ -62,7 +63,8 @@ def error_ratio(estimate, truth, band):
 
 def test_h1_random_matches_truth_within_variance(random_test):
     system, x, _, y_noisy, _ = random_test
-    estimate = estimate_frf_random(x, y_noisy, FS, nperseg=NPERSEG)
+    with pytest.warns(FindingWarning, match="coherence below 0.5"):     # above the noise's band
+        estimate = estimate_frf_random(x, y_noisy, FS, nperseg=NPERSEG)
     truth = system.frf_discrete(estimate.frequency_hz, FS)
     band = (estimate.frequency_hz > 2) & (estimate.frequency_hz < 40)
     assert 0.85 < error_ratio(estimate, truth, band) < 1.2
@@ -76,7 +78,8 @@ def test_h1_random_matches_truth_within_variance(random_test):
 
 def test_variance_is_bendat_piersol_for_one_input(random_test):
     _, x, _, y_noisy, _ = random_test
-    estimate = estimate_frf_random(x, y_noisy, FS, nperseg=NPERSEG)
+    with pytest.warns(FindingWarning, match="coherence below 0.5"):     # above the noise's band
+        estimate = estimate_frf_random(x, y_noisy, FS, nperseg=NPERSEG)
     g2 = estimate.coherence[:, np.newaxis, :]
     n_eff = estimate.settings["effective_averages"]
     expected = np.abs(estimate.H) ** 2 * (1 - g2) / (2 * (n_eff - 1) * g2)
@@ -121,7 +124,8 @@ def test_multi_input_h1_separates_uncorrelated_inputs():
     x = band_limited_noise(rng, 2)
     y = system.simulate(x, FS)
     y = y + 0.05 * np.std(y, axis=1, keepdims=True) * rng.standard_normal(y.shape)
-    estimate = estimate_frf_random(x, y, FS, nperseg=NPERSEG, frequency_range_hz=(2.0, 40.0))
+    with pytest.warns(FindingWarning, match="coherence below 0.5"):     # output 1 near its antiresonances
+        estimate = estimate_frf_random(x, y, FS, nperseg=NPERSEG, frequency_range_hz=(2.0, 40.0))
     truth = system.frf_discrete(estimate.frequency_hz, FS)
     assert estimate.H.shape == (3, 2, truth.shape[-1])
     assert 0.8 < error_ratio(estimate, truth, slice(None)) < 1.25
@@ -161,14 +165,15 @@ def test_multi_input_hv_is_unbiased_for_equal_noise():
     x = band_limited_noise(rng, 2)
     y = system.simulate(x, FS) * 1e3  # outputs in mm so |H| ~ 1 near the modes
     sigma = 0.05
-    estimate = estimate_frf_random(
-        x + sigma * rng.standard_normal(x.shape),
-        y + sigma * rng.standard_normal(y.shape),
-        FS,
-        nperseg=NPERSEG,
-        estimator="Hv",
-        frequency_range_hz=(5.0, 25.0),
-    )
+    with pytest.warns(FindingWarning, match="coherence below 0.5"):     # output 1 near an antiresonance
+        estimate = estimate_frf_random(
+            x + sigma * rng.standard_normal(x.shape),
+            y + sigma * rng.standard_normal(y.shape),
+            FS,
+            nperseg=NPERSEG,
+            estimator="Hv",
+            frequency_range_hz=(5.0, 25.0),
+        )
     truth = 1e3 * system.frf_discrete(estimate.frequency_hz, FS)
     assert np.median(np.abs(estimate.H / truth)) == pytest.approx(1.0, abs=0.01)
     assert estimate.estimator == "Hv"

@@ -49,7 +49,8 @@ def test_detects_impacts_and_double_hits(sdof_hammer):
 
 def test_exponential_window_shifts_the_pole_and_correction_restores_damping(sdof_hammer):
     system, x, y, _ = sdof_hammer
-    with pytest.warns(UserWarning, match=r"1 double hit\(s\) at trigger samples \d+; dropped"):
+    with pytest.warns(UserWarning, match=r"1 double hit\(s\) at trigger samples \d+; dropped"), \
+            pytest.warns(UserWarning, match="no excitation energy"):     # the pulse's spectral nulls
         estimate = estimate_frf_impact(x, y, FS, window_s=WINDOW_S, min_coherence=0.0)
     tau = estimate.exponential_window_tau_s
     assert tau == pytest.approx((WINDOW_S - 0.01) / np.log(100.0))
@@ -121,7 +122,7 @@ def test_double_hit_policies(sdof_hammer):
     _, x, y, _ = sdof_hammer
     with pytest.raises(IdentificationError, match=r"1 double hit\(s\) at trigger samples"):
         estimate_frf_impact(x, y, FS, window_s=WINDOW_S, double_hits="error")
-    with pytest.warns(UserWarning, match="kept"):
+    with pytest.warns(UserWarning, match="kept"), pytest.warns(UserWarning, match="no excitation energy"):
         kept = estimate_frf_impact(
             x, y, FS, window_s=WINDOW_S, double_hits="keep", min_coherence=0.0
         )
@@ -131,7 +132,7 @@ def test_double_hit_policies(sdof_hammer):
 def test_truncated_impacts_are_counted(sdof_hammer):
     _, x, y, _ = sdof_hammer
     cut = int(48.0 * FS)  # the last impact, at about 46 s, has no room for 4 s
-    with pytest.warns(UserWarning, match="double hit"):
+    with pytest.warns(UserWarning, match="double hit"), pytest.warns(UserWarning, match="no excitation energy"):
         estimate = estimate_frf_impact(
             x[:, :cut], y[:, :cut], FS, window_s=WINDOW_S, min_coherence=0.0
         )

@@ -112,14 +112,15 @@ def test_record_ending_before_decay_warns():
     x = chirp_record(silence_s=0.3)
     with pytest.warns(
         UserWarning, match=r"outputs\[0\]: RMS over the last 0.1 s is .* must end in silence"
-    ):
+    ), pytest.warns(UserWarning, match="no excitation energy"):     # above the sweep's 45 Hz
         estimate_frf_sweep(x, system.simulate(x, FS), FS, noise_outputs=np.zeros((1, 2000)))
 
 
 def test_input_still_exciting_at_the_end_warns(sdof_chirp):
     system, x, y = sdof_chirp
     cut = int(50 * FS)  # inside the sweep
-    with pytest.warns(UserWarning, match=r"inputs\[0\]: RMS over the last 0.1 s is .* must end in silence"):
+    with pytest.warns(UserWarning, match=r"inputs\[0\]: RMS over the last 0.1 s is .* must end in silence"), \
+            pytest.warns(UserWarning, match="no excitation energy"):     # the sweep cut before it reached its top
         estimate_frf_sweep(x[:, :cut], y[:, :cut], FS, noise_outputs=np.zeros((1, 2000)))
 
 
@@ -136,7 +137,8 @@ def test_sweep_validation(sdof_chirp):
     with pytest.raises(IdentificationError, match="cannot separate 2 simultaneous inputs"):
         estimate_frf_sweep(np.vstack([x, x]), y, FS)
     no_silence = chirp_record(silence_s=0.0)
-    with pytest.raises(IdentificationError, match="the noise stretch .* has 0 samples"):
+    with pytest.raises(IdentificationError, match="the noise stretch .* has 0 samples"), \
+            pytest.warns(UserWarning, match=r"inputs\[0\]: RMS over the last 0.1 s .* must end in silence"):
         estimate_frf_sweep(no_silence, no_silence, FS, decay_tolerance=1.0)
     with pytest.raises(IdentificationError, match="n_sweeps=0 must be a positive integer"):
         estimate_frf_sweep(x, y, FS, n_sweeps=0)
@@ -155,6 +157,7 @@ def test_a_channel_holding_only_noise_is_not_taken_for_leakage(sdof_chirp):
     noise = 1e-3 * np.std(y) * np.random.default_rng(5).standard_normal(y.shape)
     with warnings.catch_warnings():
         warnings.filterwarnings("error", message=".*must end in silence")
+        warnings.filterwarnings("ignore", message="no excitation energy")  # above the sweep
         estimate_frf_sweep(x, np.vstack([y, noise]), FS, min_coherence=0.0)
     # ... while a truncated record on the responding channel still warns, naming it alone
     cut = int(50 * FS)
