@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FixedLocator, NullFormatter
 
 from hopperid.model import Model, body_transforms, build_chain
 from hopperid.figures.plots import save
@@ -24,6 +24,8 @@ __all__ = ["plot_shapes"]
 
 #: Largest displacement of a drawn point [m] under a scaled shape.
 PEAK_M = 0.15
+#: Grid lines across each axis of a mode view (the ends included).
+GRID_LINES = 5
 #: Box edges as corner index pairs (corners ordered by the sign bits of x, y, z).
 _EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
 
@@ -124,8 +126,11 @@ def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: s
         setter(c - span, c + span)
     ax.set_box_aspect((1, 1, 1))
     ax.view_init(elev=22, azim=-58)
-    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):   # unlabelled ticks (set_ticklabels([])
-        axis.set_major_formatter(NullFormatter())  # would build every tick at once)
+    for axis, c in zip((ax.xaxis, ax.yaxis, ax.zaxis), centre):
+        # unlabelled ticks at quarters of the span: the grid that shows the perspective
+        # (set_ticklabels([]) would build every tick at once; matplotlib's locator drew 7)
+        axis.set_major_locator(FixedLocator(np.linspace(c - span, c + span, GRID_LINES)))
+        axis.set_major_formatter(NullFormatter())
     ax.set_xlabel("x", fontsize=7, labelpad=-14)
     ax.set_ylabel("y", fontsize=7, labelpad=-14)
     ax.set_zlabel("z", fontsize=7, labelpad=-14)
