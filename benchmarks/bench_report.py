@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from hopperid.figures import plots as figures
-from hopperid.figures.report import frf_keys, make_plots
+from hopperid.figures.report import frf_keys, make_plots, plot_jobs
 from hopperid.pipeline.report import report_options
 from hopperid.pipeline.run import run
 from hopperid.pipeline.settings import load_pipeline
@@ -34,6 +34,15 @@ def main() -> None:
         result, settings = outcome.result, load_pipeline(ROOT / "pipelines" / "scaled_hopper.toml")
         plots: list[Path] = []
         ours = cpu(lambda: plots.extend(make_plots(result.document, result.arrays, report_options(settings), out)))
+        # make_plots forks: its CPU above is the parent's only; each figure drawn here
+        # serially, in this process, gives every figure's own cost
+        serial = []
+        for _, draw in plot_jobs(result.document, result.arrays, report_options(settings), out):
+            drawn: list[Path | None] = []
+            serial.append((cpu(lambda: drawn.append(draw())), drawn[0].name if drawn[0] else "-"))
+        print("each figure drawn serially [s CPU]: "
+              + ", ".join(f"{name} {t:.2f}" for t, name in serial)
+              + f"; total {sum(t for t, _ in serial):.2f}")
         info = {str(f["key"]): f for f in result.document["frfs"]}
 
         def every_channel() -> None:
