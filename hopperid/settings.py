@@ -15,6 +15,9 @@ from pathlib import Path
 DEFAULT_BAND_HZ: tuple[float, float] = (2.0, 45.0)
 #: The model orders of the stabilization diagram of the Python API's one-FRF fit.
 DEFAULT_ORDERS = range(2, 41)
+#: The lowest model order of the stabilization diagram of test logs whose orders are sized
+#: to the data (``[identify] orders`` absent, no ``--max-order``).
+LOWEST_ORDER = 2
 TIME_BASES = ("strict", "interpolate")
 METHODS = ("plscf", "era", "peak")
 DEFAULT_FREE = ("support.c_x", "support.c_y", "support.c_z", "support.b_x", "support.b_y",
@@ -38,12 +41,13 @@ class FrfSettings:
 @dataclass(frozen=True)
 class IdentifySettings:
     """``[identify]``: ``method`` (plscf | era | peak) and model ``orders`` (lo, hi) of FRF
-    tests; ``output_only`` (None: automatic, when no log holds an excitation stream of the
+    tests (None: sized to each test's data, :func:`hopperid.experiment.checks.sized_orders`);
+    ``output_only`` (None: automatic, when no log holds an excitation stream of the
     setup; True: always; False: never) and the known ``operating_hz`` [Hz] of output-only
     tests (None: the model file's excitation frequencies)."""
 
     method: str = "plscf"
-    orders: tuple[int, int] = (2, 60)
+    orders: tuple[int, int] | None = None
     output_only: bool | None = None
     operating_hz: tuple[float, ...] | None = None
 

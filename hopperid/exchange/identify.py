@@ -35,7 +35,7 @@ from hopperid.frf.filters import running_median
 from hopperid.modal.identify import modes_from_diagram
 from hopperid.modal.lsfd import lsfd
 from hopperid.modal.modes import ModeFilters
-from hopperid.modal.peak import power_peaks
+from hopperid.modal.peak import suggested_max_order
 from hopperid.modal.plscf import plscf_diagram
 from hopperid.modal.results import ModalResult, RejectedCandidate
 from hopperid.modal.selection import select_poles
@@ -118,22 +118,6 @@ def identify_frf_set(frfs: FrfSet, *, band_hz: tuple[float, float] | None = None
     return FrfModes(dataclasses.replace(modal, settings=settings),
                     tuple(frfs.references if reciprocal else frfs.responses), reciprocal,
                     (float(band[0]), float(band[1])), frfs)
-
-
-def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
-                        depth_decades: float = 3.0, lowest: int = 60, highest: int = 120
-                        ) -> int:
-    """Highest pLSCF order for the band: 10 per resonance peak of the summed power.
-
-    Peaks of ``log10 sum |H|^2`` (over rows and columns,
-    :func:`hopperid.modal.peak.power_peaks`) that stand out by
-    ``prominence_decades`` and lie within ``depth_decades`` of the highest (not in the
-    noise floor) are counted; each needs two poles per reference and the noise modes as
-    many again, with margin for close pairs hidden in one peak.
-    """
-    ln10 = np.log(10.0)
-    peaks = power_peaks(H, prominence_decades * ln10, depth_decades * ln10)
-    return int(np.clip(12 * peaks.size // max(H.shape[1], 1), lowest, highest))
 
 
 def candidate_orders(H: np.ndarray, highest: int = 120) -> list[int]:

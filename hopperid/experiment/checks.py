@@ -15,6 +15,8 @@ from hopperid.formatting import plural
 from hopperid.frf import FrfEstimate
 from hopperid.measurement.frfs import stabilized_variance
 from hopperid.measurement.measurement import Measurement
+from hopperid.modal.peak import suggested_max_order
+from hopperid.settings import LOWEST_ORDER
 
 
 #: Fewest FRF lines in the band the modal fit takes (``modal._checks.band_mask``'s default).
@@ -34,6 +36,27 @@ def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
             f"few for the model orders {min(orders)}-{max(orders)} (order n needs n + 1 lines, "
             f"the fit {MIN_LINES} at least): widen the band or lengthen the record")
     return kept
+
+
+def sized_orders(frequency_hz: np.ndarray, H: np.ndarray, band_hz: tuple[float, float]
+                 ) -> range:
+    """The model orders of a test whose user gave none: from :data:`LOWEST_ORDER` to
+    12 per resonance peak of the band's summed power and reference, 60 at least and 120
+    at most (:func:`hopperid.modal.peak.suggested_max_order`, the universal files' rule);
+    :func:`supported_orders` then keeps those the band's lines can determine.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n_f,)
+        Frequency lines [Hz].
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs ``H[output, input, frequency]``.
+    band_hz : (float, float)
+        Identification band [Hz].
+    """
+    f = np.asarray(frequency_hz)
+    lines = (f >= band_hz[0]) & (f <= band_hz[1])
+    return range(LOWEST_ORDER, suggested_max_order(np.asarray(H)[:, :, lines]) + 1)
 
 
 def check_variance(estimate: FrfEstimate, m: Measurement, band_hz: tuple[float, float]) -> None:

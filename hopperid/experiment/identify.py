@@ -22,8 +22,8 @@ import numpy as np
 from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
 from hopperid.findings import NOTE, Finding, as_finding
-from hopperid.experiment.checks import check_variance, model_scale_warnings, supported_orders, \
-    usable_band
+from hopperid.experiment.checks import check_variance, model_scale_warnings, sized_orders, \
+    supported_orders, usable_band
 from hopperid.frf import FrfEstimate
 from hopperid.frf.impact import correct_exponential_window_poles
 from hopperid.ingest import Recording, TestSetup
@@ -142,13 +142,19 @@ def _correct_window(mode: ModeEstimate, tau_s: float | None) -> ModeEstimate:
 
 
 def identify_frf(estimate: FrfEstimate, method: str, band_hz: tuple[float, float],
-                 orders: Sequence[int]) -> ModalResult:
-    """Modes of one FRF estimate, with the exponential window's damping removed."""
+                 orders: Sequence[int] | None) -> ModalResult:
+    """Modes of one FRF estimate, with the exponential window's damping removed; pLSCF's
+    ``orders`` None are sized to the estimate (:func:`sized_orders`; its settings'
+    ``orders_sized``)."""
     if method == "plscf":
+        f = estimate.frequency_hz
+        asked = sized_orders(f, estimate.H, band_hz) if orders is None else orders
         # H_variance is that of each of Re H and Im H; the modal stage takes E|dH|^2
-        result = identify_plscf(estimate.frequency_hz, estimate.H, band_hz=band_hz,
-                                orders=supported_orders(estimate.frequency_hz, band_hz, orders),
+        result = identify_plscf(f, estimate.H, band_hz=band_hz,
+                                orders=supported_orders(f, band_hz, asked),
                                 variance=2 * stabilized_variance(estimate))
+        result = dataclasses.replace(result, settings={**result.settings,
+                                                       "orders_sized": orders is None})
     elif method == "era":
         result = identify_era(estimate.frequency_hz, estimate.H, band_hz=band_hz)
     elif method == "peak":
@@ -197,7 +203,7 @@ def coordinate_shapes(modal: ModalResult, m: Measurement, coordinates: Sequence[
 
 def identify_test(m: Measurement, coordinates: Sequence[str], *, method: str = "plscf",
                   band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-                  orders: Sequence[int] = DEFAULT_ORDERS,
+                  orders: Sequence[int] | None = DEFAULT_ORDERS,
                   excitation: str = "auto") -> TestIdentification:
     """FRF estimate, modes and coordinate shapes of one test."""
     with warnings.catch_warnings(record=True) as caught:
@@ -440,7 +446,7 @@ def naming_the_log(sources: Sequence[str]) -> Iterator[None]:
 
 def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
                   method: str = "plscf", band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-                  orders: Sequence[int] = DEFAULT_ORDERS, time_base: str = "interpolate",
+                  orders: Sequence[int] | None = DEFAULT_ORDERS, time_base: str = "interpolate",
                   excitation: str = "auto", gate: QualityGate = QualityGate(),
                   workers: int = 1) -> Identification:
     """Identify the modes of a set of test logs (each log is one test).
@@ -460,8 +466,9 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         Modal estimator of each test.
     band_hz : (float, float)
         Identification band [Hz].
-    orders : sequence of int
-        Model orders of the stabilization diagram.
+    orders : sequence of int or None
+        Model orders of the stabilization diagram; None: sized to each test's FRF
+        (:func:`hopperid.experiment.checks.sized_orders`, as the CLI without ``--max-order``).
     time_base : {"interpolate", "strict"}
         Streams off one time base: put on one grid (band-limited, recorded) or refused.
     excitation : str
@@ -479,7 +486,8 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         Per-test FRFs and modes, the merged modes paired with the model's, the notes.
     """
     ctx = _context(setup, model)
-    options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
+    options = _Options(method, tuple(band_hz), None if orders is None else tuple(orders),
+                       time_base, excitation)
     tests = run_jobs([functools.partial(_read_and_identified, log, ctx, options) for log in logs],
                      workers=workers)
     return _combined(tests, ctx, gate, options)
@@ -487,7 +495,7 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
 
 def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model: Model, *,
                         method: str = "plscf", band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-                        orders: Sequence[int] = DEFAULT_ORDERS, time_base: str = "interpolate",
+                        orders: Sequence[int] | None = DEFAULT_ORDERS, time_base: str = "interpolate",
                         excitation: str = "auto", gate: QualityGate = QualityGate()
                         ) -> Identification:
     """Identify the modes of a set of tests (one recording each).
@@ -501,8 +509,9 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
     method : {"plscf", "era", "peak"}
     band_hz : (float, float)
         Identification band [Hz].
-    orders : sequence of int
-        Model orders of the stabilization diagram.
+    orders : sequence of int or None
+        Model orders of the stabilization diagram; None: sized to each test's FRF
+        (:func:`hopperid.experiment.checks.sized_orders`, as the CLI without ``--max-order``).
     time_base : {"interpolate", "strict"}
         See :func:`~hopperid.measurement.measurement.measurement_from_recording`.
     excitation : str
@@ -511,7 +520,8 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
         Modes more uncertain than this are reported as not resolved, with the reason.
     """
     ctx = _context(setup, model)
-    options = _Options(method, tuple(band_hz), tuple(orders), time_base, excitation)
+    options = _Options(method, tuple(band_hz), None if orders is None else tuple(orders),
+                       time_base, excitation)
     return _combined([_identified(r, ctx, options) for r in recordings], ctx, gate, options)
 
 
@@ -519,7 +529,7 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
 class _Options:
     method: str
     band_hz: tuple[float, float]
-    orders: tuple[int, ...]
+    orders: tuple[int, ...] | None
     time_base: str
     excitation: str
 
@@ -599,10 +609,19 @@ def identification_document(result: Identification) -> dict:
         "tests": [{"log": list(t.measurement.sources), "excitation": t.excitation,
                    "inputs": list(t.measurement.input_names), "estimator": t.frf.estimator,
                    "n_averages": t.frf.n_averages, "modes_found": len(t.modal.modes),
+                   **_orders_used(t.modal.settings),
                    "rejected": [{"frequency_hz": r.frequency_hz, "reason": r.reason}
                                 for r in t.modal.rejected]} for t in result.tests],
         "warnings": list(result.warnings),
     }
+
+
+def _orders_used(settings: dict) -> dict:
+    """A pLSCF test's model orders ``[lo, hi]`` and whether they were sized to its data."""
+    if "orders_sized" not in settings:
+        return {}
+    return {"orders": [min(settings["orders"]), max(settings["orders"])],
+            "orders_sized": settings["orders_sized"]}
 
 
 def mode_documents(result) -> list[dict]:

@@ -17,7 +17,7 @@ from hopperid.measurement.measurement import TIME_BASES
 from hopperid.options import band, number
 from hopperid.experiment.identify import METHODS, Identification, \
     identification_document, identify_logs
-from hopperid.settings import FrfSettings, IdentifySettings
+from hopperid.settings import LOWEST_ORDER, FrfSettings, IdentifySettings
 
 
 #: ``"LO,HI"`` -> (lo, hi) [Hz] (validated: :func:`hopperid.options.band`).
@@ -78,11 +78,13 @@ def _mode_count(result: Identification, t: int) -> str:
     return f"{plural(found, 'mode')}, {listed} in the table ({found - listed} not resolved)"
 
 
-def log_band_and_orders(args: argparse.Namespace) -> tuple[tuple[float, float], range]:
+def log_band_and_orders(args: argparse.Namespace
+                        ) -> tuple[tuple[float, float], range | None]:
     """The band [Hz] and model orders for test logs: the options, else the pipeline's
-    defaults (``[frf] band_hz``, ``[identify] orders``); .uff files choose their own."""
-    top = args.max_order or IdentifySettings.orders[1]
-    return args.band or FrfSettings.band_hz, range(IdentifySettings.orders[0], top + 1)
+    defaults (``[frf] band_hz``; orders None: sized to each test's data, as ``[identify]
+    orders`` absent); .uff files choose their own."""
+    orders = None if args.max_order is None else range(LOWEST_ORDER, args.max_order + 1)
+    return args.band or FrfSettings.band_hz, orders
 
 
 def run_identify(args: argparse.Namespace) -> int:
@@ -134,11 +136,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--band", type=parse_band, default=None, metavar="LO,HI",
                    help="band [Hz] the FRFs are estimated and identified over (pipeline key "
                    f"[frf] band_hz; default {lo:g},{hi:g}; for .uff files their whole band)")
-    top = IdentifySettings.orders[1]
     p.add_argument("--max-order", type=number(2, 400, integer=True), default=None,
                    help="highest model order of the stabilization diagram (pipeline key "
-                   f"[identify] orders = [2, N]; default {top}; for .uff files from the peak "
-                   "count)")
+                   "[identify] orders = [2, N]; default sized to each test (log or .uff "
+                   "file): 12 per resonance peak of the band's summed power and reference, "
+                   "60 to 120, below the band's line count; .uff files try 4/3 and 5/3 of it when the "
+                   "fit diverges)")
     p.add_argument("--excitation", choices=("auto", *EXCITATIONS), default="auto",
                    help="the test's excitation; auto classifies it from the force signal")
     add_time_base(p)

@@ -109,6 +109,44 @@ def summed_power(H: np.ndarray) -> np.ndarray:
     return np.sum(np.abs(H) ** 2, axis=(0, 1))
 
 
+def find_peaks(x: np.ndarray, prominence: float, height: float | None = None) -> np.ndarray:
+    """Indices of the peaks of ``x`` at least ``height`` high that stand out by at least
+    ``prominence``: ``scipy.signal.find_peaks(x, height=height, prominence=prominence)``'s
+    peaks, in numpy (scipy's import is half a second of ``hopperid identify``).
+
+    A peak is a sample, or the middle of a flat run, above both neighbours (not at either
+    end); its prominence is its height above the higher of the lowest points on either
+    side before a higher sample (or the end), as scipy's ``peak_prominences`` with no
+    window.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+    prominence : float
+        Least prominence [unit of x].
+    height : float, optional
+        Least height [unit of x].
+    """
+    x = np.asarray(x, dtype=float)
+    starts = np.flatnonzero(np.r_[True, x[1:] != x[:-1]])   # runs of equal samples
+    ends = np.r_[starts[1:], x.size] - 1
+    v = x[starts]
+    k = np.flatnonzero((v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])) + 1
+    peaks = (starts[k] + ends[k]) // 2
+    if height is not None:
+        peaks = peaks[x[peaks] >= height]
+    keep = [p for p in peaks if x[p] - max(_side_minima(x, p)) >= prominence]
+    return np.array(keep, dtype=int)
+
+
+def _side_minima(x: np.ndarray, p: int) -> tuple[float, float]:
+    """The lowest sample on each side of the peak ``p`` before a higher one (or the end)."""
+    left, right = np.flatnonzero(x[:p] > x[p]), np.flatnonzero(x[p + 1:] > x[p])
+    lo = left[-1] + 1 if left.size else 0
+    hi = p + 1 + right[0] if right.size else x.size
+    return float(x[lo:p + 1].min()), float(x[p:hi].min())
+
+
 def power_peaks(H: np.ndarray, prominence: float, depth: float | None = None) -> np.ndarray:
     """Lines of the resonance peaks of ``ln`` :func:`summed_power` (the one summed-power
     peak picking).
@@ -123,11 +161,28 @@ def power_peaks(H: np.ndarray, prominence: float, depth: float | None = None) ->
         Peaks only within this much of the highest (not in the noise floor) [-, ln].
     """
     power = np.log(summed_power(H) + np.finfo(float).tiny)
-    from scipy.signal import find_peaks  # 0.5 s to import: only when peak picking runs
+    return find_peaks(power, prominence, None if depth is None else power.max() - depth)
 
-    idx, _ = find_peaks(power, prominence=prominence,
-                        height=None if depth is None else power.max() - depth)
-    return idx
+
+def suggested_max_order(H: np.ndarray, prominence_decades: float = 0.3,
+                        depth_decades: float = 3.0, lowest: int = 60, highest: int = 120
+                        ) -> int:
+    """Highest pLSCF order for the band: 12 per resonance peak of the summed power and
+    reference, at least ``lowest``, at most ``highest``.
+
+    Peaks of ``log10 sum |H|^2`` (over rows and columns, :func:`power_peaks`) that stand
+    out by ``prominence_decades`` and lie within ``depth_decades`` of the highest (not in
+    the noise floor) are counted; each needs two poles per reference and the noise modes as
+    many again, with margin for close pairs hidden in one peak.
+
+    Parameters
+    ----------
+    H : ndarray, shape (n_out, n_in, n_f)
+        FRFs on the band's lines (references ``n_in``).
+    """
+    ln10 = np.log(10.0)
+    peaks = power_peaks(H, prominence_decades * ln10, depth_decades * ln10)
+    return int(np.clip(12 * peaks.size // max(H.shape[1], 1), lowest, highest))
 
 
 def identify_peaks(frequency_hz: np.ndarray, H: np.ndarray, *, band_hz: tuple[float, float],

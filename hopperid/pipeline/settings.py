@@ -126,7 +126,7 @@ def _pipeline(t: dict[str, Any], w: Where) -> PipelineSection:
 
 def _identify(t: dict[str, Any], w: Where) -> IdentifySettings:
     orders = _pair(t, w, "orders", IdentifySettings.orders)
-    if orders[0] < 1:
+    if orders is not None and orders[0] < 1:
         raise w.at("orders").fail(f"the lowest order must be >= 1, got {orders[0]}")
     output_only = t.get("output_only")
     operating = t.get("operating_hz")

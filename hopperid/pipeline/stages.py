@@ -149,10 +149,11 @@ def process_test(settings: PipelineSettings, logs: list[Path]) -> TestResult:
                                    tuple(str(w.message) for w in read))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        lo, hi = settings.identify.orders
+        given = settings.identify.orders    # None: sized to each test's data
         identification = identify_recordings(
             recordings, setup, model, method=settings.identify.method,
-            band_hz=settings.frf.band_hz, orders=range(lo, hi + 1),
+            band_hz=settings.frf.band_hz,
+            orders=None if given is None else range(given[0], given[1] + 1),
             time_base=settings.ingest.time_base)
         update, note = run_update(identification, model, settings)
     final = update.model if update is not None and update.converged else None

@@ -60,7 +60,10 @@ def test_defaults_are_the_pipelines():
     identify, update, modes = _defaults("identify"), _defaults("update"), _defaults("modes")
     args = build_parser("identify").parse_args(["identify", "a.mcap", "--setup", "s.toml"])
     band, orders = log_band_and_orders(args)   # for logs; .uff files choose their own
-    assert orders[-1] == IdentifySettings.orders[1] == 60
+    assert orders is None and IdentifySettings.orders is None   # both sized to the data
+    args = build_parser("identify").parse_args(["identify", "a.mcap", "--setup", "s.toml",
+                                                "--max-order", "30"])
+    assert log_band_and_orders(args)[1] == range(2, 31)           # the option wins
     assert identify["method"] == IdentifySettings.method
     assert band == FrfSettings.band_hz
     assert update["band"] == UpdateSettings.band_hz

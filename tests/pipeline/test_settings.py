@@ -22,8 +22,13 @@ def test_loads_and_resolves_paths_relative_to_the_file(project):
     assert s.pipeline.setup == project.parent / "setup.toml"
     assert s.pipeline.out == project.parent / "results"
     assert s.margins.band_hz == (7.957747, 7.957747)
-    assert s.identify.method == "plscf" and s.identify.orders == (2, 60)
+    assert s.identify.method == "plscf" and s.identify.orders is None    # sized to the data
     assert resolve_logs(s) == [REPO / "data" / "logs" / "hammer.mcap"]    # absolute: as given
+
+
+def test_given_orders_win_over_the_sized_ones(project):
+    project.write_text(project.read_text() + "\n[identify]\norders = [2, 30]\n")
+    assert load_pipeline(project).identify.orders == (2, 30)
 
 
 def test_unknown_key_names_key_and_file(project):
