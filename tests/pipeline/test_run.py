@@ -49,6 +49,10 @@ def test_modes_csv_matches_the_document(project):
     np.testing.assert_allclose(table["damping_ratio_std"], [m["damping_ratio_std"] for m in modes])
     np.testing.assert_allclose(table["shape.theta_z1"], [m["shape"]["theta_z1"] for m in modes])
     assert list(table["model_mode"]) == [m["model_mode"] for m in modes]
+    # no [identify] orders: sized to the hammer log (4 summed-power peaks, 1 reference:
+    # 12 x 4 = 48, raised to the least, 60), and recorded
+    test, = outcome.result.document["identify"]["tests"]
+    assert test["orders"] == [2, 60] and test["orders_sized"] is True
 
 
 def test_report_references_pngs_that_exist(plotted, project):
