@@ -303,13 +303,20 @@ def modal_snr(model: Model, truth: Truth, frf, measurement, k: int) -> float:
 def operational_channels(*, seed: int, duration_s: float, rate_hz: float):
     """The operating test of the worn rig :data:`TRUE` at the four upper-corner
     accelerometers (s1..s4 as nodes 1..4, directions +X/+Y/+Z): ``(time_s, values[channel,
-    sample] [m/s^2], dofs, truth)``."""
-    from hopperid.exchange.read import Dof
+    sample] [m/s^2], dofs, truth)``. The log is simulated on the bundled setup once and
+    kept in :data:`RIG_CACHE`, as the campaign's logs are."""
+    import tempfile
 
+    from hopperid.exchange.read import Dof
+    from hopperid.ingest import read_log
+
+    spec = LogSpec("operating", seed, TRUE, duration_s=duration_s, rate_hz=rate_hz)
     setup = load_setup(SETUP_FILE)
-    model = read_model(MODEL_FILE)
-    recording, truth = simulate_test(model, setup, "operating", duration_s=duration_s,
-                                     rate_hz=rate_hz, seed=seed, true_parameters=TRUE)
+    key = log_key(spec, MODEL_FILE.read_text(encoding="utf-8"), SETUP_FILE.read_text(encoding="utf-8"))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "operating.mcap"
+        truth = cached_log(spec, read_model(MODEL_FILE), setup, path, key)
+        recording = read_log(path)
     rows, dofs = [], []
     for node, sensor in enumerate(setup.sensors[:4], start=1):
         stream = next(s for s in recording.streams if s.topic == sensor.topic)
