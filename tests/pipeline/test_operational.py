@@ -1,6 +1,6 @@
 """``hopperid run`` of an operational (output-only) test, end to end (issue 25, item 5).
 
-The log is the virtual rig's operating test made by ``hopperid simulate --test operating``
+The log is the virtual rig's operating test as ``hopperid simulate --test operating`` makes it
 (the magnet's lines at 7.96, 15.92 and 23.88 Hz and the flow's random force at the outlet,
 accelerometers only, no force stream) of the worn rig
 :data:`~tests.acceptance.rig_logs.TRUE`: 120 s at 100 Hz here (quick), the 300 s at 200 Hz
@@ -24,7 +24,7 @@ from hopperid.cli import main
 from hopperid.errors import IdentificationError, PipelineFileError, StreamError
 from hopperid.pipeline.run import run
 from hopperid.pipeline.settings import load_pipeline
-from tests.acceptance.rig_logs import MODEL_FILE, SETUP_FILE, TRUE
+from tests.acceptance.rig_logs import LOGS, TRUE, LogSpec
 from tests.pipeline.conftest import HAMMER, write_project
 
 #: The magnet's lines: 50 rad/s and its multiples [Hz].
@@ -43,17 +43,14 @@ free = {json.dumps(FREE)}
 {{extra}}"""
 
 
-def operating_log(folder: Path, duration_s: float = 120.0, rate_hz: float = 100.0,
-                  seed: int = 7) -> Path:
-    """``hopperid simulate --test operating`` of the worn rig into ``folder``."""
-    log = folder / f"operating_{duration_s:g}s_{rate_hz:g}hz_{seed}.mcap"
-    true = ",".join(f"{k}={v:g}" for k, v in TRUE.items())
-    with contextlib.redirect_stdout(io.StringIO()):
-        code = main(["simulate", str(MODEL_FILE), "--setup", str(SETUP_FILE), "--test",
-                     "operating", "--duration-s", f"{duration_s:g}", "--rate-hz", f"{rate_hz:g}",
-                     "--band", "2,40", "--seed", str(seed), "--true", true, "--out", str(log)])
-    assert code == 0
-    return log
+def operating_log(rig) -> Path:
+    """The worn rig's operating test, 120 s at 100 Hz, seed 7: byte for byte the log of
+    ``hopperid simulate MODEL --setup SETUP --test operating --duration-s 120 --rate-hz 100
+    --band 2,40 --seed 7 --true TRUE`` (the command itself: tests/rig/test_operating.py),
+    simulated once and kept in the rig-log cache (:mod:`tests.acceptance.rig_logs`)."""
+    LOGS.setdefault("operating_120s_100hz_7", LogSpec("operating", 7, TRUE, duration_s=120.0,
+                                                  rate_hz=100.0, band_hz=(2.0, 40.0)))
+    return rig.log("operating_120s_100hz_7")
 
 
 def project(root: Path, log: Path, extra: str = "") -> Path:
@@ -64,10 +61,10 @@ def project(root: Path, log: Path, extra: str = "") -> Path:
 
 
 @pytest.fixture(scope="module")
-def operating(tmp_path_factory):
+def operating(tmp_path_factory, rig_campaign):
     """The log, its truth and ``hopperid run PIPELINE --json`` of it (plots and review)."""
     root = tmp_path_factory.mktemp("operational")
-    log = operating_log(root)
+    log = operating_log(rig_campaign)
     path = project(root / "project", log, "[review]\nenabled = true\n")
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
