@@ -3,8 +3,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import re
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -42,20 +45,31 @@ band_hz = [2.0, 500.0]
     assert "the band 2-500 Hz reaches above the Nyquist frequency 100 Hz" in err and "Traceback" not in err
 
 
-def test_a_band_into_the_anti_alias_filter_is_cut_to_its_passband(capsys):
+@pytest.fixture(scope="module")
+def identified_to_100_hz():
+    """``(code, stdout, stderr)`` of ``hopperid identify HAMMER --band 2,100``: the band cut
+    to the anti-alias filter's passband, 2-80 Hz (one identification for the tests below)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["identify", HAMMER, "--setup", SETUP, "--band", "2,100"])
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_a_band_into_the_anti_alias_filter_is_cut_to_its_passband(identified_to_100_hz):
     """2-100 Hz at 200 Hz gave 9 modes, two of them (92, 99 Hz) the filter's; cut to 80 Hz
     the model's 7 are found, and the cut is said."""
-    assert main(["identify", HAMMER, "--setup", SETUP, "--band", "2,100"]) == 0
-    out, err = capsys.readouterr()
+    code, out, err = identified_to_100_hz
+    assert code == 0
     rows = [line.split() for line in out.splitlines() if re.match(r"\s+\d+\s", line)]
     assert len(rows) == 7 and max(float(r[1]) for r in rows) < 40.0     # the model's 7
     assert "the band 2-100 Hz is cut to 2-80 Hz" in err
 
 
-def test_the_test_line_counts_what_the_table_lists(capsys):
-    """``identify`` said "10 modes" under a table of 7: one count, the rest named."""
-    assert main(["identify", HAMMER, "--setup", SETUP, "--band", "2,80"]) == 0
-    out = capsys.readouterr().out
+def test_the_test_line_counts_what_the_table_lists(identified_to_100_hz):
+    """``identify`` said "10 modes" under a table of 7: one count, the rest named (on the
+    2-80 Hz band the cut above leaves)."""
+    code, out, _ = identified_to_100_hz
+    assert code == 0
     rows = [line for line in out.splitlines() if re.match(r"\s+\d+\s", line)]
     found = re.search(r"references hammer, (\d+) modes(?:, (\d+) in the table \((\d+) not "
                       r"resolved\))?", out)
