@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hopperid.model import get_parameter, read_model
-from hopperid.updating import FitOptions, update_model
+from hopperid.updating import FitOptions, ReconcileOptions, update_model
 from tests.updating.synthetic import TRUE_SHARED, measured, nominal_model, true_model
 
 STIFFNESS = ("support.c_x", "support.c_y", "support.c_z", "rod.c")
@@ -160,7 +160,15 @@ def test_json_document(shared_result):
     assert len(doc["modes"]) == 7 and doc["identifiability"]["undetermined"] == []
 
 
-def test_update_from_frf_estimates(shared_tests):
+#: The reconciliation of test_update_from_frf_estimates: by default the fit alone (no
+#: gross-error search, no diagnosis refits: 0.7 s instead of 4.3 s at load 4); the whole
+#: reconciliation, as an update runs by default, under ``-m slow``.
+RECONCILE_CASES = [pytest.param(ReconcileOptions(gross_errors=False, diagnose=False), id="fit"),
+                   pytest.param(ReconcileOptions(), id="reconciled", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("reconcile", RECONCILE_CASES)
+def test_update_from_frf_estimates(shared_tests, reconcile):
     from hopperid.frf import FrfEstimate
     from hopperid.updating import update_from_frfs
 
@@ -168,9 +176,10 @@ def test_update_from_frf_estimates(shared_tests):
                                      t.variance, "H1", "hann") for t in shared_tests}
     inputs = {t.name: t.inputs for t in shared_tests}
     result = update_from_frfs(nominal_model(), estimates, inputs, shared_tests[0].sensors,
-                              ["rod.c", "rod.b"], fit=FitOptions(band_hz=(4.0, 20.0)))
+                              ["rod.c", "rod.b"], fit=FitOptions(band_hz=(4.0, 20.0)),
+                              reconcile=reconcile)
     direct = update_model(nominal_model(), shared_tests, ["rod.c", "rod.b"],
-                          FitOptions(band_hz=(4.0, 20.0)))
+                          FitOptions(band_hz=(4.0, 20.0)), reconcile)
     assert result.converged and result.band_hz == (4.0, 20.0)
     for name in ("rod.c", "rod.b"):   # the same update as on the arrays
         assert result.parameters[name].value == pytest.approx(direct.parameters[name].value,
