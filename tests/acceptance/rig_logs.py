@@ -177,8 +177,13 @@ def rig_source_digest() -> str:
 
 
 def log_key(spec: LogSpec, model_text: str, setup_text_: str) -> str:
-    """The on-disk cache key of one simulated log: rig source, model file, setup, spec."""
-    parts = [rig_source_digest(), model_text, setup_text_, repr(spec)]
+    """The on-disk cache key of one simulated log: rig source, model file, setup, spec.
+
+    The checkout's own folder is left out of the setup's text (its ``[rig] model`` path is
+    absolute, :func:`setup_text`; the simulation takes the model itself, keyed by its
+    text), so that every clone and worktree finds the logs another one simulated."""
+    parts = [rig_source_digest(), model_text, setup_text_.replace(ROOT.as_posix(), "<checkout>"),
+             repr(spec)]
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:32]
 
 
