@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import warnings
 
-import numpy as np
 import pytest
 
 from hopperid.experiment.update import update_from_identification

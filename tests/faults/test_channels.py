@@ -43,7 +43,7 @@ def _dead_axis_named(tmp_path_factory, capsys, sensor, axes):
     for k in axes:
         assert f"left out dead channel {sensor}.{'xyz'[k]}: constant over the record" in err
     assert code == 0 and "error" not in err
-    assert sum(f"left out dead channel" in line for line in err.splitlines()) == len(axes)
+    assert sum("left out dead channel" in line for line in err.splitlines()) == len(axes)
 
 
 DEAD = given(sensor=st.sampled_from(SENSORS),

@@ -226,7 +226,7 @@ def test_animations_move_the_hopper_by_the_shape(written):
 
 def test_update_lines_log_cost_and_table(written):
     inputs, ents = written
-    update, frf = inputs.update, inputs.frfs[0]
+    update = inputs.update
     (pts, _), = curves_of(ents, "update/cost")
     k, cost = cost_plot(update).data(pts)
     np.testing.assert_allclose(k, np.arange(update.iterations))

@@ -3,7 +3,6 @@
 import json
 
 import numpy as np
-import pytest
 
 from hopperid.cli import main
 from hopperid.ingest import read_log

@@ -112,7 +112,6 @@ def test_band_outside_the_data(tests_small):
 
 
 def test_malformed_test_rejected(tests_small):
-    from dataclasses import replace
 
     bad = replace(tests_small[0], variance=tests_small[0].variance[:, :, :-1])
     with pytest.raises(UpdateError, match=r"test 'magnet': variance .* must match H"):
@@ -121,7 +120,6 @@ def test_malformed_test_rejected(tests_small):
 
 def _miscalibrated(tests_small, factor):
     """A calibration error of ``factor`` on every channel: no stiffness can explain it."""
-    from dataclasses import replace
 
     return [replace(t, H=factor * t.H, variance=factor ** 2 * t.variance) for t in tests_small]
 
