@@ -76,6 +76,28 @@ def test_update_imports_no_scipy_optimize_and_no_pandas():
         assert not loaded(modules, package), f"hopperid update imports {loaded(modules, package)[:5]}"
 
 
+def test_the_updates_modules_import_no_scipy():
+    """The update's own modules (problem, solver, reconciliation, diagnosis) import no
+    scipy: the gross-error search's chi-square quantile is ``updating.chi2``'s, not
+    scipy.special's (0.2 s to import)."""
+    code = "import sys, hopperid.experiment.update; print(' '.join(sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}, check=True)
+    modules = set(out.stdout.split())
+    assert "hopperid.updating.reconcile" in modules
+    assert not loaded(modules, "scipy"), f"the update's modules import {loaded(modules, 'scipy')[:5]}"
+
+
+@pytest.mark.slow
+def test_update_of_the_bundled_hammer_log_imports_no_scipy(tmp_path):
+    """The whole command on a log (reading, FRF, update with its reconciliation and
+    diagnosis, the model written) imports no scipy."""
+    modules = imported_modules("update", "data/logs/hammer.mcap", "--setup", "data/setup.toml",
+                               "--free", "support.c_z,rod.c", "--out", str(tmp_path / "m.toml"))
+    assert "hopperid.updating.reconcile" in modules
+    assert not loaded(modules, "scipy"), f"hopperid update imports {loaded(modules, 'scipy')[:5]}"
+
+
 def registered_help(module: str) -> dict[str, str]:
     """``{command: help}`` of the ``add_parser(command, help=...)`` calls in a module's source
     (read with ast: importing every stage's CLI would load rerun, Dask, ...)."""

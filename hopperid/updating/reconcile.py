@@ -32,9 +32,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.special
 
 from hopperid.updating import nuisance as nz
+from hopperid.updating.chi2 import chi2_isf_even
 from hopperid.updating.problem import UpdateProblem, predicted
 
 #: Width of the residual blocks [Hz].
@@ -253,7 +253,7 @@ def gross_errors(problem: UpdateProblem, theta: np.ndarray, block_hz: float = BL
         np.add.at(counts, block, used * arrays.H.shape[2])
         means = sums / np.maximum(counts, 1) * arrays.H.shape[2]
         level = np.median(means[counts > 0])
-        critical = scipy.special.chdtri(2 * np.maximum(counts, 1), 0.001) / (2 * np.maximum(counts, 1))
+        critical = chi2_isf_even(2 * np.maximum(counts, 1), 0.001) / (2 * np.maximum(counts, 1))
         num, den = np.zeros((n_b, c.shape[1])), np.zeros((n_b, c.shape[1]))
         np.add.at(num, block, np.where(used, np.sum(np.abs(h - arrays.H) ** 2, axis=2), 0.0))
         np.add.at(den, block, np.where(used, np.sum(np.abs(h) ** 2, axis=2), 0.0))
