@@ -137,22 +137,26 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
     clean = scan_clean(path, lambda b, s, c: _decode_block(b, s, c, path))
     if clean is not None:
         results, report, warnings, channels, schemas = clean
+        del clean
     else:  # damaged or unusual: the recovering scanner, decoding in a worker thread
         with ThreadPoolExecutor(max_workers=1) as pool:
             futures, report, warnings, channels, schemas = scan_mcap(
                 path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
             results = [f.result() for f in futures]
+            del futures
     per_id: dict[int, list[tuple[Part, str]]] = {}
     for res in results:
         for cid, got in res.items():
             per_id.setdefault(cid, []).append(got)
+    del results   # each stream's blocks are released once joined (not all of them at the end)
     streams, history, dropped = [], [], 0
     for cid in sorted(set(channels) | set(per_id)):
-        got = per_id.get(cid) or [_empty_part(channels[cid], schemas)]
+        got = per_id.pop(cid, None) or [_empty_part(channels[cid], schemas)]
         channel = channels.get(cid)
         part = _join_parts([p for p, _ in got], channel.topic if channel else f"channel {cid}", path)
-        dropped += _failed_count(part.failed)
         mtype = next((t for _, t in got if t), "")
+        del got
+        dropped += _failed_count(part.failed)
         if channel is None:
             warnings.append(f"{path}: channel id {cid}: {'; '.join(part.failed)}; left out")
             continue
