@@ -281,21 +281,34 @@ def _not_observed(k: int, paired: Sequence[IdentifiedMode], model_modes: Modes,
     return {"model_mode": k, "frequency_hz": f_k, "reason": reason}
 
 
-def missing_excitation(recording: Recording, setup: TestSetup) -> bool:
+@dataclass(frozen=True)
+class LogOutline:
+    """What :func:`output_only_test` reads of a recording: its ``sources`` and ``topics``."""
+
+    sources: tuple[str, ...]
+    topics: tuple[str, ...]
+
+
+def log_outline(recording: Recording) -> LogOutline:
+    """The sources and topics of ``recording``, without its samples."""
+    return LogOutline(tuple(recording.sources), tuple(recording.topics))
+
+
+def missing_excitation(recording: Recording | LogOutline, setup: TestSetup) -> bool:
     """Whether ``recording`` holds none of the setup's excitation streams (an output-only
     test, identified as one automatically)."""
     return not any(e.topic in recording.topics for e in setup.excitations)
 
 
-def output_only_test(recordings: Sequence[Recording], setup: TestSetup,
+def output_only_test(recordings: Sequence[Recording | LogOutline], setup: TestSetup,
                      wanted: bool | None = None, *, ask: str = "--output-only"
                      ) -> tuple[bool, str]:
     """Whether a test is identified output-only, and the note that says it was so decided.
 
     Parameters
     ----------
-    recordings : sequence of Recording
-        The test's logs, read.
+    recordings : sequence of Recording or LogOutline
+        The test's logs, read (or their :func:`log_outline`).
     setup : TestSetup
         Its excitations name the force streams.
     wanted : bool or None

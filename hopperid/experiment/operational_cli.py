@@ -24,12 +24,15 @@ def output_only_wanted(args: argparse.Namespace, setup: TestSetup) -> bool:
         Some logs hold an excitation stream and some do not (name them; ask for
         ``--output-only`` to identify them all from their responses).
     """
-    from hopperid.experiment.operational import output_only_test
+    from hopperid.experiment.operational import log_outline, output_only_test
     from hopperid.ingest.logcache import read_log_cached
 
     if args.output_only or not setup.excitations:
         return True
-    wanted, note = output_only_test([read_log_cached(log) for log in args.logs], setup)
+    # each log's topics, one decoded log at a time (holding every log decoded at once
+    # doubled identify's peak memory on long logs; identify reads them again from the cache)
+    wanted, note = output_only_test([log_outline(read_log_cached(log)) for log in args.logs],
+                                    setup)
     if note:
         print(f"note: {note}", file=sys.stderr)
     return wanted

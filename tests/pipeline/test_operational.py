@@ -247,3 +247,23 @@ def test_hopperid_review_rebuilds_the_harmonics_from_the_folder(operating, tmp_p
     for path in (HARMONICS_TABLE_PATH, STABILIZATION_HARMONICS_PATH):
         kind = "TextDocument:text" if path == HARMONICS_TABLE_PATH else "Points2D:labels"
         assert column(ents[path], kind) == column(first[path], kind)
+
+
+def test_the_commands_decision_reads_each_logs_topics_alone(operating):
+    """``hopperid identify`` decides output-only from each log's sources and topics
+    (:func:`~hopperid.experiment.operational.log_outline`, one decoded log at a time):
+    the same decision and note as from the recordings, and the same refusal of a mix."""
+    from hopperid.experiment.operational import log_outline, output_only_test
+    from hopperid.ingest import load_setup, read_log
+
+    _, out, _ = operating
+    log = Path(json.loads((out / "results.json").read_text())["inputs"]["logs"][0]["path"])
+    setup = load_setup(HAMMER.parents[1] / "setup.toml")
+    for logs in ([log], [HAMMER]):
+        recordings = [read_log(p) for p in logs]
+        outlines = [log_outline(r) for r in recordings]
+        assert outlines[0].topics == recordings[0].topics and outlines[0].sources == recordings[0].sources
+        assert output_only_test(outlines, setup) == output_only_test(recordings, setup)
+    assert output_only_test([log_outline(read_log(log))], setup)[0] is True
+    with pytest.raises(IdentificationError, match="hold no excitation stream"):
+        output_only_test([log_outline(read_log(p)) for p in (HAMMER, log)], setup)
