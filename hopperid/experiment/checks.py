@@ -13,6 +13,7 @@ import numpy as np
 from hopperid.errors import IdentificationError
 from hopperid.formatting import plural
 from hopperid.frf import FrfEstimate
+from hopperid.frf._checks import band_mask
 from hopperid.measurement.frfs import stabilized_variance
 from hopperid.measurement.measurement import Measurement
 from hopperid.modal.peak import suggested_max_order
@@ -23,12 +24,17 @@ from hopperid.settings import LOWEST_ORDER
 MIN_LINES = 8
 
 
+def band_lines(frequency_hz: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
+    """The FRF's lines in the band (:func:`hopperid.frf._checks.band_mask`)."""
+    return band_mask(np.asarray(frequency_hz), band_hz, name="band_hz",
+                     error=IdentificationError)
+
+
 def supported_orders(frequency_hz: np.ndarray, band_hz: tuple[float, float],
                      orders: Sequence[int]) -> list[int]:
     """The ``orders`` that the FRF's lines in the band can determine (order n needs n + 1
     lines: a stepped sine has a line per step, far fewer than a spectrum)."""
-    f = np.asarray(frequency_hz)
-    n_lines = int(np.sum((f >= band_hz[0]) & (f <= band_hz[1])))
+    n_lines = int(np.count_nonzero(band_lines(frequency_hz, band_hz)))
     kept = [int(n) for n in orders if int(n) < n_lines]
     if not kept or n_lines < MIN_LINES:
         raise IdentificationError(
@@ -54,8 +60,7 @@ def sized_orders(frequency_hz: np.ndarray, H: np.ndarray, band_hz: tuple[float, 
     band_hz : (float, float)
         Identification band [Hz].
     """
-    f = np.asarray(frequency_hz)
-    lines = (f >= band_hz[0]) & (f <= band_hz[1])
+    lines = band_lines(frequency_hz, band_hz)
     return range(LOWEST_ORDER, suggested_max_order(np.asarray(H)[:, :, lines]) + 1)
 
 
@@ -69,8 +74,7 @@ def check_variance(estimate: FrfEstimate, m: Measurement, band_hz: tuple[float, 
         Naming the channels (a channel that does not respond, a record too short for
         the estimator: a hammer test of one impact, a stream that ends early).
     """
-    f = np.asarray(estimate.frequency_hz)
-    lines = (f >= band_hz[0]) & (f <= band_hz[1])
+    lines = band_lines(estimate.frequency_hz, band_hz)
     var = stabilized_variance(estimate)[:, :, lines]        # the weights of the pLSCF fit
     bad = ~np.all(np.isfinite(var) & (var > 0), axis=(1, 2))
     if not bad.any():

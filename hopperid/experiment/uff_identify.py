@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from hopperid.errors import IdentificationError, LogFormatError, SetupFileError
-from hopperid.experiment.checks import model_scale_warnings
+from hopperid.experiment.checks import band_lines, model_scale_warnings
 from hopperid.experiment.quality import expected_lines, level_ratio, scale_finding
 from hopperid.exchange.functions import FrfSet, frf_set
 from hopperid.exchange.files import UFF_SUFFIXES, is_uff  # noqa: F401 (re-exported)
@@ -224,7 +224,7 @@ def level_check(frfs: FrfSet, band_hz: tuple[float, float], setup: TestSetup, mo
                           + "; ".join(f"{ref}: {why}" for ref, why in not_used) + ")",
                           not_used=not_used)
     f = frfs.estimate.frequency_hz
-    lines = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0)
+    lines = band_lines(f, band_hz) & (f > 0)
     h = convert_frf(frfs.estimate.H[:, used][:, :, lines], f[lines], frfs.frf_type, "accelerance")
     h_model = specific_force_frf(lm, f[lines], np.column_stack([found[k][0] for k in used]),
                                  sensors)
