@@ -486,8 +486,7 @@ def identify_logs(logs: Sequence[str | Path], setup: TestSetup, model: Model, *,
         Per-test FRFs and modes, the merged modes paired with the model's, the notes.
     """
     ctx = _context(setup, model)
-    options = _Options(method, tuple(band_hz), None if orders is None else tuple(orders),
-                       time_base, excitation)
+    options = _Options.of(method, band_hz, orders, time_base, excitation)
     tests = run_jobs([functools.partial(_read_and_identified, log, ctx, options) for log in logs],
                      workers=workers)
     return _combined(tests, ctx, gate, options)
@@ -520,8 +519,7 @@ def identify_recordings(recordings: Sequence[Recording], setup: TestSetup, model
         Modes more uncertain than this are reported as not resolved, with the reason.
     """
     ctx = _context(setup, model)
-    options = _Options(method, tuple(band_hz), None if orders is None else tuple(orders),
-                       time_base, excitation)
+    options = _Options.of(method, band_hz, orders, time_base, excitation)
     return _combined([_identified(r, ctx, options) for r in recordings], ctx, gate, options)
 
 
@@ -532,6 +530,14 @@ class _Options:
     orders: tuple[int, ...] | None
     time_base: str
     excitation: str
+
+    @classmethod
+    def of(cls, method: str, band_hz: Sequence[float], orders: Sequence[int] | None,
+           time_base: str, excitation: str) -> _Options:
+        """The options of :func:`identify_logs`' and :func:`identify_recordings`'
+        arguments, the sequences as tuples."""
+        return cls(method, tuple(band_hz), None if orders is None else tuple(orders),
+                   time_base, excitation)
 
 
 @dataclass(frozen=True)
