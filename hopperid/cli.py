@@ -69,33 +69,6 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-#: Arrays at least this large [bytes] get their own memory map, returned to the system when
-#: freed (glibc's ``M_MMAP_THRESHOLD``; -3 is its ``mallopt`` parameter number).
-MMAP_THRESHOLD_BYTES = 4 << 20
-
-
-def return_freed_arrays() -> bool:
-    """Fix glibc's threshold above which an allocation is a memory map of its own.
-
-    glibc raises the threshold (up to 32 MiB) each time a mapped block is freed, after
-    which arrays of a few MiB come from the heap, which fragments and does not shrink: on
-    240 s logs ``hopperid identify`` kept some 30 MiB it had freed (261 -> 234 MiB peak),
-    ``update`` of 60 s logs 20 MiB (295 -> 273 MiB). A fixed threshold (as the
-    ``MALLOC_MMAP_THRESHOLD_`` variable sets it) keeps the peak to what is in use; 4 MiB,
-    not glibc's initial 128 KiB, because each mapped block costs fresh zeroed pages: at
-    1 MiB identify's system time on that pair grew from 0.4 s to 4.8 s (at 4 MiB 1.9 s).
-    Returns whether it was set (not on another C library).
-    """
-    if not sys.platform.startswith("linux"):
-        return False
-    import ctypes
-
-    try:
-        return bool(ctypes.CDLL(None).mallopt(-3, MMAP_THRESHOLD_BYTES))
-    except (AttributeError, OSError):   # musl and others have no mallopt
-        return False
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (2 for bad input, 0 for success)."""
     own_process = argv is None          # the hopperid command, not a call from Python
@@ -103,6 +76,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     if own_process:                     # a process-wide allocator setting: not a caller's
+        from hopperid.memory import return_freed_arrays
+
         return_freed_arrays()
     try:
         return int(args.func(args) or 0)

@@ -26,7 +26,7 @@ LAYERS = ("model", "ingest", "frf", "rig", "measurement", "modal", "updating", "
 #: Top-level modules any subpackage may import (the command line's shared helpers, errors,
 #: the TOML file reader, the forked jobs, the stages' defaults, diagnostics as data). They
 #: import no subpackage.
-SHARED = {"errors", "options", "formatting", "tomlfile", "forked", "settings", "findings"}
+SHARED = {"errors", "options", "formatting", "tomlfile", "forked", "settings", "findings", "memory"}
 
 #: Top-level modules above every stage: the dispatcher of the sub-commands (it imports the
 #: one being run by name, from ``cli.COMMANDS``) and the package itself.

@@ -22,6 +22,7 @@ import numpy as np
 from hopperid.forked import run_jobs
 from hopperid.errors import HopperidError, IdentificationError, ModelFileError, SetupFileError
 from hopperid.findings import NOTE, Finding, as_finding
+from hopperid.memory import release_freed_heap
 from hopperid.experiment.checks import check_variance, model_scale_warnings, sized_orders, \
     supported_orders, usable_band
 from hopperid.frf import FrfEstimate
@@ -583,8 +584,13 @@ def _identified_measurement(m: Measurement, ctx: _Context, o: _Options) -> TestI
 
 def _read_and_identified(log: str | Path, ctx: _Context, o: _Options) -> TestIdentification:
     """One test log read (through the decoded-log cache) and identified; the decoded log
-    is released once its measurement is built (it would double the peak memory)."""
-    return _identified_measurement(_measured(read_log_cached(log), ctx, o), ctx, o)
+    is released once its measurement is built (it would double the peak memory), and
+    the heap's freed pages after each stage (:func:`hopperid.memory.release_freed_heap`)."""
+    measurement = _measured(read_log_cached(log), ctx, o)
+    release_freed_heap()
+    test = _identified_measurement(measurement, ctx, o)
+    release_freed_heap()
+    return test
 
 
 def _combined(tests: list[TestIdentification], ctx: _Context, gate: QualityGate,

@@ -235,11 +235,14 @@ def _impact_segments(
 
 
 def _windowed_fft(signals: np.ndarray, starts: np.ndarray, window: np.ndarray) -> np.ndarray:
-    """FFTs ``[segment, channel, line]`` of the segments from ``starts``, windowed in place
-    (the segments of a long hammer test are about the whole record: one copy, not two)."""
-    segments = np.stack([signals[:, s : s + window.size] for s in starts])
-    segments *= window
-    return np.fft.rfft(segments, axis=-1)
+    """FFTs ``[segment, channel, line]`` of the segments from ``starts``, one segment at a
+    time into the result (the segments of a long hammer test are about the whole record:
+    no windowed copy of them all beside their FFTs)."""
+    n = window.size
+    ffts = np.empty((len(starts), signals.shape[0], n // 2 + 1), dtype=np.complex128)
+    for k, s in enumerate(starts):
+        ffts[k] = np.fft.rfft(signals[:, s : s + n] * window, axis=-1)
+    return ffts
 
 
 def _pulse_end_s(

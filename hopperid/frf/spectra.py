@@ -236,10 +236,15 @@ def average_spectral_matrices(
     x, y = inputs.ffts, outputs.ffts
     n = x.shape[0]
     scale = inputs.density_scale / n
-    gxx = np.einsum("sif,sjf->ijf", x, x.conj()) * scale
-    gyx = np.einsum("sof,sif->oif", y, x.conj()) * scale
+    # scaled in place: a long record's (outputs x inputs x lines) matrix is not held twice
+    gxx = np.einsum("sif,sjf->ijf", x, x.conj())
+    gxx *= scale
+    gyx = np.einsum("sof,sif->oif", y, x.conj())
+    gyx *= scale
     # |Y|^2 from the real and imaginary parts' views: no conjugated copy of every segment
-    gyy = (np.einsum("sof,sof->of", y.real, y.real) + np.einsum("sof,sof->of", y.imag, y.imag)) * scale
+    gyy = np.einsum("sof,sof->of", y.real, y.real)
+    gyy += np.einsum("sof,sof->of", y.imag, y.imag)
+    gyy *= scale
     n_eff = effective_averages(inputs.window, inputs.noverlap, n)
     return SpectralMatrices(
         inputs.frequency_hz, gxx, gyx, gyy, n, n_eff, window_name, MappingProxyType(dict(settings))

@@ -19,6 +19,7 @@ which reports and counts the damage. A file read here is undamaged and complete,
 
 from __future__ import annotations
 
+import functools
 import mmap
 import os
 import struct
@@ -39,7 +40,7 @@ from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, 
 RECORD = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
 #: Decompressed bytes decoded at once (several chunks joined): fewer, larger numpy steps.
 #: 16 MiB makes each stream's decoded block of a batch a few MiB, above the CLI's 4 MiB
-#: allocator threshold (:func:`hopperid.cli.return_freed_arrays`), so that the blocks are
+#: allocator threshold (:func:`hopperid.memory.return_freed_arrays`), so that the blocks are
 #: returned to the system once joined: at 4 MiB they stayed on the heap, and a cold
 #: ``identify`` of the 240 s logs peaked at 282 MiB (241 MiB now; 268 MiB at 32 MiB).
 BATCH_BYTES = 16 * 2**20
@@ -180,14 +181,18 @@ def _located(scan: _Scan, batch: _Batch) -> MessageBlock:
                         payload_start=offs + RECORD.itemsize, payload_length=length - 22, origin=origin, position=c0.position)
 
 
-def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], int, int]:
-    """Decode the chunks in batches: (decode's results, messages, chunks without a CRC)."""
+def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock, dict, dict], Any],
+                   done: Callable[[int], None] = lambda end: None) -> tuple[list[Any], int, int]:
+    """Decode the chunks in batches: (decode's results, messages, chunks without a CRC);
+    ``done(end)`` is told after each batch that the file's bytes before ``end`` are read."""
     results, batch, messages, unchecked = [], _Batch(), 0, 0
 
     def release() -> None:
         nonlocal batch, messages
         block = _located(scan, batch)
+        last = batch.chunks[-1][1]
         batch = _Batch()
+        done(last.position + 9 + len(last.body))
         if not block.channel_id.size:
             return
         if not _known(scan, block):
@@ -208,6 +213,14 @@ def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock,
     return results, messages, unchecked
 
 
+def _forget(mapped: mmap.mmap, end: int) -> None:
+    """Drop the mapped file's pages before byte ``end`` from the process's resident memory
+    (they are read again if touched): the compressed chunks of a long log otherwise stay
+    resident until the whole file is decoded (57 MiB for a 240 s 1 kHz log)."""
+    if hasattr(mmap, "MADV_DONTNEED"):
+        mapped.madvise(mmap.MADV_DONTNEED, 0, end - end % mmap.PAGESIZE)
+
+
 def scan_clean(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> tuple[list[Any], ReadReport, list[str], dict[int, Channel], dict[int, Schema]] | None:
     """Read an undamaged, indexed MCAP file fast; None if it needs the recovering scanner.
 
@@ -222,7 +235,7 @@ def scan_clean(path: str, decode: Callable[[MessageBlock, dict, dict], Any]) -> 
     try:
         layout = _layout(scan, memoryview(mapped))
         _check_summary(layout)
-        results, messages, unchecked = _decode_chunks(scan, layout, decode)
+        results, messages, unchecked = _decode_chunks(scan, layout, decode, functools.partial(_forget, mapped))
     except HopperidError:   # decode's own error (a malformed JSON block): the scanner would raise it again
         raise
     except (_NotClean, _Damaged, McapError, struct.error, UnicodeDecodeError, ValueError, EOFError):

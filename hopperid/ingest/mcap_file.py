@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from mcap.records import Channel, Schema
@@ -20,6 +20,14 @@ from hopperid.ingest.ros2 import Part, decode_cdr, normalize_type
 CHANNELS_KEY = "hopperid.channels"
 
 FullScale = Mapping[str, Mapping[str, float]]
+
+#: Decoded bytes of one topic gathered before they are joined into one block, as they
+#: come: a block is above the CLI's 4 MiB allocator threshold
+#: (:func:`hopperid.memory.return_freed_arrays`), so it is a memory map of its own, and the
+#: next batches' small parts reuse the heap the joined ones leave. Joined only at the end,
+#: every part of a long log was on the heap at once and its space stayed with the process
+#: (a cold ``identify`` of the 240 s logs read each at 2.2x its decoded arrays).
+JOIN_BYTES = 4 * 2**20
 
 
 def _unsupported(n: int, why: str) -> tuple[Part, str]:
@@ -74,6 +82,31 @@ def _join_parts(parts: list[Part], topic: str, path: str) -> Part:
         names, tuple(units[c] for c in names), generic=sum(p.generic for p in parts),
         failed=tuple(f for p in parts for f in p.failed), notes=tuple(dict.fromkeys(notes)),
     )
+
+
+@dataclass
+class _Topic:
+    """One channel id's decoded parts in file order, the leading ones joined into blocks."""
+
+    parts: list[Part] = field(default_factory=list)
+    mtype: str = ""
+    loose: int = 0         # parts at the end not joined yet
+    loose_bytes: int = 0
+
+
+def _collect(topics: dict[int, _Topic], decoded: dict[int, tuple[Part, str]]) -> None:
+    """Add a block's decoded parts; a topic's loose parts of one layout are joined once
+    they hold :data:`JOIN_BYTES` (the same Part at the end as joining all at once)."""
+    for cid, (part, mtype) in decoded.items():
+        t = topics.setdefault(cid, _Topic())
+        t.parts.append(part)
+        t.mtype = t.mtype or mtype
+        t.loose += 1
+        t.loose_bytes += part.values.nbytes + part.stamp_ns.nbytes
+        tail = t.parts[-t.loose:]
+        if t.loose_bytes >= JOIN_BYTES and all(p.channels == tail[0].channels for p in tail):
+            t.parts[-t.loose:] = [_join_parts(tail, "", "")]
+            t.loose = t.loose_bytes = 0
 
 
 def _select(part: Part, channel: Channel) -> Part:
@@ -134,28 +167,29 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
         Not an MCAP file; damaged with nothing recoverable; a malformed JSON block.
     """
     path = str(path)
-    clean = scan_clean(path, lambda b, s, c: _decode_block(b, s, c, path))
+    fast: dict[int, _Topic] = {}
+    clean = scan_clean(path, lambda b, s, c: _collect(fast, _decode_block(b, s, c, path)))
     if clean is not None:
-        results, report, warnings, channels, schemas = clean
-        del clean
+        topics, (_, report, warnings, channels, schemas) = fast, clean
     else:  # damaged or unusual: the recovering scanner, decoding in a worker thread
+        topics = {}
         with ThreadPoolExecutor(max_workers=1) as pool:
             futures, report, warnings, channels, schemas = scan_mcap(
                 path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
-            results = [f.result() for f in futures]
+            for future in futures:
+                _collect(topics, future.result())
             del futures
-    per_id: dict[int, list[tuple[Part, str]]] = {}
-    for res in results:
-        for cid, got in res.items():
-            per_id.setdefault(cid, []).append(got)
-    del results   # each stream's blocks are released once joined (not all of them at the end)
+    del fast, clean
     streams, history, dropped = [], [], 0
-    for cid in sorted(set(channels) | set(per_id)):
-        got = per_id.pop(cid, None) or [_empty_part(channels[cid], schemas)]
+    for cid in sorted(set(channels) | set(topics)):
+        topic = topics.pop(cid, None)
+        if topic is None:
+            part, mtype = _empty_part(channels[cid], schemas)
+            topic = _Topic([part], mtype)
         channel = channels.get(cid)
-        part = _join_parts([p for p, _ in got], channel.topic if channel else f"channel {cid}", path)
-        mtype = next((t for _, t in got if t), "")
-        del got
+        part = _join_parts(topic.parts, channel.topic if channel else f"channel {cid}", path)
+        mtype = topic.mtype
+        del topic   # each stream's blocks are released once joined (not all of them at the end)
         dropped += _failed_count(part.failed)
         if channel is None:
             warnings.append(f"{path}: channel id {cid}: {'; '.join(part.failed)}; left out")

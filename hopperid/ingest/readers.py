@@ -9,6 +9,7 @@ from pathlib import Path
 from hopperid.errors import LogFormatError
 from hopperid.ingest.mcap_file import read_mcap
 from hopperid.ingest.recording import Recording, merge_recordings
+from hopperid.memory import release_freed_heap
 from hopperid.ingest.recover import MAGIC
 
 _PARQUET_MAGIC = b"PAR1"
@@ -68,6 +69,7 @@ def read_log(path: str | Path, *, full_scale: Mapping[str, Mapping[str, float]] 
 
         recording = read_table(str(path), full_scale=dict(full_scale or {}))
     warn_incomplete(recording, stacklevel=3)
+    release_freed_heap()   # the decoding's transients, before the stages that follow
     return recording
 
 

@@ -125,3 +125,30 @@ def test_threads_reading_at_once_read_what_one_reads(tmp_path):
     for got in together:
         assert got.reads[0].complete and got.reads[0].messages_read == 4 * 700
         assert all(np.array_equal(a.values, b.values) for a, b in zip(got.streams, alone.streams))
+
+
+@pytest.mark.parametrize("name", ["lz4, 4 KiB chunks", "no compression, no CRC", "topic after topic"])
+@pytest.mark.parametrize("scanner", [False, True])
+def test_parts_joined_as_they_come_equal_those_joined_at_the_end(name, scanner, tmp_path, monkeypatch):
+    """A topic's parts are joined into blocks once they hold JOIN_BYTES (a long log's
+    memory): with small batches and blocks of a few parts, on both paths, the Recording is
+    the one of joining every part at the end."""
+    options, _, time_ordered = WRITERS[name]
+    path = str(tmp_path / "log.mcap")
+    _write(path, options, time_ordered)
+    for scanner_module in ("mcap_fast", "recover"):
+        monkeypatch.setattr(f"hopperid.ingest.{scanner_module}.BATCH_BYTES", 4096)
+    if scanner:
+        monkeypatch.setattr(mcap_file, "scan_clean", lambda *a: None)
+    joined = []
+    real_join = mcap_file._join_parts
+    monkeypatch.setattr(mcap_file, "_join_parts", lambda parts, *a: joined.append(len(parts)) or real_join(parts, *a))
+    monkeypatch.setattr(mcap_file, "JOIN_BYTES", 2**62)
+    at_the_end = mcap_file.read_mcap(path)
+    assert len(joined) == 4 and min(joined) > 3   # each topic's parts, once
+    joined.clear()
+    monkeypatch.setattr(mcap_file, "JOIN_BYTES", 3000)
+    as_they_come = mcap_file.read_mcap(path)
+    assert len(joined) > 2 * 4   # blocks joined along the way, then each topic's blocks
+    _same(as_they_come, at_the_end)
+    assert as_they_come.reads[0].messages_read == 4 * 700
