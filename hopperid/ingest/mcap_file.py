@@ -167,19 +167,19 @@ def read_mcap(path: str, *, full_scale: FullScale | None = None) -> Recording:
         Not an MCAP file; damaged with nothing recoverable; a malformed JSON block.
     """
     path = str(path)
-    fast: dict[int, _Topic] = {}
-    clean = scan_clean(path, lambda b, s, c: _collect(fast, _decode_block(b, s, c, path)))
+    topics: dict[int, _Topic] = {}
+    clean = scan_clean(path, lambda b, s, c: _collect(topics, _decode_block(b, s, c, path)))
     if clean is not None:
-        topics, (_, report, warnings, channels, schemas) = fast, clean
+        _, report, warnings, channels, schemas = clean
+        del clean
     else:  # damaged or unusual: the recovering scanner, decoding in a worker thread
-        topics = {}
+        topics.clear()   # what the fast path decoded before it gave up
         with ThreadPoolExecutor(max_workers=1) as pool:
             futures, report, warnings, channels, schemas = scan_mcap(
                 path, lambda b, s, c: pool.submit(_decode_block, b, dict(s), dict(c), path))
             for future in futures:
                 _collect(topics, future.result())
             del futures
-    del fast, clean
     streams, history, dropped = [], [], 0
     for cid in sorted(set(channels) | set(topics)):
         topic = topics.pop(cid, None)
