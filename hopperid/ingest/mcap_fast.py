@@ -39,10 +39,8 @@ from hopperid.ingest.recover import MAGIC, MessageBlock, _Damaged, _decompress, 
 #: publish times (packed, 31 bytes; the payload follows).
 RECORD = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
 #: Decompressed bytes decoded at once (several chunks joined): fewer, larger numpy steps.
-#: 16 MiB makes each stream's decoded block of a batch a few MiB, above the CLI's 4 MiB
-#: allocator threshold (:func:`hopperid.memory.return_freed_arrays`), so that the blocks are
-#: returned to the system once joined: at 4 MiB they stayed on the heap, and a cold
-#: ``identify`` of the 240 s logs peaked at 282 MiB (241 MiB now; 268 MiB at 32 MiB).
+#: At 16 MiB a cold ``identify`` of the 240 s logs peaked lowest (282 MiB at 4 MiB, 268 at
+#: 32 MiB, before the reader joined a topic's parts as they come).
 BATCH_BYTES = 16 * 2**20
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _INDEX, _CHUNK_INDEX, _STATS, _FOOTER = 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x0B, 0x02
 

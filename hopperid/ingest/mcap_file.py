@@ -25,8 +25,9 @@ FullScale = Mapping[str, Mapping[str, float]]
 #: come: a block is above the CLI's 4 MiB allocator threshold
 #: (:func:`hopperid.memory.return_freed_arrays`), so it is a memory map of its own, and the
 #: next batches' small parts reuse the heap the joined ones leave. Joined only at the end,
-#: every part of a long log was on the heap at once and its space stayed with the process
-#: (a cold ``identify`` of the 240 s logs read each at 2.2x its decoded arrays).
+#: every part of a long log was on the heap at once and its space stayed with the process:
+#: reading the 240 s chirp log (93 MiB decoded) peaked at 220 MiB, 189 MiB joined as they
+#: come (both with the file's pages dropped once read, :func:`mcap_fast._forget`).
 JOIN_BYTES = 4 * 2**20
 
 
