@@ -7,7 +7,6 @@ labels on every axis, double precision.
 
 from __future__ import annotations
 
-import gc
 import os
 import warnings
 from collections.abc import Sequence
@@ -165,7 +164,10 @@ def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
     pyuff's "overwrite" mode drops the first binary dataset, so every dataset is added
     to a fresh temporary file. pyuff re-reads and re-indexes the file after each dataset
     (quadratic in their number; most of the time for a results file of 128 datasets),
-    which writing does not need: that refresh is skipped.
+    which writing does not need: that refresh is skipped. The file pyuff opens and leaves
+    open (the text handle it reopens after a 58b dataset's doubles) is closed by reference
+    count when its function returns, in no cycle: no garbage collection is needed before
+    the rename (a full one took 0.15 s in the test session's heap).
     """
     import pyuff
 
@@ -174,11 +176,10 @@ def write_uff(path: str | Path, datasets: Sequence[dict]) -> Path:
     tmp.unlink(missing_ok=True)
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ResourceWarning)   # pyuff leaves files to the GC
+            warnings.simplefilter("ignore", ResourceWarning)   # pyuff leaves a file to be closed
             uff = pyuff.UFF(str(tmp))
             uff.refresh = lambda: True    # pyuff re-reads the whole file after each set
             uff.write_sets([dict(d) for d in datasets], mode="add")
-            gc.collect()
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

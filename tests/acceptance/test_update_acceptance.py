@@ -58,7 +58,11 @@ def test_sweep_alone_names_the_lateral_support_parameters_undetermined(sweep_upd
 
 
 # ------------------------------------------------------------------ one support softer
+# Slow (a 17-parameter update of two more rig logs): tests/updating/test_updating.py
+# checks the same by default on the soft rig's exact FRFs with noise (test_soft_support_*),
+# and the update lowering the FRF error (test_history_starts_nominal_and_descends).
 
+@pytest.mark.slow
 def test_soft_support_found(soft_update, campaign):
     assert soft_update.converged, soft_update.message
     true = true_values(campaign, "soft_hammer", [SOFT])[0]
@@ -67,6 +71,7 @@ def test_soft_support_found(soft_update, campaign):
     assert abs(estimate.value / true - 1) <= SUPPORT_TOL, f"{SOFT} = {estimate.value:.6g}, true {true:.6g}"
 
 
+@pytest.mark.slow
 def test_soft_support_every_determined_combination_within_tolerance(soft_update, campaign):
     """Every unit combination of relative changes in the determined subspace is within 1 %
     of the truth (the norm of the log error projected on the determined directions)."""
@@ -94,6 +99,7 @@ def _stiffness_nullspace(campaign, names) -> np.ndarray:
     return vt[s <= 1e-7 * s[0]].T
 
 
+@pytest.mark.slow
 def test_soft_support_names_what_no_frf_can_determine(soft_update, campaign):
     """The reported 'not in the model' combinations span exactly the true model's nullspace."""
     null = _stiffness_nullspace(campaign, PER_SUPPORT)
@@ -111,5 +117,6 @@ def test_soft_support_names_what_no_frf_can_determine(soft_update, campaign):
     assert set(names) == set(FREE)
 
 
+@pytest.mark.slow
 def test_soft_support_update_lowers_the_frf_error(soft_update):
     assert soft_update.frf_error_db_after["all"] <= soft_update.frf_error_db_before["all"]

@@ -6,8 +6,8 @@ heavily damped one (mode 4, 8 % damping).
 """
 
 import json
-
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,7 +93,6 @@ def test_heavier_noise_and_more_channels(seed, tmp_path):
     _check(identify_uff([path]).modes.modal.modes, s, heavy_tol=(5e-3, 0.10))
 
 
-@pytest.mark.slow
 def _hopper_frfs(f: np.ndarray, seed: int = 3):
     """The hopper model's FRFs (magnet and an oblique hammer) on ``f`` with 0.3 % noise:
     (setup, model, undamped truth, H, noisy H)."""
@@ -150,10 +149,8 @@ def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
     assert np.all(np.abs(error[~heavy]) < 5e-4) and np.all(np.abs(error[heavy]) < 5e-3), error
 
 
-def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_path, capsys):
-    """Two tests on two grids: ``hopperid identify results.uff`` failed on the grids; each
-    FRF now says which model it is (initial, updated) and ``--test`` picks the test."""
-    from hopperid.errors import LogFormatError
+def _two_tests_uff(folder) -> Path:
+    """results.uff of two tests on two grids (1/32 and 1/20 Hz), test 0 with both models."""
     from hopperid.exchange.results import write_results_uff
 
     f0, f1 = np.arange(2.0, 45.0, 1 / 32), np.arange(2.0, 45.0, 1 / 20)
@@ -163,15 +160,22 @@ def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_pa
            "frfs": [_frf_entry("0", setup), _frf_entry("1", setup)]}
     arrays = {"frf.0.frequency_hz": f0, "frf.0.H": noisy0, "frf.0.model_initial": H0,
               "frf.0.model_updated": H0, "frf.1.frequency_hz": f1, "frf.1.H": noisy1}
-    path = write_results_uff(doc, arrays, setup.path, None, tmp_path)
+    return write_results_uff(doc, arrays, setup.path, None, folder)
+
+
+def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_path, capsys):
+    """Two tests on two grids: ``hopperid identify results.uff`` failed on the grids; each
+    FRF now says which model it is (initial, updated) and ``--test`` picks the test (its
+    grid: 101 lines in 3-8 Hz are test 1's 1/20 Hz; its 7 modes: the slow test below, a
+    results.uff's modes by default: test_hopper_results_uff_read_back_mapped_and_paired)."""
+    from hopperid.errors import LogFormatError
+
+    path = _two_tests_uff(tmp_path)
     labels = {" ".join(fn.description.split()[:-1]) for fn in read_uff(path).functions}
     assert labels == {"measured test 0", "initial model test 0", "updated model test 0",
                       "measured test 1"}
     with pytest.raises(LogFormatError, match=r"holds the FRFs of 2 tests \(0, 1\); pick one"):
         identify_uff([path])
-    assert main(["identify", str(path), "--test", "1", "--band", "3,42", "--json"]) == 0
-    doc = json.loads(capsys.readouterr().out)
-    assert len(doc["modes"]) == 7
     assert main(["identify", str(path), "--test", "2"]) == 2
     assert "no test '2' (tests: 0, 1)" in capsys.readouterr().err
     # a band too narrow for the orders was a LinAlgError traceback from pLSCF's Cholesky
@@ -179,6 +183,14 @@ def test_results_uff_of_two_tests_names_its_models_and_lets_the_user_pick(tmp_pa
     err = capsys.readouterr().err
     assert f"{path}: pLSCF: the band 3-8 Hz (101 lines) cannot support model order" in err
     assert "Traceback" not in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_the_test_picked_from_a_results_uff_of_two_is_identified(tmp_path, capsys):
+    """``--test 1`` of the two-test results.uff: test 1's 7 modes."""
+    path = _two_tests_uff(tmp_path)
+    assert main(["identify", str(path), "--test", "1", "--band", "3,42", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["modes"]) == 7
 
 
 @pytest.mark.slow

@@ -117,3 +117,28 @@ def test_results_uff_has_the_box_the_rod_frfs_and_modes(hopper, tmp_path):
     assert np.any(np.all(np.isclose(back.node_xyz_m, setup.sensors[0].position_m), axis=1))
     # 151, 164, 15, two 82; 4 measured + 4 model FRFs; 2 identified + 2 model modes
     assert len(results_datasets(result.document, result.arrays, setup, model)) == 5 + 8 + 4
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
+@pytest.mark.parametrize("binary", [True, False])
+def test_write_uff_leaves_no_file_open_without_a_garbage_collection(tmp_path, binary):
+    """pyuff leaves the handle it reopens after a 58b dataset's doubles open: it is closed
+    by reference count when pyuff returns (write_uff calls no gc.collect), so with the
+    collector off no descriptor is left and the renamed file is complete."""
+    import gc
+    import os
+
+    f, H = _frfs()
+    sets = [units_dataset(), *frf_datasets(f, H, RESPONSES, REFERENCES, binary=binary)]
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        before = set(os.listdir("/proc/self/fd"))
+        path = write_uff(tmp_path / "frf.uff", sets)
+        left = set(os.listdir("/proc/self/fd")) - before
+    finally:
+        if enabled:
+            gc.enable()
+    assert not left, [os.path.realpath(f"/proc/self/fd/{fd}") for fd in left if
+                      os.path.exists(f"/proc/self/fd/{fd}")]
+    assert len([d for d in _read_with_pyuff(path) if d["type"] == 58]) == 6

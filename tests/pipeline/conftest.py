@@ -118,13 +118,14 @@ def campaign_log(rig, scale: float, seed: int) -> Path:
 
 
 def write_campaign(root: Path, rig, scales=SCALES, broken: int | None = BROKEN) -> Path:
-    """A project whose campaign has one folder per scale (``broken``: that test's log is junk)."""
+    """A project whose campaign has one folder per scale (``broken``: that test's log is
+    junk; every log is junk when ``rig`` is None: a campaign's layout, not its data)."""
     path = write_project(root, extra='[campaign]\ntests = "campaign/*/"\nlogs = ["*.mcap"]\n')
     for i, s in enumerate(scales):
         folder = root / "campaign" / f"test{i:03d}"
         folder.mkdir(parents=True, exist_ok=True)
         log = folder / "hammer.mcap"
-        if i == broken:
+        if i == broken or rig is None:
             log.write_bytes(b"\x00\x01 not a log")
         else:
             shutil.copyfile(campaign_log(rig, s, 100 + i), log)
@@ -151,6 +152,12 @@ def plotted(tmp_path_factory):
     path = fixed_project(tmp_path_factory)
     out = fresh(tmp_path_factory.getbasetemp(), "plotted")
     return run(path, out, process=stages_once, plots=False), run(path, out, process=stages_once)
+
+
+@pytest.fixture
+def campaign_layout(tmp_path) -> Path:
+    """A campaign project's folders and files (:data:`SCALES`) without the rig's logs."""
+    return write_campaign(tmp_path / "layout", None)
 
 
 @pytest.fixture

@@ -42,14 +42,14 @@ def assert_same_campaign(a, b) -> None:
                 np.testing.assert_array_equal(xa[k], xb[k])
 
 
-def test_resolve_tests_orders_folders_and_names_them(campaign_project):
-    specs = resolve_tests(load_pipeline(campaign_project))
+def test_resolve_tests_orders_folders_and_names_them(campaign_layout):
+    specs = resolve_tests(load_pipeline(campaign_layout))
     assert [(s.name, s.order) for s in specs] == [(f"test{i:03d}", i) for i in range(len(SCALES))]
     assert all(s.logs[0].name == "hammer.mcap" for s in specs)
 
 
-def test_tests_glob_matching_nothing_names_glob_and_file(campaign_project):
-    path = campaign_project
+def test_tests_glob_matching_nothing_names_glob_and_file(campaign_layout):
+    path = campaign_layout
     path.write_text(path.read_text().replace('"campaign/*/"', '"nowhere/*/"'))
     with pytest.raises(PipelineFileError, match=r"pipeline\.toml: campaign\.tests glob '.*nowhere/\*' matches nothing"):
         resolve_tests(load_pipeline(path))
