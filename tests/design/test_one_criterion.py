@@ -192,17 +192,29 @@ ACROSS = """
 band_hz = [7.0, 9.0]
 clearance = 0.15
 settle_s = 1.0
-across = { "fill.m" = [0.5, 10.0] }
+across = {{ "fill.m" = [{low}, {high}] }}
 """
 
 
-def test_pipeline_design_section_designs_across_the_load(tmp_path):
-    settings = load_pipeline(write_project(tmp_path, ACROSS))
-    assert settings.design.across == (("fill.m", 0.5, 10.0),)
+def _pipeline_design_across(tmp_path, low: float, high: float, said: str) -> None:
+    settings = load_pipeline(write_project(tmp_path, ACROSS.format(low=low, high=high)))
+    assert settings.design.across == (("fill.m", low, high),)
     doc = design_document(settings.design, settings.margins, read_model(LOADED), None)
-    assert doc["feasible"] is True and doc["across"]["ranges"] == {"fill.m": [0.5, 10.0]}
+    assert doc["feasible"] is True and doc["across"]["ranges"] == {"fill.m": [low, high]}
     text = "\n".join(design_markdown({"design": doc}))
-    assert "Designed across fill.m 0.5-10" in text
+    assert f"Designed across fill.m {said}" in text
+
+
+def test_pipeline_design_section_designs_across_part_of_the_load(tmp_path):
+    """The pipeline's [design] across key reaches the design and its report: 4-6 kg of
+    fill (0.4 s; the whole 0.5-10 kg, 3.3 s, is the slow test below and, by the command
+    line, tests/design/test_across.py)."""
+    _pipeline_design_across(tmp_path, 4.0, 6.0, "4-6")
+
+
+@pytest.mark.slow
+def test_pipeline_design_section_designs_across_the_load(tmp_path):
+    _pipeline_design_across(tmp_path, 0.5, 10.0, "0.5-10")
 
 
 def test_across_errors_name_the_option(tmp_path):

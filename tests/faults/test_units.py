@@ -91,11 +91,14 @@ def test_the_bundled_files_pass():
     check_positions(load_setup(DATA / "setup.toml"), *model_extent_m(MODEL))
 
 
-@pytest.mark.parametrize("factor, guess", [(1e-3, "kN logged as N"), (1e3, "mN logged as N"),
-                                           (0.2248, "lbf logged as N")])
+@pytest.mark.parametrize("factor, guess", [
+    pytest.param(1e-3, "kN logged as N", marks=pytest.mark.slow),
+    pytest.param(1e3, "mN logged as N", marks=pytest.mark.slow), (0.2248, "lbf logged as N")])
 def test_a_force_in_another_unit_is_questioned_and_not_fitted(tmp_path, capsys, factor, guess):
     """A force in kN labelled N gave support.c_z = 51 000 +- 1000 (true 84 000), "clear of
-    resonance" and a written model: the FRF level is checked against the model's."""
+    resonance" and a written model: the FRF level is checked against the model's. (kN and
+    mN, an identify and an update each, are slow: lbf takes the same path by default, and
+    every unit's guess is checked on files by test_every_unit_mistake_of_a_file_is_questioned.)"""
     import dataclasses
 
     from hopperid.cli import main
