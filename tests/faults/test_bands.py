@@ -86,13 +86,19 @@ def test_a_band_of_too_few_lines_is_said_in_the_users_terms(capsys):
 
 
 def test_a_time_column_in_ms_is_suspected(tmp_path, capsys):
-    """Was ``pre_trigger_s=0.01 must be >= 0``: a table whose time_s column holds ms."""
+    """Was ``pre_trigger_s=0.01 must be >= 0``: a table whose time_s column holds ms (the
+    log's first 10 s, 2000 samples: as a 2000 s record at 1 Hz it is as long and as slow)."""
+    import dataclasses
+
     import pandas as pd
 
     from hopperid.ingest import read_log
     from hopperid.ingest.writers import write_log
 
-    write_log(read_log(HAMMER), tmp_path / "h.csv")
+    log = read_log(HAMMER)
+    first = tuple(dataclasses.replace(s, values=s.values[:, :2000], stamp_ns=s.stamp_ns[:2000],
+                                      time_s=s.time_s[:2000]) for s in log.streams)
+    write_log(dataclasses.replace(log, streams=first), tmp_path / "h.csv")
     frame = pd.read_csv(tmp_path / "h.csv")
     stamps = frame.pop("stamp_ns")
     frame.insert(0, "time_s", (stamps - stamps.iloc[0]) / 1e6)         # ms, named time_s
