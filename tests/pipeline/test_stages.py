@@ -241,6 +241,40 @@ def test_the_truth_sidecars_use_the_same_frequency_definition(bundled):
     np.testing.assert_allclose(modes.damping_ratio, t["damping_ratio"], rtol=1e-9)
 
 
+def _campaign_modes(outcome) -> dict:
+    """``{"modeK": f}`` of a one-test campaign's table (K the model mode) [Hz]."""
+    assert not outcome.failed and len(outcome.records) == 1
+    table = outcome.table
+    frequencies = table[(table.kind == "mode") & (table.quantity == "frequency_hz")]
+    return dict(zip(frequencies["item"], frequencies["value"]))
+
+
+def _modes_of(document: dict) -> dict:
+    return {f"mode{m['model_mode']}": m["frequency_hz"] for m in document["modes"]}
+
+
+def test_a_campaign_of_the_hammer_project_tabulates_what_run_gives(tmp_path, tmp_path_factory):
+    """A campaign's table holds the modes ``run`` gives, on the small hammer project of
+    tests/pipeline/conftest.py, both through stages_once (the real stages, computed once
+    per cache key: the campaign's test has the run's key, its [campaign] section and log
+    paths left out of it). The bundled sweep + hammer pipeline's campaign, computed again,
+    is the slow test below."""
+    from hopperid.pipeline.campaign import run_campaign
+    from hopperid.pipeline.run import run
+    from tests.pipeline.conftest import HAMMER, fixed_project, stages_once
+
+    project = fixed_project(tmp_path_factory)
+    single = run(project, tmp_path / "single", process=stages_once, plots=False)
+    folder = tmp_path / "campaign" / "2025-03-01_hammer"
+    folder.mkdir(parents=True)
+    (folder / "hammer.mcap").symlink_to(HAMMER)
+    project.write_text(project.read_text() + f'\n[campaign]\ntests = "{tmp_path}/campaign/*/"\n'
+                                              'logs = ["*.mcap"]\n')
+    outcome = run_campaign(project, tmp_path / "out", serial=True, process=stages_once, plots=False)
+    assert _campaign_modes(outcome) == _modes_of(single.result.document)   # same as `run`
+
+
+@pytest.mark.slow
 def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
     from hopperid.pipeline.campaign import run_campaign
 
@@ -254,12 +288,7 @@ def test_a_campaign_runs_the_real_stages(tmp_path, bundled_run):
     pipeline.write_text(text + f'\n[campaign]\ntests = "{tmp_path}/campaign/*/"\n'
                                'logs = ["*.mcap"]\n')
     outcome = run_campaign(pipeline, tmp_path / "out", serial=True, plots=False)
-    assert not outcome.failed and len(outcome.records) == 1
-    table = outcome.table
-    frequencies = table[(table.kind == "mode") & (table.quantity == "frequency_hz")]
-    expected = {f"mode{m['model_mode']}": m["frequency_hz"]
-                for m in bundled_run.result.document["modes"]}
-    assert dict(zip(frequencies["item"], frequencies["value"])) == expected  # same as `run`
+    assert _campaign_modes(outcome) == _modes_of(bundled_run.result.document)  # same as `run`
 
 
 def test_the_review_counts_the_update_as_the_report_does(bundled_run):
