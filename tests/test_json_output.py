@@ -25,8 +25,11 @@ def _commands(tmp_path, tmp_path_factory) -> dict[str, list[list[str]]]:
     return {
         "modes": [["modes", MODEL, "--band", "7,9"], ["modes", MODEL, "--undamped"]],
         "ingest": [["ingest", HAMMER, "--setup", SETUP]],
+        # the universal file's band 5-60 Hz (4 modes, 0.1 s): its JSON has every kind of
+        # value the whole band's 8 modes (2 s) have
         "identify": [["identify", HAMMER, "--setup", SETUP],
-                     ["identify", str(write_with_pyuff(tmp_path / "lab.uff", make_system(), binary=False))]],
+                     ["identify", str(write_with_pyuff(tmp_path / "lab.uff", make_system(), binary=False)),
+                      "--band", "5,60"]],
         "update": [["update", HAMMER, "--setup", SETUP, "--free", "support.c_z",
                     "--out", str(tmp_path / "u.toml")]],
         "design": [["design", MODEL, "--operating-hz", "7,10"]],
