@@ -125,13 +125,15 @@ def _frf_entry(key: str, setup) -> dict:
     return {"key": key, "channels": list(channel_names(setup)), "inputs": ["magnet", "hammer"]}
 
 
-def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path):
+@pytest.mark.parametrize("lines_per_hz", [16, pytest.param(32, marks=pytest.mark.slow)])
+def test_hopper_results_uff_read_back_mapped_and_paired(tmp_path, lines_per_hz):
     """The hopper model's FRFs with noise, written by hopperid as results.uff (with the
-    model FRFs beside them), identified with --setup: modes paired with the model's."""
+    model FRFs beside them), identified with --setup: modes paired with the model's (on
+    16 lines per Hz by default, 1.5 s; on 32, 4.6 s, slow)."""
     from hopperid.pipeline.results import TestResult
     from hopperid.exchange.results import write_results_uff
 
-    f = np.arange(2.0, 45.0, 1 / 32)
+    f = np.arange(2.0, 45.0, 1 / lines_per_hz)
     setup, model, truth, H, noisy = _hopper_frfs(f)
     doc = {"pipeline": {"name": "readback"}, "modes": [], "frfs": [_frf_entry("0", setup)]}
     result = TestResult(document=doc, arrays={"frf.0.frequency_hz": f, "frf.0.H": noisy,
