@@ -1,10 +1,8 @@
 """Writers: ROS 2 CDR MCAP, JSON-block MCAP, CSV and Parquet (``write_log``).
 
 Used by the virtual rig and the round-trip tests. MCAP files are written with the
-``mcap`` library's writer (zstd chunks, CRCs, message indexes and a summary), the
-message records and indexes of all messages built at once into its chunks (the bytes of
-one ``add_message`` call each); CDR payloads are encoded with numpy, all samples of a
-stream at once.
+``mcap`` library's writer (zstd chunks, CRCs, message indexes and a summary); CDR
+payloads are encoded with numpy, all samples of a stream at once.
 """
 
 from __future__ import annotations
@@ -49,98 +47,13 @@ def _check_stamps(stream: Stream) -> None:
         raise StreamError(f"{stream.topic}: negative stamps cannot be MCAP log times")
 
 
-#: A message record's opcode, length, channel id, sequence, log and publish time.
-_MESSAGE_HEADER = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"),
-                            ("log_time", "<u8"), ("publish_time", "<u8")])
-
-
 def _write_ordered(writer: Writer, ids: Sequence[int], stamps: Sequence[np.ndarray], payloads: Sequence[Sequence[bytes]]) -> None:
-    """Add every message to ``writer`` in log-time order (ties: stream order, then sample order).
-
-    The bytes are those of ``writer.add_message`` called message by message
-    (:func:`_add_one_by_one`, kept for an mcap whose writer lacks the state
-    :func:`_add_in_chunks` fills), built for all messages at once: the per-message calls
-    were most of a simulated log's time (tests/ingest/test_roundtrip.py compares them)."""
+    """Add every message to ``writer`` in log-time order (ties: stream order, then sample order)."""
     which = np.concatenate([np.full(s.size, k, np.int64) for k, s in enumerate(stamps)]) if stamps else np.zeros(0, np.int64)
     sample = np.concatenate([np.arange(s.size) for s in stamps]) if stamps else np.zeros(0, np.int64)
     times = np.concatenate(stamps) if stamps else np.zeros(0, np.int64)
-    order = np.argsort(times, kind="stable")
-    which, sample, times = which[order], sample[order], times[order]
-    data = [payloads[k][i] for k, i in zip(which.tolist(), sample.tolist())]
-    channel = np.asarray(ids, np.int64)[which] if len(ids) else np.zeros(0, np.int64)
-    state = all(hasattr(writer, f"_Writer__{a}") for a in ("chunk_builder", "statistics", "finalize_chunk", "chunk_size"))
-    add = _add_in_chunks if state and writer._Writer__chunk_builder is not None else _add_one_by_one
-    add(writer, channel, sample & 0xFFFFFFFF, times, data)
-
-
-def _add_one_by_one(writer: Writer, channel: np.ndarray, sequence: np.ndarray, times: np.ndarray, data: list[bytes]) -> None:
-    """``writer.add_message`` for each message (the reference :func:`_add_in_chunks` matches)."""
-    for c, i, t, d in zip(channel.tolist(), sequence.tolist(), times.tolist(), data):
-        writer.add_message(channel_id=c, log_time=t, publish_time=t, sequence=i, data=d)
-
-
-def _message_records(channel: np.ndarray, sequence: np.ndarray, times: np.ndarray, data: list[bytes]) -> tuple[bytes, np.ndarray]:
-    """MCAP message records, concatenated, and the offset of each record in them [bytes]."""
-    sizes = np.fromiter(map(len, data), np.int64, len(data))
-    header = np.zeros(len(data), _MESSAGE_HEADER)
-    header["op"], header["length"], header["channel"] = 0x05, 22 + sizes, channel
-    header["sequence"], header["log_time"], header["publish_time"] = sequence, times, times
-    size, packed = _MESSAGE_HEADER.itemsize, header.tobytes()
-    parts: list[bytes] = [b""] * (2 * len(data))
-    parts[0::2] = [packed[k:k + size] for k in range(0, len(packed), size)]
-    parts[1::2] = data
-    return b"".join(parts), np.cumsum(size + sizes) - size - sizes
-
-
-class _MessageIndex:
-    """A chunk's message index record of one channel, its (log time, offset) pairs as two
-    arrays: written as mcap's ``MessageIndex.write`` writes its list of pairs."""
-
-    def __init__(self, channel_id: int):
-        self.channel_id, self.times, self.offsets = channel_id, [], []
-
-    def write(self, stream) -> None:
-        from mcap.opcode import Opcode
-
-        pairs = np.column_stack([np.concatenate(self.times), np.concatenate(self.offsets)]).astype("<u8")
-        stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write2(self.channel_id)
-        stream.write4(pairs.size * 8)
-        stream.write(pairs.tobytes())
-        stream.finish_record()
-
-
-def _add_in_chunks(writer: Writer, channel: np.ndarray, sequence: np.ndarray, times: np.ndarray, data: list[bytes]) -> None:
-    """What ``writer.add_message`` does message by message, chunk by chunk: the chunk
-    builder's records, message indexes and times and the file's statistics, a chunk
-    finished once its records pass the chunk size (mcap's own ``Writer`` state)."""
-    builder, stats = writer._Writer__chunk_builder, writer._Writer__statistics
-    records, starts = _message_records(channel, sequence, times, data)
-    if times.size:
-        stats.message_start_time = int(times.min()) if stats.message_count == 0 else min(stats.message_start_time, int(times.min()))
-        stats.message_end_time = max(stats.message_end_time, int(times.max()))
-    for c in dict.fromkeys(channel.tolist()):                 # first-seen order, as add_message counts
-        stats.channel_message_counts[c] += int(np.count_nonzero(channel == c))
-    stats.message_count += int(times.size)
-    ends = np.append(starts[1:], len(records))
-    first = 0
-    while first < times.size:
-        base = builder.count - int(starts[first])                  # chunk offset of record ``first``
-        past = np.flatnonzero(base + ends[first:] > writer._Writer__chunk_size)
-        last = first + int(past[0]) if past.size else times.size - 1
-        span = slice(first, last + 1)
-        builder.message_start_time = int(times[span].min()) if builder.num_messages == 0 else min(builder.message_start_time, int(times[span].min()))
-        builder.message_end_time = max(builder.message_end_time, int(times[span].max()))
-        for c in dict.fromkeys(channel[span].tolist()):
-            mine = np.flatnonzero(channel[span] == c) + first
-            index = builder.message_indices.setdefault(c, _MessageIndex(c))
-            index.times.append(times[mine])
-            index.offsets.append(base + starts[mine])
-        builder.num_messages += last + 1 - first
-        builder.record_writer.write(records[int(starts[first]):int(ends[last])])
-        if past.size:
-            writer._Writer__finalize_chunk()
-        first = last + 1
+    for k, i, t in zip(*(a[np.argsort(times, kind="stable")].tolist() for a in (which, sample, times))):
+        writer.add_message(channel_id=ids[k], log_time=t, publish_time=t, sequence=i & 0xFFFFFFFF, data=payloads[k][i])
 
 
 def write_ros2_mcap(recording: Recording, path: str | Path, *, chunk_size: int = 1024 * 1024) -> None:

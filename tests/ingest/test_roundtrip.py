@@ -123,25 +123,3 @@ def test_split_logs_merge_into_one_stream_with_history(tmp_path):
         assert got.checks.gaps == 0 and got.checks.backward == 0
     assert any(h.startswith("joined /rig/imu/s1 from") and "(60 samples)" in h for h in merged.history)
     assert len(merged.reads) == 2
-
-
-@pytest.mark.parametrize("fmt", ["ros2", "json"])
-@pytest.mark.parametrize("chunk_size", [1, 4096, 1024 * 1024])
-def test_messages_written_at_once_are_the_bytes_of_one_add_message_each(tmp_path, monkeypatch, fmt, chunk_size):
-    """The writers build every message record, message index, chunk and the statistics at
-    once: byte for byte the file of mcap's ``Writer.add_message`` called message by message
-    (streams of different rates, ties in log time, many chunks or one)."""
-    import functools
-
-    from hopperid.ingest import Recording, make_stream, writers
-
-    rec = synthetic_recording(samples=700)
-    ties = make_stream("/rig/slow", "std_msgs/msg/Float64", "ros2", rec.streams[0].stamp_ns[::7],
-                       ["data"], ["V"], np.arange(100.0)[None, :], "m")
-    rec = Recording(sources=rec.sources, streams=(*rec.streams, ties))
-    write = functools.partial(writers.write_ros2_mcap, chunk_size=chunk_size) if fmt == "ros2" else \
-        functools.partial(writers.write_json_mcap, chunk_size=chunk_size, block_samples=30)
-    write(rec, tmp_path / "at_once.mcap")
-    monkeypatch.setattr(writers, "_add_in_chunks", writers._add_one_by_one)
-    write(rec, tmp_path / "one_by_one.mcap")
-    assert (tmp_path / "at_once.mcap").read_bytes() == (tmp_path / "one_by_one.mcap").read_bytes()
