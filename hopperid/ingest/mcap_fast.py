@@ -180,7 +180,7 @@ def _located(scan: _Scan, batch: _Batch) -> MessageBlock:
 
 
 def _decode_chunks(scan: _Scan, layout: _Layout, decode: Callable[[MessageBlock, dict, dict], Any],
-                   done: Callable[[int], None] = lambda end: None) -> tuple[list[Any], int, int]:
+                   done: Callable[[int], None]) -> tuple[list[Any], int, int]:
     """Decode the chunks in batches: (decode's results, messages, chunks without a CRC);
     ``done(end)`` is told after each batch that the file's bytes before ``end`` are read."""
     results, batch, messages, unchecked = [], _Batch(), 0, 0

@@ -61,14 +61,19 @@ def _decode_block(block: MessageBlock, schemas: dict[int, Schema], channels: dic
     return out
 
 
+def _concat_parts(parts: list[Part]) -> Part:
+    """Parts of one layout (the same channels) joined in order."""
+    first = parts[0]
+    return Part(
+        np.concatenate([p.stamp_ns for p in parts]), np.concatenate([p.values for p in parts], axis=1),
+        first.channels, first.units, generic=sum(p.generic for p in parts),
+        failed=tuple(f for p in parts for f in p.failed), notes=tuple(dict.fromkeys(n for p in parts for n in p.notes)),
+    )
+
+
 def _join_parts(parts: list[Part], topic: str, path: str) -> Part:
     if all(p.channels == parts[0].channels for p in parts):
-        first = parts[0]
-        return Part(
-            np.concatenate([p.stamp_ns for p in parts]), np.concatenate([p.values for p in parts], axis=1),
-            first.channels, first.units, generic=sum(p.generic for p in parts),
-            failed=tuple(f for p in parts for f in p.failed), notes=tuple(dict.fromkeys(n for p in parts for n in p.notes)),
-        )
+        return _concat_parts(parts)
     names = tuple(dict.fromkeys(c for p in parts for c in p.channels))
     units = dict(u for p in parts for u in zip(p.channels, p.units))
     values = []
@@ -106,7 +111,7 @@ def _collect(topics: dict[int, _Topic], decoded: dict[int, tuple[Part, str]]) ->
         t.loose_bytes += part.values.nbytes + part.stamp_ns.nbytes
         tail = t.parts[-t.loose:]
         if t.loose_bytes >= JOIN_BYTES and all(p.channels == tail[0].channels for p in tail):
-            t.parts[-t.loose:] = [_join_parts(tail, "", "")]
+            t.parts[-t.loose:] = [_concat_parts(tail)]
             t.loose = t.loose_bytes = 0
 
 

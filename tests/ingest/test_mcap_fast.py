@@ -141,8 +141,8 @@ def test_parts_joined_as_they_come_equal_those_joined_at_the_end(name, scanner, 
     if scanner:
         monkeypatch.setattr(mcap_file, "scan_clean", lambda *a: None)
     joined = []
-    real_join = mcap_file._join_parts
-    monkeypatch.setattr(mcap_file, "_join_parts", lambda parts, *a: joined.append(len(parts)) or real_join(parts, *a))
+    real_concat = mcap_file._concat_parts   # every join of parts of one layout
+    monkeypatch.setattr(mcap_file, "_concat_parts", lambda parts: joined.append(len(parts)) or real_concat(parts))
     monkeypatch.setattr(mcap_file, "JOIN_BYTES", 2**62)
     at_the_end = mcap_file.read_mcap(path)
     assert len(joined) == 4 and min(joined) > 3   # each topic's parts, once
