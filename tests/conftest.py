@@ -2,8 +2,39 @@
 
 One BLAS thread, as the command line runs (hopperid/cli.py): the suite's matrices are
 small, and OpenBLAS threads on a shared 2-core machine mostly wait for each other.
+
+The suite runs in two pytest-xdist workers (``-n 2 --dist loadgroup``, pyproject.toml).
+Each worker builds the session and module fixtures of the tests it is sent, so
+:func:`pytest_collection_modifyitems` keeps the tests that share a fixture on one worker:
+a module's tests together (its module fixtures), and a folder of :data:`SHARED_FOLDERS` as
+a whole (the session fixtures of its conftest: the acceptance campaign's identifications
+and updates, the bundled run). A module that shares another folder's fixtures says so
+with its own ``pytestmark = pytest.mark.xdist_group(...)``.
 """
 
 import os
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+TESTS = Path(__file__).parent
+#: Folders whose conftest holds costly session fixtures: each is one xdist group.
+SHARED_FOLDERS = ("acceptance", "pipeline")
+
+
+def xdist_group(path: Path) -> str:
+    """The worker group of the tests in ``path``: its folder of :data:`SHARED_FOLDERS`,
+    else the module itself."""
+    relative = path.relative_to(TESTS)
+    if len(relative.parts) > 1 and relative.parts[0] in SHARED_FOLDERS:
+        return relative.parts[0]
+    return relative.as_posix()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test with its :func:`xdist_group` unless its module chose one."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(xdist_group(item.path)))

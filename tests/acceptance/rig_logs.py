@@ -41,6 +41,11 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
+try:
+    import fcntl
+except ImportError:  # not POSIX: two workers may simulate one log twice (still atomic)
+    fcntl = None
+
 from hopperid.ingest import load_setup, write_log
 from hopperid.ingest.setup import TestSetup
 from hopperid.modal import mac
@@ -193,20 +198,35 @@ def cached_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path, key: s
         return simulate_log(spec, model, setup, path)
     entry = RIG_CACHE / key / path.name
     pickled = entry.with_suffix(".truth.pkl")
-    if not (entry.exists() and truth_path(entry).exists() and pickled.exists()):
-        tmp = RIG_CACHE / f"{key}.{os.getpid()}.tmp"
-        tmp.mkdir(parents=True, exist_ok=True)
-        truth = simulate_log(spec, model, setup, tmp / path.name)
-        # the Truth itself, not the sidecar: its parameter order matters to set_parameters
-        # (a shared value, then one support's), and the sidecar's keys are sorted
-        (tmp / pickled.name).write_bytes(pickle.dumps(truth))
-        try:
-            tmp.rename(RIG_CACHE / key)  # atomic: whole entries only
-        except OSError:  # another session stored it first
-            shutil.rmtree(tmp, ignore_errors=True)
+
+    def stored() -> bool:
+        return entry.exists() and truth_path(entry).exists() and pickled.exists()
+
+    if not stored():
+        RIG_CACHE.mkdir(parents=True, exist_ok=True)
+        # one simulation per key: the suite's two workers (tests/conftest.py) may ask at once
+        with open(RIG_CACHE / f"{key}.lock", "wb") as lock:
+            if fcntl is not None:
+                fcntl.flock(lock, fcntl.LOCK_EX)
+            if not stored():
+                _store(spec, model, setup, key, entry.name)
     shutil.copyfile(entry, path)
     shutil.copyfile(truth_path(entry), truth_path(path))
     return pickle.loads(pickled.read_bytes())
+
+
+def _store(spec: LogSpec, model: Model, setup: TestSetup, key: str, name: str) -> None:
+    """Simulate ``spec`` into the cache entry ``key`` (a folder renamed into place whole)."""
+    tmp = RIG_CACHE / f"{key}.{os.getpid()}.tmp"
+    tmp.mkdir(parents=True, exist_ok=True)
+    truth = simulate_log(spec, model, setup, tmp / name)
+    # the Truth itself, not the sidecar: its parameter order matters to set_parameters
+    # (a shared value, then one support's), and the sidecar's keys are sorted
+    (tmp / Path(name).with_suffix(".truth.pkl").name).write_bytes(pickle.dumps(truth))
+    try:
+        tmp.rename(RIG_CACHE / key)  # atomic: whole entries only
+    except OSError:  # another session stored it first
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 class Campaign:

@@ -18,6 +18,9 @@ from hopperid.pipeline.run import run
 from tests.faults.conftest import DATA
 from tests.pipeline.conftest import fixed_project, stages_once
 
+#: The pipeline tests' worker (tests/conftest.py): they share its memo of the stages.
+pytestmark = pytest.mark.xdist_group("pipeline")
+
 MODEL = str(DATA / "models" / "scaled_hopper.toml")
 SETUP = str(DATA / "setup.toml")
 HAMMER = str(DATA / "logs" / "hammer.mcap")

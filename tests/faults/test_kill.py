@@ -24,6 +24,9 @@ from hopperid.pipeline.cache import file_sha256
 from hopperid.pipeline.outputs import OUTPUTS_MARKER
 from tests.pipeline.conftest import fixed_project, fresh, stages_once, write_project
 
+#: The pipeline tests' worker (tests/conftest.py): they share its memo of the stages.
+pytestmark = pytest.mark.xdist_group("pipeline")
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
