@@ -29,6 +29,8 @@ FUNCTION_KINDS = {1: "time", 2: "auto_spectrum", 3: "cross_spectrum", 4: "frf",
 #: Datasets read; skipped ones are counted in :attr:`UffFile.skipped`.
 READ_TYPES = (58, 55, 15, 2411, 82, 164, 151)
 SKIPPED_TYPES = (18, 2412, 2420)
+#: A dataset's opening and closing line: -1 in I6 (every front end's files end so).
+DELIMITER = b"    -1"
 _DIRECTIONS = {0: "", 1: "+X", -1: "-X", 2: "+Y", -2: "-Y", 3: "+Z", -3: "-Z",
                4: "+RX", -4: "-RX", 5: "+RY", -5: "-RY", 6: "+RZ", -6: "-RZ"}
 
@@ -178,8 +180,9 @@ def _check_ends_whole(path: Path, n_complete: int) -> None:
         fh.seek(max(0, size - 256))
         tail = fh.read()
     tail = tail.rstrip()
-    # a line of its own, or the I6 delimiter right after a binary dataset's bytes
-    if tail.rsplit(b"\n", 1)[-1].strip() != b"-1" and not tail.endswith(b"    -1"):
+    # the I6 delimiter, a line of its own or right after a binary dataset's bytes; a value
+    # line cut after its "-1" (as "  -1" of "  -1.83e-02") is not one
+    if not tail.endswith(DELIMITER):
         raise LogFormatError(
             f"{path}: the file ends inside a dataset (no closing -1 line at its end, byte "
             f"{size}): cut short? {n_complete} complete dataset(s) before it")

@@ -66,6 +66,20 @@ def test_a_file_cut_inside_its_last_dataset_is_refused(tmp_path, binary):
         read_uff(path)
 
 
+def test_a_text_file_cut_after_the_minus_one_of_a_value_is_refused(tmp_path):
+    """A cut inside a value line right after the ``-1`` of ``  -1.83e-02`` left a last
+    line ``  -1`` that passed for a closing one, and pyuff dropped the cut dataset unsaid
+    (found by hypothesis in the thorough variant above)."""
+    data = _file(False)
+    later = data.index(b"\n    58", data.index(b"\n    58") + 1)     # the second dataset
+    value = re.compile(rb"\n  -1\.\d").search(data, later)           # its first "-1." value
+    assert value is not None
+    path = tmp_path / "cut.uff"
+    path.write_bytes(data[: value.start() + len(b"\n  -1")])
+    with pytest.raises(LogFormatError, match=r"cut\.uff: the file ends inside a dataset"):
+        read_uff(path)
+
+
 def _with_value(tmp_path, binary: bool, channel: int, point: int, value) -> Path:
     s = make_system(n_responses=3)
     H = s.H.copy()
