@@ -10,7 +10,7 @@ import numpy as np
 from hopperid.formatting import json_text
 from hopperid.model.lagrange import assemble
 from hopperid.model.modes import PAPER_OPERATING_HZ, Modes, dominant_coordinates, modal_analysis, \
-    resonance_margins
+    mode_rows, resonance_margins
 from hopperid.model.spec import read_model
 from hopperid.options import band, non_negative, positive
 
@@ -48,19 +48,16 @@ def dominant(shape: np.ndarray, coordinates: tuple[str, ...], share: float = 0.0
 
 
 def modes_json(modes: Modes, margins, undamped: bool = False) -> dict:
-    """The ``--json`` document of ``hopperid modes`` (``mode`` from 1; the undamped
-    frequency only when asked for)."""
-    rows = []
-    for k in range(len(modes.frequency_hz)):
-        row = {"mode": k + 1, "frequency_hz": float(modes.frequency_hz[k]),
-               "damping_ratio": float(modes.damping_ratio[k])}
+    """The ``--json`` document of ``hopperid modes``: the results' mode rows
+    (:func:`~hopperid.model.modes.mode_rows`) with their margins, and the undamped
+    frequency only when asked for."""
+    rows = mode_rows(modes)
+    for row, margin, undamped_hz in zip(rows, margins, modes.undamped_frequency_hz):
         if undamped:
-            row["undamped_frequency_hz"] = float(modes.undamped_frequency_hz[k])
-        row.update({"shape": {c: float(v) for c, v in zip(modes.coordinates, modes.shapes[:, k])},
-                    "margin_hz": margins[k].margin_hz, "margin_ratio": margins[k].margin_ratio,
-                    "decay_rate_1_s": margins[k].decay_rate_1_s, "clear": margins[k].clear,
-                    "settles": margins[k].settles, "statement": margins[k].statement})
-        rows.append(row)
+            row["undamped_frequency_hz"] = float(undamped_hz)
+        row.update({"margin_hz": margin.margin_hz, "margin_ratio": margin.margin_ratio,
+                    "decay_rate_1_s": margin.decay_rate_1_s, "clear": margin.clear,
+                    "settles": margin.settles, "statement": margin.statement})
     return {"coordinates": list(modes.coordinates), "modes": rows}
 
 

@@ -15,6 +15,7 @@ import pytest
 from hopperid.rig.sensors import LabFaults
 from tests.acceptance.coverage import LOADED_MODEL_FILE, SHARED, Rig, coverage, model_form_rig, \
     rig, update_rig
+from tests.updating.synthetic import blamed_channels
 
 pytestmark = pytest.mark.slow
 
@@ -66,13 +67,9 @@ def test_faulty_rigs_coverage(faulty):
     assert coverage(faulty)["within_2_std"] >= 0.8, coverage(faulty)
 
 
-def _blamed(result) -> list[str]:
-    return [*result.flagged_channels, *(e.channel for e in result.exclusions if e.sensor_fault)]
-
-
 def test_faulty_rigs_call_no_healthy_channel_a_sensor_fault(faulty):
     for o in faulty:
-        assert not _blamed(o.result), (o.rig.faults, o.result.verdict)
+        assert not blamed_channels(o.result), (o.rig.faults, o.result.verdict)
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +84,7 @@ def test_27_hz_panels_named_no_sensor_blamed_stiffness_within_1_percent(panel_27
         hits = [e for e in r.exclusions if e.channel == panel.channel
                 and e.kind == "local-resonance" and abs(e.peak_hz - 27.0) < 1.0]
         assert hits and f"{panel.channel}: a resonance near 27" in r.verdict, r.verdict
-        assert not _blamed(r), r.verdict
+        assert not blamed_channels(r), r.verdict
         assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01
 
 
@@ -110,7 +107,7 @@ def test_model_form_rigs_say_so_and_name_the_mass(model_form):
     for o in model_form:
         r = o.result
         assert r.status != "reconciled", r.verdict
-        assert not _blamed(r), r.verdict
+        assert not blamed_channels(r), r.verdict
         named = [c.name for c in r.diagnosis.candidates]
         want = ("hopper.m",) if o.rig.form == "load" else ("rod.m",)
         assert named and named[0] in want, (o.rig, named)
@@ -122,7 +119,7 @@ def test_model_form_rigs_mass_found_when_freed(model_form_freed):
         mass = "fill.m" if o.rig.form == "load" else "rod.m"
         assert abs(o.relative_error[mass]) <= 0.02 and abs(o.z[mass]) <= 3, (o.rig, o.z)
         assert max(abs(o.relative_error[n]) for n in SHARED if ".c" in n) <= 0.01, o.relative_error
-        assert not _blamed(o.result), o.result.verdict
+        assert not blamed_channels(o.result), o.result.verdict
 
 
 def test_a_halved_sensitivity_and_a_flipped_sign_are_named_as_sensor_faults():

@@ -76,3 +76,9 @@ def measured(true_model, reference: str, rng: np.random.Generator,
 def true_model(overrides: dict[str, float] | None = None):
     """The nominal model with the true shared parameters (and ``overrides``) set."""
     return set_parameters(set_parameters(nominal_model(), TRUE_SHARED), overrides or {})
+
+
+def blamed_channels(result) -> list[str]:
+    """The channels an :class:`~hopperid.updating.UpdateResult` blames on their sensors:
+    flagged, or left out as a sensor fault."""
+    return [*result.flagged_channels, *(e.channel for e in result.exclusions if e.sensor_fault)]

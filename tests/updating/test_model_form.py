@@ -18,7 +18,7 @@ from hopperid.model.sensors import specific_force_frf
 from hopperid.updating import FrfTest, update_model
 from tests.updating import independent as ind
 from tests.updating.synthetic import CHANNEL_NAMES, HAMMER_DIRECTION, HAMMER_POINT_M, \
-    MODEL_PATH, SENSORS, TRUE_SHARED, nominal_model, references, sensor_map
+    MODEL_PATH, SENSORS, TRUE_SHARED, blamed_channels, nominal_model, references, sensor_map
 
 GRID = np.arange(2.0, 45.0, 0.1)
 FREE = list(TRUE_SHARED)
@@ -63,10 +63,6 @@ def update(tests, free=FREE, model=None):
                         tolerances=True)
 
 
-def _blamed(result) -> list[str]:
-    return [e.channel for e in result.exclusions if e.sensor_fault] + list(result.flagged_channels)
-
-
 def test_the_independent_model_is_the_paper_s():
     # at Table 1 the two derivations agree (the weights' potential, left out here, is all
     # that differs): the tests' model-form errors are the only difference they add
@@ -90,7 +86,7 @@ def heavy_rod():
 def test_a_heavier_rod_is_named_not_a_sensor(heavy_rod):
     r = heavy_rod
     assert r.status == "model-incomplete", r.verdict
-    assert not _blamed(r), r.verdict
+    assert not blamed_channels(r), r.verdict
     best = r.diagnosis.missing[0]
     assert best.name == "rod.m" and best.value == pytest.approx(1.12 * ROD_MASS_KG, rel=0.02)
     assert "rod.m" in r.verdict and "MODEL INCOMPLETE" in r.verdict
@@ -109,7 +105,7 @@ def test_rod_mass_free_finds_it():
     assert abs(m.value - 1.12 * ROD_MASS_KG) <= 3 * m.std
     for n in STIFFNESS:
         assert r.parameters[n].value == pytest.approx(TRUE_SHARED[n], rel=0.01), n
-    assert r.status == "reconciled" and not _blamed(r), r.verdict
+    assert r.status == "reconciled" and not blamed_channels(r), r.verdict
 
 
 def test_a_wrong_sensitivity_and_a_flipped_sign_are_the_sensors():
@@ -127,7 +123,7 @@ def test_a_wrong_sensitivity_and_a_flipped_sign_are_the_sensors():
 @pytest.mark.slow
 def test_a_panel_resonance_is_named_by_channel_and_frequency():
     r = update(measured(truth(), 4, {"s3.x": lambda f: ind.panel(f, 27.0, 0.02)}))
-    assert not _blamed(r), r.verdict
+    assert not blamed_channels(r), r.verdict
     panel = [e for e in r.exclusions if e.channel == "s3.x"]
     assert panel and all(e.kind == "local-resonance" for e in panel), r.verdict
     assert abs(panel[0].peak_hz - 27.0) < 0.5 and "s3.x: a resonance near 27" in r.verdict
@@ -140,7 +136,7 @@ def test_a_panel_resonance_is_named_by_channel_and_frequency():
 def test_a_load_the_model_lacks_is_named(load_kg):
     r = update(measured(truth(loads=((load_kg, LOAD_CENTRE_M, LOAD_PER_KG),)), 5))
     assert r.status != "reconciled", r.verdict
-    assert not _blamed(r), r.verdict
+    assert not blamed_channels(r), r.verdict
     assert r.diagnosis.candidates[0].name == "hopper.m", r.diagnosis.candidates
     assert "hopper.m" in r.verdict
 
@@ -154,7 +150,7 @@ def test_a_load_as_a_fill_body_is_weighed():
     assert m.value == pytest.approx(8.0, rel=0.02) and abs(m.value - 8.0) <= 3 * m.std, m
     for n in STIFFNESS:
         assert r.parameters[n].value == pytest.approx(TRUE_SHARED[n], rel=0.01), n
-    assert not _blamed(r), r.verdict
+    assert not blamed_channels(r), r.verdict
 
 
 @pytest.mark.slow
@@ -178,6 +174,6 @@ def test_a_mass_centre_offset_is_the_model_s():
     # it, so the update must say the model is incomplete, blame no sensor, and widen the
     # stds to the errors it makes
     r = update(measured(truth(hopper_centre_m=(0.0, 0.0, -0.03)), 7))
-    assert r.status == "model-incomplete" and not _blamed(r), r.verdict
+    assert r.status == "model-incomplete" and not blamed_channels(r), r.verdict
     for n in FREE:
         assert abs(r.parameters[n].value - TRUE_SHARED[n]) <= 2 * r.parameters[n].std, n
