@@ -1,10 +1,12 @@
-"""Mode shapes as 3D wireframes of the hopper and the rod (matplotlib Agg, no pyplot).
+"""Mode shapes as wireframes of the hopper and the rod (matplotlib Agg, no pyplot), each
+view the orthographic projection (:func:`project`) of the 3D rig on a plain 2D axes.
 
 The hopper is drawn as the box around its supports (and sensors), the rod as the segment
 from the magnet's point to its mass centre, the supports as posts to the ground. A mode
 moves the bodies by the model's first-order kinematics (:func:`hopperid.model.body_transforms`)
 under the shape scaled to a visible displacement; the undeformed rig is drawn grey beneath.
 Each mode gets two views side by side: the model's shape and the measured one, with their MAC.
+A light ground-plane grid and an x/y/z triad show the views' orientation (one for all).
 """
 
 from __future__ import annotations
@@ -15,17 +17,18 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import FixedLocator, NullFormatter
 
 from hopperid.model import Model, body_transforms, build_chain
-from hopperid.figures.plots import save
+from hopperid.figures.plots import TITLE_Y, save
 
-__all__ = ["plot_shapes"]
+__all__ = ["plot_shapes", "project"]
 
 #: Largest displacement of a drawn point [m] under a scaled shape.
 PEAK_M = 0.15
-#: Grid lines across each axis of a mode view (the ends included).
+#: Grid lines each way across the ground plane of a mode view (the ends included).
 GRID_LINES = 5
+#: The views' elevation and azimuth [deg] (matplotlib's 3D view angles).
+ELEV_DEG, AZIM_DEG = 22.0, -58.0
 #: Box edges as corner index pairs (corners ordered by the sign bits of x, y, z).
 _EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
 
@@ -96,10 +99,27 @@ def scaled(model: Model, frame: Wireframe, shape: np.ndarray) -> np.ndarray:
     return shape * (probe * PEAK_M / peak if peak > 0 else 1.0)
 
 
+def project(points: np.ndarray, elev_deg: float, azim_deg: float) -> np.ndarray:
+    """Orthographic projection of ``points`` [m] (n, 3) on the screen of a camera at
+    elevation ``elev_deg`` and azimuth ``azim_deg`` [deg] (matplotlib's 3D view angles):
+    (n, 2) screen coordinates [m], right and up, at the scale of the points.
+
+    The screen's right is the horizontal ``(-sin a, cos a, 0)``, its up
+    ``(-sin e cos a, -sin e sin a, cos e)``: both orthogonal to the direction to the camera
+    ``(cos e cos a, cos e sin a, sin e)``.
+    """
+    e, a = np.radians(elev_deg), np.radians(azim_deg)
+    right = (-np.sin(a), np.cos(a), 0.0)
+    up = (-np.sin(e) * np.cos(a), -np.sin(e) * np.sin(a), np.cos(e))
+    return np.asarray(points, float) @ np.column_stack([right, up])
+
+
 def _segments(starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
-    """Segments as one polyline broken by NaN rows (one artist draws them all), (3, n)."""
+    """Segments as one projected polyline broken by NaN rows (one artist draws them all),
+    (2, 3 n) screen coordinates [m]."""
     gap = np.full_like(starts, np.nan)
-    return np.stack([starts, stops, gap], axis=1).reshape(-1, 3).T
+    path = np.stack([starts, stops, gap], axis=1).reshape(-1, 3)
+    return project(path, ELEV_DEG, AZIM_DEG).T
 
 
 def _draw_rig(ax, frame: Wireframe, points: np.ndarray, color: str, width: float) -> None:
@@ -112,29 +132,48 @@ def _draw_rig(ax, frame: Wireframe, points: np.ndarray, color: str, width: float
     ax.plot(*_segments(points[frame.supports], frame.ground), color=color, lw=0.5 * width)
 
 
+def _view_box(frame: Wireframe) -> tuple[np.ndarray, float]:
+    """Centre [m] (3,) and half side [m] of the cube every view shows (the rig at rest and
+    the ground, plus :data:`PEAK_M`): the same scale in every view."""
+    rig = np.vstack([frame.points, frame.ground])
+    return (rig.max(0) + rig.min(0)) / 2, np.ptp(rig, axis=0).max() / 2 + PEAK_M
+
+
+def _orientation(ax, centre: np.ndarray, span: float, floor: float) -> None:
+    """A light ground-plane grid at height ``floor`` [m] (:data:`GRID_LINES` lines each way
+    across the view's cube) and an x/y/z triad at its near corner: what shows the view's
+    orientation."""
+    ticks = np.linspace(-span, span, GRID_LINES)
+    ends = [((t, -span), (t, span)) for t in ticks] + [((-span, t), (span, t)) for t in ticks]
+    a, b = (np.array([(*centre[:2] + p, floor) for p, _ in ends]),
+            np.array([(*centre[:2] + q, floor) for _, q in ends]))
+    ax.plot(*_segments(a, b), color="0.85", lw=0.5, zorder=0)
+    origin = np.array([centre[0] - span, centre[1] - span, floor])
+    ax.plot(*_segments(np.tile(origin, (3, 1)), origin + 0.35 * span * np.eye(3)),
+            color="0.35", lw=0.8)
+    for k, name in enumerate("xyz"):
+        ax.text(*project(origin + 0.45 * span * np.eye(3)[k], ELEV_DEG, AZIM_DEG), name,
+                fontsize=7, color="0.35", ha="center", va="center")
+
+
 def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: str,
           color: str) -> None:
-    rest = frame.points
-    _draw_rig(ax, frame, rest, "0.72", 0.9)
+    """One mode view on a plain 2D axes (axis off): the rig projected by :func:`project`
+    at :data:`ELEV_DEG`, :data:`AZIM_DEG` over the ground grid, at one scale in every view."""
+    centre, span = _view_box(frame)
+    _orientation(ax, centre, span, float(frame.ground[:, 2].min()))
+    _draw_rig(ax, frame, frame.points, "0.72", 0.9)
     if shape is not None:
         _draw_rig(ax, frame, moved(model, frame, scaled(model, frame, shape)), color, 1.3)
     else:
-        ax.text2D(0.5, 0.5, "not measured", transform=ax.transAxes, ha="center", color="0.4")
-    span = np.ptp(np.vstack([rest, frame.ground]), axis=0).max() / 2 + PEAK_M
-    centre = (np.vstack([rest, frame.ground]).max(0) + np.vstack([rest, frame.ground]).min(0)) / 2
-    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
-        setter(c - span, c + span)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=22, azim=-58)
-    for axis, c in zip((ax.xaxis, ax.yaxis, ax.zaxis), centre):
-        # unlabelled ticks at quarters of the span: the grid that shows the perspective
-        # (set_ticklabels([]) would build every tick at once; matplotlib's locator drew 7)
-        axis.set_major_locator(FixedLocator(np.linspace(c - span, c + span, GRID_LINES)))
-        axis.set_major_formatter(NullFormatter())
-    ax.set_xlabel("x", fontsize=7, labelpad=-14)
-    ax.set_ylabel("y", fontsize=7, labelpad=-14)
-    ax.set_zlabel("z", fontsize=7, labelpad=-14)
-    ax.set_title(title, fontsize=8, pad=0)
+        ax.text(0.5, 0.5, "not measured", transform=ax.transAxes, ha="center", color="0.4")
+    signs = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)]) * 2 - 1
+    corners = project(centre + span * signs, ELEV_DEG, AZIM_DEG)
+    ax.set_xlim(corners[:, 0].min(), corners[:, 0].max())
+    ax.set_ylim(corners[:, 1].min(), corners[:, 1].max())
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_axis_off()
+    ax.set_title(title, fontsize=8, pad=0, y=TITLE_Y)
 
 
 def _vector(shape: dict[str, Any] | None, coordinates: tuple[str, ...]) -> np.ndarray | None:
@@ -182,8 +221,8 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
         if measured is not None and model_shape is not None:
             measured = measured * (np.sign(np.nansum(measured * model_shape)) or 1.0)
         mac = mode.get("mac")
-        left = fig.add_subplot(rows, 2 * per_row, 2 * i + 1, projection="3d")
-        right = fig.add_subplot(rows, 2 * per_row, 2 * i + 2, projection="3d")
+        left = fig.add_subplot(rows, 2 * per_row, 2 * i + 1)
+        right = fig.add_subplot(rows, 2 * per_row, 2 * i + 2)
         name = "no paired model mode" if ref is None else \
             f"mode {i + 1}: {which} mode {k}, {ref['frequency_hz']:.2f} Hz"
         _draw(left, model, frame, model_shape, name, "C2")
