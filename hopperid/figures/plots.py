@@ -38,6 +38,11 @@ PNG_COMPRESS_LEVEL = 1
 #: no axis carries labels on top (matplotlib would measure every tick label to place them).
 TITLE_Y = 1.0
 
+#: Colour of the reference (grid) lines (matplotlib's default grid colour).
+GRID_COLOR = "#b0b0b0"
+#: Magnitude axes carry about this many labelled ticks.
+DB_TICKS = 5
+
 MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
                 ("model_updated", "updated model", "C2", "-"))
 
@@ -128,6 +133,34 @@ def frequency_axis(ax, frequency_hz: np.ndarray, log: bool, labels: bool = True)
     ax.tick_params(labelbottom=labels)
 
 
+def tick_values(axis, lo: float, hi: float) -> np.ndarray:
+    """The values where ``axis``'s major locator puts ticks within ``[lo, hi]`` (data units),
+    for the reference lines of panels that carry no ticks themselves."""
+    values = np.asarray(axis.get_major_locator().tick_values(lo, hi), float)
+    return values[(values >= lo) & (values <= hi)]
+
+
+def no_ticks(axis) -> None:
+    """No tick objects at all on ``axis`` (major and minor): an inner panel's scale is read
+    from its row's or column's outer panel and the :func:`reference_lines`."""
+    from matplotlib.ticker import NullLocator
+
+    axis.set_major_locator(NullLocator())
+    axis.set_minor_locator(NullLocator())
+
+
+def reference_lines(ax, x: np.ndarray, y: np.ndarray) -> None:
+    """The grid, as two plain lines broken by NaN: vertical at ``x``, horizontal at ``y``
+    (data units), across the axes; the look of ``ax.grid(lw=0.3, alpha=0.5)`` without a
+    tick per grid line."""
+    style = {"color": GRID_COLOR, "lw": 0.3, "alpha": 0.5, "zorder": 0.5,
+             "scalex": False, "scaley": False}
+    across = np.tile([0.0, 1.0, np.nan], len(x))
+    ax.plot(np.repeat(x, 3), across, transform=ax.get_xaxis_transform(), **style)
+    across = np.tile([0.0, 1.0, np.nan], len(y))
+    ax.plot(across, np.repeat(y, 3), transform=ax.get_yaxis_transform(), **style)
+
+
 def _phase(h: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
     """Wrapped phase [deg] with breaks (NaN) at the wraps and where ``mask`` is False."""
     deg = np.degrees(np.angle(h))
@@ -157,6 +190,27 @@ def _frf_column(axes, arrays, key, c, i, f) -> None:
     ph.set_ylim(-190, 190)
     ph.set_yticks([-180, 0, 180])
     co.set_ylim(0, 1.05)
+
+
+def _column_ticks(axes: Sequence, frequency_hz: np.ndarray, log: bool) -> None:
+    """A featured FRF column's scales: one frequency range [Hz] for its three rows, ticked
+    and labelled on the bottom (coherence) row only; the magnitude with about
+    :data:`DB_TICKS` ticks; the grid as :func:`reference_lines`."""
+    from matplotlib.ticker import MaxNLocator
+
+    lo, hi = float(frequency_hz.min()), float(frequency_hz.max())
+    mag, _, co = axes
+    mag.yaxis.set_major_locator(MaxNLocator(DB_TICKS, steps=[1, 2, 2.5, 5, 10]))
+    co.set_yticks([0, PHASE_COHERENCE, 1])
+    for r, ax in enumerate(axes):
+        frequency_axis(ax, frequency_hz, log, labels=r == 2)
+        ax.set_xlim(lo, hi)
+        if r < 2:
+            no_ticks(ax.xaxis)
+    co.set_xlabel("frequency [Hz]")
+    ticks = tick_values(co.xaxis, lo, hi)
+    for ax in axes:
+        reference_lines(ax, ticks, tick_values(ax.yaxis, *ax.get_ylim()))
 
 
 def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
@@ -192,15 +246,10 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
                             **fixed_margins(fig, 0.95, 0.15, 0.6, 0.5, wspace=0.16, hspace=0.12))
     for col, c in enumerate(chosen):
         axes = [fig.add_subplot(grid[r, col]) for r in range(3)]
-        for ax in axes[1:]:
-            ax.sharex(axes[0])
         _frf_column(axes, arrays, key, c, 0, f)
+        _column_ticks(axes, f, log_frequency)
         role = "driving point" if c in driving else "largest response"
         axes[0].set_title(f"{channels[c]} ({role})", fontsize=10, y=TITLE_Y)
-        for r, ax in enumerate(axes):
-            ax.grid(True, lw=0.3, alpha=0.5)
-            frequency_axis(ax, f, log_frequency, labels=r == 2)
-        axes[2].set_xlabel("frequency [Hz]")
         if col == 0:
             axes[0].set_ylabel(DB_LABEL)
             axes[1].set_ylabel("phase [deg]\n(coherent lines)")
@@ -241,19 +290,17 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
     rows = -(-h.shape[0] // cols)
     height = 1.75 * rows + 0.8
     fig = Figure(figsize=(2.3 * cols, height))
-    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.55 / height, top=1 - 0.5 / height,
-                        wspace=0.08, hspace=0.28)
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True)
+    grid = fig.add_gridspec(rows, cols, left=0.05, right=0.99, bottom=0.55 / height,
+                            top=1 - 0.5 / height, wspace=0.08, hspace=0.28)
     finite = db(h[has])[np.isfinite(db(h[has]))]
-    lo, hi = (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0)
+    limits = ((float(f.min()), float(f.max())),
+              (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0))
     model = next((n for n, *_ in reversed(MODEL_STYLES) if f"frf.{key}.{n}" in arrays), None)
-    for c, ax in enumerate(axes.ravel()):
-        if c >= h.shape[0]:
-            ax.set_visible(False)
-            continue
+    axes = [fig.add_subplot(grid[c // cols, c % cols]) for c in range(h.shape[0])]
+    lines = _outer_ticks(axes, cols, f, limits, log_frequency)
+    for c, ax in enumerate(axes):
         ax.set_title(channels[c], fontsize=8, pad=2, y=TITLE_Y)
-        ax.tick_params(labelsize=7)
-        frequency_axis(ax, f, log_frequency, labels=c >= h.shape[0] - cols)
+        reference_lines(ax, *lines)
         if not has[c]:
             ax.text(0.5, 0.5, "no modelled\nresponse:\nnot plotted", ha="center", va="center",
                     fontsize=7, color="0.4", transform=ax.transAxes)
@@ -261,14 +308,34 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
         ax.plot(f, db(h[c, 0]), color="C0", lw=0.6)
         if model:
             ax.plot(f, db(arrays[f"frf.{key}.{model}"][c, 0]), color="C2", lw=0.7)
-    axes[0, 0].set_ylim(lo, hi)
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency [Hz]", fontsize=7)
-    for ax in axes[:, 0]:
-        ax.set_ylabel("|H| [dB]", fontsize=7)
     fig.suptitle(f"{frf_title(info)}: every channel, {DB_LABEL} "
                  "(blue measured, green updated model)", fontsize=10)
     return save(fig, path)
+
+
+def _outer_ticks(axes: list, cols: int, frequency_hz: np.ndarray,
+                 limits: tuple[tuple[float, float], tuple[float, float]],
+                 log: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Small multiples' scales: every panel gets the same ``limits`` (frequency [Hz], dB);
+    labelled ticks only on the outer panels (frequency on the bottom panel of each column,
+    dB on the left column), none at all on the inner ones. Returns the tick values
+    (frequency, dB) for every panel's reference lines."""
+    (f_lo, f_hi), (y_lo, y_hi) = limits
+    bottom = len(axes) - cols
+    for c, ax in enumerate(axes):
+        frequency_axis(ax, frequency_hz, log, labels=c >= bottom)
+        ax.set_xlim(f_lo, f_hi)
+        ax.set_ylim(y_lo, y_hi)
+        ax.tick_params(labelsize=7)
+        if c >= bottom:
+            ax.set_xlabel("frequency [Hz]", fontsize=7)
+        else:
+            no_ticks(ax.xaxis)
+        if c % cols == 0:
+            ax.set_ylabel("|H| [dB]", fontsize=7)
+        else:
+            no_ticks(ax.yaxis)
+    return (tick_values(axes[-1].xaxis, f_lo, f_hi), tick_values(axes[0].yaxis, y_lo, y_hi))
 
 
 def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],

@@ -2,15 +2,19 @@
 coherent phase, log-frequency axis (matplotlib Agg)."""
 
 import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from hopperid.figures import plots as figures
 
 
-def _arrays():
+GAINS = np.array([[1.0, 0.2], [0.05, 0.01], [0.0, 0.0], [0.3, 1.0]])  # channel 2: none
+
+
+def _arrays(gains=GAINS):
     f = np.linspace(2.0, 45.0, 400)
     w, wr = 2 * np.pi * f, 2 * np.pi * np.array([6.0, 20.0])
     modal = 1.0 / (wr[:, None] ** 2 - w ** 2 + 0.1j * wr[:, None] * w)      # (2, f)
-    gains = np.array([[1.0, 0.2], [0.05, 0.01], [0.0, 0.0], [0.3, 1.0]])  # channel 2: none
     h = -(w ** 2) * (gains @ modal)[:, None, :]
     rng = np.random.default_rng(0)
     noisy = h + 1e-3 * (rng.standard_normal(h.shape) + 1j * rng.standard_normal(h.shape))
@@ -48,3 +52,72 @@ def test_figures_render_titled_by_test(tmp_path):
                                      log_frequency=log)
         for path in (out, grid):
             assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures the plot functions would save, drawn (their tick labels set)."""
+    figs = []
+
+    def keep(fig, path):
+        FigureCanvasAgg(fig).draw()
+        figs.append(fig)
+        return path
+
+    monkeypatch.setattr(figures, "save", keep)
+    return figs
+
+
+def _labels(ax, which):
+    ticks = ax.get_xticklabels() if which == "x" else ax.get_yticklabels()
+    return [t.get_text() for t in ticks if t.get_text()]
+
+
+def _ticks(ax, which):
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    return len(axis.get_majorticklocs()) + len(axis.get_minorticklocs())
+
+
+@pytest.mark.parametrize("log", [False, True])
+def test_small_multiples_tick_only_the_outer_panels_on_one_scale(drawn, tmp_path, log):
+    # 8 channels on 6 columns: the bottom panel of columns 0-1 is in row 2, of 2-5 in row 1
+    arrays = _arrays(np.vstack([GAINS, GAINS[[0, 3, 1, 3]]]))
+    info = {**INFO, "channels": [f"c{k}" for k in range(8)]}
+    figures.plot_frf_grid(arrays, "0", info, tmp_path / "g.png", log_frequency=log)
+    axes = drawn[0].axes
+    assert [ax.get_title() for ax in axes] == info["channels"]
+    for c, ax in enumerate(axes):
+        bottom, left = c >= 2, c % 6 == 0
+        assert (_ticks(ax, "x") > 0) == bottom and (_ticks(ax, "y") > 0) == left
+        assert bool(_labels(ax, "x")) == bottom and bool(_labels(ax, "y")) == left
+        assert (ax.get_xlabel() != "") == bottom and (ax.get_ylabel() != "") == left
+        assert ax.get_xlim() == axes[0].get_xlim() and ax.get_ylim() == axes[0].get_ylim()
+    # the inner panels' grid: plain lines at the outer panels' tick values
+    grid_x = axes[1].lines[0].get_xdata()
+    np.testing.assert_allclose(grid_x[::3], [t for t in axes[-1].get_xticks()
+                                            if axes[0].get_xlim()[0] <= t <= axes[0].get_xlim()[1]])
+    np.testing.assert_allclose(axes[3].lines[1].get_ydata()[::3], [
+        t for t in axes[0].get_yticks() if axes[0].get_ylim()[0] <= t <= axes[0].get_ylim()[1]])
+    # every modelled channel: measured and model curves over the 2 grid lines; none: a note
+    for c, ax in enumerate(axes):
+        modelled = c != 2
+        assert len(ax.lines) == (4 if modelled else 2)
+        assert bool(ax.texts) == (not modelled)
+
+
+def test_featured_columns_tick_the_frequency_once_and_keep_every_curve(drawn, tmp_path):
+    figures.plot_frf(_arrays(), "0", INFO, tmp_path / "f.png", driving=[0])
+    axes = drawn[0].axes
+    assert len(axes) == 9                       # 3 featured channels (one has no response)
+    for col in range(3):
+        mag, ph, co = axes[3 * col: 3 * col + 3]
+        assert _ticks(mag, "x") == _ticks(ph, "x") == 0 and _labels(co, "x")
+        assert mag.get_xlim() == ph.get_xlim() == co.get_xlim()
+        assert 3 <= len(_labels(mag, "y")) <= 7 and _labels(ph, "y") == ["−180", "0", "180"]
+        assert list(co.get_yticks()) == [0, 0.5, 1]
+        # measured and updated model in magnitude and phase, the coherence and its threshold,
+        # each over its 2 grid lines
+        assert [len(ax.lines) for ax in (mag, ph, co)] == [4, 4, 4]
+    legend = axes[0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["measured", "updated model"]
+    assert all(ax.get_legend() is None for ax in axes[1:])
