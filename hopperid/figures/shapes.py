@@ -1,5 +1,6 @@
 """Mode shapes as wireframes of the hopper and the rod (matplotlib Agg, no pyplot), each
-view the orthographic projection (:func:`project`) of the 3D rig on a plain 2D axes.
+view the orthographic projection (:func:`project`) of the 3D rig, all views on one plain 2D
+axes (axis off, one scale).
 
 The hopper is drawn as the box around its supports (and sensors), the rod as the segment
 from the magnet's point to its mass centre, the supports as posts to the ground. A mode
@@ -19,7 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from hopperid.model import Model, body_transforms, build_chain
-from hopperid.figures.plots import TITLE_Y, save
+from hopperid.figures.plots import save
 
 __all__ = ["plot_shapes", "project"]
 
@@ -27,6 +28,8 @@ __all__ = ["plot_shapes", "project"]
 PEAK_M = 0.15
 #: Grid lines each way across the ground plane of a mode view (the ends included).
 GRID_LINES = 5
+#: Gaps between the views' cells, across and down (the titles' room), as fractions of a cell.
+VIEW_GAP = (0.04, 0.12)
 #: The views' elevation and azimuth [deg] (matplotlib's 3D view angles).
 ELEV_DEG, AZIM_DEG = 22.0, -58.0
 #: Box edges as corner index pairs (corners ordered by the sign bits of x, y, z).
@@ -114,22 +117,24 @@ def project(points: np.ndarray, elev_deg: float, azim_deg: float) -> np.ndarray:
     return np.asarray(points, float) @ np.column_stack([right, up])
 
 
-def _segments(starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+def _segments(starts: np.ndarray, stops: np.ndarray, at: np.ndarray) -> np.ndarray:
     """Segments as one projected polyline broken by NaN rows (one artist draws them all),
-    (2, 3 n) screen coordinates [m]."""
+    (2, 3 n) screen coordinates [m] shifted by the view's place ``at`` [m] (2,)."""
     gap = np.full_like(starts, np.nan)
     path = np.stack([starts, stops, gap], axis=1).reshape(-1, 3)
-    return project(path, ELEV_DEG, AZIM_DEG).T
+    return (project(path, ELEV_DEG, AZIM_DEG) + at).T
 
 
-def _draw_rig(ax, frame: Wireframe, points: np.ndarray, color: str, width: float) -> None:
+def _draw_rig(ax, frame: Wireframe, points: np.ndarray, at: np.ndarray, color: str,
+              width: float) -> None:
     """Box edges, the rod (thick) and the supports to the ground, of ``points``."""
     lines = np.array(frame.lines)
     box, rod = lines[: len(_EDGES)], lines[len(_EDGES):]
-    ax.plot(*_segments(points[box[:, 0]], points[box[:, 1]]), color=color, lw=width)
+    ax.plot(*_segments(points[box[:, 0]], points[box[:, 1]], at), color=color, lw=width)
     if len(rod):
-        ax.plot(*_segments(points[rod[:, 0]], points[rod[:, 1]]), color=color, lw=2.2 * width)
-    ax.plot(*_segments(points[frame.supports], frame.ground), color=color, lw=0.5 * width)
+        ax.plot(*_segments(points[rod[:, 0]], points[rod[:, 1]], at), color=color,
+                lw=2.2 * width)
+    ax.plot(*_segments(points[frame.supports], frame.ground, at), color=color, lw=0.5 * width)
 
 
 def _view_box(frame: Wireframe) -> tuple[np.ndarray, float]:
@@ -139,41 +144,64 @@ def _view_box(frame: Wireframe) -> tuple[np.ndarray, float]:
     return (rig.max(0) + rig.min(0)) / 2, np.ptp(rig, axis=0).max() / 2 + PEAK_M
 
 
-def _orientation(ax, centre: np.ndarray, span: float, floor: float) -> None:
-    """A light ground-plane grid at height ``floor`` [m] (:data:`GRID_LINES` lines each way
-    across the view's cube) and an x/y/z triad at its near corner: what shows the view's
-    orientation."""
+def view_cell(frame: Wireframe) -> tuple[np.ndarray, np.ndarray]:
+    """Lower-left corner and size (width, height) [m] on the screen of the projected cube
+    of :func:`_view_box`: the cell of one view."""
+    centre, span = _view_box(frame)
+    signs = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)]) * 2 - 1
+    corners = project(centre + span * signs, ELEV_DEG, AZIM_DEG)
+    return corners.min(axis=0), np.ptp(corners, axis=0)
+
+
+def _orientation(ax, frame: Wireframe, at: np.ndarray) -> None:
+    """A light ground-plane grid at the supports' ground ends (:data:`GRID_LINES` lines each
+    way across the view's cube) and an x/y/z triad at its near corner: what shows the
+    view's orientation."""
+    centre, span = _view_box(frame)
+    floor = float(frame.ground[:, 2].min())
     ticks = np.linspace(-span, span, GRID_LINES)
     ends = [((t, -span), (t, span)) for t in ticks] + [((-span, t), (span, t)) for t in ticks]
     a, b = (np.array([(*centre[:2] + p, floor) for p, _ in ends]),
             np.array([(*centre[:2] + q, floor) for _, q in ends]))
-    ax.plot(*_segments(a, b), color="0.85", lw=0.5, zorder=0)
+    ax.plot(*_segments(a, b, at), color="0.85", lw=0.5, zorder=0)
     origin = np.array([centre[0] - span, centre[1] - span, floor])
-    ax.plot(*_segments(np.tile(origin, (3, 1)), origin + 0.35 * span * np.eye(3)),
+    ax.plot(*_segments(np.tile(origin, (3, 1)), origin + 0.35 * span * np.eye(3), at),
             color="0.35", lw=0.8)
     for k, name in enumerate("xyz"):
-        ax.text(*project(origin + 0.45 * span * np.eye(3)[k], ELEV_DEG, AZIM_DEG), name,
+        ax.text(*(project(origin + 0.45 * span * np.eye(3)[k], ELEV_DEG, AZIM_DEG) + at), name,
                 fontsize=7, color="0.35", ha="center", va="center")
 
 
 def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: str,
-          color: str) -> None:
-    """One mode view on a plain 2D axes (axis off): the rig projected by :func:`project`
-    at :data:`ELEV_DEG`, :data:`AZIM_DEG` over the ground grid, at one scale in every view."""
-    centre, span = _view_box(frame)
-    _orientation(ax, centre, span, float(frame.ground[:, 2].min()))
-    _draw_rig(ax, frame, frame.points, "0.72", 0.9)
+          color: str, corner: np.ndarray) -> None:
+    """One mode view, its cell (:func:`view_cell`) with its lower-left at ``corner`` [m]
+    (2,) of a plain 2D axes (axis off, equal scale): the rig projected by :func:`project` at
+    :data:`ELEV_DEG`, :data:`AZIM_DEG` over the ground grid, the title above the cell."""
+    lo, size = view_cell(frame)
+    at = np.asarray(corner, float) - lo
+    _orientation(ax, frame, at)
+    _draw_rig(ax, frame, frame.points, at, "0.72", 0.9)
+    middle = corner + size / 2
     if shape is not None:
-        _draw_rig(ax, frame, moved(model, frame, scaled(model, frame, shape)), color, 1.3)
+        _draw_rig(ax, frame, moved(model, frame, scaled(model, frame, shape)), at, color, 1.3)
     else:
-        ax.text(0.5, 0.5, "not measured", transform=ax.transAxes, ha="center", color="0.4")
-    signs = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)]) * 2 - 1
-    corners = project(centre + span * signs, ELEV_DEG, AZIM_DEG)
-    ax.set_xlim(corners[:, 0].min(), corners[:, 0].max())
-    ax.set_ylim(corners[:, 1].min(), corners[:, 1].max())
+        ax.text(*middle, "not measured", ha="center", color="0.4")
+    ax.text(middle[0], corner[1] + size[1], title, fontsize=8, ha="center", va="bottom")
+
+
+def _layout(ax, frame: Wireframe, rows: int, cols: int) -> np.ndarray:
+    """The views' cells on one axes, ``rows`` x ``cols`` (row 0 on top, gaps of
+    :data:`VIEW_GAP` of a cell, the titles' room above): limits set, axis off, equal scale.
+    Returns the lower-left corners [m] (rows, cols, 2)."""
+    _, size = view_cell(frame)
+    pitch = size * (1 + VIEW_GAP[0], 1 + VIEW_GAP[1])
+    corners = np.stack(np.meshgrid(np.arange(cols) * pitch[0], -np.arange(rows) * pitch[1]),
+                       axis=-1)
+    ax.set_xlim(0, (cols - 1) * pitch[0] + size[0])
+    ax.set_ylim(-(rows - 1) * pitch[1], size[1] * (1 + VIEW_GAP[1]))
     ax.set_aspect("equal", adjustable="box")
     ax.set_axis_off()
-    ax.set_title(title, fontsize=8, pad=0, y=TITLE_Y)
+    return corners
 
 
 def _vector(shape: dict[str, Any] | None, coordinates: tuple[str, ...]) -> np.ndarray | None:
@@ -211,8 +239,9 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
     per_row = 2
     rows = -(-len(modes) // per_row)
     fig = Figure(figsize=(3.1 * 2 * per_row, 3.0 * rows + 0.5))
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.75 / (3.0 * rows + 0.5),
-                        wspace=0.02, hspace=0.12)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=1 - 0.6 / (3.0 * rows + 0.5))
+    ax = fig.add_subplot()
+    cells = _layout(ax, frame, rows, 2 * per_row)
     for i, mode in enumerate(modes):
         k = mode.get(number)   # the mode of the model drawn (the update pairs the two models' modes)
         ref = reference[k - 1] if isinstance(k, int) and 0 < k <= len(reference) else None
@@ -221,14 +250,13 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
         if measured is not None and model_shape is not None:
             measured = measured * (np.sign(np.nansum(measured * model_shape)) or 1.0)
         mac = mode.get("mac")
-        left = fig.add_subplot(rows, 2 * per_row, 2 * i + 1)
-        right = fig.add_subplot(rows, 2 * per_row, 2 * i + 2)
         name = "no paired model mode" if ref is None else \
             f"mode {i + 1}: {which} mode {k}, {ref['frequency_hz']:.2f} Hz"
-        _draw(left, model, frame, model_shape, name, "C2")
+        left, right = cells[i // per_row, 2 * (i % per_row): 2 * (i % per_row) + 2]
+        _draw(ax, model, frame, model_shape, name, "C2", left)
         mac_text = "" if mac is None else f", MAC {mac:.3f}"
-        _draw(right, model, frame, measured,
-              f"measured {mode.get('frequency_hz', float('nan')):.2f} Hz{mac_text}", "C0")
+        _draw(ax, model, frame, measured,
+              f"measured {mode.get('frequency_hz', float('nan')):.2f} Hz{mac_text}", "C0", right)
     fig.suptitle("mode shapes: model (green) and measured (blue) over the undeformed rig "
                  "(grey); hopper box, rod (thick), supports", fontsize=10)
     return save(fig, path)

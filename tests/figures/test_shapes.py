@@ -9,6 +9,7 @@ from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d import proj3d
 
 from hopperid.figures import shapes
+from hopperid.figures.plots import save
 from hopperid.model import assemble, modal_analysis, read_model
 
 MODEL = Path(__file__).resolve().parents[2] / "data" / "models" / "scaled_hopper.toml"
@@ -56,10 +57,10 @@ def rig():
     return model, shapes.wireframe(model), modal_analysis(assemble(model))
 
 
-def _view(rig, shape):
+def _view(rig, shape, corner=(0.0, 0.0)):
     model, frame, _ = rig
     ax = Figure().add_subplot()
-    shapes._draw(ax, model, frame, shape, "a view", "C2")
+    shapes._draw(ax, model, frame, shape, "a view", "C2", np.array(corner))
     return ax
 
 
@@ -69,19 +70,36 @@ def test_a_mode_view_is_the_rig_at_rest_and_moved_on_a_plain_axes_with_no_ticks(
     grey = [line for line in ax.lines if line.get_color() == "0.72"]
     moved = [line for line in ax.lines if line.get_color() == "C2"]
     assert len(grey) == len(moved) == 3          # box, rod, supports; at rest and moved
-    assert not ax.axison and ax.get_title() == "a view"
+    assert "a view" in {t.get_text() for t in ax.texts}
+    lo, size = shapes.view_cell(frame)
+    edges = np.array(shapes._EDGES)
     np.testing.assert_allclose(grey[0].get_xydata(), shapes.project(np.stack(
-        [frame.points[[a for a, _ in shapes._EDGES]], frame.points[[b for _, b in shapes._EDGES]],
-         np.full((12, 3), np.nan)], axis=1).reshape(-1, 3), 22, -58))
+        [frame.points[edges[:, 0]], frame.points[edges[:, 1]], np.full((12, 3), np.nan)],
+        axis=1).reshape(-1, 3), 22, -58) - lo)           # the cell's corner at (0, 0)
     shift = np.concatenate([np.linalg.norm(m.get_xydata() - g.get_xydata(), axis=1)
                             for g, m in zip(grey, moved)])
     # the moved rig is the shape scaled to PEAK_M at most (a projection shortens; the
     # scale is linearized at a small probe: 1 % allowed)
     assert 0.2 * shapes.PEAK_M < np.nanmax(shift) <= 1.01 * shapes.PEAK_M
-    # same scale in every view: the limits hold the projected cube around the rig
-    other = _view(rig, modes.shapes[:, 3])
-    assert other.get_xlim() == ax.get_xlim() and other.get_ylim() == ax.get_ylim()
-    assert {t.get_text() for t in ax.texts} == {"x", "y", "z"}      # the triad
+    # every drawn point inside the view's cell, at any place
+    other = _view(rig, modes.shapes[:, 3], corner=(3.0, -2.0))
+    for view, corner in ((ax, (0, 0)), (other, (3.0, -2.0))):
+        xy = np.vstack([line.get_xydata() for line in view.lines])
+        xy = xy[np.isfinite(xy[:, 0])] - corner
+        assert np.all(xy >= -1e-12) and np.all(xy <= size + 1e-12)
+    assert {t.get_text() for t in ax.texts} == {"x", "y", "z", "a view"}      # the triad
+
+
+def test_the_views_cells_tile_one_axes_with_one_scale(rig):
+    _, frame, _ = rig
+    ax = Figure().add_subplot()
+    corners = shapes._layout(ax, frame, 3, 4)
+    _, size = shapes.view_cell(frame)
+    assert corners.shape == (3, 4, 2) and not ax.axison and ax.get_aspect() == 1.0
+    np.testing.assert_allclose(np.diff(corners[0, :, 0]), size[0] * 1.04)
+    np.testing.assert_allclose(np.diff(corners[:, 0, 1]), -size[1] * 1.12)
+    for k, limits in enumerate((ax.get_xlim(), ax.get_ylim())):
+        assert limits[0] <= corners[..., k].min() and limits[1] >= corners[..., k].max() + size[k]
 
 
 def test_an_unmeasured_view_says_so_over_the_rig_at_rest(rig):
@@ -90,7 +108,8 @@ def test_an_unmeasured_view_says_so_over_the_rig_at_rest(rig):
     assert not [line for line in ax.lines if line.get_color() == "C2"]
 
 
-def test_plot_shapes_writes_the_figure_of_paired_and_unmeasured_modes(rig, tmp_path):
+def test_plot_shapes_writes_the_figure_of_paired_and_unmeasured_modes(rig, tmp_path,
+                                                                      monkeypatch):
     model, _, modes = rig
     shape = [dict(zip(modes.coordinates, modes.shapes[:, k].tolist())) for k in range(2)]
     doc = {"model_modes": {"after": [{"frequency_hz": 6.0, "shape": shape[0]},
@@ -98,5 +117,14 @@ def test_plot_shapes_writes_the_figure_of_paired_and_unmeasured_modes(rig, tmp_p
            "modes": [{"frequency_hz": 6.1, "updated_model_mode": 1, "mac": 0.99,
                       "shape": shape[0]},
                      {"frequency_hz": 10.2, "updated_model_mode": 2}]}
-    path = shapes.plot_shapes(doc, model, tmp_path / "m.png")
+    figs = []
+    monkeypatch.setattr(shapes, "save", lambda fig, path: figs.append(fig) or path)
+    shapes.plot_shapes(doc, model, tmp_path / "m.png")
+    (ax,) = figs[0].axes                        # one plain axes holds every view
+    texts = [t.get_text() for t in ax.texts]
+    assert "mode 1: updated model mode 1, 6.00 Hz" in texts and "not measured" in texts
+    assert "measured 6.10 Hz, MAC 0.990" in texts and "measured 10.20 Hz" in texts
+    assert sum(line.get_color() == "0.72" for line in ax.lines) == 4 * 3   # 4 views at rest
+    assert sum(line.get_color() in ("C0", "C2") for line in ax.lines) == 3 * 3
+    path = save(figs[0], tmp_path / "m.png")
     assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
