@@ -42,6 +42,8 @@ TITLE_Y = 1.0
 GRID_COLOR = "#b0b0b0"
 #: Magnitude axes carry about this many labelled ticks.
 DB_TICKS = 5
+#: Phase ticks [deg] and coherence ticks of the featured FRFs.
+PHASE_TICKS, COHERENCE_TICKS = (-180, 0, 180), (0, PHASE_COHERENCE, 1)
 
 MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
                 ("model_updated", "updated model", "C2", "-"))
@@ -133,11 +135,16 @@ def frequency_axis(ax, frequency_hz: np.ndarray, log: bool, labels: bool = True)
     ax.tick_params(labelbottom=labels)
 
 
-def tick_values(axis, lo: float, hi: float) -> np.ndarray:
+def pin_ticks(axis, lo: float, hi: float) -> np.ndarray:
     """The values where ``axis``'s major locator puts ticks within ``[lo, hi]`` (data units),
-    for the reference lines of panels that carry no ticks themselves."""
+    pinned on ``axis`` (a ``FixedLocator``: matplotlib then builds no tick outside the view)
+    and returned for the reference lines."""
+    from matplotlib.ticker import FixedLocator
+
     values = np.asarray(axis.get_major_locator().tick_values(lo, hi), float)
-    return values[(values >= lo) & (values <= hi)]
+    values = values[(values >= lo) & (values <= hi)]
+    axis.set_major_locator(FixedLocator(values))
+    return values
 
 
 def no_ticks(axis) -> None:
@@ -188,29 +195,33 @@ def _frf_column(axes, arrays, key, c, i, f) -> None:
     if finite.size:
         mag.set_ylim(np.percentile(finite, 1) - 10, finite.max() + 10)
     ph.set_ylim(-190, 190)
-    ph.set_yticks([-180, 0, 180])
     co.set_ylim(0, 1.05)
 
 
-def _column_ticks(axes: Sequence, frequency_hz: np.ndarray, log: bool) -> None:
+def _column_ticks(axes: Sequence, frequency_hz: np.ndarray, log: bool, first: bool) -> None:
     """A featured FRF column's scales: one frequency range [Hz] for its three rows, ticked
     and labelled on the bottom (coherence) row only; the magnitude with about
-    :data:`DB_TICKS` ticks; the grid as :func:`reference_lines`."""
+    :data:`DB_TICKS` ticks; the phase and coherence (one scale in every column) ticked in
+    the ``first`` column only; the grid as :func:`reference_lines`."""
     from matplotlib.ticker import MaxNLocator
 
     lo, hi = float(frequency_hz.min()), float(frequency_hz.max())
-    mag, _, co = axes
+    mag, ph, co = axes
     mag.yaxis.set_major_locator(MaxNLocator(DB_TICKS, steps=[1, 2, 2.5, 5, 10]))
-    co.set_yticks([0, PHASE_COHERENCE, 1])
     for r, ax in enumerate(axes):
         frequency_axis(ax, frequency_hz, log, labels=r == 2)
         ax.set_xlim(lo, hi)
         if r < 2:
             no_ticks(ax.xaxis)
     co.set_xlabel("frequency [Hz]")
-    ticks = tick_values(co.xaxis, lo, hi)
-    for ax in axes:
-        reference_lines(ax, ticks, tick_values(ax.yaxis, *ax.get_ylim()))
+    ticks = pin_ticks(co.xaxis, lo, hi)
+    reference_lines(mag, ticks, pin_ticks(mag.yaxis, *mag.get_ylim()))
+    for ax, values in ((ph, PHASE_TICKS), (co, COHERENCE_TICKS)):
+        if first:
+            ax.set_yticks(values)
+        else:
+            no_ticks(ax.yaxis)
+        reference_lines(ax, ticks, np.array(values, float))
 
 
 def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
@@ -247,7 +258,7 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
     for col, c in enumerate(chosen):
         axes = [fig.add_subplot(grid[r, col]) for r in range(3)]
         _frf_column(axes, arrays, key, c, 0, f)
-        _column_ticks(axes, f, log_frequency)
+        _column_ticks(axes, f, log_frequency, first=col == 0)
         role = "driving point" if c in driving else "largest response"
         axes[0].set_title(f"{channels[c]} ({role})", fontsize=10, y=TITLE_Y)
         if col == 0:
@@ -326,16 +337,19 @@ def _outer_ticks(axes: list, cols: int, frequency_hz: np.ndarray,
         frequency_axis(ax, frequency_hz, log, labels=c >= bottom)
         ax.set_xlim(f_lo, f_hi)
         ax.set_ylim(y_lo, y_hi)
-        ax.tick_params(labelsize=7)
         if c >= bottom:
             ax.set_xlabel("frequency [Hz]", fontsize=7)
+            ax.xaxis.set_tick_params(labelsize=7)
+            x = pin_ticks(ax.xaxis, f_lo, f_hi)
         else:
             no_ticks(ax.xaxis)
         if c % cols == 0:
             ax.set_ylabel("|H| [dB]", fontsize=7)
+            ax.yaxis.set_tick_params(labelsize=7)
+            y = pin_ticks(ax.yaxis, y_lo, y_hi)
         else:
             no_ticks(ax.yaxis)
-    return (tick_values(axes[-1].xaxis, f_lo, f_hi), tick_values(axes[0].yaxis, y_lo, y_hi))
+    return x, y
 
 
 def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],

@@ -113,8 +113,14 @@ def test_featured_columns_tick_the_frequency_once_and_keep_every_curve(drawn, tm
         mag, ph, co = axes[3 * col: 3 * col + 3]
         assert _ticks(mag, "x") == _ticks(ph, "x") == 0 and _labels(co, "x")
         assert mag.get_xlim() == ph.get_xlim() == co.get_xlim()
-        assert 3 <= len(_labels(mag, "y")) <= 7 and _labels(ph, "y") == ["−180", "0", "180"]
-        assert list(co.get_yticks()) == [0, 0.5, 1]
+        assert 3 <= len(_labels(mag, "y")) <= 7
+        # phase and coherence: one scale in every column, labelled in the first one
+        if col == 0:
+            assert _labels(ph, "y") == ["−180", "0", "180"] and list(co.get_yticks()) == [0, 0.5, 1]
+        else:
+            assert _ticks(ph, "y") == _ticks(co, "y") == 0
+        assert ph.get_ylim() == axes[1].get_ylim() and co.get_ylim() == axes[2].get_ylim()
+        np.testing.assert_allclose(co.lines[-1].get_ydata()[::3], [0, 0.5, 1])  # its grid
         # measured and updated model in magnitude and phase, the coherence and its threshold,
         # each over its 2 grid lines
         assert [len(ax.lines) for ax in (mag, ph, co)] == [4, 4, 4]
