@@ -5,10 +5,12 @@
   report.md and of campaign_report.md, from the results document and arrays.
 
 - :mod:`hopperid.figures.plots`: FRFs (dB re 1 (m/s^2)/N, coherent phase, coherence; the
-  featured channels and every channel as small multiples), the stabilization diagram over
-  the summed FRF, the resonance margins, the update's coverage of the truth.
-- :mod:`hopperid.figures.shapes`: mode shapes as 3D wireframes of the hopper and the rod,
-  model and measured side by side.
+  featured channels and every channel as small multiples, ticked on the outer panels only),
+  the stabilization diagram over the summed FRF, the resonance margins, the update's
+  coverage of the truth.
+- :mod:`hopperid.figures.shapes`: mode shapes as wireframes of the hopper and the rod
+  (orthographic projections of the 3D rig on one plain axes), model and measured side by
+  side.
 - :mod:`hopperid.figures.operational`: an output-only test's SSI stabilization diagram with
   the machine's harmonics apart.
 

@@ -391,6 +391,9 @@ def per_test_panels(arrays: dict[str, np.ndarray], panel: Callable[[Any, int, np
     axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
     for ax, k in zip(axes, keys):
         panel(ax, k, tests == k)
+    for ax in axes:      # (the x axis is shared: its ticks pinned once)
+        pin_ticks(ax.yaxis, *ax.get_ylim())
+    pin_ticks(axes[-1].xaxis, *axes[-1].get_xlim())
     axes[-1].set_xlabel("frequency [Hz]")
     fig.suptitle(title)
     return save(fig, path)
@@ -407,6 +410,7 @@ def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
         back.fill_between(f, db(total), db(total).min(), color="0.85", zorder=0)
         back.plot(f, db(total), color="0.55", lw=0.8)
         back.set_ylabel("sum of |H| [dB]", color="0.45")
+        pin_ticks(back.yaxis, *back.get_ylim())
     ax.set_zorder(back.get_zorder() + 1)
     ax.patch.set_visible(False)
     log = str(info.get("log", ""))

@@ -6,7 +6,8 @@ Plots (drawn by :mod:`hopperid.figures.plots`, :mod:`hopperid.figures.shapes` an
 driving point and the largest responses (magnitude in dB re 1 (m/s^2)/N, coherent phase,
 coherence) and every channel as small multiples; the stabilization diagram of each test over
 its summed FRF (an output-only test's SSI diagram with the harmonics apart); the mode
-shapes as 3D wireframes, model and measured side by side; the resonance margins. Numbers in
+shapes as wireframes (the 3D rig projected orthographically, one scale for every view),
+model and measured side by side; the resonance margins. Numbers in
 the tables are rounded to their uncertainty (:mod:`hopperid.formatting`), with units in
 every header. matplotlib is imported only when plots are drawn. The figures are drawn in
 two processes where a fork is safe (:mod:`hopperid.forked`: matplotlib's drawing is pure
