@@ -153,10 +153,10 @@ def view_cell(frame: Wireframe) -> tuple[np.ndarray, np.ndarray]:
     return corners.min(axis=0), np.ptp(corners, axis=0)
 
 
-def _orientation(ax, frame: Wireframe, at: np.ndarray) -> None:
+def _orientation(ax, frame: Wireframe, at: np.ndarray, labels: bool) -> None:
     """A light ground-plane grid at the supports' ground ends (:data:`GRID_LINES` lines each
-    way across the view's cube) and an x/y/z triad at its near corner: what shows the
-    view's orientation."""
+    way across the view's cube) and an x/y/z triad at its near corner, its axes named if
+    ``labels``: what shows the view's orientation."""
     centre, span = _view_box(frame)
     floor = float(frame.ground[:, 2].min())
     ticks = np.linspace(-span, span, GRID_LINES)
@@ -167,19 +167,20 @@ def _orientation(ax, frame: Wireframe, at: np.ndarray) -> None:
     origin = np.array([centre[0] - span, centre[1] - span, floor])
     ax.plot(*_segments(np.tile(origin, (3, 1)), origin + 0.35 * span * np.eye(3), at),
             color="0.35", lw=0.8)
-    for k, name in enumerate("xyz"):
+    for k, name in enumerate("xyz" if labels else ""):
         ax.text(*(project(origin + 0.45 * span * np.eye(3)[k], ELEV_DEG, AZIM_DEG) + at), name,
                 fontsize=7, color="0.35", ha="center", va="center")
 
 
 def _draw(ax, model: Model, frame: Wireframe, shape: np.ndarray | None, title: str,
-          color: str, corner: np.ndarray) -> None:
+          color: str, corner: np.ndarray, labels: bool = True) -> None:
     """One mode view, its cell (:func:`view_cell`) with its lower-left at ``corner`` [m]
     (2,) of a plain 2D axes (axis off, equal scale): the rig projected by :func:`project` at
-    :data:`ELEV_DEG`, :data:`AZIM_DEG` over the ground grid, the title above the cell."""
+    :data:`ELEV_DEG`, :data:`AZIM_DEG` over the ground grid and triad (its axes named if
+    ``labels``), the title above the cell."""
     lo, size = view_cell(frame)
     at = np.asarray(corner, float) - lo
-    _orientation(ax, frame, at)
+    _orientation(ax, frame, at, labels)
     _draw_rig(ax, frame, frame.points, at, "0.72", 0.9)
     middle = corner + size / 2
     if shape is not None:
@@ -253,10 +254,12 @@ def plot_shapes(document: dict[str, Any], model: Model, path: Path,
         name = "no paired model mode" if ref is None else \
             f"mode {i + 1}: {which} mode {k}, {ref['frequency_hz']:.2f} Hz"
         left, right = cells[i // per_row, 2 * (i % per_row): 2 * (i % per_row) + 2]
-        _draw(ax, model, frame, model_shape, name, "C2", left)
+        # the triad named in the first view of each row (every view has the same orientation)
+        _draw(ax, model, frame, model_shape, name, "C2", left, labels=i % per_row == 0)
         mac_text = "" if mac is None else f", MAC {mac:.3f}"
         _draw(ax, model, frame, measured,
-              f"measured {mode.get('frequency_hz', float('nan')):.2f} Hz{mac_text}", "C0", right)
+              f"measured {mode.get('frequency_hz', float('nan')):.2f} Hz{mac_text}", "C0", right,
+              labels=False)
     fig.suptitle("mode shapes: model (green) and measured (blue) over the undeformed rig "
                  "(grey); hopper box, rod (thick), supports", fontsize=10)
     return save(fig, path)

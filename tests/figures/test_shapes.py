@@ -124,6 +124,7 @@ def test_plot_shapes_writes_the_figure_of_paired_and_unmeasured_modes(rig, tmp_p
     texts = [t.get_text() for t in ax.texts]
     assert "mode 1: updated model mode 1, 6.00 Hz" in texts and "not measured" in texts
     assert "measured 6.10 Hz, MAC 0.990" in texts and "measured 10.20 Hz" in texts
+    assert [texts.count(axis) for axis in "xyz"] == [1, 1, 1]     # named in a row's first view
     assert sum(line.get_color() == "0.72" for line in ax.lines) == 4 * 3   # 4 views at rest
     assert sum(line.get_color() in ("C0", "C2") for line in ax.lines) == 3 * 3
     path = save(figs[0], tmp_path / "m.png")
