@@ -2,7 +2,10 @@
 against drawing every channel of every test as its own full-size FRF figure (the obvious
 alternative: one magnitude/phase/coherence figure per channel, 36 figures).
 
-Run: ``python benchmarks/bench_report.py`` (target: all report plots in a few seconds).
+Run: ``python benchmarks/bench_report.py`` (target: all report plots in a few seconds; issue 27:
+the serial total at most half that of pre-issue main 68d5d04, whose figures are drawn by the
+same loop over ``hopperid.pipeline.report.plot_jobs(result, settings, out)`` in a worktree of
+that commit, in alternating rounds in the same minutes; README "Benchmarks").
 """
 
 from __future__ import annotations

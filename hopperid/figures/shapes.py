@@ -103,13 +103,26 @@ def scaled(model: Model, frame: Wireframe, shape: np.ndarray) -> np.ndarray:
 
 
 def project(points: np.ndarray, elev_deg: float, azim_deg: float) -> np.ndarray:
-    """Orthographic projection of ``points`` [m] (n, 3) on the screen of a camera at
-    elevation ``elev_deg`` and azimuth ``azim_deg`` [deg] (matplotlib's 3D view angles):
-    (n, 2) screen coordinates [m], right and up, at the scale of the points.
+    """Orthographic projection of points on the screen of a camera at an elevation and
+    azimuth (matplotlib's 3D view angles).
 
     The screen's right is the horizontal ``(-sin a, cos a, 0)``, its up
     ``(-sin e cos a, -sin e sin a, cos e)``: both orthogonal to the direction to the camera
     ``(cos e cos a, cos e sin a, sin e)``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 3)
+        Points [m] in the reference frame.
+    elev_deg : float
+        The camera's elevation above the x-y plane [deg].
+    azim_deg : float
+        The camera's azimuth about z, from x [deg].
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        Screen coordinates [m], right and up, at the scale of the points.
     """
     e, a = np.radians(elev_deg), np.radians(azim_deg)
     right = (-np.sin(a), np.cos(a), 0.0)
