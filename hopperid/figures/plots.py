@@ -27,6 +27,8 @@ PHASE_COHERENCE = 0.5
 NO_RESPONSE = 1e-6
 #: Stable poles within this relative distance of a selected mode are drawn as its poles.
 SELECTED_SPREAD = 0.005
+#: The note in the small multiples' panel of a channel with no modelled response.
+NO_RESPONSE_NOTE = "no modelled\nresponse:\nnot plotted"
 #: Channels drawn in full per test: the driving point and the largest responses.
 FEATURED = 4
 
@@ -307,15 +309,13 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
     limits = ((float(f.min()), float(f.max())),
               (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0))
     model = next((n for n, *_ in reversed(MODEL_STYLES) if f"frf.{key}.{n}" in arrays), None)
-    axes = [fig.add_subplot(grid[c // cols, c % cols]) for c in range(h.shape[0])]
-    lines = _outer_ticks(axes, cols, f, limits, log_frequency)
-    for c, ax in enumerate(axes):
+    for c in np.flatnonzero(~has):
+        _empty_panel(fig, grid[c // cols, c % cols], channels[c])
+    panels = {int(c): fig.add_subplot(grid[c // cols, c % cols]) for c in np.flatnonzero(has)}
+    lines = _outer_ticks(panels, len(h), cols, f, limits, log_frequency)
+    for c, ax in panels.items():
         ax.set_title(channels[c], fontsize=8, pad=2, y=TITLE_Y)
         reference_lines(ax, *lines)
-        if not has[c]:
-            ax.text(0.5, 0.5, "no modelled\nresponse:\nnot plotted", ha="center", va="center",
-                    fontsize=7, color="0.4", transform=ax.transAxes)
-            continue
         ax.plot(f, db(h[c, 0]), color="C0", lw=0.6)
         if model:
             ax.plot(f, db(arrays[f"frf.{key}.{model}"][c, 0]), color="C2", lw=0.7)
@@ -324,26 +324,47 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
     return save(fig, path)
 
 
-def _outer_ticks(axes: list, cols: int, frequency_hz: np.ndarray,
+def _empty_panel(fig: Figure, cell, title: str) -> None:
+    """The panel of a channel with no modelled response in the small multiples: its frame,
+    title and a note, drawn on the figure at the grid ``cell`` (no axes: nothing to scale)."""
+    from matplotlib import rcParams
+    from matplotlib.patches import Rectangle
+    from matplotlib.transforms import offset_copy
+
+    box = cell.get_position(fig)
+    fig.add_artist(Rectangle((box.x0, box.y0), box.width, box.height, fill=False,
+                             lw=rcParams["axes.linewidth"], ec=rcParams["axes.edgecolor"],
+                             transform=fig.transFigure))
+    above = offset_copy(fig.transFigure, fig=fig, y=2, units="points")   # the axes' title pad
+    fig.text(box.x0 + box.width / 2, box.y1, title, fontsize=8, ha="center", va="baseline",
+             transform=above)
+    fig.text(box.x0 + box.width / 2, box.y0 + box.height / 2, NO_RESPONSE_NOTE, fontsize=7,
+             color="0.4", ha="center", va="center")
+
+
+def _outer_ticks(panels: dict, n: int, cols: int, frequency_hz: np.ndarray,
                  limits: tuple[tuple[float, float], tuple[float, float]],
                  log: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Small multiples' scales: every panel gets the same ``limits`` (frequency [Hz], dB);
-    labelled ticks only on the outer panels (frequency on the bottom panel of each column,
-    dB on the left column), none at all on the inner ones. Returns the tick values
-    (frequency, dB) for every panel's reference lines."""
+    """Small multiples' scales: every panel (``panels``: channel -> axes, of ``n`` channels
+    in rows of ``cols``) gets the same ``limits`` (frequency [Hz], dB); labelled ticks only on
+    the outer panels (frequency on the lowest panel of each column, dB on the first panel of
+    each row), none at all on the inner ones. Returns the tick values (frequency, dB) for
+    every panel's reference lines."""
     (f_lo, f_hi), (y_lo, y_hi) = limits
-    bottom = len(axes) - cols
-    for c, ax in enumerate(axes):
-        frequency_axis(ax, frequency_hz, log, labels=c >= bottom)
+    x = y = np.array([])
+    for c, ax in panels.items():
+        bottom = not any(below in panels for below in range(c + cols, n, cols))
+        left = c == min(k for k in panels if k // cols == c // cols)
+        frequency_axis(ax, frequency_hz, log, labels=bottom)
         ax.set_xlim(f_lo, f_hi)
         ax.set_ylim(y_lo, y_hi)
-        if c >= bottom:
+        if bottom:
             ax.set_xlabel("frequency [Hz]", fontsize=7)
             ax.xaxis.set_tick_params(labelsize=7)
             x = pin_ticks(ax.xaxis, f_lo, f_hi)
         else:
             no_ticks(ax.xaxis)
-        if c % cols == 0:
+        if left:
             ax.set_ylabel("|H| [dB]", fontsize=7)
             ax.yaxis.set_tick_params(labelsize=7)
             y = pin_ticks(ax.yaxis, y_lo, y_hi)

@@ -80,29 +80,37 @@ def _ticks(ax, which):
 
 @pytest.mark.parametrize("log", [False, True])
 def test_small_multiples_tick_only_the_outer_panels_on_one_scale(drawn, tmp_path, log):
-    # 8 channels on 6 columns: the bottom panel of columns 0-1 is in row 2, of 2-5 in row 1
+    # 8 channels on 6 columns, channel 2 with no modelled response: the lowest panel of
+    # columns 0-1 is in row 2, of 3-5 in row 1; column 2 has none (nothing to scale)
     arrays = _arrays(np.vstack([GAINS, GAINS[[0, 3, 1, 3]]]))
     info = {**INFO, "channels": [f"c{k}" for k in range(8)]}
     figures.plot_frf_grid(arrays, "0", info, tmp_path / "g.png", log_frequency=log)
-    axes = drawn[0].axes
-    assert [ax.get_title() for ax in axes] == info["channels"]
-    for c, ax in enumerate(axes):
-        bottom, left = c >= 2, c % 6 == 0
+    fig = drawn[0]
+    drawn_channels = [0, 1, 3, 4, 5, 6, 7]
+    axes = dict(zip(drawn_channels, fig.axes, strict=True))
+    assert [ax.get_title() for ax in axes.values()] == [f"c{k}" for k in drawn_channels]
+    for c, ax in axes.items():
+        bottom, left = c >= 3, c in (0, 6)
         assert (_ticks(ax, "x") > 0) == bottom and (_ticks(ax, "y") > 0) == left
         assert bool(_labels(ax, "x")) == bottom and bool(_labels(ax, "y")) == left
         assert (ax.get_xlabel() != "") == bottom and (ax.get_ylabel() != "") == left
         assert ax.get_xlim() == axes[0].get_xlim() and ax.get_ylim() == axes[0].get_ylim()
+        # measured and model curves over the 2 grid lines
+        assert len(ax.lines) == 4 and not ax.texts
     # the inner panels' grid: plain lines at the outer panels' tick values
-    grid_x = axes[1].lines[0].get_xdata()
-    np.testing.assert_allclose(grid_x[::3], [t for t in axes[-1].get_xticks()
-                                            if axes[0].get_xlim()[0] <= t <= axes[0].get_xlim()[1]])
-    np.testing.assert_allclose(axes[3].lines[1].get_ydata()[::3], [
-        t for t in axes[0].get_yticks() if axes[0].get_ylim()[0] <= t <= axes[0].get_ylim()[1]])
-    # every modelled channel: measured and model curves over the 2 grid lines; none: a note
-    for c, ax in enumerate(axes):
-        modelled = c != 2
-        assert len(ax.lines) == (4 if modelled else 2)
-        assert bool(ax.texts) == (not modelled)
+    (lo, hi), (y_lo, y_hi) = axes[0].get_xlim(), axes[0].get_ylim()
+    np.testing.assert_allclose(axes[1].lines[0].get_xdata()[::3],
+                               [t for t in axes[7].get_xticks() if lo <= t <= hi])
+    np.testing.assert_allclose(axes[4].lines[1].get_ydata()[::3],
+                               [t for t in axes[0].get_yticks() if y_lo <= t <= y_hi])
+    # the channel with no modelled response: named over an empty frame, with the note
+    texts = [t.get_text() for t in fig.texts]
+    assert "c2" in texts and figures.NO_RESPONSE_NOTE in texts
+    (frame,) = fig.artists
+    cell = fig.axes[1].get_position()          # c1, the panel left of c2, same row
+    assert frame.get_y() == pytest.approx(cell.y0)
+    assert frame.get_height() == pytest.approx(cell.height)
+    assert frame.get_x() > cell.x1 and frame.get_width() == pytest.approx(cell.width)
 
 
 def test_featured_columns_tick_the_frequency_once_and_keep_every_curve(drawn, tmp_path):
