@@ -27,6 +27,8 @@ PHASE_COHERENCE = 0.5
 NO_RESPONSE = 1e-6
 #: Stable poles within this relative distance of a selected mode are drawn as its poles.
 SELECTED_SPREAD = 0.005
+#: The note in the small multiples' panel of a channel with no modelled response.
+NO_RESPONSE_NOTE = "no modelled\nresponse:\nnot plotted"
 #: Channels drawn in full per test: the driving point and the largest responses.
 FEATURED = 4
 
@@ -37,6 +39,13 @@ PNG_COMPRESS_LEVEL = 1
 #: Axes titles sit at this height (axes fraction) above their ``pad``: a fixed position, as
 #: no axis carries labels on top (matplotlib would measure every tick label to place them).
 TITLE_Y = 1.0
+
+#: Colour of the reference (grid) lines (matplotlib's default grid colour).
+GRID_COLOR = "#b0b0b0"
+#: Magnitude axes carry about this many labelled ticks.
+DB_TICKS = 5
+#: Phase ticks [deg] and coherence ticks of the featured FRFs.
+PHASE_TICKS, COHERENCE_TICKS = (-180, 0, 180), (0, PHASE_COHERENCE, 1)
 
 MODEL_STYLES = (("model_initial", "initial model", "C1", "--"),
                 ("model_updated", "updated model", "C2", "-"))
@@ -128,6 +137,39 @@ def frequency_axis(ax, frequency_hz: np.ndarray, log: bool, labels: bool = True)
     ax.tick_params(labelbottom=labels)
 
 
+def pin_ticks(axis, lo: float, hi: float) -> np.ndarray:
+    """The values where ``axis``'s major locator puts ticks within ``[lo, hi]`` (data units),
+    pinned on ``axis`` (a ``FixedLocator``: matplotlib then builds no tick outside the view)
+    and returned for the reference lines."""
+    from matplotlib.ticker import FixedLocator
+
+    values = np.asarray(axis.get_major_locator().tick_values(lo, hi), float)
+    values = values[(values >= lo) & (values <= hi)]
+    axis.set_major_locator(FixedLocator(values))
+    return values
+
+
+def no_ticks(axis) -> None:
+    """No tick objects at all on ``axis`` (major and minor): an inner panel's scale is read
+    from its row's or column's outer panel and the :func:`reference_lines`."""
+    from matplotlib.ticker import NullLocator
+
+    axis.set_major_locator(NullLocator())
+    axis.set_minor_locator(NullLocator())
+
+
+def reference_lines(ax, x: np.ndarray, y: np.ndarray) -> None:
+    """The grid, as two plain lines broken by NaN: vertical at ``x``, horizontal at ``y``
+    (data units), across the axes; the look of ``ax.grid(lw=0.3, alpha=0.5)`` without a
+    tick per grid line."""
+    style = {"color": GRID_COLOR, "lw": 0.3, "alpha": 0.5, "zorder": 0.5,
+             "scalex": False, "scaley": False}
+    across = np.tile([0.0, 1.0, np.nan], len(x))
+    ax.plot(np.repeat(x, 3), across, transform=ax.get_xaxis_transform(), **style)
+    across = np.tile([0.0, 1.0, np.nan], len(y))
+    ax.plot(across, np.repeat(y, 3), transform=ax.get_yaxis_transform(), **style)
+
+
 def _phase(h: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
     """Wrapped phase [deg] with breaks (NaN) at the wraps and where ``mask`` is False."""
     deg = np.degrees(np.angle(h))
@@ -155,8 +197,33 @@ def _frf_column(axes, arrays, key, c, i, f) -> None:
     if finite.size:
         mag.set_ylim(np.percentile(finite, 1) - 10, finite.max() + 10)
     ph.set_ylim(-190, 190)
-    ph.set_yticks([-180, 0, 180])
     co.set_ylim(0, 1.05)
+
+
+def _column_ticks(axes: Sequence, frequency_hz: np.ndarray, log: bool, first: bool) -> None:
+    """A featured FRF column's scales: one frequency range [Hz] for its three rows, ticked
+    and labelled on the bottom (coherence) row only; the magnitude with about
+    :data:`DB_TICKS` ticks; the phase and coherence (one scale in every column) ticked in
+    the ``first`` column only; the grid as :func:`reference_lines`."""
+    from matplotlib.ticker import MaxNLocator
+
+    lo, hi = float(frequency_hz.min()), float(frequency_hz.max())
+    mag, ph, co = axes
+    mag.yaxis.set_major_locator(MaxNLocator(DB_TICKS, steps=[1, 2, 2.5, 5, 10]))
+    for r, ax in enumerate(axes):
+        frequency_axis(ax, frequency_hz, log, labels=r == 2)
+        ax.set_xlim(lo, hi)
+        if r < 2:
+            no_ticks(ax.xaxis)
+    co.set_xlabel("frequency [Hz]")
+    ticks = pin_ticks(co.xaxis, lo, hi)
+    reference_lines(mag, ticks, pin_ticks(mag.yaxis, *mag.get_ylim()))
+    for ax, values in ((ph, PHASE_TICKS), (co, COHERENCE_TICKS)):
+        if first:
+            ax.set_yticks(values)
+        else:
+            no_ticks(ax.yaxis)
+        reference_lines(ax, ticks, np.array(values, float))
 
 
 def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path: Path, *,
@@ -192,15 +259,10 @@ def plot_frf(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any], path
                             **fixed_margins(fig, 0.95, 0.15, 0.6, 0.5, wspace=0.16, hspace=0.12))
     for col, c in enumerate(chosen):
         axes = [fig.add_subplot(grid[r, col]) for r in range(3)]
-        for ax in axes[1:]:
-            ax.sharex(axes[0])
         _frf_column(axes, arrays, key, c, 0, f)
+        _column_ticks(axes, f, log_frequency, first=col == 0)
         role = "driving point" if c in driving else "largest response"
         axes[0].set_title(f"{channels[c]} ({role})", fontsize=10, y=TITLE_Y)
-        for r, ax in enumerate(axes):
-            ax.grid(True, lw=0.3, alpha=0.5)
-            frequency_axis(ax, f, log_frequency, labels=r == 2)
-        axes[2].set_xlabel("frequency [Hz]")
         if col == 0:
             axes[0].set_ylabel(DB_LABEL)
             axes[1].set_ylabel("phase [deg]\n(coherent lines)")
@@ -241,34 +303,74 @@ def plot_frf_grid(arrays: dict[str, np.ndarray], key: str, info: dict[str, Any],
     rows = -(-h.shape[0] // cols)
     height = 1.75 * rows + 0.8
     fig = Figure(figsize=(2.3 * cols, height))
-    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.55 / height, top=1 - 0.5 / height,
-                        wspace=0.08, hspace=0.28)
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True)
+    grid = fig.add_gridspec(rows, cols, left=0.05, right=0.99, bottom=0.55 / height,
+                            top=1 - 0.5 / height, wspace=0.08, hspace=0.28)
     finite = db(h[has])[np.isfinite(db(h[has]))]
-    lo, hi = (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0)
+    limits = ((float(f.min()), float(f.max())),
+              (np.percentile(finite, 1) - 10, finite.max() + 10) if finite.size else (-100, 0))
     model = next((n for n, *_ in reversed(MODEL_STYLES) if f"frf.{key}.{n}" in arrays), None)
-    for c, ax in enumerate(axes.ravel()):
-        if c >= h.shape[0]:
-            ax.set_visible(False)
-            continue
+    for c in np.flatnonzero(~has):
+        _empty_panel(fig, grid[c // cols, c % cols], channels[c])
+    panels = {int(c): fig.add_subplot(grid[c // cols, c % cols]) for c in np.flatnonzero(has)}
+    lines = _outer_ticks(panels, len(h), cols, f, limits, log_frequency)
+    for c, ax in panels.items():
         ax.set_title(channels[c], fontsize=8, pad=2, y=TITLE_Y)
-        ax.tick_params(labelsize=7)
-        frequency_axis(ax, f, log_frequency, labels=c >= h.shape[0] - cols)
-        if not has[c]:
-            ax.text(0.5, 0.5, "no modelled\nresponse:\nnot plotted", ha="center", va="center",
-                    fontsize=7, color="0.4", transform=ax.transAxes)
-            continue
+        reference_lines(ax, *lines)
         ax.plot(f, db(h[c, 0]), color="C0", lw=0.6)
         if model:
             ax.plot(f, db(arrays[f"frf.{key}.{model}"][c, 0]), color="C2", lw=0.7)
-    axes[0, 0].set_ylim(lo, hi)
-    for ax in axes[-1]:
-        ax.set_xlabel("frequency [Hz]", fontsize=7)
-    for ax in axes[:, 0]:
-        ax.set_ylabel("|H| [dB]", fontsize=7)
     fig.suptitle(f"{frf_title(info)}: every channel, {DB_LABEL} "
                  "(blue measured, green updated model)", fontsize=10)
     return save(fig, path)
+
+
+def _empty_panel(fig: Figure, cell, title: str) -> None:
+    """The panel of a channel with no modelled response in the small multiples: its frame,
+    title and a note, drawn on the figure at the grid ``cell`` (no axes: nothing to scale)."""
+    from matplotlib import rcParams
+    from matplotlib.patches import Rectangle
+    from matplotlib.transforms import offset_copy
+
+    box = cell.get_position(fig)
+    fig.add_artist(Rectangle((box.x0, box.y0), box.width, box.height, fill=False,
+                             lw=rcParams["axes.linewidth"], ec=rcParams["axes.edgecolor"],
+                             transform=fig.transFigure))
+    above = offset_copy(fig.transFigure, fig=fig, y=2, units="points")   # the axes' title pad
+    fig.text(box.x0 + box.width / 2, box.y1, title, fontsize=8, ha="center", va="baseline",
+             transform=above)
+    fig.text(box.x0 + box.width / 2, box.y0 + box.height / 2, NO_RESPONSE_NOTE, fontsize=7,
+             color="0.4", ha="center", va="center")
+
+
+def _outer_ticks(panels: dict, n: int, cols: int, frequency_hz: np.ndarray,
+                 limits: tuple[tuple[float, float], tuple[float, float]],
+                 log: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Small multiples' scales: every panel (``panels``: channel -> axes, of ``n`` channels
+    in rows of ``cols``) gets the same ``limits`` (frequency [Hz], dB); labelled ticks only on
+    the outer panels (frequency on the lowest panel of each column, dB on the first panel of
+    each row), none at all on the inner ones. Returns the tick values (frequency, dB) for
+    every panel's reference lines."""
+    (f_lo, f_hi), (y_lo, y_hi) = limits
+    x = y = np.array([])
+    for c, ax in panels.items():
+        bottom = not any(below in panels for below in range(c + cols, n, cols))
+        left = c == min(k for k in panels if k // cols == c // cols)
+        frequency_axis(ax, frequency_hz, log, labels=bottom)
+        ax.set_xlim(f_lo, f_hi)
+        ax.set_ylim(y_lo, y_hi)
+        if bottom:
+            ax.set_xlabel("frequency [Hz]", fontsize=7)
+            ax.xaxis.set_tick_params(labelsize=7)
+            x = pin_ticks(ax.xaxis, f_lo, f_hi)
+        else:
+            no_ticks(ax.xaxis)
+        if left:
+            ax.set_ylabel("|H| [dB]", fontsize=7)
+            ax.yaxis.set_tick_params(labelsize=7)
+            y = pin_ticks(ax.yaxis, y_lo, y_hi)
+        else:
+            no_ticks(ax.yaxis)
+    return x, y
 
 
 def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
@@ -310,6 +412,9 @@ def per_test_panels(arrays: dict[str, np.ndarray], panel: Callable[[Any, int, np
     axes = fig.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
     for ax, k in zip(axes, keys):
         panel(ax, k, tests == k)
+    for ax in axes:      # (the x axis is shared: its ticks pinned once)
+        pin_ticks(ax.yaxis, *ax.get_ylim())
+    pin_ticks(axes[-1].xaxis, *axes[-1].get_xlim())
     axes[-1].set_xlabel("frequency [Hz]")
     fig.suptitle(title)
     return save(fig, path)
@@ -326,6 +431,7 @@ def _stabilization_panel(ax, arrays, document, info, k, rows) -> None:
         back.fill_between(f, db(total), db(total).min(), color="0.85", zorder=0)
         back.plot(f, db(total), color="0.55", lw=0.8)
         back.set_ylabel("sum of |H| [dB]", color="0.45")
+        pin_ticks(back.yaxis, *back.get_ylim())
     ax.set_zorder(back.get_zorder() + 1)
     ax.patch.set_visible(False)
     log = str(info.get("log", ""))
