@@ -358,19 +358,21 @@ def _outer_ticks(panels: dict, n: int, cols: int, frequency_hz: np.ndarray,
         frequency_axis(ax, frequency_hz, log, labels=bottom)
         ax.set_xlim(f_lo, f_hi)
         ax.set_ylim(y_lo, y_hi)
-        if bottom:
-            ax.set_xlabel("frequency [Hz]", fontsize=7)
-            ax.xaxis.set_tick_params(labelsize=7)
-            x = pin_ticks(ax.xaxis, f_lo, f_hi)
-        else:
-            no_ticks(ax.xaxis)
-        if left:
-            ax.set_ylabel("|H| [dB]", fontsize=7)
-            ax.yaxis.set_tick_params(labelsize=7)
-            y = pin_ticks(ax.yaxis, y_lo, y_hi)
-        else:
-            no_ticks(ax.yaxis)
+        x = _outer_scale(ax.xaxis, bottom, "frequency [Hz]", f_lo, f_hi, x)
+        y = _outer_scale(ax.yaxis, left, "|H| [dB]", y_lo, y_hi, y)
     return x, y
+
+
+def _outer_scale(axis, outer: bool, label: str, lo: float, hi: float,
+                 ticks: np.ndarray) -> np.ndarray:
+    """A small-multiples panel's ``axis``: labelled and ticked within ``[lo, hi]`` if
+    ``outer`` (its tick values returned), else no tick objects (``ticks`` returned)."""
+    if not outer:
+        no_ticks(axis)
+        return ticks
+    axis.set_label_text(label, fontsize=7)
+    axis.set_tick_params(labelsize=7)
+    return pin_ticks(axis, lo, hi)
 
 
 def plot_stabilization(arrays: dict[str, np.ndarray], document: dict[str, Any],
