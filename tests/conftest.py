@@ -27,6 +27,8 @@ SHARED_FOLDERS = ("acceptance", "pipeline")
 def xdist_group(path: Path) -> str:
     """The worker group of the tests in ``path``: its folder of :data:`SHARED_FOLDERS`,
     else the module itself."""
+    if not path.is_relative_to(TESTS):     # a file collected from elsewhere
+        return path.as_posix()
     relative = path.relative_to(TESTS)
     if len(relative.parts) > 1 and relative.parts[0] in SHARED_FOLDERS:
         return relative.parts[0]
