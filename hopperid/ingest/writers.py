@@ -1,22 +1,23 @@
 """Writers: ROS 2 CDR MCAP, JSON-block MCAP, CSV and Parquet (``write_log``).
 
-Used by the virtual rig and the round-trip tests. MCAP files are written with the
-``mcap`` library's writer (zstd chunks, CRCs, message indexes and a summary); CDR
-payloads are encoded with numpy, all samples of a stream at once.
+Used by the virtual rig and the round-trip tests. MCAP files are written by our own
+vectorised writer (:mod:`hopperid.ingest.mcap_write`: zstd chunks, CRCs, message indexes
+and a summary), byte for byte the file of the ``mcap`` library's ``Writer`` given the same
+messages in log-time order (ties: stream order, then sample order); CDR payloads are
+encoded with numpy, all samples of a stream at once.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from hopperid.errors import StreamError
 from hopperid.ingest.json_mcap import JSON_SCHEMA, SCHEMA_NAME, encode_blocks
 from hopperid.ingest.mcap_file import CHANNELS_KEY
+from hopperid.ingest.mcap_write import McapChannel, McapMessages, McapSchema, write_mcap
 from hopperid.ingest.recording import FLOAT64, IMU, KNOWN_CHANNELS, WRENCH, Recording, Stream
 from hopperid.ingest.ros2 import encode_cdr
 from hopperid.ingest.tables import write_table
@@ -47,15 +48,6 @@ def _check_stamps(stream: Stream) -> None:
         raise StreamError(f"{stream.topic}: negative stamps cannot be MCAP log times")
 
 
-def _write_ordered(writer: Writer, ids: Sequence[int], stamps: Sequence[np.ndarray], payloads: Sequence[Sequence[bytes]]) -> None:
-    """Add every message to ``writer`` in log-time order (ties: stream order, then sample order)."""
-    which = np.concatenate([np.full(s.size, k, np.int64) for k, s in enumerate(stamps)]) if stamps else np.zeros(0, np.int64)
-    sample = np.concatenate([np.arange(s.size) for s in stamps]) if stamps else np.zeros(0, np.int64)
-    times = np.concatenate(stamps) if stamps else np.zeros(0, np.int64)
-    for k, i, t in zip(*(a[np.argsort(times, kind="stable")].tolist() for a in (which, sample, times))):
-        writer.add_message(channel_id=ids[k], log_time=t, publish_time=t, sequence=i & 0xFFFFFFFF, data=payloads[k][i])
-
-
 def write_ros2_mcap(recording: Recording, path: str | Path, *, chunk_size: int = 1024 * 1024) -> None:
     """Write Imu / WrenchStamped / Float64 streams as ROS 2 CDR messages in an MCAP file.
 
@@ -76,24 +68,21 @@ def write_ros2_mcap(recording: Recording, path: str | Path, *, chunk_size: int =
     StreamError
         Another message type, negative stamps, or a channel the type does not have.
     """
+    schema_ids: dict[str, int] = {}
+    channels, messages = [], []
+    for s in recording.streams:
+        _check_stamps(s)
+        if s.message_type not in ROS2MSG:
+            raise StreamError(f"{s.topic}: cannot write {s.message_type!r} as ROS 2 CDR; use format='json'")
+        schema_ids.setdefault(s.message_type, len(schema_ids) + 1)
+        all_channels = tuple(c for c, _ in KNOWN_CHANNELS[s.message_type])
+        meta = {} if s.channels == all_channels else {CHANNELS_KEY: ",".join(s.channels)}
+        channels.append(McapChannel(s.topic, "cdr", schema_ids[s.message_type], meta))
+        rows = encode_cdr(s.message_type, s.stamp_ns, s.channels, s.values, s.topic.rstrip("/").rsplit("/", 1)[-1])
+        messages.append(McapMessages.of_rows(s.stamp_ns, rows))
+    schemas = [McapSchema(t, "ros2msg", ROS2MSG[t].encode()) for t in schema_ids]
     with open(path, "wb") as f:
-        writer = Writer(f, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        writer.start(profile="ros2", library="hopperid")
-        schema_ids, ids, stamps, payloads = {}, [], [], []
-        for s in recording.streams:
-            _check_stamps(s)
-            if s.message_type not in ROS2MSG:
-                raise StreamError(f"{s.topic}: cannot write {s.message_type!r} as ROS 2 CDR; use format='json'")
-            if s.message_type not in schema_ids:
-                schema_ids[s.message_type] = writer.register_schema(s.message_type, "ros2msg", ROS2MSG[s.message_type].encode())
-            all_channels = tuple(c for c, _ in KNOWN_CHANNELS[s.message_type])
-            meta = {} if s.channels == all_channels else {CHANNELS_KEY: ",".join(s.channels)}
-            ids.append(writer.register_channel(s.topic, "cdr", schema_ids[s.message_type], meta))
-            rows = encode_cdr(s.message_type, s.stamp_ns, s.channels, s.values, s.topic.rstrip("/").rsplit("/", 1)[-1])
-            payloads.append([r.tobytes() for r in rows])
-            stamps.append(s.stamp_ns)
-        _write_ordered(writer, ids, stamps, payloads)
-        writer.finish()
+        write_mcap(f, profile="ros2", library="hopperid", schemas=schemas, channels=channels, messages=messages, chunk_size=chunk_size)
 
 
 def write_json_mcap(recording: Recording, path: str | Path, *, block_samples: int = 1000, chunk_size: int = 1024 * 1024) -> None:
@@ -113,19 +102,15 @@ def write_json_mcap(recording: Recording, path: str | Path, *, block_samples: in
     """
     if block_samples < 1:
         raise ValueError(f"{block_samples=} must be >= 1")
+    channels, messages = [], []
+    for s in recording.streams:
+        _check_stamps(s)
+        channels.append(McapChannel(s.topic, "json", 1))
+        blocks = encode_blocks(s.stamp_ns, s.channels, s.units, s.values, s.message_type, block_samples)
+        messages.append(McapMessages.of_bytes(np.asarray([t for t, _ in blocks], np.int64), [p for _, p in blocks]))
+    schemas = [McapSchema(SCHEMA_NAME, "jsonschema", json.dumps(JSON_SCHEMA).encode())]
     with open(path, "wb") as f:
-        writer = Writer(f, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        writer.start(profile="", library="hopperid")
-        schema_id = writer.register_schema(SCHEMA_NAME, "jsonschema", json.dumps(JSON_SCHEMA).encode())
-        ids, stamps, payloads = [], [], []
-        for s in recording.streams:
-            _check_stamps(s)
-            ids.append(writer.register_channel(s.topic, "json", schema_id))
-            blocks = encode_blocks(s.stamp_ns, s.channels, s.units, s.values, s.message_type, block_samples)
-            stamps.append(np.asarray([t for t, _ in blocks], np.int64))
-            payloads.append([p for _, p in blocks])
-        _write_ordered(writer, ids, stamps, payloads)
-        writer.finish()
+        write_mcap(f, profile="", library="hopperid", schemas=schemas, channels=channels, messages=messages, chunk_size=chunk_size)
 
 
 def write_log(recording: Recording, path: str | Path, format: str | None = None) -> None:
