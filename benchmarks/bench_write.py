@@ -13,6 +13,7 @@ The recordings are the virtual-rig logs of tests/acceptance/rig_logs.py (``hamme
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import tempfile
 import time
@@ -21,10 +22,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hopperid.ingest import read_log  # noqa: E402
-from hopperid.ingest.writers import write_ros2_mcap  # noqa: E402
-from tests.acceptance.rig_logs import Campaign  # noqa: E402
-from tests.ingest.test_mcap_write import _library_mcap  # noqa: E402
+from hopperid.ingest import read_log
+from hopperid.ingest.writers import write_ros2_mcap
+from tests.acceptance.rig_logs import Campaign
+from tests.ingest.test_mcap_write import _library_mcap
 
 CHUNK_SIZE = 1024 * 1024
 
@@ -50,8 +51,8 @@ def main() -> None:
         for name in args.logs:
             rec = read_log(campaign.log(name))
             ours, lib = folder / "ours.mcap", folder / "library.mcap"
-            t_ours = _cpu(lambda: write_ros2_mcap(rec, ours, chunk_size=CHUNK_SIZE), args.runs)
-            t_lib = _cpu(lambda: _library_mcap(rec, lib, "ros2", CHUNK_SIZE), args.runs)
+            t_ours = _cpu(functools.partial(write_ros2_mcap, rec, ours, chunk_size=CHUNK_SIZE), args.runs)
+            t_lib = _cpu(functools.partial(_library_mcap, rec, lib, "ros2", CHUNK_SIZE), args.runs)
             same = ours.read_bytes() == lib.read_bytes()
             n = sum(s.samples for s in rec.streams)
             print(f"{name:<12}{n:>10}{ours.stat().st_size / 1e6:>8.1f}{t_lib:>11.3f}{t_ours:>9.3f}{t_lib / t_ours:>8.2f}  {same}")

@@ -119,11 +119,10 @@ class _Ordered:
     """All messages in log-time order (ties: channel order, then sample order)."""
 
     channel: np.ndarray       # channel id
-    sequence: np.ndarray      # sample index mod 2**32
     log_time: np.ndarray      # [ns]
-    source: np.ndarray        # start of the payload in the flat buffer [bytes]
     size: np.ndarray          # payload size [bytes]
-    payload: np.ndarray       # every channel's payloads, concatenated
+    source: np.ndarray        # start of the payload in ``buffer`` [bytes]
+    buffer: np.ndarray        # uint8: every message's record header (MESSAGE_HEADER), in order, then every payload
 
 
 def _order(messages: Sequence[McapMessages]) -> _Ordered:
@@ -136,33 +135,29 @@ def _order(messages: Sequence[McapMessages]) -> _Ordered:
                               f"summing to {int(m.size.sum())} bytes for a payload of {m.payload.size} bytes")
         if m.log_time_ns.size and m.log_time_ns.min() < 0:
             raise StreamError(f"channel {k + 1}: negative log times")
-    base = np.cumsum([0] + [m.payload.size for m in messages])
     times = cat([m.log_time_ns for m in messages])
     order = np.argsort(times, kind="stable")
-    channel = cat([np.full(m.size.size, k + 1, np.int64) for k, m in enumerate(messages)])
-    sample = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])
-    source = cat([base[k] + np.cumsum(m.size) - m.size for k, m in enumerate(messages)])
-    size = cat([m.size for m in messages])
-    payload = np.concatenate([m.payload for m in messages]) if messages else np.zeros(0, np.uint8)
-    return _Ordered(channel[order], sample[order] & 0xFFFFFFFF, times[order], source[order], size[order], payload)
+    head = np.zeros(times.size, MESSAGE_HEADER)
+    base = head.nbytes + np.cumsum([0] + [m.payload.size for m in messages])
+    channel = cat([np.full(m.size.size, k + 1, np.int64) for k, m in enumerate(messages)])[order]
+    size = cat([m.size for m in messages])[order]
+    head["op"], head["length"], head["channel"] = _OP["message"], _MESSAGE_FIELDS + size, channel
+    head["sequence"] = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])[order] & 0xFFFFFFFF
+    head["log_time"] = head["publish_time"] = times[order]
+    source = cat([base[k] + np.cumsum(m.size) - m.size for k, m in enumerate(messages)])[order]
+    buffer = np.concatenate([head.view(np.uint8)] + [m.payload for m in messages])
+    return _Ordered(channel, times[order], size, source, buffer)
 
 
 def _chunk_records(msgs: _Ordered, span: slice) -> np.ndarray:
-    """The message records of messages ``span``, concatenated, as uint8."""
-    size = msgs.size[span]
-    head = np.zeros(size.size, MESSAGE_HEADER)
-    head["op"], head["length"], head["channel"] = _OP["message"], _MESSAGE_FIELDS + size, msgs.channel[span]
-    head["sequence"], head["log_time"], head["publish_time"] = msgs.sequence[span], msgs.log_time[span], msgs.log_time[span]
-    hsize = MESSAGE_HEADER.itemsize
-    start = np.cumsum(hsize + size) - hsize - size
-    out = np.empty(int(start[-1] + hsize + size[-1]) if size.size else 0, np.uint8)
-    in_head = (start[:, None] + np.arange(hsize)).reshape(-1)
-    out[in_head] = head.view(np.uint8)
-    in_payload = np.ones(out.size, bool)
-    in_payload[in_head] = False
-    # Payload k's bytes are source[k] + 0, 1, ... size[k] - 1 of the flat buffer.
-    out[in_payload] = msgs.payload[np.arange(int(size.sum()), dtype=np.int64) + np.repeat(msgs.source[span] - (np.cumsum(size) - size), size)]
-    return out
+    """The message records of messages ``span``, concatenated, as uint8: gathered from
+    ``msgs.buffer`` as segments header, payload, header, payload ... by one index."""
+    size, hsize = msgs.size[span], MESSAGE_HEADER.itemsize
+    seg_src, seg_len = np.empty(2 * size.size, np.int64), np.empty(2 * size.size, np.int64)
+    seg_src[0::2], seg_len[0::2] = np.arange(span.start, span.stop) * hsize, hsize
+    seg_src[1::2], seg_len[1::2] = msgs.source[span], size
+    seg_dst = np.cumsum(seg_len) - seg_len
+    return np.take(msgs.buffer, np.arange(int(seg_len.sum()), dtype=np.int64) + np.repeat(seg_src - seg_dst, seg_len))
 
 
 def _message_indexes(msgs: _Ordered, span: slice, offset: np.ndarray, at: int) -> tuple[bytes, dict[int, int]]:
