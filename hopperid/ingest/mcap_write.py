@@ -263,9 +263,11 @@ def write_mcap(f: BinaryIO, *, profile: str, library: str, schemas: Sequence[Mca
     Raises
     ------
     StreamError
-        Not one ``messages`` per channel, a schema id not in ``schemas``, negative log
-        times, or sizes that do not match a payload.
+        More than 65535 schemas or channels, not one ``messages`` per channel, a schema
+        id not in ``schemas``, negative log times, or sizes that do not match a payload.
     """
+    if max(len(schemas), len(channels)) > 0xFFFF:
+        raise StreamError(f"{len(schemas)} schemas, {len(channels)} channels: MCAP ids are 16 bits (at most 65535 of each)")
     if len(messages) != len(channels):
         raise StreamError(f"{len(channels)} channels but messages for {len(messages)}")
     for k, c in enumerate(channels):

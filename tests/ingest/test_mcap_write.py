@@ -120,3 +120,5 @@ def test_bad_messages_are_refused_naming_the_channel(tmp_path):
         with pytest.raises(StreamError, match=r"channel 1 \(/a\): schema id 2 but 0 schemas"):
             write_mcap(f, profile="", library="t", schemas=[], channels=[McapChannel("/a", "json", 2)],
                        messages=[McapMessages(np.array([1]), np.zeros(3, np.uint8), np.array([3]))])
+        with pytest.raises(StreamError, match="MCAP ids are 16 bits"):
+            write_mcap(f, profile="", library="t", schemas=[], channels=[McapChannel("/a", "json", 0)] * 65536, messages=[])
