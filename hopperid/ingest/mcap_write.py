@@ -27,11 +27,10 @@ import numpy as np
 import zstandard
 
 from hopperid.errors import StreamError
+from hopperid.ingest.recover import MAGIC, OPCODES
 
-MAGIC = b"\x89MCAP0\r\n"
-_OP = {"header": 0x01, "footer": 0x02, "schema": 0x03, "channel": 0x04, "message": 0x05, "chunk": 0x06,
-       "message_index": 0x07, "chunk_index": 0x08, "attachment_index": 0x0A, "statistics": 0x0B,
-       "metadata_index": 0x0D, "data_end": 0x0F, "summary_offset": 0x0E}
+#: Opcode of each record, by its name in the specification (the readers' table).
+_OP = {name: op for op, name in OPCODES.items()}
 #: A message record up to its payload: opcode, record length, channel id, sequence, log and publish time.
 MESSAGE_HEADER = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"),
                            ("log_time", "<u8"), ("publish_time", "<u8")])
@@ -98,13 +97,13 @@ def _record(op: str, body: bytes) -> bytes:
 
 
 def _schema_record(schema_id: int, s: McapSchema) -> bytes:
-    return _record("schema", struct.pack("<H", schema_id) + _string(s.name) + _string(s.encoding)
+    return _record("Schema", struct.pack("<H", schema_id) + _string(s.name) + _string(s.encoding)
                    + struct.pack("<I", len(s.data)) + s.data)
 
 
 def _channel_record(channel_id: int, c: McapChannel) -> bytes:
     meta = b"".join(_string(k) + _string(v) for k, v in c.metadata.items())
-    return _record("channel", struct.pack("<HH", channel_id, c.schema_id) + _string(c.topic)
+    return _record("Channel", struct.pack("<HH", channel_id, c.schema_id) + _string(c.topic)
                    + _string(c.message_encoding) + struct.pack("<I", len(meta)) + meta)
 
 
@@ -141,7 +140,7 @@ def _order(messages: Sequence[McapMessages]) -> _Ordered:
     base = head.nbytes + np.cumsum([0] + [m.payload.size for m in messages])
     channel = cat([np.full(m.size.size, k + 1, np.int64) for k, m in enumerate(messages)])[order]
     size = cat([m.size for m in messages])[order]
-    head["op"], head["length"], head["channel"] = _OP["message"], _MESSAGE_FIELDS + size, channel
+    head["op"], head["length"], head["channel"] = _OP["Message"], _MESSAGE_FIELDS + size, channel
     head["sequence"] = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])[order] & 0xFFFFFFFF
     head["log_time"] = head["publish_time"] = times[order]
     source = cat([base[k] + np.cumsum(m.size) - m.size for k, m in enumerate(messages)])[order]
@@ -167,14 +166,14 @@ def _message_indexes(msgs: _Ordered, span: slice, offset: np.ndarray, at: int) -
         mine = channel == c
         pairs = np.column_stack([msgs.log_time[span][mine], offset[mine]]).astype("<u8")
         offsets[c] = at + sum(map(len, records))
-        records.append(_record("message_index", struct.pack("<HI", c, pairs.nbytes) + pairs.tobytes()))
+        records.append(_record("MessageIndex", struct.pack("<HI", c, pairs.nbytes) + pairs.tobytes()))
     return b"".join(records), offsets
 
 
 def _chunk_index(start: int, end: int, at: int, length: int, index_offsets: dict[int, int], index_length: int,
                  compressed: int, uncompressed: int) -> bytes:
     offsets = b"".join(struct.pack("<HQ", c, o) for c, o in index_offsets.items())
-    return _record("chunk_index", struct.pack("<QQQQI", start, end, at, length, len(offsets)) + offsets
+    return _record("ChunkIndex", struct.pack("<QQQQI", start, end, at, length, len(offsets)) + offsets
                    + struct.pack("<Q", index_length) + _string("zstd") + struct.pack("<QQ", compressed, uncompressed))
 
 
@@ -202,7 +201,7 @@ def _write_chunks(f: BinaryIO, msgs: _Ordered, lead: bytes, chunk_size: int) -> 
         packed = zstandard.compress(data)
         times = msgs.log_time[span]
         start, end = int(times.min()), int(times.max())
-        chunk = _record("chunk", struct.pack("<QQQI", start, end, len(data), zlib.crc32(data)) + _string("zstd")
+        chunk = _record("Chunk", struct.pack("<QQQI", start, end, len(data), zlib.crc32(data)) + _string("zstd")
                         + struct.pack("<Q", len(packed)) + packed)
         at = f.tell()
         f.write(chunk)
@@ -216,14 +215,14 @@ def _write_chunks(f: BinaryIO, msgs: _Ordered, lead: bytes, chunk_size: int) -> 
 def _statistics(msgs: _Ordered, schemas: int, channels: int, chunks: int) -> bytes:
     counts = b"".join(struct.pack("<HQ", c, int(np.count_nonzero(msgs.channel == c))) for c in _first_seen(msgs.channel).tolist())
     start, end = (int(msgs.log_time.min()), int(msgs.log_time.max())) if msgs.log_time.size else (0, 0)
-    return _record("statistics", struct.pack("<QHIIIIQQI", msgs.log_time.size, schemas, channels, 0, 0, chunks, start, end, len(counts)) + counts)
+    return _record("Statistics", struct.pack("<QHIIIIQQI", msgs.log_time.size, schemas, channels, 0, 0, chunks, start, end, len(counts)) + counts)
 
 
 def _summary(groups: list[tuple[str, bytes]], at: int) -> tuple[bytes, int]:
     """The summary section: the groups, then a SummaryOffset per group; where those start."""
     body, offsets = b"", b""
     for op, group in groups:
-        offsets += _record("summary_offset", struct.pack("<BQQ", _OP[op], at + len(body), len(group)))
+        offsets += _record("SummaryOffset", struct.pack("<BQQ", _OP[op], at + len(body), len(group)))
         body += group
     return body + offsets, at + len(body)
 
@@ -276,13 +275,13 @@ def write_mcap(f: BinaryIO, *, profile: str, library: str, schemas: Sequence[Mca
     msgs = _order(messages)
     schema_records = [_schema_record(k + 1, s) for k, s in enumerate(schemas)]
     channel_records = [_channel_record(k + 1, c) for k, c in enumerate(channels)]
-    f.write(MAGIC + _record("header", _string(profile) + _string(library)))
+    f.write(MAGIC + _record("Header", _string(profile) + _string(library)))
     chunk_indexes = _write_chunks(f, msgs, _registered(schema_records, channel_records, channels), chunk_size)
-    f.write(_record("data_end", struct.pack("<I", 0)))
+    f.write(_record("DataEnd", struct.pack("<I", 0)))
     at = f.tell()
-    summary, offsets_at = _summary([("schema", b"".join(schema_records)), ("channel", b"".join(channel_records)),
-                                    ("statistics", _statistics(msgs, len(schemas), len(channels), len(chunk_indexes))),
-                                    ("chunk_index", b"".join(chunk_indexes)), ("attachment_index", b""),
-                                    ("metadata_index", b"")], at)
-    tail = struct.pack("<BQQQ", _OP["footer"], 20, at, offsets_at)
+    summary, offsets_at = _summary([("Schema", b"".join(schema_records)), ("Channel", b"".join(channel_records)),
+                                    ("Statistics", _statistics(msgs, len(schemas), len(channels), len(chunk_indexes))),
+                                    ("ChunkIndex", b"".join(chunk_indexes)), ("AttachmentIndex", b""),
+                                    ("MetadataIndex", b"")], at)
+    tail = struct.pack("<BQQQ", _OP["Footer"], 20, at, offsets_at)
     f.write(summary + tail + struct.pack("<I", zlib.crc32(tail, zlib.crc32(summary))) + MAGIC)
