@@ -226,17 +226,17 @@ def _uniform_step(time_s: np.ndarray) -> float:
 
 
 def _foh_modal_response(poles: np.ndarray, g: np.ndarray, h: float) -> np.ndarray:
-    """Exact modal response to inputs ``g[r, k]`` linear between samples (first-order hold)."""
+    """Exact modal response to inputs ``g[r, k]`` linear between samples (first-order hold),
+    from rest at the first sample."""
     from scipy.signal import lfilter
 
     e = np.exp(poles * h)
     beta1 = (e - 1 - poles * h) / (poles ** 2 * h)
     beta0 = (e - 1) / poles - beta1
     out = np.empty_like(g, dtype=complex)
-    steps = np.arange(g.shape[1])
     for r in range(len(poles)):
-        w = lfilter([beta1[r], beta0[r]], [1.0, -e[r]], g[r])
-        out[r] = w - beta1[r] * g[r, 0] * e[r] ** steps
+        # the filter's state starts at -beta1 g[r, 0]: the response is 0 at the first sample
+        out[r] = lfilter([beta1[r], beta0[r]], [1.0, -e[r]], g[r], zi=[-beta1[r] * g[r, 0]])[0]
     return out
 
 
@@ -266,14 +266,19 @@ def simulate(lm: LinearModel, time_s: np.ndarray, force: np.ndarray | None = Non
     n = len(lm.coordinates)
     dec = decompose(lm)
     x0 = np.concatenate([np.zeros(n) if q0 is None else q0, np.zeros(n) if qd0 is None else qd0])
-    z = np.linalg.solve(dec.right, x0)[:, None] * np.exp(np.outer(dec.poles, t - t[0]))
+    # x is real: a conjugate pair of poles adds twice the real part of one of them
+    half = dec.poles.imag >= 0
+    poles = dec.poles[half]
+    z = np.zeros((len(poles), len(t)), dtype=complex)
+    if np.any(x0):
+        z += np.linalg.solve(dec.right, x0)[half, None] * np.exp(np.outer(poles, t - t[0]))
     gq = np.zeros((n, len(t)))
     if force is not None:
         if inputs is None:
             raise ValueError("inputs (generalized-force vectors) are required with force")
         gq = np.asarray(inputs, float).reshape(n, -1) @ np.atleast_2d(force)
-        z = z + _foh_modal_response(dec.poles, dec.left_m_inv @ gq, h)
-    x = (dec.right @ z).real
+        z += _foh_modal_response(poles, dec.left_m_inv[half] @ gq, h)
+    x = (dec.right[:, half] @ (np.where(poles.imag > 0, 2.0, 1.0)[:, None] * z)).real
     qdd = np.linalg.solve(lm.M, gq - lm.B @ x[n:] - lm.C @ x[:n])
     return TimeResponse(t, x[:n], x[n:], qdd)
 
