@@ -3,8 +3,8 @@
 One BLAS thread, as the command line runs (hopperid/cli.py): the suite's matrices are
 small, and OpenBLAS threads on a shared 2-core machine mostly wait for each other.
 
-The suite runs in two pytest-xdist workers (``-n 2 --dist loadgroup``, pyproject.toml).
-Each worker builds the session and module fixtures of the tests it is sent, so
+The suite runs in pytest-xdist workers (``-n auto --dist loadgroup``, pyproject.toml), one
+more than the cores (:func:`pytest_xdist_auto_num_workers`). Each worker builds the session and module fixtures of the tests it is sent, so
 :func:`pytest_collection_modifyitems` keeps the tests that share a fixture on one worker:
 a module's tests together (its module fixtures), and a folder of :data:`SHARED_FOLDERS` as
 a whole (the session fixtures of its conftest: the acceptance campaign's identifications
@@ -22,6 +22,27 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 TESTS = Path(__file__).parent
 #: Folders whose conftest holds costly session fixtures: each is one xdist group.
 SHARED_FOLDERS = ("acceptance", "pipeline")
+
+
+def auto_workers(cores: int) -> int:
+    """Workers for ``-n auto`` on ``cores`` cores: one more than the cores.
+
+    Linux gives each runnable process an equal share, and three on two cores run two on
+    one core and one on the other: with one other job taking a core, two workers share the
+    second one (measured: each worker got half a core, the suite took twice its per-worker
+    CPU time). Three workers then run on both cores, two to a core, and take 3/4 of the
+    machine instead of 1/2; on an idle machine the extra worker costs its collection.
+    """
+    return cores + 1
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int | None:
+    """``-n auto``: :func:`auto_workers` of the cores this process may run on (``-n
+    logical`` and ``PYTEST_XDIST_AUTO_NUM_WORKERS`` keep pytest-xdist's meaning)."""
+    if config.option.numprocesses != "auto" or os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return None
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return auto_workers(cores or 1)
 
 
 def xdist_group(path: Path) -> str:
