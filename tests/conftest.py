@@ -24,16 +24,22 @@ TESTS = Path(__file__).parent
 SHARED_FOLDERS = ("acceptance", "pipeline")
 
 
+#: Most workers ``-n auto`` starts: beyond it each worker's collection (about 6.5 s of CPU)
+#: and the largest group (the acceptance folder, about 16 s) bound the wall time anyway.
+MAX_WORKERS = 6
+
+
 def auto_workers(cores: int) -> int:
-    """Workers for ``-n auto`` on ``cores`` cores: one more than the cores.
+    """Workers for ``-n auto`` on ``cores`` cores: one more than the cores, at most
+    :data:`MAX_WORKERS`.
 
     Linux gives each runnable process an equal share, and three on two cores run two on
     one core and one on the other: with one other job taking a core, two workers share the
-    second one (measured: each worker got half a core, the suite took twice its per-worker
-    CPU time). Three workers then run on both cores, two to a core, and take 3/4 of the
+    second one (measured: with a core taken, the suite took about twice one worker's CPU
+    time). Three workers then run on both cores, two to a core, and take 3/4 of the
     machine instead of 1/2; on an idle machine the extra worker costs its collection.
     """
-    return cores + 1
+    return min(cores + 1, MAX_WORKERS)
 
 
 def pytest_xdist_auto_num_workers(config: pytest.Config) -> int | None:

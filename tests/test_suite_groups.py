@@ -29,13 +29,15 @@ def test_the_stages_memo_modules_join_the_pipeline_group():
 def test_auto_is_one_worker_more_than_the_cores_and_logical_is_xdists(monkeypatch):
     from types import SimpleNamespace
 
-    from tests.conftest import pytest_xdist_auto_num_workers
+    from tests.conftest import MAX_WORKERS, pytest_xdist_auto_num_workers
 
     monkeypatch.delenv("PYTEST_XDIST_AUTO_NUM_WORKERS", raising=False)
     monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 1}, raising=False)
     def config(n):
         return SimpleNamespace(option=SimpleNamespace(numprocesses=n))
     assert pytest_xdist_auto_num_workers(config("auto")) == 3
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: set(range(32)), raising=False)
+    assert pytest_xdist_auto_num_workers(config("auto")) == MAX_WORKERS
     assert pytest_xdist_auto_num_workers(config("logical")) is None
     monkeypatch.setenv("PYTEST_XDIST_AUTO_NUM_WORKERS", "2")
     assert pytest_xdist_auto_num_workers(config("auto")) is None
