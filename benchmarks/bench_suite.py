@@ -11,7 +11,7 @@ temporary folder, so there is no ``.cache/`` and every rig log is simulated, and
 1. runs the reference workload (:data:`bench_commands.REFERENCE`, a fixed numpy FFT loop,
    about 1 s on an idle core of this machine) three times with nothing of ours running:
    how fast the machine is in these minutes (it is a shared virtual machine, and the same
-   suite has cost 137-189 s of CPU on it from one run to another);
+   suite has cost 137-209 s of CPU on it from one run to another);
 2. starts ``busy`` processes that spin a core each (``python -c "while True: pass"``) and
    waits 3 s;
 3. runs ``python -m pytest -q -p no:cacheprovider`` in the clone (``-n WORKERS`` unless
