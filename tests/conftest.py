@@ -4,12 +4,13 @@ One BLAS thread, as the command line runs (hopperid/cli.py): the suite's matrice
 small, and OpenBLAS threads on a shared 2-core machine mostly wait for each other.
 
 The suite runs in pytest-xdist workers (``-n auto --dist loadgroup``, pyproject.toml), one
-more than the cores (:func:`pytest_xdist_auto_num_workers`). Each worker builds the session and module fixtures of the tests it is sent, so
-:func:`pytest_collection_modifyitems` keeps the tests that share a fixture on one worker:
-a module's tests together (its module fixtures), and a folder of :data:`SHARED_FOLDERS` as
-a whole (the session fixtures of its conftest: the acceptance campaign's identifications
-and updates, the bundled run). A module that shares another folder's fixtures says so
-with its own ``pytestmark = pytest.mark.xdist_group(...)``.
+more than the cores (:func:`pytest_xdist_auto_num_workers`). Each worker builds the session
+and module fixtures of the tests it is sent, so :func:`pytest_collection_modifyitems`
+keeps the tests that share a fixture on one worker: a module's tests together (its module
+fixtures), and a folder of :data:`SHARED_FOLDERS` as a whole (the session fixtures of its
+conftest: the acceptance campaign's identifications and updates, the bundled run). A
+module that shares another folder's fixtures says so with its own ``pytestmark =
+pytest.mark.xdist_group(...)``.
 """
 
 import os

@@ -2,8 +2,9 @@
 pytest-xdist worker."""
 
 from pathlib import Path
+from types import SimpleNamespace
 
-from tests.conftest import TESTS, xdist_group
+from tests.conftest import MAX_WORKERS, TESTS, pytest_xdist_auto_num_workers, xdist_group
 
 
 def test_a_module_is_its_own_group_and_shared_folders_are_one():
@@ -26,18 +27,16 @@ def test_the_stages_memo_modules_join_the_pipeline_group():
         assert module.pytestmark.args == ("pipeline",)
 
 
+def _config(numprocesses: str) -> SimpleNamespace:
+    return SimpleNamespace(option=SimpleNamespace(numprocesses=numprocesses))
+
+
 def test_auto_is_one_worker_more_than_the_cores_and_logical_is_xdists(monkeypatch):
-    from types import SimpleNamespace
-
-    from tests.conftest import MAX_WORKERS, pytest_xdist_auto_num_workers
-
     monkeypatch.delenv("PYTEST_XDIST_AUTO_NUM_WORKERS", raising=False)
     monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0, 1}, raising=False)
-    def config(n):
-        return SimpleNamespace(option=SimpleNamespace(numprocesses=n))
-    assert pytest_xdist_auto_num_workers(config("auto")) == 3
+    assert pytest_xdist_auto_num_workers(_config("auto")) == 3
     monkeypatch.setattr("os.sched_getaffinity", lambda pid: set(range(32)), raising=False)
-    assert pytest_xdist_auto_num_workers(config("auto")) == MAX_WORKERS
-    assert pytest_xdist_auto_num_workers(config("logical")) is None
+    assert pytest_xdist_auto_num_workers(_config("auto")) == MAX_WORKERS
+    assert pytest_xdist_auto_num_workers(_config("logical")) is None
     monkeypatch.setenv("PYTEST_XDIST_AUTO_NUM_WORKERS", "2")
-    assert pytest_xdist_auto_num_workers(config("auto")) is None
+    assert pytest_xdist_auto_num_workers(_config("auto")) is None
