@@ -113,8 +113,9 @@ class FreeVibration:
 def free_vibration(model: Model, duration_s: float, points: int = 801,
                    excitation: str | None = None) -> FreeVibration | None:
     """Free vibration of ``model`` after an impulse of 1 N s of ``excitation`` (default the
-    first: the magnet) at ``t = 0``, by modal superposition of the state-space poles:
-    ``x(t) = V e^{Lambda t} V^-1 [0; M^-1 Q]``, ``x = [q, q']``. None without an excitation.
+    first: the magnet) at ``t = 0``: the free response from ``q' = M^-1 Q`` by
+    :func:`hopperid.model.response.simulate` (modal superposition of the state-space poles,
+    ``x(t) = V e^{Lambda t} V^-1 [0; M^-1 Q]``, ``x = [q, q']``). None without an excitation.
 
     Parameters
     ----------
@@ -125,16 +126,14 @@ def free_vibration(model: Model, duration_s: float, points: int = 801,
         Time samples.
     excitation : str, optional
     """
-    from hopperid.model.response import decompose
+    from hopperid.model.response import simulate
 
     if not model.excitations:
         return None
     name = excitation or model.excitations[0].name
     basis = build_basis(model)
     lm = assemble(model, basis)
-    dec = decompose(lm)
-    coeff = dec.left_m_inv @ excitation_vector(model, basis.chain, name)
     t = np.linspace(0.0, duration_s, points)
-    n = len(lm.coordinates)
-    q = np.real(dec.right[:n] @ (np.exp(np.outer(dec.poles, t)) * coeff[:, None]))
+    impulse = excitation_vector(model, basis.chain, name)
+    q = simulate(lm, t, qd0=np.linalg.solve(lm.M, impulse)).q
     return FreeVibration(name, lm.coordinates, t, q)
