@@ -43,7 +43,7 @@ import tomli_w
 
 try:
     import fcntl
-except ImportError:  # not POSIX: two workers may simulate one log twice (still atomic)
+except ImportError:  # not POSIX: workers may simulate one log more than once (still atomic)
     fcntl = None
 
 from hopperid.ingest import load_setup, write_log
@@ -204,7 +204,7 @@ def cached_log(spec: LogSpec, model: Model, setup: TestSetup, path: Path, key: s
 
     if not stored():
         RIG_CACHE.mkdir(parents=True, exist_ok=True)
-        # one simulation per key: the suite's two workers (tests/conftest.py) may ask at once
+        # one simulation per key: the suite's workers (tests/conftest.py) may ask at once
         with open(RIG_CACHE / f"{key}.lock", "wb") as lock:
             if fcntl is not None:
                 fcntl.flock(lock, fcntl.LOCK_EX)
