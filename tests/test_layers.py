@@ -55,6 +55,16 @@ def _modules() -> Modules:
             for path in sorted(ROOT.rglob("*.py"))}
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _parsed_for_this_module_only():
+    """Drop the parsed modules after this module's tests: their syntax trees (about 300 000
+    objects) would otherwise stay in the worker to the end, scanned by every later full
+    garbage collection (a worker ended with 622 000 objects with them, 252 000-365 000
+    without)."""
+    yield
+    _modules.cache_clear()
+
+
 def _literal_import(node: ast.Call) -> str | None:
     """The module a call ``importlib.import_module("...")`` / ``__import__("...")`` names."""
     func = node.func

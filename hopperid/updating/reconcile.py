@@ -147,23 +147,59 @@ def _runs(flags: np.ndarray, gap: int = 2) -> list[tuple[int, int]]:
     return [(a, b) for a, b in runs]
 
 
+def _sdof_shares(omega: np.ndarray, ratio: np.ndarray, weight: np.ndarray, fn: np.ndarray,
+                 zeta: float, total: float) -> np.ndarray:
+    """Share of the weighted variance of ``ratio`` that ``g T(f; f_n, zeta)`` explains, for
+    each ``f_n`` in ``fn`` [Hz] (``g`` the weighted least-squares gain of each).
+
+    With ``c = w^2 - omega^2``, ``b = 2 zeta w omega`` and ``d = 1 / (c^2 + b^2)``,
+    ``T = 1 + omega^2 / (c + i b)``, so ``conj(T) = 1 + omega^2 (c + i b) d`` and
+    ``|T|^2 = 1 + 2 omega^2 c d + omega^4 d``; the misfit is
+    ``sum w |r|^2 - |sum w conj(T) r|^2 / sum w |T|^2`` (the least-squares identity). The
+    sums over the lines are then products of ``c d``, ``b d`` and ``d`` with fixed vectors.
+    """
+    w = 2 * np.pi * fn[:, None]                                 # (n_fn, 1) [rad/s]
+    c = w * w - omega * omega                                   # (n_fn, n_f)
+    b = w * (2 * zeta * omega)
+    d = 1.0 / (c * c + b * b)
+    w2 = weight * omega * omega
+    wr2 = w2 * ratio
+    fixed = np.stack([wr2.real, wr2.imag, w2], axis=1)          # (n_f, 3)
+    cd, bd = (c * d) @ fixed, (b * d) @ fixed[:, :2]
+    wr = weight * ratio
+    g_re = wr.real.sum() + cd[:, 0] - bd[:, 1]                  # sum w conj(T) r
+    g_im = wr.imag.sum() + cd[:, 1] + bd[:, 0]
+    t2 = weight.sum() + 2 * cd[:, 2] + d @ (w2 * omega * omega)  # sum w |T|^2
+    misfit = float(weight @ (ratio.real ** 2 + ratio.imag ** 2)) - (g_re ** 2 + g_im ** 2) / t2
+    return 1.0 - misfit / max(total, 1e-300)
+
+
+#: Grid points times lines :func:`local_resonance` evaluates at once: its temporaries (128
+#: kB each) stay in the cache (measured: 2-4x faster than blocks of 1 MB).
+BLOCK_ELEMENTS = 16384
+
+
 def local_resonance(f: np.ndarray, ratio: np.ndarray, weight: np.ndarray
                     ) -> tuple[float, float, float]:
     """Best base-excited SDOF ``g T(f; f_n, zeta)`` through ``ratio = measured / model``
     (weighted least squares over a grid of ``f_n`` in the band and ``zeta``, ``g``
-    linear): returns ``(f_n [Hz], zeta, share of the weighted variance it explains)``."""
-    s = 2j * np.pi * f
-    best = (float("nan"), float("nan"), 0.0)
+    linear): returns ``(f_n [Hz], zeta, share of the weighted variance it explains)``,
+    ``(nan, nan, 0)`` when no grid point explains any of it."""
+    omega = 2 * np.pi * f
     total = float(np.sum(weight * np.abs(ratio - np.sum(weight * ratio) / np.sum(weight)) ** 2))
-    for zeta in (0.005, 0.01, 0.02, 0.05, 0.1):
-        for fn in np.linspace(f[0], f[-1], min(400, 4 * len(f))):
-            w = 2 * np.pi * fn
-            t = (2 * zeta * w * s + w * w) / (s * s + 2 * zeta * w * s + w * w)
-            g = np.sum(weight * np.conj(t) * ratio) / np.sum(weight * np.abs(t) ** 2)
-            share = 1.0 - float(np.sum(weight * np.abs(ratio - g * t) ** 2)) / max(total, 1e-300)
-            if share > best[2]:
-                best = (float(fn), zeta, share)
-    return best
+    grid = np.linspace(f[0], f[-1], min(400, 4 * len(f)))
+    block = max(1, BLOCK_ELEMENTS // len(f))
+    zetas = (0.005, 0.01, 0.02, 0.05, 0.1)
+    shares = np.array([np.concatenate([_sdof_shares(omega, ratio, weight, grid[k:k + block],
+                                                    zeta, total)
+                                       for k in range(0, len(grid), block)])
+                       for zeta in zetas])                          # (zeta, f_n)
+    shares = np.where(np.isnan(shares), -np.inf, shares)
+    best = int(np.argmax(shares))               # the first of equal shares, as zeta, f_n run
+    z, k = divmod(best, len(grid))
+    if not shares[z, k] > 0.0:
+        return float("nan"), float("nan"), 0.0
+    return float(grid[k]), zetas[z], float(shares[z, k])
 
 
 @dataclass(frozen=True)

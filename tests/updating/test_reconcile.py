@@ -136,3 +136,43 @@ def test_two_column_nnls_is_scipys():
             a[:, k % 2] = 0.0        # a column without information
         b = a @ rng.normal(0, 1, 2) + 0.3 * rng.standard_normal(30)
         np.testing.assert_allclose(nnls2(a, b), scipy.optimize.nnls(a, b)[0], atol=1e-10)
+
+
+def _brute_force_resonance(f, ratio, weight):
+    """The grid search of local_resonance written as the plain loop: a complex least-squares
+    gain and residual at every ``(zeta, f_n)``, in that order, the first best kept."""
+    s = 2j * np.pi * f
+    mean = np.sum(weight * ratio) / np.sum(weight)
+    total = np.sum(weight * np.abs(ratio - mean) ** 2)
+    best = (np.nan, np.nan, 0.0)
+    for zeta in (0.005, 0.01, 0.02, 0.05, 0.1):
+        for fn in np.linspace(f[0], f[-1], min(400, 4 * len(f))):
+            w = 2 * np.pi * fn
+            t = (2 * zeta * w * s + w * w) / (s * s + 2 * zeta * w * s + w * w)
+            g = np.sum(weight * np.conj(t) * ratio) / np.sum(weight * np.abs(t) ** 2)
+            share = 1 - np.sum(weight * np.abs(ratio - g * t) ** 2) / total
+            if share > best[2]:
+                best = (fn, zeta, share)
+    return best
+
+
+@pytest.mark.parametrize("n_lines", [12, 150, 1300])
+def test_local_resonance_is_the_grid_search(n_lines):
+    """A base-excited SDOF planted in a noisy ratio is found where the plain loop finds it,
+    with the same share; a flat ratio explains nothing."""
+    from hopperid.updating.reconcile import local_resonance
+
+    rng = np.random.default_rng(n_lines)
+    f = np.linspace(20.0, 60.0, n_lines)
+    s, w, zeta = 2j * np.pi * f, 2 * np.pi * 41.0, 0.02
+    panel = (2 * zeta * w * s + w * w) / (s * s + 2 * zeta * w * s + w * w)
+    noise = 0.02 * (rng.standard_normal(n_lines) + 1j * rng.standard_normal(n_lines))
+    weight = rng.uniform(0.2, 1.0, n_lines)
+    ratio = 0.97 * panel + noise
+    fn, z, share = local_resonance(f, ratio, weight)
+    ref = _brute_force_resonance(f, ratio, weight)
+    assert (fn, z) == pytest.approx(ref[:2], rel=1e-12) and share == pytest.approx(ref[2], abs=1e-12)
+    if n_lines > 100:                            # enough lines to resolve the planted one
+        assert abs(fn - 41.0) < 0.2 and z == 0.02 and share > 0.9
+    flat = local_resonance(f, np.ones(n_lines, complex), weight)
+    assert np.isnan(flat[0]) and flat[2] == 0.0
