@@ -168,13 +168,45 @@ def toeplitz(R: np.ndarray, block_rows: int) -> np.ndarray:
     return T
 
 
-def _realize(U: np.ndarray, S: np.ndarray, n: int, n_out: int, dt_s: float
+#: Largest condition number of the shifted observability matrix's triangle for which the
+#: orders share one QR factorization (:func:`_shift_operators`); beyond it each order's
+#: least squares is solved on its own.
+SHARED_QR_CONDITION = 1e8
+
+
+def _shift_operators(U: np.ndarray, S: np.ndarray, orders: Sequence[int], n_out: int
+                     ) -> dict[int, np.ndarray]:
+    """The state matrix ``A_n = O_n[:-n_out]^+ O_n[n_out:]`` of every order, ``O_n = U_n
+    S_n^(1/2)``.
+
+    One QR factorization ``U[:-n_out] = Q R`` of the largest order serves them all: the
+    first ``n`` columns are ``Q_n R_n``, so ``A_n = S_n^(-1/2) R_n^-1 (Q^T U[n_out:])_n
+    S_n^(1/2)`` (a triangular solve per order instead of a least squares on the tall
+    matrix). When ``R`` is ill-conditioned (:data:`SHARED_QR_CONDITION`) every order is
+    solved by its own least squares.
+    """
+    top = max(orders)
+    upper, lower = U[:-n_out, :top], U[n_out:, :top]
+    Q, R = np.linalg.qr(upper)
+    if not np.linalg.cond(R) <= SHARED_QR_CONDITION:     # (a leading block's is no larger)
+        root = np.sqrt(S)
+        return {n: np.linalg.lstsq(upper[:, :n] * root[:n], lower[:, :n] * root[:n],
+                                   rcond=None)[0] for n in orders}
+    G = Q.T @ lower
+    out = {}
+    for n in orders:
+        root = np.sqrt(S[:n])
+        a = np.linalg.solve(R[:n, :n], G[:n, :n])
+        out[n] = a * root[None, :] / root[:, None]
+    return out
+
+
+def _realize(U: np.ndarray, A: np.ndarray, S: np.ndarray, n_out: int, dt_s: float
              ) -> tuple[np.ndarray, np.ndarray]:
-    """Poles [rad/s] and shapes ``C psi`` of order ``n``."""
-    O = U[:, :n] * np.sqrt(S[:n])
-    A = np.linalg.lstsq(O[:-n_out], O[n_out:], rcond=None)[0]
+    """Poles [rad/s] and shapes ``C psi`` of the order of ``A`` (from :func:`_shift_operators`)."""
+    n = len(A)
     mu, psi = np.linalg.eig(A)
-    return continuous_poles(mu, dt_s), O[:n_out] @ psi
+    return continuous_poles(mu, dt_s), (U[:n_out, :n] * np.sqrt(S[:n])) @ psi
 
 
 def ssi_cov_poles(T: np.ndarray, n_out: int, dt_s: float, orders: Sequence[int],
@@ -184,9 +216,10 @@ def ssi_cov_poles(T: np.ndarray, n_out: int, dt_s: float, orders: Sequence[int],
     if max(orders) > S.size:
         raise IdentificationError(f"ssi_cov: order {max(orders)} exceeds the Toeplitz "
                                   f"matrix's rank bound {S.size}; use more block rows")
+    operators = _shift_operators(U, S, orders, n_out)
     out = []
     for n in orders:
-        poles, shapes = _realize(U, S, n, n_out, dt_s)
+        poles, shapes = _realize(U, operators[n], S, n_out, dt_s)
         idx = poles_in_band(poles, band_hz)
         out.append((n, poles[idx], shapes[:, idx]))
     return out

@@ -182,3 +182,23 @@ def test_a_pole_off_a_known_multiple_but_in_its_band_is_that_line_once(monkeypat
     assert "pole damping 0.00120" in found[0].evidence
     alone = harmonics.find_harmonics(types.SimpleNamespace(band_hz=(1.0, 30.0)), y, RATE_HZ)
     assert [(round(h.frequency_hz, 2), h.multiple) for h in alone] == [(6.0, None)]   # the peak
+
+
+@pytest.mark.parametrize("degenerate", [False, True])
+def test_every_orders_state_matrix_is_its_own_least_squares(degenerate):
+    """The orders' shared QR factorization gives each order's least-squares state matrix
+    ``A_n = O_n[:-l]^+ O_n[l:]``, solved here order by order; with a column that the
+    shifted rows do not hold (rank-deficient), the orders are solved one by one."""
+    from hopperid.modal.ssi import _shift_operators
+
+    rng = np.random.default_rng(8)
+    n_out, rows, orders = 4, 48, [2, 6, 10, 16]
+    U = np.linalg.qr(rng.standard_normal((rows, 16)))[0]
+    if degenerate:
+        U[:-n_out, 3] = 0.0                 # column 4 lives in the last block row only
+    S = np.sort(rng.uniform(0.1, 10.0, 16))[::-1]
+    got = _shift_operators(U, S, orders, n_out)
+    for n in orders:
+        O = U[:, :n] * np.sqrt(S[:n])
+        want = np.linalg.lstsq(O[:-n_out], O[n_out:], rcond=None)[0]
+        np.testing.assert_allclose(got[n], want, atol=1e-10 * np.abs(want).max())
