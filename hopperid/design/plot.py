@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hopperid.design.problem import design_space, modes_at
+from hopperid.design.problem import design_space, mode_set
 from hopperid.design.propose import Design
 from hopperid.design.response import free_vibration
 from hopperid.model import Model, set_parameters
@@ -31,12 +31,11 @@ def sweep(d: Design, model: Model, j: int, points: int = SWEEP_POINTS
     sorted natural frequencies there [Hz], shape (points,), (points, n_modes)."""
     space = design_space(model, d.names, dict(zip(d.names, zip(d.lower, d.upper))))
     grid = np.geomspace(d.lower[j], d.upper[j], points)
-    freq = []
-    for v in grid:
-        values = d.proposal.copy()
-        values[j] = v
-        freq.append(modes_at(space, values).frequency_hz)
-    return grid, np.array(freq)
+    values = np.repeat(d.proposal[None, :], points, axis=0)
+    values[:, j] = grid
+    mats = [space.matrices(v) for v in values]
+    stacked = mode_set(*(np.array([m[i] for m in mats]) for i in range(3)))
+    return grid, stacked.frequency_hz
 
 
 def _panel(ax, d: Design, model: Model, j: int) -> None:

@@ -23,7 +23,7 @@ from hopperid.model import Model, assemble, build_basis, get_parameter, paramete
     parameter_names, set_parameters
 from hopperid.model.conditions import check_names
 from hopperid.model.criterion import Criterion, clearance_slack, settle_slack
-from hopperid.model.poles import ModeSet, mode_set
+from hopperid.model.poles import ModeSet, mode_set, split_modes
 
 #: The six shared support parameters varied by default.
 DEFAULT_VARY = ("support.c_x", "support.c_y", "support.c_z",
@@ -144,6 +144,55 @@ class Space:
         dv = np.asarray(values, float) - self.initial
         return (self.M0 + np.tensordot(dv, self.dM, 1), self.B0 + np.tensordot(dv, self.dB, 1),
                 self.C0 + np.tensordot(dv, self.dC, 1))
+
+
+@dataclass(frozen=True)
+class Stack:
+    """The spaces of every operating condition with their matrices stacked, so that the
+    modes of all conditions are one stacked eigenproblem (:func:`modes_over`).
+
+    Attributes
+    ----------
+    spaces : tuple of Space
+        One per condition (same names, values and bounds).
+    base : ndarray, shape (k, 3, n, n)
+        M0, B0 and C0 of each condition.
+    slopes : ndarray, shape (p, k * 3 * n * n)
+        dM, dB and dC of each condition per unit of each parameter, flattened.
+    derivatives : (ndarray, ndarray, ndarray)
+        dM, dB and dC, each shape (k, p, n, n), complex (the type of the gradients'
+        products, cast once).
+    """
+
+    spaces: tuple[Space, ...]
+    base: np.ndarray
+    slopes: np.ndarray
+    derivatives: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def stack_spaces(spaces: Sequence[Space]) -> Stack:
+    """The :class:`Stack` of one space per operating condition."""
+    spaces = tuple(spaces)
+    base = np.array([[s.M0, s.B0, s.C0] for s in spaces], float)
+    d = tuple(np.array([getattr(s, a) for s in spaces], float) for a in ("dM", "dB", "dC"))
+    slopes = np.stack(d, axis=2).transpose(1, 0, 2, 3, 4).reshape(len(spaces[0].names), -1)
+    return Stack(spaces, base, slopes, tuple(x.astype(complex) for x in d))
+
+
+def modes_over(stack: Stack, values: np.ndarray, gradients: bool = False) -> ModeSet:
+    """Modes (and optionally gradients) at ``values`` [SI], shape (p,), at every condition
+    of ``stack``: a :class:`ModeSet` whose arrays have a leading axis of conditions
+    (:func:`~hopperid.model.poles.split_modes` gives one per condition); the same numbers
+    as :func:`modes_at` of each space."""
+    dv = np.asarray(values, float) - stack.spaces[0].initial
+    mats = stack.base + np.dot(dv, stack.slopes).reshape(stack.base.shape)
+    return mode_set(mats[:, 0], mats[:, 1], mats[:, 2],
+                    stack.derivatives if gradients else None)
+
+
+def modes_each(spaces: Sequence[Space], values: np.ndarray) -> tuple[ModeSet, ...]:
+    """The modes at ``values`` [SI] at every condition (:func:`modes_over`), one set each."""
+    return split_modes(modes_over(stack_spaces(spaces), values))
 
 
 def default_bounds(name: str, value: float) -> tuple[float, float]:

@@ -29,6 +29,8 @@ TARGET_PROBABILITY = 0.95
 CONFIDENCE_Z = 1.96
 #: Quantile of the sampled worst violation a robust step adds to the margin.
 SHORTFALL_QUANTILE = 0.975
+#: Sampled models whose eigenproblems :func:`sampled_modes` solves in one stacked call.
+SAMPLE_BLOCK = 250
 
 
 @dataclass(frozen=True)
@@ -163,14 +165,18 @@ def sample_factors(uncertainty: Uncertainty, samples: int, seed: int) -> np.ndar
 
 def sampled_modes(model: Model, names: tuple[str, ...], factors: np.ndarray
                   ) -> Iterator[ModeSet]:
-    """The modes of ``model`` with each parameter ``names[j]`` scaled by ``factors[s, j]``,
-    one :class:`ModeSet` per row ``s``."""
+    """The modes of ``model`` with each parameter ``names[j]`` scaled by ``factors[s, j]``:
+    one stacked :class:`ModeSet` (arrays with a leading axis of samples) per block of at
+    most :data:`SAMPLE_BLOCK` rows ``s``, each block one stacked eigenproblem."""
     basis = build_basis(model)
     lm = assemble(model, basis)
     parts = contributions(model, names, basis)
-    for row in np.asarray(factors, float) - 1.0:
-        dm, db, dc = np.tensordot(row, parts, 1)
-        yield mode_set(lm.M + dm, lm.B + db, lm.C + dc)
+    flat = parts.reshape(len(parts), -1)
+    rows = np.asarray(factors, float) - 1.0
+    for start in range(0, len(rows), SAMPLE_BLOCK):
+        d = np.array([np.dot(r, flat) for r in rows[start:start + SAMPLE_BLOCK]])
+        d = d.reshape(-1, *parts.shape[1:])
+        yield mode_set(lm.M + d[:, 0], lm.B + d[:, 1], lm.C + d[:, 2])
 
 
 def violations(model: Model, names: tuple[str, ...], factors: np.ndarray,
@@ -185,10 +191,14 @@ def violations(model: Model, names: tuple[str, ...], factors: np.ndarray,
     """
     c = criteria.criterion
     out = np.full((len(factors), 2), -np.inf)
-    for s, modes in enumerate(sampled_modes(model, names, factors)):
-        out[s, 0] = np.max(-clearance_slack(modes.frequency_hz, modes.damping_ratio, c))
+    at = 0
+    for modes in sampled_modes(model, names, factors):
+        rows = slice(at, at + len(modes.poles))
+        out[rows, 0] = np.max(-clearance_slack(modes.frequency_hz, modes.damping_ratio, c), axis=-1)
         if c.settle_s is not None:
-            out[s, 1] = np.max(-settle_slack(modes.frequency_hz, modes.damping_ratio, c))
+            out[rows, 1] = np.max(-settle_slack(modes.frequency_hz, modes.damping_ratio, c),
+                                  axis=-1)
+        at = rows.stop
     return out
 
 

@@ -20,14 +20,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize
 
-from hopperid.design.problem import Criteria, ModeSet, Space, meets, modes_at
-from hopperid.model.criterion import clearance_slack, condition_slacks, settle_slack
+from hopperid.design.problem import Criteria, ModeSet, Space, Stack, meets, modes_each, \
+    modes_over, stack_spaces
+from hopperid.model.criterion import Criterion, clearance_slack, condition_slacks, settle_slack
 from hopperid.model.modes import generalized_eigh, undamped_frequency_hz
-from hopperid.model.poles import condition_gradients
+from hopperid.model.poles import condition_gradients, split_modes
 
 #: Limits are tightened by this fraction inside the solver, so answers meet them exactly.
 SAFETY = 1e-5
@@ -109,26 +111,33 @@ def to_values(space: Space | Sequence[Space], u: np.ndarray) -> np.ndarray:
     return np.clip(s.initial * np.exp(u), s.lower, s.upper)
 
 
-def modes_all(spaces: Sequence[Space], values: np.ndarray, gradients: bool = False
-              ) -> list[ModeSet]:
-    """The modes at ``values`` at every operating condition."""
-    return [modes_at(s, values, gradients) for s in spaces]
+def modes_all(stack: Stack, values: np.ndarray) -> tuple[ModeSet, ...]:
+    """The modes at ``values`` at every operating condition (one stacked eigenproblem)."""
+    return split_modes(modes_over(stack, values))
 
 
 class _Cache:
-    """Modes with gradients at every condition at the last ``u`` (SLSQP asks for cost,
-    constraints and Jacobians at the same point)."""
+    """The condition slacks at every condition and their gradients w.r.t. ``u`` at the last
+    ``u`` (SLSQP asks for cost, constraints and Jacobians at the same point): shapes
+    (k, n, 3) and (k, n, 3, p) (:func:`~hopperid.model.criterion.condition_slacks` and
+    :func:`~hopperid.model.poles.condition_gradients` of each condition's modes)."""
 
-    def __init__(self, spaces: tuple[Space, ...]) -> None:
-        self.spaces, self.u, self.modes = spaces, None, None
+    def __init__(self, spaces: tuple[Space, ...], criterion: Criterion) -> None:
+        self.spaces, self.stack, self.criterion = spaces, stack_spaces(spaces), criterion
+        self.u, self.point = None, None
 
-    def __call__(self, u: np.ndarray) -> list[ModeSet]:
+    def __call__(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.u is None or not np.array_equal(u, self.u):
             self.u = np.array(u, float)
-            self.modes = modes_all(self.spaces, self.spaces[0].initial * np.exp(u), True)
-        return self.modes
+            values = self.spaces[0].initial * np.exp(u)
+            modes = modes_over(self.stack, values, True)
+            self.point = (condition_slacks(modes.frequency_hz, modes.damping_ratio,
+                                           self.criterion),
+                          condition_gradients(modes) * values)
+        return self.point
 
 
+@lru_cache(maxsize=256)
 def _picks(n: int, below: int | None, kinds: frozenset[str], settle: bool) -> tuple:
     """(mode, condition column) pairs of combination ``below`` for the kinds asked."""
     pick = []
@@ -136,32 +145,30 @@ def _picks(n: int, below: int | None, kinds: frozenset[str], settle: bool) -> tu
         pick += [(j, 0) for j in range(below)] + [(j, 1) for j in range(below, n)]
     if "settling" in kinds and settle:
         pick += [(j, 2) for j in range(n)]
-    return tuple(np.array(x, int) for x in zip(*pick)) if pick else (np.zeros(0, int),) * 2
+    out = tuple(np.array(x, int) for x in zip(*pick)) if pick else (np.zeros(0, int),) * 2
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
-def rows(modes: ModeSet, values: np.ndarray, criteria: Criteria, below: int | None,
-         kinds: frozenset[str], safety: float = SAFETY) -> tuple[np.ndarray, np.ndarray]:
-    """Constraints ``g >= 0`` of combination ``below`` at one condition and their Jacobian
-    w.r.t. ``u = log(v / v0)``: the criterion's condition slacks less the margins.
-
-    Modes ``1..below`` must be clear below the band, the others above (none when ``below`` is None); every mode must settle (when a settling time is
-    set). ``kinds`` picks "clearance" and/or "settling".
-    """
-    slack = condition_slacks(modes.frequency_hz, modes.damping_ratio, criteria.criterion)
-    j, c = _picks(len(slack), below, kinds, criteria.settle_s is not None)
-    g = slack[j, c] - criteria.tightening - safety
-    jac = condition_gradients(modes)[j, c] * values[None, :]
-    bad = ~np.isfinite(g)          # a mode that cannot resonate (overdamped): no constraint
-    return np.where(bad, 1e3, g), np.where(bad[:, None], 0.0, jac)
-
-
-def constraint_values(modes: Sequence[ModeSet], values: np.ndarray, criteria: Criteria,
+def constraint_values(point: tuple[np.ndarray, np.ndarray], criteria: Criteria,
                       below: int | None, kinds: frozenset[str] = BOTH,
                       safety: float = SAFETY) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`rows` stacked over every operating condition."""
-    parts = [rows(m, values, criteria, below, kinds, safety) for m in modes]
-    return (np.concatenate([p[0] for p in parts]),
-            np.concatenate([p[1] for p in parts]).reshape(-1, len(values)))
+    """Constraints ``g >= 0`` of combination ``below`` at every operating condition and
+    their Jacobian w.r.t. ``u = log(v / v0)``: the criterion's condition slacks less the
+    margins, condition by condition.
+
+    ``point`` holds the condition slacks (k, n, 3) and their gradients w.r.t. ``u``
+    (k, n, 3, p) (:class:`_Cache`). Modes ``1..below`` must be clear below the band, the
+    others above (none when ``below`` is None); every mode must settle (when a settling
+    time is set). ``kinds`` picks "clearance" and/or "settling".
+    """
+    slack, grad = point
+    j, c = _picks(slack.shape[1], below, kinds, criteria.settle_s is not None)
+    g = slack[:, j, c] - criteria.tightening - safety
+    bad = ~np.isfinite(g)          # a mode that cannot resonate (overdamped): no constraint
+    return (np.where(bad, 1e3, g).ravel(),
+            np.where(bad[..., None], 0.0, grad[:, j, c]).reshape(-1, grad.shape[-1]))
 
 
 def _box(space: Space) -> list[tuple[float, float]]:
@@ -183,10 +190,10 @@ def _parts(cache: _Cache, criteria: Criteria, below: int | None, hard: frozenset
 
     def parts(u):
         if last[0] is None or not np.array_equal(u, last[0]):
-            modes, values = cache(u), cache.spaces[0].initial * np.exp(u)
+            point = cache(u)
             last[:] = [np.array(u, float),
-                       (*constraint_values(modes, values, criteria, below, hard, safety),
-                        *constraint_values(modes, values, criteria, below, soft, safety))]
+                       (*constraint_values(point, criteria, below, hard, safety),
+                        *constraint_values(point, criteria, below, soft, safety))]
         return last[1]
     return parts
 
@@ -278,7 +285,8 @@ def constraints_at(modes: ModeSet, criteria: Criteria,
 def worst_cases(spaces: Sequence[Space], values: np.ndarray, criteria: Criteria
                 ) -> list[Constraint]:
     """Per mode and kind, the constraint at the operating condition where it is tightest."""
-    every = [c for s in spaces for c in constraints_at(modes_at(s, values), criteria, s.condition)]
+    every = [c for s, m in zip(spaces, modes_each(spaces, values))
+             for c in constraints_at(m, criteria, s.condition)]
     worst: dict[tuple[str, int], Constraint] = {}
     for c in every:
         key = (c.kind, c.mode)
@@ -347,7 +355,7 @@ def _feasible(cache: _Cache, criteria: Criteria, combos: list, kinds: frozenset[
         for u0 in _starts(cache.spaces[0], n_random, seed + (below or 0)):
             u = _solve(cache, criteria, below, u0, box, kinds)
             solves += 1
-            modes = modes_all(cache.spaces, to_values(cache.spaces, u))
+            modes = modes_all(cache.stack, to_values(cache.spaces, u))
             if _meets(modes, criteria, below, kinds) and (best is None or u @ u < best[1] @ best[1]):
                 best = (below, u)
     return best, solves
@@ -381,8 +389,8 @@ def search(space: Space | Sequence[Space], criteria: Criteria, n_random: int = 3
         return the model itself, marked infeasible, at once).
     """
     spaces = as_spaces(space)
-    cache, first = _Cache(spaces), spaces[0]
-    start = modes_all(spaces, first.initial)
+    cache, first = _Cache(spaces, criteria.criterion), spaces[0]
+    start = modes_all(cache.stack, first.initial)
     if _meets(start, criteria, 0, BOTH):     # no change needed: the global minimum
         return SearchResult(first.initial.copy(), True, int(np.sum(
             start[0].frequency_hz <= criteria.below_hz)), 0.0,
@@ -400,7 +408,7 @@ def search(space: Space | Sequence[Space], criteria: Criteria, n_random: int = 3
     combos = combos or [int(k) for k in np.argsort(short)[:2]]
     attempt = _attempt(cache, criteria, combos, NONE, BOTH, n_random, seed)
     solves += attempt[3]
-    if _meets(modes_all(spaces, attempt[1]), replace(criteria, limit_margin=0.0), 0, BOTH):
+    if _meets(modes_all(cache.stack, attempt[1]), replace(criteria, limit_margin=0.0), 0, BOTH):
         # the criterion itself is met, with less than the stated margin: say so
         return SearchResult(attempt[1], True, int(attempt[0]), _cost(spaces, attempt[1]),
                             tightest(spaces, criteria, attempt[1]), 0.0, solves)
@@ -447,14 +455,10 @@ def _best_alone(cache: _Cache, criteria: Criteria, below: int | None, u0: np.nda
     keep = j == mode
 
     def parts(z):
-        modes, values = cache(z[:-1]), cache.spaces[0].initial * np.exp(z[:-1])
-        g, jac = [], []
-        for m in modes:
-            slack = condition_slacks(m.frequency_hz, m.damping_ratio, criteria.criterion)
-            g.append(slack[j[keep], c[keep]] - z[-1])
-            jac.append(np.hstack([condition_gradients(m)[j[keep], c[keep]] * values[None, :],
-                                  -np.ones((keep.sum(), 1))]))
-        return np.concatenate(g), np.vstack(jac)
+        slack, grad = cache(z[:-1])
+        g = slack[:, j[keep], c[keep]].ravel() - z[-1]
+        jac = grad[:, j[keep], c[keep]].reshape(len(g), -1)
+        return g, np.hstack([jac, -np.ones((len(g), 1))])
 
     t0 = float(parts(np.append(u0, 0.0))[0].min())
     res = minimize(lambda z: (-float(z[-1]), -np.eye(len(z))[-1]), np.append(u0, t0),

@@ -108,17 +108,19 @@ def condition_slacks(frequency_hz, damping_ratio, criterion: Criterion) -> np.nd
 
 def clearance_slack(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
     """Clearance slack of every mode [log units]: the better side's; ``+inf`` for a mode
-    that cannot resonate (rigid-body or overdamped). Shape (n_modes,)."""
+    that cannot resonate (rigid-body or overdamped). Shape (n_modes,) (the inputs' shape:
+    (k, n_modes) for ``k`` systems)."""
     s = condition_slacks(frequency_hz, damping_ratio, criterion)
     f, zeta = np.asarray(frequency_hz, float), np.asarray(damping_ratio, float)
-    return np.where(_no_resonance(f, zeta), np.inf, np.maximum(s[:, 0], s[:, 1]))
+    return np.where(_no_resonance(f, zeta), np.inf, np.maximum(s[..., 0], s[..., 1]))
 
 
 def settle_slack(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
     """Settling slack of every mode ``log(zeta 2 pi f / (ln 20 / T))`` [log units]; ``+inf``
-    without a settling time and for a rigid-body mode (nothing vibrates). Shape (n_modes,)."""
+    without a settling time and for a rigid-body mode (nothing vibrates). Shape (n_modes,)
+    (the inputs' shape)."""
     f = np.asarray(frequency_hz, float)
-    slack = condition_slacks(f, damping_ratio, criterion)[:, 2]
+    slack = condition_slacks(f, damping_ratio, criterion)[..., 2]
     return np.where(~(f > 0), np.inf, np.nan_to_num(slack, nan=-np.inf))
 
 

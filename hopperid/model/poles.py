@@ -53,7 +53,8 @@ def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.n
 
 @dataclass(frozen=True)
 class ModeSet:
-    """Modes at one design point, sorted by natural frequency, with gradients.
+    """Modes at one design point, sorted by natural frequency, with gradients (of a stack
+    of ``k`` systems from :func:`mode_set`: every array with a leading axis of ``k``).
 
     Attributes
     ----------
@@ -78,18 +79,18 @@ class ModeSet:
     @property
     def dlog_frequency(self) -> np.ndarray:
         """``d log f / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
+        lam = self.poles[..., None]
         return np.real(np.conj(lam) * self.dpoles) / np.abs(lam) ** 2
 
     @property
     def dlog_decay(self) -> np.ndarray:
         """``d log(-Re lambda) / d v_j``, shape (n, p)."""
-        return -np.real(self.dpoles) / self.decay_rate[:, None]
+        return -np.real(self.dpoles) / self.decay_rate[..., None]
 
     @property
     def ddamping_ratio(self) -> np.ndarray:
         """``d zeta / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
+        lam = self.poles[..., None]
         absl = np.abs(lam)
         dabs = np.real(np.conj(lam) * self.dpoles) / absl
         return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
@@ -101,20 +102,24 @@ def state_matrix(M: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    M, B, C : ndarray, shape (n, n)
-        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad].
+    M, B, C : ndarray, shape (n, n) or (k, n, n)
+        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad]; a
+        stack of ``k`` systems gives a stack of state matrices, shape (k, 2n, 2n).
     """
-    n = len(M)
-    return np.block([[np.zeros((n, n)), np.eye(n)],
-                     [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
+    n = M.shape[-1]
+    a = np.zeros((*M.shape[:-2], 2 * n, 2 * n))
+    a[..., :n, n:] = np.eye(n)
+    a[..., n:, :] = -np.linalg.solve(M, np.concatenate([C, B], axis=-1))
+    return a
 
 
 def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """All ``2n`` poles [rad/s] of :func:`state_matrix` and the displacement parts of
-    their eigenvectors, shape (n, 2n)."""
+    their eigenvectors, shape (n, 2n) (one stacked eigenproblem for a stack of systems:
+    shapes (k, 2n) and (k, n, 2n))."""
     poles, vectors = np.linalg.eig(state_matrix(M, B, C))
-    return poles, vectors[: len(M)]
+    return poles, vectors[..., : M.shape[-1], :]
 
 
 def continuous_poles(z: np.ndarray, dt_s: float) -> np.ndarray:
@@ -157,23 +162,43 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
              derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ModeSet:
     """Modes of ``M q'' + B q' + C q = 0`` and, with ``(dM, dB, dC)``, their gradients.
 
+    A stack of ``k`` systems (operating conditions) is solved as one stacked eigenproblem;
+    the :class:`ModeSet`'s arrays then have a leading axis of ``k`` (:func:`split_modes`
+    gives one set per system).
+
     Parameters
     ----------
-    M, B, C : ndarray, shape (n, n)
-    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
+    M, B, C : ndarray, shape (n, n) or (k, n, n)
+    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n) or (k, p, n, n), optional
     """
     poles, vectors = state_space_poles(M, B, C)
-    keep = _select(poles, len(M))
-    lam, phi = poles[keep], vectors[:, keep]
-    dpoles = None
-    if derivatives is not None:
-        dM, dB, dC = derivatives
-        den = np.einsum("kr,rkl,lr->r", phi, 2 * lam[:, None, None] * M + B, phi)
-        num = (np.einsum("kr,pkl,lr->rp", phi, dM, phi) * lam[:, None] ** 2
-               + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
-               + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
-        dpoles = -num / den[:, None]
+    n = M.shape[-1]
+    keep = np.array([_select(p, n) for p in poles.reshape(-1, 2 * n)]).reshape(
+        (*poles.shape[:-1], n))
+    lam = np.take_along_axis(poles, keep, -1)
+    phi = np.take_along_axis(vectors, keep[..., None, :], -1)
+    dpoles = None if derivatives is None else _pole_gradients(M, B, lam, phi, derivatives)
     return ModeSet(lam, pole_frequency_hz(lam), pole_damping_ratio(lam), -lam.real, dpoles)
+
+
+def _pole_gradients(M: np.ndarray, B: np.ndarray, lam: np.ndarray, phi: np.ndarray,
+                    derivatives: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """``d lambda / d v``, shape (..., n, p), by eigenvalue perturbation."""
+    dM, dB, dC = derivatives
+    den = np.einsum("...kr,...rkl,...lr->...r", phi,
+                    2 * lam[..., None, None] * M[..., None, :, :] + B[..., None, :, :], phi)
+    num = (np.einsum("...kr,...pkl,...lr->...rp", phi, dM, phi) * lam[..., None] ** 2
+           + np.einsum("...kr,...pkl,...lr->...rp", phi, dB, phi) * lam[..., None]
+           + np.einsum("...kr,...pkl,...lr->...rp", phi, dC, phi))
+    return -num / den[..., None]
+
+
+def split_modes(modes: ModeSet) -> tuple[ModeSet, ...]:
+    """One :class:`ModeSet` per system of a stacked one (:func:`mode_set` of a stack)."""
+    d = modes.dpoles
+    return tuple(ModeSet(modes.poles[i], modes.frequency_hz[i], modes.damping_ratio[i],
+                         modes.decay_rate[i], None if d is None else d[i])
+                 for i in range(len(modes.poles)))
 
 
 def condition_gradients(modes: ModeSet) -> np.ndarray:
@@ -185,13 +210,14 @@ def condition_gradients(modes: ModeSet) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n_modes, 3, p)
+        (k, n_modes, 3, p) for a stacked :class:`ModeSet` of ``k`` systems.
     """
     if modes.dpoles is None:
         raise ValueError("condition_gradients: the modes were computed without gradients")
     dlogf = modes.dlog_frequency
     with np.errstate(divide="ignore", invalid="ignore"):
         cols = [-dlogf, dlogf, modes.dlog_decay]
-    return np.nan_to_num(np.stack(cols, axis=1), nan=0.0, posinf=0.0, neginf=0.0)
+    return np.nan_to_num(np.stack(cols, axis=-2), nan=0.0, posinf=0.0, neginf=0.0)
 
 
 def verdict_slacks(modes: ModeSet, criterion) -> tuple[np.ndarray, np.ndarray]:
