@@ -23,7 +23,7 @@ from hopperid.model import Model, assemble, build_basis, get_parameter, paramete
     parameter_names, set_parameters
 from hopperid.model.conditions import check_names
 from hopperid.model.criterion import Criterion, clearance_slack, settle_slack
-from hopperid.model.poles import ModeSet, mode_set, split_modes
+from hopperid.model.poles import Derivatives, ModeSet, derivatives_of, mode_set, split_modes
 
 #: The six shared support parameters varied by default.
 DEFAULT_VARY = ("support.c_x", "support.c_y", "support.c_z",
@@ -159,15 +159,14 @@ class Stack:
         M0, B0 and C0 of each condition.
     slopes : ndarray, shape (p, k * 3 * n * n)
         dM, dB and dC of each condition per unit of each parameter, flattened.
-    derivatives : (ndarray, ndarray, ndarray)
-        dM, dB and dC, each shape (k, p, n, n), complex (the type of the gradients'
-        products, cast once).
+    derivatives : Derivatives
+        dM, dB and dC, each shape (k, p, n, n), as the gradients use them.
     """
 
     spaces: tuple[Space, ...]
     base: np.ndarray
     slopes: np.ndarray
-    derivatives: tuple[np.ndarray, np.ndarray, np.ndarray]
+    derivatives: Derivatives
 
 
 def stack_spaces(spaces: Sequence[Space]) -> Stack:
@@ -176,7 +175,7 @@ def stack_spaces(spaces: Sequence[Space]) -> Stack:
     base = np.array([[s.M0, s.B0, s.C0] for s in spaces], float)
     d = tuple(np.array([getattr(s, a) for s in spaces], float) for a in ("dM", "dB", "dC"))
     slopes = np.stack(d, axis=2).transpose(1, 0, 2, 3, 4).reshape(len(spaces[0].names), -1)
-    return Stack(spaces, base, slopes, tuple(x.astype(complex) for x in d))
+    return Stack(spaces, base, slopes, derivatives_of(*d))
 
 
 def modes_over(stack: Stack, values: np.ndarray, gradients: bool = False) -> ModeSet:

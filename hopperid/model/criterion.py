@@ -79,6 +79,7 @@ def _no_resonance(f: np.ndarray, zeta: np.ndarray) -> np.ndarray:
 
 #: Columns of :func:`condition_slacks`.
 CONDITIONS = ("below", "above", "settle")
+_LARGEST = np.finfo(float).max
 
 
 def condition_slacks(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
@@ -98,12 +99,17 @@ def condition_slacks(frequency_hz, damping_ratio, criterion: Criterion) -> np.nd
     ndarray, shape (n_modes, 3)
     """
     f = np.asarray(frequency_hz, float)
-    zeta = np.clip(np.nan_to_num(np.asarray(damping_ratio, float), nan=0.0), 0.0, None)
+    zeta = np.asarray(damping_ratio, float)     # NaN as 0, at most the largest float, >= 0
+    zeta = np.where(np.isnan(zeta), 0.0, np.minimum(np.maximum(zeta, 0.0), _LARGEST))
+    out = np.empty((*f.shape, 3))
     with np.errstate(divide="ignore", invalid="ignore"):
-        cols = [np.log(criterion.below_hz / f), np.log(f / criterion.above_hz),
-                np.full(f.shape, np.inf) if criterion.settle_s is None else
-                np.log(zeta * 2 * np.pi * f / criterion.decay_rate_1_s)]
-    return np.stack(cols, axis=-1)
+        np.log(criterion.below_hz / f, out=out[..., 0])
+        np.log(f / criterion.above_hz, out=out[..., 1])
+        if criterion.settle_s is None:
+            out[..., 2] = np.inf
+        else:
+            np.log(zeta * 2 * np.pi * f / criterion.decay_rate_1_s, out=out[..., 2])
+    return out
 
 
 def clearance_slack(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:

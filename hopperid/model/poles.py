@@ -158,8 +158,40 @@ def _select(poles: np.ndarray, n: int) -> np.ndarray:
     return upper[np.argsort(np.abs(poles[upper]))]
 
 
+@dataclass(frozen=True)
+class Derivatives:
+    """Derivatives of M, B and C per unit of ``p`` parameters, kept as the gradients of
+    :func:`mode_set` use them (complex, and only the parameters each one moves: a
+    stiffness moves C alone); built by :func:`derivatives_of`, once for many calls.
+
+    Attributes
+    ----------
+    count : int
+        ``p``.
+    moved : tuple of 3 ndarray of int
+        Indices of the parameters whose dM, dB, dC are not all zero.
+    matrices : tuple of 3 ndarray, complex
+        dM, dB and dC of those parameters, shape (len(moved[i]), n, n) or (k, ..., n, n).
+    """
+
+    count: int
+    moved: tuple[np.ndarray, np.ndarray, np.ndarray]
+    matrices: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def derivatives_of(dM: np.ndarray, dB: np.ndarray, dC: np.ndarray) -> Derivatives:
+    """The :class:`Derivatives` of ``dM``, ``dB`` and ``dC``, each shape (p, n, n) or
+    (k, p, n, n) (a stack of ``k`` systems) [SI per unit of each parameter]."""
+    p = dM.shape[-3]
+    moved = tuple(np.flatnonzero(np.any(np.reshape(d != 0, (-1, p, d.shape[-1] ** 2)), axis=(0, 2)))
+                  for d in (dM, dB, dC))
+    return Derivatives(p, moved, tuple(np.asarray(d)[..., i, :, :].astype(complex)
+                                       for d, i in zip((dM, dB, dC), moved)))
+
+
 def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
-             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ModeSet:
+             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | Derivatives | None = None
+             ) -> ModeSet:
     """Modes of ``M q'' + B q' + C q = 0`` and, with ``(dM, dB, dC)``, their gradients.
 
     A stack of ``k`` systems (operating conditions) is solved as one stacked eigenproblem;
@@ -169,7 +201,9 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
     Parameters
     ----------
     M, B, C : ndarray, shape (n, n) or (k, n, n)
-    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n) or (k, p, n, n), optional
+    derivatives : (ndarray, ndarray, ndarray) or Derivatives, optional
+        dM, dB, dC, each shape (p, n, n) or (k, p, n, n) (:func:`derivatives_of` of them
+        for repeated calls).
     """
     poles, vectors = state_space_poles(M, B, C)
     n = M.shape[-1]
@@ -177,19 +211,26 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
         (*poles.shape[:-1], n))
     lam = np.take_along_axis(poles, keep, -1)
     phi = np.take_along_axis(vectors, keep[..., None, :], -1)
-    dpoles = None if derivatives is None else _pole_gradients(M, B, lam, phi, derivatives)
+    dpoles = None
+    if derivatives is not None:
+        d = derivatives if isinstance(derivatives, Derivatives) else derivatives_of(*derivatives)
+        dpoles = _pole_gradients(M, B, lam, phi, d)
     return ModeSet(lam, pole_frequency_hz(lam), pole_damping_ratio(lam), -lam.real, dpoles)
 
 
 def _pole_gradients(M: np.ndarray, B: np.ndarray, lam: np.ndarray, phi: np.ndarray,
-                    derivatives: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
-    """``d lambda / d v``, shape (..., n, p), by eigenvalue perturbation."""
-    dM, dB, dC = derivatives
+                    derivatives: Derivatives) -> np.ndarray:
+    """``d lambda / d v``, shape (..., n, p), by eigenvalue perturbation: the numerator's
+    terms ``phi^T dX phi lambda^j`` of (dM, 2), (dB, 1), (dC, 0) summed in that order, each
+    over the parameters that move ``X``."""
     den = np.einsum("...kr,...rkl,...lr->...r", phi,
                     2 * lam[..., None, None] * M[..., None, :, :] + B[..., None, :, :], phi)
-    num = (np.einsum("...kr,...pkl,...lr->...rp", phi, dM, phi) * lam[..., None] ** 2
-           + np.einsum("...kr,...pkl,...lr->...rp", phi, dB, phi) * lam[..., None]
-           + np.einsum("...kr,...pkl,...lr->...rp", phi, dC, phi))
+    num = np.zeros((*lam.shape, derivatives.count), complex)
+    lam = lam[..., None]
+    for used, d, factor in zip(derivatives.moved, derivatives.matrices, (lam ** 2, lam, None)):
+        if used.size:
+            term = np.einsum("...kr,...pkl,...lr->...rp", phi, d, phi)
+            num[..., used] += term if factor is None else term * factor
     return -num / den[..., None]
 
 
@@ -217,7 +258,8 @@ def condition_gradients(modes: ModeSet) -> np.ndarray:
     dlogf = modes.dlog_frequency
     with np.errstate(divide="ignore", invalid="ignore"):
         cols = [-dlogf, dlogf, modes.dlog_decay]
-    return np.nan_to_num(np.stack(cols, axis=-2), nan=0.0, posinf=0.0, neginf=0.0)
+    grad = np.stack(cols, axis=-2)
+    return np.where(np.isfinite(grad), grad, 0.0)
 
 
 def verdict_slacks(modes: ModeSet, criterion) -> tuple[np.ndarray, np.ndarray]:
