@@ -189,6 +189,17 @@ def derivatives_of(dM: np.ndarray, dB: np.ndarray, dC: np.ndarray) -> Derivative
                                        for d, i in zip((dM, dB, dC), moved)))
 
 
+def _select_rows(poles: np.ndarray, n: int) -> np.ndarray:
+    """:func:`_select` of every row of ``poles`` (m, 2n), shape (m, n); in one go when every
+    row has ``n`` under-damped pairs (no real pole to choose among)."""
+    upper = oscillatory(poles)
+    if not np.all(upper.sum(axis=1) == n):
+        return np.array([_select(p, n) for p in poles]).reshape(-1, n)
+    upper = np.nonzero(upper)[1].reshape(-1, n)
+    return np.take_along_axis(upper, np.argsort(np.abs(np.take_along_axis(poles, upper, 1)),
+                                                axis=1), 1)
+
+
 def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
              derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | Derivatives | None = None
              ) -> ModeSet:
@@ -207,8 +218,7 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
     """
     poles, vectors = state_space_poles(M, B, C)
     n = M.shape[-1]
-    keep = np.array([_select(p, n) for p in poles.reshape(-1, 2 * n)]).reshape(
-        (*poles.shape[:-1], n))
+    keep = _select_rows(poles.reshape(-1, 2 * n), n).reshape((*poles.shape[:-1], n))
     lam = np.take_along_axis(poles, keep, -1)
     phi = np.take_along_axis(vectors, keep[..., None, :], -1)
     dpoles = None

@@ -60,10 +60,11 @@ def test_stacked_poles_and_gradients_are_the_closed_form():
     assert modes.dpoles[2, 0].imag.max() == 0 and modes.decay_rate[2, 0] == -modes.poles[2, 0].real
 
 
-def test_each_system_of_a_stack_is_the_system_alone():
-    modes = split_modes(stacked(SYSTEMS))
+@pytest.mark.parametrize("systems", [SYSTEMS[:2], SYSTEMS], ids=["under-damped", "mixed"])
+def test_each_system_of_a_stack_is_the_system_alone(systems):
+    modes = split_modes(stacked(systems))
     for s, one in enumerate(modes):
-        alone = mode_set(*(SYSTEMS[s, i].reshape(1, 1) for i in range(3)),
+        alone = mode_set(*(systems[s, i].reshape(1, 1) for i in range(3)),
                          (DM.reshape(-1, 1, 1), DB.reshape(-1, 1, 1), DC.reshape(-1, 1, 1)))
         assert np.array_equal(one.poles, alone.poles)
         assert np.array_equal(one.dpoles, alone.dpoles)
@@ -107,3 +108,20 @@ def test_monte_carlo_blocks_match_an_independent_eigen_solution(block, monkeypat
         clear = np.max(np.minimum(np.log(f / lo), np.log(hi / f)))
         settle = np.max(np.log(np.log(20) / 2.5 / rate))
         np.testing.assert_allclose(got[s], [clear, settle], rtol=1e-9, atol=1e-12)
+
+
+def test_two_dof_stack_sorts_each_system_by_frequency():
+    """Two-mass chains of three stiffnesses: each system's modes sorted by ``|lambda|``,
+    the same as alone and as the eigenvalues of ``M^-1 C`` (light damping)."""
+    M = np.diag([1.0, 2.0])
+    stack = []
+    for k1, k2 in ((1e3, 4e3), (5e3, 2e2), (2e3, 2e3)):
+        stack.append(np.array([[k1 + k2, -k2], [-k2, k2]]))
+    C = np.array(stack)
+    B = 1e-3 * C
+    modes = mode_set(np.broadcast_to(M, C.shape), B, C)
+    for s in range(3):
+        alone = mode_set(M, B[s], C[s])
+        assert np.array_equal(modes.poles[s], alone.poles)
+        undamped = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, C[s])).real))
+        np.testing.assert_allclose(np.abs(modes.poles[s]), undamped, rtol=1e-5)
