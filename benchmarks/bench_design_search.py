@@ -11,7 +11,8 @@
 3. CPU of the four designs of ``benchmarks/bench_design.py``.
 
 Times are CPU (``time.process_time``), the least of several runs. Run:
-``python benchmarks/bench_design_search.py``.
+``python benchmarks/bench_design_search.py`` (``--designs-only``: part 3 alone, which uses
+the public API only and so also runs against an older checkout, for a before/after).
 """
 
 from __future__ import annotations
@@ -123,6 +124,9 @@ def design_case() -> None:
 
 
 if __name__ == "__main__":
-    point_case()
-    monte_carlo_case()
+    import sys
+
+    if "--designs-only" not in sys.argv:
+        point_case()
+        monte_carlo_case()
     design_case()
