@@ -196,8 +196,8 @@ def _select_rows(poles: np.ndarray, n: int) -> np.ndarray:
     if not np.all(upper.sum(axis=1) == n):
         return np.array([_select(p, n) for p in poles]).reshape(-1, n)
     upper = np.nonzero(upper)[1].reshape(-1, n)
-    return np.take_along_axis(upper, np.argsort(np.abs(np.take_along_axis(poles, upper, 1)),
-                                                axis=1), 1)
+    rows = np.arange(len(upper))[:, None]
+    return upper[rows, np.argsort(np.abs(poles[rows, upper]), axis=1)]
 
 
 def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
@@ -218,9 +218,11 @@ def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
     """
     poles, vectors = state_space_poles(M, B, C)
     n = M.shape[-1]
-    keep = _select_rows(poles.reshape(-1, 2 * n), n).reshape((*poles.shape[:-1], n))
-    lam = np.take_along_axis(poles, keep, -1)
-    phi = np.take_along_axis(vectors, keep[..., None, :], -1)
+    keep = _select_rows(poles.reshape(-1, 2 * n), n)
+    rows = np.arange(len(keep))[:, None]
+    lam = poles.reshape(-1, 2 * n)[rows, keep].reshape((*poles.shape[:-1], n))
+    phi = vectors.reshape(-1, n, 2 * n)[rows[:, None], np.arange(n)[:, None], keep[:, None, :]]
+    phi = phi.reshape(vectors.shape[:-1] + (n,))
     dpoles = None
     if derivatives is not None:
         d = derivatives if isinstance(derivatives, Derivatives) else derivatives_of(*derivatives)
