@@ -79,6 +79,7 @@ def _no_resonance(f: np.ndarray, zeta: np.ndarray) -> np.ndarray:
 
 #: Columns of :func:`condition_slacks`.
 CONDITIONS = ("below", "above", "settle")
+_LARGEST = np.finfo(float).max
 
 
 def condition_slacks(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
@@ -98,27 +99,34 @@ def condition_slacks(frequency_hz, damping_ratio, criterion: Criterion) -> np.nd
     ndarray, shape (n_modes, 3)
     """
     f = np.asarray(frequency_hz, float)
-    zeta = np.clip(np.nan_to_num(np.asarray(damping_ratio, float), nan=0.0), 0.0, None)
+    zeta = np.asarray(damping_ratio, float)     # NaN as 0, at most the largest float, >= 0
+    zeta = np.where(np.isnan(zeta), 0.0, np.minimum(np.maximum(zeta, 0.0), _LARGEST))
+    out = np.empty((*f.shape, 3))
     with np.errstate(divide="ignore", invalid="ignore"):
-        cols = [np.log(criterion.below_hz / f), np.log(f / criterion.above_hz),
-                np.full(f.shape, np.inf) if criterion.settle_s is None else
-                np.log(zeta * 2 * np.pi * f / criterion.decay_rate_1_s)]
-    return np.stack(cols, axis=-1)
+        np.log(criterion.below_hz / f, out=out[..., 0])
+        np.log(f / criterion.above_hz, out=out[..., 1])
+        if criterion.settle_s is None:
+            out[..., 2] = np.inf
+        else:
+            np.log(zeta * 2 * np.pi * f / criterion.decay_rate_1_s, out=out[..., 2])
+    return out
 
 
 def clearance_slack(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
     """Clearance slack of every mode [log units]: the better side's; ``+inf`` for a mode
-    that cannot resonate (rigid-body or overdamped). Shape (n_modes,)."""
+    that cannot resonate (rigid-body or overdamped). Shape (n_modes,) (the inputs' shape:
+    (k, n_modes) for ``k`` systems)."""
     s = condition_slacks(frequency_hz, damping_ratio, criterion)
     f, zeta = np.asarray(frequency_hz, float), np.asarray(damping_ratio, float)
-    return np.where(_no_resonance(f, zeta), np.inf, np.maximum(s[:, 0], s[:, 1]))
+    return np.where(_no_resonance(f, zeta), np.inf, np.maximum(s[..., 0], s[..., 1]))
 
 
 def settle_slack(frequency_hz, damping_ratio, criterion: Criterion) -> np.ndarray:
     """Settling slack of every mode ``log(zeta 2 pi f / (ln 20 / T))`` [log units]; ``+inf``
-    without a settling time and for a rigid-body mode (nothing vibrates). Shape (n_modes,)."""
+    without a settling time and for a rigid-body mode (nothing vibrates). Shape (n_modes,)
+    (the inputs' shape)."""
     f = np.asarray(frequency_hz, float)
-    slack = condition_slacks(f, damping_ratio, criterion)[:, 2]
+    slack = condition_slacks(f, damping_ratio, criterion)[..., 2]
     return np.where(~(f > 0), np.inf, np.nan_to_num(slack, nan=-np.inf))
 
 

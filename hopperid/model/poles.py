@@ -53,7 +53,8 @@ def pole_from_modal(frequency_hz: np.ndarray, damping_ratio: np.ndarray) -> np.n
 
 @dataclass(frozen=True)
 class ModeSet:
-    """Modes at one design point, sorted by natural frequency, with gradients.
+    """Modes at one design point, sorted by natural frequency, with gradients (of a stack
+    of ``k`` systems from :func:`mode_set`: every array with a leading axis of ``k``).
 
     Attributes
     ----------
@@ -78,18 +79,18 @@ class ModeSet:
     @property
     def dlog_frequency(self) -> np.ndarray:
         """``d log f / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
+        lam = self.poles[..., None]
         return np.real(np.conj(lam) * self.dpoles) / np.abs(lam) ** 2
 
     @property
     def dlog_decay(self) -> np.ndarray:
         """``d log(-Re lambda) / d v_j``, shape (n, p)."""
-        return -np.real(self.dpoles) / self.decay_rate[:, None]
+        return -np.real(self.dpoles) / self.decay_rate[..., None]
 
     @property
     def ddamping_ratio(self) -> np.ndarray:
         """``d zeta / d v_j``, shape (n, p)."""
-        lam = self.poles[:, None]
+        lam = self.poles[..., None]
         absl = np.abs(lam)
         dabs = np.real(np.conj(lam) * self.dpoles) / absl
         return -np.real(self.dpoles) / absl + np.real(lam) * dabs / absl ** 2
@@ -101,20 +102,24 @@ def state_matrix(M: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    M, B, C : ndarray, shape (n, n)
-        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad].
+    M, B, C : ndarray, shape (n, n) or (k, n, n)
+        Mass [kg, kg m^2], damping [N s/m, N m s/rad] and stiffness [N/m, N m/rad]; a
+        stack of ``k`` systems gives a stack of state matrices, shape (k, 2n, 2n).
     """
-    n = len(M)
-    return np.block([[np.zeros((n, n)), np.eye(n)],
-                     [-np.linalg.solve(M, C), -np.linalg.solve(M, B)]])
+    n = M.shape[-1]
+    a = np.zeros((*M.shape[:-2], 2 * n, 2 * n))
+    a[..., :n, n:] = np.eye(n)
+    a[..., n:, :] = -np.linalg.solve(M, np.concatenate([C, B], axis=-1))
+    return a
 
 
 def state_space_poles(M: np.ndarray, B: np.ndarray, C: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """All ``2n`` poles [rad/s] of :func:`state_matrix` and the displacement parts of
-    their eigenvectors, shape (n, 2n)."""
+    their eigenvectors, shape (n, 2n) (one stacked eigenproblem for a stack of systems:
+    shapes (k, 2n) and (k, n, 2n))."""
     poles, vectors = np.linalg.eig(state_matrix(M, B, C))
-    return poles, vectors[: len(M)]
+    return poles, vectors[..., : M.shape[-1], :]
 
 
 def continuous_poles(z: np.ndarray, dt_s: float) -> np.ndarray:
@@ -153,27 +158,100 @@ def _select(poles: np.ndarray, n: int) -> np.ndarray:
     return upper[np.argsort(np.abs(poles[upper]))]
 
 
+@dataclass(frozen=True)
+class Derivatives:
+    """Derivatives of M, B and C per unit of ``p`` parameters, kept as the gradients of
+    :func:`mode_set` use them (complex, and only the parameters each one moves: a
+    stiffness moves C alone); built by :func:`derivatives_of`, once for many calls.
+
+    Attributes
+    ----------
+    count : int
+        ``p``.
+    moved : tuple of 3 ndarray of int
+        Indices of the parameters whose dM, dB, dC are not all zero.
+    matrices : tuple of 3 ndarray, complex
+        dM, dB and dC of those parameters, shape (len(moved[i]), n, n) or (k, ..., n, n).
+    """
+
+    count: int
+    moved: tuple[np.ndarray, np.ndarray, np.ndarray]
+    matrices: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def derivatives_of(dM: np.ndarray, dB: np.ndarray, dC: np.ndarray) -> Derivatives:
+    """The :class:`Derivatives` of ``dM``, ``dB`` and ``dC``, each shape (p, n, n) or
+    (k, p, n, n) (a stack of ``k`` systems) [SI per unit of each parameter]."""
+    p = dM.shape[-3]
+    moved = tuple(np.flatnonzero(np.any(np.reshape(d != 0, (-1, p, d.shape[-1] ** 2)), axis=(0, 2)))
+                  for d in (dM, dB, dC))
+    return Derivatives(p, moved, tuple(np.asarray(d)[..., i, :, :].astype(complex)
+                                       for d, i in zip((dM, dB, dC), moved)))
+
+
+def _select_rows(poles: np.ndarray, n: int) -> np.ndarray:
+    """:func:`_select` of every row of ``poles`` (m, 2n), shape (m, n); in one go when every
+    row has ``n`` under-damped pairs (no real pole to choose among)."""
+    upper = oscillatory(poles)
+    if not np.all(upper.sum(axis=1) == n):
+        return np.array([_select(p, n) for p in poles]).reshape(-1, n)
+    upper = np.nonzero(upper)[1].reshape(-1, n)
+    rows = np.arange(len(upper))[:, None]
+    return upper[rows, np.argsort(np.abs(poles[rows, upper]), axis=1)]
+
+
 def mode_set(M: np.ndarray, B: np.ndarray, C: np.ndarray,
-             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ModeSet:
+             derivatives: tuple[np.ndarray, np.ndarray, np.ndarray] | Derivatives | None = None
+             ) -> ModeSet:
     """Modes of ``M q'' + B q' + C q = 0`` and, with ``(dM, dB, dC)``, their gradients.
+
+    A stack of ``k`` systems (operating conditions) is solved as one stacked eigenproblem;
+    the :class:`ModeSet`'s arrays then have a leading axis of ``k`` (:func:`split_modes`
+    gives one set per system).
 
     Parameters
     ----------
-    M, B, C : ndarray, shape (n, n)
-    derivatives : (ndarray, ndarray, ndarray), each shape (p, n, n), optional
+    M, B, C : ndarray, shape (n, n) or (k, n, n)
+    derivatives : (ndarray, ndarray, ndarray) or Derivatives, optional
+        dM, dB, dC, each shape (p, n, n) or (k, p, n, n) (:func:`derivatives_of` of them
+        for repeated calls).
     """
     poles, vectors = state_space_poles(M, B, C)
-    keep = _select(poles, len(M))
-    lam, phi = poles[keep], vectors[:, keep]
+    n = M.shape[-1]
+    keep = _select_rows(poles.reshape(-1, 2 * n), n)
+    rows = np.arange(len(keep))[:, None]
+    lam = poles.reshape(-1, 2 * n)[rows, keep].reshape((*poles.shape[:-1], n))
+    phi = vectors.reshape(-1, n, 2 * n)[rows[:, None], np.arange(n)[:, None], keep[:, None, :]]
+    phi = phi.reshape(vectors.shape[:-1] + (n,))
     dpoles = None
     if derivatives is not None:
-        dM, dB, dC = derivatives
-        den = np.einsum("kr,rkl,lr->r", phi, 2 * lam[:, None, None] * M + B, phi)
-        num = (np.einsum("kr,pkl,lr->rp", phi, dM, phi) * lam[:, None] ** 2
-               + np.einsum("kr,pkl,lr->rp", phi, dB, phi) * lam[:, None]
-               + np.einsum("kr,pkl,lr->rp", phi, dC, phi))
-        dpoles = -num / den[:, None]
+        d = derivatives if isinstance(derivatives, Derivatives) else derivatives_of(*derivatives)
+        dpoles = _pole_gradients(M, B, lam, phi, d)
     return ModeSet(lam, pole_frequency_hz(lam), pole_damping_ratio(lam), -lam.real, dpoles)
+
+
+def _pole_gradients(M: np.ndarray, B: np.ndarray, lam: np.ndarray, phi: np.ndarray,
+                    derivatives: Derivatives) -> np.ndarray:
+    """``d lambda / d v``, shape (..., n, p), by eigenvalue perturbation: the numerator's
+    terms ``phi^T dX phi lambda^j`` of (dM, 2), (dB, 1), (dC, 0) summed in that order, each
+    over the parameters that move ``X``."""
+    den = np.einsum("...kr,...rkl,...lr->...r", phi,
+                    2 * lam[..., None, None] * M[..., None, :, :] + B[..., None, :, :], phi)
+    num = np.zeros((*lam.shape, derivatives.count), complex)
+    lam = lam[..., None]
+    for used, d, factor in zip(derivatives.moved, derivatives.matrices, (lam ** 2, lam, None)):
+        if used.size:
+            term = np.einsum("...kr,...pkl,...lr->...rp", phi, d, phi)
+            num[..., used] += term if factor is None else term * factor
+    return -num / den[..., None]
+
+
+def split_modes(modes: ModeSet) -> tuple[ModeSet, ...]:
+    """One :class:`ModeSet` per system of a stacked one (:func:`mode_set` of a stack)."""
+    d = modes.dpoles
+    return tuple(ModeSet(modes.poles[i], modes.frequency_hz[i], modes.damping_ratio[i],
+                         modes.decay_rate[i], None if d is None else d[i])
+                 for i in range(len(modes.poles)))
 
 
 def condition_gradients(modes: ModeSet) -> np.ndarray:
@@ -185,13 +263,15 @@ def condition_gradients(modes: ModeSet) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n_modes, 3, p)
+        (k, n_modes, 3, p) for a stacked :class:`ModeSet` of ``k`` systems.
     """
     if modes.dpoles is None:
         raise ValueError("condition_gradients: the modes were computed without gradients")
     dlogf = modes.dlog_frequency
     with np.errstate(divide="ignore", invalid="ignore"):
         cols = [-dlogf, dlogf, modes.dlog_decay]
-    return np.nan_to_num(np.stack(cols, axis=1), nan=0.0, posinf=0.0, neginf=0.0)
+    grad = np.stack(cols, axis=-2)
+    return np.where(np.isfinite(grad), grad, 0.0)
 
 
 def verdict_slacks(modes: ModeSet, criterion) -> tuple[np.ndarray, np.ndarray]:
