@@ -17,9 +17,10 @@ from types import MappingProxyType
 import numpy as np
 
 from hopperid.updating.free import log_bounds
-from hopperid.updating.normal import all_normal_equations, normal_equations
+from hopperid.updating.normal import normal_equations, with_priors
 from hopperid.updating.nuisance import calibration_bounds
-from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
+from hopperid.updating.problem import UpdateProblem, frf_residuals, predictions, \
+    prior_residuals, residuals
 
 
 @dataclass(frozen=True)
@@ -84,21 +85,50 @@ class FitOutcome:
 
 
 class _Cached:
-    """Residuals (and, at accepted points, the normal equations) with the history."""
+    """Residuals (and, at accepted points, the normal equations) with the history.
+
+    The predictions (one batched inverse per test) of the last evaluation serve the normal
+    equations at the same point, and those of the last point the normal equations were
+    formed at (the solver's iterate) serve the fit's end (``frf``)."""
 
     def __init__(self, problem: UpdateProblem) -> None:
         self.problem = problem
         self.history: list[Iterate] = []
         self.best = np.inf
+        self.last: tuple[np.ndarray, tuple] | None = None
+        self.frf: tuple | None = None
 
     def residuals(self, theta: np.ndarray) -> np.ndarray:
         """Every residual at ``theta``, recorded in the history."""
-        return self._record(theta, residuals(self.problem, theta, False)[0])
+        self.last = (np.array(theta, float), predictions(self.problem, theta))
+        return self._record(theta, residuals(self.problem, theta, False, self.last[1])[0])
+
+    def equations(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every residual, ``J^T J`` and ``J^T r`` at ``theta`` (not recorded); the FRF
+        residuals, their ``J^T J`` and the predictions kept in ``frf``."""
+        pred = self.prediction_at(theta)
+        pred = predictions(self.problem, theta) if pred is None else pred
+        r, a, g = normal_equations(self.problem, theta, pred)
+        self.frf = (np.array(theta, float), r, a, pred)
+        return with_priors(self.problem, theta, r, a, g)
 
     def normal(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every residual, ``J^T J`` and ``J^T r`` at ``theta``, recorded in the history."""
-        r, a, g = all_normal_equations(self.problem, theta)
+        r, a, g = self.equations(theta)
         return self._record(theta, r), a, g
+
+    def frf_at(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The FRF residuals and their ``J^T J`` at ``theta`` (the solver's, at its iterate)."""
+        if self.frf is None or not np.array_equal(self.frf[0], theta):
+            self.equations(theta)
+        return self.frf[1], self.frf[2]
+
+    def prediction_at(self, theta: np.ndarray) -> tuple | None:
+        """The kept predictions at ``theta`` (None if none are)."""
+        for kept in (self.last, self.frf):
+            if kept is not None and np.array_equal(kept[0], theta):
+                return kept[-1]
+        return None
 
     def _record(self, theta: np.ndarray, r: np.ndarray) -> np.ndarray:
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
@@ -141,7 +171,7 @@ def _levenberg_marquardt(cached: _Cached, theta0: np.ndarray, lo: np.ndarray, hi
         r_new = cached.residuals(trial)   # the normal equations only if accepted
         cost_new = 0.5 * float(r_new @ r_new) if np.all(np.isfinite(r_new)) else np.inf
         if cost_new < cost:
-            _, a, g = all_normal_equations(cached.problem, trial)
+            _, a, g = cached.equations(trial)
             done = (cost - cost_new <= tolerance * cost
                     or np.max(np.abs(trial - theta)) <= tolerance * (1 + np.max(np.abs(theta))))
             theta, r, cost = trial, r_new, cost_new
@@ -179,10 +209,10 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
     x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
                                               tolerance)
     if jacobian:
-        r, j = frf_residuals(problem, x)
+        r, j = frf_residuals(problem, x, prediction=cached.prediction_at(x))
         info = j.T @ j
     else:
-        r, info, _ = normal_equations(problem, x)
+        r, info = cached.frf_at(x)
         j = None
     rp, prior_rows = prior_residuals(problem, x)
     s = np.sqrt(np.clip(np.linalg.eigvalsh(info), 0, None))

@@ -324,7 +324,12 @@ def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
                        lm.C + np.tensordot(dp, problem.dC, 1))
 
 
-def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+#: What :func:`predict` returns for one test: ``H[f, ch, in]``, ``Z^-1[f, n, n]`` and
+#: ``H_q[f, n, in]``.
+Prediction = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def predict(lm: LinearModel, arrays: LineArrays) -> Prediction:
     """Predicted FRFs ``H[f, ch, in] = S Z^-1 Q``, with ``Z^-1`` (one batched inverse over
     every line, reused by the Jacobian) and ``H_q = Z^-1 Q``."""
     s = arrays.s[:, None, None]
@@ -385,8 +390,17 @@ def n_frf_residuals(problem: UpdateProblem) -> int:
     return sum(2 * a.H.size for a in problem.tests)
 
 
+def predictions(problem: UpdateProblem, theta: np.ndarray) -> tuple[Prediction, ...]:
+    """:func:`predict` of every test at ``theta`` (before any nuisance terms): what
+    :func:`frf_residuals` and :func:`~hopperid.updating.normal.normal_equations` take
+    to reuse one evaluation's inverses at the same ``theta``."""
+    lm = linear_model(problem, theta)
+    return tuple(predict(lm, arrays) for arrays in problem.tests)
+
+
 def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
-                  out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                  out: np.ndarray | None = None, prediction: Sequence[Prediction] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
     Parameters
@@ -399,6 +413,8 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
         Also return the Jacobian.
     out : ndarray, shape (m, n_p + n_nuisance), optional
         Zero-filled array the Jacobian is written into (and returned).
+    prediction : sequence of Prediction, optional
+        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
 
     Returns
     -------
@@ -407,7 +423,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     J : ndarray, shape (m, n_p + n_nuisance) or None
     """
     theta = np.asarray(theta, float)
-    lm = linear_model(problem, theta)
+    prediction = predictions(problem, theta) if prediction is None else prediction
     n_p = len(problem.free)
     p = np.exp(theta[:n_p])
     m = n_frf_residuals(problem)
@@ -416,8 +432,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     if jacobian:
         j = np.zeros((m, n_p + problem.n_nuisance)) if out is None else out
     at = 0
-    for k, arrays in enumerate(problem.tests):
-        h, zinv, hq = predict(lm, arrays)
+    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, prediction)):
         rows = slice(at, at + 2 * arrays.H.size)
         at = rows.stop
         scale = (None if problem.nuisance is None else
@@ -469,8 +484,9 @@ def prior_residuals(problem: UpdateProblem,
     return np.array(r, float), np.array(rows, float).reshape(-1, n_t)
 
 
-def residuals(problem: UpdateProblem, theta: np.ndarray,
-              jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
+              prediction: Sequence[Prediction] | None = None
+              ) -> tuple[np.ndarray, np.ndarray | None]:
     """Every residual (FRFs, then priors and regularization) and its Jacobian.
 
     Parameters
@@ -481,6 +497,8 @@ def residuals(problem: UpdateProblem, theta: np.ndarray,
         ``ln p`` of the free parameters, then the nuisance terms.
     jacobian : bool
         Also return the Jacobian.
+    prediction : sequence of Prediction, optional
+        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
     """
     rp, jp = prior_residuals(problem, theta)
     m = n_frf_residuals(problem)
@@ -488,5 +506,5 @@ def residuals(problem: UpdateProblem, theta: np.ndarray,
     if jacobian:            # one array: the FRF rows written in place, then the priors'
         j = np.zeros((m + len(rp), len(problem.free) + problem.n_nuisance))
         j[m:] = jp
-    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m])
+    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m], prediction)
     return np.concatenate([r, rp]), j

@@ -67,6 +67,25 @@ def test_normal_equations_are_the_jacobians(tests_small):
     np.testing.assert_allclose(b, jac.T @ r, rtol=1e-12, atol=1e-12 * np.abs(b).max())
 
 
+def test_fit_keeps_the_residuals_and_information_of_its_result(tests_small):
+    # the solver reuses each evaluation's predictions for the normal equations at that
+    # point and keeps those of its iterate for the end: they must be the returned theta's
+    from hopperid.updating.fit import fit
+
+    tests = [named(t) for t in tests_small]
+    problem = build_problem(nominal_model(), tests, ["support.c_x", "rod.c", "rod.b"],
+                            tolerances=True)
+    for evaluations in (1, 4, 40):
+        quick, full = (fit(problem, evaluations, jacobian=j) for j in (False, True))
+        np.testing.assert_array_equal(quick.theta, full.theta)
+        r, jac = residuals(problem, quick.theta)
+        r = r[:full.n_residuals]
+        rank = np.linalg.matrix_rank(jac[:len(r)])
+        assert quick.residual_variance == pytest.approx(r @ r / (len(r) - rank), rel=1e-12)
+        assert full.residual_variance == pytest.approx(quick.residual_variance, rel=1e-12)
+        np.testing.assert_array_equal(full.frf_jacobian, jac[:len(r)])
+
+
 def test_prediction_is_the_model_sensor_frf(tests_small):
     problem = build_problem(nominal_model(), tests_small, ["support.c_x", "rod.b"])
     theta = np.log([31e3, 2.0])
