@@ -339,11 +339,12 @@ def predict(lm: LinearModel, arrays: LineArrays) -> Prediction:
 
 
 def _sensed(arrays: LineArrays, x: np.ndarray) -> np.ndarray:
-    """``S x = s^2 D x + T x`` at every line, ``x[f, n, k]`` -> ``[f, n_ch, k]`` (real
-    products on the real view of ``x``: D and T are real)."""
+    """``S x = s^2 D x + T x`` at every line, ``x[f, n, k]`` -> ``[f, n_ch, k]`` (one real
+    product of ``[D; T]`` on the real view of ``x``: D and T are real)."""
     xr = np.ascontiguousarray(x).view(float)
-    return ((arrays.s ** 2)[:, None, None] * (arrays.D @ xr).view(complex)
-            + (arrays.T @ xr).view(complex))
+    n_ch = arrays.D.shape[0]
+    both = (np.vstack([arrays.D, arrays.T]) @ xr).view(complex)
+    return (arrays.s ** 2)[:, None, None] * both[:, :n_ch] + both[:, n_ch:]
 
 
 def parameter_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
