@@ -39,6 +39,7 @@ import numpy as np
 from hopperid.formatting import format_uncertain, parameter_unit
 from hopperid.model.parameters import get_parameter, set_parameters
 from hopperid.updating.free import DEFAULT_BOUND_FACTOR
+from hopperid.updating.normal import normal_equations
 from hopperid.updating.problem import UpdateProblem, frf_residuals, reparametrized
 from hopperid.updating.reconcile import noise_variance
 from hopperid.updating.uncertainty import CLUSTER_HZ, cluster_ids, sandwich_uncertainty
@@ -185,15 +186,61 @@ def candidates(problem: UpdateProblem) -> list[str]:
 
 def _screen(problem: UpdateProblem, theta: np.ndarray, names: Sequence[str],
             top: int) -> list[str]:
-    """The ``top`` candidates by the first-order cost drop of freeing each."""
+    """The ``top`` candidates by the first-order cost drop of freeing each, from the normal
+    equations of the free parameters, the candidates and the measurement errors
+    (:func:`first_order_gains`; the tall Jacobian is never formed)."""
     n_p = len(problem.free)
     fitted = set_parameters(problem.model, dict(zip(problem.names, np.exp(theta[:n_p]))))
     cand = reparametrized(problem, fitted, [*problem.names, *names])
-    r, j = frf_residuals(cand, np.concatenate([cand.theta0[:n_p + len(names)], theta[n_p:]]))
-    base, extra = np.delete(j, np.s_[n_p:n_p + len(names)], axis=1), j[:, n_p:n_p + len(names)]
-    proj = extra - base @ np.linalg.lstsq(base, extra, rcond=None)[0]
-    gain = (proj.T @ r) ** 2 / np.maximum(np.sum(proj ** 2, axis=0), 1e-300)
+    _, a, b = normal_equations(cand, np.concatenate([cand.theta0[:n_p + len(names)],
+                                                     theta[n_p:]]))
+    gain = first_order_gains(a, b, np.arange(n_p, n_p + len(names)))
     return [names[k] for k in np.argsort(-gain)[:top] if gain[k] > SCREEN_CHI2]
+
+
+#: Eigenvalues of the equilibrated ``J^T J`` of the other columns below this share of the
+#: largest are undetermined directions (scaled singular values below 1e-6: far below what
+#: rounding leaves of ``J^T J``, far above its rounding; the update's problems have their
+#: determined ones above 0.3 and their degenerate ones, such as supports the tests cannot
+#: tell apart, below 1e-15).
+GAIN_RCOND2 = 1e-12
+#: A column whose share off the others' span (``e^T P e / e^T e``) is below this adds no
+#: direction: its first-order drop is 0 (the ratio of two rounding errors otherwise).
+GAIN_SPAN = 1e-10
+
+
+def first_order_gains(a: np.ndarray, b: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """The first-order drop of ``sum r^2`` when each of ``columns`` is freed alone.
+
+    ``(e^T P r)^2 / (e^T P e)`` with ``e`` the column of the Jacobian ``J`` and ``P`` the
+    projection off the other columns' span, from the normal equations alone (the columns
+    equilibrated; the other columns' pseudo-inverse in their determined subspace, as a
+    least-squares solve on the tall ``J`` takes it).
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+        ``J^T J``.
+    b : ndarray, shape (n,)
+        ``J^T r``.
+    columns : ndarray of int
+        The candidates' columns; every other column is kept.
+
+    Returns
+    -------
+    ndarray, shape (len(columns),)
+        The drop of each [same units as ``r^2``]; 0 for a column in the others' span.
+    """
+    base = np.setdiff1d(np.arange(len(a)), columns)
+    d = np.sqrt(np.maximum(np.diag(a), np.finfo(float).tiny))
+    scaled, bs = a / np.outer(d, d), b / d
+    evals, evecs = np.linalg.eigh(scaled[np.ix_(base, base)])
+    keep = evals > GAIN_RCOND2 * max(evals.max(initial=0.0), np.finfo(float).tiny)
+    w = evecs[:, keep] / np.sqrt(evals[keep])          # pinv(A_bb) = w w^T
+    pe, pr = w.T @ scaled[np.ix_(base, columns)], w.T @ bs[base]
+    off = np.diag(scaled)[columns] - np.sum(pe ** 2, axis=0)     # e^T P e / e^T e
+    along = bs[columns] - pe.T @ pr                              # e^T P r / |e|
+    return np.where(off > GAIN_SPAN, along ** 2 / np.maximum(off, GAIN_SPAN), 0.0)
 
 
 def _refit(problem: UpdateProblem, plain: UpdateProblem, theta: np.ndarray, before: float,

@@ -83,6 +83,34 @@ def heavy_rod():
     return update(measured(truth(rod_mass_factor=1.12), 1))
 
 
+def _projected_gain(j: np.ndarray, r: np.ndarray, k: int) -> float:
+    """The first-order drop of freeing column ``k``, from the tall Jacobian: the column's
+    part off the others' span by least squares (the reference of ``first_order_gains``)."""
+    others = np.delete(j, k, axis=1)
+    proj = j[:, k] - others @ np.linalg.lstsq(others, j[:, k], rcond=None)[0]
+    return float((proj @ r) ** 2 / (proj @ proj))
+
+
+def test_the_screen_s_gains_are_the_projected_columns_of_the_tall_jacobian():
+    # columns of norms 1e-4 to 1e6 (as ln p, gains and delays), two identical (supports
+    # the tests cannot tell apart) and one candidate in the others' span (no drop)
+    from hopperid.updating.diagnosis import first_order_gains
+
+    rng = np.random.default_rng(27)
+    j = rng.standard_normal((4000, 9)) @ np.diag(10.0 ** np.linspace(-4, 6, 9))
+    j[:, 4] = j[:, 3]
+    j[:, 8] = j[:, 0] - 2e3 * j[:, 5]
+    r = rng.standard_normal(4000) + 0.3 * j[:, 6] / np.linalg.norm(j[:, 6]) * 60
+    columns = np.array([1, 6, 7, 8])
+    gains = first_order_gains(j.T @ j, j.T @ r, columns)
+    for gain, k in zip(gains[:3], columns[:3]):
+        others = np.delete(j, [c for c in columns if c != k], axis=1)
+        at = int(np.flatnonzero(np.all(others == j[:, [k]], axis=0))[0])
+        assert gain == pytest.approx(_projected_gain(others, r, at), rel=1e-9), k
+    assert gains[1] > 100 > max(gains[0], gains[2])
+    assert gains[3] == 0.0
+
+
 def test_a_heavier_rod_is_named_not_a_sensor(heavy_rod):
     r = heavy_rod
     assert r.status == "model-incomplete", r.verdict
