@@ -17,6 +17,8 @@ frequency line serves the prediction and every column of the Jacobian.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -391,12 +393,44 @@ def n_frf_residuals(problem: UpdateProblem) -> int:
     return sum(2 * a.H.size for a in problem.tests)
 
 
+#: Predictions kept, the most recent last (:func:`predictions`).
+KEPT_PREDICTIONS = 4
+_kept: OrderedDict = OrderedDict()
+_kept_lock = threading.Lock()
+
+
+def _depends_on(problem: UpdateProblem) -> tuple:
+    """What the predictions of ``problem`` depend on besides ``theta`` (not its weights)."""
+    return (problem.lm0, problem.dM, problem.dB, problem.dC, problem.free,
+            *((a.s, a.Q, a.D, a.T) for a in problem.tests))
+
+
 def predictions(problem: UpdateProblem, theta: np.ndarray) -> tuple[Prediction, ...]:
     """:func:`predict` of every test at ``theta`` (before any nuisance terms): what
     :func:`frf_residuals` and :func:`~hopperid.updating.normal.normal_equations` take
-    to reuse one evaluation's inverses at the same ``theta``."""
+    to reuse one evaluation's inverses at the same ``theta``.
+
+    The last :data:`KEPT_PREDICTIONS` are kept (read-only), by ``ln p`` and the identity of
+    the arrays they depend on (which the entry holds, so no other array takes their
+    identity): the stages after a fit (gross errors, the discrepancy term, the next round's
+    start, the summary) predict at its ``theta`` under other weights, and share them."""
+    n_p = len(problem.free)
+    depends = _depends_on(problem)
+    key = (np.asarray(theta, float)[:n_p].tobytes(),
+           tuple(id(x) for x in (*depends[:5], *(y for t in depends[5:] for y in t))))
+    with _kept_lock:
+        if key in _kept:
+            _kept.move_to_end(key)
+            return _kept[key][1]
     lm = linear_model(problem, theta)
-    return tuple(predict(lm, arrays) for arrays in problem.tests)
+    out = tuple(predict(lm, arrays) for arrays in problem.tests)
+    for x in (y for pred in out for y in pred):
+        x.flags.writeable = False
+    with _kept_lock:
+        _kept[key] = (depends, out)
+        while len(_kept) > KEPT_PREDICTIONS:
+            _kept.popitem(last=False)
+    return out
 
 
 def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
@@ -454,11 +488,9 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
 
 def predicted(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
     """The prediction ``H[f, ch, in]`` of every test at ``theta``, nuisance terms included."""
-    lm = linear_model(problem, theta)
     n_p = len(problem.free)
     out = []
-    for k, arrays in enumerate(problem.tests):
-        h = predict(lm, arrays)[0]
+    for k, (arrays, (h, _, _)) in enumerate(zip(problem.tests, predictions(problem, theta))):
         if problem.nuisance is not None:
             h = h * nz.factor(problem.nuisance, k, arrays.omega, np.asarray(theta)[n_p:])[..., None]
         out.append(h)

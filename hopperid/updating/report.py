@@ -20,7 +20,7 @@ from hopperid.model.assignment import assignment
 from hopperid.model.lagrange import LinearModel
 from hopperid.model.modes import Margin, modal_analysis, resonance_margins
 from hopperid.updating.diagnosis import S2_FAR
-from hopperid.updating.problem import UpdateProblem, linear_model, predict
+from hopperid.updating.problem import UpdateProblem, predictions
 
 
 def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
@@ -36,10 +36,8 @@ def frf_error_db(problem: UpdateProblem, theta: np.ndarray) -> dict[str, float]:
     problem, theta
         As in :func:`hopperid.updating.problem.frf_residuals`.
     """
-    lm = linear_model(problem, theta)
     out, num, den = {}, 0.0, 0.0
-    for arrays in problem.tests:
-        h = predict(lm, arrays)[0]
+    for arrays, (h, _, _) in zip(problem.tests, predictions(problem, theta)):
         ok = arrays.weight > 0
         sigma = 1.0 / np.where(ok, arrays.weight, 1.0)
         e = np.zeros(h.shape)

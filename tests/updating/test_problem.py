@@ -97,6 +97,32 @@ def test_prediction_is_the_model_sensor_frf(tests_small):
                                    atol=1e-12 * np.abs(expected).max())
 
 
+def test_kept_predictions_are_each_problem_s_own(tests_small):
+    # the kept predictions serve the same lines and model at the same ln p under other
+    # weights, and nothing else: two models, more thetas than are kept, reweighted tests
+    from hopperid.updating.problem import KEPT_PREDICTIONS, predictions
+
+    models = (nominal_model(), true_model())
+    problems = [build_problem(m, tests_small, ["support.c_x", "rod.b"]) for m in models]
+    thetas = [np.log([31e3 + 1e3 * k, 2.0]) for k in range(KEPT_PREDICTIONS + 1)]
+    for _ in range(2):
+        for theta in thetas:
+            for model, problem in zip(models, problems):
+                values = {"support.c_x": float(np.exp(theta[0])), "rod.b": 2.0}
+                lm = assemble(set_parameters(model, values))
+                for test, (h, _, _) in zip(tests_small, predictions(problem, theta)):
+                    expected = specific_force_frf(lm, test.frequency_hz, test.inputs,
+                                                  test.sensors)
+                    np.testing.assert_allclose(np.moveaxis(h, 0, -1), expected, rtol=1e-9,
+                                               atol=1e-12 * np.abs(expected).max())
+    reweighted = replace(problems[0], tests=tuple(replace(a, weight=2 * a.weight)
+                                                  for a in problems[0].tests))
+    kept = predictions(problems[0], thetas[-1])
+    assert predictions(reweighted, thetas[-1]) is kept
+    with pytest.raises(ValueError, match="read-only"):
+        kept[0][0][0] = 0.0
+
+
 def test_residuals_at_truth_are_unit_normal(tests_small):
     problem = build_problem(nominal_model(), tests_small, list(TRUE_SHARED))
     r, _ = frf_residuals(problem, np.log(list(TRUE_SHARED.values())), jacobian=False)
