@@ -17,6 +17,8 @@ frequency line serves the prediction and every column of the Jacobian.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -324,7 +326,12 @@ def linear_model(problem: UpdateProblem, theta: np.ndarray) -> LinearModel:
                        lm.C + np.tensordot(dp, problem.dC, 1))
 
 
-def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+#: What :func:`predict` returns for one test: ``H[f, ch, in]``, ``Z^-1[f, n, n]`` and
+#: ``H_q[f, n, in]``.
+Prediction = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def predict(lm: LinearModel, arrays: LineArrays) -> Prediction:
     """Predicted FRFs ``H[f, ch, in] = S Z^-1 Q``, with ``Z^-1`` (one batched inverse over
     every line, reused by the Jacobian) and ``H_q = Z^-1 Q``."""
     s = arrays.s[:, None, None]
@@ -334,11 +341,12 @@ def predict(lm: LinearModel, arrays: LineArrays) -> tuple[np.ndarray, np.ndarray
 
 
 def _sensed(arrays: LineArrays, x: np.ndarray) -> np.ndarray:
-    """``S x = s^2 D x + T x`` at every line, ``x[f, n, k]`` -> ``[f, n_ch, k]`` (real
-    products on the real view of ``x``: D and T are real)."""
+    """``S x = s^2 D x + T x`` at every line, ``x[f, n, k]`` -> ``[f, n_ch, k]`` (one real
+    product of ``[D; T]`` on the real view of ``x``: D and T are real)."""
     xr = np.ascontiguousarray(x).view(float)
-    return ((arrays.s ** 2)[:, None, None] * (arrays.D @ xr).view(complex)
-            + (arrays.T @ xr).view(complex))
+    n_ch = arrays.D.shape[0]
+    both = (np.vstack([arrays.D, arrays.T]) @ xr).view(complex)
+    return (arrays.s ** 2)[:, None, None] * both[:, :n_ch] + both[:, n_ch:]
 
 
 def parameter_jacobian(problem: UpdateProblem, arrays: LineArrays, zinv: np.ndarray,
@@ -385,8 +393,49 @@ def n_frf_residuals(problem: UpdateProblem) -> int:
     return sum(2 * a.H.size for a in problem.tests)
 
 
+#: Predictions kept, the most recent last (:func:`predictions`).
+KEPT_PREDICTIONS = 4
+_kept: OrderedDict = OrderedDict()
+_kept_lock = threading.Lock()
+
+
+def _depends_on(problem: UpdateProblem) -> tuple:
+    """What the predictions of ``problem`` depend on besides ``theta`` (not its weights)."""
+    return (problem.lm0, problem.dM, problem.dB, problem.dC, problem.free,
+            *((a.s, a.Q, a.D, a.T) for a in problem.tests))
+
+
+def predictions(problem: UpdateProblem, theta: np.ndarray) -> tuple[Prediction, ...]:
+    """:func:`predict` of every test at ``theta`` (before any nuisance terms): what
+    :func:`frf_residuals` and :func:`~hopperid.updating.normal.normal_equations` take
+    to reuse one evaluation's inverses at the same ``theta``.
+
+    The last :data:`KEPT_PREDICTIONS` are kept (read-only), by ``ln p`` and the identity of
+    the arrays they depend on (which the entry holds, so no other array takes their
+    identity): the stages after a fit (gross errors, the discrepancy term, the next round's
+    start, the summary) predict at its ``theta`` under other weights, and share them."""
+    n_p = len(problem.free)
+    depends = _depends_on(problem)
+    key = (np.asarray(theta, float)[:n_p].tobytes(),
+           tuple(id(x) for x in (*depends[:5], *(y for t in depends[5:] for y in t))))
+    with _kept_lock:
+        if key in _kept:
+            _kept.move_to_end(key)
+            return _kept[key][1]
+    lm = linear_model(problem, theta)
+    out = tuple(predict(lm, arrays) for arrays in problem.tests)
+    for x in (y for pred in out for y in pred):
+        x.flags.writeable = False
+    with _kept_lock:
+        _kept[key] = (depends, out)
+        while len(_kept) > KEPT_PREDICTIONS:
+            _kept.popitem(last=False)
+    return out
+
+
 def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
-                  out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                  out: np.ndarray | None = None, prediction: Sequence[Prediction] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
     Parameters
@@ -399,6 +448,8 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
         Also return the Jacobian.
     out : ndarray, shape (m, n_p + n_nuisance), optional
         Zero-filled array the Jacobian is written into (and returned).
+    prediction : sequence of Prediction, optional
+        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
 
     Returns
     -------
@@ -407,7 +458,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     J : ndarray, shape (m, n_p + n_nuisance) or None
     """
     theta = np.asarray(theta, float)
-    lm = linear_model(problem, theta)
+    prediction = predictions(problem, theta) if prediction is None else prediction
     n_p = len(problem.free)
     p = np.exp(theta[:n_p])
     m = n_frf_residuals(problem)
@@ -416,8 +467,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     if jacobian:
         j = np.zeros((m, n_p + problem.n_nuisance)) if out is None else out
     at = 0
-    for k, arrays in enumerate(problem.tests):
-        h, zinv, hq = predict(lm, arrays)
+    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, prediction)):
         rows = slice(at, at + 2 * arrays.H.size)
         at = rows.stop
         scale = (None if problem.nuisance is None else
@@ -438,11 +488,9 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
 
 def predicted(problem: UpdateProblem, theta: np.ndarray) -> list[np.ndarray]:
     """The prediction ``H[f, ch, in]`` of every test at ``theta``, nuisance terms included."""
-    lm = linear_model(problem, theta)
     n_p = len(problem.free)
     out = []
-    for k, arrays in enumerate(problem.tests):
-        h = predict(lm, arrays)[0]
+    for k, (arrays, (h, _, _)) in enumerate(zip(problem.tests, predictions(problem, theta))):
         if problem.nuisance is not None:
             h = h * nz.factor(problem.nuisance, k, arrays.omega, np.asarray(theta)[n_p:])[..., None]
         out.append(h)
@@ -469,8 +517,9 @@ def prior_residuals(problem: UpdateProblem,
     return np.array(r, float), np.array(rows, float).reshape(-1, n_t)
 
 
-def residuals(problem: UpdateProblem, theta: np.ndarray,
-              jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
+              prediction: Sequence[Prediction] | None = None
+              ) -> tuple[np.ndarray, np.ndarray | None]:
     """Every residual (FRFs, then priors and regularization) and its Jacobian.
 
     Parameters
@@ -481,6 +530,8 @@ def residuals(problem: UpdateProblem, theta: np.ndarray,
         ``ln p`` of the free parameters, then the nuisance terms.
     jacobian : bool
         Also return the Jacobian.
+    prediction : sequence of Prediction, optional
+        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
     """
     rp, jp = prior_residuals(problem, theta)
     m = n_frf_residuals(problem)
@@ -488,5 +539,5 @@ def residuals(problem: UpdateProblem, theta: np.ndarray,
     if jacobian:            # one array: the FRF rows written in place, then the priors'
         j = np.zeros((m + len(rp), len(problem.free) + problem.n_nuisance))
         j[m:] = jp
-    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m])
+    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m], prediction)
     return np.concatenate([r, rp]), j

@@ -67,6 +67,25 @@ def test_normal_equations_are_the_jacobians(tests_small):
     np.testing.assert_allclose(b, jac.T @ r, rtol=1e-12, atol=1e-12 * np.abs(b).max())
 
 
+def test_fit_keeps_the_residuals_and_information_of_its_result(tests_small):
+    # the solver reuses each evaluation's predictions for the normal equations at that
+    # point and keeps those of its iterate for the end: they must be the returned theta's
+    from hopperid.updating.fit import fit
+
+    tests = [named(t) for t in tests_small]
+    problem = build_problem(nominal_model(), tests, ["support.c_x", "rod.c", "rod.b"],
+                            tolerances=True)
+    for evaluations in (1, 4, 40):
+        quick, full = (fit(problem, evaluations, jacobian=j) for j in (False, True))
+        np.testing.assert_array_equal(quick.theta, full.theta)
+        r, jac = residuals(problem, quick.theta)
+        r = r[:full.n_residuals]
+        rank = np.linalg.matrix_rank(jac[:len(r)])
+        assert quick.residual_variance == pytest.approx(r @ r / (len(r) - rank), rel=1e-12)
+        assert full.residual_variance == pytest.approx(quick.residual_variance, rel=1e-12)
+        np.testing.assert_array_equal(full.frf_jacobian, jac[:len(r)])
+
+
 def test_prediction_is_the_model_sensor_frf(tests_small):
     problem = build_problem(nominal_model(), tests_small, ["support.c_x", "rod.b"])
     theta = np.log([31e3, 2.0])
@@ -76,6 +95,32 @@ def test_prediction_is_the_model_sensor_frf(tests_small):
         got = predict(linear_model(problem, theta), arrays)[0]
         np.testing.assert_allclose(np.moveaxis(got, 0, -1), expected, rtol=1e-9,
                                    atol=1e-12 * np.abs(expected).max())
+
+
+def test_kept_predictions_are_each_problem_s_own(tests_small):
+    # the kept predictions serve the same lines and model at the same ln p under other
+    # weights, and nothing else: two models, more thetas than are kept, reweighted tests
+    from hopperid.updating.problem import KEPT_PREDICTIONS, predictions
+
+    models = (nominal_model(), true_model())
+    problems = [build_problem(m, tests_small, ["support.c_x", "rod.b"]) for m in models]
+    thetas = [np.log([31e3 + 1e3 * k, 2.0]) for k in range(KEPT_PREDICTIONS + 1)]
+    for _ in range(2):
+        for theta in thetas:
+            for model, problem in zip(models, problems):
+                values = {"support.c_x": float(np.exp(theta[0])), "rod.b": 2.0}
+                lm = assemble(set_parameters(model, values))
+                for test, (h, _, _) in zip(tests_small, predictions(problem, theta)):
+                    expected = specific_force_frf(lm, test.frequency_hz, test.inputs,
+                                                  test.sensors)
+                    np.testing.assert_allclose(np.moveaxis(h, 0, -1), expected, rtol=1e-9,
+                                               atol=1e-12 * np.abs(expected).max())
+    reweighted = replace(problems[0], tests=tuple(replace(a, weight=2 * a.weight)
+                                                  for a in problems[0].tests))
+    kept = predictions(problems[0], thetas[-1])
+    assert predictions(reweighted, thetas[-1]) is kept
+    with pytest.raises(ValueError, match="read-only"):
+        kept[0][0][0] = 0.0
 
 
 def test_residuals_at_truth_are_unit_normal(tests_small):
