@@ -9,7 +9,8 @@ FRFs between any two channels see the same filter and stay unbiased):
    (per-sample standard deviation ``noise_density * sqrt(fs_high / 2)``);
 3. a linear-phase (symmetric) Kaiser-window FIR low-pass, passband to 0.4 x the output
    rate, stopband from 0.5 x (``attenuation_db`` down), evaluated only at the output
-   samples (polyphase decimation, :func:`scipy.signal.upfirdn`). It is causal, like a DAQ's
+   samples (polyphase decimation, the phases' convolutions by FFT: :func:`decimate`). It
+   is causal, like a DAQ's
    decimation filter; its group delay of ``(taps - 1) / 2`` fast samples is a whole number
    of output samples and is compensated by the stamps, as a DAQ does (the rig simulates
    that long before the first and after the last stamp);
@@ -126,14 +127,32 @@ def decimate(fast: np.ndarray, aa: AntiAlias, n_out: int) -> np.ndarray:
     """Filter and decimate ``fast[channel, fast_sample]`` to ``(channel, n_out)``.
 
     Fast sample ``i`` is at time ``(i - delay) / fs_fast``; output sample ``k`` is the
-    filter output centred on time ``k / fs_out``.
+    filter output centred on time ``k / fs_out``:
+    ``y[k] = sum_i taps[i] fast[2 delay + k oversample - i]``.
+
+    Polyphase: with ``D = oversample``, phase ``r`` of the taps (``taps[j D + r]``) meets
+    phase ``r`` of the samples (``fast[m D - r]``) in one convolution at the output rate;
+    the ``D`` convolutions are done by real FFTs of about ``n_out`` points and their spectra
+    summed before the one inverse (a fifth of the direct sum's work at 265 taps, the same
+    values to rounding, about 1e-15 of the signal's size).
     """
     x = np.atleast_2d(fast)
     if x.shape[1] != fast_sample_count(n_out, aa):
         raise ValueError(f"{x.shape[1]} fast samples; {fast_sample_count(n_out, aa)} needed")
-    y = scipy.signal.upfirdn(aa.taps, x, up=1, down=aa.oversample, axis=1)
-    first = 2 * aa.delay // aa.oversample
-    return y[:, first:first + n_out]
+    d, lead = aa.oversample, 2 * aa.delay // aa.oversample
+    if d == 1:
+        return aa.taps[0] * np.asarray(x, dtype=float)
+    size = scipy.fft.next_fast_len(n_out + lead, real=True)
+    # z[c, q, m] = fast[c, m D + q - (D - 1)] (zero outside): sample phase D - 1 - q
+    z = np.zeros((x.shape[0], size * d))
+    z[:, d - 1:d - 1 + x.shape[1]] = x
+    z = z.reshape(x.shape[0], size, d).transpose(0, 2, 1)
+    # h[q, j] = taps[j D + D - 1 - q]: the taps' phase that meets sample phase D - 1 - q
+    h = np.zeros((lead + 1) * d)
+    h[:aa.taps.size] = aa.taps
+    h = h.reshape(lead + 1, d)[:, ::-1].T
+    spectrum = np.einsum("cqf,qf->cf", scipy.fft.rfft(z, axis=2), scipy.fft.rfft(h, size, axis=1))
+    return scipy.fft.irfft(spectrum, size, axis=1)[:, lead:lead + n_out]
 
 
 def add_noise(fast: np.ndarray, noise_density: np.ndarray, fast_rate_hz: float,

@@ -65,6 +65,18 @@ def test_decimation_compensates_the_filter_delay():
     np.testing.assert_allclose(y, np.sin(2 * np.pi * 7.0 * np.arange(n_out) / fs), atol=1e-5)
 
 
+@pytest.mark.parametrize("oversample", [1, 2, 3, 4, 8])
+def test_decimation_is_the_direct_sum_of_the_taps_at_every_output_sample(oversample):
+    # y[k] = sum_i taps[i] x[2 delay + k D - i], summed term by term (the FFT's reference)
+    aa, n_out = anti_alias_filter(oversample), 301
+    x = np.random.default_rng(7).standard_normal((2, fast_sample_count(n_out, aa))) + 9.8
+    windows = np.lib.stride_tricks.sliding_window_view(x, aa.taps.size, axis=1)[:, ::oversample]
+    direct = windows @ aa.taps[::-1]
+    y = decimate(x, aa, n_out)
+    assert y.shape == (2, n_out)
+    np.testing.assert_allclose(y, direct, rtol=0, atol=1e-13)
+
+
 def test_quantize_rounds_to_the_lsb_and_clips_at_full_scale():
     x = np.array([[0.3, -5.0, 5.0, 1.2345]])
     q = quantize(x, np.array([2.0]), np.array([8]))
