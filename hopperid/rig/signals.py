@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 
 CHIRP_METHODS = ("linear", "log")
 PULSE_SHAPES = ("half-sine", "haversine")
@@ -159,13 +160,15 @@ def random_force(samples: int, sample_rate_hz: float, band_hz: tuple[float, floa
     """Band-limited Gaussian noise of RMS ``rms_n`` [N], flat inside ``band_hz`` [Hz].
 
     White noise from ``rng`` is transformed, every DFT line outside the band zeroed,
-    and transformed back; the result is scaled to the RMS asked for.
+    and transformed back; the result is scaled to the RMS asked for. (scipy's FFTs: the
+    same values as numpy's, twice as fast at lengths of large prime factors, such as the
+    rig's ``duration x fast rate + 1``.)
     """
     _check_band(*band_hz)
-    spectrum = np.fft.rfft(rng.standard_normal(samples))
+    spectrum = scipy.fft.rfft(rng.standard_normal(samples))
     f = np.fft.rfftfreq(samples, 1.0 / sample_rate_hz)
     spectrum[(f < min(band_hz)) | (f > max(band_hz))] = 0.0
-    x = np.fft.irfft(spectrum, samples)
+    x = scipy.fft.irfft(spectrum, samples)
     return rms_n * x / np.sqrt(np.mean(x ** 2))
 
 
