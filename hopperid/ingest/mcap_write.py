@@ -12,7 +12,9 @@ SummaryOffsets; Footer with the summary CRC; magic.
 
 The message records of a chunk are built at once with numpy: their headers (opcode,
 record length, channel id, sequence, log and publish time) packed into one structured
-array and the payloads gathered from one flat byte buffer, no Python per message.
+array; when each channel's payloads have one size (ROS 2 CDR), every record is a row of
+one byte matrix padded to the longest record and a chunk's records are its rows (less the
+padding), else the payloads are gathered from one flat byte buffer; no Python per message.
 """
 
 from __future__ import annotations
@@ -113,15 +115,53 @@ def _first_seen(channel: np.ndarray) -> np.ndarray:
     return values[np.argsort(first)]
 
 
+#: Most bytes of padded message rows (:func:`_padded`) per byte of message records: beyond,
+#: the records are gathered byte by byte (:func:`_chunk_records`).
+PADDING_LIMIT = 2.0
+
+
 @dataclass(frozen=True)
 class _Ordered:
-    """All messages in log-time order (ties: channel order, then sample order)."""
+    """All messages in log-time order (ties: channel order, then sample order), their records
+    either as ``rows`` or as ``buffer`` and ``source``."""
 
     channel: np.ndarray       # channel id
     log_time: np.ndarray      # [ns]
     size: np.ndarray          # payload size [bytes]
-    source: np.ndarray        # start of the payload in ``buffer`` [bytes]
-    buffer: np.ndarray        # uint8: every message's record header (MESSAGE_HEADER), in order, then every payload
+    rows: np.ndarray | None   # uint8 (messages, longest record): each record, padded (see _padded)
+    source: np.ndarray | None  # start of the payload in ``buffer`` [bytes]
+    buffer: np.ndarray | None  # uint8: every message's record header (MESSAGE_HEADER), in order, then every payload
+
+
+def _payload_rows(messages: Sequence[McapMessages]) -> list[np.ndarray] | None:
+    """Each channel's payloads as rows ``(messages, bytes)``; None unless every channel's
+    payloads have one size (as ROS 2 CDR messages of a stream do)."""
+    rows = []
+    for m in messages:
+        if m.size.size and np.any(m.size != m.size[0]):
+            return None
+        rows.append(m.payload.reshape(m.size.size, int(m.size[0]) if m.size.size else 0))
+    return rows
+
+
+def _padded(head: np.ndarray, rows: list[np.ndarray], order: np.ndarray, size: np.ndarray) -> np.ndarray | None:
+    """Message record ``i`` (log-time order) in row ``i``, its header then its payload, padded
+    to the longest record (padding bytes undefined); None if that takes more than
+    :data:`PADDING_LIMIT` x the records' bytes. A chunk's records are then its rows, without
+    a gather byte by byte."""
+    hsize = MESSAGE_HEADER.itemsize
+    width = hsize + (int(size.max()) if size.size else 0)
+    if size.size * width > PADDING_LIMIT * (head.nbytes + int(size.sum())):
+        return None
+    out = np.empty((size.size, width), np.uint8)
+    out[:, :hsize] = head.view(np.uint8).reshape(size.size, hsize)
+    row = np.empty(size.size, np.int64)
+    row[order] = np.arange(size.size)            # the row of each message, channels in turn
+    first = 0
+    for r in rows:
+        out[row[first:first + r.shape[0]], hsize:hsize + r.shape[1]] = r
+        first += r.shape[0]
+    return out
 
 
 def _order(messages: Sequence[McapMessages]) -> _Ordered:
@@ -137,21 +177,31 @@ def _order(messages: Sequence[McapMessages]) -> _Ordered:
     times = cat([m.log_time_ns for m in messages])
     order = np.argsort(times, kind="stable")
     head = np.zeros(times.size, MESSAGE_HEADER)
-    base = head.nbytes + np.cumsum([0] + [m.payload.size for m in messages])
     channel = cat([np.full(m.size.size, k + 1, np.int64) for k, m in enumerate(messages)])[order]
     size = cat([m.size for m in messages])[order]
     head["op"], head["length"], head["channel"] = _OP["Message"], _MESSAGE_FIELDS + size, channel
     head["sequence"] = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])[order] & 0xFFFFFFFF
     head["log_time"] = head["publish_time"] = times[order]
+    rows = _payload_rows(messages)
+    padded = None if rows is None else _padded(head, rows, order, size)
+    if padded is not None:
+        return _Ordered(channel, times[order], size, padded, None, None)
+    base = head.nbytes + np.cumsum([0] + [m.payload.size for m in messages])
     source = cat([base[k] + np.cumsum(m.size) - m.size for k, m in enumerate(messages)])[order]
     buffer = np.concatenate([head.view(np.uint8)] + [m.payload for m in messages])
-    return _Ordered(channel, times[order], size, source, buffer)
+    return _Ordered(channel, times[order], size, None, source, buffer)
 
 
 def _chunk_records(msgs: _Ordered, span: slice) -> np.ndarray:
-    """The message records of messages ``span``, concatenated, as uint8: gathered from
-    ``msgs.buffer`` as segments header, payload, header, payload ... by one index."""
+    """The message records of messages ``span``, concatenated, as uint8: their rows (the
+    padding left out), or gathered from ``msgs.buffer`` as segments header, payload,
+    header, payload ... by one index."""
     size, hsize = msgs.size[span], MESSAGE_HEADER.itemsize
+    if msgs.rows is not None:
+        rows = msgs.rows[span]
+        if np.all(hsize + size == rows.shape[1]):
+            return rows.reshape(-1)
+        return rows[np.arange(rows.shape[1]) < (hsize + size)[:, None]]
     seg_src, seg_len = np.empty(2 * size.size, np.int64), np.empty(2 * size.size, np.int64)
     seg_src[0::2], seg_len[0::2] = np.arange(span.start, span.stop) * hsize, hsize
     seg_src[1::2], seg_len[1::2] = msgs.source[span], size

@@ -12,6 +12,7 @@ from hopperid.errors import StreamError
 from hopperid.ingest import Recording, get_stream, make_stream, read_log
 from hopperid.ingest.json_mcap import JSON_SCHEMA, SCHEMA_NAME, encode_blocks
 from hopperid.ingest.mcap_file import CHANNELS_KEY
+from hopperid.ingest import mcap_write
 from hopperid.ingest.mcap_write import McapChannel, McapMessages, write_mcap
 from hopperid.ingest.recording import KNOWN_CHANNELS
 from hopperid.ingest.ros2 import encode_cdr
@@ -79,6 +80,17 @@ def test_file_is_byte_for_byte_the_mcap_library_writers(tmp_path, fmt, chunk_siz
         summary = make_reader(f).get_summary()
     if fmt == "ros2" and chunk_size == 4096:
         assert summary.statistics.chunk_count > 10           # several chunks were compared
+
+
+@pytest.mark.parametrize("chunk_size", [1, 4096, 1024 * 1024])
+def test_records_gathered_byte_by_byte_are_the_library_file_too(tmp_path, monkeypatch, chunk_size):
+    # ROS 2 payloads have one size per channel: their records are rows of one padded
+    # matrix, unless the padding passes PADDING_LIMIT (here always): then the byte gather
+    monkeypatch.setattr(mcap_write, "PADDING_LIMIT", 0.0)
+    rec = _recording()
+    write_ros2_mcap(rec, tmp_path / "ours.mcap", chunk_size=chunk_size)
+    _library_mcap(rec, tmp_path / "library.mcap", "ros2", chunk_size)
+    assert (tmp_path / "ours.mcap").read_bytes() == (tmp_path / "library.mcap").read_bytes()
 
 
 @pytest.mark.parametrize("fmt", ["ros2", "json"])
