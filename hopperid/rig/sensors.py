@@ -161,7 +161,10 @@ def add_noise(fast: np.ndarray, noise_density: np.ndarray, fast_rate_hz: float,
     sigma = np.asarray(noise_density, float) * np.sqrt(fast_rate_hz / 2.0)
     if not np.any(sigma):
         return np.array(fast, dtype=float)
-    return fast + sigma[:, None] * rng.standard_normal(fast.shape)
+    noise = rng.standard_normal(fast.shape)
+    noise *= sigma[:, None]
+    noise += fast
+    return noise
 
 
 def quantize(values: np.ndarray, full_scale: np.ndarray, bits: np.ndarray) -> np.ndarray:

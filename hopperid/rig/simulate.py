@@ -320,30 +320,34 @@ def _imu_layout(sensor: Sensor) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(sensor.fields) + gyro, ("m/s^2",) * 3 + ("rad/s",) * 3
 
 
-def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, resp, direct: np.ndarray,
+def _imu_fast(sensor: Sensor, chain: Chain, gravity: float, motion: tuple[np.ndarray, ...],
               faults: LabFaults, fast_hz: float) -> np.ndarray:
     """Specific force and angular velocity on the fast grid, ``(6, n_fast)``, as the faulty
     sensor reads them (mounting offset, panel, sensitivity, delay; see :class:`LabFaults`).
 
-    ``direct[n, n_fast]`` is ``M^-1 Q (T u - u)``: the band-limiting of the force's
-    first-order hold on the accelerometers' direct term (see :func:`foh_measured`).
+    ``motion`` is ``(q, q', q'' + direct)``, ``direct[n, n_fast] = M^-1 Q (T u - u)``: the
+    band-limiting of the force's first-order hold on the accelerometers' direct term (see
+    :func:`foh_measured`).
     """
     if sensor.body not in chain.body_names:
         raise SetupFileError(f"sensor {sensor.name!r}: body {sensor.body!r} is not in the model "
                              f"({', '.join(chain.body_names)})")
+    q, qd, qdd = motion
     where = np.add(sensor.position_m, faults.position_offsets_m.get(sensor.name, (0.0, 0.0, 0.0)))
     amap = accelerometer_map(chain, sensor.body, where, sensor.axes, gravity)
     gyro = _axis_rows(angular_jacobian(chain, sensor.body), sensor.axes)
-    accel = specific_force(amap, resp.q, resp.qdd) + amap.displacement @ direct
-    dynamic = accel - amap.rest_m_s2[:, None]
-    names = [f"{sensor.name}.{'xyz'[k]}" for k in range(len(accel))]
+    out = np.empty((6, q.shape[1]))
+    out[:3] = specific_force(amap, q, qdd)
+    out[:3] -= amap.rest_m_s2[:, None]                     # the dynamic part
+    names = [f"{sensor.name}.{'xyz'[k]}" for k in range(3)]
     if faults.panel is not None and faults.panel.channel in names:
         k = names.index(faults.panel.channel)
-        dynamic[k] = panel_filter(dynamic[k], faults.panel, fast_hz)
-    gains = np.array([faults.sensitivity.get(n, 1.0) for n in names])[:, None]
-    out = np.vstack([dynamic, gyro @ resp.qd])
-    out = fractional_delay(out, faults.delays_s.get(sensor.name, 0.0), fast_hz)
-    out[:3] = gains * (out[:3] + amap.rest_m_s2[:, None])
+        out[k] = panel_filter(out[k], faults.panel, fast_hz)
+    np.matmul(gyro, qd, out=out[3:])
+    if faults.delays_s.get(sensor.name, 0.0):
+        out = fractional_delay(out, faults.delays_s[sensor.name], fast_hz)
+    out[:3] += amap.rest_m_s2[:, None]
+    out[:3] *= np.array([faults.sensitivity.get(n, 1.0) for n in names])[:, None]
     return out
 
 
@@ -464,10 +468,11 @@ def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, mod
              ctx: dict[str, Any], opt: RigOptions) -> tuple[list[Stream], list[StreamTruth]]:
     streams, truths = [], []
     direct = np.linalg.solve(lm.M, drive.inputs @ (foh_measured(drive.force) - drive.force))
+    # contiguous once for every sensor's products (resp's q and q' are views of complex parts)
+    motion = (np.ascontiguousarray(resp.q), np.ascontiguousarray(resp.qd), resp.qdd + direct)
     for sensor in setup.sensors:
         channels, units = _imu_layout(sensor)
-        fast = _imu_fast(sensor, chain, model.gravity_m_s2, resp, direct, opt.faults,
-                         ctx["fast_hz"])
+        fast = _imu_fast(sensor, chain, model.gravity_m_s2, motion, opt.faults, ctx["fast_hz"])
         specs = [_accel_spec(sensor, opt)] * 3 + [NOISELESS if opt.ideal else opt.gyro] * 3
         s, tr = _acquire(sensor.topic, "imu", IMU, channels, units, fast, specs, ctx)
         streams.append(s)
