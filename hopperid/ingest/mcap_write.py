@@ -12,9 +12,9 @@ SummaryOffsets; Footer with the summary CRC; magic.
 
 The message records of a chunk are built at once with numpy: their headers (opcode,
 record length, channel id, sequence, log and publish time) packed into one structured
-array; when each channel's payloads have one size (ROS 2 CDR), every record is a row of
-one byte matrix padded to the longest record and a chunk's records are its rows (less the
-padding), else the payloads are gathered from one flat byte buffer; no Python per message.
+array; when each channel's payloads have one size (ROS 2 CDR) the headers and each
+channel's payload rows are copied row by row to their places in the chunk, else the
+payloads are gathered from one flat byte buffer byte by byte; no Python per message.
 """
 
 from __future__ import annotations
@@ -115,20 +115,17 @@ def _first_seen(channel: np.ndarray) -> np.ndarray:
     return values[np.argsort(first)]
 
 
-#: Most bytes of padded message rows (:func:`_padded`) per byte of message records: beyond,
-#: the records are gathered byte by byte (:func:`_chunk_records`).
-PADDING_LIMIT = 2.0
-
-
 @dataclass(frozen=True)
 class _Ordered:
-    """All messages in log-time order (ties: channel order, then sample order), their records
-    either as ``rows`` or as ``buffer`` and ``source``."""
+    """All messages in log-time order (ties: channel order, then sample order), their
+    payloads either as each channel's ``rows`` or in ``buffer`` from ``source``."""
 
     channel: np.ndarray       # channel id
     log_time: np.ndarray      # [ns]
     size: np.ndarray          # payload size [bytes]
-    rows: np.ndarray | None   # uint8 (messages, longest record): each record, padded (see _padded)
+    head: np.ndarray          # MESSAGE_HEADER: each message's record up to its payload
+    index: np.ndarray         # the message's place in its channel's messages
+    rows: list[np.ndarray] | None  # uint8 (messages, payload bytes) of each channel
     source: np.ndarray | None  # start of the payload in ``buffer`` [bytes]
     buffer: np.ndarray | None  # uint8: every message's record header (MESSAGE_HEADER), in order, then every payload
 
@@ -142,26 +139,6 @@ def _payload_rows(messages: Sequence[McapMessages]) -> list[np.ndarray] | None:
             return None
         rows.append(m.payload.reshape(m.size.size, int(m.size[0]) if m.size.size else 0))
     return rows
-
-
-def _padded(head: np.ndarray, rows: list[np.ndarray], order: np.ndarray, size: np.ndarray) -> np.ndarray | None:
-    """Message record ``i`` (log-time order) in row ``i``, its header then its payload, padded
-    to the longest record (padding bytes undefined); None if that takes more than
-    :data:`PADDING_LIMIT` x the records' bytes. A chunk's records are then its rows, without
-    a gather byte by byte."""
-    hsize = MESSAGE_HEADER.itemsize
-    width = hsize + (int(size.max()) if size.size else 0)
-    if size.size * width > PADDING_LIMIT * (head.nbytes + int(size.sum())):
-        return None
-    out = np.empty((size.size, width), np.uint8)
-    out[:, :hsize] = head.view(np.uint8).reshape(size.size, hsize)
-    row = np.empty(size.size, np.int64)
-    row[order] = np.arange(size.size)            # the row of each message, channels in turn
-    first = 0
-    for r in rows:
-        out[row[first:first + r.shape[0]], hsize:hsize + r.shape[1]] = r
-        first += r.shape[0]
-    return out
 
 
 def _order(messages: Sequence[McapMessages]) -> _Ordered:
@@ -179,29 +156,48 @@ def _order(messages: Sequence[McapMessages]) -> _Ordered:
     head = np.zeros(times.size, MESSAGE_HEADER)
     channel = cat([np.full(m.size.size, k + 1, np.int64) for k, m in enumerate(messages)])[order]
     size = cat([m.size for m in messages])[order]
+    index = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])[order]
     head["op"], head["length"], head["channel"] = _OP["Message"], _MESSAGE_FIELDS + size, channel
-    head["sequence"] = cat([np.arange(m.size.size, dtype=np.int64) for m in messages])[order] & 0xFFFFFFFF
+    head["sequence"] = index & 0xFFFFFFFF
     head["log_time"] = head["publish_time"] = times[order]
     rows = _payload_rows(messages)
-    padded = None if rows is None else _padded(head, rows, order, size)
-    if padded is not None:
-        return _Ordered(channel, times[order], size, padded, None, None)
+    if rows is not None:
+        return _Ordered(channel, times[order], size, head, index, rows, None, None)
     base = head.nbytes + np.cumsum([0] + [m.payload.size for m in messages])
     source = cat([base[k] + np.cumsum(m.size) - m.size for k, m in enumerate(messages)])[order]
     buffer = np.concatenate([head.view(np.uint8)] + [m.payload for m in messages])
-    return _Ordered(channel, times[order], size, None, source, buffer)
+    return _Ordered(channel, times[order], size, head, index, None, source, buffer)
+
+
+def _windows(out: np.ndarray, width: int) -> np.ndarray:
+    """A writeable view of the bytes ``out`` whose row ``i`` is ``out[i:i + width]``."""
+    return np.ndarray((out.size - width + 1, width), np.uint8, out, 0, (1, 1))
+
+
+def _rows_records(msgs: _Ordered, span: slice) -> np.ndarray:
+    """The message records of messages ``span``, concatenated, as uint8: the headers, then
+    each channel's payload rows, copied row by row to where each record starts (through
+    :func:`_windows` of the output)."""
+    record = MESSAGE_HEADER.itemsize + msgs.size[span]
+    start = np.cumsum(record) - record
+    out = np.empty(int(record.sum()), np.uint8)
+    head = msgs.head[span].view(np.uint8).reshape(record.size, MESSAGE_HEADER.itemsize)
+    _windows(out, MESSAGE_HEADER.itemsize)[start] = head
+    channel, index = msgs.channel[span], msgs.index[span]
+    for c in np.unique(channel).tolist():
+        payload, mine = msgs.rows[c - 1], channel == c
+        if payload.shape[1]:
+            _windows(out, payload.shape[1])[start[mine] + MESSAGE_HEADER.itemsize] = payload[index[mine]]
+    return out
 
 
 def _chunk_records(msgs: _Ordered, span: slice) -> np.ndarray:
-    """The message records of messages ``span``, concatenated, as uint8: their rows (the
-    padding left out), or gathered from ``msgs.buffer`` as segments header, payload,
-    header, payload ... by one index."""
-    size, hsize = msgs.size[span], MESSAGE_HEADER.itemsize
+    """The message records of messages ``span``, concatenated, as uint8: from each
+    channel's payload rows (:func:`_rows_records`), or gathered from ``msgs.buffer`` as
+    segments header, payload, header, payload ... by one index."""
     if msgs.rows is not None:
-        rows = msgs.rows[span]
-        if np.all(hsize + size == rows.shape[1]):
-            return rows.reshape(-1)
-        return rows[np.arange(rows.shape[1]) < (hsize + size)[:, None]]
+        return _rows_records(msgs, span)
+    size, hsize = msgs.size[span], MESSAGE_HEADER.itemsize
     seg_src, seg_len = np.empty(2 * size.size, np.int64), np.empty(2 * size.size, np.int64)
     seg_src[0::2], seg_len[0::2] = np.arange(span.start, span.stop) * hsize, hsize
     seg_src[1::2], seg_len[1::2] = msgs.source[span], size
@@ -246,18 +242,19 @@ def _write_chunks(f: BinaryIO, msgs: _Ordered, lead: bytes, chunk_size: int) -> 
     for last in _chunk_ends(msgs, len(lead), chunk_size):
         span = slice(first, last)
         sizes = MESSAGE_HEADER.itemsize + msgs.size[span]
-        data = lead + _chunk_records(msgs, span).tobytes()
+        records = _chunk_records(msgs, span)
+        data = np.concatenate([np.frombuffer(lead, np.uint8), records]) if lead else records
         offset = len(lead) + np.cumsum(sizes) - sizes
         packed = zstandard.compress(data)
         times = msgs.log_time[span]
         start, end = int(times.min()), int(times.max())
-        chunk = _record("Chunk", struct.pack("<QQQI", start, end, len(data), zlib.crc32(data)) + _string("zstd")
+        chunk = _record("Chunk", struct.pack("<QQQI", start, end, data.size, zlib.crc32(data)) + _string("zstd")
                         + struct.pack("<Q", len(packed)) + packed)
         at = f.tell()
         f.write(chunk)
         index_records, index_offsets = _message_indexes(msgs, span, offset, at + len(chunk))
         f.write(index_records)
-        indexes.append(_chunk_index(start, end, at, len(chunk), index_offsets, len(index_records), len(packed), len(data)))
+        indexes.append(_chunk_index(start, end, at, len(chunk), index_offsets, len(index_records), len(packed), data.size))
         first, lead = last, b""
     return indexes
 

@@ -84,9 +84,9 @@ def test_file_is_byte_for_byte_the_mcap_library_writers(tmp_path, fmt, chunk_siz
 
 @pytest.mark.parametrize("chunk_size", [1, 4096, 1024 * 1024])
 def test_records_gathered_byte_by_byte_are_the_library_file_too(tmp_path, monkeypatch, chunk_size):
-    # ROS 2 payloads have one size per channel: their records are rows of one padded
-    # matrix, unless the padding passes PADDING_LIMIT (here always): then the byte gather
-    monkeypatch.setattr(mcap_write, "PADDING_LIMIT", 0.0)
+    # ROS 2 payloads have one size per channel: their records are copied row by row,
+    # unless a channel's sizes vary (JSON blocks); then by the byte gather, here forced
+    monkeypatch.setattr(mcap_write, "_payload_rows", lambda messages: None)
     rec = _recording()
     write_ros2_mcap(rec, tmp_path / "ours.mcap", chunk_size=chunk_size)
     _library_mcap(rec, tmp_path / "library.mcap", "ros2", chunk_size)
