@@ -467,7 +467,7 @@ def _context(duration_s: float, rate_hz: float, band_hz: tuple[float, float], se
 def _streams(setup: TestSetup, drive: _Drive, lm: LinearModel, chain: Chain, model: Model, resp,
              ctx: dict[str, Any], opt: RigOptions) -> tuple[list[Stream], list[StreamTruth]]:
     streams, truths = [], []
-    direct = np.linalg.solve(lm.M, drive.inputs @ (foh_measured(drive.force) - drive.force))
+    direct = np.linalg.solve(lm.M, drive.inputs) @ (foh_measured(drive.force) - drive.force)
     # contiguous once for every sensor's products (resp's q and q' are views of complex parts)
     motion = (np.ascontiguousarray(resp.q), np.ascontiguousarray(resp.qd), resp.qdd + direct)
     for sensor in setup.sensors:
