@@ -207,12 +207,17 @@ def _chunk_records(msgs: _Ordered, span: slice) -> np.ndarray:
 
 def _message_indexes(msgs: _Ordered, span: slice, offset: np.ndarray, at: int) -> tuple[bytes, dict[int, int]]:
     """MessageIndex records of a chunk (channels in first-seen order) and their file offsets."""
-    channel, records, offsets = msgs.channel[span], [], {}
-    for c in _first_seen(channel).tolist():
-        mine = channel == c
-        pairs = np.column_stack([msgs.log_time[span][mine], offset[mine]]).astype("<u8")
+    channel = msgs.channel[span]
+    by = np.argsort(channel, kind="stable")          # by channel, in log-time order within
+    pairs = np.empty((by.size, 2), "<u8")
+    pairs[:, 0], pairs[:, 1] = msgs.log_time[span][by], offset[by]
+    grouped = channel[by]
+    begin = np.flatnonzero(np.diff(grouped, prepend=-1)).tolist()
+    records, offsets = [], {}
+    for b, e in sorted(zip(begin, begin[1:] + [by.size]), key=lambda group: by[group[0]]):
+        c = int(grouped[b])
         offsets[c] = at + sum(map(len, records))
-        records.append(_record("MessageIndex", struct.pack("<HI", c, pairs.nbytes) + pairs.tobytes()))
+        records.append(_record("MessageIndex", struct.pack("<HI", c, 16 * (e - b)) + pairs[b:e].tobytes()))
     return b"".join(records), offsets
 
 
