@@ -1,6 +1,8 @@
 """The suite's simulated rig logs, cold: CPU time of simulating each and of writing it.
 
     python benchmarks/bench_rig_logs.py [--runs 3] [--logs sweep operating_1khz]
+    python benchmarks/bench_rig_logs.py --through-cache
+
 
 The logs are the eleven of the campaign (``tests/acceptance/rig_logs.py``, ``LOGS``) and
 the 90 s at 1 kHz operating log of ``operational_channels`` (``operating_1khz``), each
@@ -8,7 +10,9 @@ simulated by ``simulate_test`` and written as ROS 2 MCAP by ``write_log``, no ri
 cache. For each: the CPU time [s] (``time.process_time``, best of ``--runs``) of the
 simulation and of the writing, and the sha256 of the file's first 16 hex digits, so that
 two checkouts (run this script of each, the same minutes) can be compared for time and
-for bytes.
+for bytes. ``--through-cache``: instead, the CPU [s] of what a fresh clone's suite does,
+once: ``operational_channels`` (simulated, written, read back) and the campaign's eleven
+logs (simulated, written, copied) into an empty rig-log cache.
 """
 
 from __future__ import annotations
@@ -50,11 +54,32 @@ def measure(spec: LogSpec, model, setup, path: Path, runs: int) -> tuple[float, 
     return sim_s, write_s, hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
+def through_cache() -> None:
+    """Print the CPU [s] of the 1 kHz operating log and of the eleven campaign logs, cold."""
+    import tests.acceptance.rig_logs as rl
+
+    with tempfile.TemporaryDirectory() as tmp:
+        rl.RIG_CACHE = Path(tmp) / "cache"
+        t = time.process_time()
+        rl.operational_channels(seed=OPERATING_1KHZ.seed, duration_s=OPERATING_1KHZ.duration_s,
+                                rate_hz=OPERATING_1KHZ.rate_hz)
+        operating_s = time.process_time() - t
+        campaign = Campaign(Path(tmp))
+        t = time.process_time()
+        for name in list(LOGS)[:11]:
+            campaign.log(name)
+        print(f"operational_channels cold {operating_s:.2f} s CPU; 11 campaign logs cold "
+              f"{time.process_time() - t:.2f} s CPU")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--logs", nargs="*", default=[*LOGS, "operating_1khz"])
+    parser.add_argument("--through-cache", action="store_true")
     args = parser.parse_args()
+    if args.through_cache:
+        return through_cache()
     model = read_model(MODEL_FILE)
     with tempfile.TemporaryDirectory() as tmp:
         campaign = Campaign(Path(tmp))
