@@ -19,8 +19,7 @@ import numpy as np
 from hopperid.updating.free import log_bounds
 from hopperid.updating.normal import normal_equations, with_priors
 from hopperid.updating.nuisance import calibration_bounds
-from hopperid.updating.problem import UpdateProblem, frf_residuals, predictions, \
-    prior_residuals, residuals
+from hopperid.updating.problem import UpdateProblem, frf_residuals, prior_residuals, residuals
 
 
 @dataclass(frozen=True)
@@ -87,29 +86,26 @@ class FitOutcome:
 class _Cached:
     """Residuals (and, at accepted points, the normal equations) with the history.
 
-    The predictions (one batched inverse per test) of the last evaluation serve the normal
-    equations at the same point, and those of the last point the normal equations were
-    formed at (the solver's iterate) serve the fit's end (``frf``)."""
+    The normal equations at an evaluated point take its predictions (one batched inverse
+    per test) from :func:`~hopperid.updating.problem.predictions`, which keeps the last
+    few; those of the last point they were formed at (the solver's iterate) are kept in
+    ``frf`` for the fit's end."""
 
     def __init__(self, problem: UpdateProblem) -> None:
         self.problem = problem
         self.history: list[Iterate] = []
         self.best = np.inf
-        self.last: tuple[np.ndarray, tuple] | None = None
-        self.frf: tuple | None = None
+        self.frf: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def residuals(self, theta: np.ndarray) -> np.ndarray:
         """Every residual at ``theta``, recorded in the history."""
-        self.last = (np.array(theta, float), predictions(self.problem, theta))
-        return self._record(theta, residuals(self.problem, theta, False, self.last[1])[0])
+        return self._record(theta, residuals(self.problem, theta, False)[0])
 
     def equations(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every residual, ``J^T J`` and ``J^T r`` at ``theta`` (not recorded); the FRF
-        residuals, their ``J^T J`` and the predictions kept in ``frf``."""
-        pred = self.prediction_at(theta)
-        pred = predictions(self.problem, theta) if pred is None else pred
-        r, a, g = normal_equations(self.problem, theta, pred)
-        self.frf = (np.array(theta, float), r, a, pred)
+        residuals and their ``J^T J`` kept in ``frf``."""
+        r, a, g = normal_equations(self.problem, theta)
+        self.frf = (np.array(theta, float), r, a)
         return with_priors(self.problem, theta, r, a, g)
 
     def normal(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -122,13 +118,6 @@ class _Cached:
         if self.frf is None or not np.array_equal(self.frf[0], theta):
             self.equations(theta)
         return self.frf[1], self.frf[2]
-
-    def prediction_at(self, theta: np.ndarray) -> tuple | None:
-        """The kept predictions at ``theta`` (None if none are)."""
-        for kept in (self.last, self.frf):
-            if kept is not None and np.array_equal(kept[0], theta):
-                return kept[-1]
-        return None
 
     def _record(self, theta: np.ndarray, r: np.ndarray) -> np.ndarray:
         cost = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else np.inf
@@ -209,7 +198,7 @@ def fit(problem: UpdateProblem, max_evaluations: int = 100, tolerance: float = 1
     x, status, message = _levenberg_marquardt(cached, theta0, lo, hi, max_evaluations,
                                               tolerance)
     if jacobian:
-        r, j = frf_residuals(problem, x, prediction=cached.prediction_at(x))
+        r, j = frf_residuals(problem, x)
         info = j.T @ j
     else:
         r, info = cached.frf_at(x)

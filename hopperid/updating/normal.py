@@ -12,12 +12,10 @@ parameters, 18 channels and 6 sensors) and never writes the ``m x n`` array.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from hopperid.updating import nuisance as nz
-from hopperid.updating.problem import Prediction, UpdateProblem, n_frf_residuals, \
+from hopperid.updating.problem import UpdateProblem, n_frf_residuals, \
     parameter_jacobian, predictions, prior_residuals
 
 
@@ -40,8 +38,7 @@ def _nuisance_terms(a: np.ndarray, b: np.ndarray, terms, js: np.ndarray, z: np.n
                 np.add.at(a, (n_p + cv, cu), cross)
 
 
-def normal_equations(problem: UpdateProblem, theta: np.ndarray,
-                     prediction: Sequence[Prediction] | None = None
+def normal_equations(problem: UpdateProblem, theta: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every residual and the normal equations of the FRF residuals at ``theta``.
 
@@ -51,10 +48,6 @@ def normal_equations(problem: UpdateProblem, theta: np.ndarray,
         The update's tests, free parameters and nuisance terms.
     theta : ndarray, shape (n_p + n_nuisance,)
         ``ln p`` of the free parameters, then the nuisance terms.
-    prediction : sequence of Prediction, optional
-        :func:`~hopperid.updating.problem.predictions` of ``problem`` at this ``theta``
-        (computed if not given: the residuals' evaluation at a point serves its normal
-        equations).
 
     Returns
     -------
@@ -66,14 +59,14 @@ def normal_equations(problem: UpdateProblem, theta: np.ndarray,
         ``J^T r`` of the FRF residuals.
     """
     theta = np.asarray(theta, float)
-    prediction = predictions(problem, theta) if prediction is None else prediction
     n_p, lay = len(problem.free), problem.nuisance
     n_t = n_p + problem.n_nuisance
     p = np.exp(theta[:n_p])
     r = np.empty(n_frf_residuals(problem))
     a, b = np.zeros((n_t, n_t)), np.zeros(n_t)
     at = 0
-    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, prediction)):
+    # at a point the solver has just evaluated, predictions still holds its inverses
+    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, predictions(problem, theta))):
         factor = arrays.weight
         if lay is not None:
             scale = nz.factor(lay, k, arrays.omega, theta[n_p:])[..., None]
@@ -92,13 +85,12 @@ def normal_equations(problem: UpdateProblem, theta: np.ndarray,
     return r, a, b
 
 
-def all_normal_equations(problem: UpdateProblem, theta: np.ndarray,
-                         prediction: Sequence[Prediction] | None = None
+def all_normal_equations(problem: UpdateProblem, theta: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`normal_equations` with the prior and Tikhonov rows added: every residual
     (FRFs then priors, as :func:`~hopperid.updating.problem.residuals`), ``J^T J`` and
     ``J^T r``."""
-    return with_priors(problem, theta, *normal_equations(problem, theta, prediction))
+    return with_priors(problem, theta, *normal_equations(problem, theta))
 
 
 def with_priors(problem: UpdateProblem, theta: np.ndarray, r: np.ndarray, a: np.ndarray,

@@ -406,9 +406,10 @@ def _depends_on(problem: UpdateProblem) -> tuple:
 
 
 def predictions(problem: UpdateProblem, theta: np.ndarray) -> tuple[Prediction, ...]:
-    """:func:`predict` of every test at ``theta`` (before any nuisance terms): what
-    :func:`frf_residuals` and :func:`~hopperid.updating.normal.normal_equations` take
-    to reuse one evaluation's inverses at the same ``theta``.
+    """:func:`predict` of every test at ``theta`` (before any nuisance terms), through
+    which :func:`frf_residuals`, :func:`~hopperid.updating.normal.normal_equations` and
+    the report predict: one evaluation's inverses serve them all at the same ``theta``
+    (the solver's normal equations at a point it has just evaluated).
 
     The last :data:`KEPT_PREDICTIONS` are kept (read-only), by ``ln p`` and the identity of
     the arrays they depend on (which the entry holds, so no other array takes their
@@ -434,8 +435,7 @@ def predictions(problem: UpdateProblem, theta: np.ndarray) -> tuple[Prediction, 
 
 
 def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
-                  out: np.ndarray | None = None, prediction: Sequence[Prediction] | None = None
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
+                  out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """Noise-normalised FRF residuals (and their Jacobian in ``theta``) of every test.
 
     Parameters
@@ -448,8 +448,6 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
         Also return the Jacobian.
     out : ndarray, shape (m, n_p + n_nuisance), optional
         Zero-filled array the Jacobian is written into (and returned).
-    prediction : sequence of Prediction, optional
-        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
 
     Returns
     -------
@@ -458,7 +456,6 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     J : ndarray, shape (m, n_p + n_nuisance) or None
     """
     theta = np.asarray(theta, float)
-    prediction = predictions(problem, theta) if prediction is None else prediction
     n_p = len(problem.free)
     p = np.exp(theta[:n_p])
     m = n_frf_residuals(problem)
@@ -467,7 +464,7 @@ def frf_residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = Tr
     if jacobian:
         j = np.zeros((m, n_p + problem.n_nuisance)) if out is None else out
     at = 0
-    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, prediction)):
+    for k, (arrays, (h, zinv, hq)) in enumerate(zip(problem.tests, predictions(problem, theta))):
         rows = slice(at, at + 2 * arrays.H.size)
         at = rows.stop
         scale = (None if problem.nuisance is None else
@@ -517,9 +514,8 @@ def prior_residuals(problem: UpdateProblem,
     return np.array(r, float), np.array(rows, float).reshape(-1, n_t)
 
 
-def residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
-              prediction: Sequence[Prediction] | None = None
-              ) -> tuple[np.ndarray, np.ndarray | None]:
+def residuals(problem: UpdateProblem, theta: np.ndarray,
+              jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Every residual (FRFs, then priors and regularization) and its Jacobian.
 
     Parameters
@@ -530,8 +526,6 @@ def residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
         ``ln p`` of the free parameters, then the nuisance terms.
     jacobian : bool
         Also return the Jacobian.
-    prediction : sequence of Prediction, optional
-        :func:`predictions` of ``problem`` at this ``theta`` (computed if not given).
     """
     rp, jp = prior_residuals(problem, theta)
     m = n_frf_residuals(problem)
@@ -539,5 +533,5 @@ def residuals(problem: UpdateProblem, theta: np.ndarray, jacobian: bool = True,
     if jacobian:            # one array: the FRF rows written in place, then the priors'
         j = np.zeros((m + len(rp), len(problem.free) + problem.n_nuisance))
         j[m:] = jp
-    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m], prediction)
+    r, _ = frf_residuals(problem, theta, jacobian, None if j is None else j[:m])
     return np.concatenate([r, rp]), j

@@ -68,8 +68,8 @@ def test_normal_equations_are_the_jacobians(tests_small):
 
 
 def test_fit_keeps_the_residuals_and_information_of_its_result(tests_small):
-    # the solver reuses each evaluation's predictions for the normal equations at that
-    # point and keeps those of its iterate for the end: they must be the returned theta's
+    # the solver's normal equations reuse each evaluation's kept predictions, and the fit's
+    # end the residuals and J^T J of its iterate: they must be the returned theta's
     from hopperid.updating.fit import fit
 
     tests = [named(t) for t in tests_small]
