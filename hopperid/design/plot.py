@@ -33,9 +33,7 @@ def sweep(d: Design, model: Model, j: int, points: int = SWEEP_POINTS
     grid = np.geomspace(d.lower[j], d.upper[j], points)
     values = np.repeat(d.proposal[None, :], points, axis=0)
     values[:, j] = grid
-    mats = [space.matrices(v) for v in values]
-    stacked = mode_set(*(np.array([m[i] for m in mats]) for i in range(3)))
-    return grid, stacked.frequency_hz
+    return grid, mode_set(*space.matrices(values)).frequency_hz
 
 
 def _panel(ax, d: Design, model: Model, j: int) -> None:

@@ -140,7 +140,8 @@ class Space:
     condition: tuple[tuple[str, float], ...] = ()
 
     def matrices(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """M, B, C at parameter ``values`` [SI], shape (p,)."""
+        """M, B, C at parameter ``values`` [SI], shape (p,); of a stack of ``k`` points,
+        shape (k, p), stacks of shape (k, n, n)."""
         dv = np.asarray(values, float) - self.initial
         return (self.M0 + np.tensordot(dv, self.dM, 1), self.B0 + np.tensordot(dv, self.dB, 1),
                 self.C0 + np.tensordot(dv, self.dC, 1))
